@@ -1,0 +1,97 @@
+"""Lower the simulated Stretch's gripper onto the bed and print the wrench it feels.
+
+A scripted run on ``MockStretch``: the wrist tilts down 45° over the blanket's edge (the
+paper's blanket-grasp start), the sensor's reading in that pose is taken as its zero, and the
+lift descends at 3 cm/s until the vertical force in the base frame exceeds a threshold (3 N, as
+in the paper). It then stops and prints the estimated and the true wrench, in the sensor and the
+base frame, and how far the lift went past the first touch.
+
+    python examples/lower_onto_bed.py [--seed 0] [--noise-scale 1.0] [--threshold 3.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from robot_io import MockStretch, SimSensorConfig
+
+
+def _fmt(w: np.ndarray) -> str:
+    return "[" + ", ".join(f"{v:+7.3f}" for v in w) + "]"
+
+
+def lower_onto_bed(seed: int = 0, noise_scale: float = 1.0, threshold: float = 3.0, speed: float = 0.03,
+                   max_travel: float = 0.3) -> dict[str, object]:
+    """Run the descent and return what happened (times in s, distances in m, wrenches in N, N·m)."""
+    sensor = SimSensorConfig().scaled(noise_scale)
+    with MockStretch(seed=seed, sensor=sensor) as robot:
+        kin, src = robot.kinematics, robot.wrench_sensor
+        robot.sleep(0.5)  # let the sensor fill its pipeline
+        # zero the reading in the start pose, as one biases an F/T sensor before a task
+        samples = []
+        for _ in range(15):
+            robot.sleep(1 / 30)
+            samples.append(src.read().wrench)
+        bias = np.mean(samples, axis=0)
+        lift0 = robot.get_status().position("lift")
+        robot.set_velocity("lift", -speed)
+        stop_reason, est = "max travel", None
+        last_seq = -1
+        while robot.get_status().position("lift") > lift0 - max_travel:
+            robot.sleep(0.005)
+            reading = src.read()
+            if reading is None or reading.seq == last_seq:
+                continue
+            last_seq = reading.seq
+            if reading.stale:
+                stop_reason = "stale estimate"
+                break
+            r = kin.sensor_to_base(robot.get_status())
+            est = reading.wrench - bias
+            if (r @ est[:3])[2] > threshold:
+                stop_reason = f"vertical force above {threshold} N"
+                break
+        robot.stop()
+        robot.wait_until_stopped()
+        status = robot.get_status()
+        r = kin.sensor_to_base(status)
+        true_s = robot.contact_wrench()
+        est = est if est is not None else np.zeros(6)
+        return {
+            "stop_reason": stop_reason,
+            "time_s": robot.now(),
+            "lift_travel_m": lift0 - status.position("lift"),
+            "estimated_sensor": est,
+            "estimated_base": np.concatenate([r @ est[:3], r @ est[3:]]),
+            "true_contact_sensor": true_s,
+            "true_contact_base": np.concatenate([r @ true_s[:3], r @ true_s[3:]]),
+            "contacts": [(c.sphere, c.surface, c.normal_force) for c in robot.contacts],
+            "efforts": dict(status.efforts),
+        }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="Lower the simulated gripper onto the bed and print the wrench.")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--noise-scale", type=float, default=1.0, help="scale of the paper's test-set error (0 = exact)")
+    parser.add_argument("--threshold", type=float, default=3.0, help="vertical force that stops the descent (N)")
+    args = parser.parse_args()
+    t0 = time.perf_counter()
+    out = lower_onto_bed(args.seed, args.noise_scale, args.threshold)
+    wall = time.perf_counter() - t0
+    print(f"stopped: {out['stop_reason']} after {out['lift_travel_m'] * 100:.1f} cm of lift travel "
+          f"({out['time_s']:.2f} s simulated, {wall:.2f} s wall)")
+    print("                          [    Fx,      Fy,      Fz,      Tx,      Ty,      Tz]  (N, N·m)")
+    print(f"estimated wrench, sensor  {_fmt(out['estimated_sensor'])}")
+    print(f"estimated wrench, base    {_fmt(out['estimated_base'])}")
+    print(f"true contact wrench, base {_fmt(out['true_contact_base'])}")
+    for sphere, surface, fn in out["contacts"]:
+        print(f"  contact {sphere:>15s} on {surface:<8s} normal force {fn:5.2f} N")
+    print("efforts (%): " + ", ".join(f"{k} {v:+.1f}" for k, v in out["efforts"].items()))
+
+
+if __name__ == "__main__":
+    main()

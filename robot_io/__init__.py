@@ -1,0 +1,60 @@
+"""Robots and devices: the Stretch driver interface, its kinematics, and a simulated Stretch.
+
+Knows nothing of skills. See ``DESIGN.md`` for the conventions (SI units, wrench order
+``[Fx, Fy, Fz, Tx, Ty, Tz]``, frames ``sensor`` and ``base``).
+"""
+
+from .driver import CameraFrame, StretchDriver
+from .kinematics import GripperLoad, KinematicsError, Pose, StretchKinematics, urdf_path
+from .mock import DEFAULT_START, MockConfig, MockStretch
+from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
+from .specs import stretch_joint_specs
+from .types import (
+    EFFORT_NAMES,
+    JOINTS,
+    VELOCITY_JOINTS,
+    DriverError,
+    InvalidCommandError,
+    JointLimitError,
+    JointSpec,
+    JointState,
+    RobotStatus,
+    RunstopError,
+    UnknownJointError,
+)
+from .world import SceneConfig, World
+from .wrench import WRENCH_AXES, InvalidWrenchError, WrenchEstimate, WrenchSource, as_wrench
+
+__all__ = [
+    "CameraFrame",
+    "DEFAULT_START",
+    "DriverError",
+    "EFFORT_NAMES",
+    "GripperLoad",
+    "InvalidCommandError",
+    "InvalidWrenchError",
+    "JOINTS",
+    "JointLimitError",
+    "JointSpec",
+    "JointState",
+    "KinematicsError",
+    "MockConfig",
+    "MockStretch",
+    "Pose",
+    "RobotStatus",
+    "RunstopError",
+    "SceneConfig",
+    "SimSensorConfig",
+    "SimulatedWrenchSensor",
+    "StretchDriver",
+    "StretchKinematics",
+    "UnknownJointError",
+    "VELOCITY_JOINTS",
+    "WRENCH_AXES",
+    "World",
+    "WrenchEstimate",
+    "WrenchSource",
+    "as_wrench",
+    "stretch_joint_specs",
+    "urdf_path",
+]

@@ -1,0 +1,375 @@
+"""A simulated Stretch in a bed-and-manikin world, running in simulated time.
+
+``MockStretch`` implements :class:`~robot_io.StretchDriver` without hardware. Its joints follow
+speed- and acceleration-limited profiles; :meth:`sleep` advances the world in fixed physics
+steps (5 ms by default); contacts between the gripper and the bed, blanket and manikin come from
+:mod:`robot_io.world`; the true wrench at the F/T sensor frame feeds a simulated wrench sensor
+with VFTS-like error (:mod:`robot_io.sim_sensor`) that has the same ``read()`` contract as the
+visual estimator. Everything is deterministic from ``seed``.
+
+The sensor reads like the real ATI after a bias in the level pose: the contact wrench plus the
+change of the gripper's weight away from that pose (wrist pitch and roll at zero).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Mapping
+
+import numpy as np
+import pinocchio as pin
+
+from .driver import CameraFrame, StretchDriver
+from .joint_motion import JointMotion
+from .kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
+from .sim_camera import render_gripper_image
+from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
+from .specs import (
+    ARM_FORCE_N_PER_A,
+    DYNAMIXEL_FULL_TORQUE_NM,
+    LIFT_FORCE_N_PER_A,
+    LIFT_I_FEEDFORWARD_A,
+    STEPPER_I_MAX_A,
+    gripper_aperture_m,
+    stretch_joint_specs,
+)
+from .types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
+from .world import ContactSphere, GripperState, SceneConfig, World, total_wrench
+
+FINGERTIP_RADIUS_M = 0.012
+CLOTH_RADIUS_M = 0.025
+CAMERA_RATE_HZ = 30.0
+
+
+@dataclass(frozen=True)
+class MockConfig:
+    """Settings of the simulated robot (not of the scene).
+
+    Attributes:
+        model: Stretch model whose URDF gives the kinematics (SE3, RE2, RE1).
+        physics_dt: physics step (s).
+        effort_noise_pct: standard deviation of the noise on each reported effort (%).
+        holding_cloth: whether the gripper starts holding a wiping cloth.
+        start: joint positions at construction (m, rad, pct); missing joints use
+            :data:`DEFAULT_START`, with ``base_x`` placed so the grasp centre is over the
+            blanket's edge when not given.
+        gripper_load: mass and COM beyond the sensor; None takes the URDF's.
+    """
+
+    model: str = "SE3"
+    physics_dt: float = 0.005
+    effort_noise_pct: float = 0.5
+    holding_cloth: bool = False
+    start: Mapping[str, float] = field(default_factory=dict)
+    gripper_load: GripperLoad | None = None
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.physics_dt, (int, float)) and 1e-4 <= self.physics_dt <= 0.02):
+            raise ValueError(f"physics_dt must be within [0.0001, 0.02] s, got {self.physics_dt!r}")
+        if not (isinstance(self.effort_noise_pct, (int, float)) and self.effort_noise_pct >= 0):
+            raise ValueError(f"effort_noise_pct must be >= 0, got {self.effort_noise_pct!r}")
+        for name in self.start:
+            check_joint(name)
+
+
+#: The paper's blanket-grasp start (the authors' make_bed HOME: lift 0.95 m, arm 0.4 m, pitch
+#: -45°, gripper open), with the lift lowered so the fingertips hang 8-10 cm over the bed.
+DEFAULT_START: dict[str, float] = {
+    "base_x": 0.0,
+    "base_theta": 0.0,
+    "lift": 0.80,
+    "arm": 0.30,
+    "wrist_yaw": 0.0,
+    "wrist_pitch": -math.pi / 4,
+    "wrist_roll": 0.0,
+    "gripper": 50.0,
+}
+
+
+class MockStretch(StretchDriver):
+    """A simulated Stretch with a simulated wrench sensor and eye-in-hand camera.
+
+    Args:
+        seed: seeds every random process (sensor error, effort noise, camera noise).
+        scene: the world (bed, blanket, manikin); default :class:`~robot_io.world.SceneConfig`.
+        sensor: error model of the simulated wrench sensor; default: the paper's test-set error.
+        config: robot settings (model, physics step, start pose, ...).
+        **start: joint positions overriding ``config.start`` (e.g. ``lift=0.9``).
+    """
+
+    def __init__(
+        self,
+        seed: int = 0,
+        scene: SceneConfig | None = None,
+        sensor: SimSensorConfig | None = None,
+        config: MockConfig | None = None,
+        **start: float,
+    ) -> None:
+        self.seed = int(seed)
+        self.config = config or MockConfig()
+        if start:
+            self.config = replace(self.config, start={**dict(self.config.start), **start})
+        self.scene = scene or SceneConfig()
+        self.world = World(self.scene)
+        self.kinematics = StretchKinematics(self.config.model)
+        self.joint_specs = stretch_joint_specs(self.config.model)
+        self._load = self.config.gripper_load or self.kinematics.gripper_load
+        self._rng = np.random.default_rng([self.seed, 1])
+        self._step_count = 0
+        self._dt = float(self.config.physics_dt)
+        self._runstop = False
+        self._holding_cloth = bool(self.config.holding_cloth)
+        self._gripper_cmd_closing = False
+
+        pose = dict(DEFAULT_START)
+        pose.update(self.config.start)
+        if "base_x" not in self.config.start:
+            pose["base_x"] = self._base_x_over_blanket(pose)
+        self._joints = {n: JointMotion(self.joint_specs[n]) for n in JOINTS}
+        for name, value in pose.items():
+            self._joints[name].position = self.joint_specs[name].check_position(value)
+            self._joints[name].target = self._joints[name].position
+        self._odom = [self._joints["base_x"].position, 0.0]  # odometry x, y (m)
+
+        fk_names = ("sensor", "fingertip_left", "fingertip_right", "grasp_center")
+        self._fids = [self.kinematics._fid(n) for n in fk_names]
+        self._q = self._configuration()
+        self._prev_points: dict[str, np.ndarray] | None = None
+        self._true_wrench = np.zeros(6)
+        self._contact_wrench = np.zeros(6)
+        self._contacts: list = []
+        self._tare_gravity = self._gravity_at_level()
+        # height above which no contact sphere can touch anything (m): the tallest limb on the bed
+        tallest = max((2 * max(l.radius_start, l.radius_end) for l in self.scene.limbs), default=0.0)
+        self._clear_z = self.scene.bed_height + self.scene.blanket_thickness + tallest + 2 * CLOTH_RADIUS_M + 0.01
+        self._static = False
+
+        self._sensor = SimulatedWrenchSensor(self.now, sensor or SimSensorConfig(), seed=self.seed)
+        self._frame_seq = -1
+        self._physics_step(self._dt)  # contacts and a first sensor capture at t = 0
+
+    # ------------------------------------------------------------------ setup helpers
+    def _base_x_over_blanket(self, pose: Mapping[str, float]) -> float:
+        """Base x (m) that puts the grasp centre 4 cm inside the blanket's top edge."""
+        q = self.kinematics.configuration({k: v for k, v in pose.items() if k != "base_x"})
+        gx = self.kinematics.fk(q, "grasp_center", "odom").translation[0]
+        return float(self.scene.blanket_top_x - 0.04 - gx)
+
+    def _positions(self) -> dict[str, float]:
+        return {n: j.position for n, j in self._joints.items()}
+
+    def _gravity_at_level(self) -> np.ndarray:
+        level = self._positions()
+        level.update(wrist_pitch=0.0, wrist_roll=0.0)
+        return self.kinematics.gravity_wrench(level, self._load)
+
+    # ------------------------------------------------------------------ StretchDriver hooks
+    def now(self) -> float:
+        """Simulated time (s) since construction."""
+        return self._step_count * self._dt
+
+    def _sleep(self, seconds: float) -> None:
+        n = int(round(seconds / self._dt))
+        if n == 0 and seconds > 0:
+            n = 1
+        for _ in range(n):
+            self._step()
+
+    def _move_to(self, joint: str, position: float, speed: float) -> None:
+        self._static = False
+        if joint == "gripper":
+            self._gripper_cmd_closing = position < self._joints["gripper"].position
+        self._joints[joint].command_position(position, speed)
+
+    def _set_velocity(self, joint: str, velocity: float) -> None:
+        self._static = False
+        self._joints[joint].command_velocity(velocity)
+
+    def _stop(self) -> None:
+        for j in self._joints.values():
+            j.brake()
+
+    @property
+    def runstopped(self) -> bool:
+        return self._runstop
+
+    def runstop(self) -> None:
+        self._runstop = True
+        self._stop()
+
+    def reset_runstop(self) -> None:
+        self._runstop = False
+
+    @property
+    def wrench_sensor(self) -> SimulatedWrenchSensor:
+        """The simulated wrench sensor carried by this robot (frame ``"sensor"``)."""
+        return self._sensor
+
+    def get_frame(self) -> CameraFrame:
+        """A synthetic 640x480 eye-in-hand image of the gripper at the last 30 Hz camera tick."""
+        t = self.now()
+        index = int(math.floor(t * CAMERA_RATE_HZ + 1e-9))
+        image = render_gripper_image(
+            self._true_wrench,
+            gripper_aperture_m(self._joints["gripper"].position),
+            holding=self._holding_name(),
+            seed=self.seed,
+            frame_index=index,
+        )
+        return CameraFrame(image=image, t=index / CAMERA_RATE_HZ, seq=index)
+
+    def _get_status(self) -> RobotStatus:
+        joints = {n: JointState(j.position, j.velocity, j.moving) for n, j in self._joints.items()}
+        grip = self._joints["gripper"].position
+        return RobotStatus(
+            time=self.now(),
+            joints=joints,
+            efforts=self._efforts(),
+            runstop=self._runstop,
+            gripper_aperture_m=gripper_aperture_m(grip),
+            extra={"odom_x": self._odom[0], "odom_y": self._odom[1]},
+        )
+
+    # ------------------------------------------------------------------ simulation
+    def _holding_name(self) -> str | None:
+        if self.world.blanket_state().grasped:
+            return "blanket"
+        return "cloth" if self._holding_cloth else None
+
+    def _step(self) -> None:
+        dt = self._dt
+        moving = False
+        for name, j in self._joints.items():
+            if j.mode != "hold" or j.velocity != 0.0:
+                moving = True
+                old = j.position
+                j.step(dt)
+                if name == "base_x":  # base_x is travel along the heading; integrate odometry
+                    th = self._joints["base_theta"].position
+                    self._odom[0] += (j.position - old) * math.cos(th)
+                    self._odom[1] += (j.position - old) * math.sin(th)
+        self._step_count += 1
+        if moving:
+            self._static = False
+            self._q = self._configuration()
+        self._physics_step(dt)
+
+    def _configuration(self) -> np.ndarray:
+        j = self._joints
+        return self.kinematics.configuration_unchecked(
+            self._odom[0], self._odom[1], j["base_theta"].position, j["lift"].position, j["arm"].position,
+            j["wrist_yaw"].position, j["wrist_pitch"].position, j["wrist_roll"].position,
+        )
+
+    def _physics_step(self, dt: float) -> None:
+        t = self.now()
+        if not self._static or self.world.blanket_state().grasped:
+            self._update_contacts(t, dt)
+        self._sensor.update(t, self._true_wrench)
+
+    def _update_contacts(self, t: float, dt: float) -> None:
+        kin = self.kinematics
+        model, data = kin.model, kin.data
+        pin.forwardKinematics(model, data, self._q)
+        o_sensor, o_left, o_right, o_grasp = (pin.updateFramePlacement(model, data, f) for f in self._fids)
+        r = o_sensor.rotation
+        gravity = gravity_wrench_from_rotation(r, self._load)
+        lowest = min(o_left.translation[2], o_right.translation[2], o_grasp.translation[2])
+        if lowest > self._clear_z and not self.world.blanket_state().grasped:
+            # far above everything in the world: no contact; only the weight change is felt
+            self._prev_points = None
+            self._contacts = []
+            self._contact_wrench = np.zeros(6)
+            self._true_wrench = gravity - self._tare_gravity
+            self._static = not any(j.moving for j in self._joints.values())
+            return
+        grip_pct = self._joints["gripper"].position
+        aperture = gripper_aperture_m(grip_pct)
+        mid = 0.5 * (o_left.translation + o_right.translation)
+        axis = o_left.translation - o_right.translation
+        axis /= np.linalg.norm(axis)
+        half = 0.5 * aperture + FINGERTIP_RADIUS_M
+        points = {
+            "fingertip_left": mid + half * axis,
+            "fingertip_right": mid - half * axis,
+            "grasp_center": o_grasp.translation.copy(),
+        }
+        prev = self._prev_points
+        vel = {k: (p - prev[k]) / dt if prev is not None and dt > 0 else np.zeros(3) for k, p in points.items()}
+        self._prev_points = points
+        spheres = [
+            ContactSphere("fingertip_left", points["fingertip_left"], vel["fingertip_left"], FINGERTIP_RADIUS_M),
+            ContactSphere("fingertip_right", points["fingertip_right"], vel["fingertip_right"], FINGERTIP_RADIUS_M),
+        ]
+        if self._holding_cloth:
+            spheres.append(ContactSphere("cloth", points["grasp_center"], vel["grasp_center"], CLOTH_RADIUS_M))
+        gripper = GripperState(
+            aperture_m=aperture,
+            closing=self._gripper_cmd_closing and self._joints["gripper"].moving,
+            holding_cloth=self._holding_cloth,
+            grasp_center=points["grasp_center"],
+            grasp_velocity=vel["grasp_center"],
+        )
+        self._contacts = self.world.step(t, dt, spheres, gripper)
+        w_odom = total_wrench(self._contacts, o_sensor.translation)
+        contact = np.concatenate([r.T @ w_odom[:3], r.T @ w_odom[3:]])
+        self._contact_wrench = contact
+        self._true_wrench = contact + gravity - self._tare_gravity
+        # at rest only once a step saw no motion at all (so no damping term is left in the forces)
+        at_rest = prev is not None and all(not v.any() for v in vel.values())
+        self._static = at_rest and not any(j.moving for j in self._joints.values())
+
+    def _efforts(self) -> dict[str, float]:
+        """The six efforts in stretch_body units, from the contact wrench and gravity, with noise."""
+        # what the contact wrench, and the contact plus the gripper's weight, exert on each joint
+        # (N, N·m); each motor supplies the opposite to hold still. The lift's feed-forward current
+        # carries the arm's weight, so the steppers see the contact alone; the wrist servos also
+        # hold the gripper's weight.
+        tau_c = self.kinematics.joint_efforts(self._q, self._contact_wrench)
+        tau = self.kinematics.joint_efforts(self._q, self._true_wrench + self._tare_gravity)
+        idx = {n: i for i, n in enumerate(JOINTS)}
+        lift_i = LIFT_I_FEEDFORWARD_A - tau_c[idx["lift"]] / LIFT_FORCE_N_PER_A
+        arm_i = -tau_c[idx["arm"]] / ARM_FORCE_N_PER_A
+        e = {
+            "lift_effort": 100.0 * lift_i / STEPPER_I_MAX_A,
+            "arm_effort": 100.0 * arm_i / STEPPER_I_MAX_A,
+            "roll_effort": -100.0 * tau[idx["wrist_roll"]] / DYNAMIXEL_FULL_TORQUE_NM["wrist_roll"],
+            "pitch_effort": -100.0 * tau[idx["wrist_pitch"]] / DYNAMIXEL_FULL_TORQUE_NM["wrist_pitch"],
+            "yaw_effort": -100.0 * tau[idx["wrist_yaw"]] / DYNAMIXEL_FULL_TORQUE_NM["wrist_yaw"],
+            "gripper_effort": -40.0 if self._holding_name() and self._joints["gripper"].position < 0 else 0.0,
+        }
+        noise = self._rng.normal(0.0, self.config.effort_noise_pct, size=len(EFFORT_NAMES))
+        return {n: float(np.clip(e[n] + noise[i], -100.0, 100.0)) for i, n in enumerate(EFFORT_NAMES)}
+
+    # ------------------------------------------------------------------ simulation-only accessors
+    def true_wrench(self, frame: str = "sensor") -> np.ndarray:
+        """The noiseless wrench the sensor would read (after its level-pose bias), in ``frame``.
+
+        ``frame`` is ``"sensor"`` or ``"base"``.
+        """
+        if frame == "sensor":
+            return self._true_wrench.copy()
+        if frame == "base":
+            r = self.kinematics.sensor_to_base(self._q)
+            return np.concatenate([r @ self._true_wrench[:3], r @ self._true_wrench[3:]])
+        raise InvalidCommandError(f"unknown frame {frame!r}; expected 'sensor' or 'base'")
+
+    def contact_wrench(self) -> np.ndarray:
+        """The contact wrench alone (sensor frame), without the gripper's weight change."""
+        return self._contact_wrench.copy()
+
+    @property
+    def contacts(self) -> list:
+        """Contacts of the last physics step (see :class:`robot_io.world.Contact`)."""
+        return list(self._contacts)
+
+    def grasp_cloth(self, holding: bool = True) -> None:
+        """Put a wiping cloth in the gripper (or take it away), as a person would hand it over."""
+        self._holding_cloth = bool(holding)
+        self._static = False
+
+    def cleaned_fraction(self, limb: str) -> float:
+        """Fraction (0..1) of ``limb``'s marker area cleaned so far."""
+        return self.world.cleaned_fraction(limb)
+

@@ -1,0 +1,66 @@
+"""Joint limits and motion limits of the Stretch, per model.
+
+Sources (see ``shared/reference/stretch-api-facts.md``): lift and arm ranges, speeds and
+accelerations are stretch_body's SE3 nominal parameters (lift 0.11 m/s default, 0.15 m/s max,
+0.2 / 0.3 m/s²; arm 0.14 m/s and 0.14 m/s² default, 0.4 / 0.4 max; base 0.12 m/s default,
+0.3 m/s max). Wrist ranges are the SE3 DW3 soft limits after padding, intersected with the URDF
+limits. The values stretch_body does not publish in those facts (base acceleration and
+rotation, Dynamixel wrist and gripper profiles) are conservative guesses, marked below.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .types import JointSpec
+
+_INF = math.inf
+
+
+def stretch_joint_specs(model: str = "SE3") -> dict[str, JointSpec]:
+    """Joint specs for ``model`` (``SE3``, ``RE2``, ``RE1``), keyed by joint name.
+
+    Units: m, m/s, m/s² (base_x, lift, arm); rad, rad/s, rad/s² (base_theta, wrist);
+    pct, pct/s, pct/s² (gripper, stretch_body's ``pos_pct``).
+    """
+    if model not in ("SE3", "RE2", "RE2V0", "RE1", "RE1V0"):
+        raise ValueError(f"unknown Stretch model {model!r}; expected SE3, RE2 or RE1")
+    lift_max_v, lift_max_a = (0.15, 0.3)
+    specs = [
+        # base acceleration: guess (stretch_body default and max accelerations not in the facts)
+        JointSpec("base_x", -_INF, _INF, 0.12, 0.3, 0.12, 0.3, "m"),
+        # base rotation: guess
+        JointSpec("base_theta", -_INF, _INF, 0.5, 1.0, 1.0, 2.0, "rad"),
+        JointSpec("lift", 0.0, 1.1, 0.11, lift_max_v, 0.2, lift_max_a, "m"),
+        JointSpec("arm", 0.0, 0.52, 0.14, 0.4, 0.14, 0.4, "m"),
+        # Dynamixel wrist profiles: guesses (stretch_body sets them per servo in its YAML)
+        JointSpec("wrist_yaw", -1.409, 4.0, 1.0, 3.0, 2.0, 8.0, "rad"),
+        JointSpec("wrist_pitch", -1.57, 0.451, 1.0, 3.0, 2.0, 8.0, "rad"),
+        JointSpec("wrist_roll", -2.911, 2.918, 1.0, 3.0, 2.0, 8.0, "rad"),
+        # gripper in pct: -100 squeezed shut, 0 fingertips touching, 100 open (RE1/RE2 range)
+        JointSpec("gripper", -100.0, 100.0, 100.0, 200.0, 400.0, 1000.0, "pct"),
+    ]
+    return {s.name: s for s in specs}
+
+
+#: stretch_body's linear map of the gripper (SE3 ``GripperConversion``): aperture 0.09 m at
+#: ``open_robotis`` 70 pct, and 0 m at 0 pct (fingertips touching); negative pct squeezes.
+GRIPPER_OPEN_APERTURE_M = 0.09
+GRIPPER_OPEN_PCT = 70.0
+
+
+def gripper_aperture_m(pct: float) -> float:
+    """Fingertip gap (m) for a gripper position in pct; 0 for 0 pct and below."""
+    return max(0.0, pct) * GRIPPER_OPEN_APERTURE_M / GRIPPER_OPEN_PCT
+
+
+#: Stepper effort conversion (stretch_body SE3): effort_pct = 100 * current / iMax.
+STEPPER_I_MAX_A = 4.4
+#: Lift gravity feed-forward current (A): a static lift reads about +27 % on SE3.
+LIFT_I_FEEDFORWARD_A = 1.2
+#: stretch_body's legacy force constants (N per A) for lift and arm.
+LIFT_FORCE_N_PER_A = 75.0
+ARM_FORCE_N_PER_A = 55.9
+#: Dynamixel torque (N·m) that reads 100 % effort: XL430 stall torque (yaw, roll, gripper)
+#: and XM430 (pitch). Approximate datasheet stall torques at 12 V.
+DYNAMIXEL_FULL_TORQUE_NM = {"wrist_yaw": 1.4, "wrist_pitch": 4.1, "wrist_roll": 1.4, "gripper": 1.4}

@@ -1,0 +1,107 @@
+"""The wrench estimate that every wrench source returns, and the ``read()`` contract.
+
+A wrench source is anything with ``read() -> WrenchEstimate | None``: the simulated sensor,
+the visual estimator, a real ATI sensor, the effort baseline. ``None`` means no estimate has
+arrived yet. An estimate says how old it is (``age``) when it is read and whether that is too
+old (``stale``); the same estimate read twice keeps its ``seq`` and capture time ``t``, so an
+old value is never passed off as new.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+#: Order of the six components.
+WRENCH_AXES: tuple[str, ...] = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
+
+
+class InvalidWrenchError(ValueError):
+    """A wrench that has the wrong shape or holds NaN or inf."""
+
+
+def as_wrench(values: object, name: str = "wrench") -> np.ndarray:
+    """Return ``values`` as a float64 array of shape (6,), or raise naming the problem.
+
+    ``[Fx, Fy, Fz, Tx, Ty, Tz]`` in N and N·m.
+    """
+    w = np.asarray(values, dtype=np.float64)
+    if w.shape != (6,):
+        raise InvalidWrenchError(f"{name} must have shape (6,) [Fx, Fy, Fz, Tx, Ty, Tz], got shape {w.shape}")
+    if not np.all(np.isfinite(w)):
+        bad = [WRENCH_AXES[i] for i in np.flatnonzero(~np.isfinite(w))]
+        raise InvalidWrenchError(f"{name} holds non-finite values in {', '.join(bad)}: {w.tolist()}")
+    return w
+
+
+@dataclass(frozen=True)
+class WrenchEstimate:
+    """One 6-axis wrench estimate.
+
+    Attributes:
+        t: capture time of the measurement (s, driver clock); for a camera, the frame's time.
+        wrench: ``[Fx, Fy, Fz, Tx, Ty, Tz]`` in N and N·m, the force the world applies to the gripper.
+        covariance: 6x6 covariance of ``wrench`` (N², N·m², mixed).
+        frame: the frame the wrench is expressed in (``"sensor"``, ``"base"``, ...).
+        seq: sequence number of the measurement; it grows by one per new measurement.
+        age: seconds between ``t`` and the moment it was read.
+        stale: True when ``age`` exceeded the source's freshness limit.
+        raw: the unfiltered value (e.g. the network output), when the source has one.
+    """
+
+    t: float
+    wrench: np.ndarray
+    covariance: np.ndarray
+    frame: str = "sensor"
+    seq: int = 0
+    age: float = 0.0
+    stale: bool = False
+    raw: np.ndarray | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "wrench", as_wrench(self.wrench))
+        cov = np.asarray(self.covariance, dtype=np.float64)
+        if cov.shape != (6, 6):
+            raise InvalidWrenchError(f"covariance must have shape (6, 6), got {cov.shape}")
+        if not np.all(np.isfinite(cov)):
+            raise InvalidWrenchError("covariance holds non-finite values")
+        object.__setattr__(self, "covariance", cov)
+        if self.raw is not None:
+            object.__setattr__(self, "raw", as_wrench(self.raw, "raw"))
+
+    @property
+    def force(self) -> np.ndarray:
+        """``[Fx, Fy, Fz]`` in N."""
+        return self.wrench[:3]
+
+    @property
+    def torque(self) -> np.ndarray:
+        """``[Tx, Ty, Tz]`` in N·m."""
+        return self.wrench[3:]
+
+    @property
+    def force_magnitude(self) -> float:
+        """‖F‖ in N."""
+        return float(np.linalg.norm(self.wrench[:3]))
+
+    def to_dict(self) -> dict[str, object]:
+        """A JSON-serializable dict."""
+        return {
+            "t": self.t,
+            "wrench": self.wrench.tolist(),
+            "frame": self.frame,
+            "seq": self.seq,
+            "age": self.age,
+            "stale": self.stale,
+        }
+
+
+@runtime_checkable
+class WrenchSource(Protocol):
+    """Anything that yields wrench estimates."""
+
+    def read(self) -> WrenchEstimate | None:
+        """The newest estimate with its age at the time of the call, or None before the first."""
+        ...

@@ -1,0 +1,219 @@
+"""The simulated Stretch: contact forces, blanket tether, efforts, determinism, sensor and camera."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from robot_io import (
+    JOINTS,
+    JointLimitError,
+    MockConfig,
+    MockStretch,
+    SceneConfig,
+    SimSensorConfig,
+    UnknownJointError,
+)
+from robot_io.mock import FINGERTIP_RADIUS_M
+from robot_io.specs import LIFT_I_FEEDFORWARD_A, STEPPER_I_MAX_A
+
+NOISELESS = SimSensorConfig.noiseless()
+
+
+def _lowest_tip_z(robot: MockStretch, lift: float) -> float:
+    pos = robot.get_status().positions()
+    pos["lift"] = lift
+    q = robot.kinematics.configuration(pos)
+    return min(robot.kinematics.fk(q, f, "odom").translation[2] for f in ("fingertip_left", "fingertip_right"))
+
+
+def _pressed_robot(depth: float, pitch: float = -1.57) -> MockStretch:
+    """Gripper over the bare mattress (head end, no blanket, no limb), fingertips ``depth`` deep."""
+    robot = MockStretch(seed=0, sensor=NOISELESS, base_x=1.2, lift=0.9, arm=0.3, wrist_pitch=pitch, gripper=0.0)
+    # fingertip spheres touch when their centre is one radius above the mattress
+    z_touch = robot.scene.bed_height + FINGERTIP_RADIUS_M
+    lift = 0.9 - (_lowest_tip_z(robot, 0.9) - z_touch) - depth
+    robot.move_to("lift", lift, speed=0.05)
+    assert robot.wait_until_stopped(timeout=20)
+    robot.sleep(0.2)
+    return robot
+
+
+@pytest.mark.parametrize("depth", [0.002, 0.005])
+def test_pressing_into_the_mattress_gives_the_stiffness_force(depth: float) -> None:
+    robot = _pressed_robot(depth)
+    k = robot.scene.mattress_stiffness
+    contacts = robot.contacts
+    assert sorted(c.sphere for c in contacts) == ["fingertip_left", "fingertip_right"]
+    assert all(c.surface == "mattress" for c in contacts)
+    for c in contacts:
+        assert c.depth == pytest.approx(depth, abs=1e-5)
+        assert c.normal_force == pytest.approx(k * depth, rel=1e-3)
+    # base frame: the mattress pushes the gripper up with 2 k d
+    r = robot.kinematics.sensor_to_base(robot.get_status())
+    f_base = r @ robot.contact_wrench()[:3]
+    np.testing.assert_allclose(f_base, [0.0, 0.0, 2 * k * depth], atol=2e-3 * k * depth)
+    # sensor frame: the gripper points down (sensor z down), so the push reads as -Fz
+    f_sensor = robot.contact_wrench()[:3]
+    assert f_sensor[2] == pytest.approx(-2 * k * depth, rel=2e-3)
+    assert abs(f_sensor[0]) < 0.02 and abs(f_sensor[1]) < 0.02  # pitch -1.57 is 0.8 mrad short of straight down
+
+
+def test_sensor_reads_contact_plus_weight_change_like_a_biased_ati() -> None:
+    robot = _pressed_robot(0.004)
+    kin = robot.kinematics
+    status = robot.get_status()
+    level = dict(status.positions(), wrist_pitch=0.0, wrist_roll=0.0)
+    expected = robot.contact_wrench() + kin.gravity_wrench(status) - kin.gravity_wrench(level)
+    np.testing.assert_allclose(robot.true_wrench(), expected, atol=1e-9)
+    est = robot.wrench_sensor.read()
+    assert est is not None and est.frame == "sensor"
+    np.testing.assert_allclose(est.wrench, robot.true_wrench(), atol=1e-9)  # noiseless and at rest
+    # in the level pose and in the air, the biased sensor reads zero
+    air = MockStretch(seed=0, sensor=NOISELESS, lift=1.0, wrist_pitch=0.0)
+    np.testing.assert_allclose(air.true_wrench(), np.zeros(6), atol=1e-9)
+
+
+def test_lift_effort_drops_when_pressing_down() -> None:
+    air = MockStretch(seed=0, sensor=NOISELESS, lift=1.0, wrist_pitch=0.0, config=MockConfig(effort_noise_pct=0.0))
+    static = 100 * LIFT_I_FEEDFORWARD_A / STEPPER_I_MAX_A
+    assert air.get_status().efforts["lift_effort"] == pytest.approx(static, abs=1e-6)  # ≈ 27 %, as on an SE3
+    pressed = _pressed_robot(0.006)
+    pressed.config = MockConfig(effort_noise_pct=0.0)
+    assert pressed.get_status().efforts["lift_effort"] < static - 2.0  # the bed carries part of the load
+
+
+def _grasp_blanket(robot: MockStretch) -> None:
+    robot.set_velocity("lift", -0.03)
+    while robot.true_wrench("base")[2] < 3.0:
+        robot.sleep(0.01)
+        assert robot.now() < 20, "never reached the blanket"
+    robot.stop()
+    robot.close_gripper()
+    robot.wait_until_stopped()
+    assert robot.world.blanket_state().grasped
+    robot.move_by("lift", 0.05, speed=0.05)
+    robot.wait_until_stopped()
+
+
+def test_blanket_tether_tightens_once_the_slack_is_used_up() -> None:
+    robot = MockStretch(seed=0, sensor=NOISELESS)
+    _grasp_blanket(robot)
+    robot.set_velocity("base_x", 0.05)
+    taut_at = robot.scene.blanket_foot_x + robot.world.tether_length
+    slack_fx, taut_fx = [], []
+    while robot.now() < 60:
+        robot.sleep(0.05)
+        grasp_x = robot.kinematics.fk(robot._q, "grasp_center", "odom").translation[0]
+        fx = -robot.true_wrench("base")[0]  # the blanket pulls the gripper back (-x)
+        state = robot.world.blanket_state()
+        if state.tension == 0.0:
+            slack_fx.append(fx)
+        else:
+            taut_fx.append((grasp_x, fx, state.tension))
+        if state.tension > 8.0:
+            break
+    robot.stop()
+    assert slack_fx and max(slack_fx) < 1.5  # only drag while slack
+    assert taut_fx, "the tether never went taut"
+    xs, fxs, tens = map(np.array, zip(*taut_fx))
+    assert xs[0] > taut_at - 0.25  # taut only near the geometric tether length
+    assert fxs[-1] > 2.5 + max(slack_fx)  # a 2.5 N horizontal threshold trips once taut
+    assert np.all(np.diff(tens) > -0.5)  # rising
+    assert robot.world.blanket_state().edge_x > robot.scene.blanket_top_x + 0.3  # the blanket was pulled up
+
+
+def _script(robot: MockStretch) -> list[np.ndarray]:
+    out = []
+    robot.set_velocity("lift", -0.04)
+    for _ in range(40):
+        robot.sleep(0.1)
+        est = robot.wrench_sensor.read()
+        out.append(np.concatenate([est.wrench, list(robot.get_status().efforts.values())]))
+    robot.stop()
+    return out
+
+
+def test_same_seed_same_run_and_different_seed_differs() -> None:
+    a, b = _script(MockStretch(seed=3)), _script(MockStretch(seed=3))
+    np.testing.assert_array_equal(np.array(a), np.array(b))
+    c = _script(MockStretch(seed=4))
+    assert not np.allclose(np.array(a), np.array(c))
+
+
+def test_randomized_scene_is_reproducible() -> None:
+    s1 = SceneConfig.randomized(np.random.default_rng(5))
+    s2 = SceneConfig.randomized(np.random.default_rng(5))
+    assert s1 == s2
+    r = MockStretch(seed=5, scene=s1, sensor=NOISELESS)
+    assert r.scene.bed_height == s1.bed_height != SceneConfig().bed_height
+    # the default start puts the grasp centre over the blanket's top edge, wherever the edge is
+    g = r.kinematics.fk(r._q, "grasp_center", "odom").translation
+    assert g[0] == pytest.approx(s1.blanket_top_x - 0.04, abs=1e-6)
+    assert r.world.surface_height(g[0], g[1]) == pytest.approx(s1.bed_height + s1.blanket_thickness)
+
+
+def test_start_pose_and_config_are_validated() -> None:
+    with pytest.raises(JointLimitError, match="lift: position 2 m is above the upper limit 1.1 m"):
+        MockStretch(lift=2.0)
+    with pytest.raises(UnknownJointError, match="elbow"):
+        MockStretch(elbow=0.3)
+    with pytest.raises(ValueError, match="physics_dt"):
+        MockConfig(physics_dt=0.5)
+    with pytest.raises(ValueError, match="effort_noise_pct"):
+        MockConfig(effort_noise_pct=-1)
+
+
+def test_simulated_time_and_camera() -> None:
+    robot = MockStretch(seed=0)
+    assert robot.now() == 0.0
+    robot.sleep(1.0)
+    assert robot.now() == pytest.approx(1.0)
+    f = robot.get_frame()
+    assert f.image.shape == (480, 640, 3) and f.image.dtype == np.uint8
+    assert f.t == pytest.approx(30 / 30.0) and f.seq == 30
+    robot.sleep(0.02)
+    assert robot.get_frame().t == f.t  # same camera tick: same capture time
+    robot.sleep(0.02)
+    assert robot.get_frame().t > f.t
+
+
+def test_sensor_goes_stale_when_the_camera_fails() -> None:
+    robot = MockStretch(seed=0)
+    robot.sleep(0.5)
+    first = robot.wrench_sensor.read()
+    assert first is not None and not first.stale and first.age < 0.2
+    robot.wrench_sensor.fail()
+    robot.sleep(0.5)
+    late = robot.wrench_sensor.read()
+    assert late.stale and late.seq <= first.seq + 3 and late.age > 0.2
+
+
+def test_sensor_default_noise_matches_the_paper() -> None:
+    robot = MockStretch(seed=1, lift=1.0, wrist_pitch=0.0)  # in the air: the truth is zero
+    errs, last = [], -1
+    for _ in range(1500):
+        robot.sleep(1 / 30)
+        est = robot.wrench_sensor.read()
+        if est is not None and est.seq != last:
+            errs.append(est.wrench)
+            last = est.seq
+    errs = np.array(errs)
+    rmse_f = math.sqrt(np.mean(np.sum(errs[:, :3] ** 2, axis=1)))
+    assert 1.688 * 0.85 < rmse_f < 1.688 * 1.25  # bias drift adds a little over 50 s
+
+
+def test_every_joint_in_status_and_base_odometry() -> None:
+    robot = MockStretch(seed=0, sensor=NOISELESS, lift=1.0)
+    s = robot.get_status()
+    assert tuple(s.joints) == JOINTS
+    robot.move_to("base_theta", math.pi / 2, speed=0.5)
+    robot.wait_until_stopped()
+    robot.move_by("base_x", 0.2, speed=0.1)
+    robot.wait_until_stopped()
+    s = robot.get_status()
+    x0 = MockStretch(seed=0, lift=1.0).get_status().position("base_x")
+    assert s.extra["odom_x"] == pytest.approx(x0, abs=1e-9)
+    assert s.extra["odom_y"] == pytest.approx(0.2, abs=1e-6)  # drove along its new heading (+y)
