@@ -3,7 +3,7 @@
 A scripted run on ``MockStretch``: the wrist tilts down 45° over the blanket's edge (the
 paper's blanket-grasp start), the sensor's reading in that pose is taken as its zero, and the
 lift descends at 3 cm/s until the vertical force in the base frame exceeds a threshold (3 N, as
-in the paper). It then stops and prints the estimated and the true wrench, in the sensor and the
+in the paper) on three consecutive estimates. It then stops and prints the estimated and the true wrench, in the sensor and the
 base frame, and how far the lift went past the first touch.
 
     python examples/lower_onto_bed.py [--seed 0] [--noise-scale 1.0] [--threshold 3.0]
@@ -24,8 +24,12 @@ def _fmt(w: np.ndarray) -> str:
 
 
 def lower_onto_bed(seed: int = 0, noise_scale: float = 1.0, threshold: float = 3.0, speed: float = 0.03,
-                   max_travel: float = 0.3) -> dict[str, object]:
-    """Run the descent and return what happened (times in s, distances in m, wrenches in N, N·m)."""
+                   max_travel: float = 0.3, debounce: int = 3) -> dict[str, object]:
+    """Run the descent and return what happened (times in s, distances in m, wrenches in N, N·m).
+
+    The descent stops once ``debounce`` consecutive estimates exceed ``threshold``, so that one
+    noisy estimate does not stop it in the air.
+    """
     sensor = SimSensorConfig().scaled(noise_scale)
     with MockStretch(seed=seed, sensor=sensor) as robot:
         kin, src = robot.kinematics, robot.wrench_sensor
@@ -39,7 +43,7 @@ def lower_onto_bed(seed: int = 0, noise_scale: float = 1.0, threshold: float = 3
         lift0 = robot.get_status().position("lift")
         robot.set_velocity("lift", -speed)
         stop_reason, est = "max travel", None
-        last_seq = -1
+        last_seq, above = -1, 0
         while robot.get_status().position("lift") > lift0 - max_travel:
             robot.sleep(0.005)
             reading = src.read()
@@ -51,7 +55,8 @@ def lower_onto_bed(seed: int = 0, noise_scale: float = 1.0, threshold: float = 3
                 break
             r = kin.sensor_to_base(robot.get_status())
             est = reading.wrench - bias
-            if (r @ est[:3])[2] > threshold:
+            above = above + 1 if (r @ est[:3])[2] > threshold else 0
+            if above >= debounce:
                 stop_reason = f"vertical force above {threshold} N"
                 break
         robot.stop()

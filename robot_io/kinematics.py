@@ -144,16 +144,18 @@ class StretchKinematics:
         self._iq.update({n: m.joints[m.getJointId(f"joint_{n}")].idx_q for n in ("wrist_yaw", "wrist_pitch", "wrist_roll")})
         iv = {n: m.joints[m.getJointId(n)].idx_v for n in m.names[1:]}
         root_v = iv["root_joint"]
-        # columns of the model's velocity space for each library joint (arm: sum of four / 4)
-        self._columns: list[tuple[list[int], float]] = [
-            ([root_v + 0], 1.0),  # base_x: planar vx (along the heading)
-            ([root_v + 2], 1.0),  # base_theta: planar wz
-            ([iv["joint_lift"]], 1.0),
-            ([iv[j] for j in _ARM_JOINTS], 0.25),
-            ([iv["joint_wrist_yaw"]], 1.0),
-            ([iv["joint_wrist_pitch"]], 1.0),
-            ([iv["joint_wrist_roll"]], 1.0),
-        ]
+        # selection matrix from the model's velocity space to the library's joints (nv x 8):
+        # base_x is the planar vx (along the heading), base_theta the planar wz, and the arm
+        # coordinate drives each telescoping joint by a quarter.
+        sel = np.zeros((m.nv, len(JOINTS)))
+        sel[root_v + 0, 0] = 1.0
+        sel[root_v + 2, 1] = 1.0
+        sel[iv["joint_lift"], 2] = 1.0
+        for j in _ARM_JOINTS:
+            sel[iv[j], 3] = 0.25
+        for k, n in enumerate(("joint_wrist_yaw", "joint_wrist_pitch", "joint_wrist_roll"), start=4):
+            sel[iv[n], k] = 1.0
+        self._selection = sel
         self._frame_ids = {name: m.getFrameId(self.frames[name]) for name in self.FRAME_NAMES}
         self.lower = {n: float(m.lowerPositionLimit[self._iq[n]]) for n in ("wrist_yaw", "wrist_pitch", "wrist_roll")}
         self.upper = {n: float(m.upperPositionLimit[self._iq[n]]) for n in ("wrist_yaw", "wrist_pitch", "wrist_roll")}
@@ -302,10 +304,7 @@ class StretchKinematics:
         return Pose(rel.rotation.copy(), rel.translation.copy()), self._library_columns(full)
 
     def _library_columns(self, full: np.ndarray) -> np.ndarray:
-        j = np.zeros((6, len(JOINTS)))
-        for k, (cols, scale) in enumerate(self._columns):
-            j[:, k] = full[:, cols].sum(axis=1) * scale
-        return j
+        return full @ self._selection
 
     def joint_efforts(self, joints: Mapping[str, float] | RobotStatus | np.ndarray, wrench_sensor: np.ndarray) -> np.ndarray:
         """Generalized forces (8,) that a wrench at the sensor puts on each joint: Jᵀ w.

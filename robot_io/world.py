@@ -27,6 +27,15 @@ EFFECTIVE stiffness per sphere: the surface in series with the soft tendon-drive
 - blanket: 5 mm thick; it only raises the mattress surface where it lies (same stiffness under
   it); limb contact ignores it. Floor: ignored (no contact off the mattress rectangle).
 
+Blanket grasp: when a closing gripper's aperture drops below ``pinch_aperture`` (2 cm) with every
+sphere named ``fingertip*`` within ``grasp_tolerance`` (1 cm) above the blanket top (or pressing
+it), at most ``grasp_band_x`` (12 cm) behind its head-side edge in x and anywhere across the bed
+in y, the blanket is held; opening past ``pinch_aperture + release_margin`` (3 cm) lets it go.
+Closing in the air, off the band, holding the cloth, or lowering an already-closed gripper grasps
+nothing. While held, the edge's x follows the grasp point's x (keeping the offset it had at the
+grasp); released, the blanket lies where it is. It covers the target when it is not held and its
+edge is at or past ``cover_target_x - cover_tolerance``.
+
 Blanket: 1 kg, tucked in at its foot (``blanket_foot_x`` = -0.6, the anchor), head-side edge at
 ``blanket_top_x`` = 0.35 (the waist) with its head part folded back, so unfolded it reaches the
 cover line ``cover_target_x`` = 0.95 (the shoulders): tether length ``L = blanket_length +
@@ -50,6 +59,7 @@ pressing the limb with more than ``clean_force_threshold`` (2 N) passes within `
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Iterable, Sequence
@@ -138,6 +148,21 @@ _SIGNED = frozenset({"bed_x_min", "bed_x_max", "bed_y_min", "bed_y_max", "blanke
                      "cover_target_x"})
 
 
+class _class_or_instance_method:
+    """Like classmethod, but also passes the instance (or None when called on the class)."""
+
+    def __init__(self, func) -> None:  # type: ignore[no-untyped-def]
+        self.func = func
+        self.__doc__ = func.__doc__
+
+    def __get__(self, obj, cls):  # type: ignore[no-untyped-def]
+        @functools.wraps(self.func)
+        def bound(*args, **kwargs):  # type: ignore[no-untyped-def]
+            return self.func(cls, obj, *args, **kwargs)
+
+        return bound
+
+
 @dataclass(frozen=True)
 class SceneConfig:
     """Every parameter of the world (SI units). See the module docstring for the reasons.
@@ -223,16 +248,20 @@ class SceneConfig:
         length = self.cover_target_x - self.blanket_foot_x if self.blanket_length is None else self.blanket_length
         return float(length + self.blanket_slack)
 
-    @classmethod
-    def randomized(cls, rng: np.random.Generator, base: SceneConfig | None = None) -> SceneConfig:
-        """A perturbed copy of ``base`` (default scene when None), deterministic given ``rng``.
+    @_class_or_instance_method
+    def randomized(cls, self: SceneConfig | None, rng: np.random.Generator, base: SceneConfig | None = None
+                   ) -> SceneConfig:
+        """A perturbed copy of ``base``, deterministic given ``rng``.
+
+        ``SceneConfig.randomized(rng)`` perturbs the default scene, ``SceneConfig.randomized(rng,
+        base)`` and ``base.randomized(rng)`` perturb ``base``.
 
         Uniform perturbations: bed height ±0.05 m, blanket top x ±0.05 m, each limb shifted by
         ±0.03 m in x and in y and both its radii scaled by one factor in [0.9, 1.1].
         """
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        base = cls() if base is None else base
+        base = base if base is not None else self if self is not None else cls()
         bed_height = base.bed_height + rng.uniform(-0.05, 0.05)
         top_x = base.blanket_top_x + rng.uniform(-0.05, 0.05)
         limbs = []
@@ -356,10 +385,8 @@ class _Limb:
         rmax = max(r0, r1)
         self.box = (min(a[0], b[0]) - rmax, max(a[0], b[0]) + rmax, min(a[1], b[1]) - rmax,
                     max(a[1], b[1]) + rmax, bed_height - 1e-3, bed_height + 2 * rmax + 1e-3)
-        s_edges = np.linspace(cfg.marker_s_min, cfg.marker_s_max, n_s + 1)
-        s = 0.5 * (s_edges[:-1] + s_edges[1:]) * self.length
-        p_edges = np.linspace(-cfg.marker_phi_max, cfg.marker_phi_max, n_phi + 1)
-        phi = 0.5 * (p_edges[:-1] + p_edges[1:])
+        s = (cfg.marker_s_min + (np.arange(n_s) + 0.5) * (cfg.marker_s_max - cfg.marker_s_min) / n_s) * self.length
+        phi = ((2 * np.arange(n_phi) + 1) / n_phi - 1.0) * cfg.marker_phi_max  # cell centres
         rad = r0 + (r1 - r0) * s / self.length
         radial = np.cos(phi)[:, None] * up + np.sin(phi)[:, None] * lat  # (n_phi, 3)
         self.cells = a + s[:, None, None] * u + rad[:, None, None] * radial[None]  # (n_s, n_phi, 3)
@@ -375,10 +402,7 @@ class _Limb:
         t = wx * ux + wy * uy + wz * uz
         qx, qy, qz = wx - t * ux, wy - t * uy, wz - t * uz
         rho = math.sqrt(qx * qx + qy * qy + qz * qz)
-        if rho > 1e-12:
-            qx, qy, qz = qx / rho, qy / rho, qz / rho
-        else:
-            qx, qy, qz = self.up
+        qx, qy, qz = (qx / rho, qy / rho, qz / rho) if rho > 1e-12 else self.up
         length, r0, r1 = self.length, self.r0, self.r1
         # side segment from (0, r0) to (L, r1) in the (t, rho) half-plane
         tau = min(max(t * self.e_t + (rho - r0) * self.e_r, 0.0), self.side)
@@ -414,14 +438,15 @@ class _Limb:
         self.prev_wipe = (p[0], p[1], p[2], s)
         if i0 >= i1:
             return
-        cells = self.cells[i0:i1]
-        w = cells - p
+        w = self.cells[i0:i1] - np.array(p)
         if prev is not None:
             d = (prev[0] - p[0], prev[1] - p[1], prev[2] - p[2])
             dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-            if dd > 1e-14:
+            # sweep the segment only for long moves: discs 1/4 radius apart already leave no gap
+            # wider than 0.16 mm at the edge of the path
+            if dd > (0.25 * radius) ** 2:
                 dv = np.array(d)
-                lam = np.clip((w @ dv) / dd, 0.0, 1.0)
+                lam = np.minimum(np.maximum((w @ dv) / dd, 0.0), 1.0)
                 w = w - lam[..., None] * dv
         self.cleaned[i0:i1] |= np.einsum("ijk,ijk->ij", w, w) <= radius * radius
 
@@ -459,11 +484,6 @@ class World:
             limb.prev_wipe = None
 
     @property
-    def limb_names(self) -> tuple[str, ...]:
-        """Names of the limbs, in configuration order."""
-        return tuple(limb.name for limb in self._limbs)
-
-    @property
     def tether_length(self) -> float:
         """Anchor-to-grasp distance (m) beyond which the blanket pulls back."""
         return self.config.tether_length
@@ -472,7 +492,7 @@ class World:
         try:
             return self._by_name[name]
         except KeyError:
-            raise KeyError(f"unknown limb {name!r}; expected one of {', '.join(self.limb_names)}") from None
+            raise KeyError(f"unknown limb {name!r}; expected one of {', '.join(self._by_name)}") from None
 
     def cleaned_fraction(self, name: str) -> float:
         """Fraction (0..1) of ``name``'s marker cells cleaned so far."""
@@ -504,16 +524,12 @@ class World:
         c = self.config
         return (not self._grasped) and self._edge_x >= c.cover_target_x - c.cover_tolerance
 
-    def _on_blanket(self, x: float, y: float) -> bool:
-        c = self.config
-        return c.blanket_foot_x <= x <= self._edge_x and c.bed_y_min <= y <= c.bed_y_max
-
     def surface_height(self, x: float, y: float) -> float:
         """Height (m) of the top of whatever is under (x, y): limb, blanket, mattress; 0 (floor) off the bed."""
         c = self.config
         if not (c.bed_x_min <= x <= c.bed_x_max and c.bed_y_min <= y <= c.bed_y_max):
             return 0.0
-        z = c.bed_height + (c.blanket_thickness if self._on_blanket(x, y) else 0.0)
+        z = c.bed_height + (c.blanket_thickness if c.blanket_foot_x <= x <= self._edge_x else 0.0)
         for limb in self._limbs:
             ax, ay, az = limb.a
             ux, uy, uz = limb.u
@@ -527,11 +543,13 @@ class World:
                 z = max(z, az + uz * t / hn + math.sqrt(r * r - lat * lat))
         return z
 
-    def attach_blanket(self, t: float, grasp_center: object) -> None:
-        """Start with the blanket held at ``grasp_center`` (m), as in the paper's covering trials."""
-        g = _vec3("grasp_center", grasp_center)
+    def attach_blanket(self, grasp_center: object) -> None:
+        """Start holding the blanket at ``grasp_center`` (m), as the paper's covering trials begin.
+
+        The edge keeps its offset from the grasp point; the next step with an open gripper lets go.
+        """
         c = self.config
-        self._grasp(g, c.bed_height + c.blanket_thickness)
+        self._grasp(_vec3("grasp_center", grasp_center), c.bed_height + c.blanket_thickness)
 
     def _grasp(self, g: np.ndarray, z_rest: float) -> None:
         c = self.config
@@ -557,12 +575,10 @@ class World:
 
     # ---------------------------------------------------------------- step
     def step(self, t: float, dt: float, spheres: Sequence[ContactSphere], gripper: GripperState) -> list[Contact]:
-        """Advance the blanket and markers by one physics step and return this step's contacts.
+        """Advance blanket and markers one physics step (ending at ``t`` s, ``dt`` s long); return contacts.
 
-        ``t`` (s) is the time at the end of the step, ``dt`` (s) its length; ``spheres`` are the
-        gripper's contact spheres (world frame) and ``gripper`` its state. Every returned force
-        is the force the world applies to the gripper (N, world frame); a held blanket adds one
-        entry named ``"blanket"`` at the grasp centre.
+        ``spheres``: the gripper's contact spheres (world frame); every force returned is the force
+        the world applies to the gripper (N, world); a held blanket adds an entry ``"blanket"``.
         """
         if not dt > 0.0 or not math.isfinite(dt):
             raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
@@ -629,9 +645,9 @@ class World:
         lift_h = max(0.0, gz - self._z_rest)
         m_lift = c.blanket_mass * min(1.0, lift_h / c.hang_length)
         drag_k = c.blanket_friction * GRAVITY * (c.blanket_mass - m_lift) * c.blanket_drag_fraction
-        sc = drag_k / max(math.hypot(vx, vy), c.friction_v_eps)
-        fx, fy, fz = -sc * vx, -sc * vy, -m_lift * GRAVITY
-        drag = sc * math.hypot(vx, vy)
+        vh = math.hypot(vx, vy)
+        sc = drag_k / max(vh, c.friction_v_eps)
+        fx, fy, fz, drag = -sc * vx, -sc * vy, -m_lift * GRAVITY, sc * vh
         ax, ay, az = self._anchor
         dx, dy, dz = gx - ax, gy - ay, gz - az
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)

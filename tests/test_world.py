@@ -331,7 +331,7 @@ def test_opening_a_little_keeps_the_grasp_and_excess_pull_slips(world: World) ->
 
 def test_attach_blanket_and_reset(world: World) -> None:
     g = np.array([0.3, -0.4, 0.75])
-    world.attach_blanket(0.0, g)
+    world.attach_blanket(g)
     (b,) = only(hold(world, 0.0, g), BLANKET)
     assert b.force[2] < 0 and world.blanket_state().grasped
     world.reset()
@@ -414,4 +414,5 @@ def test_randomized_is_deterministic_and_bounded() -> None:
         assert cfg.mattress_stiffness == base.mattress_stiffness
     soft = SceneConfig(mattress_stiffness=500.0)
     assert SceneConfig.randomized(np.random.default_rng(7), soft).mattress_stiffness == 500.0
+    assert soft.randomized(np.random.default_rng(7)) == SceneConfig.randomized(np.random.default_rng(7), soft)
     World(a)  # a randomized scene builds a world
