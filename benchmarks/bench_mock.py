@@ -66,7 +66,7 @@ def main() -> None:
     args = parser.parse_args()
     for name in ("free", "press", "wipe"):
         speedup, per_step = run(name, args.sim_seconds)
-        print(f"{name:6s}: {speedup:6.0f}x real time  ({per_step:5.1f} us per 5 ms physics step)  goal >= 100x")
+        print(f"{name:6s}: {speedup:6.0f}x real time  ({per_step:5.1f} us per physics step)  goal >= 100x")
 
 
 if __name__ == "__main__":

@@ -139,9 +139,16 @@ class StretchKinematics:
         m = self.model
         self._add_frames(full, locked)
         self.data = m.createData()
+        self._q_shape = (int(m.nq),)
 
         self._iq = {n: m.joints[m.getJointId(n)].idx_q for n in ("joint_lift", *_ARM_JOINTS)}
         self._iq.update({n: m.joints[m.getJointId(f"joint_{n}")].idx_q for n in ("wrist_yaw", "wrist_pitch", "wrist_roll")})
+        iq = self._iq
+        self._q_order = np.array(
+            [0, 1, 2, 3, iq["joint_lift"], *(iq[j] for j in _ARM_JOINTS), iq["wrist_yaw"], iq["wrist_pitch"], iq["wrist_roll"]]
+        )
+        if sorted(self._q_order.tolist()) != list(range(m.nq)):
+            raise KinematicsError(f"{path.name}: unexpected joints after reduction: {list(m.names)}")
         iv = {n: m.joints[m.getJointId(n)].idx_v for n in m.names[1:]}
         root_v = iv["root_joint"]
         # selection matrix from the model's velocity space to the library's joints (nv x 8):
@@ -241,19 +248,15 @@ class StretchKinematics:
         self, x: float, y: float, theta: float, lift: float, arm: float, yaw: float, pitch: float, roll: float
     ) -> np.ndarray:
         """The configuration for already-validated values (m, rad); the simulator's hot path."""
-        q = np.empty(self.model.nq)
-        q[0], q[1], q[2], q[3] = x, y, math.cos(theta), math.sin(theta)
-        iq = self._iq
-        q[iq["joint_lift"]] = lift
-        for j in _ARM_JOINTS:
-            q[iq[j]] = 0.25 * arm
-        q[iq["wrist_yaw"]], q[iq["wrist_pitch"]], q[iq["wrist_roll"]] = yaw, pitch, roll
+        a = 0.25 * arm
+        q = np.empty(self._q_shape)
+        q[self._q_order] = (x, y, math.cos(theta), math.sin(theta), lift, a, a, a, a, yaw, pitch, roll)
         return q
 
     def _q(self, joints: Mapping[str, float] | RobotStatus | np.ndarray) -> np.ndarray:
         if isinstance(joints, np.ndarray):
-            if joints.shape != (self.model.nq,):
-                raise KinematicsError(f"configuration must have shape ({self.model.nq},), got {joints.shape}")
+            if joints.shape != self._q_shape:
+                raise KinematicsError(f"configuration must have shape {self._q_shape}, got {joints.shape}")
             return joints
         return self.configuration(joints)
 
@@ -338,5 +341,8 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def gravity_wrench_from_rotation(r_up_sensor: np.ndarray, load: GripperLoad) -> np.ndarray:
     """Wrench (sensor frame) of ``load``'s weight, given the sensor's rotation in a z-up frame."""
-    f = r_up_sensor[2] * (-load.mass * GRAVITY)  # = R.T @ [0, 0, -m g]
-    return np.concatenate([f, cross3(load.com_sensor, f)])
+    w = -load.mass * GRAVITY
+    fx, fy, fz = r_up_sensor[2].tolist()  # the sensor axes' z components: R.T @ [0, 0, w] = w * R[2]
+    fx, fy, fz = fx * w, fy * w, fz * w
+    cx, cy, cz = load.com_sensor.tolist()
+    return np.array([fx, fy, fz, cy * fz - cz * fy, cz * fx - cx * fz, cx * fy - cy * fx])

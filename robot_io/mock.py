@@ -37,6 +37,8 @@ from .specs import (
 from .types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
 from .world import ContactSphere, GripperState, SceneConfig, World, total_wrench
 
+_LIFT, _ARM, _YAW, _PITCH, _ROLL = (JOINTS.index(n) for n in ("lift", "arm", "wrist_yaw", "wrist_pitch", "wrist_roll"))
+
 FINGERTIP_RADIUS_M = 0.012
 CLOTH_RADIUS_M = 0.025
 CAMERA_RATE_HZ = 30.0
@@ -58,7 +60,7 @@ class MockConfig:
     """
 
     model: str = "SE3"
-    physics_dt: float = 0.005
+    physics_dt: float = 0.01
     effort_noise_pct: float = 0.5
     holding_cloth: bool = False
     start: Mapping[str, float] = field(default_factory=dict)
@@ -135,7 +137,7 @@ class MockStretch(StretchDriver):
         fk_names = ("sensor", "fingertip_left", "fingertip_right", "grasp_center")
         self._fids = [self.kinematics._fid(n) for n in fk_names]
         self._q = self._configuration()
-        self._prev_points: dict[str, np.ndarray] | None = None
+        self._prev_points: np.ndarray | None = None  # last contact-sphere centres (3 x 3, m)
         self._true_wrench = np.zeros(6)
         self._contact_wrench = np.zeros(6)
         self._contacts: list = []
@@ -233,7 +235,7 @@ class MockStretch(StretchDriver):
 
     # ------------------------------------------------------------------ simulation
     def _holding_name(self) -> str | None:
-        if self.world.blanket_state().grasped:
+        if self.world.blanket_grasped:
             return "blanket"
         return "cloth" if self._holding_cloth else None
 
@@ -264,7 +266,7 @@ class MockStretch(StretchDriver):
 
     def _physics_step(self, dt: float) -> None:
         t = self.now()
-        if not self._static or self.world.blanket_state().grasped:
+        if not self._static or self.world.blanket_grasped:
             self._update_contacts(t, dt)
         self._sensor.update(t, self._true_wrench)
 
@@ -276,7 +278,7 @@ class MockStretch(StretchDriver):
         r = o_sensor.rotation
         gravity = gravity_wrench_from_rotation(r, self._load)
         lowest = min(o_left.translation[2], o_right.translation[2], o_grasp.translation[2])
-        if lowest > self._clear_z and not self.world.blanket_state().grasped:
+        if lowest > self._clear_z and not self.world.blanket_grasped:
             # far above everything in the world: no contact; only the weight change is felt
             self._prev_points = None
             self._contacts = []
@@ -284,40 +286,31 @@ class MockStretch(StretchDriver):
             self._true_wrench = gravity - self._tare_gravity
             self._static = not any(j.moving for j in self._joints.values())
             return
-        grip_pct = self._joints["gripper"].position
-        aperture = gripper_aperture_m(grip_pct)
-        mid = 0.5 * (o_left.translation + o_right.translation)
-        axis = o_left.translation - o_right.translation
-        axis /= np.linalg.norm(axis)
-        half = 0.5 * aperture + FINGERTIP_RADIUS_M
-        points = {
-            "fingertip_left": mid + half * axis,
-            "fingertip_right": mid - half * axis,
-            "grasp_center": o_grasp.translation.copy(),
-        }
+        aperture = gripper_aperture_m(self._joints["gripper"].position)
+        left, right = o_left.translation, o_right.translation
+        axis = left - right
+        axis *= (0.5 * aperture + FINGERTIP_RADIUS_M) / math.sqrt(axis @ axis)
+        mid = 0.5 * (left + right)
+        points = np.array([mid + axis, mid - axis, o_grasp.translation])  # left tip, right tip, grasp centre
         prev = self._prev_points
-        vel = {k: (p - prev[k]) / dt if prev is not None and dt > 0 else np.zeros(3) for k, p in points.items()}
+        vel = (points - prev) / dt if prev is not None else np.zeros((3, 3))
         self._prev_points = points
+        trusted = ContactSphere.trusted
         spheres = [
-            ContactSphere("fingertip_left", points["fingertip_left"], vel["fingertip_left"], FINGERTIP_RADIUS_M),
-            ContactSphere("fingertip_right", points["fingertip_right"], vel["fingertip_right"], FINGERTIP_RADIUS_M),
+            trusted("fingertip_left", points[0], vel[0], FINGERTIP_RADIUS_M),
+            trusted("fingertip_right", points[1], vel[1], FINGERTIP_RADIUS_M),
         ]
         if self._holding_cloth:
-            spheres.append(ContactSphere("cloth", points["grasp_center"], vel["grasp_center"], CLOTH_RADIUS_M))
-        gripper = GripperState(
-            aperture_m=aperture,
-            closing=self._gripper_cmd_closing and self._joints["gripper"].moving,
-            holding_cloth=self._holding_cloth,
-            grasp_center=points["grasp_center"],
-            grasp_velocity=vel["grasp_center"],
-        )
+            spheres.append(trusted("cloth", points[2], vel[2], CLOTH_RADIUS_M))
+        closing = self._gripper_cmd_closing and self._joints["gripper"].moving
+        gripper = GripperState.trusted(aperture, closing, self._holding_cloth, points[2], vel[2])
         self._contacts = self.world.step(t, dt, spheres, gripper)
         w_odom = total_wrench(self._contacts, o_sensor.translation)
-        contact = np.concatenate([r.T @ w_odom[:3], r.T @ w_odom[3:]])
+        contact = (w_odom.reshape(2, 3) @ r).ravel()  # rows: F and T, each re-expressed as R.T @ v
         self._contact_wrench = contact
         self._true_wrench = contact + gravity - self._tare_gravity
         # at rest only once a step saw no motion at all (so no damping term is left in the forces)
-        at_rest = prev is not None and all(not v.any() for v in vel.values())
+        at_rest = prev is not None and not vel.any()
         self._static = at_rest and not any(j.moving for j in self._joints.values())
 
     def _efforts(self) -> dict[str, float]:
@@ -326,21 +319,20 @@ class MockStretch(StretchDriver):
         # (N, N·m); each motor supplies the opposite to hold still. The lift's feed-forward current
         # carries the arm's weight, so the steppers see the contact alone; the wrist servos also
         # hold the gripper's weight.
-        tau_c = self.kinematics.joint_efforts(self._q, self._contact_wrench)
-        tau = self.kinematics.joint_efforts(self._q, self._true_wrench + self._tare_gravity)
-        idx = {n: i for i, n in enumerate(JOINTS)}
-        lift_i = LIFT_I_FEEDFORWARD_A - tau_c[idx["lift"]] / LIFT_FORCE_N_PER_A
-        arm_i = -tau_c[idx["arm"]] / ARM_FORCE_N_PER_A
-        e = {
-            "lift_effort": 100.0 * lift_i / STEPPER_I_MAX_A,
-            "arm_effort": 100.0 * arm_i / STEPPER_I_MAX_A,
-            "roll_effort": -100.0 * tau[idx["wrist_roll"]] / DYNAMIXEL_FULL_TORQUE_NM["wrist_roll"],
-            "pitch_effort": -100.0 * tau[idx["wrist_pitch"]] / DYNAMIXEL_FULL_TORQUE_NM["wrist_pitch"],
-            "yaw_effort": -100.0 * tau[idx["wrist_yaw"]] / DYNAMIXEL_FULL_TORQUE_NM["wrist_yaw"],
-            "gripper_effort": -40.0 if self._holding_name() and self._joints["gripper"].position < 0 else 0.0,
-        }
-        noise = self._rng.normal(0.0, self.config.effort_noise_pct, size=len(EFFORT_NAMES))
-        return {n: float(np.clip(e[n] + noise[i], -100.0, 100.0)) for i, n in enumerate(EFFORT_NAMES)}
+        jt = self.kinematics.sensor_jacobian(self._q).T
+        tau_c = jt @ self._contact_wrench
+        tau = jt @ (self._true_wrench + self._tare_gravity)
+        holding = self._joints["gripper"].position < 0 and self._holding_name() is not None
+        e = np.array([
+            100.0 * (LIFT_I_FEEDFORWARD_A - tau_c[_LIFT] / LIFT_FORCE_N_PER_A) / STEPPER_I_MAX_A,
+            -100.0 * tau_c[_ARM] / ARM_FORCE_N_PER_A / STEPPER_I_MAX_A,
+            -100.0 * tau[_ROLL] / DYNAMIXEL_FULL_TORQUE_NM["wrist_roll"],
+            -100.0 * tau[_PITCH] / DYNAMIXEL_FULL_TORQUE_NM["wrist_pitch"],
+            -100.0 * tau[_YAW] / DYNAMIXEL_FULL_TORQUE_NM["wrist_yaw"],
+            -40.0 if holding else 0.0,  # a squeezing gripper reads about -40 % while it holds something
+        ])
+        e += self._rng.normal(0.0, self.config.effort_noise_pct, size=6)
+        return dict(zip(EFFORT_NAMES, np.clip(e, -100.0, 100.0).tolist()))
 
     # ------------------------------------------------------------------ simulation-only accessors
     def true_wrench(self, frame: str = "sensor") -> np.ndarray:

@@ -294,6 +294,14 @@ class ContactSphere:
         object.__setattr__(self, "velocity", _vec3(f"ContactSphere({self.name!r}).velocity", self.velocity))
         _check(f"ContactSphere({self.name!r})", "radius", self.radius, positive=True)
 
+    @classmethod
+    def trusted(cls, name: str, center: np.ndarray, velocity: np.ndarray, radius: float) -> "ContactSphere":
+        """Build without validation, for a simulator whose inputs are finite by construction."""
+        obj = object.__new__(cls)
+        for key, value in (("name", name), ("center", center), ("velocity", velocity), ("radius", radius)):
+            object.__setattr__(obj, key, value)
+        return obj
+
 
 @dataclass(frozen=True)
 class GripperState:
@@ -310,6 +318,17 @@ class GripperState:
         _check("GripperState", "aperture_m", self.aperture_m, nonneg=True)
         object.__setattr__(self, "grasp_center", _vec3("GripperState.grasp_center", self.grasp_center))
         object.__setattr__(self, "grasp_velocity", _vec3("GripperState.grasp_velocity", self.grasp_velocity))
+
+    @classmethod
+    def trusted(
+        cls, aperture_m: float, closing: bool, holding_cloth: bool, grasp_center: np.ndarray, grasp_velocity: np.ndarray
+    ) -> "GripperState":
+        """Build without validation, for a simulator whose inputs are finite by construction."""
+        obj = object.__new__(cls)
+        for key, value in (("aperture_m", aperture_m), ("closing", closing), ("holding_cloth", holding_cloth),
+                           ("grasp_center", grasp_center), ("grasp_velocity", grasp_velocity)):
+            object.__setattr__(obj, key, value)
+        return obj
 
 
 @dataclass(frozen=True)
@@ -509,6 +528,11 @@ class World:
     def blanket_cover_x(self) -> float:
         """Current x (m) of the blanket's head-side edge."""
         return self._edge_x
+
+    @property
+    def blanket_grasped(self) -> bool:
+        """Whether the gripper holds the blanket now (cheaper than :meth:`blanket_state`)."""
+        return self._grasped
 
     def blanket_state(self) -> BlanketState:
         """A snapshot of the blanket (see :class:`BlanketState`)."""
