@@ -34,15 +34,7 @@ EFFORT_NAMES: tuple[str, ...] = (
 )
 
 #: Joints that accept a velocity command (stretch_body ``set_velocity`` / base velocity).
-VELOCITY_JOINTS: tuple[str, ...] = (
-    "base_x",
-    "base_theta",
-    "lift",
-    "arm",
-    "wrist_yaw",
-    "wrist_pitch",
-    "wrist_roll",
-)
+VELOCITY_JOINTS: tuple[str, ...] = tuple(j for j in JOINTS if j != "gripper")
 
 
 class DriverError(RuntimeError):
