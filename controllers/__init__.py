@@ -1,4 +1,19 @@
 """Wrenches and robot state to motion: frames, guarded moves, the wiping law, safety.
 
-Not implemented yet (issue 3). Pure logic: never imports torch.
+Pure control logic over the :class:`robot_io.StretchDriver` interface; never imports torch.
 """
+
+from .frames import CompensatedWrench, GravityCompensation, authors_sensor_to_robot, collect_fresh, express, wrench_transform
+from .safety import SafetyConfig, SafetyMonitor, SafetyTrip
+
+__all__ = [
+    "CompensatedWrench",
+    "GravityCompensation",
+    "SafetyConfig",
+    "SafetyMonitor",
+    "SafetyTrip",
+    "authors_sensor_to_robot",
+    "collect_fresh",
+    "express",
+    "wrench_transform",
+]

@@ -23,7 +23,7 @@ from .types import (
     UnknownJointError,
 )
 from .world import SceneConfig, World
-from .wrench import WRENCH_AXES, InvalidWrenchError, WrenchEstimate, WrenchSource, as_wrench
+from .wrench import WRENCH_AXES, InvalidWrenchError, Tare, WrenchEstimate, WrenchSource, as_wrench
 
 __all__ = [
     "CameraFrame",
@@ -46,6 +46,7 @@ __all__ = [
     "SceneConfig",
     "SimSensorConfig",
     "SimulatedWrenchSensor",
+    "Tare",
     "StretchDriver",
     "StretchKinematics",
     "UnknownJointError",

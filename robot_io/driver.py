@@ -18,6 +18,7 @@ from typing import Mapping
 
 import numpy as np
 
+from .kinematics import StretchKinematics
 from .types import (
     JOINTS,
     VELOCITY_JOINTS,
@@ -52,6 +53,16 @@ class StretchDriver(abc.ABC):
 
     #: Soft limits and speed limits of each joint in :data:`robot_io.JOINTS`.
     joint_specs: Mapping[str, JointSpec]
+    #: Stretch model (``SE3``, ``RE2``, ``RE1``) whose URDF gives :attr:`kinematics`.
+    model_name: str = "SE3"
+    _kinematics: StretchKinematics | None = None
+
+    @property
+    def kinematics(self) -> StretchKinematics:
+        """The kinematic model of this robot (built from the URDF on first use)."""
+        if self._kinematics is None:
+            self._kinematics = StretchKinematics(self.model_name)
+        return self._kinematics
 
     # ----------------------------------------------------------------- hooks for subclasses
     @abc.abstractmethod

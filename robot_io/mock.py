@@ -114,7 +114,8 @@ class MockStretch(StretchDriver):
             self.config = replace(self.config, start={**dict(self.config.start), **start})
         self.scene = scene or SceneConfig()
         self.world = World(self.scene)
-        self.kinematics = StretchKinematics(self.config.model)
+        self.model_name = self.config.model
+        self._kinematics = StretchKinematics(self.config.model)
         self.joint_specs = stretch_joint_specs(self.config.model)
         self._load = self.config.gripper_load or self.kinematics.gripper_load
         self._rng = np.random.default_rng([self.seed, 1])

@@ -9,7 +9,7 @@ old value is never passed off as new.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -105,3 +105,46 @@ class WrenchSource(Protocol):
     def read(self) -> WrenchEstimate | None:
         """The newest estimate with its age at the time of the call, or None before the first."""
         ...
+
+
+class Tare:
+    """A bias subtracted from every estimate, as the ATI Net F/T's "bias" button does.
+
+    ``bias`` is a wrench in the frame of the estimates it is applied to (N, N·m). Build it from
+    estimates taken at rest with :meth:`from_estimates`; save and restore it with
+    :meth:`to_dict` / :meth:`from_dict` (JSON-serializable).
+    """
+
+    def __init__(self, bias: object | None = None, frame: str = "sensor") -> None:
+        self.bias = np.zeros(6) if bias is None else as_wrench(bias, "tare bias")
+        self.frame = frame
+
+    @classmethod
+    def from_estimates(cls, estimates: list[WrenchEstimate]) -> "Tare":
+        """The mean of ``estimates`` (all in one frame) as the bias; raises on an empty list."""
+        if not estimates:
+            raise ValueError("a tare needs at least one estimate")
+        frames = {e.frame for e in estimates}
+        if len(frames) != 1:
+            raise ValueError(f"tare estimates mix frames: {sorted(frames)}")
+        return cls(np.mean([e.wrench for e in estimates], axis=0), frames.pop())
+
+    def apply(self, estimate: WrenchEstimate) -> WrenchEstimate:
+        """``estimate`` minus the bias (same time, covariance, frame and sequence number)."""
+        if estimate.frame != self.frame:
+            raise ValueError(f"tare was taken in frame {self.frame!r}, estimate is in {estimate.frame!r}")
+        return replace(estimate, wrench=estimate.wrench - self.bias)
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-serializable form."""
+        return {"bias": self.bias.tolist(), "frame": self.frame}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, object]) -> "Tare":
+        """Inverse of :meth:`to_dict`; raises naming a missing or unknown key."""
+        unknown = set(data) - {"bias", "frame"}
+        if unknown:
+            raise ValueError(f"unknown tare keys: {sorted(unknown)}")
+        if "bias" not in data:
+            raise ValueError("tare data has no 'bias'")
+        return cls(data["bias"], str(data.get("frame", "sensor")))

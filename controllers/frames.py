@@ -1,0 +1,209 @@
+"""Wrench frames: re-express estimates in any kinematic frame, remove the gripper's weight change.
+
+Small separate pieces, as in the ROS 2 force stack:
+
+- :func:`wrench_transform` / :func:`express`: the 6x6 map that re-expresses a wrench (and its
+  covariance) in another frame from the robot's joint state and the URDF model, for any wrist
+  yaw, pitch and roll.
+- :class:`GravityCompensation`: removes the change of the gripper's weight relative to the
+  pose in which the sensor was tared.
+- :class:`CompensatedWrench`: a wrench source that applies tare, gravity compensation and the
+  frame change to another source on every ``read()``.
+
+The authors re-expressed wrenches with a fixed matrix and the wrist pitch and roll only
+(:func:`authors_sensor_to_robot`); at zero pitch and roll the kinematic chain gives the same.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Mapping
+
+import numpy as np
+
+from robot_io import RobotStatus, StretchDriver, StretchKinematics, Tare, WrenchEstimate, WrenchSource
+from robot_io.kinematics import GripperLoad, gravity_wrench_from_rotation
+
+Joints = Mapping[str, float] | RobotStatus
+
+
+def _skew(p: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+def wrench_transform(rotation: np.ndarray, translation: np.ndarray | None = None) -> np.ndarray:
+    """The 6x6 matrix A with ``w_new = A @ w_old`` for ``[F, T]``.
+
+    ``rotation`` takes old-frame vectors to new-frame vectors. With ``translation`` (m, the old
+    frame's origin in the new frame) the torque is moved to the new frame's origin:
+    T_new = R T_old + p x (R F_old); without it the torque stays about the old origin.
+    """
+    r = np.asarray(rotation, dtype=float)
+    a = np.zeros((6, 6))
+    a[:3, :3] = r
+    a[3:, 3:] = r
+    if translation is not None:
+        a[3:, :3] = _skew(np.asarray(translation, dtype=float)) @ r
+    return a
+
+
+def express(
+    estimate: WrenchEstimate,
+    kinematics: StretchKinematics,
+    joints: Joints,
+    frame: str = "base",
+    about: str = "sensor",
+) -> WrenchEstimate:
+    """Re-express a sensor-frame ``estimate`` in ``frame`` (``"base"`` or any kinematic frame).
+
+    ``about="sensor"`` keeps the torque about the sensor's origin (only the axes change, as the
+    authors' mapping does); ``about="frame"`` moves it to ``frame``'s origin. The covariance is
+    transformed with the same matrix (A C Aᵀ).
+    """
+    if estimate.frame != "sensor":
+        raise ValueError(f"express() takes a sensor-frame estimate, got frame {estimate.frame!r}")
+    if about not in ("sensor", "frame"):
+        raise ValueError(f"about must be 'sensor' or 'frame', got {about!r}")
+    pose = kinematics.fk(joints, "sensor", frame)
+    a = wrench_transform(pose.rotation, pose.translation if about == "frame" else None)
+    raw = None if estimate.raw is None else a @ estimate.raw
+    return replace(estimate, wrench=a @ estimate.wrench, covariance=a @ estimate.covariance @ a.T, frame=frame, raw=raw)
+
+
+def authors_sensor_to_robot(wrench: np.ndarray, pitch: float, roll: float) -> np.ndarray:
+    """The authors' fixed mapping (their demos' ``f_sensor @ (F Rx(pitch) Rz(roll))``), force and torque.
+
+    Kept for comparison with their code and data; wrist yaw is ignored there. At zero pitch and
+    roll it equals :func:`express` into ``base``.
+    """
+    f = np.array([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    c, s = np.cos(pitch), np.sin(pitch)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    c, s = np.cos(roll), np.sin(roll)
+    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    r = f @ rx @ rz
+    w = np.asarray(wrench, dtype=float)
+    return np.concatenate([w[:3] @ r, w[3:] @ r])
+
+
+class GravityCompensation:
+    """Removes the change of the gripper's weight relative to the tare pose.
+
+    A biased F/T sensor reads zero in the pose where it was tared; elsewhere it also reads the
+    difference of the gripper's weight between the two poses. This subtracts
+    ``g(q) - g(q_tare)`` in the sensor frame, with ``g`` the weight wrench of ``load``.
+
+    Args:
+        kinematics: the robot's model.
+        load: mass (kg) and centre of mass (m, sensor frame) beyond the sensor; default the
+            URDF's roll link, gripper and fingers (0.49 kg on an SE3, 0.29 kg on RE1/RE2).
+        tare_joints: the joint state at the tare; default the level wrist (pitch = roll = 0),
+            where the authors biased their sensor.
+    """
+
+    def __init__(self, kinematics: StretchKinematics, load: GripperLoad | None = None, tare_joints: Joints | None = None):
+        self.kinematics = kinematics
+        self.load = load or kinematics.gripper_load
+        if self.load.mass < 0:
+            raise ValueError(f"gripper mass must be >= 0 kg, got {self.load.mass}")
+        self.set_tare_pose(tare_joints if tare_joints is not None else {})
+
+    def set_tare_pose(self, joints: Joints) -> None:
+        """Record the pose the sensor was tared in."""
+        self._g_tare = self.kinematics.gravity_wrench(joints, self.load)
+
+    def change(self, joints: Joints) -> np.ndarray:
+        """The weight change ``g(q) - g(q_tare)`` (sensor frame, N and N·m) at ``joints``."""
+        r = self.kinematics.sensor_to_base(joints)
+        return gravity_wrench_from_rotation(r, self.load) - self._g_tare
+
+    def apply(self, estimate: WrenchEstimate, joints: Joints) -> WrenchEstimate:
+        """``estimate`` (sensor frame) with the weight change removed."""
+        if estimate.frame != "sensor":
+            raise ValueError(f"gravity compensation takes a sensor-frame estimate, got {estimate.frame!r}")
+        return replace(estimate, wrench=estimate.wrench - self.change(joints))
+
+
+class CompensatedWrench:
+    """A wrench source: another source's estimates, tared, gravity-compensated and re-expressed.
+
+    Each :meth:`read` takes the newest estimate of ``source`` (sensor frame), subtracts the
+    :class:`~robot_io.Tare`, removes the weight change with ``gravity`` (if given), and
+    re-expresses it in ``frame`` using the robot's present joint state.
+
+    Args:
+        source: a sensor-frame wrench source (simulated sensor, VFTS estimator, ATI sensor).
+        robot: the driver whose joint state and kinematics place the sensor.
+        frame: the frame of the returned estimates (default ``"base"``).
+        gravity: gravity compensation; None leaves the weight change in.
+        tare: initial tare (sensor frame); default none.
+    """
+
+    def __init__(
+        self,
+        source: WrenchSource,
+        robot: StretchDriver,
+        frame: str = "base",
+        gravity: GravityCompensation | None = None,
+        tare: Tare | None = None,
+    ) -> None:
+        self.source = source
+        self.robot = robot
+        self.frame = frame
+        self.gravity = gravity
+        self.tare_state = tare or Tare()
+
+    def read(self) -> WrenchEstimate | None:
+        """The newest estimate, compensated, in :attr:`frame`; None before the first."""
+        est = self.source.read()
+        if est is None:
+            return None
+        status = self.robot.get_status()
+        est = self.tare_state.apply(est)
+        if self.gravity is not None:
+            est = self.gravity.apply(est, status)
+        if self.frame == "sensor":
+            return est
+        return express(est, self.robot.kinematics, status, self.frame)
+
+    def tare(self, n: int = 15, timeout: float = 2.0) -> Tare:
+        """Average ``n`` fresh estimates at the present pose and use them as the zero.
+
+        The robot should be at rest and out of contact. Gravity compensation (if any) is
+        re-referenced to this pose. Raises TimeoutError if ``n`` fresh estimates do not arrive
+        within ``timeout`` seconds of driver time.
+        """
+        samples = collect_fresh(self.source, self.robot, n, timeout)
+        self.tare_state = Tare.from_estimates(samples)
+        if self.gravity is not None:
+            self.gravity.set_tare_pose(self.robot.get_status())
+        return self.tare_state
+
+
+def collect_fresh(source: WrenchSource, robot: StretchDriver, n: int, timeout: float, poll: float = 0.01) -> list[WrenchEstimate]:
+    """``n`` estimates with distinct sequence numbers, waiting in driver time (s) up to ``timeout``."""
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    out: list[WrenchEstimate] = []
+    last = None
+    deadline = robot.now() + timeout
+    while len(out) < n:
+        est = source.read()
+        if est is not None and est.seq != last and not est.stale:
+            out.append(est)
+            last = est.seq
+        elif robot.now() >= deadline:
+            raise TimeoutError(f"only {len(out)} of {n} fresh estimates arrived within {timeout} s")
+        else:
+            robot.sleep(poll)
+    return out
+
+
+__all__ = [
+    "CompensatedWrench",
+    "GravityCompensation",
+    "authors_sensor_to_robot",
+    "collect_fresh",
+    "express",
+    "wrench_transform",
+]

@@ -1,0 +1,92 @@
+"""The safety monitor stops the robot on every trigger and says why."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers import SafetyConfig, SafetyMonitor
+from controllers.safety import EXCEPTION, FORCE_LIMIT, INVALID_ESTIMATE, JOINT_LIMIT, RUNSTOP, STALE_ESTIMATE
+from robot_io import MockStretch, WrenchEstimate
+
+
+def _moving_robot() -> MockStretch:
+    robot = MockStretch(seed=0, lift=0.95)
+    robot.set_velocity("arm", 0.05)
+    robot.sleep(0.3)
+    assert robot.get_status().is_moving()
+    return robot
+
+
+def _est(robot: MockStretch, force=(0.0, 0.0, 0.0), age=0.0) -> WrenchEstimate:
+    return WrenchEstimate(t=robot.now() - age, wrench=np.r_[force, 0, 0, 0], covariance=np.eye(6), frame="base")
+
+
+def _assert_stopped(robot: MockStretch) -> None:
+    robot.sleep(0.5)
+    assert not robot.get_status().is_moving()
+
+
+def test_fresh_small_estimate_passes() -> None:
+    robot = _moving_robot()
+    monitor = SafetyMonitor(robot)
+    assert monitor.check(_est(robot, (3.0, 0.0, 4.0))) is None
+    assert robot.get_status().is_moving()
+
+
+@pytest.mark.parametrize(
+    "make, reason",
+    [
+        (lambda r: _est(r, (20.0, 0.0, 20.0)), FORCE_LIMIT),  # |F| = 28 N > 25 N
+        (lambda r: _est(r, age=0.3), STALE_ESTIMATE),
+        (lambda r: None, STALE_ESTIMATE),  # nothing ever arrived (checked after the timeout)
+    ],
+)
+def test_each_trigger_stops_the_robot(make, reason) -> None:
+    robot = _moving_robot()
+    monitor = SafetyMonitor(robot)
+    robot.sleep(0.25)
+    trip = monitor.check(make(robot))
+    assert trip is not None and trip.reason == reason and trip.detail
+    _assert_stopped(robot)
+    assert monitor.check(_est(robot)) is trip  # the first trip sticks
+
+
+def test_non_finite_estimate_trips() -> None:
+    robot = _moving_robot()
+    est = _est(robot)
+    object.__setattr__(est, "wrench", np.array([np.nan, 0, 0, 0, 0, 0]))  # a source that bypassed validation
+    trip = SafetyMonitor(robot).check(est)
+    assert trip.reason == INVALID_ESTIMATE
+    _assert_stopped(robot)
+
+
+def test_task_joint_limits_and_runstop() -> None:
+    robot = _moving_robot()
+    lift = robot.get_status().position("lift")
+    monitor = SafetyMonitor(robot, SafetyConfig(joint_limits={"lift": (lift + 0.05, 1.1)}))
+    trip = monitor.check(_est(robot))
+    assert trip.reason == JOINT_LIMIT and "lift" in trip.detail
+    _assert_stopped(robot)
+    robot2 = _moving_robot()
+    robot2.runstop()
+    assert SafetyMonitor(robot2).check(_est(robot2)).reason == RUNSTOP
+
+
+def test_exception_in_a_guarded_block_stops_and_is_recorded() -> None:
+    robot = _moving_robot()
+    monitor = SafetyMonitor(robot)
+    with pytest.raises(ZeroDivisionError):
+        with monitor.guard():
+            1 / 0
+    assert monitor.trip.reason == EXCEPTION and "ZeroDivisionError" in monitor.trip.detail
+    _assert_stopped(robot)
+
+
+def test_config_validation() -> None:
+    with pytest.raises(ValueError, match="force_limit"):
+        SafetyConfig(force_limit=-1)
+    with pytest.raises(ValueError, match="unknown joint 'elbow'"):
+        SafetyConfig(joint_limits={"elbow": (0, 1)})
+    with pytest.raises(ValueError, match="lower < upper"):
+        SafetyConfig(joint_limits={"lift": (1.0, 0.5)})
