@@ -362,6 +362,18 @@ class MockStretch(StretchDriver):
         self._holding_cloth = bool(holding)
         self._static = False
 
+    def hand_blanket(self) -> None:
+        """Close the gripper on the blanket's top edge where the grasp centre is now, as a person
+        would hand it over (the paper's cover trials began with the blanket in the gripper)."""
+        g = self._joints["gripper"]
+        g.position = g.target = self.joint_specs["gripper"].lower
+        g.velocity, g.mode = 0.0, "hold"
+        self._gripper_cmd_closing = False
+        grasp = self.kinematics.fk(self._q, "grasp_center", "odom").translation
+        self.world.attach_blanket(grasp)
+        self._static = False
+        self._physics_step(self._dt)
+
     def cleaned_fraction(self, limb: str) -> float:
         """Fraction (0..1) of ``limb``'s marker area cleaned so far."""
         return self.world.cleaned_fraction(limb)

@@ -1,0 +1,80 @@
+"""The record every skill returns: success, reason, duration, metrics and a trace."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TracePoint:
+    """One sample of a skill: driver time (s), wrench in the base frame (N, N·m), grasp-centre
+    position in the base frame (m) and the skill's phase."""
+
+    t: float
+    wrench: tuple[float, ...]
+    gripper_position: tuple[float, float, float]
+    phase: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serializable form."""
+        return {"t": self.t, "wrench": list(self.wrench), "gripper_position": list(self.gripper_position), "phase": self.phase}
+
+
+@dataclass(frozen=True)
+class SkillResult:
+    """What a skill did.
+
+    Attributes:
+        skill: the skill's name.
+        success: whether the task succeeded by the skill's own criterion.
+        reason: why it ended (``"done"`` on success, else e.g. ``"no_contact"``, ``"force_limit"``).
+        duration: driver time the skill took (s).
+        metrics: numbers the skill measured (documented per skill).
+        trace: samples over time.
+    """
+
+    skill: str
+    success: bool
+    reason: str
+    duration: float
+    metrics: dict[str, Any] = field(default_factory=dict)
+    trace: tuple[TracePoint, ...] = ()
+
+    def to_dict(self, with_trace: bool = True) -> dict[str, Any]:
+        """JSON-serializable form (numpy values become plain floats; NaN becomes None)."""
+        out: dict[str, Any] = {
+            "skill": self.skill,
+            "success": bool(self.success),
+            "reason": self.reason,
+            "duration": float(self.duration),
+            "metrics": _plain(self.metrics),
+        }
+        if with_trace:
+            out["trace"] = [p.to_dict() for p in self.trace]
+        return out
+
+    def to_json(self, with_trace: bool = False) -> str:
+        """One line of JSON."""
+        return json.dumps(self.to_dict(with_trace), allow_nan=False)
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        f = float(value)
+        return None if not math.isfinite(f) else f
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
