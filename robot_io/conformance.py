@@ -162,6 +162,9 @@ def check_limits_and_bad_input(robot: StretchDriver) -> None:
     fast = robot.spec("lift").max_speed * 2
     _raises(JointLimitError, lambda: robot.move_to("lift", lift, speed=fast), "move_to(lift, speed too high)", ("lift",))
     _raises(InvalidCommandError, lambda: robot.move_to("lift", lift, speed=-0.1), "move_to(lift, negative speed)")
+    big_a = robot.spec("lift").max_accel * 2
+    _raises(JointLimitError, lambda: robot.move_to("lift", lift, accel=big_a), "move_to(lift, accel too high)", ("lift",))
+    _raises(InvalidCommandError, lambda: robot.set_velocity("lift", 0.01, accel=0.0), "set_velocity(lift, accel 0)")
     _raises(UnknownJointError, lambda: robot.set_velocity("gripper", 1.0), "set_velocity(gripper)")
     _raises(JointLimitError, lambda: robot.set_velocity("arm", 10.0), "set_velocity(arm, 10)", ("arm",))
     robot.sleep(0.1)

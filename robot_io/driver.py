@@ -69,10 +69,10 @@ class StretchDriver(abc.ABC):
     def _get_status(self) -> RobotStatus: ...
 
     @abc.abstractmethod
-    def _move_to(self, joint: str, position: float, speed: float) -> None: ...
+    def _move_to(self, joint: str, position: float, speed: float, accel: float) -> None: ...
 
     @abc.abstractmethod
-    def _set_velocity(self, joint: str, velocity: float) -> None: ...
+    def _set_velocity(self, joint: str, velocity: float, accel: float) -> None: ...
 
     @abc.abstractmethod
     def _stop(self) -> None: ...
@@ -115,20 +115,22 @@ class StretchDriver(abc.ABC):
         """The limits of ``joint``."""
         return self.joint_specs[check_joint(joint)]
 
-    def move_to(self, joint: str, position: float, speed: float | None = None) -> None:
+    def move_to(self, joint: str, position: float, speed: float | None = None, accel: float | None = None) -> None:
         """Start moving ``joint`` to ``position`` (m, rad or gripper pct) at ``speed`` (unit/s).
 
-        Returns at once; use :meth:`wait_until_stopped` to wait. Raises
+        ``speed`` and ``accel`` (unit/s²) default to the joint's defaults (stretch_body's
+        ``v_m``/``a_m``). Returns at once; use :meth:`wait_until_stopped` to wait. Raises
         :class:`~robot_io.JointLimitError` beyond the soft limits, and
         :class:`~robot_io.RunstopError` while run-stopped.
         """
         spec = self.spec(joint)
         target = spec.check_position(position)
         v = spec.check_speed(speed)
+        a = spec.check_accel(accel)
         self._refuse_if_runstopped(joint)
-        self._move_to(joint, target, v)
+        self._move_to(joint, target, v, a)
 
-    def move_by(self, joint: str, delta: float, speed: float | None = None) -> None:
+    def move_by(self, joint: str, delta: float, speed: float | None = None, accel: float | None = None) -> None:
         """Start moving ``joint`` by ``delta`` from its present position (same units as :meth:`move_to`)."""
         spec = self.spec(joint)
         d = check_finite(joint, "delta", delta)
@@ -136,14 +138,19 @@ class StretchDriver(abc.ABC):
         target = current + d
         if not spec.lower <= target <= spec.upper:
             spec.check_position(target)  # raises with joint, value and limit
-        self.move_to(joint, target, speed)
+        self.move_to(joint, target, speed, accel)
 
-    def set_velocity(self, joint: str, velocity: float) -> None:
-        """Drive ``joint`` at ``velocity`` (unit/s) until stopped or a soft limit is reached."""
+    def set_velocity(self, joint: str, velocity: float, accel: float | None = None) -> None:
+        """Drive ``joint`` at ``velocity`` (unit/s) until stopped or a soft limit is reached.
+
+        ``accel`` (unit/s²) is the acceleration used to reach ``velocity`` (default: the joint's).
+        """
         check_joint(joint, VELOCITY_JOINTS)
-        v = self.spec(joint).check_velocity(velocity)
+        spec = self.spec(joint)
+        v = spec.check_velocity(velocity)
+        a = spec.check_accel(accel)
         self._refuse_if_runstopped(joint)
-        self._set_velocity(joint, v)
+        self._set_velocity(joint, v, a)
 
     def open_gripper(self, speed: float | None = None) -> None:
         """Open the gripper fully."""

@@ -4,7 +4,7 @@ Each joint follows a trapezoidal velocity profile: it accelerates at most at ``a
 commanded speed and brakes so that it stops on its target (position mode), at zero (stop) or
 before a soft limit (velocity mode). Pure Python on floats: it runs for eight joints every
 physics step. Discretization: the step that settles on a target takes the remaining speed (below
-2·accel·dt, e.g. 1 mm/s for the lift at 5 ms steps) to zero at once.
+2·accel·dt, e.g. 4 mm/s for the lift at 10 ms steps) to zero at once.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 ``MockStretch`` implements :class:`~robot_io.StretchDriver` without hardware. Its joints follow
 speed- and acceleration-limited profiles; :meth:`sleep` advances the world in fixed physics
-steps (5 ms by default); contacts between the gripper and the bed, blanket and manikin come from
+steps (10 ms by default); contacts between the gripper and the bed, blanket and manikin come from
 :mod:`robot_io.world`; the true wrench at the F/T sensor frame feeds a simulated wrench sensor
 with VFTS-like error (:mod:`robot_io.sim_sensor`) that has the same ``read()`` contract as the
 visual estimator. Everything is deterministic from ``seed``.
@@ -76,7 +76,7 @@ class MockConfig:
 
 
 #: The paper's blanket-grasp start (the authors' make_bed HOME: lift 0.95 m, arm 0.4 m, pitch
-#: -45°, gripper open), with the lift lowered so the fingertips hang 8-10 cm over the bed.
+#: -45°, gripper open), with the lift lowered so the fingertips hang about 12 cm over the blanket.
 DEFAULT_START: dict[str, float] = {
     "base_x": 0.0,
     "base_theta": 0.0,
@@ -120,6 +120,7 @@ class MockStretch(StretchDriver):
         self._load = self.config.gripper_load or self.kinematics.gripper_load
         self._rng = np.random.default_rng([self.seed, 1])
         self._step_count = 0
+        self._wake_at = 0.0
         self._dt = float(self.config.physics_dt)
         self._runstop = False
         self._holding_cloth = bool(self.config.holding_cloth)
@@ -173,21 +174,22 @@ class MockStretch(StretchDriver):
         return self._step_count * self._dt
 
     def _sleep(self, seconds: float) -> None:
-        n = int(round(seconds / self._dt))
-        if n == 0 and seconds > 0:
-            n = 1
-        for _ in range(n):
+        # Sleep to a target time kept in full precision, so that repeated sleep(1/30) calls
+        # average 1/30 s although each advances a whole number of physics steps; now() is the
+        # nearest step to the target (within half a step).
+        self._wake_at += seconds  # only sleep() advances the clock, so the target never lags it
+        while (self._step_count + 0.5) * self._dt <= self._wake_at + 1e-12:
             self._step()
 
-    def _move_to(self, joint: str, position: float, speed: float) -> None:
+    def _move_to(self, joint: str, position: float, speed: float, accel: float) -> None:
         self._static = False
         if joint == "gripper":
             self._gripper_cmd_closing = position < self._joints["gripper"].position
-        self._joints[joint].command_position(position, speed)
+        self._joints[joint].command_position(position, speed, accel)
 
-    def _set_velocity(self, joint: str, velocity: float) -> None:
+    def _set_velocity(self, joint: str, velocity: float, accel: float) -> None:
         self._static = False
-        self._joints[joint].command_velocity(velocity)
+        self._joints[joint].command_velocity(velocity, accel)
 
     def _stop(self) -> None:
         for j in self._joints.values():

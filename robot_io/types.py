@@ -104,6 +104,19 @@ class JointSpec:
             )
         return v
 
+    def check_accel(self, value: float | None) -> float:
+        """Return a usable acceleration (default when None), or raise if not in (0, max_accel]."""
+        if value is None:
+            return self.default_accel
+        a = check_finite(self.name, "acceleration", value)
+        if a <= 0.0:
+            raise InvalidCommandError(f"{self.name}: acceleration must be positive, got {a:.6g} {self.unit}/s²")
+        if a > self.max_accel:
+            raise JointLimitError(
+                f"{self.name}: acceleration {a:.6g} {self.unit}/s² is above the limit {self.max_accel:.6g} {self.unit}/s²"
+            )
+        return a
+
     def check_velocity(self, value: float) -> float:
         """Return a signed velocity, or raise if |value| exceeds ``max_speed``."""
         v = check_finite(self.name, "velocity", value)

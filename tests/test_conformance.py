@@ -24,9 +24,10 @@ class _NoLimitsStretch(MockStretch):
     """A driver that forgets to check limits: the suite must catch it."""
 
     def move_to(self, joint, position, speed=None):  # type: ignore[override]
-        self._move_to(joint, float(position), speed or self.spec(joint).default_speed)
+        spec = self.spec(joint)
+        self._move_to(joint, float(position), speed or spec.default_speed, spec.default_accel)
 
 
 def test_suite_catches_a_driver_without_limit_checks() -> None:
-    with pytest.raises(ConformanceError, match="expected JointLimitError"):
+    with pytest.raises(ConformanceError, match="expected JointLimitError, nothing was raised"):
         check_limits_and_bad_input(_NoLimitsStretch(seed=0, lift=0.95))

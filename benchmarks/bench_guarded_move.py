@@ -1,0 +1,170 @@
+"""How far a force-guarded descent goes past the touch, and how often sensor noise stops it in the air.
+
+Each run lowers the lift of a ``MockStretch`` (default start: wrist pitched -45° over the
+blanket's edge, fingertips about 12 cm above it) at 3 cm/s with :func:`controllers.guarded.guarded_move`,
+tared at the start, until the base-frame vertical force exceeds 3 N on the default number of
+consecutive new estimates (``DEFAULT_DEBOUNCE``). The simulated sensor is the default one (the
+paper's test-set error, 2 frames of latency, 2 % dropped frames) with its error scaled by
+``noise_scale`` (0 = exact values, still late by the latency).
+
+``main()`` prints one row per noise scale (0, 1, 2), over ``runs`` seeds:
+
+- ``overshoot mean/max`` (mm): travel from the trip (the moment the controller decided to stop)
+  to rest, the result's ``overshoot``;
+- ``past 3 N mean/max`` (mm): travel from the moment the TRUE contact force crossed 3 N to rest,
+  the distance ``expected_stopping_distance`` is meant to bound;
+- ``expected`` (mm): the result's ``expected_stopping_distance``;
+- ``F rest`` (N): mean true vertical contact force at rest, over the runs that touched;
+- ``false trips``: runs that stopped while the true contact force was zero;
+- ``no contact``: runs that ended another way (max travel, safety stop).
+
+``--study`` also repeats the free-air study behind ``DEFAULT_DEBOUNCE``: the share of seeds in
+which a tared sensor at rest in the air reads more than 3 N vertically on at least k
+consecutive new estimates within 5 s. No timing is measured.
+
+Run: python benchmarks/bench_guarded_move.py [--runs 20] [--study] [--study-seeds 2000]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from controllers.frames import CompensatedWrench
+from controllers.guarded import DEFAULT_DEBOUNCE, StopCondition, guarded_move
+from robot_io import MockStretch, SimSensorConfig
+
+SPEED = 0.03  # m/s
+THRESHOLD = 3.0  # N, vertical, up
+
+
+def _contact_z(robot: MockStretch) -> float:
+    """True vertical contact force in the base frame (N), without the weight change."""
+    r = robot.kinematics.sensor_to_base(robot.get_status())
+    return float((r @ robot.contact_wrench()[:3])[2])
+
+
+def _crossing_travel() -> float:
+    """Lift travel (m) from the default start at which the true vertical contact force exceeds 3 N.
+
+    The geometry and the contact model do not depend on the seed; found once with a plain
+    velocity command stepped every physics step (0.3 mm resolution at 3 cm/s).
+    """
+    robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
+    lift0 = robot.get_status().position("lift")
+    robot.set_velocity("lift", -SPEED)
+    while _contact_z(robot) <= THRESHOLD and robot.now() < 30.0:
+        robot.sleep(0.01)
+    return lift0 - robot.get_status().position("lift")
+
+
+class _TouchLog:
+    """Passes the sensor through and notes whether the gripper touches anything at each read."""
+
+    def __init__(self, robot: MockStretch) -> None:
+        self.robot, self.inner, self.touching = robot, robot.wrench_sensor, []
+
+    def read(self):  # type: ignore[no-untyped-def]
+        self.touching.append((self.robot.now(), bool(np.any(self.robot.contact_wrench()[:3]))))
+        return self.inner.read()
+
+    def touching_at(self, t: float) -> bool:
+        return [c for tt, c in self.touching if tt <= t + 1e-9][-1]
+
+
+def guarded_figures(noise_scale: float, runs: int = 20) -> dict[str, float | int]:
+    """Run ``runs`` seeded guarded descents (seeds 0..runs-1) and summarize them.
+
+    Returns (distances in m, forces in N): ``overshoot_mean``, ``overshoot_max``,
+    ``past_threshold_mean``, ``past_threshold_max`` (travel after the true force crossed 3 N,
+    over the runs that touched), ``expected_stopping_distance``, ``contact_force_mean`` (true
+    vertical contact force at rest, over the runs that touched), ``false_trips`` (stopped while
+    touching nothing), ``no_contact`` (ended without a trip), ``runs``.
+    """
+    crossing = _crossing_travel()
+    overshoot, past, force = [], [], []
+    false_trips = no_contact = 0
+    expected = float("nan")
+    stop = StopCondition(force_axis="z", force_threshold=THRESHOLD)
+    for seed in range(runs):
+        robot = MockStretch(seed=seed, sensor=SimSensorConfig().scaled(noise_scale))
+        log = _TouchLog(robot)
+        res = guarded_move(robot, log, joint="lift", speed=-SPEED, stop=stop, max_travel=0.2, timeout=20.0, tare=True)
+        expected = res.expected_stopping_distance
+        if not res.contact:
+            no_contact += 1
+            continue
+        overshoot.append(res.overshoot)
+        if not log.touching_at(res.trip_time):
+            false_trips += 1
+            continue
+        past.append(res.travel - crossing)
+        force.append(_contact_z(robot))
+
+    def stat(xs: list[float], f) -> float:  # type: ignore[no-untyped-def]
+        return float(f(xs)) if xs else float("nan")
+
+    return {
+        "runs": runs,
+        "overshoot_mean": stat(overshoot, np.mean),
+        "overshoot_max": stat(overshoot, np.max),
+        "past_threshold_mean": stat(past, np.mean),
+        "past_threshold_max": stat(past, np.max),
+        "expected_stopping_distance": expected,
+        "contact_force_mean": stat(force, np.mean),
+        "false_trips": false_trips,
+        "no_contact": no_contact,
+    }
+
+
+def free_air_runs(seeds: int = 2000, seconds: float = 5.0, noise_scale: float = 1.0, longest: int = 6) -> list[float]:
+    """Share of seeds in which a tared sensor in free air reads Fz > 3 N on >= k consecutive new estimates.
+
+    Default start pose, robot at rest, ``seconds`` of reading after a 15-estimate tare; the
+    returned list holds the shares for k = 1..``longest``.
+    """
+    counts = np.zeros(longest, dtype=int)
+    for seed in range(seeds):
+        robot = MockStretch(seed=seed, sensor=SimSensorConfig().scaled(noise_scale))
+        src = CompensatedWrench(robot.wrench_sensor, robot)
+        src.tare()
+        last, run, best = None, 0, 0
+        end = robot.now() + seconds
+        while robot.now() < end:
+            robot.sleep(1 / 30)
+            est = src.read()
+            if est is None or est.seq == last:
+                continue
+            last = est.seq
+            run = run + 1 if est.wrench[2] > THRESHOLD else 0
+            best = max(best, run)
+        counts[: min(best, longest)] += 1
+    return (counts / seeds).tolist()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=20, help="seeded descents per noise scale")
+    parser.add_argument("--study", action="store_true", help="also run the free-air debounce study")
+    parser.add_argument("--study-seeds", type=int, default=2000)
+    args = parser.parse_args()
+    print(f"guarded lift descent at {SPEED * 100:.0f} cm/s, vertical force > {THRESHOLD} N, "
+          f"debounce {DEFAULT_DEBOUNCE}, {args.runs} seeds per row")
+    print(f"{'noise':>5} | {'overshoot mean/max (mm)':>23} | {'past 3 N mean/max (mm)':>22} | {'expected (mm)':>13} | "
+          f"{'F rest (N)':>10} | {'false trips':>11} | {'no contact':>10}")
+    for scale in (0.0, 1.0, 2.0):
+        f = guarded_figures(scale, args.runs)
+        print(f"{scale:5.1f} | {f['overshoot_mean'] * 1e3:11.2f} / {f['overshoot_max'] * 1e3:5.2f}     | "
+              f"{f['past_threshold_mean'] * 1e3:10.2f} / {f['past_threshold_max'] * 1e3:5.2f}    | "
+              f"{f['expected_stopping_distance'] * 1e3:13.2f} | {f['contact_force_mean']:10.2f} | "
+              f"{f['false_trips']:11d} | {f['no_contact']:10d}")
+    if args.study:
+        shares = free_air_runs(args.study_seeds)
+        print(f"\nfree air, tared, 5 s at rest, {args.study_seeds} seeds: share with Fz > {THRESHOLD} N on >= k "
+              "consecutive new estimates")
+        print("  " + "  ".join(f"k={k}: {100 * s:5.2f} %" for k, s in enumerate(shares, start=1)))
+
+
+if __name__ == "__main__":
+    main()
