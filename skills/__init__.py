@@ -1,4 +1,18 @@
-"""The paper's behaviours (grasp a blanket, cover a manikin, clean a limb) and scripted trials.
+"""The paper's behaviours over any :class:`robot_io.StretchDriver`, and their results.
 
-Not implemented yet (issue 4).
+- :func:`grasp_blanket`: descend onto a blanket's edge until the vertical force exceeds a
+  threshold (paper: 3 N), grasp and lift.
+- :func:`cover_manikin`: with the blanket's corner in the gripper, drive toward the head of the
+  bed until the pull exceeds a threshold (paper: 2.5 N), lower and release.
+- :func:`cleaned_fraction`: the paper's colour-filter measure of cleaned marker area.
+
+Each skill returns a JSON-serializable :class:`SkillResult` and fails safe: on a stale
+estimate, a force over the limit, or no contact within its travel bound, the robot is stopped,
+``success`` is False and ``reason`` says which.
 """
+
+from .blanket import cover_manikin, grasp_blanket
+from .marker import MarkerColour, cleaned_fraction, marker_mask
+from .result import SkillResult, TracePoint
+
+__all__ = ["MarkerColour", "SkillResult", "TracePoint", "cleaned_fraction", "cover_manikin", "grasp_blanket", "marker_mask"]

@@ -22,7 +22,7 @@ class TracePoint:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serializable form."""
-        return {"t": self.t, "wrench": list(self.wrench), "gripper_position": list(self.gripper_position), "phase": self.phase}
+        return {"t": self.t, "wrench": _plain(self.wrench), "gripper_position": _plain(self.gripper_position), "phase": self.phase}
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,205 @@
+"""The paper's two fabric skills: grasp a blanket off a bed, pull a blanket over a manikin.
+
+Both follow the paper's trials (Section V, Table II):
+
+- grasp: "the robot starts with the gripper above the edge of a blanket and then moves downward
+  until the vertical force estimated by VFTS-Net exceeds a 3 N threshold. The robot then closes
+  its gripper and picks the blanket up."
+- cover: "the trial begins with the blanket in the gripper, then the mobile base is commanded
+  to travel toward the head of the bed. When the horizontal force ... exceeds a threshold of
+  2.5 N, the robot lowers and releases the blanket."
+
+Forces are the force the world applies to the gripper in the base frame (x forward, y left,
+z up). The bed pushing up on the fingertips is +Fz; a taut blanket held while driving forward
+pulls the gripper back, -Fx.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers import GravityCompensation, GuardedMoveResult, SafetyConfig, StopCondition, guarded_move
+from robot_io import MockStretch, StretchDriver, WrenchSource
+
+from .common import SkillAbort, SkillContext
+from .result import SkillResult
+
+_DOWN = np.array([0.0, 0.0, -1.0])
+_FORWARD = np.array([1.0, 0.0, 0.0])
+
+
+def grasp_blanket(
+    robot: StretchDriver,
+    threshold: float = 3.0,
+    *,
+    sensor: WrenchSource | None = None,
+    speed: float = 0.03,
+    max_travel: float = 0.30,
+    timeout: float = 20.0,
+    lift_height: float = 0.10,
+    relieve: float = 0.006,
+    debounce: int | None = None,
+    empty_closed_aperture_m: float = 0.0,
+    safety: SafetyConfig | None = None,
+    gravity: GravityCompensation | None = None,
+) -> SkillResult:
+    """Descend onto the blanket's edge until the vertical force exceeds ``threshold``, grasp, lift.
+
+    Args:
+        robot: any driver; the gripper should start open above the blanket's edge.
+        threshold: vertical force (N, base +z: the bed pushing up) that ends the descent; paper: 3 N.
+        sensor: wrench source (sensor frame); default the robot's own.
+        speed: descent speed of the lift (m/s).
+        max_travel: longest descent (m); no contact within it fails with ``"no_contact"``.
+        timeout: longest descent time (s).
+        lift_height: how far to lift the blanket after closing (m).
+        relieve: how far the lift backs off after the trip, before closing (m). The descent
+            comes to rest about 1 cm past the first touch (estimate latency, debounce and
+            braking at 3 cm/s), pressing the fingertips in with several times the threshold;
+            backing off 6 mm leaves them on the blanket with a few newtons, as a person would
+            ease off before pinching.
+        debounce: consecutive estimates over the threshold (default: the guarded move's).
+        empty_closed_aperture_m: on a real robot, the aperture (m) the closed gripper reports
+            when empty; a larger one after closing means the blanket is between the fingers.
+        safety: limits of the safety monitor (default 25 N, 0.2 s).
+        gravity: gravity compensation; the wrench is tared at the start pose anyway.
+
+    Success: on :class:`~robot_io.MockStretch`, the world says the blanket is held and was
+    lifted at least half of ``lift_height``; on a real robot, the closed gripper's aperture
+    exceeds ``empty_closed_aperture_m`` by 3 mm. Metrics: ``contact_force_n`` (the vertical
+    force that tripped), ``descent_m``, ``overshoot_m``, ``aperture_after_close_m``,
+    ``lifted_m``.
+    """
+    ctx = SkillContext.open(robot, sensor, safety, gravity)
+    metrics: dict[str, object] = {"threshold_n": threshold}
+    try:
+        with ctx.monitor.guard():
+            ctx.tare()
+            start = ctx.grasp_position()
+            ctx.phase = "descend"
+            stop = StopCondition(force_axis="z", force_sign=1, force_threshold=threshold,
+                                 **({"debounce": debounce} if debounce is not None else {}))
+            move = guarded_move(robot, ctx.source, joint="lift", speed=-abs(speed), stop=stop,
+                                max_travel=max_travel, timeout=timeout, monitor=ctx.monitor,
+                                retract=relieve if relieve > 0 else None)
+            ctx.add_guarded(move, "descend", start, _DOWN)
+            metrics.update(descent_m=move.travel, overshoot_m=move.overshoot,
+                           contact_force_n=None if move.trip_wrench is None else move.trip_wrench[2])
+            if not move.contact or move.stop_reason != "contact":
+                reason = "no_contact" if move.stop_reason in ("max_travel", "timeout", "joint_limit") else move.stop_reason
+                return _result("grasp_blanket", False, reason, ctx, metrics, _why(move, ctx))
+            ctx.phase = "close"
+            robot.close_gripper()
+            ctx.wait_until_stopped(timeout=5.0)
+            aperture = robot.get_status().gripper_aperture_m
+            metrics["aperture_after_close_m"] = aperture
+            ctx.phase = "lift"
+            z0 = ctx.grasp_position()[2]
+            robot.move_by("lift", lift_height)
+            ctx.wait_until_stopped(timeout=10.0)
+            lifted = ctx.grasp_position()[2] - z0
+            metrics["lifted_m"] = lifted
+            if isinstance(robot, MockStretch):
+                state = robot.world.blanket_state()
+                ok = state.grasped and state.lifted_height >= 0.5 * lift_height
+                metrics["blanket_lifted_m"] = state.lifted_height
+                reason = "done" if ok else "not_grasped"
+            else:
+                ok = aperture > empty_closed_aperture_m + 0.003 and lifted >= 0.5 * lift_height
+                reason = "done" if ok else "not_grasped"
+            return _result("grasp_blanket", ok, reason, ctx, metrics)
+    except SkillAbort as abort:
+        return _result("grasp_blanket", False, abort.reason, ctx, metrics, abort.detail)
+    except Exception as exc:  # noqa: BLE001 - the monitor stopped the robot; report, do not crash a trial run
+        return _result("grasp_blanket", False, "exception", ctx, metrics, f"{type(exc).__name__}: {exc}")
+
+
+def cover_manikin(
+    robot: StretchDriver,
+    threshold: float = 2.5,
+    *,
+    sensor: WrenchSource | None = None,
+    speed: float = 0.05,
+    max_travel: float = 1.2,
+    timeout: float = 40.0,
+    lower_by: float = 0.08,
+    debounce: int | None = None,
+    safety: SafetyConfig | None = None,
+    gravity: GravityCompensation | None = None,
+) -> SkillResult:
+    """With the blanket's corner in the gripper, drive toward the head of the bed until the pull
+    exceeds ``threshold``, then lower and release the blanket.
+
+    Args:
+        robot: any driver holding the blanket's corner (e.g. after :func:`grasp_blanket`, or
+            :meth:`MockStretch.hand_blanket`); the head of the bed lies ahead (base +x).
+        threshold: horizontal pull (N, base -x on the gripper) that stops the base; paper: 2.5 N.
+        speed: base speed (m/s).
+        max_travel: longest drive (m); reaching it fails with ``"no_contact"`` (never taut).
+        timeout: longest drive time (s).
+        lower_by: how far the lift lowers the blanket before opening (m).
+        debounce, safety, gravity: as in :func:`grasp_blanket`.
+
+    Success: the blanket was still held when the pull stopped the base (not released early),
+    and, on :class:`~robot_io.MockStretch`, it lies over the manikin up to the cover line after
+    the release. On a real robot the first part is checked from the trip itself (only a held
+    blanket can pull back); the coverage needs a person's eye. Metrics: ``pull_force_n``,
+    ``drive_m``, ``edge_x_m`` and ``covers_target`` (MockStretch).
+    """
+    ctx = SkillContext.open(robot, sensor, safety, gravity)
+    metrics: dict[str, object] = {"threshold_n": threshold}
+    mock = robot if isinstance(robot, MockStretch) else None
+    try:
+        with ctx.monitor.guard():
+            if mock is not None and not mock.world.blanket_state().grasped:
+                return _result("cover_manikin", False, "not_holding_blanket", ctx, metrics)
+            ctx.tare()  # the hanging blanket's weight is tared out: what remains is the pull
+            start = ctx.grasp_position()
+            ctx.phase = "pull"
+            stop = StopCondition(force_axis="x", force_sign=-1, force_threshold=threshold,
+                                 **({"debounce": debounce} if debounce is not None else {}))
+            move = guarded_move(robot, ctx.source, joint="base_x", speed=abs(speed), stop=stop,
+                                max_travel=max_travel, timeout=timeout, monitor=ctx.monitor)
+            ctx.add_guarded(move, "pull", start, _FORWARD)
+            metrics.update(drive_m=move.travel,
+                           pull_force_n=None if move.trip_wrench is None else -move.trip_wrench[0])
+            held_at_stop = mock.world.blanket_state().grasped if mock is not None else move.contact
+            metrics["held_at_stop"] = held_at_stop
+            if not move.contact or move.stop_reason != "contact":
+                reason = "no_contact" if move.stop_reason in ("max_travel", "timeout", "joint_limit") else move.stop_reason
+                return _result("cover_manikin", False, reason, ctx, metrics, _why(move, ctx))
+            if not held_at_stop:
+                return _result("cover_manikin", False, "released_early", ctx, metrics)
+            ctx.phase = "lower"
+            lift = robot.get_status().position("lift")
+            robot.move_to("lift", max(robot.spec("lift").lower, lift - lower_by))
+            ctx.wait_until_stopped(timeout=10.0)
+            ctx.phase = "release"
+            robot.open_gripper()
+            ctx.wait_until_stopped(timeout=5.0)
+            ctx.phase = "clear"
+            robot.move_by("lift", min(lower_by, robot.spec("lift").upper - robot.get_status().position("lift")))
+            ctx.wait_until_stopped(timeout=10.0)
+            ok = True
+            if mock is not None:
+                state = mock.world.blanket_state()
+                metrics.update(edge_x_m=state.edge_x, covers_target=mock.world.blanket_covers_target())
+                ok = bool(metrics["covers_target"]) and not state.grasped
+            return _result("cover_manikin", ok, "done" if ok else "not_covered", ctx, metrics)
+    except SkillAbort as abort:
+        return _result("cover_manikin", False, abort.reason, ctx, metrics, abort.detail)
+    except Exception as exc:  # noqa: BLE001 - the monitor stopped the robot; report, do not crash a trial run
+        return _result("cover_manikin", False, "exception", ctx, metrics, f"{type(exc).__name__}: {exc}")
+
+
+def _why(move: GuardedMoveResult, ctx: SkillContext) -> str | None:
+    """The error text or the safety trip's detail behind a guarded move that did not make contact."""
+    if move.error:
+        return move.error
+    return ctx.monitor.trip.detail if ctx.monitor.trip is not None else None
+
+
+def _result(skill: str, ok: bool, reason: str, ctx: SkillContext, metrics: dict[str, object], error: str | None = None) -> SkillResult:
+    if error:
+        metrics = {**metrics, "error": error}
+    return SkillResult(skill, ok, reason, ctx.elapsed(), metrics, tuple(ctx.trace))

@@ -1,0 +1,85 @@
+"""grasp_blanket and cover_manikin on the simulated Stretch: success, failure modes, determinism."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import skills
+from controllers import SafetyConfig
+from robot_io import MockStretch, SceneConfig, SimSensorConfig
+
+
+def _at_rest(robot: MockStretch) -> bool:
+    robot.sleep(0.5)
+    return not robot.get_status().is_moving()
+
+
+def test_grasp_blanket_as_the_first_call() -> None:
+    robot = MockStretch(seed=0)
+    res = skills.grasp_blanket(robot, threshold=3.0)
+    assert res.success and res.reason == "done"
+    assert robot.world.blanket_state().grasped
+    assert res.metrics["contact_force_n"] > 3.0  # the estimate that tripped the descent
+    assert res.metrics["blanket_lifted_m"] >= 0.05
+    phases = {p.phase for p in res.trace}
+    assert {"descend", "close", "lift"} <= phases
+    json.dumps(res.to_dict(), allow_nan=False)  # JSON-serializable, trace included
+    assert _at_rest(robot)
+
+
+def test_cover_manikin_after_the_grasp_and_from_a_handed_blanket() -> None:
+    robot = MockStretch(seed=0)
+    assert skills.grasp_blanket(robot).success
+    res = skills.cover_manikin(robot, threshold=2.5)
+    assert res.success and res.reason == "done"
+    assert res.metrics["held_at_stop"] and res.metrics["covers_target"]
+    assert res.metrics["pull_force_n"] > 2.5
+    assert not robot.world.blanket_state().grasped  # released over the manikin
+    handed = MockStretch(seed=1, lift=0.75)
+    handed.hand_blanket()
+    assert skills.cover_manikin(handed).success
+
+
+def test_grasp_fails_safe_without_contact() -> None:
+    robot = MockStretch(seed=0)
+    res = skills.grasp_blanket(robot, max_travel=0.05)  # the blanket is ~12 cm below
+    assert not res.success and res.reason == "no_contact"
+    assert not robot.world.blanket_state().grasped
+    assert _at_rest(robot)
+
+
+def test_grasp_fails_safe_when_the_sensor_goes_stale() -> None:
+    robot = MockStretch(seed=0)
+    robot.sleep(0.5)
+    robot.wrench_sensor.fail()
+    res = skills.grasp_blanket(robot)
+    assert not res.success and res.reason == "stale_estimate"
+    assert _at_rest(robot)
+
+
+def test_grasp_fails_safe_over_the_force_limit() -> None:
+    robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
+    res = skills.grasp_blanket(robot, threshold=3.0, safety=SafetyConfig(force_limit=4.0))
+    assert not res.success and res.reason == "force_limit"
+    assert "exceeds 4.0 N" in res.metrics["error"]
+    assert _at_rest(robot)
+
+
+def test_cover_fails_without_a_blanket_or_when_never_taut() -> None:
+    robot = MockStretch(seed=0)
+    res = skills.cover_manikin(robot)
+    assert not res.success and res.reason == "not_holding_blanket"
+    robot.hand_blanket()
+    short = skills.cover_manikin(robot, max_travel=0.2)  # the blanket goes taut only ~0.65 m ahead
+    assert not short.success and short.reason == "no_contact"
+    assert robot.world.blanket_state().grasped  # still held: it failed safe, did not let go
+    assert _at_rest(robot)
+
+
+def test_same_seed_same_result() -> None:
+    scene = SceneConfig.randomized(__import__("numpy").random.default_rng(7))
+    a = skills.grasp_blanket(MockStretch(seed=7, scene=scene)).to_dict()
+    b = skills.grasp_blanket(MockStretch(seed=7, scene=scene)).to_dict()
+    assert a == b
