@@ -1,0 +1,107 @@
+"""How well the wiping controller holds 5 N on the simulated forearm, by sensor noise level.
+
+For each noise scale (0, 1 and 2 times the paper's VFTS-Net test-set error, through
+``SimSensorConfig().scaled(noise_scale)``; every scale keeps the 2-frame latency and the 2 %
+dropped frames, so 0 is "noiseless but late") it runs :func:`controllers.wiping.wipe` with
+the default :class:`~controllers.wiping.WipingConfig` (4 passes along the forearm) on
+``MockStretch`` seeds 0-4, the cloth starting 7 cm above the forearm, and prints one row per
+scale, means over the seeds:
+
+- ``|F|-kF true``: mean | ||F|| - 5 N | (N) from the simulator's true contact wrench, over the
+  cycles in true contact (true ||F|| >= 2.5 N);
+- ``|F|-kF est``: the same from the controller's (filtered) estimate, over the cycles it
+  believed in contact;
+- ``contact est`` / ``contact true``: fraction of control cycles in contact (>= 0.5 k_F), by
+  the estimate and by the truth, averaged over passes; ``worst pass``: the lowest true
+  per-pass fraction over all seeds;
+- ``cleaned``: fraction of the forearm's marker cleaned (mean, and the lowest seed);
+- ``ok``: runs that ended normally (``success``), of the seeds run.
+
+Run: python benchmarks/bench_wiping.py [--seeds 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Iterable
+
+import numpy as np
+
+from controllers.wiping import WipingConfig, wipe
+from robot_io import MockConfig, MockStretch, SimSensorConfig
+
+#: The wiping start over the simulated forearm (limb axis along world x, y = -0.50).
+START = {"base_x": 0.45, "lift": 0.9, "arm": 0.33, "wrist_pitch": -1.4}
+DIRECTION = (-1.0, 0.0, 0.0)
+
+
+def run_once(noise_scale: float, seed: int, config: WipingConfig | None = None) -> dict[str, float | bool]:
+    """One wipe on the forearm; its figures (see the module docstring)."""
+    robot = MockStretch(seed=seed, sensor=SimSensorConfig().scaled(noise_scale),
+                        config=MockConfig(holding_cloth=True), **START)
+    res = wipe(robot, robot.wrench_sensor, DIRECTION, config)
+    nan = float("nan")
+    return {
+        "success": res.success,
+        "true_force_error": nan if res.true_force_error is None else res.true_force_error,
+        "force_error": nan if res.force_error is None else res.force_error,
+        "contact_fraction": float(np.mean(res.contact_fraction)) if res.contact_fraction else 0.0,
+        "true_contact_fraction": float(np.mean(res.true_contact_fraction)) if res.true_contact_fraction else 0.0,
+        "worst_pass_true_contact": min(res.true_contact_fraction) if res.true_contact_fraction else 0.0,
+        "cleaned_fraction": robot.cleaned_fraction("forearm"),
+        "duration": res.duration,
+    }
+
+
+def wiping_figures(noise_scale: float, seeds: Iterable[int] = range(5), config: WipingConfig | None = None) -> dict:
+    """Figures of the wiping controller on the simulated forearm at ``noise_scale``, over ``seeds``.
+
+    Returns a dict: ``noise_scale``, ``seeds``, ``runs`` (one dict per seed from
+    :func:`run_once`), the means ``true_force_error`` and ``force_error`` (N, | ||F|| - k_F |
+    while in contact; NaN-skipping, NaN if never in contact), ``contact_fraction`` and
+    ``true_contact_fraction``, ``worst_pass_true_contact`` (minimum), ``cleaned_fraction``
+    (mean) and ``cleaned_min``, ``successes`` (count) and ``duration`` (mean s, driver time).
+    """
+    seeds = list(seeds)
+    runs = [run_once(noise_scale, s, config) for s in seeds]
+
+    def mean(key: str) -> float:
+        vals = np.array([r[key] for r in runs], dtype=float)
+        return float(np.nanmean(vals)) if np.any(np.isfinite(vals)) else float("nan")
+
+    return {
+        "noise_scale": float(noise_scale),
+        "seeds": seeds,
+        "runs": runs,
+        "true_force_error": mean("true_force_error"),
+        "force_error": mean("force_error"),
+        "contact_fraction": mean("contact_fraction"),
+        "true_contact_fraction": mean("true_contact_fraction"),
+        "worst_pass_true_contact": float(min(r["worst_pass_true_contact"] for r in runs)),
+        "cleaned_fraction": mean("cleaned_fraction"),
+        "cleaned_min": float(min(r["cleaned_fraction"] for r in runs)),
+        "successes": int(sum(bool(r["success"]) for r in runs)),
+        "duration": mean("duration"),
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5, help="number of seeds (0..n-1) per noise scale")
+    args = parser.parse_args(argv)
+    seeds = range(args.seeds)
+    print(f"wiping the simulated forearm, default WipingConfig, seeds 0-{args.seeds - 1}, means over seeds")
+    header = (f"{'noise':>5} | {'|F|-kF true':>11} | {'|F|-kF est':>10} | {'contact est':>11} | "
+              f"{'contact true':>12} | {'worst pass':>10} | {'cleaned':>15} | {'ok':>5} | {'sim s':>5}")
+    print(header)
+    print("-" * len(header))
+    for scale in (0.0, 1.0, 2.0):
+        f = wiping_figures(scale, seeds)
+        print(f"{scale:5.1f} | {f['true_force_error']:9.2f} N | {f['force_error']:8.2f} N | "
+              f"{f['contact_fraction']:11.2f} | {f['true_contact_fraction']:12.2f} | "
+              f"{f['worst_pass_true_contact']:10.2f} | {f['cleaned_fraction']:5.2f} (min {f['cleaned_min']:.2f}) | "
+              f"{f['successes']:>2}/{len(f['seeds']):<2} | {f['duration']:5.0f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,457 @@
+"""The wiping law (pure) and the wiping controller on the simulated Stretch's forearm.
+
+Bounds on the simulated runs are measured values with margin (default config, seed 0):
+noiseless sensor: estimated and true contact 100 % of every pass's cycles, true force error
+0.09 N, 69 % of the forearm's marker cleaned; default (paper-like) noise: contact >= 84 % per
+pass (estimated 86 %), true force error 0.82 N, 72 % cleaned. One pass along the whole top of
+the forearm cleans a strip ~4 cm wide of the 6 cm wide marker, so ~0.7 is the most a
+back-and-forth along one line can clean.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from controllers.safety import SafetyConfig, SafetyMonitor
+from controllers.wiping import WipingConfig, WipingResult, cartesian_to_joints, wipe, wiping_step
+from robot_io import MockConfig, MockStretch, SimSensorConfig, WrenchEstimate
+
+NOISELESS = SimSensorConfig.noiseless()
+K_F = 5.0
+UP = np.array([0.0, 0.0, 1.0])
+X = np.array([1.0, 0.0, 0.0])
+
+
+def law(force, direction=X, **kw):
+    kw.setdefault("gain", 0.0002)
+    kw.setdefault("step", 0.001)
+    kw.setdefault("max_normal_step", 0.002)
+    return wiping_step(force, K_F, direction, **kw)
+
+
+def forearm_robot(seed: int = 0, sensor: SimSensorConfig | None = None) -> MockStretch:
+    """The cloth (2.5 cm sphere at the grasp centre) 7 cm above the forearm's top at x = 0.43."""
+    return MockStretch(seed=seed, sensor=sensor, config=MockConfig(holding_cloth=True),
+                       base_x=0.45, lift=0.9, arm=0.33, wrist_pitch=-1.4)
+
+
+def mattress_robot(arm: float) -> MockStretch:
+    """The cloth over bare mattress (no limb) at world x = 0.1, y = -0.17 - arm."""
+    return MockStretch(seed=0, sensor=NOISELESS, config=MockConfig(holding_cloth=True),
+                       base_x=0.12, lift=0.85, arm=arm, wrist_pitch=-1.4)
+
+
+def at_rest(robot: MockStretch) -> bool:
+    return not robot.get_status().is_moving()
+
+
+def reversal_cycles(result: WipingResult) -> list[dict]:
+    return [c for c in result.trace if c["phase"] == "reverse"]
+
+
+# ------------------------------------------------------------------------------------- the law
+def test_pressing_too_hard_steps_away_from_the_surface() -> None:
+    s = law([0.0, 0.0, 8.0])  # the surface below pushes up with 8 N > k_F
+    assert s.in_contact
+    np.testing.assert_allclose(s.normal, UP)
+    np.testing.assert_allclose(s.normal_part, [0.0, 0.0, 0.0002 * 3.0], atol=1e-15)
+    assert s.displacement[2] > 0  # up, away from the surface
+
+
+def test_pressing_too_light_steps_toward_the_surface() -> None:
+    s = law([0.0, 0.0, 3.0])
+    np.testing.assert_allclose(s.normal_part, [0.0, 0.0, -0.0002 * 2.0], atol=1e-15)
+    assert s.displacement[2] < 0
+
+
+def test_exactly_the_contact_force_gives_no_normal_motion() -> None:
+    s = law([3.0, 0.0, 4.0])  # |F| = 5 N, tilted
+    np.testing.assert_allclose(s.normal_part, np.zeros(3), atol=1e-15)
+    np.testing.assert_allclose(s.displacement, s.tangential_part)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_tangential_part_is_orthogonal_to_the_force_and_has_the_step_length(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    f = rng.normal(size=3) * 4 + [0, 0, 5]
+    d = rng.normal(size=3)
+    n = f / np.linalg.norm(f)
+    assume_not_parallel = np.linalg.norm(d / np.linalg.norm(d) - (d @ n) / np.linalg.norm(d) * n)
+    assert assume_not_parallel > 0.2
+    s = law(f, d, step=0.004)
+    assert abs(s.tangential_part @ n) < 1e-12
+    assert np.linalg.norm(s.tangential_part) == pytest.approx(0.004, rel=1e-12)
+    assert s.tangential_part @ d > 0  # toward the wiping direction
+    np.testing.assert_allclose(s.displacement, s.normal_part + s.tangential_part)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_direction_parallel_to_the_force_gives_no_tangential_part(sign: float) -> None:
+    s = law([0.0, 0.0, 6.0], sign * UP)
+    np.testing.assert_array_equal(s.tangential_part, np.zeros(3))
+    assert np.all(np.isfinite(s.displacement))
+
+
+def test_tangential_part_tapers_continuously_near_parallel() -> None:
+    lengths = []
+    for deg in (0.0, 2.0, 5.0, 9.0, 15.0):
+        a = math.radians(deg)
+        s = law([0.0, 0.0, 5.0], [math.sin(a), 0.0, math.cos(a)], step=0.001)
+        lengths.append(np.linalg.norm(s.tangential_part))
+    assert lengths[0] == 0.0 and lengths[-1] == pytest.approx(0.001)
+    assert all(a < b for a, b in zip(lengths, lengths[1:-1]))  # grows with the angle inside 10 deg
+
+
+@pytest.mark.parametrize("force", [[0.0, 0.0, 0.0], [1e-12, 0.0, 0.0], [0.1, -0.2, 0.1]])
+def test_no_contact_searches_along_the_last_normal(force) -> None:
+    normal = np.array([0.6, 0.0, 0.8])
+    s = law(force, last_normal=normal * 3, min_force=0.5, search_step=0.0005)
+    assert not s.in_contact
+    np.testing.assert_allclose(s.normal, normal)
+    np.testing.assert_allclose(s.normal_part, -0.0005 * normal)
+    np.testing.assert_array_equal(s.tangential_part, np.zeros(3))
+    assert np.all(np.isfinite(s.displacement))
+
+
+def test_no_contact_without_a_known_normal_goes_straight_down() -> None:
+    s = law(np.zeros(3), min_force=0.5, max_normal_step=0.002)  # search step defaults to the cap
+    np.testing.assert_allclose(s.displacement, [0.0, 0.0, -0.002])
+    np.testing.assert_allclose(s.normal, UP)
+
+
+def test_normal_step_is_capped() -> None:
+    s = law([0.0, 0.0, 100.0], max_normal_step=0.001)
+    np.testing.assert_allclose(s.normal_part, [0.0, 0.0, 0.001])
+    s = law([0.0, 0.0, 2.6], gain=1.0, max_normal_step=0.001)
+    np.testing.assert_allclose(s.normal_part, [0.0, 0.0, -0.001])
+
+
+def test_integral_term_adds_along_the_normal_after_the_cap() -> None:
+    s = law([0.0, 0.0, 100.0], max_normal_step=0.001, integral=-0.0004)
+    np.testing.assert_allclose(s.normal_part, [0.0, 0.0, 0.0006])
+
+
+def test_a_six_axis_wrench_uses_its_force() -> None:
+    a = law([0.0, 0.0, 7.0, 1.0, 2.0, 3.0])
+    b = law([0.0, 0.0, 7.0])
+    np.testing.assert_array_equal(a.displacement, b.displacement)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"force": [math.nan, 0.0, 5.0]}, "force"),
+        ({"force": [0.0, math.inf, 5.0]}, "force"),
+        ({"force": [0.0, 5.0]}, "force"),
+        ({"direction": [0.0, 0.0, 0.0]}, "direction"),
+        ({"direction": [math.nan, 1.0, 0.0]}, "direction"),
+        ({"last_normal": [0.0, 0.0, 0.0]}, "last_normal"),
+        ({"gain": -1.0}, "gain"),
+        ({"step": math.nan}, "step"),
+        ({"max_normal_step": 0.0}, "max_normal_step"),
+        ({"contact_force": 0.0}, "contact_force"),
+    ],
+)
+def test_bad_law_inputs_raise(kwargs, match) -> None:
+    args = {"force": [0.0, 0.0, 5.0], "contact_force": K_F, "direction": X}
+    args.update({k: kwargs.pop(k) for k in list(kwargs) if k in args})
+    with pytest.raises(ValueError, match=match):
+        wiping_step(args["force"], args["contact_force"], args["direction"], gain=kwargs.pop("gain", 0.0002),
+                    step=kwargs.pop("step", 0.001), **kwargs)
+
+
+# ------------------------------------------------------------------------------------- config
+def test_config_defaults_are_valid_and_round_trip() -> None:
+    cfg = WipingConfig()
+    assert cfg.contact_force == 5.0 and cfg.no_contact_timeout == 3.0 and cfg.period == pytest.approx(1 / 30)
+    assert cfg.approach_force_n == 5.0 and cfg.min_force_n == 2.5 and cfg.contact_threshold == 2.5
+    d = cfg.to_dict()
+    json.dumps(d)
+    assert WipingConfig.from_dict(d) == cfg
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"contact_force": 0.0}, "contact_force"),
+        ({"gain": -1e-4}, "gain"),
+        ({"step": math.nan}, "step"),
+        ({"period": 0.0}, "period"),
+        ({"passes": 0}, "passes"),
+        ({"passes": 2.5}, "passes"),
+        ({"approach_debounce": True}, "approach_debounce"),
+        ({"min_force": 6.0}, "min_force"),
+        ({"min_z": math.inf}, "min_z"),
+        ({"edge_angle": 2.0}, "edge_angle"),
+        ({"duration": "long"}, "duration"),
+        ({"wrist": {"lift": 0.5}}, "wrist"),
+        ({"no_contact_timeout": -3.0}, "no_contact_timeout"),
+    ],
+)
+def test_invalid_config_values_raise_naming_the_field(kwargs, field) -> None:
+    with pytest.raises(ValueError, match=field):
+        WipingConfig(**kwargs)
+
+
+def test_unknown_config_field_raises_naming_it() -> None:
+    with pytest.raises(ValueError, match="speeed"):
+        WipingConfig.from_dict({"speeed": 1.0})
+
+
+# ------------------------------------------------------------------------------------- kinematics
+def test_cartesian_step_maps_to_base_lift_and_arm() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    status = robot.get_status()
+    dq = cartesian_to_joints(robot, status, [0.01, 0.02, 0.03])
+    assert dq["base_x"] == pytest.approx(0.01, abs=1e-5)  # the URDF's axes are within ~1e-5 of base x, z, -y
+    assert dq["lift"] == pytest.approx(0.03, abs=1e-5)
+    assert dq["arm"] == pytest.approx(-0.02, abs=1e-5)  # the arm extends toward base -y
+    # and the forward kinematics agree (odometry frame: the base moved)
+    pos = status.positions()
+    moved = {k: pos[k] + dq.get(k, 0.0) for k in pos}
+    kin = robot.kinematics
+    delta = kin.fk(moved, "grasp_center", "odom").translation - kin.fk(pos, "grasp_center", "odom").translation
+    np.testing.assert_allclose(delta, [0.01, 0.02, 0.03], atol=1e-9)
+
+
+# ------------------------------------------------------------------------------------- controller
+@pytest.fixture(scope="module")
+def noiseless_run() -> tuple[MockStretch, WipingResult]:
+    robot = forearm_robot(sensor=NOISELESS)
+    return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0))
+
+
+@pytest.fixture(scope="module")
+def noisy_run() -> tuple[MockStretch, WipingResult]:
+    robot = forearm_robot(seed=0)  # default sensor: the paper's VFTS error, 2 frames latency
+    return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0))
+
+
+def test_noiseless_wipe_keeps_contact_and_cleans_the_forearm(noiseless_run) -> None:
+    robot, res = noiseless_run
+    assert res.success and res.reason == "completed" and res.passes_completed == 4
+    assert len(res.contact_fraction) == 4 and min(res.contact_fraction) > 0.95
+    assert min(res.true_contact_fraction) > 0.95
+    assert res.true_force_error < 0.3  # N, measured 0.09
+    assert res.force_error < 0.3
+    assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.69
+    assert [r["reason"] for r in res.reversals] == ["edge"] * 4  # both ends of the forearm, twice
+    # back and forth over the forearm's length (x 0.30..0.55), not beyond its ends
+    x = [c["odom_position"][0] for c in res.trace if c["phase"] in ("wipe", "reverse")]
+    assert 0.25 < min(x) < 0.33 and 0.52 < max(x) < 0.60
+    assert at_rest(robot)
+
+
+def test_noisy_wipe_keeps_contact_and_cleans_the_forearm(noisy_run) -> None:
+    robot, res = noisy_run
+    assert res.success and res.reason == "completed" and res.passes_completed == 4
+    assert min(res.contact_fraction) > 0.7  # measured 0.86 (0.85 over 10 seeds)
+    assert min(res.true_contact_fraction) > 0.7  # measured 0.84
+    assert res.true_force_error < 1.5  # N, measured 0.82
+    assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.72
+    assert at_rest(robot)
+
+
+def test_true_force_stays_far_below_the_safety_limit(noiseless_run, noisy_run) -> None:
+    for _, res in (noiseless_run, noisy_run):
+        peak = max(np.linalg.norm(c["true_wrench"][:3]) for c in res.trace)
+        assert peak < 15.0  # measured 7.6 N noiseless, 9.4 N noisy (approach overshoot)
+
+
+def test_trace_and_result_are_complete_and_serializable(noiseless_run) -> None:
+    robot, res = noiseless_run
+    phases = [c["phase"] for c in res.trace]
+    assert phases[0] == "approach" and phases[-1] == "retract"
+    assert phases.count("reverse") == 4 and {"wipe"} <= set(phases)
+    assert [c["t"] for c in res.trace] == sorted(c["t"] for c in res.trace)
+    for c in res.trace:
+        assert len(c["position"]) == 3 and len(c["odom_position"]) == 3 and len(c["true_wrench"]) == 6
+        assert c["wrench"] is None or len(c["wrench"]) == 6
+        assert np.linalg.norm(c["direction"]) == pytest.approx(1.0)
+    # the cloth ends lifted off the limb (retract) and the passes alternate direction
+    approach_z = [c["position"][2] for c in res.trace if c["phase"] == "approach"][-1]
+    assert res.trace[-1]["position"][2] > approach_z + 0.02
+    dirs = [c["direction"][0] for c in reversal_cycles(res)]
+    assert dirs == [-1.0, 1.0, -1.0, 1.0]
+    d = res.to_dict()
+    assert json.loads(json.dumps(d))["passes_completed"] == 4
+
+
+def test_same_seed_gives_the_same_result() -> None:
+    cfg = WipingConfig(passes=2)
+    results = []
+    for _ in range(2):
+        robot = forearm_robot(seed=3)
+        results.append(wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg).to_dict())
+    assert results[0] == results[1]
+    robot = forearm_robot(seed=4)
+    assert wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg).to_dict() != results[0]
+
+
+# ------------------------------------------------------------------------------------- reversals
+def test_no_contact_for_three_seconds_reverses() -> None:
+    # wiping the bare mattress toward its edge (y = -0.35): past it the cloth finds nothing
+    robot = mattress_robot(arm=0.2)
+    cfg = WipingConfig(min_z=0.3, passes=2)  # min_z far below: only the timeout can reverse
+    res = wipe(robot, robot.wrench_sensor, (0.0, 1.0, 0.0), cfg)
+    first = res.reversals[0]
+    assert first["reason"] == "no_contact"
+    in_contact = [c["t"] for c in res.trace
+                  if c["t"] < first["t"] and c["wrench"] and np.linalg.norm(c["wrench"][:3]) >= 2.5]
+    assert first["t"] - max(in_contact) >= 3.0 - 1e-6  # > 3 s without contact (noiseless sensor)
+    after = [c for c in res.trace if c["t"] > first["t"] and c["phase"] != "retract"]
+    assert all(c["direction"][1] == -1.0 for c in after)
+    # and it came back onto the mattress and wiped the other way
+    assert any(np.linalg.norm(c["true_wrench"][:3]) > 2.5 for c in after)
+    assert res.success and at_rest(robot)
+
+
+def test_reaching_min_z_reverses() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    cfg = WipingConfig(edge_angle=None, passes=1)  # the paper's rules only: roll off the end
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg)
+    assert [r["reason"] for r in res.reversals] == ["min_z"]
+    contact_z = [c["position"][2] for c in res.trace if c["phase"] == "approach"][-1]
+    z = [c["position"][2] for c in res.trace if c["phase"] in ("wipe", "reverse")]
+    assert min(z) > contact_z - cfg.max_drop - 0.001  # never commanded below the floor
+    assert reversal_cycles(res)[0]["odom_position"][0] < 0.30  # beyond the forearm's wrist end
+
+
+def test_pass_length_reverses() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(max_pass_length=0.05, passes=3))
+    assert [r["reason"] for r in res.reversals] == ["pass_length"] * 3
+    x = [c["odom_position"][0] for c in reversal_cycles(res)]
+    np.testing.assert_allclose(np.abs(np.diff(x)), 0.05, atol=0.003)
+
+
+def test_nearing_a_joint_limit_reverses() -> None:
+    robot = mattress_robot(arm=0.47)  # the arm extends toward -y, limit 0.52 m
+    cfg = WipingConfig(passes=1)
+    res = wipe(robot, robot.wrench_sensor, (0.0, -1.0, 0.0), cfg)
+    assert [r["reason"] for r in res.reversals] == ["joint_limit"]
+    assert res.success
+    assert robot.get_status().position("arm") <= robot.spec("arm").upper - cfg.joint_margin + 1e-3
+
+
+def test_no_surface_below_ends_with_no_contact() -> None:
+    robot = MockStretch(seed=0, sensor=NOISELESS, config=MockConfig(holding_cloth=True),
+                        base_x=0.45, lift=1.0, arm=0.33, wrist_pitch=-1.4)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(approach_travel=0.05))
+    assert not res.success and res.reason == "no_contact"
+    assert res.passes_completed == 0 and all(c["phase"] == "approach" for c in res.trace)
+    assert at_rest(robot)
+
+
+# ------------------------------------------------------------------------------------- safety
+class FailAfter:
+    """The robot's sensor, whose camera fails (stops capturing) after ``t`` s of driver time."""
+
+    def __init__(self, robot: MockStretch, t: float) -> None:
+        self.robot, self.t = robot, t
+
+    def read(self) -> WrenchEstimate | None:
+        if self.robot.now() > self.t:
+            self.robot.wrench_sensor.fail()
+        return self.robot.wrench_sensor.read()
+
+
+class Exploding:
+    """A wrench source that raises after ``n`` reads."""
+
+    def __init__(self, robot: MockStretch, n: int) -> None:
+        self.robot, self.n = robot, n
+
+    def read(self) -> WrenchEstimate | None:
+        self.n -= 1
+        if self.n < 0:
+            raise RuntimeError("camera unplugged")
+        return self.robot.wrench_sensor.read()
+
+
+def test_a_stale_sensor_during_the_wipe_stops_the_robot() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    res = wipe(robot, FailAfter(robot, 8.0), (-1.0, 0.0, 0.0))
+    assert not res.success and res.reason == "stale_estimate"
+    assert any(c["phase"] == "wipe" for c in res.trace)  # it was wiping when the camera failed
+    assert at_rest(robot)
+
+
+def test_a_sensor_failed_before_the_start_stops_at_the_tare() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    robot.wrench_sensor.fail()
+    robot.sleep(0.5)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0))
+    assert not res.success and res.reason == "stale_estimate"
+    assert res.trace == [] and at_rest(robot)
+
+
+def test_force_limit_trip_stops_the_robot() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    monitor = SafetyMonitor(robot, SafetyConfig(force_limit=3.0))
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), monitor=monitor)
+    assert not res.success and res.reason == "force_limit"
+    assert monitor.trip is not None and monitor.trip.reason == "force_limit"
+    assert at_rest(robot)
+    assert np.linalg.norm(robot.true_wrench("base")[:3]) < 10.0
+
+
+def test_an_exception_in_the_sensor_stops_the_robot() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    monitor = SafetyMonitor(robot)
+    res = wipe(robot, Exploding(robot, 200), (-1.0, 0.0, 0.0), monitor=monitor)
+    assert not res.success and res.reason == "exception"
+    assert "RuntimeError" in res.detail and "camera unplugged" in res.detail
+    assert monitor.trip is not None and monitor.trip.reason == "exception"
+    assert at_rest(robot)
+
+
+def test_bad_direction_raises_before_anything_moves() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    before = robot.get_status().positions()
+    with pytest.raises(ValueError, match="direction"):
+        wipe(robot, robot.wrench_sensor, (0.0, 0.0, 0.0))
+    assert robot.get_status().positions() == before
+
+
+# ------------------------------------------------------------------------------------- options
+def test_duration_ends_the_run_normally() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(duration=9.0))
+    assert res.success and res.reason == "duration"
+    assert res.passes_completed == 0 and len(res.contact_fraction) == 1  # one pass, cut short
+    assert res.contact_fraction[0] > 0.95 and at_rest(robot)
+
+
+def test_the_wrist_is_moved_before_the_tare_and_held() -> None:
+    robot = MockStretch(seed=0, sensor=NOISELESS, config=MockConfig(holding_cloth=True),
+                        base_x=0.45, lift=0.9, arm=0.33, wrist_pitch=-1.0)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(wrist={"wrist_pitch": -1.4}, passes=1))
+    assert res.success and res.reversals[0]["reason"] == "edge"
+    assert robot.get_status().position("wrist_pitch") == pytest.approx(-1.4)
+    assert min(res.contact_fraction) > 0.9
+
+
+class BaseFrameSource:
+    """A wrench source that already gives base-frame estimates (untared)."""
+
+    def __init__(self, robot: MockStretch) -> None:
+        from controllers.frames import CompensatedWrench
+
+        self.inner = CompensatedWrench(robot.wrench_sensor, robot, "base")
+
+    def read(self) -> WrenchEstimate | None:
+        return self.inner.read()
+
+
+def test_a_base_frame_source_is_tared_in_the_base_frame() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    src = BaseFrameSource(robot)
+    assert np.linalg.norm(src.read().force) > 4.0  # the gripper's pitched weight before the tare
+    res = wipe(robot, src, (-1.0, 0.0, 0.0), WipingConfig(passes=1))
+    assert res.success and min(res.contact_fraction) > 0.9
+    assert res.true_force_error < 0.3
