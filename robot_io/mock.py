@@ -359,6 +359,11 @@ class MockStretch(StretchDriver):
         """Contacts of the last physics step (see :class:`robot_io.world.Contact`)."""
         return list(self._contacts)
 
+    @property
+    def holding_cloth(self) -> bool:
+        """Whether the gripper holds a wiping cloth."""
+        return self._holding_cloth
+
     def grasp_cloth(self, holding: bool = True) -> None:
         """Put a wiping cloth in the gripper (or take it away), as a person would hand it over."""
         self._holding_cloth = bool(holding)

@@ -4,6 +4,8 @@
   threshold (paper: 3 N), grasp and lift.
 - :func:`cover_manikin`: with the blanket's corner in the gripper, drive toward the head of the
   bed until the pull exceeds a threshold (paper: 2.5 N), lower and release.
+- :func:`clean_limb`: lower a cloth onto a limb until the force exceeds the contact force
+  (paper: 5 N) and wipe along it with the paper's law, line by line across the marker.
 - :func:`cleaned_fraction`: the paper's colour-filter measure of cleaned marker area.
 
 Each skill returns a JSON-serializable :class:`SkillResult` and fails safe: on a stale
@@ -12,7 +14,17 @@ estimate, a force over the limit, or no contact within its travel bound, the rob
 """
 
 from .blanket import cover_manikin, grasp_blanket
+from .limb import clean_limb
 from .marker import MarkerColour, cleaned_fraction, marker_mask
 from .result import SkillResult, TracePoint
 
-__all__ = ["MarkerColour", "SkillResult", "TracePoint", "cleaned_fraction", "cover_manikin", "grasp_blanket", "marker_mask"]
+__all__ = [
+    "MarkerColour",
+    "SkillResult",
+    "TracePoint",
+    "clean_limb",
+    "cleaned_fraction",
+    "cover_manikin",
+    "grasp_blanket",
+    "marker_mask",
+]

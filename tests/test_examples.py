@@ -48,3 +48,11 @@ def test_main_job_script_prints_the_wrench(capsys, monkeypatch) -> None:
     runpy.run_path(str(ROOT / "examples" / "lower_onto_bed.py"), run_name="__main__")
     out = capsys.readouterr().out
     assert "stopped:" in out and "estimated wrench, base" in out
+
+
+def test_readme_skills_example_runs(capsys) -> None:
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+    assert len(blocks) >= 2, "README has no skills example"
+    exec(compile(blocks[1], "README skills example", "exec"), {})
+    ok_grasp, ok_cover, cleaned = capsys.readouterr().out.split()
+    assert ok_grasp == "True" and ok_cover == "True" and float(cleaned) > 0.9

@@ -1,0 +1,245 @@
+"""Clean a manikin's limb: lower a cloth onto it and wipe along it with the paper's law.
+
+The paper: "The robot starts by holding a cloth above the manikin's limb. It then lowers the
+gripper until the force magnitude exceeds a 5N threshold ... moves its gripper tangent to the
+estimated surface normal toward a desired wiping direction ... reverses ... This results in a
+back-and-forth motion." One wiped line cleans a strip about as wide as the cloth (4 cm), while
+the marker covers the limb's top over ±50° (6 cm across a forearm, 11 cm across a thigh), so
+the skill wipes several lines side by side, one pass each, alternating direction.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from controllers import GravityCompensation, SafetyConfig, WipingConfig, cartesian_to_joints, wipe
+from robot_io import MockStretch, StretchDriver, WrenchSource
+from robot_io.mock import CLOTH_RADIUS_M
+
+from .common import SkillAbort, SkillContext
+from .result import SkillResult, TracePoint
+
+#: Wrist pose that points the cloth straight down at the limb (rad).
+CLEANING_WRIST = {"wrist_yaw": 0.0, "wrist_pitch": -1.4, "wrist_roll": 0.0}
+#: Lift height that clears the bed, the blanket and the limbs while repositioning (m).
+CLEAR_LIFT = 1.0
+
+
+def clean_limb(
+    robot: StretchDriver,
+    limb: str = "forearm",
+    contact_force: float = 5.0,
+    *,
+    sensor: WrenchSource | None = None,
+    config: WipingConfig | None = None,
+    direction: Sequence[float] | None = None,
+    lateral_offsets: Sequence[float] | None = None,
+    hover: float = 0.05,
+    start_pose: Mapping[str, float] | None = None,
+    max_retries: int = 2,
+    min_cleaned: float = 0.8,
+    safety: SafetyConfig | None = None,
+    gravity: GravityCompensation | None = None,
+) -> SkillResult:
+    """Wipe ``limb`` with the wiping controller, line by line, holding ``contact_force``.
+
+    Args:
+        robot: a driver holding a cloth. On :class:`~robot_io.MockStretch` the cloth is handed
+            over if the gripper holds none, and the limb's pose comes from the scene.
+        limb: ``"forearm"`` or ``"thigh"`` (any limb name of the scene on MockStretch).
+        contact_force: the force to hold (N, ‖F‖; paper: 5 N); also the approach threshold.
+        sensor: wrench source (sensor frame); default the robot's own.
+        config: wiping settings; ``contact_force`` overrides its ``contact_force``; ``passes``
+            is per line (default 1).
+        direction: on a real robot, the wiping direction along the limb (base frame); on
+            MockStretch taken from the limb's axis.
+        lateral_offsets: on a real robot, offsets (m) of each line across the limb from
+            ``start_pose``, along base-frame ``direction x z``; on MockStretch chosen so the
+            strips cover the marker.
+        hover: height (m) of the cloth's lowest point above the limb's top before each line.
+        start_pose: on a real robot, joint positions with the cloth above one end of the limb.
+        max_retries: on MockStretch, how often a line that reversed before covering 80 % of
+            the marked length is resumed from where it stopped.
+        min_cleaned: on MockStretch, the cleaned fraction a successful run must reach.
+        safety, gravity: as for the other skills.
+
+    Success: every line made contact and ended normally (no safety trip), and on MockStretch
+    the marker is at least ``min_cleaned`` clean (the controller alone cannot tell wiping the
+    limb from wiping the air on a false contact). Metrics:
+    ``cleaned_fraction`` (MockStretch: the world's marker; on a real robot measure it with
+    :func:`skills.cleaned_fraction` from two overhead images), ``lines``, per-line
+    ``contact_fraction`` and ``force_error`` (mean | ‖F‖ − k_F | in contact, N) and, in
+    simulation, ``true_force_error``.
+    """
+    cfg = replace(config or WipingConfig(passes=1), contact_force=contact_force)
+    ctx = SkillContext.open(robot, sensor, safety, gravity)
+    mock = robot if isinstance(robot, MockStretch) else None
+    metrics: dict[str, object] = {"limb": limb, "contact_force_n": contact_force}
+    try:
+        with ctx.monitor.guard():
+            if mock is not None:
+                if not mock.holding_cloth:
+                    mock.grasp_cloth()
+                mock.world.reset_markers()
+                plan = _plan_on_mock(mock, limb, hover, lateral_offsets)
+            else:
+                plan = _plan_on_robot(robot, start_pose, direction, lateral_offsets)
+            lines = []
+            for i, (target, d, length) in enumerate(plan):
+                ctx.phase = f"reposition {i}"
+                _go_above(ctx, target)
+                start = _odom_grasp(robot)
+                d_odom = _to_odom(robot, d)
+                for attempt in range(1 + max_retries):
+                    ctx.phase = f"wipe {i}"
+                    res = wipe(robot, ctx.source.source, d, cfg, monitor=ctx.monitor, gravity=gravity)
+                    t_start = ctx.robot.now() - res.duration
+                    for p in res.trace:
+                        ctx.trace.append(TracePoint(t_start + p["t"], tuple(p["wrench"]), tuple(p["position"]), f"{p['phase']} {i}"))
+                    lines.append(res)
+                    if res.reason not in ("completed", "duration"):
+                        metrics["lines"] = [_line_metrics(r) for r in lines]
+                        if mock is not None:
+                            metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)
+                        return _result(False, res.reason, ctx, metrics, res.detail)
+                    # a pass that reversed early (a noisy normal read as the limb's end) is
+                    # resumed from where it stopped, so each line covers the marked length
+                    here = _odom_grasp(robot)
+                    done = float((here - start) @ d_odom)
+                    if length is None or done >= 0.8 * length:
+                        break
+                    ctx.phase = f"resume {i}"
+                    _go_above(ctx, target + (done + 0.01) * d_odom)
+            ctx.phase = "clear"
+            _lift_to(ctx, CLEAR_LIFT)
+            metrics["lines"] = [_line_metrics(r) for r in lines]
+            errors = [r.true_force_error if r.true_force_error is not None else r.force_error for r in lines]
+            metrics["force_error_n"] = float(np.mean([e for e in errors if e is not None])) if any(e is not None for e in errors) else None
+            if mock is not None:
+                metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)
+                if metrics["cleaned_fraction"] < min_cleaned:
+                    return _result(False, "not_clean", ctx, metrics)
+            return _result(True, "done", ctx, metrics)
+    except SkillAbort as abort:
+        return _result(False, abort.reason, ctx, metrics, abort.detail)
+    except Exception as exc:  # noqa: BLE001 - the monitor stopped the robot; report, do not crash a trial run
+        return _result(False, "exception", ctx, metrics, f"{type(exc).__name__}: {exc}")
+
+
+def _plan_on_mock(
+    robot: MockStretch, limb: str, hover: float, offsets: Sequence[float] | None
+) -> list[tuple[np.ndarray, np.ndarray, float | None]]:
+    """Per line: its start (odom, m) above one end of ``limb``'s marker, the wiping direction
+    (base frame) and the marked length to cover (m)."""
+    by_name = {l.name: l for l in robot.scene.limbs}
+    if limb not in by_name:
+        raise SkillAbort("unknown_limb", f"no limb {limb!r} in the scene; it has {', '.join(by_name)}")
+    cfg = by_name[limb]
+    a = np.array([*cfg.start, 0.0])
+    b = np.array([*cfg.end, 0.0])
+    axis = (b - a) / np.linalg.norm(b - a)
+    lateral = np.cross([0.0, 0.0, 1.0], axis)
+    radius = 0.5 * (cfg.radius_start + cfg.radius_end)
+    top = robot.scene.bed_height + 2 * radius
+    if offsets is None:
+        offsets = _lateral_offsets(radius, cfg.marker_phi_max, robot.scene.wipe_radius)
+    theta = robot.get_status().position("base_theta")
+    c, s = math.cos(theta), math.sin(theta)
+    to_base = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # odom -> base axes
+    # each line is one pass over the marker's length, starting just inside one end of the
+    # marked region and alternating ends, so consecutive lines run in opposite directions
+    length = float(np.linalg.norm(b - a))
+    ends = (cfg.marker_s_min * length, cfg.marker_s_max * length)
+    up = np.array([0.0, 0.0, top + hover + CLOTH_RADIUS_M])
+    plan = []
+    for i, o in enumerate(offsets):
+        s_start = ends[0] if i % 2 == 0 else ends[1]
+        sign = 1.0 if i % 2 == 0 else -1.0
+        plan.append((a + s_start * axis + o * lateral + up, sign * (to_base @ axis), ends[1] - ends[0]))
+    return plan
+
+
+def _lateral_offsets(radius: float, phi_max: float, wipe_radius: float) -> list[float]:
+    """Cloth-centre offsets (m) across a limb of ``radius`` whose cleaned strips (± ``wipe_radius``
+    of arc around each contact) cover the marker's ±``phi_max``, overlapping by a fifth."""
+    half = wipe_radius / radius  # rad of arc each strip cleans either side of its contact
+    n = max(1, math.ceil(2 * phi_max / (1.6 * half)))
+    span = max(0.0, phi_max - 0.6 * half)
+    phis = [0.0] if n == 1 else list(np.linspace(-span, span, n))
+    order = sorted(phis, key=abs)  # the top first, then alternately outward
+    return [(radius + CLOTH_RADIUS_M) * math.sin(p) for p in order]
+
+
+def _plan_on_robot(
+    robot: StretchDriver, start_pose: Mapping[str, float] | None, direction: Sequence[float] | None, offsets: Sequence[float] | None
+) -> list[tuple[np.ndarray, np.ndarray, float | None]]:
+    if start_pose is None or direction is None:
+        raise SkillAbort("missing_plan", "on a real robot give start_pose (cloth above the limb) and direction (base frame)")
+    d = np.asarray(direction, float)
+    d /= np.linalg.norm(d)
+    lateral = np.cross([0.0, 0.0, 1.0], d)
+    q = robot.kinematics.configuration(dict(start_pose))
+    start = robot.kinematics.fk(q, "grasp_center", "odom").translation
+    return [(start + o * lateral, d if i % 2 == 0 else -d, None) for i, o in enumerate(offsets if offsets is not None else [0.0])]
+
+
+def _to_odom(robot: StretchDriver, v_base: np.ndarray) -> np.ndarray:
+    """A base-frame direction in odometry axes (the base rotated by base_theta)."""
+    theta = robot.get_status().position("base_theta")
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([c * v_base[0] - s * v_base[1], s * v_base[0] + c * v_base[1], v_base[2]])
+
+
+def _odom_grasp(robot: StretchDriver) -> np.ndarray:
+    status = robot.get_status()
+    pos = status.positions()
+    q = robot.kinematics.configuration(
+        {**pos, "base_x": float(status.extra.get("odom_x", pos["base_x"]))}, base_y=float(status.extra.get("odom_y", 0.0))
+    )
+    return robot.kinematics.fk(q, "grasp_center", "odom").translation
+
+
+def _lift_to(ctx: SkillContext, lift: float) -> None:
+    robot = ctx.robot
+    spec = robot.spec("lift")
+    robot.move_to("lift", min(max(lift, spec.lower), spec.upper))
+    ctx.wait_until_stopped(timeout=20.0)
+
+
+def _go_above(ctx: SkillContext, target_odom: np.ndarray) -> None:
+    """Raise the cloth clear, set the cleaning wrist, move over ``target_odom``, then lower to it."""
+    robot = ctx.robot
+    _lift_to(ctx, max(CLEAR_LIFT, robot.get_status().position("lift")))
+    for joint, value in CLEANING_WRIST.items():
+        robot.move_to(joint, value)
+    ctx.wait_until_stopped(timeout=10.0)
+    status = robot.get_status()
+    theta = status.position("base_theta")
+    c, s = math.cos(theta), math.sin(theta)
+    delta_odom = target_odom - _odom_grasp(robot)
+    delta_base = np.array([c * delta_odom[0] + s * delta_odom[1], -s * delta_odom[0] + c * delta_odom[1], delta_odom[2]])
+    dq = cartesian_to_joints(robot, status, delta_base)
+    for joint in ("base_x", "arm"):  # horizontal first, at the clear height
+        robot.move_to(joint, status.position(joint) + dq[joint])
+    ctx.wait_until_stopped(timeout=30.0)
+    _lift_to(ctx, status.position("lift") + dq["lift"])
+
+
+def _line_metrics(res) -> dict[str, object]:
+    return {
+        "reason": res.reason,
+        "contact_fraction": res.contact_fraction,
+        "force_error_n": res.force_error,
+        "true_force_error_n": res.true_force_error,
+        "duration_s": res.duration,
+    }
+
+
+def _result(ok: bool, reason: str, ctx: SkillContext, metrics: dict[str, object], error: str | None = None) -> SkillResult:
+    if error:
+        metrics = {**metrics, "error": error}
+    return SkillResult("clean_limb", ok, reason, ctx.elapsed(), metrics, tuple(ctx.trace))

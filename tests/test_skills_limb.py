@@ -1,0 +1,99 @@
+"""clean_limb on the simulated manikin: cleans both limbs, fails safe, is deterministic."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import skills
+from controllers import SafetyConfig
+from robot_io import MockConfig, MockStretch, StretchDriver
+
+
+@pytest.mark.parametrize("limb, floor", [("forearm", 0.9), ("thigh", 0.9)])
+def test_clean_limb_on_the_default_scene(limb: str, floor: float) -> None:
+    robot = MockStretch(seed=0)
+    res = skills.clean_limb(robot, limb=limb, contact_force=5.0)
+    assert res.success and res.reason == "done"
+    assert res.metrics["cleaned_fraction"] >= floor  # seed 0 measured 0.996 (forearm), 0.982 (thigh)
+    assert robot.holding_cloth  # the cloth was handed over
+    lines = res.metrics["lines"]
+    assert len(lines) >= 2 and all(min(l["contact_fraction"]) > 0.5 for l in lines)
+    assert res.metrics["force_error_n"] < 2.0  # mean | |F| - 5 N | in true contact
+    json.dumps(res.to_dict(), allow_nan=False)
+    robot.sleep(0.5)
+    assert not robot.get_status().is_moving()
+
+
+def test_clean_limb_fails_safe() -> None:
+    stale = MockStretch(seed=0)
+    stale.sleep(0.3)
+    stale.wrench_sensor.fail()
+    res = skills.clean_limb(stale, limb="forearm")
+    assert not res.success and res.reason == "stale_estimate"
+    limit = skills.clean_limb(MockStretch(seed=0), limb="forearm", safety=SafetyConfig(force_limit=4.0))
+    assert not limit.success and limit.reason == "force_limit"
+    unknown = skills.clean_limb(MockStretch(seed=0), limb="tail")
+    assert not unknown.success and unknown.reason == "unknown_limb"
+    for robot in (stale,):
+        robot.sleep(0.5)
+        assert not robot.get_status().is_moving()
+
+
+class _Driver(StretchDriver):
+    """A driver that is not a MockStretch (as the stretch_body adapter will be): it forwards
+    to a simulated robot, so the skill cannot read the world and must be told the plan."""
+
+    def __init__(self, inner: MockStretch) -> None:
+        self.inner = inner
+        self.joint_specs = inner.joint_specs
+        self._kinematics = inner.kinematics
+
+    def _get_status(self):
+        return self.inner._get_status()
+
+    def _move_to(self, joint, position, speed, accel):
+        self.inner._move_to(joint, position, speed, accel)
+
+    def _set_velocity(self, joint, velocity, accel):
+        self.inner._set_velocity(joint, velocity, accel)
+
+    def _stop(self):
+        self.inner._stop()
+
+    def now(self):
+        return self.inner.now()
+
+    def _sleep(self, seconds):
+        self.inner._sleep(seconds)
+
+    def get_frame(self):
+        return self.inner.get_frame()
+
+    @property
+    def runstopped(self):
+        return self.inner.runstopped
+
+    def runstop(self):
+        self.inner.runstop()
+
+    def reset_runstop(self):
+        self.inner.reset_runstop()
+
+    @property
+    def wrench_sensor(self):
+        return self.inner.wrench_sensor
+
+
+def test_on_another_driver_the_plan_comes_from_the_caller() -> None:
+    inner = MockStretch(seed=0, config=MockConfig(holding_cloth=True))
+    robot = _Driver(inner)
+    res = skills.clean_limb(robot, limb="forearm")
+    assert not res.success and res.reason == "missing_plan"
+    # cloth 5 cm above the forearm's elbow end, wiping toward the wrist (base -x)
+    start = {"base_x": 0.52, "lift": 0.86, "arm": 0.33, "wrist_pitch": -1.4}
+    res = skills.clean_limb(robot, limb="forearm", start_pose=start, direction=(-1.0, 0.0, 0.0), lateral_offsets=[0.0])
+    assert res.success and res.reason == "done", res.metrics
+    assert "cleaned_fraction" not in res.metrics  # a real robot measures it from images
+    assert inner.cleaned_fraction("forearm") > 0.4  # but the cloth really wiped the limb
