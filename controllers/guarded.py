@@ -33,6 +33,7 @@ import numpy as np
 from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, Trajectory
 
 from robot_io import EFFORT_NAMES, JOINTS, VELOCITY_JOINTS, RobotStatus, StretchDriver, WrenchEstimate, WrenchSource
+from robot_io.validation import check_number
 
 from .frames import CompensatedWrench, GravityCompensation
 from .safety import EXCEPTION, JOINT_LIMIT, SafetyMonitor, SafetyTrip
@@ -162,12 +163,7 @@ class StopCondition:
 
 
 def _positive(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"StopCondition.{name} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v) or v <= 0:
-        raise ValueError(f"StopCondition.{name} must be a positive finite number, got {v}")
-    return v
+    return check_number(f"StopCondition.{name}", value, positive=True)
 
 
 # --------------------------------------------------------------------------------------------
@@ -563,14 +559,7 @@ def guarded_move(
 
 
 def _finite(name: str, value: object, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {x}")
-    if positive and x <= 0:
-        raise ValueError(f"{name} must be > 0, got {x}")
-    return x
+    return check_number(name, value, positive=positive)
 
 
 class _Run:

@@ -39,6 +39,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from robot_io import JOINTS, RobotStatus, StretchDriver, Tare, WrenchEstimate, WrenchSource
+from robot_io.validation import check_number
 
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh
 from .safety import EXCEPTION, STALE_ESTIMATE, SafetyMonitor, SafetyTrip
@@ -75,16 +76,7 @@ def _vector(name: str, value: object, sizes: tuple[int, ...] = (3,)) -> np.ndarr
 
 
 def _number(name: str, value: object, *, positive: bool = False, nonneg: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {v}")
-    if positive and not v > 0:
-        raise ValueError(f"{name} must be > 0, got {v}")
-    if nonneg and v < 0:
-        raise ValueError(f"{name} must be >= 0, got {v}")
-    return v
+    return check_number(name, value, positive=positive, nonneg=nonneg)
 
 
 @dataclass(frozen=True)

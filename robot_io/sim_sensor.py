@@ -30,6 +30,7 @@ from typing import Callable
 
 import numpy as np
 
+from .validation import check_number
 from .wrench import WrenchEstimate, as_wrench
 
 __all__ = ["SimSensorConfig", "SimulatedWrenchSensor"]
@@ -44,12 +45,7 @@ _COV_FLOOR = 1e-9
 
 def _check_number(field_name: str, value: object) -> float:
     """Return ``value`` as a finite float, or raise ValueError naming ``field_name``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"SimSensorConfig.{field_name} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"SimSensorConfig.{field_name} must be finite, got {v}")
-    return v
+    return check_number(f"SimSensorConfig.{field_name}", value)
 
 
 def _check_tuple(field_name: str, value: object, length: int, unit: str) -> tuple[float, ...]:

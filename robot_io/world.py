@@ -66,6 +66,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from .validation import check_number
+
 #: Gravitational acceleration (m/s²).
 GRAVITY = 9.81
 #: Surface names used in :class:`Contact`.
@@ -77,14 +79,7 @@ CLOTH = "cloth"
 
 def _check(owner: str, name: str, value: float, *, positive: bool = False, nonneg: bool = False) -> None:
     """Raise ValueError naming ``owner.name`` unless ``value`` is a finite number (and >0 / >=0)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{owner}.{name} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise ValueError(f"{owner}.{name} must be finite, got {value}")
-    if positive and not value > 0:
-        raise ValueError(f"{owner}.{name} must be positive, got {value}")
-    if nonneg and value < 0:
-        raise ValueError(f"{owner}.{name} must be non-negative, got {value}")
+    check_number(f"{owner}.{name}", value, positive=positive, nonneg=nonneg)
 
 
 @dataclass(frozen=True)
