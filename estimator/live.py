@@ -1,0 +1,204 @@
+"""The live visual wrench sensor: camera -> preprocessing -> VFTS-Net -> filter -> tare.
+
+:class:`VisualWrenchSensor` has the same ``read()`` contract as the simulated sensor, so skills
+and controllers take either. It runs synchronously (:meth:`step` once per frame, from the
+caller's loop) or on a background thread at camera rate (:meth:`start` / :meth:`stop`). Each
+estimate carries the frame's capture time; :meth:`read` says how old it is and whether it is
+stale, so a camera that stops delivering shows up as a stale estimate, never as an old value
+passed off as new.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, replace
+from typing import Callable, Protocol
+
+import numpy as np
+
+from robot_io import CameraFrame, Tare, WrenchEstimate
+
+from .backends import Backend
+from .checkpoint import CheckpointMeta
+from .filtering import WrenchFilter
+from .preprocess import PreprocessConfig, preprocess
+
+
+class FrameSource(Protocol):
+    """Anything with ``get_frame() -> CameraFrame`` (a driver, a USB camera)."""
+
+    def get_frame(self) -> CameraFrame: ...
+
+
+@dataclass(frozen=True)
+class LiveConfig:
+    """Settings of the live sensor.
+
+    Attributes:
+        stale_after: an estimate older than this (s, from its frame's capture time) is stale.
+        poll_period: how often the background thread looks for a new frame (s).
+        residual_cov: 6x6 covariance reported with unfiltered estimates (default: the
+            checkpoint's validation residual covariance, else the paper-level diagonal).
+    """
+
+    stale_after: float = 0.2
+    poll_period: float = 1 / 120
+    residual_cov: np.ndarray | None = None
+
+
+#: The paper-level error as a diagonal covariance (N², N·m²), when a checkpoint has none.
+PAPER_LEVEL_COV = np.diag(np.square([0.705, 0.543, 1.434, 0.0772, 0.1665, 0.0230]))
+
+
+class VisualWrenchSensor:
+    """Estimates the wrench from the eye-in-hand camera (sensor frame, N and N·m).
+
+    Args:
+        camera: where frames come from (``robot.get_frame`` on a driver).
+        backend: VFTS-Net inference (:class:`~estimator.backends.TorchBackend` or ``OnnxBackend``).
+        meta: the checkpoint's metadata (its preprocessing and residual covariance are used).
+        clock: the time base of the frames' capture times (``robot.now`` on a driver).
+        filter: optional smoothing (e.g. :class:`~estimator.filtering.WrenchKalmanFilter`).
+        tare: the initial tare (sensor frame); :meth:`tare` takes a new one.
+        config: freshness and polling settings.
+    """
+
+    def __init__(
+        self,
+        camera: FrameSource,
+        backend: Backend,
+        meta: CheckpointMeta | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        filter: WrenchFilter | None = None,
+        tare: Tare | None = None,
+        config: LiveConfig = LiveConfig(),
+    ) -> None:
+        self.camera = camera
+        self.backend = backend
+        self.preprocess_config = meta.preprocess if meta is not None else PreprocessConfig()
+        cov = config.residual_cov
+        if cov is None and meta is not None and meta.residual_cov is not None:
+            cov = np.asarray(meta.residual_cov, float)
+        self._cov = np.asarray(cov if cov is not None else PAPER_LEVEL_COV, float)
+        if self._cov.shape != (6, 6):
+            raise ValueError(f"residual covariance must be 6x6, got {self._cov.shape}")
+        self.clock = clock
+        self.filter = filter
+        self.tare_state = tare or Tare()
+        self.config = config
+        self._lock = threading.Lock()
+        self._latest: WrenchEstimate | None = None
+        self._last_frame_seq: int | None = None
+        self._seq = 0
+        self._thread: threading.Thread | None = None
+        self._stop_event = threading.Event()
+        self.error: BaseException | None = None
+        self.frames_processed = 0
+
+    # ------------------------------------------------------------------ synchronous use
+    def step(self) -> WrenchEstimate | None:
+        """Process the camera's newest frame if it is new; return the new estimate (or None)."""
+        frame = self.camera.get_frame()
+        if frame.seq == self._last_frame_seq:
+            return None
+        self._last_frame_seq = frame.seq
+        x = preprocess(frame.image, self.preprocess_config).unsqueeze(0)
+        raw = np.asarray(self.backend(x)[0], float)
+        if not np.all(np.isfinite(raw)):
+            raise ValueError(f"VFTS-Net returned a non-finite wrench for frame {frame.seq}: {raw.tolist()}")
+        est = WrenchEstimate(t=frame.t, wrench=raw, covariance=self._cov, frame="sensor", seq=self._seq + 1, raw=raw)
+        if self.filter is not None:
+            est = replace(self.filter.update(est), raw=raw)
+        est = self.tare_state.apply(est)
+        with self._lock:
+            self._seq += 1
+            self._latest = est
+            self.frames_processed += 1
+        return est
+
+    def read(self) -> WrenchEstimate | None:
+        """The newest estimate with its age (s) at this moment and whether it is stale.
+
+        Without a background thread, ``read`` first processes the camera's newest frame if it
+        is new (synchronous use: a controller's loop drives the sensor). A camera or model
+        failure there is kept in :attr:`error`, and every later estimate reads as stale.
+        """
+        if self._thread is None and self.error is None:
+            try:
+                self.step()
+            except Exception as exc:  # noqa: BLE001 - the failure shows up as stale estimates
+                with self._lock:
+                    self.error = exc
+        with self._lock:
+            est = self._latest
+            failed = self.error is not None
+        if est is None:
+            return None
+        age = self.clock() - est.t
+        return replace(est, age=age, stale=failed or age > self.config.stale_after)
+
+    def tare(self, n: int = 15, timeout: float = 2.0, sleep: Callable[[float], None] | None = None) -> Tare:
+        """Zero the estimate like the ATI bias: average ``n`` new estimates and subtract them.
+
+        Call with the gripper at rest and out of contact (the authors levelled the wrist first).
+        ``sleep`` waits between frames (a driver's ``sleep`` in simulation; default real time).
+        """
+        wait = sleep or time.sleep
+        old, self.tare_state = self.tare_state, Tare()
+        samples: list[WrenchEstimate] = []
+        deadline = self.clock() + timeout
+        try:
+            while len(samples) < n:
+                est = self.step() if self._thread is None else self._fresh_from_thread(samples)
+                if est is not None:
+                    samples.append(est)
+                elif self.clock() > deadline:
+                    raise TimeoutError(f"only {len(samples)} of {n} new frames arrived within {timeout} s")
+                else:
+                    wait(self.config.poll_period)
+        except BaseException:
+            self.tare_state = old
+            raise
+        self.tare_state = Tare.from_estimates(samples)
+        return self.tare_state
+
+    def _fresh_from_thread(self, samples: list[WrenchEstimate]) -> WrenchEstimate | None:
+        est = self.read()
+        if est is None or (samples and est.seq == samples[-1].seq) or est.stale:
+            return None
+        return est
+
+    # ------------------------------------------------------------------ background thread
+    def start(self) -> None:
+        """Run :meth:`step` on a background thread until :meth:`stop` (real-time use only)."""
+        if self._thread is not None:
+            return
+        self._stop_event.clear()
+        self._thread = threading.Thread(target=self._run, name="vfts-live", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop the background thread (waits for it)."""
+        self._stop_event.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        self._thread = None
+
+    def _run(self) -> None:
+        while not self._stop_event.is_set():
+            try:
+                if self.step() is None:
+                    self._stop_event.wait(self.config.poll_period)
+            except Exception as exc:  # noqa: BLE001 - a camera or model failure makes read() stale
+                with self._lock:
+                    self.error = exc
+                return
+
+    def __enter__(self) -> "VisualWrenchSensor":
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+

@@ -1,0 +1,133 @@
+"""The live visual sensor: read() contract, staleness, tare, torch/ONNX parity, a skill on it."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+import torch
+
+import skills
+from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
+from estimator.backends import OnnxBackend, TorchBackend, export_onnx, make_backend
+from estimator.checkpoint import library_version
+from estimator.live import VisualWrenchSensor
+from robot_io import CameraFrame, MockStretch
+
+
+def _net(seed: int = 0) -> VFTSNet:
+    torch.manual_seed(seed)
+    return VFTSNet().eval()
+
+
+class _Camera:
+    """Frames from a list of images at 30 Hz on a given clock; fails after ``fail_after`` frames."""
+
+    def __init__(self, clock, fail_after: int | None = None) -> None:
+        self.clock, self.fail_after = clock, fail_after
+        rng = np.random.default_rng(0)
+        self.image = rng.integers(0, 255, (480, 640, 3), dtype=np.uint8)
+        self.calls = 0
+
+    def get_frame(self) -> CameraFrame:
+        idx = int(self.clock() * 30)
+        if self.fail_after is not None and idx >= self.fail_after:
+            raise OSError("camera unplugged")
+        return CameraFrame(self.image, idx / 30, idx)
+
+
+class _Clock:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def test_estimates_carry_the_frame_time_and_age() -> None:
+    clock = _Clock()
+    sensor = VisualWrenchSensor(_Camera(clock), TorchBackend(_net()), clock=clock)
+    clock.t = 0.05
+    est = sensor.read()  # synchronous: read() processes the new frame
+    assert est is not None and est.frame == "sensor" and est.seq == 1
+    assert est.t == pytest.approx(1 / 30) and est.age == pytest.approx(0.05 - 1 / 30)
+    assert est.raw is not None and est.covariance.shape == (6, 6)
+    again = sensor.read()
+    assert again.seq == 1 and sensor.frames_processed == 1  # same frame: not processed twice
+    clock.t = 0.1
+    assert sensor.read().seq == 2
+
+
+def test_a_stopped_camera_reads_stale_never_fresh() -> None:
+    clock = _Clock()
+    sensor = VisualWrenchSensor(_Camera(clock, fail_after=3), TorchBackend(_net()), clock=clock)
+    clock.t = 0.07
+    fresh = sensor.read()
+    assert not fresh.stale
+    clock.t = 0.5  # the camera now raises
+    late = sensor.read()
+    assert late.stale and late.seq == fresh.seq and late.age > 0.4
+    assert isinstance(sensor.error, OSError)
+
+
+def test_tare_zeroes_a_static_scene() -> None:
+    clock = _Clock()
+    camera = _Camera(clock)
+    sensor = VisualWrenchSensor(camera, TorchBackend(_net()), clock=clock)
+
+    def sleep(dt: float) -> None:
+        clock.t += dt
+
+    before = sensor.read().wrench
+    assert np.linalg.norm(before) > 1e-3  # random weights give some non-zero wrench
+    sensor.tare(n=3, sleep=sleep)
+    clock.t += 0.05
+    np.testing.assert_allclose(sensor.read().wrench, 0.0, atol=1e-5)
+
+
+def test_background_thread_at_camera_rate() -> None:
+    t0 = time.monotonic()
+    clock = lambda: time.monotonic() - t0  # noqa: E731
+    sensor = VisualWrenchSensor(_Camera(clock), TorchBackend(_net(), threads=1), clock=clock)
+    with sensor:
+        deadline = time.monotonic() + 5.0
+        while sensor.frames_processed < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    assert sensor.frames_processed >= 2
+    est = sensor.read()
+    assert est is not None and est.seq == sensor.frames_processed
+
+
+def test_torch_and_onnx_agree(tmp_path) -> None:
+    pytest.importorskip("onnxruntime", reason="onnxruntime is the optional extra 'onnx'")
+    pytest.importorskip("onnx", reason="export needs the onnx package (extra 'onnx')")
+    net = _net(3)
+    meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
+                          target_mean=None, residual_cov=None, library_version=library_version())
+    ckpt = tmp_path / "net.pt"
+    save_checkpoint(ckpt, net, meta)
+    path = export_onnx(ckpt, tmp_path / "net.onnx")
+    x = torch.rand(2, 3, 224, 224)
+    a = TorchBackend(net)(x)
+    b = OnnxBackend(path)(x)
+    assert np.max(np.abs(a - b)) <= 1e-4 * np.max(np.abs(a))  # within 1e-4 relative
+    assert make_backend("onnx", onnx_path=path).name == "onnx"
+    with pytest.raises(FileNotFoundError, match="missing.onnx"):
+        OnnxBackend(tmp_path / "missing.onnx")
+    with pytest.raises(ValueError, match="unknown backend"):
+        make_backend("tflite")
+
+
+def test_a_skill_runs_on_the_visual_sensor_with_the_simulated_frames() -> None:
+    """grasp_blanket reads VFTS-Net on MockStretch's synthetic frames. The weights are random
+    (no trained checkpoint ships), so this checks the pipeline, not the accuracy: fresh
+    estimates at camera rate through the skill's loop, and a safe stop at the travel bound."""
+    robot = MockStretch(seed=0)
+    sensor = VisualWrenchSensor(robot, TorchBackend(_net()), clock=robot.now)
+    res = skills.grasp_blanket(robot, sensor=sensor, max_travel=0.02)
+    assert res.reason in ("no_contact", "force_limit")  # random weights: either is a safe stop
+    assert not res.success
+    assert sensor.frames_processed >= 10  # tare plus descent, one inference per new frame
+    robot.sleep(0.5)
+    assert not robot.get_status().is_moving()
