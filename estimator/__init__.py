@@ -8,13 +8,36 @@ load only from local paths, with ``torch.load(..., weights_only=True)``.
 
 from .augment import ColorJitter, hflip
 from .checkpoint import CheckpointMeta, load_checkpoint, load_optimizer_state, save_checkpoint
+from .config import TrainConfig, load_config
+from .effort_baseline import EffortMLP
+from .evaluate import evaluate_checkpoint
+from .filtering import ButterworthFilter, ExponentialSmoother, FilteredSource, KalmanConfig, WrenchKalmanFilter
+from .live import LiveConfig, VisualWrenchSensor
+from .metrics import evaluate_arrays, rmse_force, rmse_torque
 from .model import VFTSNet, load_state_dict_compat
 from .preprocess import PreprocessConfig, crop_box, preprocess, preprocess_batch, preprocess_tensor, resized_size
 from .resnet import ResNet, load_torchvision_resnet18, resnet18
+from .train import TrainResult, train
 
 __all__ = [
+    "ButterworthFilter",
     "CheckpointMeta",
     "ColorJitter",
+    "EffortMLP",
+    "ExponentialSmoother",
+    "FilteredSource",
+    "KalmanConfig",
+    "LiveConfig",
+    "TrainConfig",
+    "TrainResult",
+    "VisualWrenchSensor",
+    "WrenchKalmanFilter",
+    "evaluate_arrays",
+    "evaluate_checkpoint",
+    "load_config",
+    "rmse_force",
+    "rmse_torque",
+    "train",
     "PreprocessConfig",
     "ResNet",
     "VFTSNet",

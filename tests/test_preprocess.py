@@ -50,7 +50,8 @@ def test_output_dtype_range_and_bgr_kept() -> None:
     blue = np.zeros((480, 640, 3), np.uint8)
     blue[..., 0] = 255  # pure blue in OpenCV's BGR
     b = preprocess(blue)
-    assert torch.all(b[0] == 1.0) and torch.all(b[1:] == 0.0)
+    # bilinear weights sum to 1 within float rounding, whatever kernel the thread count picks
+    assert torch.allclose(b[0], torch.ones_like(b[0]), atol=1e-6) and torch.all(b[1:] == 0.0)
 
 
 @pytest.mark.parametrize("cfg", [TENDON, PNEUMATIC])

@@ -1,0 +1,390 @@
+"""Evaluate a checkpoint on a split, with the paper's baselines, table and figures.
+
+Run::
+
+    python -m estimator.evaluate --checkpoint runs/vfts_tendon/best.pt \\
+        --data data/final_dataset_held_out_tasks [--split test] [--out eval/] \\
+        [--effort-checkpoint runs/effort_baseline/best.pt]
+
+What it computes (paper Table I, ``reference/authors-code-facts.md`` §4.5):
+
+- VFTS-Net on the split: RMSE_F, RMSE_T (Euclidean over the three axes), per-axis RMSE and
+  MAE, the mean force-direction error (:func:`estimator.metrics.evaluate_arrays`);
+- the Mean-Guesser (the mean of the *training* targets: the checkpoint's ``target_mean``, or the
+  training split's mean when the checkpoint has none), the Zero-Guesser, and the Effort Baseline
+  when ``--effort-checkpoint`` is given (it needs robot states in the split);
+- ``report.md`` (a table like Table I), ``report.csv`` (method, gripper, RMSE_F, RMSE_T and the
+  six per-axis RMSEs), ``metrics.json`` (everything), ``predictions.npz`` (pred, true, times);
+- figures (PNG, matplotlib with the Agg backend, imported only here): per-axis 2-D histograms of
+  ground truth against estimate with a logarithmic colour scale (75 bins, ±10 N and ±2.5 N·m as
+  the authors), F/T against time for one session, and estimate/ground-truth force arrows drawn
+  on a few frames (image-right = -Fy, image-down = +Fx, the authors' convention).
+
+The figures show the sensor-frame values as they are; the authors' paper figures negated Fx,
+Fy, Tx and Ty for display (a 180° rotation about z), which is not done here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+
+from robot_io.wrench import WRENCH_AXES
+
+from .metrics import constant_predictions, evaluate_arrays, mean_guesser, zero_guesser
+
+__all__ = [
+    "EvalResult",
+    "evaluate_checkpoint",
+    "predict_samples",
+    "write_report",
+    "plot_hist2d",
+    "plot_ft_vs_time",
+    "draw_force_arrows",
+    "main",
+    "HIST_BINS",
+    "HIST_RANGE_F",
+    "HIST_RANGE_T",
+]
+
+#: The authors' 2-D histogram settings: 75 bins over ±10 N (forces) and ±2.5 N·m (torques).
+HIST_BINS = 75
+HIST_RANGE_F = 10.0
+HIST_RANGE_T = 2.5
+GRIPPER_LABEL = {"tendon": "Tendon-Act.", "pneumatic": "Pneumatic"}
+
+
+@dataclass
+class EvalResult:
+    """What :func:`evaluate_checkpoint` returns.
+
+    Attributes:
+        rows: one dict per method (``method``, ``gripper``, ``rmse_f``, ``rmse_t``, ``rmse_<axis>``).
+        metrics: the full :func:`~estimator.metrics.evaluate_arrays` dict per method.
+        pred, true: the model's estimates and the ground truth on the split (N, 6).
+        files: paths written (report, CSV, JSON, figures), empty without ``out_dir``.
+    """
+
+    rows: list[dict[str, Any]]
+    metrics: dict[str, dict[str, Any]]
+    pred: np.ndarray
+    true: np.ndarray
+    samples: list[Any] = field(default_factory=list)
+    files: list[Path] = field(default_factory=list)
+
+
+def _device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+@torch.no_grad()
+def predict_samples(model: torch.nn.Module, samples: Sequence[Any], *, transform: Any = None, efforts: bool = False,
+                    batch_size: int = 16, workers: int = 0, device: str = "cpu") -> tuple[np.ndarray, np.ndarray, list[Any]]:
+    """Run ``model`` over ``samples`` -> ``(pred (N, 6), true (N, 6), samples used)``.
+
+    ``efforts=True`` feeds the six efforts (Effort Baseline) instead of the image. Unreadable
+    samples are left out (the returned samples say which ones were used).
+    """
+    from torch.utils.data import DataLoader
+
+    from .data import FTDataset
+
+    dev = _device(device)
+    if efforts and transform is None:
+        def transform(_img: np.ndarray) -> torch.Tensor:  # noqa: E306 - the image is not used
+            return torch.zeros(0)
+    ds = FTDataset(list(samples), transform=transform, augment=None, with_efforts=efforts)
+    loader = DataLoader(ds, batch_size=batch_size, shuffle=False, num_workers=workers)
+    model = model.to(dev).eval()
+    preds, trues, used = [], [], []
+    for batch in loader:
+        x = (batch["efforts"] if efforts else batch["image"]).to(dev).float()
+        preds.append(model(x).float().cpu().numpy().astype(np.float64))
+        trues.append(batch["wrench"].numpy().astype(np.float64))
+        used.extend(batch["sample_index"].tolist())
+    pred, true = np.concatenate(preds), np.concatenate(trues)
+    # A skipped (unreadable) sample was replaced by a later one: keep each sample once.
+    _, first = np.unique(np.asarray(used), return_index=True)
+    first.sort()
+    return pred[first], true[first], [ds.samples[used[k]] for k in first]
+
+
+def _row(method: str, gripper: str, m: dict[str, Any]) -> dict[str, Any]:
+    row: dict[str, Any] = {"method": method, "gripper": GRIPPER_LABEL.get(gripper, gripper),
+                           "rmse_f": m["rmse_f"], "rmse_t": m["rmse_t"]}
+    for ax in WRENCH_AXES:
+        row[f"rmse_{ax}"] = m["rmse_axis"][ax]
+    row["n"] = m["n"]
+    return row
+
+
+def write_report(rows: Sequence[dict[str, Any]], out_dir: str | os.PathLike[str], title: str = "") -> list[Path]:
+    """``report.md`` (Table I style: method, gripper, RMSE_F, RMSE_T, then per axis) and ``report.csv``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    cols = ["method", "gripper", "rmse_f", "rmse_t"] + [f"rmse_{a}" for a in WRENCH_AXES] + ["n"]
+    with open(out / "report.csv", "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in cols})
+    head = ["Method", "Gripper", "RMSE_F (N)", "RMSE_T (N·m)"] + [
+        f"{a} RMSE ({'N' if a.startswith('F') else 'N·m'})" for a in WRENCH_AXES] + ["N"]
+    lines = [f"# {title}" if title else "# Force and torque error", "",
+             "| " + " | ".join(head) + " |", "|" + "|".join(["---"] * 2 + ["---:"] * (len(head) - 2)) + "|"]
+    for r in rows:
+        vals = [str(r["method"]), str(r["gripper"]), f"{r['rmse_f']:.3f}", f"{r['rmse_t']:.3f}"]
+        vals += [f"{r[f'rmse_{a}']:.3f}" for a in WRENCH_AXES] + [str(r["n"])]
+        lines.append("| " + " | ".join(vals) + " |")
+    lines += ["", "RMSE_F = sqrt(mean ||F_hat - F||^2) over the samples (Euclidean over Fx, Fy, Fz); RMSE_T likewise.",
+              "Mean-Guesser: the mean of the training targets; Zero-Guesser: always 0.", ""]
+    (out / "report.md").write_text("\n".join(lines), encoding="utf-8")
+    return [out / "report.md", out / "report.csv"]
+
+
+def _mpl():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    return plt, LogNorm
+
+
+def plot_hist2d(pred: np.ndarray, true: np.ndarray, path: str | os.PathLike[str], title: str = "",
+                bins: int = HIST_BINS, range_f: float = HIST_RANGE_F, range_t: float = HIST_RANGE_T) -> Path:
+    """Per-axis 2-D histograms of ground truth (x) against estimate (y), log colour scale, to a PNG."""
+    plt, LogNorm = _mpl()
+    fig, axes = plt.subplots(2, 3, figsize=(12, 7.5), constrained_layout=True)
+    for i, ax in enumerate(axes.flat):
+        r = range_f if i < 3 else range_t
+        unit = "N" if i < 3 else "N·m"
+        h, _, _ = np.histogram2d(true[:, i], pred[:, i], bins=bins, range=[[-r, r], [-r, r]])
+        vmax = max(h.max(), 2.0)
+        # cmin=1 (empty bins blank); the authors used cmin=2 on their 65k-sample test set.
+        img = ax.hist2d(true[:, i], pred[:, i], bins=bins, range=[[-r, r], [-r, r]],
+                        norm=LogNorm(vmin=1, vmax=vmax), cmin=1, cmap="viridis")
+        ax.plot([-r, r], [-r, r], color="0.5", lw=0.8, ls="--")
+        ax.set_xlim(-r, r)
+        ax.set_ylim(-r, r)
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"ground truth {WRENCH_AXES[i]} ({unit})")
+        ax.set_ylabel(f"estimate {WRENCH_AXES[i]} ({unit})")
+        fig.colorbar(img[3], ax=ax, shrink=0.8, label="samples")
+    if title:
+        fig.suptitle(title)
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p, dpi=100)
+    plt.close(fig)
+    return p
+
+
+def plot_ft_vs_time(t: np.ndarray, pred: np.ndarray, true: np.ndarray, path: str | os.PathLike[str],
+                    title: str = "") -> Path:
+    """The six components of ground truth and estimate against time (s from the first frame), to a PNG."""
+    plt, _ = _mpl()
+    t = np.asarray(t, dtype=np.float64)
+    t = t - t[0]
+    fig, axes = plt.subplots(6, 1, figsize=(10, 11), sharex=True, constrained_layout=True)
+    for i, ax in enumerate(axes):
+        ax.plot(t, true[:, i], color="k", lw=1.2, label="F/T sensor")
+        ax.plot(t, pred[:, i], color="tab:red", lw=1.0, label="estimate")
+        ax.set_ylabel(f"{WRENCH_AXES[i]} ({'N' if i < 3 else 'N·m'})")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    if title:
+        fig.suptitle(title)
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p, dpi=90)
+    plt.close(fig)
+    return p
+
+
+def draw_force_arrows(image_bgr: np.ndarray, pred: np.ndarray, true: np.ndarray, scale: float = 20.0,
+                      origin: tuple[int, int] | None = None) -> np.ndarray:
+    """A copy of ``image_bgr`` with the in-image force arrows of the estimate (red) and the ground truth (green).
+
+    The authors' convention: image-right = -Fy, image-down = +Fx, so the arrow of ``F`` goes from
+    ``origin`` (default: the image centre) by ``(-Fy, +Fx) * scale`` pixels. Fz (along the
+    camera axis) is written as text.
+    """
+    import cv2
+
+    img = np.ascontiguousarray(image_bgr).copy()
+    h, w = img.shape[:2]
+    ox, oy = origin if origin is not None else (w // 2, h // 2)
+    for f, color, label, row in ((true, (0, 200, 0), "GT", 0), (pred, (0, 0, 255), "est", 1)):
+        tip = (int(round(ox - scale * float(f[1]))), int(round(oy + scale * float(f[0]))))
+        cv2.arrowedLine(img, (ox, oy), tip, color, 3, cv2.LINE_AA, tipLength=0.2)
+        text = f"{label}: Fx {f[0]:+.1f} Fy {f[1]:+.1f} Fz {f[2]:+.1f} N"
+        cv2.putText(img, text, (10, 25 + 25 * row), cv2.FONT_HERSHEY_SIMPLEX, 0.6, color, 2, cv2.LINE_AA)
+    return img
+
+
+def evaluate_checkpoint(
+    checkpoint: str | os.PathLike[str],
+    data: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
+    split: str = "test",
+    out_dir: str | os.PathLike[str] | None = None,
+    *,
+    effort_checkpoint: str | os.PathLike[str] | None = None,
+    train_split: str = "train",
+    tolerance: float = 0.05,
+    batch_size: int = 16,
+    workers: int = 0,
+    device: str = "cpu",
+    figures: bool = True,
+    arrow_frames: int = 4,
+    session: str | None = None,
+) -> EvalResult:
+    """Evaluate ``checkpoint`` on ``<data>/<split>`` with the baselines; write the report when ``out_dir`` is given.
+
+    Args:
+        checkpoint: a VFTS-Net checkpoint (this library's, or an authors' state_dict).
+        data: dataset root(s).
+        split: the split to evaluate on (the held-out test split, normally).
+        out_dir: where to write ``report.md``, ``report.csv``, ``metrics.json``,
+            ``predictions.npz`` and the figures; None: compute only.
+        effort_checkpoint: an Effort Baseline checkpoint to evaluate as well.
+        train_split: the split whose targets give the Mean-Guesser when the checkpoint has no
+            ``target_mean`` (an authors' file).
+        session: the session of the F/T-vs-time figure (default: the one with most samples).
+    """
+    from .checkpoint import load_checkpoint
+    from .data import scan_dataset, wrench_array
+    from .preprocess import preprocess
+
+    model, meta = load_checkpoint(checkpoint)
+    roots = [data] if isinstance(data, (str, os.PathLike)) else list(data)
+    index = scan_dataset(roots, split, tolerance=tolerance)
+    samples = list(index.samples)
+    import functools
+
+    transform = functools.partial(preprocess, cfg=meta.preprocess)
+    pred, true, used = predict_samples(model, samples, transform=transform, batch_size=batch_size,
+                                       workers=workers, device=device)
+    gripper = meta.gripper
+    metrics: dict[str, dict[str, Any]] = {}
+    rows: list[dict[str, Any]] = []
+
+    if meta.target_mean is not None:
+        guess, guess_src = np.asarray(meta.target_mean), "checkpoint target_mean (training targets)"
+    else:
+        guess, guess_src = mean_guesser(wrench_array(scan_dataset(roots, train_split, tolerance=tolerance))), \
+            f"mean of split {train_split!r}"
+    for name, g in (("Zero-Guesser", zero_guesser()), ("Mean-Guesser", guess)):
+        m = evaluate_arrays(constant_predictions(g, len(true)), true)
+        metrics[name] = m
+        rows.append(_row(name, gripper, m))
+    if effort_checkpoint is not None:
+        from .effort_baseline import load_effort_checkpoint
+
+        emodel, _ = load_effort_checkpoint(effort_checkpoint)
+        with_state = [s for s in used if s.state_path is not None]
+        if not with_state:
+            raise ValueError(f"split {split!r} has no robot_state files: the Effort Baseline cannot be evaluated")
+        ep, et, _ = predict_samples(emodel, with_state, efforts=True, batch_size=max(batch_size, 64),
+                                    workers=workers, device=device)
+        m = evaluate_arrays(ep, et)
+        metrics["Effort Baseline"] = m
+        rows.append(_row("Effort Baseline", gripper, m))
+    m = evaluate_arrays(pred, true)
+    metrics["VFTS-Net"] = m
+    rows.append(_row("VFTS-Net", gripper, m))
+    result = EvalResult(rows=rows, metrics=metrics, pred=pred, true=true, samples=used)
+    if out_dir is None:
+        return result
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    title = f"Force and torque error on split '{split}' ({len(true)} samples, {GRIPPER_LABEL.get(gripper, gripper)})"
+    result.files += write_report(rows, out, title)
+    info = {"checkpoint": str(checkpoint), "data": [str(r) for r in roots], "split": split, "gripper": gripper,
+            "n": int(len(true)), "n_skipped": len(samples) - len(used), "mean_guesser_source": guess_src,
+            "mean_guess": np.asarray(guess).tolist(), "checkpoint_step": meta.step,
+            "checkpoint_val_loss": meta.val_loss, "metrics": metrics}
+    (out / "metrics.json").write_text(json.dumps(_jsonable(info), indent=2), encoding="utf-8")
+    np.savez(out / "predictions.npz", pred=pred, true=true,
+             t_image=np.array([s.t_image for s in used]), session=np.array([s.session for s in used]))
+    result.files += [out / "metrics.json", out / "predictions.npz"]
+    if figures:
+        result.files.append(plot_hist2d(pred, true, out / "hist2d.png", title="VFTS-Net: " + title))
+        sessions = [s.session for s in used]
+        chosen = session if session is not None else max(set(sessions), key=lambda n: (sessions.count(n), n))
+        sel = np.array([n == chosen for n in sessions])
+        if sel.any():
+            ts = np.array([s.t_image for s in used])[sel]
+            order = np.argsort(ts)
+            safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in chosen)
+            result.files.append(plot_ft_vs_time(ts[order], pred[sel][order], true[sel][order],
+                                                out / f"ft_vs_time_{safe}.png", title=f"session {chosen}"))
+        import cv2
+
+        picks = np.linspace(0, len(used) - 1, num=min(arrow_frames, len(used))).round().astype(int)
+        for k, i in enumerate(dict.fromkeys(picks.tolist())):
+            img = cv2.imread(str(used[i].image_path), cv2.IMREAD_COLOR)
+            if img is None:
+                continue
+            p = out / f"arrows_{k}.png"
+            cv2.imwrite(str(p), draw_force_arrows(img, pred[i], true[i]))
+            result.files.append(p)
+    return result
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, (np.floating, np.integer)):
+        return _jsonable(x.item())
+    return x
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point ``vfts-eval``."""
+    ap = argparse.ArgumentParser(prog="vfts-eval", description="Evaluate a VFTS-Net checkpoint (Table I, figures).")
+    ap.add_argument("--checkpoint", required=True, help="best.pt of a training run, or an authors' .pth")
+    ap.add_argument("--data", required=True, action="append", help="dataset root (repeatable)")
+    ap.add_argument("--split", default="test", help="split folder to evaluate on (default: test)")
+    ap.add_argument("--train-split", default="train", help="training split, for the Mean-Guesser of authors' files")
+    ap.add_argument("--out", default=None, help="output folder (default: <checkpoint folder>/eval_<split>)")
+    ap.add_argument("--effort-checkpoint", default=None, help="an Effort Baseline checkpoint to compare with")
+    ap.add_argument("--batch-size", type=int, default=16)
+    ap.add_argument("--workers", type=int, default=0)
+    ap.add_argument("--device", default="cpu", choices=["cpu", "cuda", "auto"])
+    ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    args = ap.parse_args(argv)
+    out = args.out if args.out is not None else str(Path(args.checkpoint).parent / f"eval_{args.split}")
+    try:
+        res = evaluate_checkpoint(args.checkpoint, args.data, args.split, out, effort_checkpoint=args.effort_checkpoint,
+                                  train_split=args.train_split, batch_size=args.batch_size, workers=args.workers,
+                                  device=args.device, figures=not args.no_figures)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"vfts-eval: {exc}", file=sys.stderr)
+        return 2
+    print(Path(out, "report.md").read_text(encoding="utf-8"))
+    print(f"written to {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

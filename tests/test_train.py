@@ -1,0 +1,170 @@
+"""Tests of estimator.train and estimator.evaluate on a tiny synthetic dataset in the authors' layout.
+
+The images encode the wrench (a bright square whose position follows Fx and Fy), so a few dozen
+iterations lower the training loss. A reduced input size (crop 112 of a 128-px resize) keeps the
+run short; the preprocessing path is otherwise the released one.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import torch
+
+from estimator.checkpoint import load_checkpoint, load_optimizer_state
+from estimator.config import TrainConfig, config_from_dict
+from estimator.data import write_sample
+from estimator.evaluate import draw_force_arrows, evaluate_checkpoint
+from estimator.train import METRICS_COLUMNS, main as train_main, train
+
+SMALL_INPUT = {"resize_short": 128, "crop_size": 112, "crop_top": 16}
+
+
+def _image(w: np.ndarray) -> np.ndarray:
+    img = np.full((480, 640, 3), 40, np.uint8)
+    cx, cy = int(300 - 50 * w[1]), int(285 + 50 * w[0])  # image-right = -Fy, image-down = +Fx
+    cv2.rectangle(img, (cx - 30, cy - 30), (cx + 30, cy + 30), (255, 255, 255), -1)
+    return img
+
+
+def make_dataset(root: Path, sessions: dict[str, int], n: int, seed: int = 0) -> None:
+    rng = np.random.default_rng(seed)
+    for split, count in sessions.items():
+        for s in range(count):
+            for k in range(n):
+                fx, fy = rng.uniform(-2.5, 2.5, 2)
+                w = np.array([fx, fy, -4 + fx, 0.1 * fy, -0.1 * fx, 0.02 * fx * fy])
+                t = 1663012345.0 + 1000 * s + k / 10
+                state = {"lift_effort": 10 + 3 * fx, "arm_effort": -2 + fy, "roll_effort": 0.1,
+                         "pitch_effort": fx, "yaw_effort": fy, "gripper_effort": -2.0}
+                write_sample(root / split / f"{split}_{s}", t, _image(w), t + 0.008, w, state=state)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("vfts_data")
+    make_dataset(root, {"train": 3, "test": 1}, n=8)
+    return root
+
+
+def _config(dataset: Path, out: Path, **kw) -> TrainConfig:
+    base = dict(data_roots=[str(dataset)], val_split=None, val_fraction=0.3, iterations=20, batch_size=4,
+                val_every=10, log_every=4, val_batch_size=8, output_dir=str(out), device="cpu",
+                preprocess=SMALL_INPUT, progress=False, seed=0, learning_rate=1e-3)
+    base.update(kw)
+    return config_from_dict(base)
+
+
+@pytest.fixture(scope="module")
+def trained(dataset, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    torch.set_num_threads(2)
+    return train(_config(dataset, out)), out
+
+
+def test_training_lowers_the_loss_and_logs_metrics(trained):
+    result, out = trained
+    losses = [float(r["train_loss"]) for r in result.history if r["train_loss"] not in ("", None)]
+    assert len(losses) == 6  # iterations 4, 8, 10 (validation), 12, 16, 20 (validation)
+    assert np.mean(losses[-2:]) < 0.7 * losses[0], losses
+    assert result.step == 20 and result.n_train == 16 and result.n_val == 8
+    with open(out / "metrics.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0].keys()) == METRICS_COLUMNS
+    val_rows = [r for r in rows if r["val_loss"]]
+    assert [int(r["iteration"]) for r in val_rows] == [10, 20]
+    for r in val_rows:  # val_loss = f_mse + c t_mse on the validation set
+        assert float(r["val_loss"]) == pytest.approx(float(r["f_mse"]) + result.loss_weight_c * float(r["t_mse"]))
+    assert (out / "config.yaml").is_file()
+
+
+def test_best_checkpoint_loads_with_its_meta(trained, dataset):
+    result, out = trained
+    model, meta = load_checkpoint(result.best_path)
+    assert meta.step == result.best_step and meta.val_loss == pytest.approx(result.best_val_loss)
+    assert meta.gripper == "tendon" and meta.preprocess.crop_size == 112 and meta.dropout == 0.0
+    from estimator.data import loss_weight_c, scan_dataset, split_by_session, wrench_array
+
+    train_s, val_s = split_by_session(scan_dataset(dataset, "train"), val_fraction=0.3, seed=0)
+    # c computed on the training samples only (loss_weight_c: null), and their mean wrench
+    assert meta.loss_weight_c == pytest.approx(loss_weight_c(wrench_array(train_s)))
+    np.testing.assert_allclose(meta.target_mean, wrench_array(train_s).mean(axis=0), rtol=1e-6)
+    cov = np.array(meta.residual_cov)
+    assert cov.shape == (6, 6) and np.allclose(cov, cov.T) and np.all(np.linalg.eigvalsh(cov) > -1e-9)
+    assert meta.config["train_config"]["iterations"] == 20 and meta.config["n_val"] == len(val_s)
+    assert load_optimizer_state(result.best_path) is None
+    assert load_optimizer_state(result.last_path)["optimizer"]["state"]  # Adam moments for resume
+    x = torch.rand(1, 3, 112, 112)
+    assert model(x).shape == (1, 6)
+
+
+def test_resume_continues_from_last_step(trained, dataset, tmp_path):
+    result, out = trained
+    cfg = _config(dataset, out, iterations=24, val_every=4, resume=str(result.last_path))
+    resumed = train(cfg)
+    assert resumed.step == 24
+    _, meta = load_checkpoint(resumed.last_path)
+    assert meta.step == 24
+    with open(out / "metrics.csv", newline="") as fh:
+        iters = [int(r["iteration"]) for r in csv.DictReader(fh)]
+    assert iters[-1] == 24 and max(iters[:-1]) == 20  # appended after the first run's rows
+    assert resumed.best_val_loss <= result.best_val_loss
+
+
+def test_evaluate_writes_the_report_and_figures(trained, dataset, tmp_path):
+    result, _ = trained
+    res = evaluate_checkpoint(result.best_path, dataset, "test", tmp_path / "eval", arrow_frames=2)
+    methods = [r["method"] for r in res.rows]
+    assert methods == ["Zero-Guesser", "Mean-Guesser", "VFTS-Net"]
+    assert res.pred.shape == res.true.shape == (8, 6)
+    md = (tmp_path / "eval" / "report.md").read_text()
+    assert "RMSE_F (N)" in md and "Mean-Guesser" in md and "Tendon-Act." in md
+    with open(tmp_path / "eval" / "report.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["method"] for r in rows] == methods and {"rmse_f", "rmse_t", "rmse_Fx", "rmse_Tz"} <= set(rows[0])
+    vfts = res.metrics["VFTS-Net"]
+    from estimator.metrics import rmse_force
+
+    assert vfts["rmse_f"] == pytest.approx(rmse_force(res.pred, res.true))
+    pngs = sorted(p.name for p in (tmp_path / "eval").glob("*.png"))
+    assert pngs == ["arrows_0.png", "arrows_1.png", "ft_vs_time_test_0.png", "hist2d.png"]
+    for p in pngs:
+        img = cv2.imread(str(tmp_path / "eval" / p))
+        assert img is not None and img.shape[0] > 100 and img.std() > 1
+
+
+def test_effort_baseline_trains_and_is_evaluated(dataset, trained, tmp_path):
+    result, _ = trained
+    cfg = _config(dataset, tmp_path / "effort", model="effort_mlp", iterations=30, val_every=30, batch_size=8)
+    eres = train(cfg)
+    assert eres.best_path.is_file()
+    res = evaluate_checkpoint(result.best_path, dataset, "test", tmp_path / "eval", effort_checkpoint=eres.best_path,
+                              figures=False)
+    assert [r["method"] for r in res.rows] == ["Zero-Guesser", "Mean-Guesser", "Effort Baseline", "VFTS-Net"]
+    assert np.isfinite(res.metrics["Effort Baseline"]["rmse_f"])
+
+
+def test_cli_refuses_bad_config_and_validation_on_test(tmp_path, capsys):
+    p = tmp_path / "c.yaml"
+    p.write_text("iterations: ten\n")
+    assert train_main(["--config", str(p)]) == 2
+    assert "iterations: value 'ten'" in capsys.readouterr().err
+    assert train_main(["--config", str(p), "--set", "iterations=5", "--set", "val_split=test"]) == 2
+    assert "test split" in capsys.readouterr().err
+
+
+def test_force_arrows_follow_the_authors_convention():
+    img = np.zeros((200, 200, 3), np.uint8)
+    # +Fx only: the ground-truth (green) arrow points down from the centre
+    out = draw_force_arrows(img, pred=np.zeros(6), true=np.array([3.0, 0, 0, 0, 0, 0]), scale=20)
+    green = (out[:, :, 1] > 150) & (out[:, :, 2] < 100)
+    ys, xs = np.nonzero(green[60:])  # skip the text rows
+    assert ys.mean() + 60 > 100 and abs(xs.mean() - 100) < 5
+    # +Fy only: it points left (image-right = -Fy)
+    out = draw_force_arrows(img, pred=np.zeros(6), true=np.array([0, 3.0, 0, 0, 0, 0]), scale=20)
+    ys, xs = np.nonzero((out[60:, :, 1] > 150) & (out[60:, :, 2] < 100))
+    assert xs.mean() < 100 and abs(ys.mean() + 60 - 100) < 5
