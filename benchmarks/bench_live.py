@@ -66,21 +66,23 @@ def main() -> None:
     torch.manual_seed(0)
     net = VFTSNet().eval()
     print(f"{'backend':<28} | frames/s | latency p50 (ms) | p99 (ms)")
-    fps, p50, p99 = run(TorchBackend(net, threads=args.threads), args.frames)
-    print(f"{'torch eager, channels_last':<28} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}")
     try:
         import onnxruntime  # noqa: F401
     except ImportError:
         print("onnxruntime is not installed (pip install 'vfts-skills[onnx]'): ONNX row skipped")
-        return
-    with tempfile.TemporaryDirectory() as tmp:
-        meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
-                              target_mean=None, residual_cov=None, library_version=library_version())
-        ckpt = Path(tmp) / "net.pt"
-        save_checkpoint(ckpt, net, meta)
-        onnx_path = export_onnx(ckpt, Path(tmp) / "net.onnx")
-        fps, p50, p99 = run(OnnxBackend(onnx_path, threads=args.threads), args.frames)
-    print(f"{'onnxruntime fp32 (CPU EP)':<28} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}   (goal >= 60 frames/s)")
+    else:
+        # ONNX Runtime first: torch's OpenMP threads keep spinning for a while after a run
+        # and would slow a session that starts right after them on the same two cores
+        with tempfile.TemporaryDirectory() as tmp:
+            meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
+                                  target_mean=None, residual_cov=None, library_version=library_version())
+            ckpt = Path(tmp) / "net.pt"
+            save_checkpoint(ckpt, net, meta)
+            onnx_path = export_onnx(ckpt, Path(tmp) / "net.onnx")
+            fps, p50, p99 = run(OnnxBackend(onnx_path, threads=args.threads), args.frames)
+        print(f"{'onnxruntime fp32 (CPU EP)':<28} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}   (goal >= 60 frames/s)")
+    fps, p50, p99 = run(TorchBackend(net, threads=args.threads), args.frames)
+    print(f"{'torch eager, channels_last':<28} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}")
 
 
 if __name__ == "__main__":

@@ -1,8 +1,8 @@
 """Inference backends for VFTS-Net on the robot's CPU: torch eager and ONNX Runtime.
 
 Both take a preprocessed batch ``(B, 3, 224, 224)`` float32 and return ``(B, 6)`` wrenches
-(N, N·m). :func:`export_onnx` writes the ONNX file (opset 17, static 224x224 input, dynamic
-batch) that :class:`OnnxBackend` runs; the ``vfts-export`` command wraps it. ONNX Runtime is
+(N, N·m). :func:`export_onnx` writes the ONNX file (opset 17, static 1x3x224x224 input by default:
+13 ms per frame here against 16 ms with a dynamic batch axis) that :class:`OnnxBackend` runs; the ``vfts-export`` command wraps it. ONNX Runtime is
 the optional extra ``onnx``; it is imported only when an ONNX backend is built.
 """
 
@@ -32,7 +32,10 @@ class Backend(Protocol):
 
 
 class TorchBackend:
-    """Eager torch in inference mode, channels-last memory format (about 20 % faster on CPU here)."""
+    """Eager torch in inference mode, channels-last memory format (about 20 % faster on CPU here).
+
+    ``threads`` is applied with ``torch.set_num_threads``, which holds for the whole process.
+    """
 
     name = "torch"
 
@@ -51,11 +54,17 @@ class TorchBackend:
 
 
 class OnnxBackend:
-    """ONNX Runtime, CPU execution provider, fp32."""
+    """ONNX Runtime, CPU execution provider, fp32.
+
+    ``torch_threads`` (default 1) is applied with ``torch.set_num_threads`` for the process:
+    the preprocessing still runs in torch, and torch's OpenMP threads keep spinning after each
+    call, competing with ONNX Runtime's own threads on a small CPU (measured here: 24 ms per
+    frame with 2 torch threads, 18 ms with 1). Pass None to leave torch's setting alone.
+    """
 
     name = "onnx"
 
-    def __init__(self, path: str | os.PathLike[str], threads: int | None = None) -> None:
+    def __init__(self, path: str | os.PathLike[str], threads: int | None = None, torch_threads: int | None = 1) -> None:
         try:
             import onnxruntime as ort
         except ImportError as exc:
@@ -73,14 +82,22 @@ class OnnxBackend:
         except Exception as exc:  # noqa: BLE001 - onnxruntime raises its own exception types
             raise ValueError(f"{p} is not a readable ONNX model: {exc}") from exc
         self.input_name = self.session.get_inputs()[0].name
+        if torch_threads is not None:
+            torch.set_num_threads(int(torch_threads))
 
     def __call__(self, batch: torch.Tensor) -> np.ndarray:
         x = batch.detach().cpu().numpy().astype(np.float32, copy=False)
         return self.session.run(None, {self.input_name: x})[0].astype(np.float64)
 
 
-def export_onnx(checkpoint: str | os.PathLike[str], out: str | os.PathLike[str], opset: int = 17) -> Path:
-    """Export a checkpoint's VFTS-Net to ONNX (input ``image`` (B,3,224,224), output ``wrench`` (B,6))."""
+def export_onnx(
+    checkpoint: str | os.PathLike[str], out: str | os.PathLike[str], opset: int = 17, dynamic_batch: bool = False
+) -> Path:
+    """Export a checkpoint's VFTS-Net to ONNX: input ``image`` (1,3,224,224), output ``wrench`` (1,6).
+
+    ``dynamic_batch`` makes the batch size free (for offline evaluation); a fixed batch of one
+    runs faster live.
+    """
     model, _ = load_checkpoint(checkpoint)
     model.eval()
     out = Path(out)
@@ -95,7 +112,7 @@ def export_onnx(checkpoint: str | os.PathLike[str], out: str | os.PathLike[str],
             dynamo=False,
             input_names=["image"],
             output_names=["wrench"],
-            dynamic_axes={"image": {0: "batch"}, "wrench": {0: "batch"}},
+            dynamic_axes={"image": {0: "batch"}, "wrench": {0: "batch"}} if dynamic_batch else None,
             opset_version=opset,
         )
     return out
@@ -123,8 +140,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("checkpoint", type=Path)
     parser.add_argument("out", type=Path)
     parser.add_argument("--opset", type=int, default=17)
+    parser.add_argument("--dynamic-batch", action="store_true", help="free batch size (slower for one frame)")
     args = parser.parse_args(argv)
-    path = export_onnx(args.checkpoint, args.out, args.opset)
+    path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch)
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
     return 0
 

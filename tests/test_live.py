@@ -108,10 +108,13 @@ def test_torch_and_onnx_agree(tmp_path) -> None:
     ckpt = tmp_path / "net.pt"
     save_checkpoint(ckpt, net, meta)
     path = export_onnx(ckpt, tmp_path / "net.onnx")
-    x = torch.rand(2, 3, 224, 224)
+    x = torch.rand(1, 3, 224, 224)
     a = TorchBackend(net)(x)
     b = OnnxBackend(path)(x)
     assert np.max(np.abs(a - b)) <= 1e-4 * np.max(np.abs(a))  # within 1e-4 relative
+    batch = export_onnx(ckpt, tmp_path / "batch.onnx", dynamic_batch=True)
+    x2 = torch.rand(3, 3, 224, 224)
+    assert np.max(np.abs(TorchBackend(net)(x2) - OnnxBackend(batch)(x2))) <= 1e-4 * np.max(np.abs(TorchBackend(net)(x2)))
     assert make_backend("onnx", onnx_path=path).name == "onnx"
     with pytest.raises(FileNotFoundError, match="missing.onnx"):
         OnnxBackend(tmp_path / "missing.onnx")
