@@ -30,17 +30,12 @@ import numpy as np
 import torch
 from torch import nn
 
+from robot_io import EFFORT_NAMES
+
 __all__ = ["EFFORT_KEYS", "EffortMLP", "save_effort_checkpoint", "load_effort_checkpoint", "EFFORT_CHECKPOINT_FORMAT"]
 
-#: The six efforts in the order the authors fed them to the MLP.
-EFFORT_KEYS: tuple[str, ...] = (
-    "lift_effort",
-    "arm_effort",
-    "roll_effort",
-    "pitch_effort",
-    "yaw_effort",
-    "gripper_effort",
-)
+#: The six efforts in the order the authors fed them to the MLP (the library's EFFORT_NAMES).
+EFFORT_KEYS: tuple[str, ...] = EFFORT_NAMES
 
 #: Value of the ``format`` key of the checkpoints written by :func:`save_effort_checkpoint`.
 EFFORT_CHECKPOINT_FORMAT = "vfts-skills/effort-mlp/1"
