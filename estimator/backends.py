@@ -86,7 +86,7 @@ class OnnxBackend:
             torch.set_num_threads(int(torch_threads))
 
     def __call__(self, batch: torch.Tensor) -> np.ndarray:
-        x = batch.detach().cpu().numpy().astype(np.float32, copy=False)
+        x = np.ascontiguousarray(batch.detach().cpu().numpy(), dtype=np.float32)  # crops are strided views
         return self.session.run(None, {self.input_name: x})[0].astype(np.float64)
 
 
