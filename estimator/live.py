@@ -12,16 +12,19 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass, replace
-from typing import Callable, Protocol
+import os
+from dataclasses import dataclass, fields, replace
+from typing import Callable, Mapping, Protocol
 
 import numpy as np
 
 from robot_io import CameraFrame, Tare, WrenchEstimate
 
-from .backends import Backend
-from .checkpoint import CheckpointMeta
-from .filtering import WrenchFilter
+from robot_io.validation import check_number
+
+from .backends import Backend, make_backend
+from .checkpoint import CheckpointMeta, load_checkpoint
+from .filtering import KalmanConfig, WrenchFilter, WrenchKalmanFilter
 from .preprocess import PreprocessConfig, preprocess
 
 
@@ -36,15 +39,43 @@ class LiveConfig:
     """Settings of the live sensor.
 
     Attributes:
+        backend: ``"torch"`` (eager, channels_last) or ``"onnx"`` (ONNX Runtime, needs ``onnx_path``).
+        onnx_path: the model written by ``vfts-export`` (for ``backend="onnx"``).
+        threads: inference threads (None: the library's default).
+        kalman: smooth with :class:`~estimator.filtering.WrenchKalmanFilter`; its measurement
+            covariance is the checkpoint's validation residual covariance when it has one.
+        bandwidth_hz: the Kalman filter's bandwidth (Hz).
         stale_after: an estimate older than this (s, from its frame's capture time) is stale.
         poll_period: how often the background thread looks for a new frame (s).
         residual_cov: 6x6 covariance reported with unfiltered estimates (default: the
             checkpoint's validation residual covariance, else the paper-level diagonal).
     """
 
+    backend: str = "torch"
+    onnx_path: str | None = None
+    threads: int | None = None
+    kalman: bool = True
+    bandwidth_hz: float = 6.0
     stale_after: float = 0.2
     poll_period: float = 1 / 120
     residual_cov: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.backend not in ("torch", "onnx"):
+            raise ValueError(f"LiveConfig.backend must be 'torch' or 'onnx', got {self.backend!r}")
+        if self.backend == "onnx" and not self.onnx_path:
+            raise ValueError("LiveConfig.onnx_path is required with backend 'onnx' (write one with vfts-export)")
+        for name in ("bandwidth_hz", "stale_after", "poll_period"):
+            check_number(f"LiveConfig.{name}", getattr(self, name), positive=True)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, object]) -> "LiveConfig":
+        """From a config mapping (e.g. YAML); unknown keys raise ValueError naming them."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown live config keys: {unknown} (known: {sorted(known)})")
+        return cls(**dict(data))  # type: ignore[arg-type]
 
 
 #: The paper-level error as a diagonal covariance (N², N·m²), when a checkpoint has none.
@@ -95,6 +126,22 @@ class VisualWrenchSensor:
         self._stop_event = threading.Event()
         self.error: BaseException | None = None
         self.frames_processed = 0
+
+    @classmethod
+    def from_checkpoint(
+        cls,
+        camera: FrameSource,
+        checkpoint: str | os.PathLike[str],
+        config: LiveConfig = LiveConfig(),
+        clock: Callable[[], float] = time.monotonic,
+    ) -> "VisualWrenchSensor":
+        """A live sensor for a checkpoint, with the backend and filter the config names."""
+        model, meta = load_checkpoint(checkpoint)
+        backend = make_backend(config.backend, model=model, onnx_path=config.onnx_path, threads=config.threads)
+        filt = None
+        if config.kalman:
+            filt = WrenchKalmanFilter(KalmanConfig(measurement_cov=meta.residual_cov, bandwidth_hz=config.bandwidth_hz))
+        return cls(camera, backend, meta, clock=clock, filter=filt, config=config)
 
     # ------------------------------------------------------------------ synchronous use
     def step(self) -> WrenchEstimate | None:

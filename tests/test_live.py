@@ -12,7 +12,7 @@ import skills
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
 from estimator.backends import OnnxBackend, TorchBackend, export_onnx, make_backend
 from estimator.checkpoint import library_version
-from estimator.live import VisualWrenchSensor
+from estimator.live import LiveConfig, VisualWrenchSensor
 from robot_io import CameraFrame, MockStretch
 
 
@@ -134,3 +134,22 @@ def test_a_skill_runs_on_the_visual_sensor_with_the_simulated_frames() -> None:
     assert sensor.frames_processed >= 10  # tare plus descent, one inference per new frame
     robot.sleep(0.5)
     assert not robot.get_status().is_moving()
+
+
+def test_from_checkpoint_picks_backend_and_filter_from_the_config(tmp_path) -> None:
+    net = _net(1)
+    cov = (np.eye(6) * 0.5).tolist()
+    meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
+                          target_mean=None, residual_cov=cov, library_version=library_version())
+    ckpt = tmp_path / "net.pt"
+    save_checkpoint(ckpt, net, meta)
+    clock = _Clock()
+    sensor = VisualWrenchSensor.from_checkpoint(_Camera(clock), ckpt, LiveConfig.from_dict({"backend": "torch"}), clock=clock)
+    assert sensor.backend.name == "torch" and sensor.filter is not None
+    np.testing.assert_allclose(sensor.filter.config.measurement_cov, np.asarray(cov))  # R from the checkpoint
+    clock.t = 0.05
+    assert sensor.read().seq == 1
+    with pytest.raises(ValueError, match="unknown live config keys"):
+        LiveConfig.from_dict({"backend": "torch", "gpu": True})
+    with pytest.raises(ValueError, match="onnx_path is required"):
+        LiveConfig(backend="onnx")
