@@ -1,4 +1,4 @@
-"""Joint limits and motion limits of the Stretch, per model.
+"""Joint limits and motion limits of the Stretch.
 
 Sources (see ``shared/reference/stretch-api-facts.md``): lift and arm ranges, speeds and
 accelerations are stretch_body's SE3 nominal parameters (lift 0.11 m/s default, 0.15 m/s max,
@@ -6,6 +6,8 @@ accelerations are stretch_body's SE3 nominal parameters (lift 0.11 m/s default, 
 0.3 m/s max). Wrist ranges are the SE3 DW3 soft limits after padding, intersected with the URDF
 limits. The values stretch_body does not publish in those facts (base acceleration and
 rotation, Dynamixel wrist and gripper profiles) are conservative guesses, marked below.
+The same table serves SE3, RE2 and RE1: the facts at hand give SE3 values only, and the three
+share the lift and arm ranges and the dexterous wrist's URDF limits.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ _INF = math.inf
 
 
 def stretch_joint_specs(model: str = "SE3") -> dict[str, JointSpec]:
-    """Joint specs for ``model`` (``SE3``, ``RE2``, ``RE1``), keyed by joint name.
+    """Joint specs for ``model`` (``SE3``, ``RE2``, ``RE1``; one table for all), keyed by joint name.
 
     Units: m, m/s, m/s² (base_x, lift, arm); rad, rad/s, rad/s² (base_theta, wrist);
     pct, pct/s, pct/s² (gripper, stretch_body's ``pos_pct``).
