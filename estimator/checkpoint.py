@@ -21,6 +21,8 @@ from pathlib import Path
 
 import torch
 
+from robot_io.validation import check_known_keys, dataclass_keys
+
 from .model import VFTSNet, load_state_dict_compat
 from .preprocess import GRIPPERS, PreprocessConfig
 from .resnet import read_weights_file
@@ -100,10 +102,7 @@ class CheckpointMeta:
     @classmethod
     def from_dict(cls, d: Mapping[str, object]) -> "CheckpointMeta":
         """Inverse of :meth:`to_dict`; unknown keys raise ValueError naming them."""
-        known = {f.name for f in fields(cls)}
-        unknown = set(d) - known
-        if unknown:
-            raise ValueError(f"unknown checkpoint meta keys: {sorted(unknown)}")
+        check_known_keys("checkpoint meta", d, dataclass_keys(cls))
         kw = dict(d)
         pre = kw.get("preprocess")
         if isinstance(pre, Mapping):

@@ -375,9 +375,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     out = args.out if args.out is not None else str(Path(args.checkpoint).parent / f"eval_{args.split}")
     try:
-        res = evaluate_checkpoint(args.checkpoint, args.data, args.split, out, effort_checkpoint=args.effort_checkpoint,
-                                  train_split=args.train_split, batch_size=args.batch_size, workers=args.workers,
-                                  device=args.device, figures=not args.no_figures)
+        evaluate_checkpoint(args.checkpoint, args.data, args.split, out, effort_checkpoint=args.effort_checkpoint,
+                            train_split=args.train_split, batch_size=args.batch_size, workers=args.workers,
+                            device=args.device, figures=not args.no_figures)
     except (FileNotFoundError, ValueError) as exc:
         print(f"vfts-eval: {exc}", file=sys.stderr)
         return 2

@@ -13,14 +13,14 @@ from __future__ import annotations
 import threading
 import time
 import os
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import Callable, Mapping, Protocol
 
 import numpy as np
 
 from robot_io import CameraFrame, Tare, WrenchEstimate
 
-from robot_io.validation import check_number
+from robot_io.validation import check_known_keys, check_number, dataclass_keys
 
 from .backends import Backend, make_backend
 from .checkpoint import CheckpointMeta, load_checkpoint
@@ -71,10 +71,7 @@ class LiveConfig:
     @classmethod
     def from_dict(cls, data: Mapping[str, object]) -> "LiveConfig":
         """From a config mapping (e.g. YAML); unknown keys raise ValueError naming them."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"unknown live config keys: {unknown} (known: {sorted(known)})")
+        check_known_keys("live config", data, dataclass_keys(cls))
         return cls(**dict(data))  # type: ignore[arg-type]
 
 

@@ -15,11 +15,13 @@ without the training-only jitter, which lives in :mod:`estimator.augment`):
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
 import torch.nn.functional as F
+
+from robot_io.validation import check_known_keys, dataclass_keys
 
 #: Grippers with a known crop.
 GRIPPERS: tuple[str, ...] = ("tendon", "pneumatic")
@@ -89,10 +91,7 @@ class PreprocessConfig:
     @classmethod
     def from_dict(cls, d: dict[str, object]) -> "PreprocessConfig":
         """Inverse of :meth:`to_dict`; missing keys take the defaults; unknown keys raise ValueError."""
-        known = {f.name for f in fields(cls)}
-        unknown = set(d) - known
-        if unknown:
-            raise ValueError(f"unknown preprocess config keys: {sorted(unknown)} (known: {sorted(known)})")
+        check_known_keys("preprocess config", d, dataclass_keys(cls))
         kw = dict(d)
         for k in ("mean", "std"):
             if kw.get(k) is not None:

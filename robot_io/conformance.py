@@ -22,7 +22,6 @@ from .driver import CameraFrame, StretchDriver
 from .types import (
     EFFORT_NAMES,
     JOINTS,
-    VELOCITY_JOINTS,
     InvalidCommandError,
     JointLimitError,
     RobotStatus,

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import numbers
+from dataclasses import fields
+from typing import Iterable, Mapping
 
 
 def check_number(name: str, value: object, *, positive: bool = False, nonneg: bool = False) -> float:
@@ -21,3 +23,16 @@ def check_number(name: str, value: object, *, positive: bool = False, nonneg: bo
     if nonneg and v < 0:
         raise ValueError(f"{name} must be non-negative, got {v}")
     return v
+
+
+def check_known_keys(what: str, data: Mapping[str, object], known: Iterable[str]) -> None:
+    """Raise ValueError naming every key of ``data`` that is not in ``known`` (``what``: e.g. "tare")."""
+    known = set(known)
+    unknown = sorted(str(k) for k in set(data) - known)
+    if unknown:
+        raise ValueError(f"unknown {what} keys: {unknown} (known: {sorted(known)})")
+
+
+def dataclass_keys(cls: type) -> set[str]:
+    """The field names of a dataclass."""
+    return {f.name for f in fields(cls)}

@@ -14,6 +14,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from .validation import check_known_keys
+
 #: Order of the six components.
 WRENCH_AXES: tuple[str, ...] = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
 
@@ -142,9 +144,7 @@ class Tare:
     @classmethod
     def from_dict(cls, data: dict[str, object]) -> "Tare":
         """Inverse of :meth:`to_dict`; raises naming a missing or unknown key."""
-        unknown = set(data) - {"bias", "frame"}
-        if unknown:
-            raise ValueError(f"unknown tare keys: {sorted(unknown)}")
+        check_known_keys("tare", data, ("bias", "frame"))
         if "bias" not in data:
             raise ValueError("tare data has no 'bias'")
         return cls(data["bias"], str(data.get("frame", "sensor")))
