@@ -9,8 +9,9 @@ forearm and the thigh.
                                  [--seed 0] [--noise-scale 1.0] [--latency-frames 2]
                                  [--log logs/tasks.jsonl] [--estimator sim] [--robot mock]
 
-``--estimator`` and ``--robot`` take only ``sim`` and ``mock`` until VFTS-Net and the
-stretch_body adapter land; the trial loop already goes through those two choices.
+``--estimator sim`` (default) reads the simulated VFTS-like sensor; ``--estimator vfts
+--checkpoint PATH`` runs VFTS-Net on the simulated camera's frames (``--backend torch|onnx``,
+``--onnx PATH``). ``--robot`` takes only ``mock`` until the stretch_body adapter lands.
 """
 
 from __future__ import annotations
@@ -41,7 +42,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--noise-scale", type=float, default=1.0, help="simulated sensor error, times the paper's test-set error")
     parser.add_argument("--latency-frames", type=int, default=None, help="estimate latency in camera frames (default 2)")
     parser.add_argument("--log", type=Path, default=Path("logs/tasks.jsonl"), help="JSON-lines log, one line per trial")
-    parser.add_argument("--estimator", choices=["sim"], default="sim", help="wrench source: the simulated VFTS-like sensor")
+    parser.add_argument("--estimator", choices=["sim", "vfts"], default="sim",
+                        help="wrench source: the simulated VFTS-like sensor, or VFTS-Net on the simulated camera")
+    parser.add_argument("--checkpoint", type=Path, default=None, help="VFTS-Net checkpoint (with --estimator vfts)")
+    parser.add_argument("--backend", choices=["torch", "onnx"], default="torch", help="inference backend (--estimator vfts)")
+    parser.add_argument("--onnx", type=Path, default=None, help="ONNX model from vfts-export (--backend onnx)")
     parser.add_argument("--robot", choices=["mock"], default="mock", help="robot: the simulated Stretch")
     args = parser.parse_args(argv)
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
@@ -52,12 +57,27 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--trials must be at least 1")
     if args.noise_scale < 0:
         parser.error("--noise-scale must be >= 0")
+    if args.estimator == "vfts" and args.checkpoint is None:
+        parser.error("--estimator vfts needs --checkpoint PATH")
+    if args.checkpoint is not None and not args.checkpoint.is_file():
+        parser.error(f"checkpoint not found: {args.checkpoint}")
     args.tasks = tasks
     return args
 
 
+def _sensor_factory(args: argparse.Namespace):
+    """None for the simulated sensor; else a builder of VFTS-Net on each trial's camera."""
+    if args.estimator == "sim":
+        return None
+    from estimator.live import LiveConfig, VisualWrenchSensor  # torch only when asked for
+
+    config = LiveConfig(backend=args.backend, onnx_path=str(args.onnx) if args.onnx else None)
+    return lambda robot: VisualWrenchSensor.from_checkpoint(robot, args.checkpoint, config, clock=robot.now)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    sensor = _sensor_factory(args)
     settings = TrialSettings(noise_scale=args.noise_scale, latency_frames=args.latency_frames, seed=args.seed)
     args.log.parent.mkdir(parents=True, exist_ok=True)
     jobs = [(task, i) for task in args.tasks for i in range(args.trials)]
@@ -67,7 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     with args.log.open("a", encoding="utf-8") as log:
         for n, (task, i) in enumerate(jobs):
             _progress(n, len(jobs), started, task)
-            rec = run_trial(task, i, settings)
+            rec = run_trial(task, i, settings, sensor)
+            rec["estimator"] = args.estimator
             records.append(rec)
             log.write(json.dumps(rec, allow_nan=False) + "\n")
             log.flush()

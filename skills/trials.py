@@ -14,7 +14,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from robot_io import MockStretch, SceneConfig, SimSensorConfig
+from robot_io import MockStretch, SceneConfig, SimSensorConfig, WrenchSource
 
 from .blanket import cover_manikin, grasp_blanket
 from .limb import clean_limb
@@ -63,18 +63,29 @@ def make_robot(task: str, index: int, settings: TrialSettings) -> MockStretch:
     return robot
 
 
-def _skill(task: str) -> Callable[[MockStretch], SkillResult]:
+def _skill(task: str) -> Callable[..., SkillResult]:
     if task == "grasp":
         return grasp_blanket
     if task == "cover":
         return cover_manikin
-    return lambda robot: clean_limb(robot, limb=task)
+    return lambda robot, **kw: clean_limb(robot, limb=task, **kw)
 
 
-def run_trial(task: str, index: int, settings: TrialSettings = TrialSettings()) -> dict[str, object]:
-    """Run trial ``index`` of ``task`` and return its log record (JSON-serializable)."""
+#: Builds the wrench source a trial's skill reads from its robot (None: the robot's own sensor).
+SensorFactory = Callable[[MockStretch], WrenchSource]
+
+
+def run_trial(
+    task: str, index: int, settings: TrialSettings = TrialSettings(), sensor: SensorFactory | None = None
+) -> dict[str, object]:
+    """Run trial ``index`` of ``task`` and return its log record (JSON-serializable).
+
+    ``sensor`` builds the wrench source from the trial's robot, e.g. a
+    :class:`~estimator.live.VisualWrenchSensor` on the simulated camera; by default the skill
+    reads the simulated VFTS-like sensor the robot carries.
+    """
     robot = make_robot(task, index, settings)
-    result = _skill(task)(robot)
+    result = _skill(task)(robot, sensor=sensor(robot) if sensor is not None else None)
     scene = robot.scene
     return {
         "task": task,

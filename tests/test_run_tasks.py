@@ -64,3 +64,32 @@ def test_bad_arguments_are_refused(monkeypatch, capsys) -> None:
         runpy.run_path(str(ROOT / "examples" / "run_tasks.py"), run_name="__main__")
     assert done.value.code == 2
     assert "unknown task(s) juggle" in capsys.readouterr().err
+
+
+def test_vfts_estimator_option(tmp_path, monkeypatch, capsys) -> None:
+    import torch
+
+    from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
+    from estimator.checkpoint import library_version
+    from estimator.live import VisualWrenchSensor
+    from robot_io import MockStretch
+
+    monkeypatch.setattr(sys, "argv", ["run_tasks.py", "--estimator", "vfts"])
+    with pytest.raises(SystemExit):
+        runpy.run_path(str(ROOT / "examples" / "run_tasks.py"), run_name="__main__")
+    assert "--estimator vfts needs --checkpoint" in capsys.readouterr().err
+    torch.manual_seed(0)
+    ckpt = tmp_path / "net.pt"
+    meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
+                          target_mean=None, residual_cov=None, library_version=library_version())
+    save_checkpoint(ckpt, VFTSNet().eval(), meta)
+    ns = runpy.run_path(str(ROOT / "examples" / "run_tasks.py"))
+    args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt)])
+    factory = ns["_sensor_factory"](args)
+    robot = MockStretch(seed=0)
+    sensor = factory(robot)
+    assert isinstance(sensor, VisualWrenchSensor)
+    robot.sleep(0.1)
+    est = sensor.read()  # VFTS-Net on the simulated camera's newest frame
+    assert est is not None and est.t == robot.get_frame().t and sensor.frames_processed == 1
+    assert ns["_sensor_factory"](ns["parse_args"]([])) is None  # the simulated sensor by default
