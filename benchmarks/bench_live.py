@@ -2,7 +2,8 @@
 
 Each backend runs the live sensor's whole per-frame path (``VisualWrenchSensor.step``: BGR
 640x480 frame -> preprocessing -> VFTS-Net -> Kalman filter -> tare) on synthetic eye-in-hand
-frames, one frame after the other, and prints frames per second and the per-frame latency
+frames (for ONNX Runtime the model is exported with the preprocessing inside, as
+``vfts-export --frame-size 480 640`` does), one frame after the other, and prints frames per second and the per-frame latency
 (p50, p99) from taking the frame to the finished estimate. Weights are random: the speed does
 not depend on them. Goal from the issue: at least 60 frames per second with ONNX Runtime in
 fp32 (the paper: 25 on the robot's 4-core i5; the camera gives 30).
@@ -78,9 +79,9 @@ def main() -> None:
                                   target_mean=None, residual_cov=None, library_version=library_version())
             ckpt = Path(tmp) / "net.pt"
             save_checkpoint(ckpt, net, meta)
-            onnx_path = export_onnx(ckpt, Path(tmp) / "net.onnx")
+            onnx_path = export_onnx(ckpt, Path(tmp) / "net.onnx", frame_size=(480, 640))
             fps, p50, p99 = run(OnnxBackend(onnx_path, threads=args.threads), args.frames)
-        print(f"{'onnxruntime fp32 (CPU EP)':<28} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}   (goal >= 60 frames/s)")
+        print(f"{'onnxruntime fp32, frames in':<28} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}   (goal >= 60 frames/s)")
     fps, p50, p99 = run(TorchBackend(net, threads=args.threads), args.frames)
     print(f"{'torch eager, channels_last':<28} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}")
 

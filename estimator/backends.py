@@ -19,6 +19,7 @@ import torch
 
 from .checkpoint import load_checkpoint
 from .model import VFTSNet
+from .preprocess import PreprocessConfig, preprocess_tensor
 
 
 class Backend(Protocol):
@@ -81,38 +82,80 @@ class OnnxBackend:
             self.session = ort.InferenceSession(str(p), opts, providers=["CPUExecutionProvider"])
         except Exception as exc:  # noqa: BLE001 - onnxruntime raises its own exception types
             raise ValueError(f"{p} is not a readable ONNX model: {exc}") from exc
-        self.input_name = self.session.get_inputs()[0].name
+        inp = self.session.get_inputs()[0]
+        self.input_name = inp.name
+        #: True for a model exported with the preprocessing inside (input: BGR uint8 frames).
+        self.takes_frames = inp.type == "tensor(uint8)"
+        self.frame_shape = tuple(inp.shape[1:]) if self.takes_frames else None
         if torch_threads is not None:
             torch.set_num_threads(int(torch_threads))
 
     def __call__(self, batch: torch.Tensor) -> np.ndarray:
+        if self.takes_frames:
+            raise ValueError("this ONNX model takes camera frames (preprocessing inside); call run_frames()")
         x = np.ascontiguousarray(batch.detach().cpu().numpy(), dtype=np.float32)  # crops are strided views
         return self.session.run(None, {self.input_name: x})[0].astype(np.float64)
 
+    def run_frames(self, frames: np.ndarray) -> np.ndarray:
+        """``(B, H, W, 3)`` BGR uint8 frames -> ``(B, 6)`` wrenches, for a model exported with
+        its preprocessing (:func:`export_onnx` with ``frame_size``)."""
+        if not self.takes_frames:
+            raise ValueError("this ONNX model takes preprocessed tensors; call it with a (B, 3, 224, 224) batch")
+        if frames.dtype != np.uint8 or frames.ndim != 4 or tuple(frames.shape[1:]) != self.frame_shape:
+            raise ValueError(
+                f"frames must be uint8 of shape (B, {', '.join(map(str, self.frame_shape))}), "
+                f"got {frames.dtype} {tuple(frames.shape)}"
+            )
+        return self.session.run(None, {self.input_name: np.ascontiguousarray(frames)})[0].astype(np.float64)
+
+
+class _FramePipeline(torch.nn.Module):
+    """Preprocessing (the same :func:`preprocess_tensor` code) followed by VFTS-Net, for export."""
+
+    def __init__(self, model: VFTSNet, cfg: PreprocessConfig) -> None:
+        super().__init__()
+        self.model, self.cfg = model, cfg
+
+    def forward(self, frames: torch.Tensor) -> torch.Tensor:  # (B, H, W, 3) uint8 BGR
+        x = frames.permute(0, 3, 1, 2).to(torch.float32) / 255.0
+        return self.model(preprocess_tensor(x, self.cfg))
+
 
 def export_onnx(
-    checkpoint: str | os.PathLike[str], out: str | os.PathLike[str], opset: int = 17, dynamic_batch: bool = False
+    checkpoint: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    opset: int = 17,
+    dynamic_batch: bool = False,
+    frame_size: tuple[int, int] | None = None,
 ) -> Path:
-    """Export a checkpoint's VFTS-Net to ONNX: input ``image`` (1,3,224,224), output ``wrench`` (1,6).
+    """Export a checkpoint's VFTS-Net to ONNX, output ``wrench`` (B, 6).
 
-    ``dynamic_batch`` makes the batch size free (for offline evaluation); a fixed batch of one
-    runs faster live.
+    Without ``frame_size`` the input is ``image`` (1, 3, 224, 224), preprocessed. With
+    ``frame_size=(H, W)`` the checkpoint's preprocessing (traced from the same
+    :func:`~estimator.preprocess.preprocess_tensor`) goes inside the graph and the input is
+    ``frame`` (1, H, W, 3) BGR uint8 straight from the camera; one ONNX Runtime call per frame
+    is about 1 ms faster here than torch preprocessing plus the plain graph. ``dynamic_batch``
+    frees the batch size (offline evaluation); a fixed batch of one runs faster live.
     """
-    model, _ = load_checkpoint(checkpoint)
+    model, meta = load_checkpoint(checkpoint)
     model.eval()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    dummy = torch.zeros(1, 3, 224, 224)
+    if frame_size is None:
+        module, dummy, name = model, torch.zeros(1, 3, 224, 224), "image"
+    else:
+        h, w = (int(v) for v in frame_size)
+        module, dummy, name = _FramePipeline(model, meta.preprocess).eval(), torch.zeros(1, h, w, 3, dtype=torch.uint8), "frame"
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)  # the TorchScript exporter is deprecated in 2.9+
+        warnings.simplefilter("ignore")  # the TorchScript exporter is deprecated in 2.9+; shape checks trace as constants
         torch.onnx.export(
-            model,
+            module,
             (dummy,),
             str(out),
             dynamo=False,
-            input_names=["image"],
+            input_names=[name],
             output_names=["wrench"],
-            dynamic_axes={"image": {0: "batch"}, "wrench": {0: "batch"}} if dynamic_batch else None,
+            dynamic_axes={name: {0: "batch"}, "wrench": {0: "batch"}} if dynamic_batch else None,
             opset_version=opset,
         )
     return out
@@ -141,8 +184,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("out", type=Path)
     parser.add_argument("--opset", type=int, default=17)
     parser.add_argument("--dynamic-batch", action="store_true", help="free batch size (slower for one frame)")
+    parser.add_argument("--frame-size", type=int, nargs=2, metavar=("H", "W"), default=None,
+                        help="put the preprocessing in the graph for camera frames of this size (e.g. 480 640)")
     args = parser.parse_args(argv)
-    path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch)
+    path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch, args.frame_size)
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
     return 0
 

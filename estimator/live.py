@@ -147,8 +147,11 @@ class VisualWrenchSensor:
         if frame.seq == self._last_frame_seq:
             return None
         self._last_frame_seq = frame.seq
-        x = preprocess(frame.image, self.preprocess_config).unsqueeze(0)
-        raw = np.asarray(self.backend(x)[0], float)
+        if getattr(self.backend, "takes_frames", False):  # an ONNX graph with the preprocessing inside
+            raw = np.asarray(self.backend.run_frames(frame.image[None]), float)[0]
+        else:
+            x = preprocess(frame.image, self.preprocess_config).unsqueeze(0)
+            raw = np.asarray(self.backend(x)[0], float)
         if not np.all(np.isfinite(raw)):
             raise ValueError(f"VFTS-Net returned a non-finite wrench for frame {frame.seq}: {raw.tolist()}")
         est = WrenchEstimate(t=frame.t, wrench=raw, covariance=self._cov, frame="sensor", seq=self._seq + 1, raw=raw)

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 import skills
-from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
+from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, preprocess, save_checkpoint
 from estimator.backends import OnnxBackend, TorchBackend, export_onnx, make_backend
 from estimator.checkpoint import library_version
 from estimator.live import LiveConfig, VisualWrenchSensor
@@ -153,3 +153,27 @@ def test_from_checkpoint_picks_backend_and_filter_from_the_config(tmp_path) -> N
         LiveConfig.from_dict({"backend": "torch", "gpu": True})
     with pytest.raises(ValueError, match="onnx_path is required"):
         LiveConfig(backend="onnx")
+
+
+def test_onnx_with_the_preprocessing_inside_matches_the_torch_pipeline(tmp_path) -> None:
+    pytest.importorskip("onnxruntime", reason="onnxruntime is the optional extra 'onnx'")
+    pytest.importorskip("onnx", reason="export needs the onnx package (extra 'onnx')")
+    net = _net(4)
+    meta = CheckpointMeta(gripper="pneumatic", preprocess=PreprocessConfig(gripper="pneumatic"), dropout=0.0,
+                          loss_weight_c=None, target_mean=None, residual_cov=None, library_version=library_version())
+    ckpt = tmp_path / "net.pt"
+    save_checkpoint(ckpt, net, meta)
+    backend = OnnxBackend(export_onnx(ckpt, tmp_path / "frames.onnx", frame_size=(480, 640)))
+    assert backend.takes_frames and backend.frame_shape == (480, 640, 3)
+    clock = _Clock()
+    camera = _Camera(clock)
+    expected = TorchBackend(net)(preprocess(camera.image, meta.preprocess)[None])
+    got = backend.run_frames(camera.image[None])
+    assert np.max(np.abs(got - expected)) <= 1e-4 * np.max(np.abs(expected))  # same crop (pneumatic: left 84)
+    clock.t = 0.05
+    est = VisualWrenchSensor(camera, backend, meta, clock=clock).read()  # the sensor hands it whole frames
+    np.testing.assert_allclose(est.raw, got[0], rtol=1e-6)
+    with pytest.raises(ValueError, match="takes camera frames"):
+        backend(torch.zeros(1, 3, 224, 224))
+    with pytest.raises(ValueError, match=r"frames must be uint8 of shape \(B, 480, 640, 3\)"):
+        backend.run_frames(np.zeros((1, 240, 320, 3), np.uint8))
