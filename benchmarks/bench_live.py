@@ -2,10 +2,12 @@
 
 Each backend runs the live sensor's whole per-frame path (``VisualWrenchSensor.step``: BGR
 640x480 frame -> preprocessing -> VFTS-Net -> Kalman filter -> tare) on synthetic eye-in-hand
-frames (for ONNX Runtime the model is exported with the preprocessing inside, as
-``vfts-export --frame-size 480 640`` does), one frame after the other, and prints frames per second and the per-frame latency
-(p50, p99) from taking the frame to the finished estimate. Weights are random: the speed does
-not depend on them. Goal from the issue: at least 60 frames per second with ONNX Runtime in
+frames, one frame after the other, and prints frames per second and the per-frame latency
+(p50, p99) from taking the frame to the finished estimate. The goal row exports the model with
+the preprocessing inside (``vfts-export --frame-size 480 640``); the rows above it break the
+time down: ONNX Runtime inference alone (fixed and dynamic batch axis), and the sensor path
+with the plain graph and torch preprocessing at 2 and at 1 torch thread. Weights are random:
+the speed does not depend on them. Goal from the issue: at least 60 frames per second with ONNX Runtime in
 fp32 (the paper: 25 on the robot's 4-core i5; the camera gives 30).
 
 Run: python benchmarks/bench_live.py [--frames 300] [--threads 2]
@@ -43,20 +45,31 @@ class _Frames:
         return CameraFrame(self.images[self.i % len(self.images)], self.i / 30.0, self.i)
 
 
-def run(backend, frames: int) -> tuple[float, float, float]:
-    camera = _Frames(frames)
-    sensor = VisualWrenchSensor(camera, backend, clock=lambda: camera.i / 30.0, filter=WrenchKalmanFilter())
-    for _ in range(15):  # warm-up
-        sensor.step()
+def _time(fn, frames: int) -> tuple[float, float, float]:
+    """Frames per second, p50 and p99 latency (ms) of ``frames`` calls of ``fn`` after 15 warm-up calls."""
+    for _ in range(15):
+        fn()
     lat = []
     t_start = time.perf_counter()
     for _ in range(frames):
         t0 = time.perf_counter()
-        sensor.step()
+        fn()
         lat.append(time.perf_counter() - t0)
     wall = time.perf_counter() - t_start
     lat_ms = 1e3 * np.array(lat)
     return frames / wall, float(np.percentile(lat_ms, 50)), float(np.percentile(lat_ms, 99))
+
+
+def run(backend, frames: int) -> tuple[float, float, float]:
+    """The live sensor's whole per-frame path on ``backend``."""
+    camera = _Frames(frames)
+    sensor = VisualWrenchSensor(camera, backend, clock=lambda: camera.i / 30.0, filter=WrenchKalmanFilter())
+    return _time(sensor.step, frames)
+
+
+def _row(label: str, figures: tuple[float, float, float], extra: str = "") -> None:
+    fps, p50, p99 = figures
+    print(f"{label:<44} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}{extra}")
 
 
 def main() -> None:
@@ -66,11 +79,11 @@ def main() -> None:
     args = parser.parse_args()
     torch.manual_seed(0)
     net = VFTSNet().eval()
-    print(f"{'backend':<28} | frames/s | latency p50 (ms) | p99 (ms)")
+    print(f"{'backend':<44} | frames/s | latency p50 (ms) | p99 (ms)")
     try:
         import onnxruntime  # noqa: F401
     except ImportError:
-        print("onnxruntime is not installed (pip install 'vfts-skills[onnx]'): ONNX row skipped")
+        print("onnxruntime is not installed (pip install 'vfts-skills[onnx]'): ONNX rows skipped")
     else:
         # ONNX Runtime first: torch's OpenMP threads keep spinning for a while after a run
         # and would slow a session that starts right after them on the same two cores
@@ -79,11 +92,20 @@ def main() -> None:
                                   target_mean=None, residual_cov=None, library_version=library_version())
             ckpt = Path(tmp) / "net.pt"
             save_checkpoint(ckpt, net, meta)
-            onnx_path = export_onnx(ckpt, Path(tmp) / "net.onnx", frame_size=(480, 640))
-            fps, p50, p99 = run(OnnxBackend(onnx_path, threads=args.threads), args.frames)
-        print(f"{'onnxruntime fp32, frames in':<28} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}   (goal >= 60 frames/s)")
-    fps, p50, p99 = run(TorchBackend(net, threads=args.threads), args.frames)
-    print(f"{'torch eager, channels_last':<28} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}")
+            fused = export_onnx(ckpt, Path(tmp) / "frames.onnx", frame_size=(480, 640))
+            plain = export_onnx(ckpt, Path(tmp) / "plain.onnx")
+            batched = export_onnx(ckpt, Path(tmp) / "batched.onnx", dynamic_batch=True)
+            x = torch.zeros(1, 3, 224, 224)
+            for label, path in (("onnxruntime inference alone, fixed batch", plain),
+                                ("onnxruntime inference alone, dynamic batch", batched)):
+                backend = OnnxBackend(path, threads=args.threads)
+                _row(label, _time(lambda: backend(x), args.frames))
+            _row("sensor, torch preprocessing, 2 torch threads",
+                 run(OnnxBackend(plain, threads=args.threads, torch_threads=2), args.frames))
+            _row("sensor, torch preprocessing, 1 torch thread", run(OnnxBackend(plain, threads=args.threads), args.frames))
+            _row("sensor, onnxruntime fp32, frames in", run(OnnxBackend(fused, threads=args.threads), args.frames),
+                 "   (goal >= 60 frames/s)")
+    _row("sensor, torch eager, channels_last", run(TorchBackend(net, threads=args.threads), args.frames))
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ Three skill-like runs of 60 s simulated time each, with the default scene and se
   - wipe: a cloth in the gripper pressed on the forearm and swept along it (contacts + marker cleaning).
 Prints simulated seconds per wall second for each, and the wall time per physics step.
 
-Run: python benchmarks/bench_mock.py [--sim-seconds 60]
+Run: python benchmarks/bench_mock.py [--sim-seconds 60] [--physics-dt 0.01]
 """
 
 from __future__ import annotations
@@ -37,19 +37,19 @@ def _press(robot: MockStretch, depth: float) -> None:
     robot.wait_until_stopped()
 
 
-def run(name: str, sim_seconds: float) -> tuple[float, float]:
+def run(name: str, sim_seconds: float, physics_dt: float = MockConfig().physics_dt) -> tuple[float, float]:
     if name == "free":
-        robot = MockStretch(seed=0, lift=0.95)
+        robot = MockStretch(seed=0, config=MockConfig(physics_dt=physics_dt), lift=0.95)
         t0, s0 = time.perf_counter(), robot.now()
         _back_and_forth(robot, "arm", 0.1, 0.45, sim_seconds, 0.1)
     elif name == "press":
-        robot = MockStretch(seed=0, wrist_pitch=-0.6)
+        robot = MockStretch(seed=0, config=MockConfig(physics_dt=physics_dt), wrist_pitch=-0.6)
         _press(robot, 0.004)
         t0, s0 = time.perf_counter(), robot.now()
         _back_and_forth(robot, "base_x", robot.get_status().position("base_x"),
                         robot.get_status().position("base_x") + 0.15, sim_seconds, 0.05)
     else:
-        robot = MockStretch(seed=0, config=MockConfig(holding_cloth=True),
+        robot = MockStretch(seed=0, config=MockConfig(holding_cloth=True, physics_dt=physics_dt),
                             base_x=0.45, lift=0.9, arm=0.33, wrist_pitch=-1.4)
         _press(robot, 0.004)
         t0, s0 = time.perf_counter(), robot.now()
@@ -63,9 +63,10 @@ def run(name: str, sim_seconds: float) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sim-seconds", type=float, default=60.0)
+    parser.add_argument("--physics-dt", type=float, default=MockConfig().physics_dt, help="physics step (s)")
     args = parser.parse_args()
     for name in ("free", "press", "wipe"):
-        speedup, per_step = run(name, args.sim_seconds)
+        speedup, per_step = run(name, args.sim_seconds, args.physics_dt)
         print(f"{name:6s}: {speedup:6.0f}x real time  ({per_step:5.1f} us per physics step)  goal >= 100x")
 
 

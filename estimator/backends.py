@@ -1,9 +1,12 @@
 """Inference backends for VFTS-Net on the robot's CPU: torch eager and ONNX Runtime.
 
 Both take a preprocessed batch ``(B, 3, 224, 224)`` float32 and return ``(B, 6)`` wrenches
-(N, N·m). :func:`export_onnx` writes the ONNX file (opset 17, static 1x3x224x224 input by default:
-13 ms per frame here against 16 ms with a dynamic batch axis) that :class:`OnnxBackend` runs; the ``vfts-export`` command wraps it. ONNX Runtime is
-the optional extra ``onnx``; it is imported only when an ONNX backend is built.
+(N, N·m); an ONNX model exported with its preprocessing inside takes BGR uint8 camera frames
+instead (:meth:`OnnxBackend.run_frames`). :func:`export_onnx` writes the ONNX file (opset 17, a
+fixed batch of one by default, which runs faster than a dynamic batch axis:
+``benchmarks/bench_live.py`` prints both) that :class:`OnnxBackend` runs; the ``vfts-export``
+command wraps it. ONNX Runtime is the optional extra ``onnx``; it is imported only when an ONNX
+backend is built.
 """
 
 from __future__ import annotations
@@ -59,8 +62,8 @@ class OnnxBackend:
 
     ``torch_threads`` (default 1) is applied with ``torch.set_num_threads`` for the process:
     the preprocessing still runs in torch, and torch's OpenMP threads keep spinning after each
-    call, competing with ONNX Runtime's own threads on a small CPU (measured here: 24 ms per
-    frame with 2 torch threads, 18 ms with 1). Pass None to leave torch's setting alone.
+    call, competing with ONNX Runtime's own threads on a small CPU (``benchmarks/bench_live.py``
+    prints the sensor path at 2 and at 1 torch thread). Pass None to leave torch's setting alone.
     """
 
     name = "onnx"
@@ -133,8 +136,8 @@ def export_onnx(
     Without ``frame_size`` the input is ``image`` (1, 3, 224, 224), preprocessed. With
     ``frame_size=(H, W)`` the checkpoint's preprocessing (traced from the same
     :func:`~estimator.preprocess.preprocess_tensor`) goes inside the graph and the input is
-    ``frame`` (1, H, W, 3) BGR uint8 straight from the camera; one ONNX Runtime call per frame
-    is about 1 ms faster here than torch preprocessing plus the plain graph. ``dynamic_batch``
+    ``frame`` (1, H, W, 3) BGR uint8 straight from the camera: one ONNX Runtime call per frame,
+    faster live than torch preprocessing plus the plain graph (``benchmarks/bench_live.py``). ``dynamic_batch``
     frees the batch size (offline evaluation); a fixed batch of one runs faster live.
     """
     model, meta = load_checkpoint(checkpoint)

@@ -164,6 +164,17 @@ def _mpl():
     return plt, LogNorm
 
 
+def _save_figure(plt, fig, path: str | os.PathLike[str], title: str, dpi: int) -> Path:
+    """Title ``fig``, write it to ``path`` as PNG (making the folder), close it; return the path."""
+    if title:
+        fig.suptitle(title)
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p, dpi=dpi)
+    plt.close(fig)
+    return p
+
+
 def plot_hist2d(pred: np.ndarray, true: np.ndarray, path: str | os.PathLike[str], title: str = "",
                 bins: int = HIST_BINS, range_f: float = HIST_RANGE_F, range_t: float = HIST_RANGE_T) -> Path:
     """Per-axis 2-D histograms of ground truth (x) against estimate (y), log colour scale, to a PNG."""
@@ -184,13 +195,7 @@ def plot_hist2d(pred: np.ndarray, true: np.ndarray, path: str | os.PathLike[str]
         ax.set_xlabel(f"ground truth {WRENCH_AXES[i]} ({unit})")
         ax.set_ylabel(f"estimate {WRENCH_AXES[i]} ({unit})")
         fig.colorbar(img[3], ax=ax, shrink=0.8, label="samples")
-    if title:
-        fig.suptitle(title)
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, dpi=100)
-    plt.close(fig)
-    return p
+    return _save_figure(plt, fig, path, title, dpi=100)
 
 
 def plot_ft_vs_time(t: np.ndarray, pred: np.ndarray, true: np.ndarray, path: str | os.PathLike[str],
@@ -207,13 +212,7 @@ def plot_ft_vs_time(t: np.ndarray, pred: np.ndarray, true: np.ndarray, path: str
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time (s)")
-    if title:
-        fig.suptitle(title)
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, dpi=90)
-    plt.close(fig)
-    return p
+    return _save_figure(plt, fig, path, title, dpi=90)
 
 
 def draw_force_arrows(image_bgr: np.ndarray, pred: np.ndarray, true: np.ndarray, scale: float = 20.0,
