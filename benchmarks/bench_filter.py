@@ -19,15 +19,21 @@ Reported per filter, over all runs:
 - ``lag xc-raw`` (ms): the same against raw. It is printed but not used to match: the white
   part of the raw error correlates with the filtered value at zero shift (the impulse response
   of a smoother peaks there), which pulls this estimate toward 0.
+- ``ramp`` (ms): the delay while the true force changes faster than 20 N/s on an axis (touch,
+  press, release): the error along the direction of change over the rate, rate-weighted. It
+  checks the cross-correlation figure where lag matters most; raw reads slightly below 0 (noise).
 - ``lag gd`` (ms): the low-frequency group delay, the first moment ``sum k h_k / sum h_k`` of
-  the filter's impulse response at 30 Hz (gate off, after convergence), for comparison.
+  the filter's impulse response at 30 Hz (gate off, after convergence), for comparison. The
+  switching model is not linear: a tiny impulse leaves it in its hold mode, so its ``gd`` is the
+  hold mode's; a real change of force moves it to the move mode, which the xc-true lag measures.
 
 The latency of the sensor (2 frames) is not part of either figure: errors are taken against the
-truth at each estimate's capture time. Also printed: a sweep of the Kalman bandwidth for both
-models, and whether the issue's goal is met (Kalman: RMSE F and RMSE T at least 20 % below raw,
-xc-true lag <= 33.3 ms, and lower RMSE F and T than both baselines at equal lag).
+truth at each estimate's capture time. Also printed: a sweep of the Kalman bandwidths for the
+three models (the constant-velocity model alone, at 6 Hz, is also in the main table), and whether
+the issue's goal is met (Kalman: RMSE F and RMSE T at least 20 % below raw,
+xc-true and ramp lag <= 33.3 ms, and lower RMSE F and T than both baselines at equal lag).
 
-Run: python benchmarks/bench_filter.py [--seeds 5]
+Run: python benchmarks/bench_filter.py [--seeds 5] [--first-seed 0]
 """
 
 from __future__ import annotations
@@ -129,6 +135,18 @@ def group_delay(make) -> float:
     return float(np.sum(np.arange(n1) * out) / np.sum(out) * FRAME_S)
 
 
+def ramp_lag(runs, filtered, min_rate: float = 20.0) -> float:
+    """Mean delay (s) while the true force changes faster than ``min_rate`` N/s on an axis: the
+    error along the direction of change divided by the rate, averaged weighted by the rate."""
+    num = den = 0.0
+    for (t, _, true), filt in zip(runs, filtered):
+        rate = np.gradient(true[:, :3], t, axis=0)
+        fast = np.abs(rate) > min_rate
+        num += float(np.sum(((true[:, :3] - filt[:, :3]) * np.sign(rate))[fast]))
+        den += float(np.sum(np.abs(rate)[fast]))
+    return num / den
+
+
 def rmse(runs, filtered) -> tuple[float, float]:
     ef = np.concatenate([np.sum((f[:, :3] - r[2][:, :3]) ** 2, axis=1) for r, f in zip(runs, filtered)])
     et = np.concatenate([np.sum((f[:, 3:] - r[2][:, 3:]) ** 2, axis=1) for r, f in zip(runs, filtered)])
@@ -164,25 +182,37 @@ def match_lag(make_with, lo: float, hi: float, target: float, runs, increasing: 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="seed of the first run; the defaults were chosen on seeds 0-4, so e.g. 100 gives held-out runs")
     args = ap.parse_args()
-    runs = [record_run(s) for s in range(args.seeds)]
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    runs = [record_run(s) for s in seeds]
     n = sum(len(r[0]) for r in runs)
     dur = sum(r[0][-1] - r[0][0] for r in runs)
     peak = max(float(np.max(np.linalg.norm(r[2][:, :3], axis=1))) for r in runs)
-    print(f"{args.seeds} runs, {n} new estimates over {dur:.0f} s of simulated presses; peak true |F| {peak:.1f} N")
+    print(f"{args.seeds} runs (seeds {seeds.start}-{seeds.stop - 1}), {n} new estimates over {dur:.0f} s of simulated "
+          f"presses; peak true |F| {peak:.1f} N")
 
-    print("\nKalman bandwidth sweep (RMSE F N, RMSE T N·m, lag xc-true ms, xc-raw ms, gd ms, gated share)")
-    for model in ("constant_velocity", "random_walk"):
-        for bw in (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0):
-            cfg = KalmanConfig(model=model, bandwidth_hz=bw)
-            filters = [WrenchKalmanFilter(cfg) for _ in runs]
-            filtered = [run_filter(k, t, raw) for k, (t, raw, _) in zip(filters, runs)]
-            f, tq = rmse(runs, filtered)
-            lag = xcorr_lag(runs, filtered)
-            lag_raw = xcorr_lag(runs, filtered, ref=1)
-            gd = group_delay(lambda: WrenchKalmanFilter(KalmanConfig(model=model, bandwidth_hz=bw, gate_probability=None)))
-            gated = sum(k.gated_count for k in filters) / n
-            print(f"  {model:17s} {bw:4.1f} Hz  {f:6.3f}  {tq:6.4f}  {lag * 1e3:6.1f}  {lag_raw * 1e3:6.1f}  {gd * 1e3:6.1f}  {gated:6.2%}")
+    print("\nKalman sweep (RMSE F N, RMSE T N·m, lag xc-true ms, xc-raw ms, gd ms, gated share); "
+          "switching: move-mode bandwidth / hold-mode bandwidth")
+    sweep = [("constant_velocity", dict(bandwidth_hz=bw)) for bw in (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)]
+    sweep += [("random_walk", dict(bandwidth_hz=bw)) for bw in (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)]
+    sweep += [("switching", dict(bandwidth_hz=bw)) for bw in (6.0, 8.0, 10.0, 12.0, 14.0)]
+    sweep += [("switching", dict(hold_bandwidth_hz=h)) for h in (0.1, 0.2, 0.5, 1.0)]
+    sweep += [("switching", dict(switch_rate_hz=r)) for r in (0.3, 3.0)]
+    for model, kw in sweep:
+        cfg = KalmanConfig(model=model, **kw)
+        bw = cfg.bandwidth_hz
+        label = f"{bw:4.1f} Hz" if model != "switching" else (
+            f"{bw:4.1f}/{cfg.hold_bandwidth_hz:3.1f} Hz, {cfg.switch_rate_hz:g} switches/s")
+        filters = [WrenchKalmanFilter(cfg) for _ in runs]
+        filtered = [run_filter(k, t, raw) for k, (t, raw, _) in zip(filters, runs)]
+        f, tq = rmse(runs, filtered)
+        lag = xcorr_lag(runs, filtered)
+        lag_raw = xcorr_lag(runs, filtered, ref=1)
+        gd = group_delay(lambda: WrenchKalmanFilter(replace_gate(cfg)))
+        gated = sum(k.gated_count for k in filters) / n
+        print(f"  {model:17s} {label:32s} {f:6.3f}  {tq:6.4f}  {lag * 1e3:6.1f}  {lag_raw * 1e3:6.1f}  {gd * 1e3:6.1f}  {gated:6.2%}")
 
     raw_f, raw_t = rmse(runs, [r[1] for r in runs])
     default = KalmanConfig()
@@ -194,17 +224,30 @@ def main() -> None:
     fc, (bw_f, bw_t, bw_lag, bw_lr) = match_lag(lambda x: ButterworthFilter(order=2, cutoff_hz=x, fs=30.0), 0.5, 14.9, kal_lag, runs, increasing=False)
     bw_gd = group_delay(lambda: ButterworthFilter(order=2, cutoff_hz=fc, fs=30.0))
 
-    print(f"\nAt the default KalmanConfig (model={default.model}, bandwidth {default.bandwidth_hz} Hz); "
+    print(f"\nAt the default KalmanConfig (model={default.model}, bandwidth {default.bandwidth_hz} Hz, hold "
+          f"{default.hold_bandwidth_hz} Hz, {default.switch_rate_hz:g} switches/s); "
           "baselines set to the Kalman filter's xc-true lag")
-    print(f"  {'filter':38s} {'RMSE F':>7s} {'vs raw':>7s} {'RMSE T':>7s} {'vs raw':>7s} {'xc-true':>8s} {'xc-raw':>7s} {'gd':>6s}  (lags ms)")
+    print(f"  {'filter':44s} {'RMSE F':>7s} {'vs raw':>7s} {'RMSE T':>7s} {'vs raw':>7s} {'xc-true':>8s} {'xc-raw':>7s} {'gd':>6s} {'ramp':>6s}  (lags ms)")
+    cv_cfg = KalmanConfig(model="constant_velocity", bandwidth_hz=6.0)
+    cv_f, cv_t, cv_lag, cv_lr = evaluate(lambda: WrenchKalmanFilter(cv_cfg), runs)
+    cv_gd = group_delay(lambda: WrenchKalmanFilter(replace_gate(cv_cfg)))
+    def ramps(make) -> float:
+        return ramp_lag(runs, [run_filter(make(), t, raw) for t, raw, _ in runs])
+
     rows = [
-        ("raw", raw_f, raw_t, raw_lags[0], raw_lags[1], 0.0),
-        (f"Kalman ({default.model}, {default.bandwidth_hz:g} Hz)", kal_f, kal_t, kal_lag, kal_lr, kal_gd),
-        (f"exponential (tau {tau * 1e3:.1f} ms)", ema_f, ema_t, ema_lag, ema_lr, ema_gd),
-        (f"Butterworth order 2 ({fc:.2f} Hz)", bw_f, bw_t, bw_lag, bw_lr, bw_gd),
+        ("raw", raw_f, raw_t, raw_lags[0], raw_lags[1], 0.0, ramp_lag(runs, [r[1] for r in runs])),
+        (f"Kalman ({default.model}, {default.bandwidth_hz:g}/{default.hold_bandwidth_hz:g} Hz)",
+         kal_f, kal_t, kal_lag, kal_lr, kal_gd, ramps(lambda: WrenchKalmanFilter(default))),
+        ("Kalman (constant_velocity alone, 6 Hz)", cv_f, cv_t, cv_lag, cv_lr, cv_gd,
+         ramps(lambda: WrenchKalmanFilter(cv_cfg))),
+        (f"exponential (tau {tau * 1e3:.1f} ms)", ema_f, ema_t, ema_lag, ema_lr, ema_gd,
+         ramps(lambda: ExponentialSmoother(time_constant=tau))),
+        (f"Butterworth order 2 ({fc:.2f} Hz)", bw_f, bw_t, bw_lag, bw_lr, bw_gd,
+         ramps(lambda: ButterworthFilter(order=2, cutoff_hz=fc, fs=30.0))),
     ]
-    for name, f, tq, lag, lr, gd in rows:
-        print(f"  {name:38s} {f:7.3f} {f / raw_f - 1:+7.1%} {tq:7.4f} {tq / raw_t - 1:+7.1%} {lag * 1e3:8.1f} {lr * 1e3:7.1f} {gd * 1e3:6.1f}")
+    for name, f, tq, lag, lr, gd, rl in rows:
+        print(f"  {name:44s} {f:7.3f} {f / raw_f - 1:+7.1%} {tq:7.4f} {tq / raw_t - 1:+7.1%} {lag * 1e3:8.1f} {lr * 1e3:7.1f} "
+              f"{gd * 1e3:6.1f} {rl * 1e3:6.1f}")
 
     print("\nBaseline sweeps, for reference (RMSE F, RMSE T, lags xc-true / xc-raw / gd ms): the xc-true lag is a")
     print("broad peak at these small shifts, so 'equal lag' above is loosely determined; these show each baseline's best")
@@ -218,11 +261,12 @@ def main() -> None:
         print(f"  Butterworth {fc_s:4.1f} Hz      {f:6.3f} {tq:7.4f}  {lag * 1e3:5.1f} {lr * 1e3:5.1f} {gd * 1e3:5.1f}")
 
     cut = kal_f <= 0.8 * raw_f and kal_t <= 0.8 * raw_t
-    lag_ok = kal_lag <= FRAME_S + 1e-9
+    kal_ramp = rows[1][6]
+    lag_ok = kal_lag <= FRAME_S + 1e-9 and kal_ramp <= FRAME_S + 1e-9
     beats = kal_f < min(ema_f, bw_f) and kal_t < min(ema_t, bw_t)
     print(f"\nGoal: RMSE F and T cut >= 20 % vs raw: {'yes' if cut else 'NO'} "
           f"(F {1 - kal_f / raw_f:.1%}, T {1 - kal_t / raw_t:.1%}); "
-          f"lag <= 33.3 ms: {'yes' if lag_ok else 'NO'} ({kal_lag * 1e3:.1f} ms); "
+          f"lag <= 33.3 ms: {'yes' if lag_ok else 'NO'} (xc-true {kal_lag * 1e3:.1f} ms, ramp {kal_ramp * 1e3:.1f} ms); "
           f"beats both baselines at equal lag: {'yes' if beats else 'NO'}")
     print(f"GOAL {'MET' if cut and lag_ok and beats else 'NOT MET'}")
 

@@ -10,10 +10,21 @@ with one of them.
     One :class:`filterpy.kalman.KalmanFilter` over all six axes (not six small ones, so that a
     full, correlated 6x6 measurement covariance R, e.g. a checkpoint's validation residual
     covariance, is used as it is and the outlier gate is one 6-dof test). The per-axis models
-    are block-diagonal in F and Q. Two models (``KalmanConfig.model``):
+    are block-diagonal in F and Q. Three models (``KalmanConfig.model``):
 
-    - ``"constant_velocity"`` (default): state ``[w (6), dw/dt (6)]``, white-noise
-      acceleration; 12 states.
+    - ``"switching"`` (default): an interacting multiple model (IMM) filter of two Kalman
+      filters over the same state ``[w (6), dw/dt (6)]``: a *hold* mode (random walk at
+      ``hold_bandwidth_hz``, 0.3 Hz, rate held at zero) and a *move* mode (constant velocity at
+      ``bandwidth_hz``, 10 Hz). A contact force mostly holds still and now and then changes
+      quickly (touch, press, release); one fixed bandwidth must either smooth the holds little
+      or lag the changes, while the IMM weights the two models by how well each has predicted
+      the recent measurements. Each step mixes the two states by the probability of a mode
+      switch within ``dt`` (``switch_rate_hz``, 1 per s), predicts both, updates both with the
+      measurement, and re-weights the modes by their Gaussian innovation likelihoods; the
+      output is the mixture's mean and covariance. Mode probabilities are shared by the six
+      axes (the gripper as a whole is at rest or moving). ``benchmarks/bench_filter.py``
+      compares it with the single models and the baselines on simulated presses.
+    - ``"constant_velocity"``: state ``[w (6), dw/dt (6)]``, white-noise acceleration; 12 states.
     - ``"random_walk"``: state ``w (6)``, white-noise rate; 6 states.
 
     The wrench block of the state always comes first, so ``P[:6, :6]`` is the wrench covariance.
@@ -40,7 +51,8 @@ Bandwidth -> process noise (``KalmanConfig.bandwidth_hz`` = f_c, ``omega_c = 2 p
 
 Outlier gate:
     Before each measurement update the innovation ``y = z - H x-`` and its covariance
-    ``S = H P- H^T + R`` give the squared Mahalanobis distance ``d2 = y^T S^-1 y``. If ``d2``
+    ``S = H P- H^T + R`` (of the move mode for ``"switching"``: the gate rejects only what even
+    the fast model cannot explain) give the squared Mahalanobis distance ``d2 = y^T S^-1 y``. If ``d2``
     exceeds ``chi2.ppf(gate_probability, 6)`` (22.46 at the default 0.999) the measurement is
     not used: the filter only predicts to its time, :attr:`WrenchKalmanFilter.gated_count` and
     :attr:`WrenchKalmanFilter.consecutive_gated` grow, and the returned estimate is the
@@ -85,7 +97,7 @@ __all__ = [
 #: (the same figures as :class:`robot_io.SimSensorConfig`'s defaults).
 DEFAULT_MEASUREMENT_STD: tuple[float, ...] = (0.705, 0.543, 1.434, 0.0772, 0.1665, 0.0230)
 
-_MODELS = ("constant_velocity", "random_walk")
+_MODELS = ("switching", "constant_velocity", "random_walk")
 #: sqrt(2 + sqrt 5): -3 dB frequency of the steady-state CV filter over its natural frequency.
 _CV_CUTOFF_RATIO = math.sqrt(2.0 + math.sqrt(5.0))
 
@@ -123,10 +135,16 @@ class KalmanConfig:
     """Settings of :class:`WrenchKalmanFilter`.
 
     Attributes:
-        model: ``"constant_velocity"`` (wrench and rate, white-noise acceleration) or
-            ``"random_walk"``.
+        model: ``"switching"`` (default: an interacting multiple model filter that switches
+            between a hold mode and a move mode), ``"constant_velocity"`` (wrench and rate,
+            white-noise acceleration) or ``"random_walk"``.
         bandwidth_hz: -3 dB frequency of the steady-state filter at ``rate_hz`` (Hz), > 0; sets
-            the process noise (see the module docstring for the mapping).
+            the process noise (see the module docstring for the mapping). For ``"switching"``
+            this is the move mode's (a constant-velocity model).
+        hold_bandwidth_hz: the switching model's hold mode, a random walk with this -3 dB
+            frequency (Hz), below ``bandwidth_hz``.
+        switch_rate_hz: the switching model's expected number of mode switches per second
+            (1/s); over a step ``dt`` a switch has probability ``1 - exp(-switch_rate_hz dt)``.
         rate_hz: nominal measurement rate (Hz) that the measurement noise refers to; the actual
             time steps come from the timestamps.
         measurement_cov: 6x6 measurement covariance R (N², N·m², mixed), symmetric positive
@@ -141,8 +159,10 @@ class KalmanConfig:
             of ``omega_c sqrt(r_i)`` (CV model only; N/s, N·m/s after scaling).
     """
 
-    model: str = "constant_velocity"
-    bandwidth_hz: float = 6.0
+    model: str = "switching"
+    bandwidth_hz: float = 10.0
+    hold_bandwidth_hz: float = 0.3
+    switch_rate_hz: float = 1.0
     rate_hz: float = 30.0
     measurement_cov: object = None
     gate_probability: float | None = 0.999
@@ -157,6 +177,13 @@ class KalmanConfig:
         object.__setattr__(self, "rate_hz", _positive("KalmanConfig.rate_hz", self.rate_hz))
         object.__setattr__(self, "max_gap", _positive("KalmanConfig.max_gap", self.max_gap))
         object.__setattr__(self, "initial_rate_std", _positive("KalmanConfig.initial_rate_std", self.initial_rate_std))
+        object.__setattr__(self, "hold_bandwidth_hz", _positive("KalmanConfig.hold_bandwidth_hz", self.hold_bandwidth_hz))
+        object.__setattr__(self, "switch_rate_hz", _positive("KalmanConfig.switch_rate_hz", self.switch_rate_hz))
+        if self.model == "switching" and self.hold_bandwidth_hz >= self.bandwidth_hz:
+            raise ValueError(
+                f"KalmanConfig.hold_bandwidth_hz ({self.hold_bandwidth_hz} Hz) must be below bandwidth_hz "
+                f"({self.bandwidth_hz} Hz): the hold mode is the slow one"
+            )
         if self.measurement_cov is None:
             cov = np.diag(np.square(DEFAULT_MEASUREMENT_STD))
         else:
@@ -189,8 +216,9 @@ class KalmanConfig:
 
     @property
     def process_noise_density(self) -> np.ndarray:
-        """Per-axis continuous white-noise spectral density q_c (units²/s for the random walk's
-        rate, units²/s³ for the CV model's acceleration); see the module docstring."""
+        """Per-axis continuous white-noise spectral density q_c of the main model at
+        ``bandwidth_hz`` (units²/s for the random walk's rate, units²/s³ for the acceleration of
+        the CV model, which is also the switching model's move mode); see the module docstring."""
         r = np.diag(self.measurement_cov)
         wc = 2.0 * math.pi * self.bandwidth_hz
         dt_n = 1.0 / self.rate_hz
@@ -199,9 +227,54 @@ class KalmanConfig:
         w0 = wc / _CV_CUTOFF_RATIO
         return w0**4 * r * dt_n
 
+    @property
+    def hold_process_noise_density(self) -> np.ndarray:
+        """q_c (units²/s) of the switching model's hold mode: a random walk at ``hold_bandwidth_hz``."""
+        wc = 2.0 * math.pi * self.hold_bandwidth_hz
+        return wc**2 * np.diag(self.measurement_cov) / self.rate_hz
+
+
+class _Mode:
+    """One model of the filter bank: a filterpy KalmanFilter plus its kind and noise density."""
+
+    __slots__ = ("kind", "kf", "qc", "_dt", "_FQ")
+
+    def __init__(self, kind: str, n: int, H: np.ndarray, R: np.ndarray, qc: np.ndarray) -> None:
+        self.kind, self.qc = kind, qc
+        kf = KalmanFilter(dim_x=n, dim_z=6)
+        kf.H, kf.R, kf.x = H.copy(), R.copy(), np.zeros(n)
+        self.kf = kf
+        self._dt: float | None = None
+        self._FQ: tuple[np.ndarray, np.ndarray] | None = None
+
+    def transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """F and Q for a step of ``dt`` s, reused while ``dt`` repeats to the nanosecond (the
+        frame period; timestamps like ``k / 30`` differ from it by float rounding only)."""
+        if self._dt is None or abs(dt - self._dt) > 1e-9:
+            self._FQ, self._dt = _transition(self.kind, self.qc, dt), dt
+        return self._FQ  # type: ignore[return-value]
+
+
+def _transition(kind: str, qc: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """F and Q of one model for a step of ``dt`` s (block-diagonal per axis; states [w, dw])."""
+    i6, z6 = np.eye(6), np.zeros((6, 6))
+    if kind == "random_walk":
+        return i6, np.diag(qc * dt)
+    if kind == "hold":  # the random walk inside the 12-state bank: the rate is zero
+        return np.block([[i6, z6], [z6, z6]]), np.block([[np.diag(qc * dt), z6], [z6, z6]])
+    F = np.block([[i6, dt * i6], [z6, i6]])
+    Q = np.block([
+        [np.diag(qc * dt**3 / 3.0), np.diag(qc * dt**2 / 2.0)],
+        [np.diag(qc * dt**2 / 2.0), np.diag(qc * dt)],
+    ])
+    return F, Q
+
+
+_LOG_2PI_6 = 6.0 * math.log(2.0 * math.pi)
+
 
 class WrenchKalmanFilter:
-    """Kalman filter of a 6-axis wrench stream (see the module docstring for the model).
+    """Kalman filter of a 6-axis wrench stream (see the module docstring for the models).
 
     Args:
         config: model, bandwidth, measurement covariance, gate.
@@ -218,22 +291,24 @@ class WrenchKalmanFilter:
         if not isinstance(config, KalmanConfig):
             raise TypeError(f"config must be a KalmanConfig, got {type(config).__name__}")
         self.config = config
-        self._cv = config.model == "constant_velocity"
-        self._n = 12 if self._cv else 6
+        self._n = 6 if config.model == "random_walk" else 12
         self._R = np.array(config.measurement_cov)
         self._qc = config.process_noise_density
         self._threshold = config.gate_threshold
-        self._H = np.hstack([np.eye(6), np.zeros((6, 6))]) if self._cv else np.eye(6)
+        self._H = np.hstack([np.eye(6), np.zeros((6, 6))]) if self._n == 12 else np.eye(6)
         self.reset()
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
         """Forget the state and the counters; the next update initializes on its measurement."""
-        kf = KalmanFilter(dim_x=self._n, dim_z=6)
-        kf.H = self._H.copy()
-        kf.R = self._R.copy()
-        kf.x = np.zeros(self._n)
-        self._kf = kf
+        cfg = self.config
+        if cfg.model == "switching":
+            # the widest model last: the gate tests the innovation against it
+            self._modes = [_Mode("hold", 12, self._H, self._R, cfg.hold_process_noise_density),
+                           _Mode("constant_velocity", 12, self._H, self._R, self._qc)]
+        else:
+            self._modes = [_Mode(cfg.model, self._n, self._H, self._R, self._qc)]
+        self._mu = np.full(len(self._modes), 1.0 / len(self._modes))
         self._t: float | None = None
         self._frame = "sensor"
         self._seq = 0
@@ -252,57 +327,83 @@ class WrenchKalmanFilter:
         """Time (s) the state refers to, None before the first measurement."""
         return self._t
 
+    def _moments(self) -> tuple[np.ndarray, np.ndarray]:
+        """State and covariance of the whole bank (the mode-probability-weighted mixture)."""
+        if len(self._modes) == 1:
+            kf = self._modes[0].kf
+            return np.asarray(kf.x, dtype=np.float64).ravel(), np.asarray(kf.P, dtype=np.float64)
+        (m0, m1), (w0, w1) = self._modes, self._mu
+        x0, x1 = np.asarray(m0.kf.x, dtype=np.float64).ravel(), np.asarray(m1.kf.x, dtype=np.float64).ravel()
+        x = w0 * x0 + w1 * x1
+        d0, d1 = x0 - x, x1 - x
+        P = w0 * (m0.kf.P + d0[:, None] * d0) + w1 * (m1.kf.P + d1[:, None] * d1)
+        return x, P
+
     @property
     def state(self) -> np.ndarray:
-        """A copy of the state vector (``[w, dw/dt]`` for CV, ``w`` for the random walk)."""
-        return np.array(self._kf.x, dtype=np.float64).ravel().copy()
+        """A copy of the state vector (``[w, dw/dt]`` for CV and switching, ``w`` for the random walk)."""
+        return self._moments()[0].copy()
 
     @property
     def P(self) -> np.ndarray:
-        """A copy of the full state covariance."""
-        return np.array(self._kf.P, dtype=np.float64).copy()
+        """A copy of the full state covariance (of the mixture, for the switching model)."""
+        return np.array(self._moments()[1], dtype=np.float64)
+
+    @property
+    def mode_probabilities(self) -> np.ndarray:
+        """Probabilities of the models: ``[hold, move]`` for ``"switching"``, ``[1.0]`` otherwise."""
+        return self._mu.copy()
 
     def transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """F and Q for a step of ``dt`` s (block-diagonal per axis; states ordered [w, dw])."""
-        qc = self._qc
-        if not self._cv:
-            return np.eye(6), np.diag(qc * dt)
-        i6 = np.eye(6)
-        F = np.block([[i6, dt * i6], [np.zeros((6, 6)), i6]])
-        Q = np.block([
-            [np.diag(qc * dt**3 / 3.0), np.diag(qc * dt**2 / 2.0)],
-            [np.diag(qc * dt**2 / 2.0), np.diag(qc * dt)],
-        ])
-        return F, Q
+        """F and Q of the main model (CV, random walk, or the switching model's move mode) for ``dt`` s."""
+        m = self._modes[-1]
+        return _transition(m.kind, m.qc, float(dt))
 
     def _initialize(self, t: float, z: np.ndarray) -> None:
-        kf = self._kf
-        x = np.zeros(self._n)
-        x[:6] = z
-        P = np.zeros((self._n, self._n))
-        P[:6, :6] = self._R
-        if self._cv:
-            wc = 2.0 * math.pi * self.config.bandwidth_hz
-            P[6:, 6:] = np.diag((self.config.initial_rate_std * wc) ** 2 * np.diag(self._R))
-        kf.x = x
-        kf.P = P
+        for m in self._modes:
+            x = np.zeros(self._n)
+            x[:6] = z
+            P = np.zeros((self._n, self._n))
+            P[:6, :6] = self._R
+            if m.kind == "constant_velocity":
+                wc = 2.0 * math.pi * self.config.bandwidth_hz
+                P[6:, 6:] = np.diag((self.config.initial_rate_std * wc) ** 2 * np.diag(self._R))
+            m.kf.x, m.kf.P = x, P
+        self._mu = np.full(len(self._modes), 1.0 / len(self._modes))
         self._t = t
         self.consecutive_gated = 0
         self.last_mahalanobis2 = math.nan
+
+    def _mix(self, dt: float) -> None:
+        """IMM interaction step: mode switching over ``dt`` s, each model restarts from its mixture."""
+        p = -math.expm1(-self.config.switch_rate_hz * dt)  # probability of a switch within dt
+        T = np.array([[1.0 - p, p], [p, 1.0 - p]])
+        cbar = self._mu @ T
+        omega = self._mu[:, None] * T / cbar[None, :]  # omega[i, j] = P(was i | is j)
+        xs = [np.asarray(m.kf.x, dtype=np.float64).ravel() for m in self._modes]
+        Ps = [m.kf.P for m in self._modes]
+        for j, m in enumerate(self._modes):
+            x = omega[0, j] * xs[0] + omega[1, j] * xs[1]
+            d0, d1 = xs[0] - x, xs[1] - x
+            m.kf.x = x
+            m.kf.P = omega[0, j] * (Ps[0] + d0[:, None] * d0) + omega[1, j] * (Ps[1] + d1[:, None] * d1)
+        self._mu = cbar
 
     def _advance(self, t: float) -> None:
         dt = t - self._t  # type: ignore[operator]
         if dt < 0.0:
             raise ValueError(f"time went backwards: {t} s after {self._t} s")
         if dt > 0.0:
-            kf = self._kf
-            kf.F, kf.Q = self.transition(dt)
-            kf.predict()
+            if len(self._modes) > 1:
+                self._mix(dt)
+            for m in self._modes:
+                m.kf.F, m.kf.Q = m.transition(dt)
+                m.kf.predict()
         self._t = t
 
     def _output(self, t: float, frame: str, seq: int, raw: np.ndarray | None) -> WrenchEstimate:
-        x = np.asarray(self._kf.x, dtype=np.float64).ravel()
-        P = np.asarray(self._kf.P, dtype=np.float64)[:6, :6]
+        x, P = self._moments()
+        P = P[:6, :6]
         return WrenchEstimate(
             t=t, wrench=x[:6].copy(), covariance=0.5 * (P + P.T), frame=frame, seq=seq, raw=raw,
         )
@@ -345,11 +446,10 @@ class WrenchKalmanFilter:
             self._initialize(t, z)
             return self._output(t, est.frame, est.seq, z)
         self._advance(t)
-        kf = self._kf
-        H = self._H
-        x = np.asarray(kf.x, dtype=np.float64).ravel()
-        y = z - H @ x
-        S = H @ kf.P @ H.T + self._R
+        # the gate: the innovation against the widest model (the only one, or the move mode)
+        wide = self._modes[-1].kf
+        y = z - self._H @ np.asarray(wide.x, dtype=np.float64).ravel()
+        S = self._H @ wide.P @ self._H.T + self._R
         d2 = float(y @ np.linalg.solve(S, y))
         self.last_mahalanobis2 = d2
         if d2 > self._threshold:
@@ -362,8 +462,21 @@ class WrenchKalmanFilter:
                 self.consecutive_gated += 1
             return self._output(t, est.frame, est.seq, z)
         self.consecutive_gated = 0
-        kf.update(z)
-        kf.x = np.asarray(kf.x, dtype=np.float64).ravel()
+        if len(self._modes) == 1:
+            kf = self._modes[0].kf
+            kf.update(z)
+            kf.x = np.asarray(kf.x, dtype=np.float64).ravel()
+            return self._output(t, est.frame, est.seq, z)
+        loglik = np.empty(len(self._modes))
+        for i, m in enumerate(self._modes):
+            kf = m.kf
+            kf.update(z)  # also leaves the innovation kf.y and its covariance kf.S, inverse kf.SI
+            kf.x = np.asarray(kf.x, dtype=np.float64).ravel()
+            yi = np.asarray(kf.y, dtype=np.float64).ravel()
+            logdet = np.linalg.slogdet(kf.S)[1]
+            loglik[i] = -0.5 * (float(yi @ kf.SI @ yi) + logdet + _LOG_2PI_6)
+        w = self._mu * np.exp(loglik - loglik.max())
+        self._mu = w / w.sum()
         return self._output(t, est.frame, est.seq, z)
 
     def __repr__(self) -> str:

@@ -44,7 +44,8 @@ class LiveConfig:
         threads: inference threads (None: the library's default).
         kalman: smooth with :class:`~estimator.filtering.WrenchKalmanFilter`; its measurement
             covariance is the checkpoint's validation residual covariance when it has one.
-        bandwidth_hz: the Kalman filter's bandwidth (Hz).
+        bandwidth_hz: the Kalman filter's bandwidth (Hz; of the switching model's move mode,
+            :class:`~estimator.filtering.KalmanConfig`).
         stale_after: an estimate older than this (s, from its frame's capture time) is stale.
         poll_period: how often the background thread looks for a new frame (s).
         residual_cov: 6x6 covariance reported with unfiltered estimates (default: the
@@ -55,7 +56,7 @@ class LiveConfig:
     onnx_path: str | None = None
     threads: int | None = None
     kalman: bool = True
-    bandwidth_hz: float = 6.0
+    bandwidth_hz: float = 10.0
     stale_after: float = 0.2
     poll_period: float = 1 / 120
     residual_cov: np.ndarray | None = None

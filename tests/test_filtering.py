@@ -97,11 +97,14 @@ def test_single_spike_is_gated():
     np.testing.assert_allclose(out2.wrench, base, atol=0.05)
 
 
+@pytest.mark.parametrize("model", ["switching", "constant_velocity", "random_walk"])
 @pytest.mark.parametrize("max_gated", [5, 2])
-def test_sustained_step_is_accepted_after_max_gated(max_gated):
-    kf = WrenchKalmanFilter(KalmanConfig(max_gated=max_gated))
+def test_sustained_step_is_accepted_after_max_gated(max_gated, model):
+    kf = WrenchKalmanFilter(KalmanConfig(model=model, max_gated=max_gated))
     feed(kf, [np.zeros(6)] * 30)
-    step = unit(2, 30.0)
+    # 100 N on Fz: out of the gate for max_gated frames although the predicted covariance
+    # grows while gated (fastest in the switching model's 10 Hz move mode)
+    step = unit(2, 100.0)
     outs = [kf.update(est((30 + k) * DT, step, 31 + k)) for k in range(max_gated + 20)]
     for o in outs[:max_gated]:
         assert abs(o.wrench[2]) < 0.1  # predict only while gated
@@ -110,11 +113,11 @@ def test_sustained_step_is_accepted_after_max_gated(max_gated):
     # the next measurement is taken: either it re-initializes the filter (still out of the
     # gate) or the prediction's grown covariance already admits it as a normal update
     if kf.reinit_count == 1:
-        assert outs[max_gated].wrench[2] == pytest.approx(30.0)
+        assert outs[max_gated].wrench[2] == pytest.approx(100.0)
     else:
-        assert kf.reinit_count == 0 and outs[max_gated].wrench[2] > 0.9 * 30.0
+        assert kf.reinit_count == 0 and outs[max_gated].wrench[2] > 0.9 * 100.0
     for o in outs[max_gated + 15:]:
-        assert o.wrench[2] == pytest.approx(30.0, abs=0.5)
+        assert o.wrench[2] == pytest.approx(100.0, abs=0.5)
 
 
 def test_gate_disabled_accepts_everything():
@@ -124,7 +127,7 @@ def test_gate_disabled_accepts_everything():
     assert kf.gated_count == 0 and out.wrench[2] > 1.0
 
 
-@pytest.mark.parametrize("model", ["constant_velocity", "random_walk"])
+@pytest.mark.parametrize("model", ["switching", "constant_velocity", "random_walk"])
 def test_gap_grows_covariance(model):
     cfg = KalmanConfig(model=model)
     a, b = WrenchKalmanFilter(cfg), WrenchKalmanFilter(cfg)
@@ -229,7 +232,7 @@ def feed_from(kf, u, k0):
 
 
 @pytest.mark.parametrize("model", ["constant_velocity", "random_walk"])
-@pytest.mark.parametrize("bw", [1.5, KalmanConfig().bandwidth_hz])
+@pytest.mark.parametrize("bw", [1.5, 6.0])
 def test_bandwidth_mapping_gives_requested_cutoff(model, bw):
     measured = _measured_cutoff(model, bw)
     assert measured == pytest.approx(bw, rel=0.3)
@@ -367,3 +370,46 @@ def test_filtered_source_with_baseline_and_stale_passthrough():
     again = src.read()
     np.testing.assert_array_equal(again.wrench, later.wrench)
     assert again.seq == later.seq
+
+
+def test_switching_model_smooths_holds_and_follows_ramps():
+    """The default IMM: far less noise than the constant-velocity model alone (same 10 Hz)
+    while the force holds, and it still follows a fast ramp with a bounded error."""
+    rng = np.random.default_rng(0)
+    std = np.array(DEFAULT_MEASUREMENT_STD)
+    truth = np.zeros((210, 6))
+    truth[90:120, 2] = np.arange(1, 31) * 2.0  # 60 N/s for 1 s, then hold at 60 N
+    truth[120:, 2] = 60.0
+    z = truth + std * rng.standard_normal((210, 6))
+    sw = WrenchKalmanFilter()
+    assert sw.config.model == "switching"
+    cv = WrenchKalmanFilter(KalmanConfig(model="constant_velocity", bandwidth_hz=sw.config.bandwidth_hz))
+    out_sw, mu = [], []
+    for k in range(len(z)):
+        out_sw.append(sw.update(est(k * DT, z[k], k + 1)).wrench)
+        mu.append(sw.mode_probabilities)
+    e_sw = np.array(out_sw) - truth
+    e_cv = np.array([o.wrench for o in feed(cv, z)]) - truth
+    mu = np.array(mu)
+    assert np.allclose(mu.sum(axis=1), 1.0)
+    # holds: the hold mode takes over and the error std drops well below the CV filter's
+    assert mu[89, 0] > 0.9
+    for hold in (slice(45, 90), slice(165, 210)):
+        assert np.std(e_sw[hold, 2]) < 0.5 * np.std(e_cv[hold, 2])
+    # the ramp: the move mode gains weight and the error stays bounded (a 60 N/s ramp)
+    assert mu[95:120, 1].mean() > 0.4
+    assert np.mean(np.abs(e_sw[100:120, 2])) < 2.5
+    assert np.max(np.abs(e_sw[135:, 2])) < 1.5  # settled on the new level within 0.5 s
+    assert sw.gated_count == 0
+
+
+def test_switching_config_is_validated():
+    with pytest.raises(ValueError, match="hold_bandwidth_hz"):
+        KalmanConfig(hold_bandwidth_hz=12.0, bandwidth_hz=10.0)
+    with pytest.raises(ValueError, match="switch_rate_hz"):
+        KalmanConfig(switch_rate_hz=0.0)
+    with pytest.raises(ValueError, match="hold_bandwidth_hz"):
+        KalmanConfig(hold_bandwidth_hz=float("nan"))
+    # only the switching model has a hold mode: a CV filter may have any bandwidth
+    assert KalmanConfig(model="constant_velocity", bandwidth_hz=0.2).bandwidth_hz == 0.2
+    assert WrenchKalmanFilter(KalmanConfig(model="random_walk")).mode_probabilities.tolist() == [1.0]
