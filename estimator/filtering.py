@@ -7,7 +7,7 @@ forgets everything. :class:`FilteredSource` wraps any wrench source (the ``read(
 with one of them.
 
 :class:`WrenchKalmanFilter`
-    One :class:`filterpy.kalman.KalmanFilter` over all six axes (not six small ones, so that a
+    One Kalman filter (filterpy's ``predict`` / ``update``) over all six axes (not six small ones, so that a
     full, correlated 6x6 measurement covariance R, e.g. a checkpoint's validation residual
     covariance, is used as it is and the outlier gate is one 6-dof test). The per-axis models
     are block-diagonal in F and Q. Three models (``KalmanConfig.model``):
@@ -78,7 +78,8 @@ from typing import Protocol
 import numpy as np
 import scipy.signal
 import scipy.stats
-from filterpy.kalman import KalmanFilter
+from filterpy.kalman import predict as kf_predict
+from filterpy.kalman import update as kf_update
 
 from robot_io.wrench import WrenchEstimate, WrenchSource, as_wrench
 
@@ -235,15 +236,13 @@ class KalmanConfig:
 
 
 class _Mode:
-    """One model of the filter bank: a filterpy KalmanFilter plus its kind and noise density."""
+    """One model of the filter bank: its state ``x``, covariance ``P``, kind and noise density."""
 
-    __slots__ = ("kind", "kf", "qc", "_dt", "_FQ")
+    __slots__ = ("kind", "x", "P", "qc", "_dt", "_FQ")
 
-    def __init__(self, kind: str, n: int, H: np.ndarray, R: np.ndarray, qc: np.ndarray) -> None:
+    def __init__(self, kind: str, n: int, qc: np.ndarray) -> None:
         self.kind, self.qc = kind, qc
-        kf = KalmanFilter(dim_x=n, dim_z=6)
-        kf.H, kf.R, kf.x = H.copy(), R.copy(), np.zeros(n)
-        self.kf = kf
+        self.x, self.P = np.zeros(n), np.eye(n)
         self._dt: float | None = None
         self._FQ: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -304,10 +303,9 @@ class WrenchKalmanFilter:
         cfg = self.config
         if cfg.model == "switching":
             # the widest model last: the gate tests the innovation against it
-            self._modes = [_Mode("hold", 12, self._H, self._R, cfg.hold_process_noise_density),
-                           _Mode("constant_velocity", 12, self._H, self._R, self._qc)]
+            self._modes = [_Mode("hold", 12, cfg.hold_process_noise_density), _Mode("constant_velocity", 12, self._qc)]
         else:
-            self._modes = [_Mode(cfg.model, self._n, self._H, self._R, self._qc)]
+            self._modes = [_Mode(cfg.model, self._n, self._qc)]
         self._mu = np.full(len(self._modes), 1.0 / len(self._modes))
         self._t: float | None = None
         self._frame = "sensor"
@@ -330,13 +328,11 @@ class WrenchKalmanFilter:
     def _moments(self) -> tuple[np.ndarray, np.ndarray]:
         """State and covariance of the whole bank (the mode-probability-weighted mixture)."""
         if len(self._modes) == 1:
-            kf = self._modes[0].kf
-            return np.asarray(kf.x, dtype=np.float64).ravel(), np.asarray(kf.P, dtype=np.float64)
+            return self._modes[0].x, self._modes[0].P
         (m0, m1), (w0, w1) = self._modes, self._mu
-        x0, x1 = np.asarray(m0.kf.x, dtype=np.float64).ravel(), np.asarray(m1.kf.x, dtype=np.float64).ravel()
-        x = w0 * x0 + w1 * x1
-        d0, d1 = x0 - x, x1 - x
-        P = w0 * (m0.kf.P + d0[:, None] * d0) + w1 * (m1.kf.P + d1[:, None] * d1)
+        x = w0 * m0.x + w1 * m1.x
+        d0, d1 = m0.x - x, m1.x - x
+        P = w0 * (m0.P + d0[:, None] * d0) + w1 * (m1.P + d1[:, None] * d1)
         return x, P
 
     @property
@@ -368,7 +364,7 @@ class WrenchKalmanFilter:
             if m.kind == "constant_velocity":
                 wc = 2.0 * math.pi * self.config.bandwidth_hz
                 P[6:, 6:] = np.diag((self.config.initial_rate_std * wc) ** 2 * np.diag(self._R))
-            m.kf.x, m.kf.P = x, P
+            m.x, m.P = x, P
         self._mu = np.full(len(self._modes), 1.0 / len(self._modes))
         self._t = t
         self.consecutive_gated = 0
@@ -380,13 +376,13 @@ class WrenchKalmanFilter:
         T = np.array([[1.0 - p, p], [p, 1.0 - p]])
         cbar = self._mu @ T
         omega = self._mu[:, None] * T / cbar[None, :]  # omega[i, j] = P(was i | is j)
-        xs = [np.asarray(m.kf.x, dtype=np.float64).ravel() for m in self._modes]
-        Ps = [m.kf.P for m in self._modes]
+        xs = [m.x for m in self._modes]
+        Ps = [m.P for m in self._modes]
         for j, m in enumerate(self._modes):
             x = omega[0, j] * xs[0] + omega[1, j] * xs[1]
             d0, d1 = xs[0] - x, xs[1] - x
-            m.kf.x = x
-            m.kf.P = omega[0, j] * (Ps[0] + d0[:, None] * d0) + omega[1, j] * (Ps[1] + d1[:, None] * d1)
+            m.x = x
+            m.P = omega[0, j] * (Ps[0] + d0[:, None] * d0) + omega[1, j] * (Ps[1] + d1[:, None] * d1)
         self._mu = cbar
 
     def _advance(self, t: float) -> None:
@@ -397,8 +393,8 @@ class WrenchKalmanFilter:
             if len(self._modes) > 1:
                 self._mix(dt)
             for m in self._modes:
-                m.kf.F, m.kf.Q = m.transition(dt)
-                m.kf.predict()
+                F, Q = m.transition(dt)
+                m.x, m.P = kf_predict(m.x, m.P, F, Q)
         self._t = t
 
     def _output(self, t: float, frame: str, seq: int, raw: np.ndarray | None) -> WrenchEstimate:
@@ -446,11 +442,14 @@ class WrenchKalmanFilter:
             self._initialize(t, z)
             return self._output(t, est.frame, est.seq, z)
         self._advance(t)
-        # the gate: the innovation against the widest model (the only one, or the move mode)
-        wide = self._modes[-1].kf
-        y = z - self._H @ np.asarray(wide.x, dtype=np.float64).ravel()
-        S = self._H @ wide.P @ self._H.T + self._R
-        d2 = float(y @ np.linalg.solve(S, y))
+        # the gate: the innovation against the widest model (the only one, or the move mode);
+        # H = [I 0], so H x = x[:6] and H P H^T = P[:6, :6]
+        R = self._R
+        innovations = [(z - m.x[:6], m.P[:6, :6] + R) for m in self._modes]
+        y, S = innovations[-1]
+        L = np.linalg.cholesky(S)
+        u = np.linalg.solve(L, y)
+        d2 = float(u @ u)
         self.last_mahalanobis2 = d2
         if d2 > self._threshold:
             if self.consecutive_gated >= self.config.max_gated:
@@ -462,21 +461,20 @@ class WrenchKalmanFilter:
                 self.consecutive_gated += 1
             return self._output(t, est.frame, est.seq, z)
         self.consecutive_gated = 0
-        if len(self._modes) == 1:
-            kf = self._modes[0].kf
-            kf.update(z)
-            kf.x = np.asarray(kf.x, dtype=np.float64).ravel()
-            return self._output(t, est.frame, est.seq, z)
-        loglik = np.empty(len(self._modes))
-        for i, m in enumerate(self._modes):
-            kf = m.kf
-            kf.update(z)  # also leaves the innovation kf.y and its covariance kf.S, inverse kf.SI
-            kf.x = np.asarray(kf.x, dtype=np.float64).ravel()
-            yi = np.asarray(kf.y, dtype=np.float64).ravel()
-            logdet = np.linalg.slogdet(kf.S)[1]
-            loglik[i] = -0.5 * (float(yi @ kf.SI @ yi) + logdet + _LOG_2PI_6)
-        w = self._mu * np.exp(loglik - loglik.max())
-        self._mu = w / w.sum()
+        if len(self._modes) > 1:
+            # re-weight the modes by the Gaussian likelihood of the innovation under each
+            loglik = np.empty(len(self._modes))
+            for i, (yi, Si) in enumerate(innovations):
+                if i == len(self._modes) - 1:
+                    Li, ui = L, u
+                else:
+                    Li = np.linalg.cholesky(Si)
+                    ui = np.linalg.solve(Li, yi)
+                loglik[i] = -0.5 * float(ui @ ui) - float(np.sum(np.log(np.diag(Li)))) - 0.5 * _LOG_2PI_6
+            w = self._mu * np.exp(loglik - loglik.max())
+            self._mu = w / w.sum()
+        for m in self._modes:
+            m.x, m.P = kf_update(m.x, m.P, z, R, self._H)
         return self._output(t, est.frame, est.seq, z)
 
     def __repr__(self) -> str:
