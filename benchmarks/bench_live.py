@@ -19,6 +19,7 @@ import argparse
 import tempfile
 import time
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import torch
@@ -28,6 +29,7 @@ from estimator.backends import OnnxBackend, TorchBackend, export_onnx
 from estimator.checkpoint import library_version
 from estimator.filtering import WrenchKalmanFilter
 from estimator.live import VisualWrenchSensor
+from estimator.preprocess import preprocess_array
 from robot_io import CameraFrame
 from robot_io.sim_camera import render_gripper_image
 
@@ -45,67 +47,80 @@ class _Frames:
         return CameraFrame(self.images[self.i % len(self.images)], self.i / 30.0, self.i)
 
 
-def _time(fn, frames: int) -> tuple[float, float, float]:
-    """Frames per second, p50 and p99 latency (ms) of ``frames`` calls of ``fn`` after 15 warm-up calls."""
-    for _ in range(15):
-        fn()
-    lat = []
-    t_start = time.perf_counter()
-    for _ in range(frames):
-        t0 = time.perf_counter()
-        fn()
-        lat.append(time.perf_counter() - t0)
-    wall = time.perf_counter() - t_start
-    lat_ms = 1e3 * np.array(lat)
-    return frames / wall, float(np.percentile(lat_ms, 50)), float(np.percentile(lat_ms, 99))
+def _time(fns: dict[str, Callable[[], object]], frames: int, rounds: int) -> dict[str, tuple[float, float, float]]:
+    """Frames per second, p50 and p99 latency (ms) of each function: ``rounds`` rounds, each
+    timing ``frames`` calls of every function in turn (after 15 warm-up calls), so that a slow
+    spell of this shared machine falls on all of them alike; figures pooled over the rounds."""
+    lat: dict[str, list[float]] = {k: [] for k in fns}
+    wall = dict.fromkeys(fns, 0.0)
+    for fn in fns.values():
+        for _ in range(15):
+            fn()
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            t_start = time.perf_counter()
+            for _ in range(frames):
+                t0 = time.perf_counter()
+                fn()
+                lat[name].append(time.perf_counter() - t0)
+            wall[name] += time.perf_counter() - t_start
+    out = {}
+    for name in fns:
+        ms = 1e3 * np.array(lat[name])
+        out[name] = (len(ms) / wall[name], float(np.percentile(ms, 50)), float(np.percentile(ms, 99)))
+    return out
 
 
-def run(backend, frames: int) -> tuple[float, float, float]:
+def sensor_step(backend) -> Callable[[], object]:
     """The live sensor's whole per-frame path on ``backend``."""
-    camera = _Frames(frames)
+    camera = _Frames(60)
     sensor = VisualWrenchSensor(camera, backend, clock=lambda: camera.i / 30.0, filter=WrenchKalmanFilter())
-    return _time(sensor.step, frames)
-
-
-def _row(label: str, figures: tuple[float, float, float], extra: str = "") -> None:
-    fps, p50, p99 = figures
-    print(f"{label:<44} | {fps:8.1f} | {p50:16.1f} | {p99:8.1f}{extra}")
+    return sensor.step
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=300)
+    parser.add_argument("--frames", type=int, default=200, help="frames per row and round")
+    parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args()
     torch.manual_seed(0)
     net = VFTSNet().eval()
-    print(f"{'backend':<44} | frames/s | latency p50 (ms) | p99 (ms)")
+    rows: dict[str, Callable[[], object]] = {}
+    goal = "sensor, onnxruntime fp32, OpenCV preprocessing"
     try:
         import onnxruntime  # noqa: F401
     except ImportError:
         print("onnxruntime is not installed (pip install 'vfts-skills[onnx]'): ONNX rows skipped")
+        tmp = None
     else:
-        # ONNX Runtime first: torch's OpenMP threads keep spinning for a while after a run
-        # and would slow a session that starts right after them on the same two cores
-        with tempfile.TemporaryDirectory() as tmp:
-            meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
-                                  target_mean=None, residual_cov=None, library_version=library_version())
-            ckpt = Path(tmp) / "net.pt"
-            save_checkpoint(ckpt, net, meta)
-            fused = export_onnx(ckpt, Path(tmp) / "frames.onnx", frame_size=(480, 640))
-            plain = export_onnx(ckpt, Path(tmp) / "plain.onnx")
-            batched = export_onnx(ckpt, Path(tmp) / "batched.onnx", dynamic_batch=True)
-            x = torch.zeros(1, 3, 224, 224)
-            for label, path in (("onnxruntime inference alone, fixed batch", plain),
-                                ("onnxruntime inference alone, dynamic batch", batched)):
-                backend = OnnxBackend(path, threads=args.threads)
-                _row(label, _time(lambda: backend(x), args.frames))
-            _row("sensor, torch preprocessing, 2 torch threads",
-                 run(OnnxBackend(plain, threads=args.threads, torch_threads=2), args.frames))
-            _row("sensor, torch preprocessing, 1 torch thread", run(OnnxBackend(plain, threads=args.threads), args.frames))
-            _row("sensor, onnxruntime fp32, frames in", run(OnnxBackend(fused, threads=args.threads), args.frames),
-                 "   (goal >= 60 frames/s)")
-    _row("sensor, torch eager, channels_last", run(TorchBackend(net, threads=args.threads), args.frames))
+        tmp = tempfile.TemporaryDirectory()
+        meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
+                              target_mean=None, residual_cov=None, library_version=library_version())
+        ckpt = Path(tmp.name) / "net.pt"
+        save_checkpoint(ckpt, net, meta)
+        plain = OnnxBackend(export_onnx(ckpt, Path(tmp.name) / "plain.onnx"), threads=args.threads)
+        batched = OnnxBackend(export_onnx(ckpt, Path(tmp.name) / "batched.onnx", dynamic_batch=True), threads=args.threads)
+        fused = OnnxBackend(export_onnx(ckpt, Path(tmp.name) / "frames.onnx", frame_size=(480, 640)), threads=args.threads)
+        x = np.zeros((1, 3, 224, 224), np.float32)
+        image = _Frames(1).images[0]
+        rows["onnxruntime inference alone, fixed batch"] = lambda: plain(x)
+        rows["onnxruntime inference alone, dynamic batch"] = lambda: batched(x)
+        rows["OpenCV preprocessing alone"] = lambda: preprocess_array(image)
+        rows[goal] = sensor_step(plain)
+        rows["sensor, onnxruntime fp32, preprocessing in the graph"] = sensor_step(fused)
+    results = _time(rows, args.frames, args.rounds)
+    # torch after all ONNX Runtime rounds: its OpenMP threads keep spinning for a while after a
+    # run and would slow an ONNX Runtime call that starts right after them on the same two cores
+    torch_row = {"sensor, torch eager, channels_last": sensor_step(TorchBackend(net, threads=args.threads))}
+    results.update(_time(torch_row, args.frames, args.rounds))
+    print(f"{args.rounds} rounds x {args.frames} frames per row, {args.threads} inference threads")
+    print(f"{'':<52} | frames/s | latency p50 (ms) | p99 (ms)")
+    for label, (fps, p50, p99) in results.items():
+        note = "   (goal >= 60 frames/s)" if label == goal else ""
+        print(f"{label:<52} | {fps:8.1f} | {p50:16.2f} | {p99:8.1f}{note}")
+    if tmp is not None:
+        tmp.cleanup()
 
 
 if __name__ == "__main__":

@@ -15,7 +15,8 @@ from .filtering import ButterworthFilter, ExponentialSmoother, FilteredSource, K
 from .live import LiveConfig, VisualWrenchSensor
 from .metrics import evaluate_arrays, rmse_force, rmse_torque
 from .model import VFTSNet, load_state_dict_compat
-from .preprocess import PreprocessConfig, crop_box, preprocess, preprocess_batch, preprocess_tensor, resized_size
+from .preprocess import (PreprocessConfig, crop_box, preprocess, preprocess_array, preprocess_batch, preprocess_tensor,
+                         resized_size)
 from .resnet import ResNet, load_torchvision_resnet18, resnet18
 from .train import TrainResult, train
 
@@ -48,6 +49,7 @@ __all__ = [
     "load_state_dict_compat",
     "load_torchvision_resnet18",
     "preprocess",
+    "preprocess_array",
     "preprocess_batch",
     "preprocess_tensor",
     "resized_size",

@@ -30,8 +30,8 @@ class Backend(Protocol):
 
     name: str
 
-    def __call__(self, batch: torch.Tensor) -> np.ndarray:
-        """``(B, 3, 224, 224)`` float32 -> ``(B, 6)`` float64 wrenches."""
+    def __call__(self, batch: torch.Tensor | np.ndarray) -> np.ndarray:
+        """``(B, 3, 224, 224)`` float32 (a tensor or a numpy array) -> ``(B, 6)`` float64 wrenches."""
         ...
 
 
@@ -51,7 +51,9 @@ class TorchBackend:
         if threads is not None:
             torch.set_num_threads(int(threads))
 
-    def __call__(self, batch: torch.Tensor) -> np.ndarray:
+    def __call__(self, batch: torch.Tensor | np.ndarray) -> np.ndarray:
+        if isinstance(batch, np.ndarray):
+            batch = torch.from_numpy(batch)
         x = batch.contiguous(memory_format=torch.channels_last) if self.channels_last else batch
         with torch.inference_mode():
             return self.model(x).double().numpy()
@@ -93,10 +95,12 @@ class OnnxBackend:
         if torch_threads is not None:
             torch.set_num_threads(int(torch_threads))
 
-    def __call__(self, batch: torch.Tensor) -> np.ndarray:
+    def __call__(self, batch: torch.Tensor | np.ndarray) -> np.ndarray:
         if self.takes_frames:
             raise ValueError("this ONNX model takes camera frames (preprocessing inside); call run_frames()")
-        x = np.ascontiguousarray(batch.detach().cpu().numpy(), dtype=np.float32)  # crops are strided views
+        if isinstance(batch, torch.Tensor):
+            batch = batch.detach().cpu().numpy()
+        x = np.ascontiguousarray(batch, dtype=np.float32)  # crops are strided views
         return self.session.run(None, {self.input_name: x})[0].astype(np.float64)
 
     def run_frames(self, frames: np.ndarray) -> np.ndarray:

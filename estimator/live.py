@@ -25,7 +25,7 @@ from robot_io.validation import check_known_keys, check_number, dataclass_keys
 from .backends import Backend, make_backend
 from .checkpoint import CheckpointMeta, load_checkpoint
 from .filtering import KalmanConfig, WrenchFilter, WrenchKalmanFilter
-from .preprocess import PreprocessConfig, preprocess
+from .preprocess import PreprocessConfig, preprocess_array
 
 
 class FrameSource(Protocol):
@@ -151,7 +151,7 @@ class VisualWrenchSensor:
         if getattr(self.backend, "takes_frames", False):  # an ONNX graph with the preprocessing inside
             raw = np.asarray(self.backend.run_frames(frame.image[None]), float)[0]
         else:
-            x = preprocess(frame.image, self.preprocess_config).unsqueeze(0)
+            x = preprocess_array(frame.image, self.preprocess_config)  # (1, 3, 224, 224) float32
             raw = np.asarray(self.backend(x)[0], float)
         if not np.all(np.isfinite(raw)):
             raise ValueError(f"VFTS-Net returned a non-finite wrench for frame {frame.seq}: {raw.tolist()}")

@@ -17,6 +17,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
+import cv2
 import numpy as np
 import torch
 import torch.nn.functional as F
@@ -200,6 +201,36 @@ def preprocess(image: np.ndarray, cfg: PreprocessConfig = DEFAULT_CONFIG) -> tor
     """
     img = _check_image(image)
     return preprocess_tensor(_uint8_to_tensor(img[None]), cfg)[0]
+
+
+def preprocess_array(image: np.ndarray, cfg: PreprocessConfig = DEFAULT_CONFIG) -> np.ndarray:
+    """One OpenCV frame (H, W, 3) BGR uint8 -> the network input as a numpy batch of one,
+    (1, 3, 224, 224) float32, C-contiguous: the live sensor's fast path.
+
+    The same steps as :func:`preprocess` (BGR kept, [0, 1], bilinear resize without antialias,
+    the crop, the optional normalization), with OpenCV's bilinear resize of the float image in
+    place of torch's. Both use half-pixel centres; OpenCV computes the sample positions in double
+    precision and torch in single, so pixels differ by a few 1e-5 (of the [0, 1] range; a
+    hundredth of a grey level). ``tests/test_preprocess.py`` bounds it at 1e-4.
+
+    Raises:
+        ValueError: wrong type, dimensions, channel count or dtype, or an image too small for the crop.
+    """
+    img = _check_image(image)
+    h, w = img.shape[:2]
+    top, left, ch, cw = crop_box(h, w, cfg)
+    rh, rw = resized_size(h, w, cfg)
+    x = img.astype(np.float32)
+    if (rh, rw) != (h, w):
+        x = cv2.resize(x, (rw, rh), interpolation=cv2.INTER_LINEAR)
+    x = x[top : top + ch, left : left + cw]
+    if cfg.mean is None:
+        x = x * np.float32(1.0 / 255.0)
+    else:
+        mean = np.asarray(cfg.mean, np.float32)
+        std = np.asarray(cfg.std, np.float32)
+        x = (x * np.float32(1.0 / 255.0) - mean) / std
+    return np.ascontiguousarray(x.transpose(2, 0, 1))[None]
 
 
 def preprocess_batch(

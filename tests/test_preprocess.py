@@ -13,6 +13,7 @@ from estimator.preprocess import (
     PreprocessConfig,
     crop_box,
     preprocess,
+    preprocess_array,
     preprocess_batch,
     preprocess_tensor,
     resized_size,
@@ -208,3 +209,30 @@ def test_hflip_rule() -> None:
         hflip(img, torch.zeros(2, 5))
     with pytest.raises(ValueError, match="image"):
         hflip(torch.zeros(4, 2, 2), torch.zeros(6))
+
+
+@pytest.mark.parametrize("cfg", [TENDON, PNEUMATIC, PreprocessConfig(mean=(0.4, 0.5, 0.6), std=(0.2, 0.25, 0.3)),
+                                 PreprocessConfig(resize_short=480, crop_top=100)])
+@pytest.mark.parametrize("size", [(480, 640), (720, 1280)])
+def test_preprocess_array_is_the_same_pipeline(cfg: PreprocessConfig, size: tuple[int, int]) -> None:
+    """The live fast path (OpenCV resize) equals the torch path up to float rounding of the
+    sample positions; resize_short=480 on a 480-row frame skips the resize."""
+    img = random_frame(3, *size)
+    fast = preprocess_array(img, cfg)
+    assert fast.shape == (1, 3, 224, 224) and fast.dtype == np.float32 and fast.flags.c_contiguous
+    ref = preprocess(img, cfg).numpy()
+    scale = 1.0 if cfg.std is None else 1.0 / min(cfg.std)
+    assert np.max(np.abs(fast[0] - ref)) < 1e-4 * scale
+    # a sharp edge is where the two could differ most: still the same within rounding
+    edge = np.zeros(size + (3,), np.uint8)
+    edge[:, size[1] // 2:] = 255
+    assert np.max(np.abs(preprocess_array(edge, cfg)[0] - preprocess(edge, cfg).numpy())) < 1e-4 * scale
+
+
+def test_preprocess_array_rejects_bad_frames() -> None:
+    with pytest.raises(ValueError, match="dtype uint8"):
+        preprocess_array(np.zeros((480, 640, 3), np.float32))
+    with pytest.raises(ValueError, match="3 channels"):
+        preprocess_array(np.zeros((480, 640, 4), np.uint8))
+    with pytest.raises(ValueError, match="smaller than the 224x224 crop"):
+        preprocess_array(np.zeros((200, 640, 3), np.uint8))
