@@ -1,16 +1,20 @@
 """End-to-end live inference on this CPU: frame -> filtered wrench, torch and ONNX Runtime side by side.
 
-Each backend runs the live sensor's whole per-frame path (``VisualWrenchSensor.step``: BGR
-640x480 frame -> preprocessing -> VFTS-Net -> Kalman filter -> tare) on synthetic eye-in-hand
-frames, one frame after the other, and prints frames per second and the per-frame latency
-(p50, p99) from taking the frame to the finished estimate. The goal row exports the model with
-the preprocessing inside (``vfts-export --frame-size 480 640``); the rows above it break the
-time down: ONNX Runtime inference alone (fixed and dynamic batch axis), and the sensor path
-with the plain graph and torch preprocessing at 2 and at 1 torch thread. Weights are random:
-the speed does not depend on them. Goal from the issue: at least 60 frames per second with ONNX Runtime in
-fp32 (the paper: 25 on the robot's 4-core i5; the camera gives 30).
+Each sensor row runs the live sensor's whole per-frame path (``VisualWrenchSensor.step``: BGR
+640x480 frame -> preprocessing -> VFTS-Net -> Kalman filter (the default switching model) ->
+tare) on synthetic eye-in-hand frames, a new frame each call, one after the other, and prints
+frames per second (calls / wall time) and the per-frame latency (p50, p99) from taking the
+frame to the finished estimate. The goal row is the default live path with ONNX Runtime: the
+plain graph (``vfts-export``) fed by OpenCV preprocessing (``preprocess_array``). Also printed:
+ONNX Runtime inference alone (fixed and dynamic batch axis), the OpenCV preprocessing alone,
+the graph with the preprocessing inside (``vfts-export --frame-size 480 640``) and torch eager.
+Rows are timed in alternating rounds so that a slow spell of this shared machine falls on all of
+them alike; the figures pool all rounds, and ``best round`` is the fastest round's frames per
+second (noise only ever adds time). Weights are random: the speed does not depend on them.
+Goal from the issue: at least 60 frames per second with ONNX Runtime in fp32 (the paper: 25 on
+the robot's 4-core i5; the camera gives 30).
 
-Run: python benchmarks/bench_live.py [--frames 300] [--threads 2]
+Run: python benchmarks/bench_live.py [--frames 200] [--rounds 3] [--threads 2]
 """
 
 from __future__ import annotations
@@ -47,12 +51,13 @@ class _Frames:
         return CameraFrame(self.images[self.i % len(self.images)], self.i / 30.0, self.i)
 
 
-def _time(fns: dict[str, Callable[[], object]], frames: int, rounds: int) -> dict[str, tuple[float, float, float]]:
-    """Frames per second, p50 and p99 latency (ms) of each function: ``rounds`` rounds, each
+def _time(fns: dict[str, Callable[[], object]], frames: int, rounds: int) -> dict[str, tuple[float, float, float, float]]:
+    """Frames per second, p50 and p99 latency (ms), best round's frames per second of each function: ``rounds`` rounds, each
     timing ``frames`` calls of every function in turn (after 15 warm-up calls), so that a slow
     spell of this shared machine falls on all of them alike; figures pooled over the rounds."""
     lat: dict[str, list[float]] = {k: [] for k in fns}
     wall = dict.fromkeys(fns, 0.0)
+    best = dict.fromkeys(fns, 0.0)
     for fn in fns.values():
         for _ in range(15):
             fn()
@@ -63,11 +68,13 @@ def _time(fns: dict[str, Callable[[], object]], frames: int, rounds: int) -> dic
                 t0 = time.perf_counter()
                 fn()
                 lat[name].append(time.perf_counter() - t0)
-            wall[name] += time.perf_counter() - t_start
+            elapsed = time.perf_counter() - t_start
+            wall[name] += elapsed
+            best[name] = max(best[name], frames / elapsed)
     out = {}
     for name in fns:
         ms = 1e3 * np.array(lat[name])
-        out[name] = (len(ms) / wall[name], float(np.percentile(ms, 50)), float(np.percentile(ms, 99)))
+        out[name] = (len(ms) / wall[name], float(np.percentile(ms, 50)), float(np.percentile(ms, 99)), best[name])
     return out
 
 
@@ -115,10 +122,13 @@ def main() -> None:
     torch_row = {"sensor, torch eager, channels_last": sensor_step(TorchBackend(net, threads=args.threads))}
     results.update(_time(torch_row, args.frames, args.rounds))
     print(f"{args.rounds} rounds x {args.frames} frames per row, {args.threads} inference threads")
-    print(f"{'':<52} | frames/s | latency p50 (ms) | p99 (ms)")
-    for label, (fps, p50, p99) in results.items():
+    print(f"{'':<52} | frames/s | latency p50 (ms) | p99 (ms) | best round (frames/s)")
+    for label, (fps, p50, p99, top) in results.items():
         note = "   (goal >= 60 frames/s)" if label == goal else ""
-        print(f"{label:<52} | {fps:8.1f} | {p50:16.2f} | {p99:8.1f}{note}")
+        print(f"{label:<52} | {fps:8.1f} | {p50:16.2f} | {p99:8.1f} | {top:8.1f}{note}")
+    if goal in results:
+        fps = results[goal][0]
+        print(f"goal (>= 60 frames/s, all rounds pooled): {'MET' if fps >= 60.0 else 'NOT MET'} ({fps:.1f} frames/s)")
     if tmp is not None:
         tmp.cleanup()
 

@@ -63,9 +63,9 @@ class OnnxBackend:
     """ONNX Runtime, CPU execution provider, fp32.
 
     ``torch_threads`` (default 1) is applied with ``torch.set_num_threads`` for the process:
-    the preprocessing still runs in torch, and torch's OpenMP threads keep spinning after each
-    call, competing with ONNX Runtime's own threads on a small CPU (``benchmarks/bench_live.py``
-    prints the sensor path at 2 and at 1 torch thread). Pass None to leave torch's setting alone.
+    torch's OpenMP threads keep spinning for a while after each torch call and would compete
+    with ONNX Runtime's own threads on a small CPU, should anything else in the process run
+    torch (the live sensor's own path does not). Pass None to leave torch's setting alone.
     """
 
     name = "onnx"
@@ -140,9 +140,10 @@ def export_onnx(
     Without ``frame_size`` the input is ``image`` (1, 3, 224, 224), preprocessed. With
     ``frame_size=(H, W)`` the checkpoint's preprocessing (traced from the same
     :func:`~estimator.preprocess.preprocess_tensor`) goes inside the graph and the input is
-    ``frame`` (1, H, W, 3) BGR uint8 straight from the camera: one ONNX Runtime call per frame,
-    faster live than torch preprocessing plus the plain graph (``benchmarks/bench_live.py``). ``dynamic_batch``
-    frees the batch size (offline evaluation); a fixed batch of one runs faster live.
+    ``frame`` (1, H, W, 3) BGR uint8 straight from the camera: one ONNX Runtime call per frame.
+    The live sensor runs either graph (the plain one after OpenCV preprocessing,
+    :func:`~estimator.preprocess.preprocess_array`); ``benchmarks/bench_live.py`` times both.
+    ``dynamic_batch`` frees the batch size (offline evaluation); live use runs a batch of one.
     """
     model, meta = load_checkpoint(checkpoint)
     model.eval()

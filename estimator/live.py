@@ -157,7 +157,7 @@ class VisualWrenchSensor:
             raise ValueError(f"VFTS-Net returned a non-finite wrench for frame {frame.seq}: {raw.tolist()}")
         est = WrenchEstimate(t=frame.t, wrench=raw, covariance=self._cov, frame="sensor", seq=self._seq + 1, raw=raw)
         if self.filter is not None:
-            est = replace(self.filter.update(est), raw=raw)
+            est = self.filter.update(est)  # keeps raw = its input's wrench, the network's output
         est = self.tare_state.apply(est)
         with self._lock:
             self._seq += 1
