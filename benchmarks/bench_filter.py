@@ -22,6 +22,12 @@ Reported per filter, over all runs:
 - ``ramp`` (ms): the delay while the true force changes faster than 20 N/s on an axis (touch,
   press, release): the error along the direction of change over the rate, rate-weighted. It
   checks the cross-correlation figure where lag matters most; raw reads slightly below 0 (noise).
+- ``touch`` (ms) and ``false``: how a guarded move with a 3 N threshold and a debounce of 3
+  estimates would see each press: the mean delay from the true |F| (relative to the air)
+  crossing 3 N to the estimate completing the first 3 filtered estimates above it (negative if
+  noise fires early; the debounce alone costs 2 frames, 67 ms, on raw), and the number of such
+  detections while the true |F| is below 1 N. Not part of the goal; it shows what the smoothing
+  costs and buys at a touch.
 - ``lag gd`` (ms): the low-frequency group delay, the first moment ``sum k h_k / sum h_k`` of
   the filter's impulse response at 30 Hz (gate off, after convergence), for comparison. The
   switching model is not linear: a tiny impulse leaves it in its hold mode, so its ``gd`` is the
@@ -147,6 +153,33 @@ def ramp_lag(runs, filtered, min_rate: float = 20.0) -> float:
     return num / den
 
 
+def touch_delay(runs, filtered, threshold: float = 3.0, debounce: int = 3) -> tuple[float, int]:
+    """How a guarded move would see each touch: (mean delay s, false detections).
+
+    The force is taken relative to the run's first true value (in the air). For each upward
+    crossing of ``threshold`` N by the true |F|, the delay is from that crossing to the
+    estimate that completes the first run of ``debounce`` consecutive filtered |F| above the
+    threshold (searched from 0.5 s before the crossing, so early detections count as negative).
+    A false detection is such a run while the true |F| stays below a third of the threshold."""
+    delays: list[float] = []
+    false = 0
+    for (t, _, true), filt in zip(runs, filtered):
+        air = true[0, :3]
+        f_true = np.linalg.norm(true[:, :3] - air, axis=1)
+        f_filt = np.linalg.norm(filt[:, :3] - air, axis=1)
+        window = np.ones(debounce, int)
+        above = np.convolve(f_filt > threshold, window, "valid") == debounce  # above[i]: i .. i+debounce-1
+        for k in np.flatnonzero((f_true[1:] >= threshold) & (f_true[:-1] < threshold)) + 1:
+            k0 = max(int(np.searchsorted(t, t[k] - 0.5)), 0)
+            hits = np.flatnonzero(above[k0:])
+            if len(hits):
+                delays.append(t[k0 + hits[0] + debounce - 1] - t[k])
+        quiet = np.convolve(f_true < threshold / 3.0, window, "valid") == debounce
+        alarm = above & quiet
+        false += int(np.sum(alarm[1:] & ~alarm[:-1]) + alarm[0])
+    return float(np.mean(delays)), false
+
+
 def rmse(runs, filtered) -> tuple[float, float]:
     ef = np.concatenate([np.sum((f[:, :3] - r[2][:, :3]) ** 2, axis=1) for r, f in zip(runs, filtered)])
     et = np.concatenate([np.sum((f[:, 3:] - r[2][:, 3:]) ** 2, axis=1) for r, f in zip(runs, filtered)])
@@ -227,27 +260,28 @@ def main() -> None:
     print(f"\nAt the default KalmanConfig (model={default.model}, bandwidth {default.bandwidth_hz} Hz, hold "
           f"{default.hold_bandwidth_hz} Hz, {default.switch_rate_hz:g} switches/s); "
           "baselines set to the Kalman filter's xc-true lag")
-    print(f"  {'filter':44s} {'RMSE F':>7s} {'vs raw':>7s} {'RMSE T':>7s} {'vs raw':>7s} {'xc-true':>8s} {'xc-raw':>7s} {'gd':>6s} {'ramp':>6s}  (lags ms)")
+    print(f"  {'filter':44s} {'RMSE F':>7s} {'vs raw':>7s} {'RMSE T':>7s} {'vs raw':>7s} {'xc-true':>8s} {'xc-raw':>7s} {'gd':>6s} {'ramp':>6s} {'touch':>6s} {'false':>5s}  (lags ms)")
     cv_cfg = KalmanConfig(model="constant_velocity", bandwidth_hz=6.0)
     cv_f, cv_t, cv_lag, cv_lr = evaluate(lambda: WrenchKalmanFilter(cv_cfg), runs)
     cv_gd = group_delay(lambda: WrenchKalmanFilter(replace_gate(cv_cfg)))
-    def ramps(make) -> float:
-        return ramp_lag(runs, [run_filter(make(), t, raw) for t, raw, _ in runs])
+    def timing(make) -> tuple[float, float, int]:
+        out = [r[1] for r in runs] if make is None else [run_filter(make(), t, raw) for t, raw, _ in runs]
+        return (ramp_lag(runs, out), *touch_delay(runs, out))
 
     rows = [
-        ("raw", raw_f, raw_t, raw_lags[0], raw_lags[1], 0.0, ramp_lag(runs, [r[1] for r in runs])),
+        ("raw", raw_f, raw_t, raw_lags[0], raw_lags[1], 0.0, timing(None)),
         (f"Kalman ({default.model}, {default.bandwidth_hz:g}/{default.hold_bandwidth_hz:g} Hz)",
-         kal_f, kal_t, kal_lag, kal_lr, kal_gd, ramps(lambda: WrenchKalmanFilter(default))),
+         kal_f, kal_t, kal_lag, kal_lr, kal_gd, timing(lambda: WrenchKalmanFilter(default))),
         ("Kalman (constant_velocity alone, 6 Hz)", cv_f, cv_t, cv_lag, cv_lr, cv_gd,
-         ramps(lambda: WrenchKalmanFilter(cv_cfg))),
+         timing(lambda: WrenchKalmanFilter(cv_cfg))),
         (f"exponential (tau {tau * 1e3:.1f} ms)", ema_f, ema_t, ema_lag, ema_lr, ema_gd,
-         ramps(lambda: ExponentialSmoother(time_constant=tau))),
+         timing(lambda: ExponentialSmoother(time_constant=tau))),
         (f"Butterworth order 2 ({fc:.2f} Hz)", bw_f, bw_t, bw_lag, bw_lr, bw_gd,
-         ramps(lambda: ButterworthFilter(order=2, cutoff_hz=fc, fs=30.0))),
+         timing(lambda: ButterworthFilter(order=2, cutoff_hz=fc, fs=30.0))),
     ]
-    for name, f, tq, lag, lr, gd, rl in rows:
+    for name, f, tq, lag, lr, gd, (rl, touch, false) in rows:
         print(f"  {name:44s} {f:7.3f} {f / raw_f - 1:+7.1%} {tq:7.4f} {tq / raw_t - 1:+7.1%} {lag * 1e3:8.1f} {lr * 1e3:7.1f} "
-              f"{gd * 1e3:6.1f} {rl * 1e3:6.1f}")
+              f"{gd * 1e3:6.1f} {rl * 1e3:6.1f} {touch * 1e3:6.1f} {false:5d}")
 
     print("\nBaseline sweeps, for reference (RMSE F, RMSE T, lags xc-true / xc-raw / gd ms): the xc-true lag is a")
     print("broad peak at these small shifts, so 'equal lag' above is loosely determined; these show each baseline's best")
@@ -261,7 +295,7 @@ def main() -> None:
         print(f"  Butterworth {fc_s:4.1f} Hz      {f:6.3f} {tq:7.4f}  {lag * 1e3:5.1f} {lr * 1e3:5.1f} {gd * 1e3:5.1f}")
 
     cut = kal_f <= 0.8 * raw_f and kal_t <= 0.8 * raw_t
-    kal_ramp = rows[1][6]
+    kal_ramp = rows[1][6][0]
     lag_ok = kal_lag <= FRAME_S + 1e-9 and kal_ramp <= FRAME_S + 1e-9
     beats = kal_f < min(ema_f, bw_f) and kal_t < min(ema_t, bw_t)
     print(f"\nGoal: RMSE F and T cut >= 20 % vs raw: {'yes' if cut else 'NO'} "

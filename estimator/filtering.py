@@ -22,8 +22,12 @@ with one of them.
       switch within ``dt`` (``switch_rate_hz``, 1 per s), predicts both, updates both with the
       measurement, and re-weights the modes by their Gaussian innovation likelihoods; the
       output is the mixture's mean and covariance. Mode probabilities are shared by the six
-      axes (the gripper as a whole is at rest or moving). ``benchmarks/bench_filter.py``
-      compares it with the single models and the baselines on simulated presses.
+      axes (the gripper as a whole is at rest or moving). The price: a change of about the
+      noise level (a step of 1-2 N on Fz) looks like noise to the hold mode and is followed at
+      its pace (time constant ``1 / (2 pi hold_bandwidth_hz)``, 0.53 s) until the evidence
+      moves the filter to the move mode; a touch or a press switches within a few frames.
+      ``benchmarks/bench_filter.py`` compares it with the single models and the baselines on
+      simulated presses, including the delay a 3 N guarded move would see at each touch.
     - ``"constant_velocity"``: state ``[w (6), dw/dt (6)]``, white-noise acceleration; 12 states.
     - ``"random_walk"``: state ``w (6)``, white-noise rate; 6 states.
 
