@@ -4,10 +4,11 @@ Each sensor row runs the live sensor's whole per-frame path (``VisualWrenchSenso
 640x480 frame -> preprocessing -> VFTS-Net -> Kalman filter (the default switching model) ->
 tare) on synthetic eye-in-hand frames, a new frame each call, one after the other, and prints
 frames per second (calls / wall time) and the per-frame latency (p50, p99) from taking the
-frame to the finished estimate. The goal row is the default live path with ONNX Runtime: the
-plain graph (``vfts-export``) fed by OpenCV preprocessing (``preprocess_array``). Also printed:
-ONNX Runtime inference alone (fixed and dynamic batch axis), the OpenCV preprocessing alone,
-the graph with the preprocessing inside (``vfts-export --frame-size 480 640``) and torch eager.
+frame to the finished estimate. The goal row is the recommended live path with ONNX Runtime:
+the graph with the preprocessing inside (``vfts-export --frame-size 480 640``, crop before
+resize: :mod:`estimator.onnx_preprocess`). Also printed: ONNX Runtime inference alone (fixed and
+dynamic batch axis), the OpenCV preprocessing alone, the plain graph fed by OpenCV preprocessing
+(``preprocess_array``) and torch eager.
 Rows are timed in alternating rounds so that a slow spell of this shared machine falls on all of
 them alike; the figures pool all rounds, and ``best round`` is the fastest round's frames per
 second (noise only ever adds time). Weights are random: the speed does not depend on them.
@@ -94,7 +95,7 @@ def main() -> None:
     torch.manual_seed(0)
     net = VFTSNet().eval()
     rows: dict[str, Callable[[], object]] = {}
-    goal = "sensor, onnxruntime fp32, OpenCV preprocessing"
+    goal = "sensor, onnxruntime fp32, preprocessing in the graph"
     try:
         import onnxruntime  # noqa: F401
     except ImportError:
@@ -114,8 +115,8 @@ def main() -> None:
         rows["onnxruntime inference alone, fixed batch"] = lambda: plain(x)
         rows["onnxruntime inference alone, dynamic batch"] = lambda: batched(x)
         rows["OpenCV preprocessing alone"] = lambda: preprocess_array(image)
-        rows[goal] = sensor_step(plain)
-        rows["sensor, onnxruntime fp32, preprocessing in the graph"] = sensor_step(fused)
+        rows[goal] = sensor_step(fused)
+        rows["sensor, onnxruntime fp32, OpenCV preprocessing"] = sensor_step(plain)
     results = _time(rows, args.frames, args.rounds)
     # torch after all ONNX Runtime rounds: its OpenMP threads keep spinning for a while after a
     # run and would slow an ONNX Runtime call that starts right after them on the same two cores

@@ -22,6 +22,7 @@ import torch
 
 from .checkpoint import load_checkpoint
 from .model import VFTSNet
+from .onnx_preprocess import crop_first_window, prepend_preprocessing
 from .preprocess import PreprocessConfig, preprocess_tensor
 
 
@@ -138,9 +139,11 @@ def export_onnx(
     """Export a checkpoint's VFTS-Net to ONNX, output ``wrench`` (B, 6).
 
     Without ``frame_size`` the input is ``image`` (1, 3, 224, 224), preprocessed. With
-    ``frame_size=(H, W)`` the checkpoint's preprocessing (traced from the same
-    :func:`~estimator.preprocess.preprocess_tensor`) goes inside the graph and the input is
+    ``frame_size=(H, W)`` the checkpoint's preprocessing goes inside the graph and the input is
     ``frame`` (1, H, W, 3) BGR uint8 straight from the camera: one ONNX Runtime call per frame.
+    The preprocessing nodes crop before they resize (:mod:`estimator.onnx_preprocess`), which
+    halves their work on a 640x480 frame; a geometry they do not cover is traced from
+    :func:`~estimator.preprocess.preprocess_tensor` instead.
     The live sensor runs either graph (the plain one after OpenCV preprocessing,
     :func:`~estimator.preprocess.preprocess_array`); ``benchmarks/bench_live.py`` times both.
     ``dynamic_batch`` frees the batch size (offline evaluation); live use runs a batch of one.
@@ -149,11 +152,18 @@ def export_onnx(
     model.eval()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    crop_first = False
     if frame_size is None:
         module, dummy, name = model, torch.zeros(1, 3, 224, 224), "image"
     else:
         h, w = (int(v) for v in frame_size)
-        module, dummy, name = _FramePipeline(model, meta.preprocess).eval(), torch.zeros(1, h, w, 3, dtype=torch.uint8), "frame"
+        if h < 1 or w < 1:
+            raise ValueError(f"frame_size must be positive (H, W), got {frame_size}")
+        crop_first = crop_first_window(h, w, meta.preprocess) is not None
+        if crop_first:  # the plain graph now, the preprocessing nodes in front of it below
+            module, dummy, name = model, torch.zeros(1, 3, 224, 224), "image"
+        else:  # geometry the crop-first nodes do not cover (upscaling at a border): trace it
+            module, dummy, name = _FramePipeline(model, meta.preprocess).eval(), torch.zeros(1, h, w, 3, dtype=torch.uint8), "frame"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the TorchScript exporter is deprecated in 2.9+; shape checks trace as constants
         torch.onnx.export(
@@ -166,6 +176,10 @@ def export_onnx(
             dynamic_axes={name: {0: "batch"}, "wrench": {0: "batch"}} if dynamic_batch else None,
             opset_version=opset,
         )
+    if crop_first:
+        import onnx
+
+        onnx.save(prepend_preprocessing(onnx.load(str(out)), meta.preprocess, h, w), str(out))
     return out
 
 
