@@ -476,7 +476,9 @@ class WrenchKalmanFilter:
                     ui = np.linalg.solve(Li, yi)
                 loglik[i] = -0.5 * float(ui @ ui) - float(np.sum(np.log(np.diag(Li)))) - 0.5 * _LOG_2PI_6
             w = self._mu * np.exp(loglik - loglik.max())
-            self._mu = w / w.sum()
+            total = float(w.sum())
+            if total > 0.0:  # 0 only if the likelier mode had probability 0 (two frames at one time)
+                self._mu = w / total
         for m in self._modes:
             m.x, m.P = kf_update(m.x, m.P, z, R, self._H)
         return self._output(t, est.frame, est.seq, z)

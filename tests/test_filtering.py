@@ -413,3 +413,14 @@ def test_switching_config_is_validated():
     # only the switching model has a hold mode: a CV filter may have any bandwidth
     assert KalmanConfig(model="constant_velocity", bandwidth_hz=0.2).bandwidth_hz == 0.2
     assert WrenchKalmanFilter(KalmanConfig(model="random_walk")).mode_probabilities.tolist() == [1.0]
+
+
+def test_switching_model_with_repeated_timestamps_stays_finite():
+    """Two frames stamped with the same time (dt = 0: no mode switching in between) must not
+    drive the mode probabilities to 0/0, whatever the measurements."""
+    kf = WrenchKalmanFilter()
+    feed(kf, [np.zeros(6)] * 40)
+    for k, value in enumerate([3.0, -3.0, 15.0, 0.0, 40.0]):
+        out = kf.update(est(40 * DT, unit(2, value), 41 + k))
+        assert np.all(np.isfinite(out.wrench)) and np.all(np.isfinite(out.covariance))
+        assert kf.mode_probabilities.sum() == pytest.approx(1.0)
