@@ -141,8 +141,8 @@ def export_onnx(
     Without ``frame_size`` the input is ``image`` (1, 3, 224, 224), preprocessed. With
     ``frame_size=(H, W)`` the checkpoint's preprocessing goes inside the graph and the input is
     ``frame`` (1, H, W, 3) BGR uint8 straight from the camera: one ONNX Runtime call per frame.
-    The preprocessing nodes crop before they resize (:mod:`estimator.onnx_preprocess`), which
-    halves their work on a 640x480 frame; a geometry they do not cover is traced from
+    The preprocessing nodes crop before they resize (:mod:`estimator.onnx_preprocess`), so they
+    convert and resize only about half of a 640x480 frame; a geometry they do not cover is traced from
     :func:`~estimator.preprocess.preprocess_tensor` instead.
     The live sensor runs either graph (the plain one after OpenCV preprocessing,
     :func:`~estimator.preprocess.preprocess_array`); ``benchmarks/bench_live.py`` times both.
