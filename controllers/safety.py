@@ -1,10 +1,24 @@
 """The safety monitor every controller runs under.
 
-It stops the robot and says why when: the force magnitude exceeds a limit (default 25 N, as in
-the authors' demos), no fresh estimate arrived for longer than a timeout (default 0.2 s), an
-estimate is NaN or infinite, a joint leaves its soft limits (or tighter task limits), or an
-exception is raised inside the controller. A vision-only robot has no other F/T safety, so the
-monitor judges the estimate it is given, never a ground-truth sensor.
+It stops the robot and says why (a :class:`StopReason`, a string enum a log can count) when:
+
+- the run-stop is engaged (``runstop``);
+- no estimate has ever arrived within ``stale_timeout`` of the start (``no_estimate``), or a
+  source that delivered estimates returns None again (``stream_lost``);
+- the newest estimate is older than ``stale_timeout`` (``stale_estimate``: a latency spike, a
+  burst of dropped frames, a camera that stopped);
+- an estimate is not a finite 6-vector (``invalid_estimate``) or its source marked it unusable
+  (``invalid_image`` for an image the model was not trained for, else ``invalid_estimate``);
+- the force magnitude exceeds a limit (default 25 N, as in the authors' demos: ``force_limit``);
+- new estimates stop moving (``frozen_estimate``, :class:`~controllers.plausibility.FrozenDetector`);
+- the motor efforts report a load the estimate does not explain (``effort_mismatch``,
+  :class:`~controllers.plausibility.EffortCrossCheck`);
+- a joint leaves its soft limits, or tighter task limits (``joint_limit``);
+- the driver raises (``driver_error``, any :class:`~robot_io.DriverError`) or anything else
+  does inside the controller (``exception``).
+
+A vision-only robot has no other F/T safety, so the monitor judges the estimate it is given
+and cross-checks it with the efforts; it never looks at a ground-truth sensor.
 
 Typical use inside a controller::
 
@@ -22,19 +36,62 @@ from __future__ import annotations
 import contextlib
 import math
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Iterator, Mapping
 
 import numpy as np
 
-from robot_io import JOINTS, RobotStatus, StretchDriver, WrenchEstimate
+from robot_io import JOINTS, DriverError, RobotStatus, StretchDriver, WrenchEstimate
 
-#: Reasons a monitor trips, as they appear in results.
-FORCE_LIMIT = "force_limit"
-STALE_ESTIMATE = "stale_estimate"
-INVALID_ESTIMATE = "invalid_estimate"
-JOINT_LIMIT = "joint_limit"
-EXCEPTION = "exception"
-RUNSTOP = "runstop"
+from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector, sensor_frame_vectors
+
+
+class StopReason(str, Enum):
+    """Why the robot was stopped. A ``str`` enum: each member equals its value (``"force_limit"``),
+    so results and JSON logs hold the plain string."""
+
+    FORCE_LIMIT = "force_limit"
+    NO_ESTIMATE = "no_estimate"
+    STREAM_LOST = "stream_lost"
+    STALE_ESTIMATE = "stale_estimate"
+    INVALID_ESTIMATE = "invalid_estimate"
+    INVALID_IMAGE = "invalid_image"
+    FROZEN_ESTIMATE = "frozen_estimate"
+    EFFORT_MISMATCH = "effort_mismatch"
+    JOINT_LIMIT = "joint_limit"
+    RUNSTOP = "runstop"
+    DRIVER_ERROR = "driver_error"
+    EXCEPTION = "exception"
+
+    def __str__(self) -> str:
+        return self.value
+
+    def __format__(self, spec: str) -> str:
+        return format(self.value, spec)
+
+
+#: The reasons as module constants (the same enum members).
+FORCE_LIMIT = StopReason.FORCE_LIMIT
+NO_ESTIMATE = StopReason.NO_ESTIMATE
+STREAM_LOST = StopReason.STREAM_LOST
+STALE_ESTIMATE = StopReason.STALE_ESTIMATE
+INVALID_ESTIMATE = StopReason.INVALID_ESTIMATE
+INVALID_IMAGE = StopReason.INVALID_IMAGE
+FROZEN_ESTIMATE = StopReason.FROZEN_ESTIMATE
+EFFORT_MISMATCH = StopReason.EFFORT_MISMATCH
+JOINT_LIMIT = StopReason.JOINT_LIMIT
+RUNSTOP = StopReason.RUNSTOP
+DRIVER_ERROR = StopReason.DRIVER_ERROR
+EXCEPTION = StopReason.EXCEPTION
+
+#: Reasons that say the estimate cannot be trusted (a skill then backs off blind).
+SENSOR_FAULTS = frozenset({NO_ESTIMATE, STREAM_LOST, STALE_ESTIMATE, INVALID_ESTIMATE, INVALID_IMAGE,
+                           FROZEN_ESTIMATE, EFFORT_MISMATCH})
+
+
+def exception_reason(exc: BaseException) -> StopReason:
+    """``driver_error`` for a :class:`~robot_io.DriverError`, else ``exception``."""
+    return DRIVER_ERROR if isinstance(exc, DriverError) else EXCEPTION
 
 
 @dataclass(frozen=True)
@@ -43,33 +100,56 @@ class SafetyConfig:
 
     Attributes:
         force_limit: largest allowed ‖F‖ of an estimate (N).
-        stale_timeout: longest allowed time without a fresh estimate (s): measured from the
-            newest estimate's capture time, or from the start of monitoring before the first.
+        stale_timeout: longest allowed age of the newest estimate (s, from its capture time),
+            and the longest wait for the first one. Why 0.175 s: at 30 Hz with two frames of
+            latency a fresh estimate is 67-100 ms old, and two dropped frames in a row (the
+            simulated camera drops 2 %) make it 167 ms; three in a row is a fault. Shorter
+            than the 0.2 s used before, so that a base driving at 5 cm/s moves under 10 mm
+            between the last frame and rest.
         joint_limits: tighter (lower, upper) limits per joint for the task (joint units); the
             driver's soft limits always apply too.
         limit_tolerance: slack on the soft limits (joint units) for sensor rounding.
+        frozen: when new estimates count as frozen; None turns the check off.
+        effort_check: when the efforts contradict the estimate; None turns the check off.
     """
 
     force_limit: float = 25.0
-    stale_timeout: float = 0.2
+    stale_timeout: float = 0.175
     joint_limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     limit_tolerance: float = 1e-4
+    frozen: FrozenConfig | None = field(default_factory=FrozenConfig)
+    effort_check: EffortCheckConfig | None = field(default_factory=EffortCheckConfig)
 
     def __post_init__(self) -> None:
         for name in ("force_limit", "stale_timeout"):
             v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ValueError(f"SafetyConfig.{name} must be a positive number, got {v!r}")
         for joint, lim in self.joint_limits.items():
             if joint not in JOINTS:
                 raise ValueError(f"SafetyConfig.joint_limits: unknown joint {joint!r}")
             if len(lim) != 2 or not lim[0] < lim[1]:
                 raise ValueError(f"SafetyConfig.joint_limits[{joint!r}] must be (lower, upper) with lower < upper, got {lim!r}")
+        if self.frozen is not None and not isinstance(self.frozen, FrozenConfig):
+            raise TypeError(f"SafetyConfig.frozen must be a FrozenConfig or None, got {type(self.frozen).__name__}")
+        if self.effort_check is not None and not isinstance(self.effort_check, EffortCheckConfig):
+            raise TypeError(f"SafetyConfig.effort_check must be an EffortCheckConfig or None, "
+                            f"got {type(self.effort_check).__name__}")
+
+    def check_force_setting(self, name: str, value: float) -> float:
+        """Raise ValueError unless ``value`` (N) is a finite positive force below :attr:`force_limit`."""
+        from robot_io.validation import check_number
+
+        v = check_number(name, value, positive=True)
+        if v >= self.force_limit:
+            raise ValueError(f"{name} = {v:g} N is at or above the safety monitor's force limit "
+                             f"({self.force_limit:g} N): the monitor would stop the robot before it could be reached")
+        return v
 
 
 @dataclass(frozen=True)
 class SafetyTrip:
-    """Why the monitor stopped the robot: ``reason`` (one of the constants above), a human
+    """Why the monitor stopped the robot: ``reason`` (a :class:`StopReason`), a human
     readable ``detail``, and the driver time ``t`` (s)."""
 
     reason: str
@@ -78,13 +158,15 @@ class SafetyTrip:
 
     def to_dict(self) -> dict[str, object]:
         """JSON-serializable form."""
-        return {"reason": self.reason, "detail": self.detail, "t": self.t}
+        return {"reason": str(self.reason), "detail": self.detail, "t": self.t}
 
 
 class SafetyMonitor:
     """Watches estimates and joint state; stops ``robot`` on the first violation.
 
     The first trip is kept in :attr:`trip`; later checks return it again without re-stopping.
+    Whether the source has ever delivered an estimate is remembered across :meth:`reset`, so a
+    source that goes quiet mid-skill reads ``stream_lost``, not ``no_estimate``.
     """
 
     def __init__(self, robot: StretchDriver, config: SafetyConfig | None = None) -> None:
@@ -92,11 +174,20 @@ class SafetyMonitor:
         self.config = config or SafetyConfig()
         self.trip: SafetyTrip | None = None
         self._started = robot.now()
+        self.received = False
+        self._frozen = FrozenDetector(self.config.frozen) if self.config.frozen is not None else None
+        self._efforts = (EffortCrossCheck(robot.kinematics, self.config.effort_check)
+                         if self.config.effort_check is not None else None)
 
     def reset(self) -> None:
-        """Forget a trip and restart the freshness clock (e.g. before the next motion)."""
+        """Forget a trip, restart the freshness clock and re-reference the plausibility checks
+        (before the next motion, with the robot at rest)."""
         self.trip = None
         self._started = self.robot.now()
+        if self._frozen is not None:
+            self._frozen.reset()
+        if self._efforts is not None:
+            self._efforts.reset()
 
     def check(self, estimate: WrenchEstimate | None, status: RobotStatus | None = None) -> SafetyTrip | None:
         """Check one estimate (any frame) and the joint state; on a violation stop and return the trip."""
@@ -109,18 +200,39 @@ class SafetyMonitor:
         if status.runstop:
             return self._stop(RUNSTOP, "the run-stop is engaged", now)
         if estimate is None:
+            if self.received:
+                return self._stop(STREAM_LOST, "the wrench source returned no estimate after delivering some", now)
             if now - self._started > cfg.stale_timeout:
-                return self._stop(STALE_ESTIMATE, f"no estimate arrived within {cfg.stale_timeout} s", now)
+                return self._stop(NO_ESTIMATE, f"no estimate has ever arrived (waited {now - self._started:.3f} s, "
+                                               f"limit {cfg.stale_timeout} s)", now)
         else:
-            w = np.asarray(estimate.wrench, dtype=float)
+            self.received = True
+            w = np.asarray(getattr(estimate, "wrench", None), dtype=float)
             if w.shape != (6,) or not np.all(np.isfinite(w)):
                 return self._stop(INVALID_ESTIMATE, f"estimate is not a finite 6-vector: {w.tolist()}", now)
+            flag = getattr(estimate, "invalid", None)
+            if flag is not None:
+                reason = INVALID_IMAGE if str(flag).startswith("image") else INVALID_ESTIMATE
+                return self._stop(reason, f"the source marked the estimate invalid: {flag}", now)
             age = now - estimate.t
             if estimate.stale or age > cfg.stale_timeout:
                 return self._stop(STALE_ESTIMATE, f"newest estimate is {age:.3f} s old (limit {cfg.stale_timeout} s)", now)
             f = float(np.linalg.norm(w[:3]))
             if f > cfg.force_limit:
                 return self._stop(FORCE_LIMIT, f"|F| = {f:.2f} N exceeds {cfg.force_limit} N", now)
+            if self._frozen is not None or self._efforts is not None:
+                vectors = sensor_frame_vectors(estimate, self.robot.kinematics, status)
+                if vectors is not None:
+                    w_s, v_s, cov_s = vectors
+                    if self._frozen is not None:
+                        std_s = np.sqrt(np.clip(np.diag(cov_s), 0.0, None))
+                        detail = self._frozen.update(estimate.t, estimate.seq, v_s, std_s)
+                        if detail is not None:
+                            return self._stop(FROZEN_ESTIMATE, detail, now)
+                    if self._efforts is not None:
+                        detail = self._efforts.update(status, w_s, estimate.t, estimate.seq, cov_s)
+                        if detail is not None:
+                            return self._stop(EFFORT_MISMATCH, detail, now)
         tol = cfg.limit_tolerance
         for joint in JOINTS:
             p = status.position(joint)
@@ -145,7 +257,7 @@ class SafetyMonitor:
                 self.robot.stop()
             finally:
                 if self.trip is None:
-                    self.trip = SafetyTrip(EXCEPTION, f"{type(exc).__name__}: {exc}", self._safe_now())
+                    self.trip = SafetyTrip(exception_reason(exc), f"{type(exc).__name__}: {exc}", self._safe_now())
             raise
 
     def _safe_now(self) -> float:
@@ -155,6 +267,9 @@ class SafetyMonitor:
             return math.nan
 
     def _stop(self, reason: str, detail: str, now: float) -> SafetyTrip:
-        self.robot.stop()
         self.trip = SafetyTrip(reason, detail, now)
+        try:
+            self.robot.stop()
+        except Exception as exc:  # noqa: BLE001 - the trip is kept; the failure to stop is told
+            self.trip = SafetyTrip(reason, f"{detail} (and stopping failed: {type(exc).__name__}: {exc})", now)
         return self.trip

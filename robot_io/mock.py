@@ -25,15 +25,7 @@ from .joint_motion import JointMotion
 from .kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
 from .sim_camera import render_gripper_image
 from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
-from .specs import (
-    ARM_FORCE_N_PER_A,
-    DYNAMIXEL_FULL_TORQUE_NM,
-    LIFT_FORCE_N_PER_A,
-    LIFT_I_FEEDFORWARD_A,
-    STEPPER_I_MAX_A,
-    gripper_aperture_m,
-    stretch_joint_specs,
-)
+from .specs import gripper_aperture_m, joint_force_to_effort, stretch_joint_specs
 from .types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
 from .world import ContactSphere, GripperState, SceneConfig, World, total_wrench
 
@@ -327,11 +319,11 @@ class MockStretch(StretchDriver):
         tau = jt @ (self._true_wrench + self._tare_gravity)
         holding = self._joints["gripper"].position < 0 and self._holding_name() is not None
         e = np.array([
-            100.0 * (LIFT_I_FEEDFORWARD_A - tau_c[_LIFT] / LIFT_FORCE_N_PER_A) / STEPPER_I_MAX_A,
-            -100.0 * tau_c[_ARM] / ARM_FORCE_N_PER_A / STEPPER_I_MAX_A,
-            -100.0 * tau[_ROLL] / DYNAMIXEL_FULL_TORQUE_NM["wrist_roll"],
-            -100.0 * tau[_PITCH] / DYNAMIXEL_FULL_TORQUE_NM["wrist_pitch"],
-            -100.0 * tau[_YAW] / DYNAMIXEL_FULL_TORQUE_NM["wrist_yaw"],
+            joint_force_to_effort("lift", tau_c[_LIFT]),
+            joint_force_to_effort("arm", tau_c[_ARM]),
+            joint_force_to_effort("wrist_roll", tau[_ROLL]),
+            joint_force_to_effort("wrist_pitch", tau[_PITCH]),
+            joint_force_to_effort("wrist_yaw", tau[_YAW]),
             -40.0 if holding else 0.0,  # a squeezing gripper reads about -40 % while it holds something
         ])
         e += self._rng.normal(0.0, self.config.effort_noise_pct, size=6)

@@ -66,3 +66,41 @@ ARM_FORCE_N_PER_A = 55.9
 #: Dynamixel torque (N·m) that reads 100 % effort: XL430 stall torque (yaw, roll, gripper)
 #: and XM430 (pitch). Approximate datasheet stall torques at 12 V.
 DYNAMIXEL_FULL_TORQUE_NM = {"wrist_yaw": 1.4, "wrist_pitch": 4.1, "wrist_roll": 1.4, "gripper": 1.4}
+
+#: Joints whose effort :func:`effort_to_joint_force` converts, with the effort name stretch_body uses.
+EFFORT_OF_JOINT: dict[str, str] = {
+    "lift": "lift_effort",
+    "arm": "arm_effort",
+    "wrist_yaw": "yaw_effort",
+    "wrist_pitch": "pitch_effort",
+    "wrist_roll": "roll_effort",
+}
+
+
+def joint_force_to_effort(joint: str, load: float) -> float:
+    """The effort (stretch_body %) a motor reads while it holds ``load`` still.
+
+    ``load`` is the generalized force the world puts on ``joint`` (N for ``lift`` and ``arm``,
+    N·m for the wrist joints; the Jᵀ w convention of
+    :meth:`~robot_io.StretchKinematics.joint_efforts`): the motor supplies the opposite. The lift
+    adds its gravity feed-forward current. Unsaturated (the caller clips to ±100 %).
+    """
+    if joint == "lift":
+        return 100.0 * (LIFT_I_FEEDFORWARD_A - load / LIFT_FORCE_N_PER_A) / STEPPER_I_MAX_A
+    if joint == "arm":
+        return -100.0 * load / ARM_FORCE_N_PER_A / STEPPER_I_MAX_A
+    if joint in DYNAMIXEL_FULL_TORQUE_NM and joint != "gripper":
+        return -100.0 * load / DYNAMIXEL_FULL_TORQUE_NM[joint]
+    raise ValueError(f"no effort model for joint {joint!r}; expected one of {', '.join(EFFORT_OF_JOINT)}")
+
+
+def effort_to_joint_force(joint: str, effort_pct: float) -> float:
+    """Inverse of :func:`joint_force_to_effort`: the load (N or N·m) on ``joint`` that an effort
+    (stretch_body %) means."""
+    if joint == "lift":
+        return LIFT_FORCE_N_PER_A * (LIFT_I_FEEDFORWARD_A - effort_pct * STEPPER_I_MAX_A / 100.0)
+    if joint == "arm":
+        return -effort_pct * ARM_FORCE_N_PER_A * STEPPER_I_MAX_A / 100.0
+    if joint in DYNAMIXEL_FULL_TORQUE_NM and joint != "gripper":
+        return -effort_pct * DYNAMIXEL_FULL_TORQUE_NM[joint] / 100.0
+    raise ValueError(f"no effort model for joint {joint!r}; expected one of {', '.join(EFFORT_OF_JOINT)}")

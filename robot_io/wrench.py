@@ -51,6 +51,9 @@ class WrenchEstimate:
         age: seconds between ``t`` and the moment it was read.
         stale: True when ``age`` exceeded the source's freshness limit.
         raw: the unfiltered value (e.g. the network output), when the source has one.
+        invalid: None for a usable estimate; else a short code saying why the source itself
+            judged it unusable (e.g. ``"image_dark"`` when the camera image is not one the
+            model was trained for). A safety monitor stops the robot on such an estimate.
     """
 
     t: float
@@ -61,6 +64,7 @@ class WrenchEstimate:
     age: float = 0.0
     stale: bool = False
     raw: np.ndarray | None = field(default=None, compare=False)
+    invalid: str | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "wrench", as_wrench(self.wrench))
@@ -70,6 +74,8 @@ class WrenchEstimate:
         if not np.all(np.isfinite(cov)):
             raise InvalidWrenchError("covariance holds non-finite values")
         object.__setattr__(self, "covariance", cov)
+        if self.invalid is not None and (not isinstance(self.invalid, str) or not self.invalid):
+            raise ValueError(f"invalid must be None or a non-empty reason code, got {self.invalid!r}")
         if self.raw is not None:
             object.__setattr__(self, "raw", as_wrench(self.raw, "raw"))
 
@@ -97,6 +103,7 @@ class WrenchEstimate:
             "seq": self.seq,
             "age": self.age,
             "stale": self.stale,
+            "invalid": self.invalid,
         }
 
 

@@ -49,7 +49,8 @@ class Recorder:
 
 
 class Scripted:
-    """A base-frame source: a new estimate every ``every`` reads, Fz = ``fz(seq)``."""
+    """A base-frame source: a new estimate every ``every`` reads, Fz = ``fz(seq)``; exact values
+    (it reports no noise, so the frozen-output check leaves it alone)."""
 
     def __init__(self, robot: MockStretch, fz, every: int = 1) -> None:
         self.robot, self.fz, self.every, self.reads = robot, fz, every, 0
@@ -61,7 +62,7 @@ class Scripted:
             self.t = self.robot.now()
         self.reads += 1
         now = self.robot.now()
-        return WrenchEstimate(t=self.t, wrench=[0, 0, self.fz(self.seq), 0, 0, 0], covariance=np.eye(6) * 1e-4,
+        return WrenchEstimate(t=self.t, wrench=[0, 0, self.fz(self.seq), 0, 0, 0], covariance=np.eye(6) * 1e-9,
                               frame="base", seq=self.seq, age=now - self.t)
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from controllers import SafetyConfig, SafetyMonitor
-from controllers.safety import EXCEPTION, FORCE_LIMIT, INVALID_ESTIMATE, JOINT_LIMIT, RUNSTOP, STALE_ESTIMATE
+from controllers.safety import EXCEPTION, FORCE_LIMIT, INVALID_ESTIMATE, JOINT_LIMIT, NO_ESTIMATE, RUNSTOP, STALE_ESTIMATE
 from robot_io import MockStretch, WrenchEstimate
 
 
@@ -39,7 +39,7 @@ def test_fresh_small_estimate_passes() -> None:
     [
         (lambda r: _est(r, (20.0, 0.0, 20.0)), FORCE_LIMIT),  # |F| = 28 N > 25 N
         (lambda r: _est(r, age=0.3), STALE_ESTIMATE),
-        (lambda r: None, STALE_ESTIMATE),  # nothing ever arrived (checked after the timeout)
+        (lambda r: None, NO_ESTIMATE),  # nothing ever arrived (checked after the timeout)
     ],
 )
 def test_each_trigger_stops_the_robot(make, reason) -> None:

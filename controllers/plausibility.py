@@ -1,0 +1,315 @@
+"""Is the estimate still measuring anything? Two checks that a fresh, finite, in-range estimate can fail.
+
+A stuck camera or a hung inference process keeps delivering one plausible value with new
+timestamps, and a sensor that stopped seeing force keeps delivering noise around zero: neither
+is stale, NaN or over a limit, so the basic checks of the
+:class:`~controllers.safety.SafetyMonitor` pass them. These two pieces catch them; each is pure
+logic over estimates and joint state, and the monitor runs both.
+
+- :class:`FrozenDetector`: new estimates whose value does not move (a spread far below the
+  noise the source itself reports) for longer than a window.
+- :class:`EffortCrossCheck`: a second, independent channel, as stretch_body's guarded contacts
+  use: the motor efforts. The load each joint's effort says it carries is compared with the
+  load the estimated wrench puts on it (Jᵀ w, the effort model of
+  :func:`robot_io.specs.effort_to_joint_force`); a joint that carries a large load the
+  estimate does not explain means the estimate is blind.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from robot_io import RobotStatus, StretchKinematics, WrenchEstimate
+from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
+from robot_io.validation import check_number
+
+_WRIST = ("wrist_yaw", "wrist_pitch", "wrist_roll")
+
+
+def sensor_frame_vectors(
+    estimate: WrenchEstimate, kinematics: StretchKinematics, status: RobotStatus
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``(wrench, raw_or_wrench, covariance)`` of ``estimate`` in the sensor frame.
+
+    A ``"base"``-frame estimate is rotated back with the present joint state; any other frame
+    than ``"sensor"`` or ``"base"`` gives None (it cannot be judged here).
+    """
+    w = estimate.wrench
+    v = estimate.raw if estimate.raw is not None else w
+    cov = estimate.covariance
+    if estimate.frame == "sensor":
+        return w, v, cov
+    if estimate.frame != "base":
+        return None
+    r = kinematics.sensor_to_base(status)
+    a = np.zeros((6, 6))
+    a[:3, :3] = r.T
+    a[3:, 3:] = r.T
+    return a @ w, a @ v, a @ cov @ a.T
+
+
+# --------------------------------------------------------------------------------------- frozen
+@dataclass(frozen=True)
+class FrozenConfig:
+    """When new estimates count as frozen.
+
+    Attributes:
+        window: how long (s of capture time) the value must stay put: 0.06 s is three frames
+            at 30 Hz. A window this short matters: a base driving at 5 cm/s moves 3 mm per
+            0.06 s, and everything after the fault counts.
+        spread: the largest per-axis range (max - min over the window), as a fraction of the
+            per-axis noise std the source reports (its covariance), that still counts as
+            frozen. Every one of the six axes must be this still. With the paper-level error
+            (half of it white) a live axis moves less than 5 % of its std over three frames in
+            about 0.2 % of windows, all six at once about never (1e-16); a frozen source moves
+            not at all.
+        min_std: a source that reports less noise than this on every axis (N, N·m: a
+            noiseless simulation) cannot be judged and is not checked.
+    """
+
+    window: float = 0.06
+    spread: float = 0.05
+    min_std: float = 1e-3
+
+    def __post_init__(self) -> None:
+        check_number("FrozenConfig.window", self.window, positive=True)
+        check_number("FrozenConfig.spread", self.spread, positive=True)
+        check_number("FrozenConfig.min_std", self.min_std, positive=True)
+
+
+class FrozenDetector:
+    """Watches the new estimates (distinct ``seq``) of one source for a value that stopped moving."""
+
+    def __init__(self, config: FrozenConfig | None = None) -> None:
+        self.config = config or FrozenConfig()
+        self._history: deque[tuple[float, np.ndarray]] = deque()
+        self._last_seq: int | None = None
+
+    def reset(self) -> None:
+        """Forget the history (e.g. before a new motion)."""
+        self._history.clear()
+        self._last_seq = None
+
+    def update(self, t: float, seq: int, value: np.ndarray, std: np.ndarray) -> str | None:
+        """Add one estimate (capture time ``t`` in s, its ``seq``, its sensor-frame value and
+        per-axis noise std); return a detail text when the value has been frozen for the window."""
+        if seq == self._last_seq:
+            return None  # the same estimate read again: nothing new to judge
+        self._last_seq = seq
+        cfg = self.config
+        if float(np.max(std)) < cfg.min_std:
+            self._history.clear()
+            return None
+        hist = self._history
+        hist.append((float(t), np.array(value, dtype=float)))
+        # keep the shortest tail that spans the window
+        while len(hist) >= 2 and hist[1][0] <= t - cfg.window + 1e-9:
+            hist.popleft()
+        if len(hist) < 3 or t - hist[0][0] < cfg.window - 1e-9:
+            return None
+        values = np.array([v for _, v in hist])
+        spread = values.max(axis=0) - values.min(axis=0)
+        if np.all(spread <= cfg.spread * np.maximum(std, cfg.min_std)):
+            worst = float(np.max(spread / np.maximum(std, cfg.min_std)))
+            return (f"{len(hist)} new estimates over {t - hist[0][0]:.3f} s moved at most {worst:.3g} of their "
+                    f"noise std (limit {cfg.spread}): the source is frozen")
+        return None
+
+
+# --------------------------------------------------------------------------------------- efforts
+def _default_thresholds() -> dict[str, float]:
+    return {"lift": 8.0, "arm": 8.0, "wrist_yaw": 0.4, "wrist_pitch": 0.8, "wrist_roll": 0.4}
+
+
+def _default_effort_std() -> dict[str, float]:
+    # 0.5 % effort noise (the simulated Stretch's) in load units: lift 0.5 % x 4.4 A x 75 N/A,
+    # arm x 55.9 N/A, wrist 0.5 % of the servos' full torque
+    return {"lift": 1.65, "arm": 1.23, "wrist_yaw": 0.007, "wrist_pitch": 0.021, "wrist_roll": 0.007}
+
+
+@dataclass(frozen=True)
+class EffortCheckConfig:
+    """When the motor efforts contradict the estimate.
+
+    A joint is implausible when, averaged over ``samples`` new estimates, the load ``m`` its
+    effort says it carried at their capture times (change since the reference, N or N·m)
+    exceeds ``thresholds[joint]`` and the load ``p`` the estimate explains falls short of it
+    (in the same direction) by more than both ``(1 - explained) |m|`` and ``sigmas`` standard
+    deviations of the difference (the estimate's own covariance through Jᵀ, and
+    ``effort_std``), on ``persist`` consecutive new estimates.
+
+    Attributes:
+        thresholds: per joint, the smallest unexplained load that counts (N for lift and arm,
+            N·m for the wrist). Why: the simulated efforts carry 0.5 % noise (1.7 N on the
+            lift, 1.2 N on the arm) and the estimate the paper-level error (about 1.3 N on a
+            base-frame force axis), so 8 N on the steppers is several stds of both together,
+            and on the mattress (1.6 kN/m under two fingertips) it is 5 mm of press. The wrist
+            servos see a fingertip force through a lever of about 0.1-0.2 m.
+        explained: fraction of the effort's load the estimate must account for (0.5: an
+            estimate that reads half the load or more is merely inaccurate, not blind).
+        sigmas: how many standard deviations of (effort load - estimate load) the shortfall
+            must also exceed (4: with the paper-level error, about 6 N on the lift).
+        effort_std: per joint, the noise std of the effort's load reading (N, N·m).
+        samples: moving-average length over new estimates (3: 0.1 s at 30 Hz).
+        persist: consecutive new estimates the condition must hold.
+        reference_samples: control cycles averaged into the reference after a reset (5:
+            the effort noise of one reading is 1.7 N on the lift). Nothing is judged before.
+    """
+
+    thresholds: Mapping[str, float] = field(default_factory=_default_thresholds)
+    explained: float = 0.5
+    sigmas: float = 4.0
+    effort_std: Mapping[str, float] = field(default_factory=_default_effort_std)
+    samples: int = 3
+    persist: int = 2
+    reference_samples: int = 5
+
+    def __post_init__(self) -> None:
+        for joint, v in self.thresholds.items():
+            if joint not in EFFORT_OF_JOINT:
+                raise ValueError(f"EffortCheckConfig.thresholds: no effort for joint {joint!r}; "
+                                 f"expected some of {', '.join(EFFORT_OF_JOINT)}")
+            check_number(f"EffortCheckConfig.thresholds[{joint!r}]", v, positive=True)
+        object.__setattr__(self, "thresholds", dict(self.thresholds))
+        for joint, v in self.effort_std.items():
+            if joint not in EFFORT_OF_JOINT:
+                raise ValueError(f"EffortCheckConfig.effort_std: no effort for joint {joint!r}")
+            check_number(f"EffortCheckConfig.effort_std[{joint!r}]", v, nonneg=True)
+        object.__setattr__(self, "effort_std", dict(self.effort_std))
+        check_number("EffortCheckConfig.sigmas", self.sigmas, nonneg=True)
+        e = check_number("EffortCheckConfig.explained", self.explained, positive=True)
+        if e >= 1.0:
+            raise ValueError(f"EffortCheckConfig.explained must be in (0, 1), got {e}")
+        for name in ("samples", "persist", "reference_samples"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"EffortCheckConfig.{name} must be an int >= 1, got {v!r}")
+
+
+class EffortCrossCheck:
+    """Compares, per joint, the load the motor effort reports with the load the estimate implies.
+
+    The two are compared at the same moment: an estimate describes its frame's capture time,
+    so it is set against the effort read at that time (the efforts of recent statuses are
+    kept), not the newer one; otherwise the estimate's latency alone would read as a mismatch
+    on every fast change of force. The reference (effort load and estimate load) is taken at
+    the first check after :meth:`reset`, with the robot at rest, so constant loads (the arm's
+    weight, the tare) cancel. While a wrist joint moves, the wrist's own loads change with its
+    pose: the wrist joints are re-referenced and not judged until it stops.
+
+    The test is one-sided: it fires when the effort reports a load the estimate does not
+    account for (the estimate stays near zero while a joint presses), not when the estimate
+    reads more than the effort (that is the force limit's business).
+    """
+
+    _HISTORY_S = 0.6  # s of efforts kept for matching capture times
+
+    def __init__(self, kinematics: StretchKinematics, config: EffortCheckConfig | None = None) -> None:
+        self.kinematics = kinematics
+        self.config = config or EffortCheckConfig()
+        self._joints = tuple(self.config.thresholds)
+        self._idx = {j: i for i, j in enumerate(("base_x", "base_theta", "lift", "arm", *_WRIST))}
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the reference and the history (e.g. before a new motion, at rest)."""
+        self._ref: dict[str, tuple[float, float]] = {}
+        self._ref_samples: dict[str, list[tuple[float, float]]] = {j: [] for j in self._joints}
+        self._efforts: deque[tuple[float, dict[str, float]]] = deque()
+        self._hist: dict[str, deque[tuple[float, float]]] = {j: deque(maxlen=self.config.samples) for j in self._joints}
+        self._count: dict[str, int] = dict.fromkeys(self._joints, 0)
+        self._last_seq: int | None = None
+
+    def effort_loads(self, status: RobotStatus) -> dict[str, float]:
+        """Per checked joint, the load (N or N·m) its effort reports."""
+        out = {}
+        for j in self._joints:
+            e = status.efforts.get(EFFORT_OF_JOINT[j])
+            if e is not None and math.isfinite(float(e)):
+                out[j] = effort_to_joint_force(j, float(e))
+        return out
+
+    def estimate_loads(self, status: RobotStatus, wrench_sensor: np.ndarray,
+                       cov_sensor: np.ndarray | None = None) -> dict[str, tuple[float, float]]:
+        """Per checked joint, the load (N or N·m) the sensor-frame wrench puts on it (Jᵀ w) and
+        its std from the wrench's covariance (Jᵀ C J; 0 without one)."""
+        jt = self.kinematics.sensor_jacobian(status).T
+        tau = jt @ np.asarray(wrench_sensor, float)
+        var = np.einsum("ij,jk,ik->i", jt, cov_sensor, jt) if cov_sensor is not None else np.zeros(len(tau))
+        return {j: (float(tau[self._idx[j]]), math.sqrt(max(float(var[self._idx[j]]), 0.0))) for j in self._joints}
+
+    def _effort_at(self, t: float) -> dict[str, float]:
+        """The effort loads at time ``t`` (s), interpolated linearly between the statuses read
+        around it (the oldest or newest kept outside them)."""
+        prev = self._efforts[0]
+        if t <= prev[0]:
+            return prev[1]
+        for ts, loads in self._efforts:
+            if ts >= t:
+                f = (t - prev[0]) / (ts - prev[0]) if ts > prev[0] else 1.0
+                return {j: prev[1][j] + f * (loads[j] - prev[1][j]) for j in loads if j in prev[1]}
+            prev = (ts, loads)
+        return prev[1]
+
+    def update(self, status: RobotStatus, wrench_sensor: np.ndarray, t: float, seq: int,
+               cov_sensor: np.ndarray | None = None) -> str | None:
+        """One control cycle: the present status, and the estimate's sensor-frame wrench (and
+        its covariance) with its capture time ``t`` (s) and ``seq``. Returns a detail text when a joint's effort
+        reports a load the estimate does not explain."""
+        cfg = self.config
+        now = status.time
+        loads_now = self.effort_loads(status)
+        self._efforts.append((now, loads_now))
+        while len(self._efforts) > 2 and self._efforts[1][0] <= now - self._HISTORY_S:
+            self._efforts.popleft()
+        wrist_moving = any(status.is_moving(j) for j in _WRIST)
+        predicted = self.estimate_loads(status, wrench_sensor, cov_sensor)
+        new = seq != self._last_seq
+        self._last_seq = seq
+        at_capture = self._effort_at(t)
+        for j in self._joints:
+            if j not in loads_now:
+                continue
+            if wrist_moving and j in _WRIST:
+                self._ref.pop(j, None)
+                self._ref_samples[j].clear()
+                self._hist[j].clear()
+                self._count[j] = 0
+                continue
+            if j not in self._ref:  # the reference: a mean over a few readings (effort noise)
+                self._ref_samples[j].append((loads_now[j], predicted[j][0]))
+                if len(self._ref_samples[j]) >= cfg.reference_samples:
+                    self._ref[j] = tuple(np.mean(self._ref_samples[j], axis=0).tolist())  # type: ignore[assignment]
+                    self._ref_samples[j].clear()
+                continue
+            if not new:
+                continue
+            r_e, r_w = self._ref[j]
+            self._hist[j].append((at_capture.get(j, loads_now[j]) - r_e, predicted[j][0] - r_w))
+            if len(self._hist[j]) < cfg.samples:
+                continue
+            m = float(np.mean([h[0] for h in self._hist[j]]))
+            p = float(np.mean([h[1] for h in self._hist[j]]))
+            sigma = math.hypot(predicted[j][1], cfg.effort_std.get(j, 0.0))
+            shortfall = (m - p) * math.copysign(1.0, m)
+            bad = abs(m) > cfg.thresholds[j] and shortfall > max((1.0 - cfg.explained) * abs(m), cfg.sigmas * sigma)
+            self._count[j] = self._count[j] + 1 if bad else 0
+            if self._count[j] >= cfg.persist:
+                unit = "N" if j in ("lift", "arm") else "N·m"
+                return (f"{j}: its effort reports a load of {m:+.2f} {unit} but the estimate explains only "
+                        f"{p:+.2f} {unit} (threshold {cfg.thresholds[j]} {unit})")
+        return None
+
+
+__all__ = [
+    "EffortCheckConfig",
+    "EffortCrossCheck",
+    "FrozenConfig",
+    "FrozenDetector",
+    "sensor_frame_vectors",
+]
