@@ -7,30 +7,74 @@ forearm and the thigh.
 
     python examples/run_tasks.py [--trials 10] [--tasks grasp,cover,forearm,thigh]
                                  [--seed 0] [--noise-scale 1.0] [--latency-frames 2]
-                                 [--log logs/tasks.jsonl] [--estimator sim] [--robot mock]
+                                 [--log logs/tasks.jsonl] [--resume]
+                                 [--estimator sim] [--robot mock]
 
 ``--estimator sim`` (default) reads the simulated VFTS-like sensor; ``--estimator vfts
 --checkpoint PATH`` runs VFTS-Net on the simulated camera's frames (``--backend torch|onnx``,
 ``--onnx PATH``). ``--robot`` takes only ``mock`` until the stretch_body adapter lands.
+
+The log (:mod:`skills.trial_log`) is appended to, never overwritten. Each finished trial's
+record is written as one complete line in a single write and fsynced before the next trial
+starts, so a run killed at any point (Ctrl-C, SIGKILL, a crash) keeps every finished trial.
+Besides :func:`~skills.trials.run_trial`'s fields (``seed`` there is the trial's derived
+seed) each record says the run's settings: ``base_seed``, ``estimator``, ``checkpoint``,
+``backend`` and ``onnx`` (the last three null with ``--estimator sim``) and ``robot``. When
+the log exists, a partial last line left by a kill during a write is cut off first (reported
+on stderr; if only its newline is missing, the newline is added instead); complete lines are
+never rewritten.
+
+Ctrl-C abandons the trial in progress (its robot is simulated), says on stderr how many
+trials this run logged and that ``--resume`` continues, and exits with code 130.
+
+``--resume`` reads the log and runs only the requested trials it lacks with the same settings
+(base seed, noise scale, latency frames, estimator, and with ``--estimator vfts`` the
+checkpoint, backend and ONNX paths); records of other settings do not count, and a trial
+logged twice counts once (records from before ``base_seed`` was logged match by their derived
+seed). The summary then covers all requested trials, the logged and the
+new ones. Corrupt lines are reported on stderr with their line number and skipped. ``--resume``
+with no log yet says so and starts fresh.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import os
+import signal
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
+from skills.trial_log import (
+    append_record,
+    completed_trials,
+    open_for_append,
+    read_log,
+    repair_tail,
+    settings_match,
+)
 from skills.trials import TASKS, TrialSettings, format_summary, run_trial, summarize
+
+#: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
+EXIT_INTERRUPTED = 130
+
+Job = tuple[str, int]
 
 
 def _progress(done: int, total: int, started: float, label: str) -> None:
     width = 30
-    filled = int(width * done / total)
+    filled = int(width * done / total) if total else width
     rate = done / max(time.perf_counter() - started, 1e-9)
     eta = (total - done) / rate if rate > 0 else 0.0
     sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label:<12} eta {eta:4.0f} s")
+    sys.stderr.flush()
+
+
+def _warn(message: str) -> None:
+    sys.stderr.write(f"run_tasks: {message}\n")
     sys.stderr.flush()
 
 
@@ -41,7 +85,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, default=0, help="base seed of the scenes and sensors")
     parser.add_argument("--noise-scale", type=float, default=1.0, help="simulated sensor error, times the paper's test-set error")
     parser.add_argument("--latency-frames", type=int, default=None, help="estimate latency in camera frames (default 2)")
-    parser.add_argument("--log", type=Path, default=Path("logs/tasks.jsonl"), help="JSON-lines log, one line per trial")
+    parser.add_argument("--log", type=Path, default=Path("logs/tasks.jsonl"), help="JSON-lines log, one line per trial (appended to)")
+    parser.add_argument("--resume", action="store_true",
+                        help="run only the trials the log lacks for these settings; summarize all of them")
     parser.add_argument("--estimator", choices=["sim", "vfts"], default="sim",
                         help="wrench source: the simulated VFTS-like sensor, or VFTS-Net on the simulated camera")
     parser.add_argument("--checkpoint", type=Path, default=None, help="VFTS-Net checkpoint (with --estimator vfts)")
@@ -53,6 +99,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     unknown = [t for t in tasks if t not in TASKS]
     if unknown:
         parser.error(f"unknown task(s) {', '.join(unknown)}; choose from {', '.join(TASKS)}")
+    if not tasks:
+        parser.error(f"--tasks is empty; choose from {', '.join(TASKS)}")
     if args.trials < 1:
         parser.error("--trials must be at least 1")
     if args.noise_scale < 0:
@@ -61,7 +109,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--estimator vfts needs --checkpoint PATH")
     if args.checkpoint is not None and not args.checkpoint.is_file():
         parser.error(f"checkpoint not found: {args.checkpoint}")
-    args.tasks = tasks
+    if args.log.is_dir():
+        parser.error(f"--log {args.log} is a directory; give a file path")
+    args.tasks = list(dict.fromkeys(tasks))  # a task named twice runs once
     return args
 
 
@@ -75,28 +125,137 @@ def _sensor_factory(args: argparse.Namespace):
     return lambda robot: VisualWrenchSensor.from_checkpoint(robot, args.checkpoint, config, clock=robot.now)
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parse_args(argv)
+def _settings(args: argparse.Namespace) -> TrialSettings:
+    return TrialSettings(noise_scale=args.noise_scale, latency_frames=args.latency_frames, seed=args.seed)
+
+
+def _path_field(path: Path | None) -> str | None:
+    return str(path.resolve()) if path is not None else None
+
+
+def run_fields(args: argparse.Namespace) -> dict[str, object]:
+    """The run's settings, as logged in each record and matched by ``--resume``.
+
+    ``latency_frames`` is the resolved value (the default is the simulated sensor's), so a run
+    with ``--latency-frames 2`` matches one without the option. Paths are absolute.
+    """
+    vfts = args.estimator == "vfts"
+    return {
+        "base_seed": args.seed,
+        "noise_scale": args.noise_scale,
+        "latency_frames": _settings(args).sensor().latency_frames,
+        "estimator": args.estimator,
+        "checkpoint": _path_field(args.checkpoint) if vfts else None,
+        "backend": args.backend if vfts else None,
+        "onnx": _path_field(args.onnx) if vfts and args.backend == "onnx" else None,
+        "robot": args.robot,
+    }
+
+
+def _requested_jobs(args: argparse.Namespace) -> list[Job]:
+    return [(task, i) for task in args.tasks for i in range(args.trials)]
+
+
+def _open_log(path: Path) -> None:
+    """Cut a partial last line off an existing log, saying so on stderr."""
+    note = repair_tail(path)
+    if note is not None:
+        _warn(note)
+
+
+def _resumed(args: argparse.Namespace, jobs: list[Job]) -> dict[Job, dict[str, object]]:
+    """The requested trials already in the log with these settings (``--resume``)."""
+    if not args.log.exists():
+        _warn(f"--resume: no log at {args.log} yet; starting fresh")
+        return {}
+    contents = read_log(args.log)
+    for problem in contents.problems:
+        _warn(problem)
+    fields = run_fields(args)
+    done = completed_trials(contents.records, fields, jobs)
+    wanted = set(jobs)
+    other = sum(1 for _, r in contents.records if (r["task"], r["trial"]) in wanted and not settings_match(r, fields))
+    if other:
+        _warn(f"--resume: {other} logged record(s) of the requested trials have other settings; not counted")
+    return done
+
+
+@contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """Hold a Ctrl-C that arrives inside the block until it ends (writing a record whole)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT)
+    if previous in (signal.SIG_IGN, None):
+        yield  # SIGINT is ignored (or not ours to handle): nothing to defer
+        return
+    pending: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, frame: pending.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if pending:
+        if callable(previous):
+            previous(signal.SIGINT, None)
+        else:
+            raise KeyboardInterrupt
+
+
+def _run_jobs(args: argparse.Namespace, todo: list[Job], records: dict[Job, dict[str, object]]) -> None:
+    """Run ``todo``, appending each record to the log (durably) and to ``records``."""
     sensor = _sensor_factory(args)
-    settings = TrialSettings(noise_scale=args.noise_scale, latency_frames=args.latency_frames, seed=args.seed)
-    args.log.parent.mkdir(parents=True, exist_ok=True)
-    jobs = [(task, i) for task in args.tasks for i in range(args.trials)]
-    records = []
+    settings = _settings(args)
+    fields = run_fields(args)
     started = time.perf_counter()
-    # append, so an earlier run's log is never lost; each line says its settings
-    with args.log.open("a", encoding="utf-8") as log:
-        for n, (task, i) in enumerate(jobs):
-            _progress(n, len(jobs), started, task)
-            rec = run_trial(task, i, settings, sensor)
-            rec["estimator"] = args.estimator
-            records.append(rec)
-            log.write(json.dumps(rec, allow_nan=False) + "\n")
-            log.flush()
-        _progress(len(jobs), len(jobs), started, "done")
-    sys.stderr.write("\n")
+    fd = open_for_append(args.log)
+    try:
+        for n, (task, i) in enumerate(todo):
+            _progress(n, len(todo), started, task)
+            rec = {**run_trial(task, i, settings, sensor), **fields}
+            with _sigint_deferred():
+                append_record(fd, rec)
+                records[(task, i)] = rec
+        _progress(len(todo), len(todo), started, "done")
+    finally:
+        os.close(fd)
+        sys.stderr.write("\n")
+
+
+def _interrupted_message(args: argparse.Namespace, ran: int, done: int, requested: int) -> str:
+    """What Ctrl-C left: the trials this run logged, and how to continue."""
+    text = f"interrupted: {ran} trial(s) of this run logged to {args.log}"
+    if args.resume:
+        text += f" ({done} of the {requested} requested are done)"
+    return text + ("; the trial in progress was abandoned. "
+                   "Run again with the same options and --resume to continue.")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the requested trials (only the missing ones with ``--resume``) and print the summary.
+
+    Returns 0, or :data:`EXIT_INTERRUPTED` after Ctrl-C.
+    """
+    args = parse_args(argv)
+    jobs = _requested_jobs(args)
+    records: dict[Job, dict[str, object]] = {}
+    resumed = 0
+    started = time.perf_counter()
+    try:
+        _open_log(args.log)
+        records = _resumed(args, jobs) if args.resume else {}
+        resumed = len(records)
+        todo = [job for job in jobs if job not in records]
+        _run_jobs(args, todo, records)
+    except KeyboardInterrupt:
+        _warn(_interrupted_message(args, len(records) - resumed, len(records), len(jobs)))
+        return EXIT_INTERRUPTED
     wall = time.perf_counter() - started
-    print(format_summary(summarize(records)))
+    print(format_summary(summarize(records[job] for job in jobs)))
     print(f"\n{len(jobs)} trials at noise scale {args.noise_scale:g} (seed {args.seed}) in {wall:.1f} s wall; log: {args.log}")
+    if args.resume:
+        print(f"resumed {resumed} trial(s) from the log; ran {len(todo)}")
     return 0
 
 

@@ -1,10 +1,14 @@
-"""The scripted task runs: a valid log, the summary, determinism, argument errors."""
+"""The scripted task runs: a valid log, the summary, determinism, argument errors, kills and --resume."""
 
 from __future__ import annotations
 
 import json
+import re
 import runpy
+import signal
+import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -12,6 +16,10 @@ import pytest
 from skills.trials import TASKS, TrialSettings, format_summary, run_trial, summarize
 
 ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "examples" / "run_tasks.py"
+#: Grasp trials of the kill tests: about 0.13 s each, so a run lasts a few seconds to kill it in.
+KILL_TRIALS = 20
+KILL_ARGS = ["--tasks", "grasp", "--trials", str(KILL_TRIALS), "--seed", "3"]
 
 
 def _run(argv: list[str], monkeypatch) -> None:
@@ -93,3 +101,150 @@ def test_vfts_estimator_option(tmp_path, monkeypatch, capsys) -> None:
     est = sensor.read()  # VFTS-Net on the simulated camera's newest frame
     assert est is not None and est.t == robot.get_frame().t and sensor.frames_processed == 1
     assert ns["_sensor_factory"](ns["parse_args"]([])) is None  # the simulated sensor by default
+
+
+# ---------------------------------------------------------------------------- kills and --resume
+
+
+def _log_lines(log: Path) -> list[dict]:
+    """Every line of ``log``, each of which must be complete, valid JSON."""
+    data = log.read_bytes()
+    assert data.endswith(b"\n"), "the log ends in a partial line"
+    return [json.loads(line) for line in data.decode().splitlines()]
+
+
+def _by_trial(records: list[dict]) -> dict[tuple[str, int], dict]:
+    return {(r["task"], r["trial"]): r for r in records}
+
+
+def _grasp_summary(out: str) -> tuple[int, int]:
+    """(successes, trials) of the summary's Grasp Blanket row."""
+    row = next(line for line in out.splitlines() if line.startswith("Grasp Blanket"))
+    successes, trials = re.search(r"(\d+)/(\d+)", row).groups()
+    return int(successes), int(trials)
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory) -> dict[tuple[str, int], dict]:
+    """The records of an uninterrupted run with the kill tests' settings (a fresh process, as theirs)."""
+    log = tmp_path_factory.mktemp("whole") / "tasks.jsonl"
+    done = subprocess.run([sys.executable, str(SCRIPT), *KILL_ARGS, "--log", str(log)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return _by_trial(_log_lines(log))
+
+
+def _start_and_wait(log: Path, min_lines: int = 2, timeout: float = 30.0) -> subprocess.Popen:
+    """Start run_tasks.py on ``log``; return once the log has ``min_lines`` complete lines."""
+    proc = subprocess.Popen([sys.executable, str(SCRIPT), *KILL_ARGS, "--log", str(log)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + timeout
+    while not (log.exists() and log.read_bytes().count(b"\n") >= min_lines):
+        if proc.poll() is not None:
+            out, err = proc.communicate()
+            pytest.fail(f"run_tasks.py exited ({proc.returncode}) before it could be killed:\n{err[-2000:]}")
+        if time.monotonic() > deadline:
+            proc.kill()
+            proc.communicate()
+            pytest.fail(f"no {min_lines} complete log lines within {timeout} s")
+        time.sleep(0.01)
+    return proc
+
+
+def _resume_and_check(log: Path, uninterrupted: dict) -> None:
+    """--resume runs only the missing trials; then the log holds each trial once, as uninterrupted."""
+    before = _log_lines(log)
+    assert 2 <= len(before) < KILL_TRIALS
+    done = subprocess.run([sys.executable, str(SCRIPT), *KILL_ARGS, "--log", str(log), "--resume"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert f"resumed {len(before)} trial(s) from the log; ran {KILL_TRIALS - len(before)}" in done.stdout
+    successes = sum(r["result"]["success"] for r in uninterrupted.values())
+    assert _grasp_summary(done.stdout) == (successes, KILL_TRIALS)  # the summary covers all requested trials
+    after = _log_lines(log)
+    assert after[: len(before)] == before  # nothing logged is rewritten
+    keys = [(r["task"], r["trial"]) for r in after]
+    assert sorted(keys) == [("grasp", i) for i in range(KILL_TRIALS)]  # every trial exactly once
+    for key, rec in _by_trial(after).items():
+        assert rec["result"] == uninterrupted[key]["result"], key  # deterministic, kill or not
+        assert rec == uninterrupted[key], key
+
+
+def test_sigkill_mid_run_keeps_finished_trials_and_resume_completes(tmp_path, uninterrupted) -> None:
+    log = tmp_path / "tasks.jsonl"
+    proc = _start_and_wait(log)
+    proc.kill()  # SIGKILL: no cleanup at all
+    proc.communicate(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    _resume_and_check(log, uninterrupted)
+
+
+def test_sigint_exits_130_with_a_resume_hint(tmp_path, uninterrupted) -> None:
+    log = tmp_path / "tasks.jsonl"
+    proc = _start_and_wait(log)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130
+    assert "Traceback" not in err
+    logged = len(_log_lines(log))
+    assert f"interrupted: {logged} trial(s) of this run logged to {log}" in err
+    assert "--resume to continue" in err
+    _resume_and_check(log, uninterrupted)
+
+
+def test_partial_last_line_is_cut_and_the_run_continues(tmp_path, monkeypatch, capsys, uninterrupted) -> None:
+    log = tmp_path / "tasks.jsonl"
+    first = [json.dumps(uninterrupted[("grasp", i)]) + "\n" for i in range(2)]
+    log.write_text("".join(first) + first[0][:37])  # a kill during the third write
+    _run([*KILL_ARGS[:2], "--trials", "4", *KILL_ARGS[4:], "--log", str(log), "--resume"], monkeypatch)
+    captured = capsys.readouterr()
+    assert "cut off a partial last line (line 3, 37 bytes" in captured.err
+    assert "resumed 2 trial(s) from the log; ran 2" in captured.out
+    assert log.read_text().startswith("".join(first))  # complete lines untouched
+    after = _log_lines(log)
+    assert [(r["task"], r["trial"]) for r in after] == [("grasp", i) for i in range(4)]
+    assert all(r == uninterrupted[(r["task"], r["trial"])] for r in after)
+    # without --resume too: the tail is cut before appending, so the new line stays readable
+    log.write_text(log.read_text() + "{\"task\": \"gr")
+    _run([*KILL_ARGS[:2], "--trials", "1", *KILL_ARGS[4:], "--log", str(log)], monkeypatch)
+    assert "cut off a partial last line (line 5" in capsys.readouterr().err
+    assert len(_log_lines(log)) == 5
+
+
+def test_resume_skips_corrupt_lines_other_settings_and_duplicates(tmp_path, monkeypatch, capsys, uninterrupted) -> None:
+    log = tmp_path / "tasks.jsonl"
+    t0, t1 = uninterrupted[("grasp", 0)], uninterrupted[("grasp", 1)]
+    lines = [t0, "garbage{", {**t1, "noise_scale": 0.5}, t0, {**t1, "base_seed": 4}]
+    log.write_text("".join((x if isinstance(x, str) else json.dumps(x)) + "\n" for x in lines))
+    original = log.read_text()
+    _run([*KILL_ARGS[:2], "--trials", "3", *KILL_ARGS[4:], "--log", str(log), "--resume"], monkeypatch)
+    captured = capsys.readouterr()
+    assert "line 2 is not a valid trial record" in captured.err
+    assert "2 logged record(s) of the requested trials have other settings" in captured.err
+    assert "resumed 1 trial(s) from the log; ran 2" in captured.out  # trial 0 counts once
+    assert _grasp_summary(captured.out)[1] == 3
+    assert log.read_text().startswith(original)
+    new = [json.loads(x) for x in log.read_text().splitlines()[len(lines):]]
+    assert new == [uninterrupted[("grasp", 1)], uninterrupted[("grasp", 2)]]
+
+
+def test_resume_without_a_log_starts_fresh(tmp_path, monkeypatch, capsys) -> None:
+    log = tmp_path / "new" / "tasks.jsonl"
+    _run(["--tasks", "grasp", "--trials", "1", "--log", str(log), "--resume"], monkeypatch)
+    captured = capsys.readouterr()
+    assert f"no log at {log} yet; starting fresh" in captured.err
+    assert "resumed 0 trial(s) from the log; ran 1" in captured.out
+    (rec,) = _log_lines(log)
+    assert rec["base_seed"] == 0 and rec["estimator"] == "sim" and rec["checkpoint"] is None
+
+
+def test_repair_tail_keeps_a_whole_record_missing_only_its_newline(tmp_path) -> None:
+    from skills.trial_log import repair_tail
+
+    log = tmp_path / "tasks.jsonl"
+    assert repair_tail(log) is None  # no log: nothing to do
+    rec = json.dumps(run_trial("grasp", 0))
+    log.write_text(rec + "\n" + rec)
+    assert "added the newline" in repair_tail(log)
+    assert log.read_text() == rec + "\n" + rec + "\n"
+    assert repair_tail(log) is None
