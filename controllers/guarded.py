@@ -36,7 +36,8 @@ from robot_io import EFFORT_NAMES, JOINTS, VELOCITY_JOINTS, RobotStatus, Stretch
 from robot_io.validation import check_number
 
 from .frames import CompensatedWrench, GravityCompensation
-from .safety import EXCEPTION, JOINT_LIMIT, SafetyMonitor, SafetyTrip
+from .retreat import DEFAULT_BACKOFF_M, BackOffResult, back_off
+from .safety import BACKOFF_REASONS, EXCEPTION, JOINT_LIMIT, SafetyMonitor, SafetyTrip, exception_reason
 
 #: Default number of consecutive NEW estimates that must satisfy a stop condition.
 #:
@@ -221,6 +222,9 @@ class GuardedMoveResult:
         rest_positions: joint positions at rest after braking, before retract.
         final_positions: joint positions at the end (after retract, if any).
         retracted: distance actually moved back by the retract (m), 0 without one.
+        backed_off: distance moved back after a failure (m, see ``backoff`` of
+            :func:`guarded_move`), 0 when none was needed.
+        backoff_detail: why the back-off fell short ("" when it completed or none was needed).
         error: the exception's type and message for ``stop_reason="exception"``, else None.
         trace: one :class:`TracePoint` per control cycle of the approach and the braking.
         joint, direction, speed: what was asked (``direction`` normalized).
@@ -243,6 +247,8 @@ class GuardedMoveResult:
     retracted: float
     error: str | None
     trace: list[TracePoint] = field(default_factory=list)
+    backed_off: float = 0.0
+    backoff_detail: str = ""
     joint: str | None = None
     direction: list[float] | None = None
     speed: float = 0.0
@@ -418,6 +424,7 @@ def guarded_move(
     period: float = 1 / 30,
     max_jerk: float | None = None,
     sensor_latency: float = DEFAULT_SENSOR_LATENCY,
+    backoff: float | None = DEFAULT_BACKOFF_M,
 ) -> GuardedMoveResult:
     """Move the gripper along one joint or a base-frame direction until ``stop`` holds, then stop.
 
@@ -482,6 +489,13 @@ def guarded_move(
     Retract: ``retract`` (m, > 0) moves back by that distance opposite the motion after a
     contact (position moves at ``|speed|``, waiting until stopped, still monitored).
 
+    Back-off: a move that ends on a sensor fault (no, lost, stale, invalid, frozen or
+    effort-contradicted estimate), the force limit, an exception or a driver error may be
+    pressing on something without knowing it; it backs off by ``backoff`` (m, default 3 cm)
+    opposite the motion with :func:`~controllers.retreat.back_off` (no estimate trusted, soft
+    limits kept, refused while run-stopped) and reports it in ``backed_off``. ``None``: stop
+    only. ``final_positions`` say where it left the joints.
+
     Args:
         robot: the driver.
         sensor: the wrench source.
@@ -498,6 +512,7 @@ def guarded_move(
         period: control period (s, > 0); 1/30 matches a 30 Hz camera.
         max_jerk: jerk limit (units/s³); default ``max_accel / 0.1``.
         sensor_latency: capture-to-readable delay for ``expected_stopping_distance`` (s, >= 0).
+        backoff: distance to back off after a failure (m, > 0), None for none.
 
     Returns:
         A :class:`GuardedMoveResult`.
@@ -534,6 +549,8 @@ def guarded_move(
         retract = _finite("retract", retract, positive=True)
     if max_jerk is not None:
         max_jerk = _finite("max_jerk", max_jerk, positive=True)
+    if backoff is not None:
+        backoff = _finite("backoff", backoff, positive=True)
     if not callable(getattr(sensor, "read", None)):
         raise TypeError(f"sensor must have a read() method, got {type(sensor).__name__}")
 
@@ -543,19 +560,28 @@ def guarded_move(
     vmax, accel_up, accel_max = axis.limits(robot)
     if speed_abs > vmax * (1 + 1e-9):
         raise ValueError(f"speed {speed_abs} exceeds the largest speed the joints allow along this motion ({vmax:.4g})")
+    monitor = monitor or SafetyMonitor(robot)
+    limit = monitor.config.force_limit
+    for name, value in (("force_threshold", stop.force_threshold), ("magnitude_threshold", stop.magnitude_threshold)):
+        if value is not None and value >= limit:
+            raise ValueError(f"StopCondition.{name} = {value:g} N is at or above the safety monitor's force limit "
+                             f"({limit:g} N): the monitor would stop the robot before the condition could hold")
     jerk = max_jerk if max_jerk is not None else accel_max / 0.1
     expected = speed_abs * (sensor_latency + stop.debounce * period + period) + braking_distance(speed_abs, accel_max, jerk)
 
-    run = _Run(robot, sensor, axis, stop, monitor or SafetyMonitor(robot), gravity, tare, retract,
+    run = _Run(robot, sensor, axis, stop, monitor, gravity, tare, retract,
                period, speed_abs, accel_up, accel_max, jerk, max_travel, timeout)
     try:
         with run.monitor.guard():
             run.execute()
     except Exception as exc:  # noqa: BLE001 - reported in the result; BaseException propagates
-        run.stop_reason = EXCEPTION
+        run.stop_reason = exception_reason(exc)
         run.error = f"{type(exc).__name__}: {exc}"
         run.settle(monitored=False)
-    return run.result(expected, joint, d_unit, v)
+    backed: BackOffResult | None = None
+    if backoff is not None and run.start_time is not None and run.stop_reason in BACKOFF_REASONS:
+        backed = back_off(robot, axis.rates, backoff, period=period)
+    return run.result(expected, joint, d_unit, v, backed)
 
 
 def _finite(name: str, value: object, positive: bool = False) -> float:
@@ -776,7 +802,8 @@ class _Run:
         w = est.wrench.tolist() if est is not None else None
         self.trace.append(TracePoint(t, travel, rate, w, met))
 
-    def result(self, expected: float, joint: str | None, direction: np.ndarray | None, speed: float) -> GuardedMoveResult:
+    def result(self, expected: float, joint: str | None, direction: np.ndarray | None, speed: float,
+               backed: BackOffResult | None = None) -> GuardedMoveResult:
         try:
             status = self.robot.get_status()
             final = status.positions()
@@ -808,6 +835,8 @@ class _Run:
             joint=joint,
             direction=direction.tolist() if direction is not None else None,
             speed=speed,
+            backed_off=backed.distance if backed is not None else 0.0,
+            backoff_detail=backed.detail if backed is not None else "",
         )
 
 

@@ -6,8 +6,8 @@ is stale, NaN or over a limit, so the basic checks of the
 :class:`~controllers.safety.SafetyMonitor` pass them. These two pieces catch them; each is pure
 logic over estimates and joint state, and the monitor runs both.
 
-- :class:`FrozenDetector`: new estimates whose value does not move (a spread far below the
-  noise the source itself reports) for longer than a window.
+- :class:`FrozenDetector`: new estimates whose value does not change (or, optionally, moves far
+  less than the noise the source itself reports) for longer than a window.
 - :class:`EffortCrossCheck`: a second, independent channel, as stretch_body's guarded contacts
   use: the motor efforts. The load each joint's effort says it carries is compared with the
   load the estimated wrench puts on it (Jᵀ w, the effort model of
@@ -58,27 +58,42 @@ def sensor_frame_vectors(
 class FrozenConfig:
     """When new estimates count as frozen.
 
+    Two tests, each over new estimates only (distinct ``seq``), on all six axes at once, in
+    the sensor frame, on ``raw`` when the estimate carries it (a filter's output moves on
+    after its input froze):
+
+    - unchanged: every axis stays within ``tolerance`` for ``window`` s. A stuck camera gives
+      byte-identical frames and so the same network output; a hung process re-publishes its
+      last value with new timestamps.
+    - still (optional, ``spread`` not None): every axis moves less than ``spread`` times the
+      noise std the source reports, for ``spread_window`` s. This holds for a source whose
+      error is partly white from frame to frame (the simulated sensor); a trained network on a
+      still scene can jitter far less than its test error, so it is off by default: measure
+      the jitter of your model at rest before turning it on.
+
     Attributes:
-        window: how long (s of capture time) the value must stay put: 0.06 s is three frames
-            at 30 Hz. A window this short matters: a base driving at 5 cm/s moves 3 mm per
-            0.06 s, and everything after the fault counts.
-        spread: the largest per-axis range (max - min over the window), as a fraction of the
-            per-axis noise std the source reports (its covariance), that still counts as
-            frozen. Every one of the six axes must be this still. With the paper-level error
-            (half of it white) a live axis moves less than 5 % of its std over three frames in
-            about 0.2 % of windows, all six at once about never (1e-16); a frozen source moves
-            not at all.
+        window: how long (s of capture time) the value must stay unchanged: 0.06 s is three
+            frames at 30 Hz. Short on purpose: a base driving at 5 cm/s moves 3 mm in 0.06 s,
+            and everything after the fault counts.
+        tolerance: largest per-axis range (N, N·m) that counts as unchanged.
+        spread: fraction of the per-axis noise std for the "still" test, None for off.
+        spread_window: duration of the "still" test (s).
         min_std: a source that reports less noise than this on every axis (N, N·m: a
-            noiseless simulation) cannot be judged and is not checked.
+            noiseless simulation) cannot be told from a frozen one and is not checked.
     """
 
     window: float = 0.06
-    spread: float = 0.05
+    tolerance: float = 1e-6
+    spread: float | None = None
+    spread_window: float = 0.3
     min_std: float = 1e-3
 
     def __post_init__(self) -> None:
         check_number("FrozenConfig.window", self.window, positive=True)
-        check_number("FrozenConfig.spread", self.spread, positive=True)
+        check_number("FrozenConfig.tolerance", self.tolerance, nonneg=True)
+        if self.spread is not None:
+            check_number("FrozenConfig.spread", self.spread, positive=True)
+        check_number("FrozenConfig.spread_window", self.spread_window, positive=True)
         check_number("FrozenConfig.min_std", self.min_std, positive=True)
 
 
@@ -97,7 +112,7 @@ class FrozenDetector:
 
     def update(self, t: float, seq: int, value: np.ndarray, std: np.ndarray) -> str | None:
         """Add one estimate (capture time ``t`` in s, its ``seq``, its sensor-frame value and
-        per-axis noise std); return a detail text when the value has been frozen for the window."""
+        per-axis noise std); return a detail text when the value is frozen."""
         if seq == self._last_seq:
             return None  # the same estimate read again: nothing new to judge
         self._last_seq = seq
@@ -107,17 +122,28 @@ class FrozenDetector:
             return None
         hist = self._history
         hist.append((float(t), np.array(value, dtype=float)))
-        # keep the shortest tail that spans the window
-        while len(hist) >= 2 and hist[1][0] <= t - cfg.window + 1e-9:
+        longest = max(cfg.window, cfg.spread_window if cfg.spread is not None else 0.0)
+        while len(hist) >= 2 and hist[1][0] <= t - longest + 1e-9:
             hist.popleft()
-        if len(hist) < 3 or t - hist[0][0] < cfg.window - 1e-9:
+        detail = self._test(t, cfg.window, lambda r: bool(np.all(r <= cfg.tolerance)), "unchanged")
+        if detail is None and cfg.spread is not None:
+            limit = cfg.spread * np.maximum(std, cfg.min_std)
+            detail = self._test(t, cfg.spread_window, lambda r: bool(np.all(r <= limit)),
+                                f"moved less than {cfg.spread} of its noise std")
+        return detail
+
+    def _test(self, t: float, window: float, still, what: str) -> str | None:
+        """Whether the newest estimates spanning ``window`` s pass ``still`` (a test of the per-axis range)."""
+        hist = list(self._history)
+        starts = [i for i, (ts, _) in enumerate(hist) if ts <= t - window + 1e-9]
+        if not starts:
+            return None  # not watched for the window yet
+        tail = hist[starts[-1]:]  # the shortest tail that spans the window
+        if len(tail) < 3:
             return None
-        values = np.array([v for _, v in hist])
-        spread = values.max(axis=0) - values.min(axis=0)
-        if np.all(spread <= cfg.spread * np.maximum(std, cfg.min_std)):
-            worst = float(np.max(spread / np.maximum(std, cfg.min_std)))
-            return (f"{len(hist)} new estimates over {t - hist[0][0]:.3f} s moved at most {worst:.3g} of their "
-                    f"noise std (limit {cfg.spread}): the source is frozen")
+        values = np.array([v for _, v in tail])
+        if still(values.max(axis=0) - values.min(axis=0)):
+            return f"{len(tail)} new estimates over {t - tail[0][0]:.3f} s {what}: the source is frozen"
         return None
 
 

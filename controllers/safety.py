@@ -89,6 +89,12 @@ SENSOR_FAULTS = frozenset({NO_ESTIMATE, STREAM_LOST, STALE_ESTIMATE, INVALID_EST
                            FROZEN_ESTIMATE, EFFORT_MISMATCH})
 
 
+#: Endings after which a controller backs off (it may be pressing, and cannot trust the
+#: estimate to say it is not): the sensor faults, the force limit, the run-stop (reported: a
+#: run-stopped robot cannot move), exceptions and driver errors.
+BACKOFF_REASONS = frozenset(SENSOR_FAULTS | {FORCE_LIMIT, RUNSTOP, EXCEPTION, DRIVER_ERROR})
+
+
 def exception_reason(exc: BaseException) -> StopReason:
     """``driver_error`` for a :class:`~robot_io.DriverError`, else ``exception``."""
     return DRIVER_ERROR if isinstance(exc, DriverError) else EXCEPTION

@@ -42,7 +42,8 @@ from robot_io import JOINTS, RobotStatus, StretchDriver, Tare, WrenchEstimate, W
 from robot_io.validation import check_number
 
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh
-from .safety import EXCEPTION, STALE_ESTIMATE, SafetyMonitor, SafetyTrip
+from .retreat import DEFAULT_BACKOFF_M, back_off
+from .safety import BACKOFF_REASONS, EXCEPTION, NO_ESTIMATE, STALE_ESTIMATE, SafetyMonitor, SafetyTrip, exception_reason
 
 __all__ = [
     "WipingConfig",
@@ -262,6 +263,9 @@ class WipingConfig:
     - ``joint_margin`` 1 cm: a pass reverses when ``lift`` or ``arm`` would come closer than
       this to a soft limit, and they are not commanded closer.
     - ``retract`` 3 cm: lift the cloth off the limb after a run that ended normally (0: stay).
+    - ``backoff`` 3 cm: after a run that ended on a sensor fault, the force limit, an
+      exception or a driver error, lift the cloth this far off the limb without trusting the
+      estimate (:func:`~controllers.retreat.back_off`; 0: stop only).
     - ``wrist``: wrist joint positions to move to before the tare (None: keep the present
       wrist pose); either way the wrist is held during the run.
     - ``tare_samples`` 15 estimates (0.5 s at 30 Hz).
@@ -290,6 +294,7 @@ class WipingConfig:
     approach_travel: float = 0.30
     joint_margin: float = 0.01
     retract: float = 0.03
+    backoff: float = DEFAULT_BACKOFF_M
     wrist: Mapping[str, float] | None = None
     tare_samples: int = 15
 
@@ -298,7 +303,7 @@ class WipingConfig:
         positive = ("contact_force", "gain", "max_normal_step", "search_step", "max_drop", "no_contact_timeout",
                     "stall_distance",
                     "duration", "period", "approach_speed", "approach_travel", "max_pass_length")
-        nonneg = ("step", "joint_margin", "retract", "integral_gain", "force_filter")
+        nonneg = ("step", "joint_margin", "retract", "backoff", "integral_gain", "force_filter")
         for name in positive:
             _number(f"{o}.{name}", getattr(self, name), positive=True)
         for name in nonneg:
@@ -388,6 +393,9 @@ class WipingResult:
             None when the robot is not simulated or there were none.
         true_contact_fraction: per pass, the fraction of cycles in true contact (simulation
             only, else None).
+        backed_off: how far the cloth was lifted off after a failure (m; see
+            ``WipingConfig.backoff``), 0 when none was needed.
+        final_position: the grasp centre at the end (base frame, m), where the run left it.
         reversals: ``{"t", "reason"}`` per reversal; reasons ``"edge"``, ``"min_z"``,
             ``"no_contact"``, ``"pass_length"``, ``"stalled"``, ``"joint_limit"``.
         trace: per control cycle: ``t`` (s since the call), ``phase`` (``"approach"``,
@@ -409,10 +417,14 @@ class WipingResult:
     true_contact_fraction: list[float] | None = None
     reversals: list[dict[str, object]] = field(default_factory=list)
     trace: list[dict[str, object]] = field(default_factory=list)
+    backed_off: float = 0.0
+    final_position: list[float] | None = None
 
     def to_dict(self) -> dict[str, object]:
         """JSON-serializable form."""
         return {
+            "backed_off": self.backed_off,
+            "final_position": None if self.final_position is None else list(self.final_position),
             "success": self.success,
             "reason": self.reason,
             "detail": self.detail,
@@ -482,6 +494,8 @@ class _Wiper:
         self.f_filt_t = 0.0
         self.next_tick = self.t0
         self.source: Any = None
+        self._sensor: WrenchSource | None = None
+        self.backoff_detail = ""
         # per-pass statistics
         self.pass_cycles: list[int] = [0]
         self.pass_contact: list[int] = [0]
@@ -566,6 +580,7 @@ class _Wiper:
     # -------------------------------------------------------------- phases
     def prepare(self, sensor: WrenchSource, tare: bool, gravity: GravityCompensation | None) -> None:
         cfg, robot = self.cfg, self.robot
+        self._sensor = sensor
         if cfg.wrist:
             for joint, value in cfg.wrist.items():
                 robot.move_to(joint, value)
@@ -611,7 +626,7 @@ class _Wiper:
             if est is not None:
                 return est
             if self.robot.now() >= end:
-                raise _Abort(STALE_ESTIMATE, "no estimate arrived before the start")
+                raise _Abort(NO_ESTIMATE, "no estimate arrived before the start")
             self.robot.sleep(self.cfg.period / 4)
 
     def tare(self, fn: Callable[[int], object]) -> None:
@@ -619,7 +634,8 @@ class _Wiper:
             fn(self.cfg.tare_samples)
         except TimeoutError as exc:
             self.robot.stop()
-            raise _Abort(STALE_ESTIMATE, f"tare: {exc}") from None
+            seen = self.monitor.received or self._sensor is not None and self._sensor.read() is not None
+            raise _Abort(STALE_ESTIMATE if seen else NO_ESTIMATE, f"tare: {exc}") from None
         self.monitor.reset()
         self.next_tick = self.robot.now()
 
@@ -851,7 +867,15 @@ class _Wiper:
             if not status.is_moving():
                 break
 
-    def result(self, success: bool, reason: str, detail: str = "") -> WipingResult:
+    def back_off_if_needed(self, reason: str) -> float:
+        """After a failure that may have left the cloth pressing, lift it off; the distance (m)."""
+        if self.cfg.backoff <= 0 or reason not in BACKOFF_REASONS:
+            return 0.0
+        res = back_off(self.robot, {"lift": -1.0}, self.cfg.backoff, period=self.cfg.period)
+        self.backoff_detail = res.detail
+        return res.distance
+
+    def result(self, success: bool, reason: str, detail: str = "", backed_off: float = 0.0) -> WipingResult:
         n = len(self.pass_cycles)
         # the open pass (no reversal yet) counts in the statistics only if it has cycles
         keep = [i for i in range(n) if self.pass_cycles[i] > 0]
@@ -869,7 +893,15 @@ class _Wiper:
             true_contact_fraction=true_frac,
             reversals=self.reversals,
             trace=self.trace,
+            backed_off=backed_off,
+            final_position=self._final_position(),
         )
+
+    def _final_position(self) -> list[float] | None:
+        try:
+            return self.grasp_position(self.robot.get_status()).tolist()
+        except Exception:  # noqa: BLE001 - a failed driver: nothing to report
+            return None
 
 
 def wipe(
@@ -933,6 +965,8 @@ def wipe(
     if dn < 1e-12:
         raise ValueError("direction must be a non-zero vector")
     mon = monitor if monitor is not None else SafetyMonitor(robot)
+    mon.config.check_force_setting("WipingConfig.contact_force", cfg.contact_force)
+    mon.config.check_force_setting("WipingConfig.approach_force", cfg.approach_force_n)
     mon.reset()
     wiper = _Wiper(robot, d / dn, cfg, mon)
     try:
@@ -945,15 +979,23 @@ def wipe(
         return wiper.result(True, reason)
     except _Abort as stop:
         _halt(robot)
-        return wiper.result(False, stop.reason, stop.detail)
+        backed = wiper.back_off_if_needed(stop.reason)
+        return wiper.result(False, stop.reason, _with_backoff(stop.detail, wiper), backed)
     except Exception as exc:  # noqa: BLE001 - any failure must stop the robot and be reported
+        reason = exception_reason(exc)
         detail = f"{type(exc).__name__}: {exc}"
         failed = _halt(robot)
         if failed:
             detail += f" (and stopping failed: {failed})"
         if mon.trip is None:
-            mon.trip = SafetyTrip(EXCEPTION, detail, math.nan)
-        return wiper.result(False, EXCEPTION, detail)
+            mon.trip = SafetyTrip(reason, detail, math.nan)
+        backed = wiper.back_off_if_needed(reason)
+        return wiper.result(False, reason, _with_backoff(detail, wiper), backed)
+
+
+def _with_backoff(detail: str, wiper: "_Wiper") -> str:
+    note = getattr(wiper, "backoff_detail", "")
+    return f"{detail} (back-off: {note})" if note else detail
 
 
 def _halt(robot: StretchDriver, timeout: float = 2.0) -> str:

@@ -21,7 +21,16 @@ import numpy as np
 from controllers import GravityCompensation, GuardedMoveResult, SafetyConfig, StopCondition, guarded_move
 from robot_io import MockStretch, StretchDriver, WrenchSource
 
-from .common import SkillAbort, SkillContext
+from .common import (
+    SkillContext,
+    check_common,
+    check_count,
+    check_force,
+    check_lift_room,
+    check_nonneg,
+    check_positive,
+    check_speed,
+)
 from .result import SkillResult
 
 _DOWN = np.array([0.0, 0.0, -1.0])
@@ -47,12 +56,14 @@ def grasp_blanket(
 
     Args:
         robot: any driver; the gripper should start open above the blanket's edge.
-        threshold: vertical force (N, base +z: the bed pushing up) that ends the descent; paper: 3 N.
+        threshold: vertical force (N, base +z: the bed pushing up) that ends the descent; paper:
+            3 N. Must be below the safety monitor's force limit.
         sensor: wrench source (sensor frame); default the robot's own.
-        speed: descent speed of the lift (m/s).
+        speed: descent speed of the lift (m/s, > 0; the skill moves down).
         max_travel: longest descent (m); no contact within it fails with ``"no_contact"``.
         timeout: longest descent time (s).
-        lift_height: how far to lift the blanket after closing (m).
+        lift_height: how far to lift the blanket after closing (m); the lift must have that
+            much room above its start height.
         relieve: how far the lift backs off after the trip, before closing (m). The descent
             comes to rest about 1 cm past the first touch (estimate latency, debounce and
             braking at 3 cm/s), pressing the fingertips in with several times the threshold;
@@ -61,8 +72,17 @@ def grasp_blanket(
         debounce: consecutive estimates over the threshold (default: the guarded move's).
         empty_closed_aperture_m: on a real robot, the aperture (m) the closed gripper reports
             when empty; a larger one after closing means the blanket is between the fingers.
-        safety: limits of the safety monitor (default 25 N, 0.2 s).
+        safety: limits of the safety monitor (default 25 N, 0.175 s, frozen-output and effort
+            cross-checks).
         gravity: gravity compensation; the wrench is tared at the start pose anyway.
+
+    Raises:
+        ValueError, TypeError: a bad argument (named), before the robot moves.
+
+    Fails safe: a sensor fault, the force limit, a run-stop, a driver error or any exception
+    stops the robot; if it may be pressing it backs the lift off by 3 cm without trusting the
+    estimate (``metrics["backed_off_m"]``), and ``final_position`` says where it left the
+    gripper.
 
     Success: on :class:`~robot_io.MockStretch`, the world says the blanket is held and was
     lifted at least half of ``lift_height``; on a real robot, the closed gripper's aperture
@@ -70,48 +90,53 @@ def grasp_blanket(
     force that tripped), ``descent_m``, ``overshoot_m``, ``aperture_after_close_m``,
     ``lifted_m``.
     """
+    cfg = check_common(robot, sensor, safety, gravity)
+    threshold = check_force("threshold", threshold, cfg)
+    speed = check_speed("speed", speed, robot, "lift")
+    max_travel = check_positive("max_travel", max_travel)
+    timeout = check_positive("timeout", timeout)
+    lift_height = check_positive("lift_height", lift_height)
+    check_lift_room("lift_height", robot, lift_height)
+    relieve = check_nonneg("relieve", relieve)
+    empty_closed_aperture_m = check_nonneg("empty_closed_aperture_m", empty_closed_aperture_m)
+    stop = StopCondition(force_axis="z", force_sign=1, force_threshold=threshold,
+                         **({"debounce": check_count("debounce", debounce, 1)} if debounce is not None else {}))
     ctx = SkillContext.open(robot, sensor, safety, gravity)
     metrics: dict[str, object] = {"threshold_n": threshold}
-    try:
-        with ctx.monitor.guard():
-            ctx.tare()
-            start = ctx.grasp_position()
-            ctx.phase = "descend"
-            stop = StopCondition(force_axis="z", force_sign=1, force_threshold=threshold,
-                                 **({"debounce": debounce} if debounce is not None else {}))
-            move = guarded_move(robot, ctx.source, joint="lift", speed=-abs(speed), stop=stop,
-                                max_travel=max_travel, timeout=timeout, monitor=ctx.monitor,
-                                retract=relieve if relieve > 0 else None)
-            ctx.add_guarded(move, "descend", start, _DOWN)
-            metrics.update(descent_m=move.travel, overshoot_m=move.overshoot,
-                           contact_force_n=None if move.trip_wrench is None else move.trip_wrench[2])
-            if not move.contact or move.stop_reason != "contact":
-                reason = "no_contact" if move.stop_reason in ("max_travel", "timeout", "joint_limit") else move.stop_reason
-                return _result("grasp_blanket", False, reason, ctx, metrics, _why(move, ctx))
-            ctx.phase = "close"
-            robot.close_gripper()
-            ctx.wait_until_stopped(timeout=5.0)
-            aperture = robot.get_status().gripper_aperture_m
-            metrics["aperture_after_close_m"] = aperture
-            ctx.phase = "lift"
-            z0 = ctx.grasp_position()[2]
-            robot.move_by("lift", lift_height)
-            ctx.wait_until_stopped(timeout=10.0)
-            lifted = ctx.grasp_position()[2] - z0
-            metrics["lifted_m"] = lifted
-            if isinstance(robot, MockStretch):
-                state = robot.world.blanket_state()
-                ok = state.grasped and state.lifted_height >= 0.5 * lift_height
-                metrics["blanket_lifted_m"] = state.lifted_height
-                reason = "done" if ok else "not_grasped"
-            else:
-                ok = aperture > empty_closed_aperture_m + 0.003 and lifted >= 0.5 * lift_height
-                reason = "done" if ok else "not_grasped"
-            return _result("grasp_blanket", ok, reason, ctx, metrics)
-    except SkillAbort as abort:
-        return _result("grasp_blanket", False, abort.reason, ctx, metrics, abort.detail)
-    except Exception as exc:  # noqa: BLE001 - the monitor stopped the robot; report, do not crash a trial run
-        return _result("grasp_blanket", False, "exception", ctx, metrics, f"{type(exc).__name__}: {exc}")
+
+    def body() -> SkillResult:
+        ctx.tare()
+        start = ctx.grasp_position()
+        ctx.phase = "descend"
+        ctx.approach = {"lift": -1.0}
+        move = guarded_move(robot, ctx.source, joint="lift", speed=-speed, stop=stop,
+                            max_travel=max_travel, timeout=timeout, monitor=ctx.monitor,
+                            retract=relieve if relieve > 0 else None, backoff=ctx.backoff)
+        ctx.add_guarded(move, "descend", start, _DOWN)
+        metrics.update(descent_m=move.travel, overshoot_m=move.overshoot,
+                       contact_force_n=None if move.trip_wrench is None else move.trip_wrench[2])
+        if not move.contact or move.stop_reason != "contact":
+            return ctx.result("grasp_blanket", False, _reason(move), metrics, _why(move, ctx))
+        ctx.phase = "close"
+        robot.close_gripper()
+        ctx.wait_until_stopped(timeout=5.0)
+        aperture = robot.get_status().gripper_aperture_m
+        metrics["aperture_after_close_m"] = aperture
+        ctx.phase = "lift"
+        z0 = ctx.grasp_position()[2]
+        robot.move_by("lift", lift_height)
+        ctx.wait_until_stopped(timeout=10.0)
+        lifted = ctx.grasp_position()[2] - z0
+        metrics["lifted_m"] = lifted
+        if isinstance(robot, MockStretch):
+            state = robot.world.blanket_state()
+            ok = state.grasped and state.lifted_height >= 0.5 * lift_height
+            metrics["blanket_lifted_m"] = state.lifted_height
+        else:
+            ok = aperture > empty_closed_aperture_m + 0.003 and lifted >= 0.5 * lift_height
+        return ctx.result("grasp_blanket", ok, "done" if ok else "not_grasped", metrics)
+
+    return ctx.run("grasp_blanket", metrics, body)
 
 
 def cover_manikin(
@@ -133,12 +158,16 @@ def cover_manikin(
     Args:
         robot: any driver holding the blanket's corner (e.g. after :func:`grasp_blanket`, or
             :meth:`MockStretch.hand_blanket`); the head of the bed lies ahead (base +x).
-        threshold: horizontal pull (N, base -x on the gripper) that stops the base; paper: 2.5 N.
-        speed: base speed (m/s).
+        threshold: horizontal pull (N, base -x on the gripper) that stops the base; paper:
+            2.5 N. Must be below the safety monitor's force limit.
+        speed: base speed (m/s, > 0; the base drives forward).
         max_travel: longest drive (m); reaching it fails with ``"no_contact"`` (never taut).
         timeout: longest drive time (s).
         lower_by: how far the lift lowers the blanket before opening (m).
         debounce, safety, gravity: as in :func:`grasp_blanket`.
+
+    Raises and fails safe as :func:`grasp_blanket`; a failure during the pull backs the base
+    off (slackening the blanket), one while lowering raises the lift.
 
     Success: the blanket was still held when the pull stopped the base (not released early),
     and, on :class:`~robot_io.MockStretch`, it lies over the manikin up to the cover line after
@@ -146,50 +175,60 @@ def cover_manikin(
     blanket can pull back); the coverage needs a person's eye. Metrics: ``pull_force_n``,
     ``drive_m``, ``edge_x_m`` and ``covers_target`` (MockStretch).
     """
+    cfg = check_common(robot, sensor, safety, gravity)
+    threshold = check_force("threshold", threshold, cfg)
+    speed = check_speed("speed", speed, robot, "base_x")
+    max_travel = check_positive("max_travel", max_travel)
+    timeout = check_positive("timeout", timeout)
+    lower_by = check_positive("lower_by", lower_by)
+    stop = StopCondition(force_axis="x", force_sign=-1, force_threshold=threshold,
+                         **({"debounce": check_count("debounce", debounce, 1)} if debounce is not None else {}))
     ctx = SkillContext.open(robot, sensor, safety, gravity)
     metrics: dict[str, object] = {"threshold_n": threshold}
     mock = robot if isinstance(robot, MockStretch) else None
-    try:
-        with ctx.monitor.guard():
-            if mock is not None and not mock.world.blanket_state().grasped:
-                return _result("cover_manikin", False, "not_holding_blanket", ctx, metrics)
-            ctx.tare()  # the hanging blanket's weight is tared out: what remains is the pull
-            start = ctx.grasp_position()
-            ctx.phase = "pull"
-            stop = StopCondition(force_axis="x", force_sign=-1, force_threshold=threshold,
-                                 **({"debounce": debounce} if debounce is not None else {}))
-            move = guarded_move(robot, ctx.source, joint="base_x", speed=abs(speed), stop=stop,
-                                max_travel=max_travel, timeout=timeout, monitor=ctx.monitor)
-            ctx.add_guarded(move, "pull", start, _FORWARD)
-            metrics.update(drive_m=move.travel,
-                           pull_force_n=None if move.trip_wrench is None else -move.trip_wrench[0])
-            held_at_stop = mock.world.blanket_state().grasped if mock is not None else move.contact
-            metrics["held_at_stop"] = held_at_stop
-            if not move.contact or move.stop_reason != "contact":
-                reason = "no_contact" if move.stop_reason in ("max_travel", "timeout", "joint_limit") else move.stop_reason
-                return _result("cover_manikin", False, reason, ctx, metrics, _why(move, ctx))
-            if not held_at_stop:
-                return _result("cover_manikin", False, "released_early", ctx, metrics)
-            ctx.phase = "lower"
-            lift = robot.get_status().position("lift")
-            robot.move_to("lift", max(robot.spec("lift").lower, lift - lower_by))
-            ctx.wait_until_stopped(timeout=10.0)
-            ctx.phase = "release"
-            robot.open_gripper()
-            ctx.wait_until_stopped(timeout=5.0)
-            ctx.phase = "clear"
-            robot.move_by("lift", min(lower_by, robot.spec("lift").upper - robot.get_status().position("lift")))
-            ctx.wait_until_stopped(timeout=10.0)
-            ok = True
-            if mock is not None:
-                state = mock.world.blanket_state()
-                metrics.update(edge_x_m=state.edge_x, covers_target=mock.world.blanket_covers_target())
-                ok = bool(metrics["covers_target"]) and not state.grasped
-            return _result("cover_manikin", ok, "done" if ok else "not_covered", ctx, metrics)
-    except SkillAbort as abort:
-        return _result("cover_manikin", False, abort.reason, ctx, metrics, abort.detail)
-    except Exception as exc:  # noqa: BLE001 - the monitor stopped the robot; report, do not crash a trial run
-        return _result("cover_manikin", False, "exception", ctx, metrics, f"{type(exc).__name__}: {exc}")
+
+    def body() -> SkillResult:
+        if mock is not None and not mock.world.blanket_state().grasped:
+            return ctx.result("cover_manikin", False, "not_holding_blanket", metrics)
+        ctx.tare()  # the hanging blanket's weight is tared out: what remains is the pull
+        start = ctx.grasp_position()
+        ctx.phase = "pull"
+        ctx.approach = {"base_x": 1.0}  # the pull tightens the blanket: backing off slackens it
+        move = guarded_move(robot, ctx.source, joint="base_x", speed=speed, stop=stop,
+                            max_travel=max_travel, timeout=timeout, monitor=ctx.monitor, backoff=ctx.backoff)
+        ctx.add_guarded(move, "pull", start, _FORWARD)
+        metrics.update(drive_m=move.travel,
+                       pull_force_n=None if move.trip_wrench is None else -move.trip_wrench[0])
+        held_at_stop = mock.world.blanket_state().grasped if mock is not None else move.contact
+        metrics["held_at_stop"] = held_at_stop
+        if not move.contact or move.stop_reason != "contact":
+            return ctx.result("cover_manikin", False, _reason(move), metrics, _why(move, ctx))
+        if not held_at_stop:
+            return ctx.result("cover_manikin", False, "released_early", metrics)
+        ctx.phase = "lower"
+        ctx.approach = {"lift": -1.0}  # lowering onto the manikin
+        lift = robot.get_status().position("lift")
+        robot.move_to("lift", max(robot.spec("lift").lower, lift - lower_by))
+        ctx.wait_until_stopped(timeout=10.0)
+        ctx.phase = "release"
+        robot.open_gripper()
+        ctx.wait_until_stopped(timeout=5.0)
+        ctx.phase = "clear"
+        robot.move_by("lift", min(lower_by, robot.spec("lift").upper - robot.get_status().position("lift")))
+        ctx.wait_until_stopped(timeout=10.0)
+        ok = True
+        if mock is not None:
+            state = mock.world.blanket_state()
+            metrics.update(edge_x_m=state.edge_x, covers_target=mock.world.blanket_covers_target())
+            ok = bool(metrics["covers_target"]) and not state.grasped
+        return ctx.result("cover_manikin", ok, "done" if ok else "not_covered", metrics)
+
+    return ctx.run("cover_manikin", metrics, body)
+
+
+def _reason(move: GuardedMoveResult) -> str:
+    """A skill's reason for a guarded move that did not end on a contact."""
+    return "no_contact" if move.stop_reason in ("max_travel", "timeout", "joint_limit") else str(move.stop_reason)
 
 
 def _why(move: GuardedMoveResult, ctx: SkillContext) -> str | None:
@@ -197,9 +236,3 @@ def _why(move: GuardedMoveResult, ctx: SkillContext) -> str | None:
     if move.error:
         return move.error
     return ctx.monitor.trip.detail if ctx.monitor.trip is not None else None
-
-
-def _result(skill: str, ok: bool, reason: str, ctx: SkillContext, metrics: dict[str, object], error: str | None = None) -> SkillResult:
-    if error:
-        metrics = {**metrics, "error": error}
-    return SkillResult(skill, ok, reason, ctx.elapsed(), metrics, tuple(ctx.trace))

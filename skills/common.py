@@ -1,22 +1,94 @@
-"""Pieces the skills share: the tared base-frame wrench source, monitored waits, the trace."""
+"""Pieces the skills share: argument checks, the tared base-frame wrench source, monitored
+waits, relieving a contact after a failure, the trace.
+
+The skills' contract for bad arguments, one for all: a value that is not a finite number, out
+of range, or that cannot be safe (a threshold or contact force at or above the safety
+monitor's force limit, a negative speed, a lift height the lift has no room for) raises
+``ValueError`` (``TypeError`` for a wrong type) naming it, before the robot moves. Anything that
+goes wrong once the robot runs ends the skill with a :class:`~skills.SkillResult` whose
+``success`` is False and whose ``reason`` says why.
+"""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import Callable, Mapping
 
 import numpy as np
 
 from controllers import CompensatedWrench, GravityCompensation, GuardedMoveResult, SafetyConfig, SafetyMonitor
+from controllers.retreat import DEFAULT_BACKOFF_M, back_off
+from controllers.safety import BACKOFF_REASONS, NO_ESTIMATE, STALE_ESTIMATE, exception_reason
 from robot_io import StretchDriver, WrenchSource
+from robot_io.validation import check_number
 
-from .result import TracePoint
+from .result import SkillResult, TracePoint
+
+
+# --------------------------------------------------------------------------------------- arguments
+def check_positive(name: str, value: object) -> float:
+    """``value`` as a finite float > 0, or ValueError naming ``name``."""
+    return check_number(name, value, positive=True)
+
+
+def check_nonneg(name: str, value: object) -> float:
+    """``value`` as a finite float >= 0, or ValueError naming ``name``."""
+    return check_number(name, value, nonneg=True)
+
+
+def check_force(name: str, value: object, safety: SafetyConfig) -> float:
+    """A force setting (N): finite, > 0 and below the monitor's force limit, or ValueError."""
+    return safety.check_force_setting(name, value)  # type: ignore[arg-type]
+
+
+def check_speed(name: str, value: object, robot: StretchDriver, joint: str) -> float:
+    """A speed (joint units/s): finite, > 0 (the skill picks the direction; a negative speed is
+    refused, not flipped) and within ``joint``'s max speed, or ValueError."""
+    v = check_number(name, value)
+    if v <= 0:
+        raise ValueError(f"{name} must be > 0 {robot.spec(joint).unit}/s (the skill chooses the direction), got {v:g}")
+    limit = robot.spec(joint).max_speed
+    if v > limit:
+        raise ValueError(f"{name} = {v:g} {robot.spec(joint).unit}/s exceeds the {joint}'s max speed {limit:g}")
+    return v
+
+
+def check_count(name: str, value: object, minimum: int) -> int:
+    """An int >= ``minimum``, or ValueError."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} must be an int >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def check_lift_room(name: str, robot: StretchDriver, up: float) -> None:
+    """ValueError unless the lift can rise ``up`` (m) above its present height."""
+    lift = robot.get_status().position("lift")
+    upper = robot.spec("lift").upper
+    if lift + up > upper + 1e-9:
+        raise ValueError(f"{name} = {up:g} m: the lift is at {lift:.3f} m and can rise only to {upper:g} m "
+                         f"({upper - lift:.3f} m of room)")
+
+
+def check_common(robot: StretchDriver, sensor: WrenchSource | None, safety: SafetyConfig | None,
+                 gravity: GravityCompensation | None) -> SafetyConfig:
+    """Check the arguments every skill takes; return the safety config in force."""
+    if not isinstance(robot, StretchDriver):
+        raise TypeError(f"robot must be a StretchDriver, got {type(robot).__name__}")
+    if sensor is not None and not callable(getattr(sensor, "read", None)):
+        raise TypeError(f"sensor must have a read() method returning WrenchEstimate or None, got {type(sensor).__name__}")
+    if safety is not None and not isinstance(safety, SafetyConfig):
+        raise TypeError(f"safety must be a SafetyConfig, got {type(safety).__name__}")
+    if gravity is not None and not isinstance(gravity, GravityCompensation):
+        raise TypeError(f"gravity must be a GravityCompensation, got {type(gravity).__name__}")
+    return safety or SafetyConfig()
 
 #: Control period of the skills' own loops (s): the camera rate.
 PERIOD = 1 / 30
 
 
 class SkillAbort(Exception):
-    """Raised inside a skill to end it with a reason (the robot has been stopped)."""
+    """Raised inside a running skill to end it with a reason (the robot has been stopped)."""
 
     def __init__(self, reason: str, detail: str = "") -> None:
         super().__init__(f"{reason}: {detail}" if detail else reason)
@@ -34,6 +106,12 @@ class SkillContext:
     trace: list[TracePoint] = field(default_factory=list)
     phase: str = "start"
     t0: float = 0.0
+    #: the last motion toward a contact (joint rates per unit travel), backed off on a failure
+    approach: Mapping[str, float] | None = None
+    backoff: float = DEFAULT_BACKOFF_M
+    #: distance backed off after failures so far (m)
+    backed_off: float = 0.0
+    backoff_detail: str = ""
 
     @classmethod
     def open(
@@ -43,10 +121,14 @@ class SkillContext:
         safety: SafetyConfig | None = None,
         gravity: GravityCompensation | None = None,
     ) -> "SkillContext":
-        """Wrap ``sensor`` (default: the robot's own) into a base-frame source under a monitor."""
+        """Wrap ``sensor`` (default: the robot's own) into a tared, gravity-compensated (default:
+        the URDF's gripper load) base-frame source under a monitor."""
         sensor = sensor if sensor is not None else robot.wrench_sensor
         if sensor is None:
             raise ValueError("no wrench source: pass sensor=... (this robot carries none)")
+        # the wrist moves between phases (clean_limb turns the cloth down): without gravity
+        # compensation the gripper's weight change (up to 5 N) would read as force
+        gravity = gravity if gravity is not None else GravityCompensation(robot.kinematics)
         source = CompensatedWrench(sensor, robot, frame="base", gravity=gravity)
         return cls(robot, source, SafetyMonitor(robot, safety), t0=robot.now())
 
@@ -57,7 +139,8 @@ class SkillContext:
             self.source.tare(n=n, timeout=max(1.0, 4 * n * PERIOD))
         except TimeoutError as exc:
             self.robot.stop()
-            raise SkillAbort("stale_estimate", str(exc)) from exc
+            seen = self.monitor.received or self.source.source.read() is not None
+            raise SkillAbort(STALE_ESTIMATE if seen else NO_ESTIMATE, str(exc)) from exc
 
     def sample(self) -> np.ndarray | None:
         """Read the source, check safety (raising :class:`SkillAbort` on a trip), and record a trace point."""
@@ -83,10 +166,32 @@ class SkillContext:
 
     def add_guarded(self, result: GuardedMoveResult, phase: str, start: np.ndarray, motion: np.ndarray) -> None:
         """Append a guarded move's trace; the grasp-centre position is ``start`` plus its travel
-        along the unit base-frame ``motion`` direction (exact for the prismatic joints)."""
+        along the unit base-frame ``motion`` direction (exact for the prismatic joints). A cycle
+        without an estimate records NaN. The move's own back-off counts as the skill's."""
+        nan6 = (math.nan,) * 6
         for p in result.trace:
             pos = start + p.travel * motion
-            self.trace.append(TracePoint(p.t, tuple(p.wrench), tuple(pos.tolist()), phase))
+            self.trace.append(TracePoint(p.t, tuple(p.wrench) if p.wrench is not None else nan6, tuple(pos.tolist()), phase))
+        self.backed_off += result.backed_off
+        self.backoff_detail = result.backoff_detail or self.backoff_detail
+
+    def relieve(self, reason: str) -> None:
+        """After a failure (``reason``) that may leave the gripper pressing, back the last
+        approaching motion off by :attr:`backoff` without trusting the estimate
+        (:func:`controllers.retreat.back_off`); a no-op for other reasons or without one."""
+        if self.approach is None or reason not in BACKOFF_REASONS or self.backoff <= 0:
+            return
+        self.phase = "back off"
+        res = back_off(self.robot, self.approach, self.backoff, period=PERIOD)
+        self.backed_off += res.distance
+        self.backoff_detail = res.detail
+
+    def final_position(self) -> tuple[float, float, float] | None:
+        """Grasp-centre position in the base frame (m) now, or None if the driver cannot say."""
+        try:
+            return tuple(self.grasp_position().tolist())  # type: ignore[return-value]
+        except Exception:  # noqa: BLE001 - a failed driver: nothing to report
+            return None
 
     def grasp_position(self) -> np.ndarray:
         """Grasp-centre position in the base frame (m)."""
@@ -95,3 +200,27 @@ class SkillContext:
     def elapsed(self) -> float:
         """Driver time since the skill began (s)."""
         return self.robot.now() - self.t0
+
+    def result(self, skill: str, ok: bool, reason: str, metrics: dict[str, object], error: str | None = None) -> SkillResult:
+        """The skill's record: ``metrics`` plus ``backed_off_m`` (and ``error`` when given)."""
+        metrics = {**metrics, "backed_off_m": self.backed_off}
+        if self.backoff_detail:
+            metrics["backoff_detail"] = self.backoff_detail
+        if error:
+            metrics["error"] = error
+        return SkillResult(skill, ok, str(reason), self.elapsed(), metrics, tuple(self.trace), self.final_position())
+
+    def run(self, skill: str, metrics: dict[str, object], body: Callable[[], SkillResult]) -> SkillResult:
+        """Run a skill's ``body`` under the monitor's guard. A :class:`SkillAbort` or an exception
+        ends it with ``success=False`` and its reason, after relieving a possible contact
+        (:meth:`relieve`); a ``KeyboardInterrupt`` stops the robot and propagates."""
+        try:
+            with self.monitor.guard():
+                return body()
+        except SkillAbort as abort:
+            self.relieve(abort.reason)
+            return self.result(skill, False, abort.reason, metrics, abort.detail)
+        except Exception as exc:  # noqa: BLE001 - the monitor stopped the robot; report, do not crash a trial run
+            reason = exception_reason(exc)
+            self.relieve(reason)
+            return self.result(skill, False, reason, metrics, f"{type(exc).__name__}: {exc}")

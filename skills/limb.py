@@ -20,7 +20,9 @@ from controllers import GravityCompensation, SafetyConfig, WipingConfig, cartesi
 from robot_io import MockStretch, StretchDriver, WrenchSource
 from robot_io.mock import CLOTH_RADIUS_M
 
-from .common import SkillAbort, SkillContext
+from robot_io.validation import check_number
+
+from .common import SkillContext, check_common, check_count, check_force, check_nonneg, check_positive
 from .result import SkillResult, TracePoint
 
 #: Wrist pose that points the cloth straight down at the limb (rad).
@@ -67,6 +69,15 @@ def clean_limb(
         min_cleaned: on MockStretch, the cleaned fraction a successful run must reach.
         safety, gravity: as for the other skills.
 
+    Raises:
+        ValueError, TypeError: a bad argument (named), before the robot moves: e.g. a
+            ``contact_force`` at or above the safety monitor's force limit, an unknown limb, or
+            on a real robot a missing ``start_pose``/``direction``.
+
+    Fails safe: a line that ends on a sensor fault, the force limit, a run-stop, a driver error
+    or an exception lifts the cloth 3 cm off the limb without trusting the estimate
+    (``metrics["backed_off_m"]``); ``final_position`` says where it left the gripper.
+
     Success: every line made contact and ended normally (no safety trip), and on MockStretch
     the marker is at least ``min_cleaned`` clean (the controller alone cannot tell wiping the
     limb from wiping the air on a false contact). Metrics:
@@ -75,59 +86,93 @@ def clean_limb(
     ``contact_fraction`` and ``force_error`` (mean | ‖F‖ − k_F | in contact, N) and, in
     simulation, ``true_force_error``.
     """
+    safety_cfg = check_common(robot, sensor, safety, gravity)
+    contact_force = check_force("contact_force", contact_force, safety_cfg)
+    if config is not None and not isinstance(config, WipingConfig):
+        raise TypeError(f"config must be a WipingConfig, got {type(config).__name__}")
     cfg = replace(config or WipingConfig(passes=1), contact_force=contact_force)
-    ctx = SkillContext.open(robot, sensor, safety, gravity)
+    check_force("config.approach_force", cfg.approach_force_n, safety_cfg)
+    hover = check_positive("hover", hover)
+    max_retries = check_count("max_retries", max_retries, 0)
+    min_cleaned = check_nonneg("min_cleaned", min_cleaned)
+    if min_cleaned > 1:
+        raise ValueError(f"min_cleaned must be a fraction in [0, 1], got {min_cleaned:g}")
+    if lateral_offsets is not None:
+        lateral_offsets = [check_number(f"lateral_offsets[{i}]", o) for i, o in enumerate(lateral_offsets)]
+        if not lateral_offsets:
+            raise ValueError("lateral_offsets must hold at least one offset (m)")
     mock = robot if isinstance(robot, MockStretch) else None
+    if mock is not None:
+        names = [l.name for l in mock.scene.limbs]
+        if limb not in names:
+            raise ValueError(f"unknown limb {limb!r}; the scene has {', '.join(names)}")
+    else:
+        _check_robot_plan(robot, start_pose, direction)
+    ctx = SkillContext.open(robot, sensor, safety, gravity)
     metrics: dict[str, object] = {"limb": limb, "contact_force_n": contact_force}
-    try:
-        with ctx.monitor.guard():
-            if mock is not None:
-                if not mock.holding_cloth:
-                    mock.grasp_cloth()
-                mock.world.reset_markers()
-                plan = _plan_on_mock(mock, limb, hover, lateral_offsets)
-            else:
-                plan = _plan_on_robot(robot, start_pose, direction, lateral_offsets)
-            lines = []
-            for i, (target, d, length) in enumerate(plan):
-                ctx.phase = f"reposition {i}"
-                _go_above(ctx, target)
-                start = _odom_grasp(robot)
-                d_odom = _to_odom(robot, d)
-                for attempt in range(1 + max_retries):
-                    ctx.phase = f"wipe {i}"
-                    res = wipe(robot, ctx.source.source, d, cfg, monitor=ctx.monitor, gravity=gravity)
-                    t_start = ctx.robot.now() - res.duration
-                    for p in res.trace:
-                        ctx.trace.append(TracePoint(t_start + p["t"], tuple(p["wrench"]), tuple(p["position"]), f"{p['phase']} {i}"))
-                    lines.append(res)
-                    if res.reason not in ("completed", "duration"):
-                        metrics["lines"] = [_line_metrics(r) for r in lines]
-                        if mock is not None:
-                            metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)
-                        return _result(False, res.reason, ctx, metrics, res.detail)
-                    # a pass that reversed early (a noisy normal read as the limb's end) is
-                    # resumed from where it stopped, so each line covers the marked length
-                    here = _odom_grasp(robot)
-                    done = float((here - start) @ d_odom)
-                    if length is None or done >= 0.8 * length:
-                        break
-                    ctx.phase = f"resume {i}"
-                    _go_above(ctx, target + (done + 0.01) * d_odom)
-            ctx.phase = "clear"
-            _lift_to(ctx, CLEAR_LIFT)
-            metrics["lines"] = [_line_metrics(r) for r in lines]
-            errors = [r.true_force_error if r.true_force_error is not None else r.force_error for r in lines]
-            metrics["force_error_n"] = float(np.mean([e for e in errors if e is not None])) if any(e is not None for e in errors) else None
-            if mock is not None:
-                metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)
-                if metrics["cleaned_fraction"] < min_cleaned:
-                    return _result(False, "not_clean", ctx, metrics)
-            return _result(True, "done", ctx, metrics)
-    except SkillAbort as abort:
-        return _result(False, abort.reason, ctx, metrics, abort.detail)
-    except Exception as exc:  # noqa: BLE001 - the monitor stopped the robot; report, do not crash a trial run
-        return _result(False, "exception", ctx, metrics, f"{type(exc).__name__}: {exc}")
+
+    def body() -> SkillResult:
+        if mock is not None:
+            if not mock.holding_cloth:
+                mock.grasp_cloth()
+            mock.world.reset_markers()
+            plan = _plan_on_mock(mock, limb, hover, lateral_offsets)
+        else:
+            plan = _plan_on_robot(robot, start_pose, direction, lateral_offsets)
+        lines = []
+        for i, (target, d, length) in enumerate(plan):
+            ctx.phase = f"reposition {i}"
+            _go_above(ctx, target)
+            start = _odom_grasp(robot)
+            d_odom = _to_odom(robot, d)
+            for attempt in range(1 + max_retries):
+                ctx.phase = f"wipe {i}"
+                ctx.approach = {"lift": -1.0}  # the cloth presses down on the limb
+                res = wipe(robot, ctx.source.source, d, cfg, monitor=ctx.monitor, gravity=gravity)
+                ctx.backed_off += res.backed_off
+                t_start = ctx.robot.now() - res.duration
+                for p in res.trace:
+                    ctx.trace.append(TracePoint(t_start + p["t"], tuple(p["wrench"]) if p["wrench"] is not None else (math.nan,) * 6,
+                                                tuple(p["position"]), f"{p['phase']} {i}"))
+                lines.append(res)
+                if res.reason not in ("completed", "duration"):
+                    metrics["lines"] = [_line_metrics(r) for r in lines]
+                    if mock is not None:
+                        metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)
+                    return ctx.result("clean_limb", False, res.reason, metrics, res.detail)
+                ctx.approach = None  # the run lifted the cloth off
+                # a pass that reversed early (a noisy normal read as the limb's end) is
+                # resumed from where it stopped, so each line covers the marked length
+                here = _odom_grasp(robot)
+                done = float((here - start) @ d_odom)
+                if length is None or done >= 0.8 * length:
+                    break
+                ctx.phase = f"resume {i}"
+                _go_above(ctx, target + (done + 0.01) * d_odom)
+        ctx.phase = "clear"
+        _lift_to(ctx, CLEAR_LIFT)
+        metrics["lines"] = [_line_metrics(r) for r in lines]
+        errors = [r.true_force_error if r.true_force_error is not None else r.force_error for r in lines]
+        metrics["force_error_n"] = float(np.mean([e for e in errors if e is not None])) if any(e is not None for e in errors) else None
+        if mock is not None:
+            metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)
+            if metrics["cleaned_fraction"] < min_cleaned:
+                return ctx.result("clean_limb", False, "not_clean", metrics)
+        return ctx.result("clean_limb", True, "done", metrics)
+
+    return ctx.run("clean_limb", metrics, body)
+
+
+def _check_robot_plan(robot: StretchDriver, start_pose: Mapping[str, float] | None, direction: Sequence[float] | None) -> None:
+    """On a real robot the plan comes from the caller: ValueError unless it is usable."""
+    if start_pose is None or direction is None:
+        raise ValueError("on a real robot give start_pose (joint positions with the cloth above the limb) "
+                         "and direction (the wiping direction, base frame)")
+    d = np.asarray(direction, dtype=float)
+    if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-9:
+        raise ValueError(f"direction must be a finite, non-zero 3-vector (base frame), got {direction!r}")
+    for joint, value in start_pose.items():
+        robot.spec(joint).check_position(value)
 
 
 def _plan_on_mock(
@@ -135,10 +180,7 @@ def _plan_on_mock(
 ) -> list[tuple[np.ndarray, np.ndarray, float | None]]:
     """Per line: its start (odom, m) above one end of ``limb``'s marker, the wiping direction
     (base frame) and the marked length to cover (m)."""
-    by_name = {l.name: l for l in robot.scene.limbs}
-    if limb not in by_name:
-        raise SkillAbort("unknown_limb", f"no limb {limb!r} in the scene; it has {', '.join(by_name)}")
-    cfg = by_name[limb]
+    cfg = {l.name: l for l in robot.scene.limbs}[limb]
     a = np.array([*cfg.start, 0.0])
     b = np.array([*cfg.end, 0.0])
     axis = (b - a) / np.linalg.norm(b - a)
@@ -177,8 +219,7 @@ def _lateral_offsets(radius: float, phi_max: float, wipe_radius: float) -> list[
 def _plan_on_robot(
     robot: StretchDriver, start_pose: Mapping[str, float] | None, direction: Sequence[float] | None, offsets: Sequence[float] | None
 ) -> list[tuple[np.ndarray, np.ndarray, float | None]]:
-    if start_pose is None or direction is None:
-        raise SkillAbort("missing_plan", "on a real robot give start_pose (cloth above the limb) and direction (base frame)")
+    assert start_pose is not None and direction is not None  # checked by _check_robot_plan
     d = np.asarray(direction, float)
     d /= np.linalg.norm(d)
     lateral = np.cross([0.0, 0.0, 1.0], d)
@@ -237,9 +278,3 @@ def _line_metrics(res) -> dict[str, object]:
         "true_force_error_n": res.true_force_error,
         "duration_s": res.duration,
     }
-
-
-def _result(ok: bool, reason: str, ctx: SkillContext, metrics: dict[str, object], error: str | None = None) -> SkillResult:
-    if error:
-        metrics = {**metrics, "error": error}
-    return SkillResult("clean_limb", ok, reason, ctx.elapsed(), metrics, tuple(ctx.trace))

@@ -34,8 +34,11 @@ class SkillResult:
         success: whether the task succeeded by the skill's own criterion.
         reason: why it ended (``"done"`` on success, else e.g. ``"no_contact"``, ``"force_limit"``).
         duration: driver time the skill took (s).
-        metrics: numbers the skill measured (documented per skill).
+        metrics: numbers the skill measured (documented per skill); every skill also reports
+            ``backed_off_m``, how far it backed off after a failure to relieve a contact.
         trace: samples over time.
+        final_position: where the skill left the grasp centre (base frame, m), None if the
+            driver could not say.
     """
 
     skill: str
@@ -44,6 +47,7 @@ class SkillResult:
     duration: float
     metrics: dict[str, Any] = field(default_factory=dict)
     trace: tuple[TracePoint, ...] = ()
+    final_position: tuple[float, float, float] | None = None
 
     def to_dict(self, with_trace: bool = True) -> dict[str, Any]:
         """JSON-serializable form (numpy values become plain floats; NaN becomes None)."""
@@ -53,6 +57,7 @@ class SkillResult:
             "reason": self.reason,
             "duration": float(self.duration),
             "metrics": _plain(self.metrics),
+            "final_position": _plain(self.final_position),
         }
         if with_trace:
             out["trace"] = [p.to_dict() for p in self.trace]

@@ -246,16 +246,31 @@ def test_stale_sensor_mid_move_stops_the_robot() -> None:
     assert_at_rest(robot)
 
 
-def test_force_above_the_monitor_limit_stops_the_robot() -> None:
+def test_force_above_the_monitor_limit_stops_the_robot_and_backs_off() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS, lift=CLOSE_LIFT)
     monitor = SafetyMonitor(robot, SafetyConfig(force_limit=5.0))
+    # the condition watches base x; pressing down on the bed exceeds the 5 N limit first
     res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-SPEED,
-                       stop=StopCondition(force_axis="z", force_threshold=10.0), max_travel=0.1, timeout=10.0,
+                       stop=StopCondition(force_axis="x", force_threshold=4.0), max_travel=0.1, timeout=10.0,
                        tare=True, monitor=monitor)
     assert res.stop_reason == "force_limit" and not res.contact
     assert monitor.trip is not None and monitor.trip.reason == "force_limit"
     assert np.linalg.norm(res.trip_wrench[:3]) > 5.0
+    # it may be pressing: it backed off 3 cm up, and the bed no longer pushes on the gripper
+    assert res.backed_off == pytest.approx(0.03, abs=1e-3) and res.backoff_detail == ""
+    assert res.final_positions["lift"] == pytest.approx(res.rest_positions["lift"] + 0.03, abs=1e-3)
+    assert np.linalg.norm(robot.contact_wrench()[:3]) < 0.5
     assert_at_rest(robot)
+
+
+def test_a_threshold_at_or_above_the_force_limit_is_refused_before_moving() -> None:
+    robot = MockStretch(seed=0, sensor=NOISELESS, lift=CLOSE_LIFT)
+    monitor = SafetyMonitor(robot, SafetyConfig(force_limit=5.0))
+    for stop in (StopCondition(force_axis="z", force_threshold=5.0), StopCondition(magnitude_threshold=10.0)):
+        with pytest.raises(ValueError, match="force limit"):
+            guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-SPEED, stop=stop, max_travel=0.1,
+                         timeout=10.0, monitor=monitor)
+    assert robot.get_status().position("lift") == CLOSE_LIFT and not robot.get_status().is_moving()
 
 
 def test_exception_in_read_stops_the_robot() -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 import skills
@@ -32,13 +33,38 @@ def test_clean_limb_fails_safe() -> None:
     stale.wrench_sensor.fail()
     res = skills.clean_limb(stale, limb="forearm")
     assert not res.success and res.reason == "stale_estimate"
-    limit = skills.clean_limb(MockStretch(seed=0), limb="forearm", safety=SafetyConfig(force_limit=4.0))
+    # a 7.5 N contact force overshoots an 8 N limit on the approach: the cloth is lifted off
+    robot = MockStretch(seed=0)
+    limit = skills.clean_limb(robot, limb="forearm", contact_force=7.5, safety=SafetyConfig(force_limit=8.0))
     assert not limit.success and limit.reason == "force_limit"
-    unknown = skills.clean_limb(MockStretch(seed=0), limb="tail")
-    assert not unknown.success and unknown.reason == "unknown_limb"
-    for robot in (stale,):
+    assert limit.metrics["backed_off_m"] == pytest.approx(0.03, abs=1e-3)
+    assert np.linalg.norm(robot.contact_wrench()[:3]) < 0.5
+    assert limit.final_position is not None
+    for robot in (stale, robot):
         robot.sleep(0.5)
         assert not robot.get_status().is_moving()
+
+
+def test_clean_limb_refuses_bad_arguments_before_moving() -> None:
+    robot = MockStretch(seed=0)
+    before = robot.get_status().positions()
+    bad = [
+        dict(limb="tail"),
+        dict(contact_force=25.0),  # at the default 25 N force limit
+        dict(contact_force=5.0, safety=SafetyConfig(force_limit=4.0)),
+        dict(contact_force=float("nan")),
+        dict(hover=-0.01),
+        dict(max_retries=-1),
+        dict(min_cleaned=1.5),
+        dict(lateral_offsets=[0.0, float("inf")]),
+    ]
+    for kwargs in bad:
+        with pytest.raises(ValueError) as err:
+            skills.clean_limb(robot, **kwargs)
+        assert str(err.value)
+    with pytest.raises(TypeError, match="read"):
+        skills.clean_limb(robot, sensor=object())
+    assert robot.get_status().positions() == before
 
 
 class _Driver(StretchDriver):
@@ -89,8 +115,8 @@ class _Driver(StretchDriver):
 def test_on_another_driver_the_plan_comes_from_the_caller() -> None:
     inner = MockStretch(seed=0, config=MockConfig(holding_cloth=True))
     robot = _Driver(inner)
-    res = skills.clean_limb(robot, limb="forearm")
-    assert not res.success and res.reason == "missing_plan"
+    with pytest.raises(ValueError, match="start_pose"):
+        skills.clean_limb(robot, limb="forearm")
     # cloth 5 cm above the forearm's elbow end, wiping toward the wrist (base -x)
     start = {"base_x": 0.52, "lift": 0.86, "arm": 0.33, "wrist_pitch": -1.4}
     res = skills.clean_limb(robot, limb="forearm", start_pose=start, direction=(-1.0, 0.0, 0.0), lateral_offsets=[0.0])

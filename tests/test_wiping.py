@@ -390,14 +390,28 @@ def test_a_sensor_failed_before_the_start_stops_at_the_tare() -> None:
     assert res.trace == [] and at_rest(robot)
 
 
-def test_force_limit_trip_stops_the_robot() -> None:
+def test_force_limit_trip_stops_the_robot_and_lifts_the_cloth_off() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     monitor = SafetyMonitor(robot, SafetyConfig(force_limit=3.0))
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), monitor=monitor)
+    # a 2 N approach overshoots past the 3 N limit (latency, debounce, braking)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=2.0), monitor=monitor)
     assert not res.success and res.reason == "force_limit"
     assert monitor.trip is not None and monitor.trip.reason == "force_limit"
     assert at_rest(robot)
-    assert np.linalg.norm(robot.true_wrench("base")[:3]) < 10.0
+    assert res.backed_off == pytest.approx(0.03, abs=1e-3)
+    assert np.linalg.norm(robot.contact_wrench()[:3]) < 0.5  # not left pressing on the limb
+    assert res.final_position is not None and res.final_position[2] > res.trace[-1]["position"][2] + 0.025
+
+
+def test_a_contact_force_at_or_above_the_force_limit_is_refused() -> None:
+    robot = forearm_robot(sensor=NOISELESS)
+    lift = robot.get_status().position("lift")
+    with pytest.raises(ValueError, match="force limit"):
+        wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=5.0),
+             monitor=SafetyMonitor(robot, SafetyConfig(force_limit=5.0)))
+    with pytest.raises(ValueError, match="approach_force"):
+        wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=5.0, approach_force=30.0))
+    assert robot.get_status().position("lift") == lift and at_rest(robot)
 
 
 def test_an_exception_in_the_sensor_stops_the_robot() -> None:
