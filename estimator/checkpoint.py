@@ -13,6 +13,7 @@ only tensors, dicts, lists, str, int, float, bool and None)::
 
 from __future__ import annotations
 
+import copy
 import importlib.metadata
 import os
 from collections.abc import Mapping
@@ -23,6 +24,7 @@ import torch
 
 from robot_io.validation import check_known_keys, dataclass_keys
 
+from .image_check import ImageStats
 from .model import VFTSNet, load_state_dict_compat
 from .preprocess import GRIPPERS, PreprocessConfig
 from .resnet import read_weights_file
@@ -61,6 +63,10 @@ class CheckpointMeta:
         val_loss: the validation loss of these weights, or None.
         config: the training configuration (plain JSON-like values).
         source: ``"vfts-skills"`` for files this library wrote, ``"authors"`` for a plain authors' state_dict.
+        image_stats: statistics of the training images for the live image check
+            (:meth:`estimator.image_check.ImageStats.to_dict`), or None (authors' files and
+            checkpoints written before the check existed: the live sensor then applies the
+            absolute check only). Validated on construction and kept as plain values.
     """
 
     gripper: str
@@ -74,6 +80,7 @@ class CheckpointMeta:
     val_loss: float | None = None
     config: dict = field(default_factory=dict)
     source: str = "vfts-skills"
+    image_stats: dict | None = None
 
     def __post_init__(self) -> None:
         if self.gripper not in GRIPPERS:
@@ -91,17 +98,23 @@ class CheckpointMeta:
             if len(cov) != 6 or any(len(r) != 6 for r in cov):
                 raise ValueError("residual_cov must be 6x6")
             self.residual_cov = cov
+        if self.image_stats is not None:
+            if not isinstance(self.image_stats, Mapping):
+                raise ValueError(f"image_stats must be a mapping or None, got {type(self.image_stats).__name__}")
+            self.image_stats = ImageStats.from_dict(self.image_stats).to_dict()  # validated, plain values
 
     def to_dict(self) -> dict[str, object]:
         """Plain values only (safe for ``weights_only=True`` and JSON)."""
         d = {f.name: getattr(self, f.name) for f in fields(self)}
         d["preprocess"] = self.preprocess.to_dict()
         d["config"] = dict(self.config)
+        d["image_stats"] = copy.deepcopy(self.image_stats)
         return d
 
     @classmethod
     def from_dict(cls, d: Mapping[str, object]) -> "CheckpointMeta":
-        """Inverse of :meth:`to_dict`; unknown keys raise ValueError naming them."""
+        """Inverse of :meth:`to_dict`; unknown keys raise ValueError naming them (a missing
+        ``image_stats``, as in files written before the image check, reads as None)."""
         check_known_keys("checkpoint meta", d, dataclass_keys(cls))
         kw = dict(d)
         pre = kw.get("preprocess")

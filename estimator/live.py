@@ -6,6 +6,12 @@ caller's loop) or on a background thread at camera rate (:meth:`start` / :meth:`
 estimate carries the frame's capture time; :meth:`read` says how old it is and whether it is
 stale, so a camera that stops delivering shows up as a stale estimate, never as an old value
 passed off as new.
+
+Each new frame is first checked by :class:`~estimator.image_check.ImageChecker` (with the
+checkpoint's training-image statistics when it has them, else the absolute check alone). A
+frame the model was not trained for (black, overexposed, covered lens, camera pointed away)
+gives an estimate with ``invalid`` set to the reason code; such an estimate is never fed to the
+filter and never used for a tare.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from robot_io.validation import check_known_keys, check_number, dataclass_keys
 from .backends import Backend, make_backend
 from .checkpoint import CheckpointMeta, load_checkpoint
 from .filtering import KalmanConfig, WrenchFilter, WrenchKalmanFilter
+from .image_check import ImageChecker, ImageStats
 from .preprocess import PreprocessConfig, preprocess_array
 
 
@@ -50,6 +57,9 @@ class LiveConfig:
         poll_period: how often the background thread looks for a new frame (s).
         residual_cov: 6x6 covariance reported with unfiltered estimates (default: the
             checkpoint's validation residual covariance, else the paper-level diagonal).
+        image_check: check every frame for images the model was not trained for
+            (:mod:`estimator.image_check`) and mark their estimates ``invalid``. Leave it on on
+            a robot; off only to benchmark the network alone.
     """
 
     backend: str = "torch"
@@ -60,6 +70,7 @@ class LiveConfig:
     stale_after: float = 0.2
     poll_period: float = 1 / 120
     residual_cov: np.ndarray | None = None
+    image_check: bool = True
 
     def __post_init__(self) -> None:
         if self.backend not in ("torch", "onnx"):
@@ -68,6 +79,8 @@ class LiveConfig:
             raise ValueError("LiveConfig.onnx_path is required with backend 'onnx' (write one with vfts-export)")
         for name in ("bandwidth_hz", "stale_after", "poll_period"):
             check_number(f"LiveConfig.{name}", getattr(self, name), positive=True)
+        if not isinstance(self.image_check, bool):
+            raise ValueError(f"LiveConfig.image_check must be true or false, got {self.image_check!r}")
 
     @classmethod
     def from_dict(cls, data: Mapping[str, object]) -> "LiveConfig":
@@ -90,7 +103,18 @@ class VisualWrenchSensor:
         clock: the time base of the frames' capture times (``robot.now`` on a driver).
         filter: optional smoothing (e.g. :class:`~estimator.filtering.WrenchKalmanFilter`).
         tare: the initial tare (sensor frame); :meth:`tare` takes a new one.
-        config: freshness and polling settings.
+        config: freshness, polling and image-check settings.
+        image_checker: the frame check to use (default with ``config.image_check``: one built
+            from ``meta.image_stats`` when the checkpoint has them, else the absolute check).
+            Must be None when ``config.image_check`` is False.
+
+    A frame the check flags yields an estimate with ``invalid`` set to the reason code (see
+    :data:`estimator.image_check.REASONS`), its own ``t`` and a new ``seq`` like any other.
+    The network still runs on it: ``raw`` is the network's output and ``wrench`` that output
+    minus the tare, *unfiltered*, both only for logging (do not act on them). The frame is not
+    fed to the filter, so the filter's state stays that of the last good frame, and the next
+    good frame continues from there (a long gap restarts it, see ``KalmanConfig.max_gap``).
+    :attr:`frames_flagged` counts flagged frames (:attr:`frames_processed` counts all).
     """
 
     def __init__(
@@ -102,7 +126,14 @@ class VisualWrenchSensor:
         filter: WrenchFilter | None = None,
         tare: Tare | None = None,
         config: LiveConfig = LiveConfig(),
+        image_checker: ImageChecker | None = None,
     ) -> None:
+        if config.image_check and image_checker is None:
+            stats = meta.image_stats if meta is not None else None
+            image_checker = ImageChecker(ImageStats.from_dict(stats) if stats is not None else None)
+        elif not config.image_check and image_checker is not None:
+            raise ValueError("an image_checker was given but LiveConfig.image_check is False")
+        self.image_checker = image_checker
         self.camera = camera
         self.backend = backend
         self.preprocess_config = meta.preprocess if meta is not None else PreprocessConfig()
@@ -124,6 +155,7 @@ class VisualWrenchSensor:
         self._stop_event = threading.Event()
         self.error: BaseException | None = None
         self.frames_processed = 0
+        self.frames_flagged = 0
 
     @classmethod
     def from_checkpoint(
@@ -133,7 +165,8 @@ class VisualWrenchSensor:
         config: LiveConfig = LiveConfig(),
         clock: Callable[[], float] = time.monotonic,
     ) -> "VisualWrenchSensor":
-        """A live sensor for a checkpoint, with the backend and filter the config names."""
+        """A live sensor for a checkpoint, with the backend and filter the config names; the image
+        check uses the checkpoint's training-image statistics when it has them."""
         model, meta = load_checkpoint(checkpoint)
         backend = make_backend(config.backend, model=model, onnx_path=config.onnx_path, threads=config.threads)
         filt = None
@@ -143,11 +176,16 @@ class VisualWrenchSensor:
 
     # ------------------------------------------------------------------ synchronous use
     def step(self) -> WrenchEstimate | None:
-        """Process the camera's newest frame if it is new; return the new estimate (or None)."""
+        """Process the camera's newest frame if it is new; return the new estimate (or None).
+
+        A frame the image check flags gives an estimate with ``invalid`` set (see the class
+        docstring); it is not fed to the filter.
+        """
         frame = self.camera.get_frame()
         if frame.seq == self._last_frame_seq:
             return None
         self._last_frame_seq = frame.seq
+        invalid = self.image_checker.check(frame.image) if self.image_checker is not None else None
         if getattr(self.backend, "takes_frames", False):  # an ONNX graph with the preprocessing inside
             raw = np.asarray(self.backend.run_frames(frame.image[None]), float)[0]
         else:
@@ -155,14 +193,17 @@ class VisualWrenchSensor:
             raw = np.asarray(self.backend(x)[0], float)
         if not np.all(np.isfinite(raw)):
             raise ValueError(f"VFTS-Net returned a non-finite wrench for frame {frame.seq}: {raw.tolist()}")
-        est = WrenchEstimate(t=frame.t, wrench=raw, covariance=self._cov, frame="sensor", seq=self._seq + 1, raw=raw)
-        if self.filter is not None:
+        est = WrenchEstimate(t=frame.t, wrench=raw, covariance=self._cov, frame="sensor", seq=self._seq + 1, raw=raw,
+                             invalid=invalid)
+        if self.filter is not None and invalid is None:
             est = self.filter.update(est)  # keeps raw = its input's wrench, the network's output
         est = self.tare_state.apply(est)
         with self._lock:
             self._seq += 1
             self._latest = est
             self.frames_processed += 1
+            if invalid is not None:
+                self.frames_flagged += 1
         return est
 
     def read(self) -> WrenchEstimate | None:
@@ -191,18 +232,28 @@ class VisualWrenchSensor:
 
         Call with the gripper at rest and out of contact (the authors levelled the wrist first).
         ``sleep`` waits between frames (a driver's ``sleep`` in simulation; default real time).
+        Estimates marked ``invalid`` (flagged frames) are skipped; TimeoutError when fewer than
+        ``n`` usable ones arrive within ``timeout`` s (its message counts the flagged frames).
         """
         wait = sleep or time.sleep
         old, self.tare_state = self.tare_state, Tare()
         samples: list[WrenchEstimate] = []
+        flagged: dict[str, int] = {}
+        last_flagged_seq: int | None = None
         deadline = self.clock() + timeout
         try:
             while len(samples) < n:
                 est = self.step() if self._thread is None else self._fresh_from_thread(samples)
+                if est is not None and est.invalid is not None:
+                    if est.seq != last_flagged_seq:  # the thread's newest estimate may be read twice
+                        flagged[est.invalid] = flagged.get(est.invalid, 0) + 1
+                        last_flagged_seq = est.seq
+                    est = None
                 if est is not None:
                     samples.append(est)
                 elif self.clock() > deadline:
-                    raise TimeoutError(f"only {len(samples)} of {n} new frames arrived within {timeout} s")
+                    why = f" ({sum(flagged.values())} frames flagged: {flagged})" if flagged else ""
+                    raise TimeoutError(f"only {len(samples)} of {n} usable new frames arrived within {timeout} s{why}")
                 else:
                     wait(self.config.poll_period)
         except BaseException:

@@ -19,7 +19,11 @@ What it does (paper Section IV, ``reference/authors-code-facts.md`` §4):
   folder, or held-out training sessions), never the test split; ``best.pt`` keeps the weights
   with the lowest validation loss and ``last.pt`` the latest ones with the optimizer state
   (``resume``). The checkpoint meta carries the gripper, the preprocessing, c, the training
-  target mean and the 6x6 covariance of the validation residuals ``pred - true`` at that step;
+  target mean and the 6x6 covariance of the validation residuals ``pred - true`` at that step,
+  and statistics of a seeded sample of the raw training frames (at most
+  :data:`IMAGE_STATS_MAX_IMAGES`, mirrored too when ``hflip``) for the live image check
+  (:mod:`estimator.image_check`); computed once per run with its own RNG, so they do not
+  change the training;
 - ``metrics.csv`` (and TensorBoard when the ``tensorboard`` package is installed), a text
   progress bar on stderr, ``config.yaml`` in the output folder;
 - DDP when started by ``torchrun`` (``WORLD_SIZE > 1``): nccl on CUDA, gloo on the CPU; only
@@ -57,7 +61,13 @@ __all__ = [
     "train",
     "main",
     "METRICS_COLUMNS",
+    "IMAGE_STATS_MAX_IMAGES",
+    "image_stats_of",
 ]
+
+#: At most this many training frames are read for the image-check statistics (a few hundred
+#: spread over the sessions are plenty; reading them takes well under a second per hundred).
+IMAGE_STATS_MAX_IMAGES = 256
 
 #: Columns of ``metrics.csv``. ``f_mse``/``t_mse``/``val_rmse_*`` are validation values (empty on
 #: rows written only for the training loss); ``time`` is wall seconds since the run (re)started.
@@ -336,7 +346,7 @@ def _build_model(cfg: TrainConfig) -> nn.Module:
 
 def _save(path: Path, model: nn.Module, cfg: TrainConfig, *, step: int, val_loss: float | None, c: float,
           target_mean: np.ndarray, residual_cov: np.ndarray | None, extra: dict[str, Any],
-          optimizer_state: dict[str, Any] | None) -> None:
+          optimizer_state: dict[str, Any] | None, image_stats: dict[str, Any] | None = None) -> None:
     config_blob = {"train_config": cfg.to_dict(), **extra}
     if cfg.model == "effort_mlp":
         from .checkpoint import library_version
@@ -358,9 +368,45 @@ def _save(path: Path, model: nn.Module, cfg: TrainConfig, *, step: int, val_loss
         loss_weight_c=float(c), target_mean=target_mean.tolist(),
         residual_cov=None if residual_cov is None else residual_cov.tolist(),
         library_version=library_version(), step=int(step),
-        val_loss=None if val_loss is None else float(val_loss), config=config_blob,
+        val_loss=None if val_loss is None else float(val_loss), config=config_blob, image_stats=image_stats,
     )
     save_checkpoint(path, model, meta, optimizer_state)  # type: ignore[arg-type]
+
+
+def image_stats_of(samples: Sequence[Any], seed: int, hflip: bool = False,
+                   max_images: int = IMAGE_STATS_MAX_IMAGES) -> tuple[dict[str, Any] | None, int]:
+    """Image-check statistics (:meth:`~estimator.image_check.ImageStats.to_dict`) of the raw
+    camera frames of a seeded sample of ``samples``, and how many frames were read.
+
+    At most ``max_images`` samples are drawn without replacement with their own generator
+    (``numpy.random.default_rng(seed)``; the global RNGs are untouched, so training is not
+    changed). Frames are read as the dataset reads them (``cv2.imread``, BGR uint8), before
+    any preprocessing or augmentation; with ``hflip`` each frame's mirror image is added too,
+    since the model is trained on flipped frames. Unreadable or too small frames are skipped;
+    ``(None, 0)`` when none is readable.
+    """
+    import cv2
+
+    from .image_check import ImageCheckConfig, ImageStats
+
+    if not samples or max_images < 1:
+        return None, 0
+    rng = np.random.default_rng(int(seed))
+    picked = rng.choice(len(samples), size=min(len(samples), int(max_images)), replace=False)
+    thumb_w, thumb_h = ImageCheckConfig().thumb_size
+    images: list[np.ndarray] = []
+    n_read = 0
+    for i in np.sort(picked):
+        image = cv2.imread(str(samples[int(i)].image_path), cv2.IMREAD_COLOR)
+        if image is None or image.ndim != 3 or image.shape[1] < thumb_w or image.shape[0] < thumb_h:
+            continue
+        n_read += 1
+        images.append(image)
+        if hflip:
+            images.append(cv2.flip(image, 1))
+    if not images:
+        return None, 0
+    return ImageStats.from_images(images).to_dict(), n_read
 
 
 def _load_resume(path: str, cfg: TrainConfig, model: nn.Module) -> tuple[int, dict[str, Any], dict[str, Any] | None]:
@@ -490,6 +536,14 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
         f"training {cfg.model} ({cfg.gripper}) on {len(train_samples)} samples, validating on "
         f"{len(val_samples)} ({val_how}); c = {c:.6g}; device {device}" + (f"; {world} processes" if distributed else "")
     )
+    image_stats: dict[str, Any] | None = None
+    if cfg.model == "vfts" and is_main:
+        image_stats, n_stats = image_stats_of(train_samples, cfg.seed, hflip=bool(cfg.hflip))
+        progress.message(
+            f"image-check statistics from {n_stats} training frames" if image_stats is not None
+            else "no readable training frame for the image-check statistics: "
+            "the live sensor will use the absolute check"
+        )
 
     model = _build_model(cfg)
     if want_efforts:
@@ -546,11 +600,11 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
                      "n_val": len(val_samples), "val": val_how, "val_rmse_f": m["rmse_f"], "val_rmse_t": m["rmse_t"]}
             if improved:
                 _save(best_path, model, cfg, step=step, val_loss=val_loss, c=c, target_mean=target_mean,
-                      residual_cov=cov, extra=extra, optimizer_state=None)
+                      residual_cov=cov, extra=extra, optimizer_state=None, image_stats=image_stats)
             opt_state = {"optimizer": optimizer.state_dict(), "scaler": scaler.state_dict() if use_amp else None,
                          "torch_rng": torch.get_rng_state()}
             _save(last_path, model, cfg, step=step, val_loss=val_loss, c=c, target_mean=target_mean,
-                  residual_cov=cov, extra=extra, optimizer_state=opt_state)
+                  residual_cov=cov, extra=extra, optimizer_state=opt_state, image_stats=image_stats)
             progress.message(
                 f"iteration {step}: val loss {val_loss:.5g} (RMSE_F {m['rmse_f']:.4g} N, RMSE_T {m['rmse_t']:.4g} N·m)"
                 + (" best" if improved else f"; best {best_val:.5g} at {best_step}")
