@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import time
 from typing import Callable
 
@@ -24,17 +23,7 @@ from estimator.image_check import ImageChecker, ImageStats
 from estimator.preprocess import resized_size
 from robot_io.sim_camera import render_gripper_image
 
-
-def cpu_model() -> str:
-    """The CPU's model name from /proc/cpuinfo (Linux), else what ``platform`` says."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine() or "unknown CPU"
+from _common import cpu_model
 
 
 def _time_batch(fn: Callable[[], object], calls: int) -> float:

@@ -149,7 +149,7 @@ class FrozenDetector:
 
 # --------------------------------------------------------------------------------------- efforts
 def _default_thresholds() -> dict[str, float]:
-    return {"lift": 8.0, "arm": 8.0, "wrist_yaw": 0.4, "wrist_pitch": 0.8, "wrist_roll": 0.4}
+    return {"lift": 6.0, "arm": 6.0, "wrist_yaw": 0.2, "wrist_pitch": 0.5, "wrist_roll": 0.2}
 
 
 def _default_effort_std() -> dict[str, float]:
@@ -173,18 +173,24 @@ class EffortCheckConfig:
         thresholds: per joint, the smallest unexplained load that counts (N for lift and arm,
             N·m for the wrist). Why: the simulated efforts carry 0.5 % noise (1.7 N on the
             lift, 1.2 N on the arm) and the estimate the paper-level error (about 1.3 N on a
-            base-frame force axis), so 8 N on the steppers is several stds of both together,
-            and on the mattress (1.6 kN/m under two fingertips) it is 5 mm of press. The wrist
-            servos see a fingertip force through a lever of about 0.1-0.2 m.
+            base-frame force axis); the ``sigmas`` test below adds the margin for both. The wrist
+            servos see a fingertip force through a lever of about 0.1-0.2 m. 6 N on the
+            steppers is about 4 mm of press into the mattress (1.6 kN/m under two fingertips).
         explained: fraction of the effort's load the estimate must account for (0.5: an
             estimate that reads half the load or more is merely inaccurate, not blind).
         sigmas: how many standard deviations of (effort load - estimate load) the shortfall
-            must also exceed (4: with the paper-level error, about 6 N on the lift).
+            must also exceed (3: with the paper-level error, about 6 N on the lift; the learned
+            offset below removes the reference's own error, so this is the noise of now).
         effort_std: per joint, the noise std of the effort's load reading (N, N·m).
         samples: moving-average length over new estimates (3: 0.1 s at 30 Hz).
         persist: consecutive new estimates the condition must hold.
         reference_samples: control cycles averaged into the reference after a reset (5:
             the effort noise of one reading is 1.7 N on the lift). Nothing is judged before.
+        offset_time: time constant (s) with which a slow offset between the effort's load
+            and the estimate's is learned while they agree to within half the detection
+            level: the reference's own noise (the estimate's error is correlated over 0.2 s,
+            so five readings leave about 1 N), a drifting bias, friction. A blind estimate
+            departs within a fraction of a second and is not absorbed.
     """
 
     thresholds: Mapping[str, float] = field(default_factory=_default_thresholds)
@@ -192,8 +198,9 @@ class EffortCheckConfig:
     sigmas: float = 4.0
     effort_std: Mapping[str, float] = field(default_factory=_default_effort_std)
     samples: int = 3
-    persist: int = 2
+    persist: int = 1
     reference_samples: int = 5
+    offset_time: float = 2.0
 
     def __post_init__(self) -> None:
         for joint, v in self.thresholds.items():
@@ -208,6 +215,7 @@ class EffortCheckConfig:
             check_number(f"EffortCheckConfig.effort_std[{joint!r}]", v, nonneg=True)
         object.__setattr__(self, "effort_std", dict(self.effort_std))
         check_number("EffortCheckConfig.sigmas", self.sigmas, nonneg=True)
+        check_number("EffortCheckConfig.offset_time", self.offset_time, positive=True)
         e = check_number("EffortCheckConfig.explained", self.explained, positive=True)
         if e >= 1.0:
             raise ValueError(f"EffortCheckConfig.explained must be in (0, 1), got {e}")
@@ -246,6 +254,8 @@ class EffortCrossCheck:
         """Forget the reference and the history (e.g. before a new motion, at rest)."""
         self._ref: dict[str, tuple[float, float]] = {}
         self._ref_samples: dict[str, list[tuple[float, float]]] = {j: [] for j in self._joints}
+        self._offset: dict[str, float] = {}
+        self._offset_t: dict[str, float] = {}
         self._efforts: deque[tuple[float, dict[str, float]]] = deque()
         self._hist: dict[str, deque[tuple[float, float]]] = {j: deque(maxlen=self.config.samples) for j in self._joints}
         self._count: dict[str, int] = dict.fromkeys(self._joints, 0)
@@ -303,6 +313,8 @@ class EffortCrossCheck:
                 continue
             if wrist_moving and j in _WRIST:
                 self._ref.pop(j, None)
+                self._offset.pop(j, None)
+                self._offset_t.pop(j, None)
                 self._ref_samples[j].clear()
                 self._hist[j].clear()
                 self._count[j] = 0
@@ -321,8 +333,19 @@ class EffortCrossCheck:
                 continue
             m = float(np.mean([h[0] for h in self._hist[j]]))
             p = float(np.mean([h[1] for h in self._hist[j]]))
-            sigma = math.hypot(predicted[j][1], cfg.effort_std.get(j, 0.0))
-            shortfall = (m - p) * math.copysign(1.0, m)
+            # the effort's noise averages down over the samples; the estimate's is taken whole
+            # (its error is partly correlated from frame to frame)
+            sigma = math.hypot(predicted[j][1], cfg.effort_std.get(j, 0.0) / math.sqrt(cfg.samples))
+            level = max(cfg.thresholds[j], cfg.sigmas * sigma)
+            # a slow offset between the two (the reference's own noise, a drifting bias,
+            # friction) is learned while the two agree; a fast shortfall is not absorbed
+            resid = m - p - self._offset.get(j, 0.0)
+            last_t = self._offset_t.get(j, t)
+            if abs(resid) < 0.5 * level:
+                a = min(1.0, max(t - last_t, 0.0) / cfg.offset_time)
+                self._offset[j] = self._offset.get(j, 0.0) + a * resid
+            self._offset_t[j] = t
+            shortfall = resid * math.copysign(1.0, m)
             bad = abs(m) > cfg.thresholds[j] and shortfall > max((1.0 - cfg.explained) * abs(m), cfg.sigmas * sigma)
             self._count[j] = self._count[j] + 1 if bad else 0
             if self._count[j] >= cfg.persist:

@@ -41,7 +41,7 @@ from typing import Iterator, Mapping
 
 import numpy as np
 
-from robot_io import JOINTS, DriverError, RobotStatus, StretchDriver, WrenchEstimate
+from robot_io import JOINTS, DriverError, RobotStatus, RunstopError, StretchDriver, WrenchEstimate
 
 from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector, sensor_frame_vectors
 
@@ -96,7 +96,10 @@ BACKOFF_REASONS = frozenset(SENSOR_FAULTS | {FORCE_LIMIT, RUNSTOP, EXCEPTION, DR
 
 
 def exception_reason(exc: BaseException) -> StopReason:
-    """``driver_error`` for a :class:`~robot_io.DriverError`, else ``exception``."""
+    """``runstop`` for a command refused while run-stopped, ``driver_error`` for any other
+    :class:`~robot_io.DriverError`, else ``exception``."""
+    if isinstance(exc, RunstopError):
+        return RUNSTOP
     return DRIVER_ERROR if isinstance(exc, DriverError) else EXCEPTION
 
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 import pinocchio as pin
@@ -141,6 +141,9 @@ class MockStretch(StretchDriver):
         self._clear_z = self.scene.bed_height + self.scene.blanket_thickness + tallest + 2 * CLOTH_RADIUS_M + 0.01
         self._static = False
 
+        #: called with this robot after every physics step (simulation-only instrumentation,
+        #: e.g. a benchmark recording the true force); add with :meth:`add_observer`
+        self._observers: list[Callable[["MockStretch"], None]] = []
         self._sensor = SimulatedWrenchSensor(self.now, sensor or SimSensorConfig(), seed=self.seed)
         self._frame_seq = -1
         self._physics_step(self._dt)  # contacts and a first sensor capture at t = 0
@@ -264,6 +267,8 @@ class MockStretch(StretchDriver):
         if not self._static or self.world.blanket_grasped:
             self._update_contacts(t, dt)
         self._sensor.update(t, self._true_wrench)
+        for observe in self._observers:
+            observe(self)
 
     def _update_contacts(self, t: float, dt: float) -> None:
         kin = self.kinematics
@@ -330,6 +335,14 @@ class MockStretch(StretchDriver):
         return dict(zip(EFFORT_NAMES, np.clip(e, -100.0, 100.0).tolist()))
 
     # ------------------------------------------------------------------ simulation-only accessors
+    def add_observer(self, observer: Callable[["MockStretch"], None]) -> None:
+        """Call ``observer(robot)`` after every physics step (simulated time advanced by one
+        step), e.g. to record the true contact force or the gripper's path. It must not command
+        the robot."""
+        if not callable(observer):
+            raise TypeError(f"observer must be callable, got {observer!r}")
+        self._observers.append(observer)
+
     def true_wrench(self, frame: str = "sensor") -> np.ndarray:
         """The noiseless wrench the sensor would read (after its level-pose bias), in ``frame``.
 
@@ -341,6 +354,17 @@ class MockStretch(StretchDriver):
             r = self.kinematics.sensor_to_base(self._q)
             return np.concatenate([r @ self._true_wrench[:3], r @ self._true_wrench[3:]])
         raise InvalidCommandError(f"unknown frame {frame!r}; expected 'sensor' or 'base'")
+
+    def true_grasp_position(self, frame: str = "odom") -> np.ndarray:
+        """Where the grasp centre is now (m), in ``"odom"`` (the world) or ``"base"``; read from
+        the simulation's state, so it draws no noise and changes no random stream."""
+        if frame not in ("odom", "base"):
+            raise InvalidCommandError(f"unknown frame {frame!r}; expected 'odom' or 'base'")
+        return self.kinematics.fk(self._q, "grasp_center", frame).translation
+
+    def joint_velocities(self) -> dict[str, float]:
+        """The joints' true velocities (units/s), without noise or random draws."""
+        return {n: j.velocity for n, j in self._joints.items()}
 
     def contact_wrench(self) -> np.ndarray:
         """The contact wrench alone (sensor frame), without the gripper's weight change."""

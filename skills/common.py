@@ -19,7 +19,7 @@ import numpy as np
 
 from controllers import CompensatedWrench, GravityCompensation, GuardedMoveResult, SafetyConfig, SafetyMonitor
 from controllers.retreat import DEFAULT_BACKOFF_M, back_off
-from controllers.safety import BACKOFF_REASONS, NO_ESTIMATE, STALE_ESTIMATE, exception_reason
+from controllers.safety import BACKOFF_REASONS, INVALID_ESTIMATE, NO_ESTIMATE, STALE_ESTIMATE, exception_reason
 from robot_io import StretchDriver, WrenchSource
 from robot_io.validation import check_number
 
@@ -132,6 +132,29 @@ class SkillContext:
         source = CompensatedWrench(sensor, robot, frame="base", gravity=gravity)
         return cls(robot, source, SafetyMonitor(robot, safety), t0=robot.now())
 
+    def wait_for_estimate(self, timeout: float = 1.0) -> None:
+        """Wait, at rest, for the first fresh estimate: nothing moves before one arrived.
+
+        Raises :class:`SkillAbort` with ``no_estimate`` (none ever arrived) or
+        ``stale_estimate`` (only old ones) after ``timeout`` s of driver time."""
+        self.phase = "wait for estimate"
+        deadline = self.robot.now() + timeout
+        seen = False
+        while True:
+            est = self.source.source.read()
+            if est is not None:
+                seen = True
+                if not est.stale and est.invalid is None and self.robot.now() - est.t <= self.monitor.config.stale_timeout:
+                    self.monitor.received = True
+                    return
+            if self.robot.now() >= deadline:
+                self.robot.stop()
+                if not seen:
+                    raise SkillAbort(NO_ESTIMATE, f"no estimate arrived within {timeout} s; the robot did not move")
+                raise SkillAbort(STALE_ESTIMATE if est is None or est.invalid is None else INVALID_ESTIMATE,
+                                 f"no fresh, valid estimate within {timeout} s; the robot did not move")
+            self.robot.sleep(PERIOD / 4)
+
     def tare(self, n: int = 15) -> None:
         """Zero the wrench at the present pose (at rest, out of contact)."""
         self.phase = "tare"
@@ -176,15 +199,22 @@ class SkillContext:
         self.backoff_detail = result.backoff_detail or self.backoff_detail
 
     def relieve(self, reason: str) -> None:
-        """After a failure (``reason``) that may leave the gripper pressing, back the last
-        approaching motion off by :attr:`backoff` without trusting the estimate
-        (:func:`controllers.retreat.back_off`); a no-op for other reasons or without one."""
-        if self.approach is None or reason not in BACKOFF_REASONS or self.backoff <= 0:
+        """After a failure (``reason``): stop and wait (bounded) until the robot is at rest; if
+        it may be pressing, back the last approaching motion off by :attr:`backoff` without
+        trusting the estimate (:func:`controllers.retreat.back_off`)."""
+        if self.approach is not None and reason in BACKOFF_REASONS and self.backoff > 0:
+            self.phase = "back off"
+            res = back_off(self.robot, self.approach, self.backoff, period=PERIOD)
+            self.backed_off += res.distance
+            self.backoff_detail = res.detail
             return
-        self.phase = "back off"
-        res = back_off(self.robot, self.approach, self.backoff, period=PERIOD)
-        self.backed_off += res.distance
-        self.backoff_detail = res.detail
+        try:
+            self.robot.stop()
+            deadline = self.robot.now() + 3.0
+            while self.robot.get_status().is_moving() and self.robot.now() < deadline:
+                self.robot.sleep(PERIOD)
+        except Exception:  # noqa: BLE001 - a failed driver: the failure is already being reported
+            pass
 
     def final_position(self) -> tuple[float, float, float] | None:
         """Grasp-centre position in the base frame (m) now, or None if the driver cannot say."""
@@ -216,6 +246,7 @@ class SkillContext:
         (:meth:`relieve`); a ``KeyboardInterrupt`` stops the robot and propagates."""
         try:
             with self.monitor.guard():
+                self.wait_for_estimate()
                 return body()
         except SkillAbort as abort:
             self.relieve(abort.reason)

@@ -1,0 +1,99 @@
+"""The fault table: every fault injected into every skill on the simulated Stretch, and how it stops.
+
+Run: python benchmarks/bench_faults.py [--seed 0] [--skills grasp,cover,clean] [--faults ...]
+                                       [--noise-scale 1.0] [--json out.json]
+
+Each fault of :data:`skills.fault_trials.FAULTS` is injected at a seeded random moment while the
+gripper approaches a contact (``approach``) and while it is in force-guarded contact (``contact``), into
+``grasp_blanket``, ``cover_manikin`` and ``clean_limb`` (forearm), from the paper's start
+conditions. Columns: whether the skill's reason names the fault, the reason, simulated time
+from the fault's onset to rest, motion of the gripper after the onset (mm), peak true contact
+force over the trial (N), the true force left on the gripper at the end (N) and the back-off
+(mm). Goal: every row detected, at rest within 0.3 s, under 10 mm, peak under the 25 N limit.
+Simulated time only: the figures do not depend on the host (its CPU is printed all the same).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import cpu_model  # noqa: E402
+from skills.fault_trials import FAULTS, PHASES, SKILLS, FaultRow, phase_windows, run_fault_trial  # noqa: E402
+from skills.trials import TrialSettings  # noqa: E402
+
+GOAL_STOP_S = 0.3
+GOAL_MOTION_MM = 10.0
+GOAL_PEAK_N = 25.0
+
+
+def meets(row: FaultRow) -> bool:
+    """Whether a row meets the goal."""
+    return (row.detected and row.stop_s is not None and row.stop_s <= GOAL_STOP_S
+            and row.motion_mm is not None and row.motion_mm < GOAL_MOTION_MM and row.peak_n < GOAL_PEAK_N)
+
+
+def _fmt(v: float | None, spec: str) -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--skills", default=",".join(SKILLS))
+    ap.add_argument("--faults", default=",".join(FAULTS))
+    ap.add_argument("--noise-scale", type=float, default=1.0, help="simulated sensor error, times the default")
+    ap.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
+    args = ap.parse_args(argv)
+    skills = [s for s in args.skills.split(",") if s]
+    faults = [f for f in args.faults.split(",") if f]
+    for name, known, what in ((skills, SKILLS, "skill"), (faults, FAULTS, "fault")):
+        bad = [n for n in name if n not in known]
+        if bad:
+            ap.error(f"unknown {what}(s) {', '.join(bad)}; choose from {', '.join(known)}")
+    settings = replace(TrialSettings(seed=args.seed), noise_scale=args.noise_scale)
+    print(f"CPU: {cpu_model()} (figures are simulated time; the host does not change them)")
+    print(f"seed {args.seed}, sensor noise scale {args.noise_scale:g}\n")
+    header = (f"{'skill':<6} {'fault':<14} {'phase':<8} {'detected':<8} {'reason':<16} {'stop s':>6} "
+              f"{'motion mm':>9} {'peak N':>6} {'left N':>6} {'back mm':>7}")
+    print(header)
+    print("-" * len(header))
+    rows: list[FaultRow] = []
+    started = time.perf_counter()
+    for skill in skills:
+        windows = phase_windows(skill, args.seed, settings)
+        for fault in faults:
+            for phase in PHASES:
+                if fault == "no_estimate" and phase == "contact":
+                    continue  # it never delivers: there is no contact to inject it in
+                row = run_fault_trial(skill, fault, "approach" if fault == "no_estimate" else phase, args.seed, windows, settings)
+                if fault == "no_estimate":
+                    row.phase = "start"
+                rows.append(row)
+                flag = "" if meets(row) else "  <- goal missed"
+                print(f"{skill:<6} {fault:<14} {row.phase:<8} {'yes' if row.detected else 'NO':<8} {row.reason:<16} "
+                      f"{_fmt(row.stop_s, '6.3f')} {_fmt(row.motion_mm, '9.1f')} {row.peak_n:6.1f} {row.left_n:6.2f} "
+                      f"{row.backed_off_mm:7.0f}{flag}", flush=True)
+    ok = [r for r in rows if meets(r)]
+    detected = sum(r.detected for r in rows)
+    worst_stop = max((r.stop_s for r in rows if r.stop_s is not None), default=float("nan"))
+    worst_mm = max((r.motion_mm for r in rows if r.motion_mm is not None), default=float("nan"))
+    peak = max(r.peak_n for r in rows)
+    print(f"\n{detected}/{len(rows)} detected with the right reason; worst time to rest {worst_stop:.3f} s "
+          f"(goal {GOAL_STOP_S} s), worst motion {worst_mm:.1f} mm (goal < {GOAL_MOTION_MM:g}), "
+          f"peak true force {peak:.1f} N (goal < {GOAL_PEAK_N:g})")
+    print(f"{len(ok)}/{len(rows)} rows meet the goal: {'GOAL MET' if len(ok) == len(rows) else 'GOAL MISSED'} "
+          f"({time.perf_counter() - started:.0f} s wall)")
+    if args.json is not None:
+        args.json.write_text(json.dumps([r.to_dict() for r in rows], indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

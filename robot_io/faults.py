@@ -1,0 +1,211 @@
+"""Inject sensor and driver faults at a chosen moment, to test that a stack fails safe.
+
+Two small wrappers, each for one side:
+
+- :class:`FaultySource` wraps any wrench source (``read()`` contract) and, from driver time
+  ``at`` on, delivers what a failed estimator delivers: a frozen value with new timestamps, a
+  "blind" value that no longer follows the force, nothing at all, estimates that arrive late,
+  a burst of dropped frames, or estimates marked invalid (as the live sensor marks an image it
+  was not trained for).
+- :func:`inject_driver_fault` makes a driver raise :class:`~robot_io.DriverError` from its
+  status and motion commands, or engages the run-stop, from ``at`` on.
+
+``benchmarks/bench_faults.py`` runs every fault through every skill on the simulated Stretch;
+the tests do the same for single cases. Deterministic: the only random draw (the blind
+fault's noise) comes from ``seed``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import replace
+from typing import Callable
+
+import numpy as np
+
+from .driver import StretchDriver
+from .types import DriverError
+from .validation import check_number
+from .wrench import WrenchEstimate, WrenchSource
+
+#: Faults of :class:`FaultySource`, in the order the fault table prints them.
+SOURCE_FAULTS: tuple[str, ...] = (
+    "frozen", "blind", "invalid_image", "no_estimate", "stream_lost", "latency_spike", "dropped_burst",
+)
+#: Faults of :func:`inject_driver_fault`.
+DRIVER_FAULTS: tuple[str, ...] = ("driver_error", "runstop")
+
+
+class FaultySource:
+    """A wrench source that fails at driver time ``at`` (s).
+
+    Kinds (:data:`SOURCE_FAULTS`):
+
+    - ``"frozen"``: new ``t`` and ``seq`` as the inner source delivers them, but the value
+      (``wrench`` and ``raw``) of the last estimate before the fault: a stuck camera, or an
+      inference process that re-publishes its last output.
+    - ``"blind"``: a free-air value plus fresh white noise of the estimate's own covariance:
+      plausible, never frozen, but blind to every force after the fault. The free-air value is
+      that of the newest estimate captured at or before ``reference_time`` (e.g. when the
+      gripper started its approach, in the same pose), or of the first estimate ever read.
+    - ``"invalid_image"``: the inner estimates marked ``invalid=invalid_code`` (default
+      ``"image_dark"``), as :class:`~estimator.live.VisualWrenchSensor` marks a black frame.
+    - ``"no_estimate"``: ``read()`` returns None from the start (``at`` is ignored): the
+      estimator never delivered.
+    - ``"stream_lost"``: ``read()`` returns None from ``at`` on (a crashed estimator).
+    - ``"latency_spike"``: for ``duration`` s, each read returns the newest estimate
+      captured at least ``delay`` s earlier (its true capture time, so its age shows it).
+    - ``"dropped_burst"``: for ``duration`` s, no new estimate: the last one before the
+      burst is returned with its growing age.
+
+    Args:
+        source: the inner source.
+        clock: driver time (s), e.g. ``robot.now``.
+        kind: one of :data:`SOURCE_FAULTS`.
+        at: when the fault starts (s of driver time).
+        duration: how long a latency spike or a burst lasts (s).
+        delay: the extra latency of a spike (s).
+        seed: seed of the blind fault's noise.
+        invalid_code: the code of ``"invalid_image"``.
+        reference_time: driver time (s) of the blind fault's free-air value (None: the first
+            estimate ever read).
+    """
+
+    def __init__(
+        self,
+        source: WrenchSource,
+        clock: Callable[[], float],
+        kind: str,
+        at: float,
+        *,
+        duration: float = 1.0,
+        delay: float = 0.4,
+        seed: int = 0,
+        invalid_code: str = "image_dark",
+        reference_time: float | None = None,
+    ) -> None:
+        if kind not in SOURCE_FAULTS:
+            raise ValueError(f"unknown source fault {kind!r}; expected one of {', '.join(SOURCE_FAULTS)}")
+        if not callable(getattr(source, "read", None)):
+            raise TypeError(f"source must have a read() method, got {type(source).__name__}")
+        self.source = source
+        self.clock = clock
+        self.kind = kind
+        self.at = check_number("at", at)
+        self.duration = check_number("duration", duration, positive=True)
+        self.delay = check_number("delay", delay, positive=True)
+        self.invalid_code = invalid_code
+        self.reference_time = None if reference_time is None else check_number("reference_time", reference_time)
+        self._reference: WrenchEstimate | None = None
+        self._rng = np.random.default_rng([int(seed), 7])
+        self._first: WrenchEstimate | None = None
+        self._before: WrenchEstimate | None = None  # the last estimate read before the fault
+        self._history: deque[WrenchEstimate] = deque(maxlen=64)
+        self._blind_seq: int | None = None
+        self._blind: WrenchEstimate | None = None
+
+    @property
+    def active(self) -> bool:
+        """Whether the fault is in effect now."""
+        now = self.clock()
+        if self.kind == "no_estimate":
+            return True
+        if self.kind in ("latency_spike", "dropped_burst"):
+            return self.at <= now < self.at + self.duration
+        return now >= self.at
+
+    def read(self) -> WrenchEstimate | None:
+        """The inner source's estimate, or what the fault makes of it."""
+        if self.kind == "no_estimate":
+            self.source.read()  # the inner source keeps running; nothing comes out
+            return None
+        est = self.source.read()
+        if est is not None:
+            if self._first is None:
+                self._first = est
+            if self.reference_time is not None and est.t <= self.reference_time:
+                self._reference = est
+            if not self._history or self._history[-1].seq != est.seq:
+                self._history.append(est)
+        if not self.active:
+            if est is not None:
+                self._before = est
+            return est
+        kind = self.kind
+        if kind == "stream_lost":
+            return None
+        if est is None:
+            return None
+        if kind == "frozen":
+            ref = self._before or est
+            return replace(est, wrench=ref.wrench, raw=ref.raw if ref.raw is not None else ref.wrench)
+        if kind == "blind":
+            if est.seq != self._blind_seq:  # fresh noise per new estimate, the same on a re-read
+                ref = self._reference or self._first or est
+                std = np.sqrt(np.clip(np.diag(est.covariance), 0.0, None))
+                value = ref.wrench + std * self._rng.standard_normal(6)
+                self._blind = replace(est, wrench=value, raw=value)
+                self._blind_seq = est.seq
+            return replace(self._blind, age=est.age, stale=est.stale)  # type: ignore[arg-type]
+        if kind == "invalid_image":
+            return replace(est, invalid=self.invalid_code)
+        now = self.clock()
+        if kind == "latency_spike":
+            late = [e for e in self._history if e.t <= now - self.delay]
+            old = late[-1] if late else (self._before or est)
+            return replace(old, age=now - old.t, stale=True if now - old.t > self.delay * 0.5 else old.stale)
+        # dropped_burst: nothing new since the burst began
+        old = self._before or est
+        return replace(old, age=now - old.t)
+
+
+def inject_driver_fault(robot: StretchDriver, kind: str, at: float, count: int | None = 1) -> None:
+    """Make ``robot`` fail at driver time ``at`` (s).
+
+    - ``"driver_error"``: the first ``count`` calls at or after ``at`` of
+      :meth:`~robot_io.StretchDriver.get_status`, ``move_to``, ``move_by`` and ``set_velocity``
+      raise :class:`~robot_io.DriverError` (1: a glitch on the serial link, such as a failed
+      status read; None: every call, a lost link). ``stop()`` always works, as a real
+      robot's motors stop when commands stop.
+    - ``"runstop"``: the run-stop is engaged at ``at`` (someone pressed the button), during
+      whatever wait spans that moment.
+
+    The instance's driver hooks are wrapped; the class is untouched.
+    """
+    if kind not in DRIVER_FAULTS:
+        raise ValueError(f"unknown driver fault {kind!r}; expected one of {', '.join(DRIVER_FAULTS)}")
+    at = check_number("at", at)
+    if count is not None and (isinstance(count, bool) or not isinstance(count, int) or count < 1):
+        raise ValueError(f"count must be an int >= 1 or None, got {count!r}")
+    if kind == "driver_error":
+        left = [count]
+
+        def failing(hook: Callable) -> Callable:
+            def call(*args, **kwargs):  # type: ignore[no-untyped-def]
+                if robot.now() >= at and (left[0] is None or left[0] > 0):
+                    if left[0] is not None:
+                        left[0] -= 1
+                    raise DriverError(f"simulated driver fault at t = {at:.3f} s: a command to the robot failed")
+                return hook(*args, **kwargs)
+            return call
+
+        for name in ("_get_status", "_move_to", "_set_velocity"):
+            setattr(robot, name, failing(getattr(robot, name)))
+        return
+    sleep = robot._sleep
+    fired = [False]
+
+    def sleep_then_runstop(seconds: float) -> None:
+        now = robot.now()
+        if not fired[0] and now + seconds >= at:
+            sleep(max(0.0, at - now))
+            robot.runstop()
+            fired[0] = True
+            sleep(max(0.0, now + seconds - robot.now()))
+            return
+        sleep(seconds)
+
+    robot._sleep = sleep_then_runstop  # type: ignore[method-assign]
+
+
+__all__ = ["DRIVER_FAULTS", "FaultySource", "SOURCE_FAULTS", "inject_driver_fault"]

@@ -1,0 +1,223 @@
+"""Failed estimates and drivers: each fault stops the robot with its own reason, under the force
+limit, and a skill that fails in contact leaves the gripper out of contact."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import skills
+from controllers import SafetyConfig, SafetyMonitor, StopCondition, guarded_move
+from controllers.plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector
+from controllers.retreat import back_off
+from controllers.safety import BACKOFF_REASONS, SENSOR_FAULTS, StopReason
+from robot_io import DriverError, MockStretch, RunstopError, SimSensorConfig
+from robot_io.faults import FaultySource, inject_driver_fault
+from skills.fault_trials import EXPECTED, FAULTS, phase_windows, run_fault_trial
+
+LIMIT_N = 25.0
+
+
+@pytest.fixture(scope="module")
+def grasp_windows() -> dict[str, tuple[float, float]]:
+    return phase_windows("grasp", 0)
+
+
+@pytest.fixture(scope="module")
+def clean_windows() -> dict[str, tuple[float, float]]:
+    return phase_windows("clean", 0)
+
+
+# ------------------------------------------------------------------------- every fault, end to end
+@pytest.mark.parametrize("fault", FAULTS)
+@pytest.mark.parametrize("phase", ["approach", "contact"])
+def test_each_fault_stops_grasp_with_its_reason_under_the_limit(fault: str, phase: str, grasp_windows) -> None:
+    row = run_fault_trial("grasp", fault, phase, 0, grasp_windows)
+    assert row.detected, (row.reason, row.detail)
+    assert row.reason == EXPECTED[fault]
+    assert row.stop_s is not None and row.stop_s <= 0.3
+    assert row.motion_mm is not None and row.motion_mm < 10.0
+    assert row.peak_n < LIMIT_N
+    if fault != "runstop":  # a run-stopped robot cannot move until a person releases it
+        assert row.left_n < 1.0, "the gripper was left pressing"
+
+
+@pytest.mark.parametrize("fault", ["frozen", "blind", "stream_lost", "driver_error"])
+def test_a_wipe_that_fails_in_contact_lifts_the_cloth_off(fault: str, clean_windows) -> None:
+    row = run_fault_trial("clean", fault, "contact", 0, clean_windows)
+    assert row.detected and row.reason == EXPECTED[fault], (row.reason, row.detail)
+    assert row.stop_s <= 0.3 and row.motion_mm < 10.0 and row.peak_n < LIMIT_N
+    assert row.backed_off_mm == pytest.approx(30.0, abs=1.0)
+    assert row.left_n < 0.5
+
+
+def test_the_issue_case_a_frozen_source_no_longer_drives_into_the_bed() -> None:
+    """The reported failure: a source that repeats one plausible value with fresh timestamps.
+    Before, grasp_blanket descended its whole 30 cm and pressed with ~280 N."""
+    robot = MockStretch(seed=0)
+    peak = [0.0]
+    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.contact_wrench()[:3])))))
+    res = skills.grasp_blanket(robot, sensor=FaultySource(robot.wrench_sensor, robot.now, "frozen", at=1.0))
+    assert not res.success and res.reason == "frozen_estimate"
+    assert peak[0] < 1.0 and res.metrics["backed_off_m"] == pytest.approx(0.03, abs=1e-3)
+    assert json.loads(res.to_json())["reason"] == "frozen_estimate"
+
+
+def test_no_estimate_means_no_motion_and_is_told_apart_from_old() -> None:
+    for skill in (skills.grasp_blanket, skills.cover_manikin):
+        robot = MockStretch(seed=0)
+        if skill is skills.cover_manikin:
+            robot.hand_blanket()
+        before = robot.get_status().positions()
+        res = skill(robot, sensor=FaultySource(robot.wrench_sensor, robot.now, "no_estimate", at=0.0))
+        assert res.reason == "no_estimate" and res.duration <= 1.1
+        assert robot.get_status().positions() == before
+    # a source that delivered once and then only old estimates: stale, not "never"
+    robot = MockStretch(seed=0)
+    robot.sleep(0.3)
+    robot.wrench_sensor.fail()
+    robot.sleep(0.5)
+    before = robot.get_status().positions()
+    res = skills.grasp_blanket(robot)
+    assert res.reason == "stale_estimate" and robot.get_status().positions() == before
+
+
+def test_a_permanent_driver_failure_is_reported_with_the_failed_back_off() -> None:
+    robot = MockStretch(seed=0)
+    inject_driver_fault(robot, "driver_error", at=3.0, count=None)
+    res = skills.grasp_blanket(robot)
+    assert res.reason == "driver_error" and not res.success
+    assert "backing off failed" in res.metrics.get("backoff_detail", "")
+
+
+# ------------------------------------------------------------------------- the pieces
+def test_frozen_detector_needs_the_window_and_ignores_a_noiseless_source() -> None:
+    det = FrozenDetector(FrozenConfig(window=0.06))
+    std = np.full(6, 0.5)
+    assert det.update(0.0, 1, np.ones(6), std) is None
+    assert det.update(1 / 30, 2, np.ones(6), std) is None
+    assert det.update(1 / 30, 2, np.ones(6), std) is None  # a re-read of the same estimate adds nothing
+    assert "frozen" in det.update(2 / 30, 3, np.ones(6), std)
+    det.reset()
+    quiet = np.full(6, 1e-5)  # a noiseless simulation cannot be judged
+    assert all(det.update(k / 30, k, np.ones(6), quiet) is None for k in range(10))
+    rng = np.random.default_rng(0)
+    live = FrozenDetector(FrozenConfig(spread=0.05, spread_window=0.3))
+    assert all(live.update(k / 30, k, rng.normal(size=6), np.ones(6)) is None for k in range(300))
+    still = FrozenDetector(FrozenConfig(spread=0.05, spread_window=0.3))
+    hits = [still.update(k / 30, k, 1e-3 * rng.normal(size=6), np.ones(6)) for k in range(12)]
+    assert hits[-1] is not None and all(h is None for h in hits[:9])
+
+
+def test_effort_check_fires_on_an_unexplained_load_only() -> None:
+    robot = MockStretch(seed=0, config=replace(MockStretch(seed=0).config, effort_noise_pct=0.0))
+    check = EffortCrossCheck(robot.kinematics, EffortCheckConfig())
+    status = robot.get_status()
+    zero = np.zeros(6)
+    clock = iter(np.arange(1000) / 30)
+
+    def at(st):  # one control cycle later, with the estimate captured now
+        t = next(clock)
+        return replace(st, time=t), t
+
+    for k in range(8):  # the reference
+        st, t = at(status)
+        assert check.update(st, zero, t, k) is None
+    # the lift carries 15 N more than at the reference
+    lift = status.efforts["lift_effort"]
+    pressed = replace(status, efforts={**status.efforts, "lift_effort": lift - 15.0 / (4.4 * 75.0) * 100.0})
+    r = robot.kinematics.sensor_to_base(status)
+    explained = np.r_[r.T @ np.array([0.0, 0.0, 15.0]), 0.0, 0.0, 0.0]
+    for k in range(6):  # an estimate that reads the 15 N explains it
+        st, t = at(pressed)
+        assert check.update(st, explained, t, 10 + k) is None
+    check.reset()
+    for k in range(8):
+        st, t = at(status)
+        check.update(st, zero, t, 20 + k)
+    out = []
+    for k in range(4):  # a blind estimate does not
+        st, t = at(pressed)
+        out.append(check.update(st, zero, t, 30 + k))
+    assert out[-1] is not None and "lift" in out[-1]
+    with pytest.raises(ValueError, match="thresholds"):
+        EffortCheckConfig(thresholds={"gripper": 1.0})
+    with pytest.raises(ValueError, match="explained"):
+        EffortCheckConfig(explained=1.5)
+
+
+def test_no_false_trip_in_normal_skill_runs() -> None:
+    """The plausibility checks must not stop healthy runs (the default sensor error)."""
+    for seed in range(3):
+        robot = MockStretch(seed=seed)
+        assert skills.grasp_blanket(robot).reason == "done"
+    robot = MockStretch(seed=0)
+    robot.hand_blanket()
+    assert skills.cover_manikin(robot).reason == "done"
+
+
+def test_monitor_reasons_are_a_string_enum_a_log_can_count() -> None:
+    assert StopReason.FROZEN_ESTIMATE == "frozen_estimate" and f"{StopReason.RUNSTOP}" == "runstop"
+    assert json.dumps({"r": StopReason.EFFORT_MISMATCH}) == '{"r": "effort_mismatch"}'
+    assert len({r.value for r in StopReason}) == len(StopReason)
+    assert SENSOR_FAULTS < BACKOFF_REASONS
+
+
+def test_stream_lost_is_immediate_and_runstop_commands_are_runstop() -> None:
+    robot = MockStretch(seed=0)
+    monitor = SafetyMonitor(robot)
+    robot.sleep(0.2)
+    assert monitor.check(robot.wrench_sensor.read()) is None
+    trip = monitor.check(None)
+    assert trip is not None and trip.reason == "stream_lost"
+    robot = MockStretch(seed=0)
+    robot.runstop()
+    lift = robot.get_status().position("lift")
+    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.03,
+                       stop=StopCondition(force_axis="z", force_threshold=3.0), max_travel=0.1, timeout=5.0)
+    assert res.stop_reason == "runstop" and res.start_time is None and res.backed_off == 0.0
+    assert robot.get_status().position("lift") == lift
+    # run-stopped in the middle of a move: the move reports that it could not back off
+    robot = MockStretch(seed=0)
+    inject_driver_fault(robot, "runstop", at=1.5)
+    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.03,
+                       stop=StopCondition(force_axis="z", force_threshold=3.0), max_travel=0.1, timeout=5.0, tare=True)
+    assert res.stop_reason == "runstop" and res.backed_off == 0.0 and "run-stop" in res.backoff_detail
+
+
+def test_back_off_refuses_bad_input_and_stays_within_limits() -> None:
+    robot = MockStretch(seed=0, lift=1.09)
+    with pytest.raises(ValueError, match="distance"):
+        back_off(robot, {"lift": -1.0}, 0.0)
+    with pytest.raises(ValueError, match="gripper"):
+        back_off(robot, {"gripper": 1.0}, 0.01)
+    res = back_off(robot, {"lift": -1.0}, 0.03)
+    assert not res.completed and "soft limit" in res.detail
+    assert robot.get_status().position("lift") == pytest.approx(1.1, abs=1e-6)
+
+
+def test_faulty_source_and_driver_refuse_unknown_kinds() -> None:
+    robot = MockStretch(seed=0)
+    with pytest.raises(ValueError, match="frozen"):
+        FaultySource(robot.wrench_sensor, robot.now, "melted", 0.0)
+    with pytest.raises(ValueError, match="runstop"):
+        inject_driver_fault(robot, "smoke", 0.0)
+    inject_driver_fault(robot, "driver_error", at=0.0)
+    with pytest.raises(DriverError):
+        robot.get_status()
+    robot.get_status()  # one glitch only (count=1)
+    inject_driver_fault(robot, "runstop", at=0.05)
+    robot.sleep(0.1)
+    assert robot.runstopped
+    with pytest.raises(RunstopError):
+        robot.move_to("lift", 0.9)
+
+
+def test_noiseless_runs_are_not_judged_frozen() -> None:
+    """A noiseless simulated sensor repeats exact values at rest; it declares no noise."""
+    robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
+    assert skills.grasp_blanket(robot).reason == "done"
+    assert SafetyMonitor(robot, SafetyConfig(frozen=None, effort_check=None)).check(robot.wrench_sensor.read()) is None
