@@ -6,7 +6,9 @@ Run: python benchmarks/bench_faults.py [--seed 0] [--skills grasp,cover,clean] [
 Each fault of :data:`skills.fault_trials.FAULTS` is injected at a seeded random moment while the
 gripper approaches a contact (``approach``) and while it is in force-guarded contact (``contact``), into
 ``grasp_blanket``, ``cover_manikin`` and ``clean_limb`` (forearm), from the paper's start
-conditions. Columns: whether the skill's reason names the fault, the reason, simulated time
+conditions. The image fault turns the simulated camera black and the live sensor's image check
+(:mod:`estimator.image_check`, with statistics of the simulated camera's frames) judges every
+frame. Columns: whether the skill's reason names the fault, the reason, simulated time
 from the fault's onset to rest, motion of the gripper after the onset (mm), peak true contact
 force over the trial (N), the true force left on the gripper at the end (N) and the back-off
 (mm). Goal: every row detected, at rest within 0.3 s, under 10 mm, peak under the 25 N limit.
@@ -25,6 +27,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import cpu_model  # noqa: E402
+from estimator.image_check import ImageChecker, ImageStats  # noqa: E402
+from robot_io import MockStretch  # noqa: E402
 from skills.fault_trials import FAULTS, PHASES, SKILLS, FaultRow, phase_windows, run_fault_trial  # noqa: E402
 from skills.trials import TrialSettings  # noqa: E402
 
@@ -37,6 +41,25 @@ def meets(row: FaultRow) -> bool:
     """Whether a row meets the goal."""
     return (row.detected and row.stop_s is not None and row.stop_s <= GOAL_STOP_S
             and row.motion_mm is not None and row.motion_mm < GOAL_MOTION_MM and row.peak_n < GOAL_PEAK_N)
+
+
+def _camera_stats() -> ImageStats:
+    """Image statistics of the simulated camera, as a checkpoint trained on its frames carries:
+    frames of other seeds than the table's, empty, holding the blanket and holding the cloth,
+    at rest and pressing down."""
+    frames = []
+    for seed, hold in ((1001, None), (1002, "blanket"), (1003, "cloth")):
+        robot = MockStretch(seed=seed)
+        if hold == "blanket":
+            robot.hand_blanket()
+        elif hold == "cloth":
+            robot.grasp_cloth()
+        for k in range(20):
+            robot.sleep(0.1)
+            if k == 8:
+                robot.move_to("lift", robot.get_status().position("lift") - 0.15, speed=0.05)
+            frames.append(robot.get_frame().image)
+    return ImageStats.from_images(frames)
 
 
 def _fmt(v: float | None, spec: str) -> str:
@@ -66,13 +89,15 @@ def main(argv: list[str] | None = None) -> int:
     print("-" * len(header))
     rows: list[FaultRow] = []
     started = time.perf_counter()
+    checker = ImageChecker(_camera_stats())
     for skill in skills:
         windows = phase_windows(skill, args.seed, settings)
         for fault in faults:
             for phase in PHASES:
                 if fault == "no_estimate" and phase == "contact":
                     continue  # it never delivers: there is no contact to inject it in
-                row = run_fault_trial(skill, fault, "approach" if fault == "no_estimate" else phase, args.seed, windows, settings)
+                row = run_fault_trial(skill, fault, "approach" if fault == "no_estimate" else phase, args.seed, windows,
+                                      settings, image_check=checker.check)
                 if fault == "no_estimate":
                     row.phase = "start"
                 rows.append(row)

@@ -110,11 +110,12 @@ class SafetyConfig:
     Attributes:
         force_limit: largest allowed ‖F‖ of an estimate (N).
         stale_timeout: longest allowed age of the newest estimate (s, from its capture time),
-            and the longest wait for the first one. Why 0.175 s: at 30 Hz with two frames of
+            and the longest wait for the first one. Why 0.19 s: at 30 Hz with two frames of
             latency a fresh estimate is 67-100 ms old, and two dropped frames in a row (the
-            simulated camera drops 2 %) make it 167 ms; three in a row is a fault. Shorter
-            than the 0.2 s used before, so that a base driving at 5 cm/s moves under 10 mm
-            between the last frame and rest.
+            simulated camera drops 2 % of frames, so that happens about once a minute) make
+            it up to 0.18 s with the capture jitter of 10 ms physics steps; three in a row is
+            a fault. Shorter than the 0.2 s used before, so that a base driving at 5 cm/s
+            moves under 10 mm between the last frame and rest.
         joint_limits: tighter (lower, upper) limits per joint for the task (joint units); the
             driver's soft limits always apply too.
         limit_tolerance: slack on the soft limits (joint units) for sensor rounding.
@@ -123,7 +124,7 @@ class SafetyConfig:
     """
 
     force_limit: float = 25.0
-    stale_timeout: float = 0.175
+    stale_timeout: float = 0.19
     joint_limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     limit_tolerance: float = 1e-4
     frozen: FrozenConfig | None = field(default_factory=FrozenConfig)

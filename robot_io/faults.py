@@ -48,8 +48,11 @@ class FaultySource:
       plausible, never frozen, but blind to every force after the fault. The free-air value is
       that of the newest estimate captured at or before ``reference_time`` (e.g. when the
       gripper started its approach, in the same pose), or of the first estimate ever read.
-    - ``"invalid_image"``: the inner estimates marked ``invalid=invalid_code`` (default
-      ``"image_dark"``), as :class:`~estimator.live.VisualWrenchSensor` marks a black frame.
+    - ``"invalid_image"``: the camera goes black. With ``camera`` and ``image_check`` given,
+      every new estimate is judged by ``image_check`` on the camera's frame (a black frame from
+      ``at`` on) and carries its verdict in ``invalid``, as
+      :class:`~estimator.live.VisualWrenchSensor` does; without them, estimates from ``at`` on
+      are marked ``invalid=invalid_code`` (default ``"image_dark"``).
     - ``"no_estimate"``: ``read()`` returns None from the start (``at`` is ignored): the
       estimator never delivered.
     - ``"stream_lost"``: ``read()`` returns None from ``at`` on (a crashed estimator).
@@ -69,6 +72,9 @@ class FaultySource:
         invalid_code: the code of ``"invalid_image"``.
         reference_time: driver time (s) of the blind fault's free-air value (None: the first
             estimate ever read).
+        camera: returns the newest camera image (BGR uint8), e.g. ``lambda: robot.get_frame().image``.
+        image_check: judges an image: None when usable, else a reason code
+            (``estimator.image_check.ImageChecker(...).check``).
     """
 
     def __init__(
@@ -83,6 +89,8 @@ class FaultySource:
         seed: int = 0,
         invalid_code: str = "image_dark",
         reference_time: float | None = None,
+        camera: Callable[[], np.ndarray] | None = None,
+        image_check: Callable[[np.ndarray], str | None] | None = None,
     ) -> None:
         if kind not in SOURCE_FAULTS:
             raise ValueError(f"unknown source fault {kind!r}; expected one of {', '.join(SOURCE_FAULTS)}")
@@ -97,6 +105,12 @@ class FaultySource:
         self.invalid_code = invalid_code
         self.reference_time = None if reference_time is None else check_number("reference_time", reference_time)
         self._reference: WrenchEstimate | None = None
+        if (camera is None) != (image_check is None):
+            raise ValueError("give camera and image_check together (or neither)")
+        self.camera = camera
+        self.image_check = image_check
+        self._verdict: tuple[int, str | None] | None = None  # (seq, code) of the last judged frame
+        self.frames_checked = 0
         self._rng = np.random.default_rng([int(seed), 7])
         self._first: WrenchEstimate | None = None
         self._before: WrenchEstimate | None = None  # the last estimate read before the fault
@@ -127,6 +141,8 @@ class FaultySource:
                 self._reference = est
             if not self._history or self._history[-1].seq != est.seq:
                 self._history.append(est)
+        if self.kind == "invalid_image" and self.image_check is not None:
+            return self._judged(est)
         if not self.active:
             if est is not None:
                 self._before = est
@@ -157,6 +173,20 @@ class FaultySource:
         # dropped_burst: nothing new since the burst began
         old = self._before or est
         return replace(old, age=now - old.t)
+
+
+    def _judged(self, est: WrenchEstimate | None) -> WrenchEstimate | None:
+        """``est`` with the image check's verdict on the camera's frame (black from ``at`` on)."""
+        if est is None:
+            return None
+        if self._verdict is None or self._verdict[0] != est.seq:
+            image = self.camera()  # type: ignore[misc]
+            if self.active:
+                image = np.zeros_like(image)
+            self._verdict = (est.seq, self.image_check(image))  # type: ignore[misc]
+            self.frames_checked += 1
+        code = self._verdict[1]
+        return est if code is None else replace(est, invalid=code)
 
 
 def inject_driver_fault(robot: StretchDriver, kind: str, at: float, count: int | None = 1) -> None:

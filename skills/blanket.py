@@ -72,7 +72,7 @@ def grasp_blanket(
         debounce: consecutive estimates over the threshold (default: the guarded move's).
         empty_closed_aperture_m: on a real robot, the aperture (m) the closed gripper reports
             when empty; a larger one after closing means the blanket is between the fingers.
-        safety: limits of the safety monitor (default 25 N, 0.175 s, frozen-output and effort
+        safety: limits of the safety monitor (default 25 N, 0.19 s, frozen-output and effort
             cross-checks).
         gravity: gravity compensation; the wrench is tared at the start pose anyway.
 

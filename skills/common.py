@@ -19,7 +19,14 @@ import numpy as np
 
 from controllers import CompensatedWrench, GravityCompensation, GuardedMoveResult, SafetyConfig, SafetyMonitor
 from controllers.retreat import DEFAULT_BACKOFF_M, back_off
-from controllers.safety import BACKOFF_REASONS, INVALID_ESTIMATE, NO_ESTIMATE, STALE_ESTIMATE, exception_reason
+from controllers.safety import (
+    BACKOFF_REASONS,
+    INVALID_ESTIMATE,
+    INVALID_IMAGE,
+    NO_ESTIMATE,
+    STALE_ESTIMATE,
+    exception_reason,
+)
 from robot_io import StretchDriver, WrenchSource
 from robot_io.validation import check_number
 
@@ -151,8 +158,10 @@ class SkillContext:
                 self.robot.stop()
                 if not seen:
                     raise SkillAbort(NO_ESTIMATE, f"no estimate arrived within {timeout} s; the robot did not move")
-                raise SkillAbort(STALE_ESTIMATE if est is None or est.invalid is None else INVALID_ESTIMATE,
-                                 f"no fresh, valid estimate within {timeout} s; the robot did not move")
+                flag = None if est is None else est.invalid
+                reason = STALE_ESTIMATE if flag is None else INVALID_IMAGE if flag.startswith("image") else INVALID_ESTIMATE
+                raise SkillAbort(reason, f"no fresh, valid estimate within {timeout} s (last: {flag or 'old'}); "
+                                         "the robot did not move")
             self.robot.sleep(PERIOD / 4)
 
     def tare(self, n: int = 15) -> None:

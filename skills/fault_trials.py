@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -160,11 +161,15 @@ def phase_windows(skill: str, seed: int = 0, settings: TrialSettings | None = No
 
 def run_fault_trial(skill: str, fault: str, phase: str, seed: int = 0,
                     windows: dict[str, tuple[float, float]] | None = None,
-                    settings: TrialSettings | None = None) -> FaultRow:
+                    settings: TrialSettings | None = None,
+                    image_check: Callable[[np.ndarray], str | None] | None = None) -> FaultRow:
     """Inject ``fault`` into ``skill`` during ``phase`` at a moment drawn from ``seed``; measure.
 
     ``windows`` are :func:`phase_windows` of the same seed and settings (computed if None).
-    ``"no_estimate"`` is injected from the start whatever the phase.
+    ``"no_estimate"`` is injected from the start whatever the phase. For ``"invalid_image"``,
+    ``image_check`` (e.g. ``estimator.image_check.ImageChecker(stats).check``) judges the
+    simulated camera's frames, which go black at the fault; without it the estimates are
+    marked invalid directly.
     """
     if skill not in SKILLS:
         raise ValueError(f"unknown skill {skill!r}; expected one of {', '.join(SKILLS)}")
@@ -185,7 +190,9 @@ def run_fault_trial(skill: str, fault: str, phase: str, seed: int = 0,
         inject_driver_fault(robot, fault, at)
     else:
         # a blind sensor reads what it read in free air when the approach began
-        sensor = FaultySource(robot.wrench_sensor, robot.now, fault, at, seed=seed, reference_time=windows["approach"][0])
+        camera = (lambda: robot.get_frame().image) if image_check is not None else None
+        sensor = FaultySource(robot.wrench_sensor, robot.now, fault, at, seed=seed, reference_time=windows["approach"][0],
+                              camera=camera, image_check=image_check)
     result = _run(skill, robot, sensor)
     try:  # watch the robot a little longer: how it was left
         robot.sleep(0.5)
