@@ -5,21 +5,30 @@ Pure control logic over the :class:`robot_io.StretchDriver` interface; never imp
 
 from .frames import CompensatedWrench, GravityCompensation, authors_sensor_to_robot, collect_fresh, express, wrench_transform
 from .guarded import GuardedMoveResult, StopCondition, braking_distance, guarded_move
-from .safety import SafetyConfig, SafetyMonitor, SafetyTrip
+from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector
+from .retreat import BackOffResult, back_off
+from .safety import SafetyConfig, SafetyMonitor, SafetyTrip, StopReason
 from .wiping import WipingConfig, WipingResult, WipingStep, cartesian_to_joints, wipe, wiping_step
 
 __all__ = [
+    "BackOffResult",
     "CompensatedWrench",
+    "EffortCheckConfig",
+    "EffortCrossCheck",
+    "FrozenConfig",
+    "FrozenDetector",
     "GravityCompensation",
     "GuardedMoveResult",
     "SafetyConfig",
     "SafetyMonitor",
     "SafetyTrip",
+    "StopReason",
     "StopCondition",
     "WipingConfig",
     "WipingResult",
     "WipingStep",
     "authors_sensor_to_robot",
+    "back_off",
     "braking_distance",
     "cartesian_to_joints",
     "collect_fresh",

@@ -12,6 +12,7 @@ from .config import TrainConfig, load_config
 from .effort_baseline import EffortMLP
 from .evaluate import evaluate_checkpoint
 from .filtering import ButterworthFilter, ExponentialSmoother, FilteredSource, KalmanConfig, WrenchKalmanFilter
+from .image_check import ImageCheckConfig, ImageChecker, ImageStats
 from .live import LiveConfig, VisualWrenchSensor
 from .metrics import evaluate_arrays, rmse_force, rmse_torque
 from .model import VFTSNet, load_state_dict_compat
@@ -28,6 +29,9 @@ __all__ = [
     "ExponentialSmoother",
     "FilteredSource",
     "KalmanConfig",
+    "ImageCheckConfig",
+    "ImageChecker",
+    "ImageStats",
     "LiveConfig",
     "TrainConfig",
     "TrainResult",

@@ -90,17 +90,12 @@ def grasp_blanket(
     force that tripped), ``descent_m``, ``overshoot_m``, ``aperture_after_close_m``,
     ``lifted_m``.
     """
-    cfg = check_common(robot, sensor, safety, gravity)
-    threshold = check_force("threshold", threshold, cfg)
-    speed = check_speed("speed", speed, robot, "lift")
-    max_travel = check_positive("max_travel", max_travel)
-    timeout = check_positive("timeout", timeout)
+    threshold, speed, max_travel, timeout, stop = _guarded_args(
+        robot, "lift", "z", 1, threshold, speed, max_travel, timeout, debounce, sensor, safety, gravity)
     lift_height = check_positive("lift_height", lift_height)
     check_lift_room("lift_height", robot, lift_height)
     relieve = check_nonneg("relieve", relieve)
     empty_closed_aperture_m = check_nonneg("empty_closed_aperture_m", empty_closed_aperture_m)
-    stop = StopCondition(force_axis="z", force_sign=1, force_threshold=threshold,
-                         **({"debounce": check_count("debounce", debounce, 1)} if debounce is not None else {}))
     ctx = SkillContext.open(robot, sensor, safety, gravity)
     metrics: dict[str, object] = {"threshold_n": threshold}
 
@@ -175,14 +170,9 @@ def cover_manikin(
     blanket can pull back); the coverage needs a person's eye. Metrics: ``pull_force_n``,
     ``drive_m``, ``edge_x_m`` and ``covers_target`` (MockStretch).
     """
-    cfg = check_common(robot, sensor, safety, gravity)
-    threshold = check_force("threshold", threshold, cfg)
-    speed = check_speed("speed", speed, robot, "base_x")
-    max_travel = check_positive("max_travel", max_travel)
-    timeout = check_positive("timeout", timeout)
+    threshold, speed, max_travel, timeout, stop = _guarded_args(
+        robot, "base_x", "x", -1, threshold, speed, max_travel, timeout, debounce, sensor, safety, gravity)
     lower_by = check_positive("lower_by", lower_by)
-    stop = StopCondition(force_axis="x", force_sign=-1, force_threshold=threshold,
-                         **({"debounce": check_count("debounce", debounce, 1)} if debounce is not None else {}))
     ctx = SkillContext.open(robot, sensor, safety, gravity)
     metrics: dict[str, object] = {"threshold_n": threshold}
     mock = robot if isinstance(robot, MockStretch) else None
@@ -224,6 +214,22 @@ def cover_manikin(
         return ctx.result("cover_manikin", ok, "done" if ok else "not_covered", metrics)
 
     return ctx.run("cover_manikin", metrics, body)
+
+
+def _guarded_args(robot: StretchDriver, joint: str, axis: str, sign: int, threshold: float, speed: float,
+                  max_travel: float, timeout: float, debounce: int | None, sensor: WrenchSource | None,
+                  safety: SafetyConfig | None, gravity: GravityCompensation | None
+                  ) -> tuple[float, float, float, float, StopCondition]:
+    """Check the arguments of a skill built on one guarded move (ValueError/TypeError before
+    anything moves); return them with the move's stop condition."""
+    cfg = check_common(robot, sensor, safety, gravity)
+    threshold = check_force("threshold", threshold, cfg)
+    speed = check_speed("speed", speed, robot, joint)
+    max_travel = check_positive("max_travel", max_travel)
+    timeout = check_positive("timeout", timeout)
+    stop = StopCondition(force_axis=axis, force_sign=sign, force_threshold=threshold,
+                         **({"debounce": check_count("debounce", debounce, 1)} if debounce is not None else {}))
+    return threshold, speed, max_travel, timeout, stop
 
 
 def _reason(move: GuardedMoveResult) -> str:

@@ -83,3 +83,31 @@ def test_same_seed_same_result() -> None:
     a = skills.grasp_blanket(MockStretch(seed=7, scene=scene)).to_dict()
     b = skills.grasp_blanket(MockStretch(seed=7, scene=scene)).to_dict()
     assert a == b
+
+
+def test_the_blanket_skills_refuse_unsafe_arguments_before_moving() -> None:
+    """One contract for every skill: a bad argument raises, naming it, and nothing moves."""
+    robot = MockStretch(seed=0)
+    before = robot.get_status().positions()
+    for kwargs, match in [
+        (dict(threshold=25.0), "force limit"),           # at the monitor's default 25 N limit
+        (dict(threshold=3.0, safety=SafetyConfig(force_limit=2.0)), "force limit"),
+        (dict(threshold=float("nan")), "threshold"),
+        (dict(speed=-0.03), "speed"),                    # refused, not silently flipped
+        (dict(speed=1.0), "max speed"),
+        (dict(lift_height=0.5), "room"),                 # checked before the descent, not after the grasp
+        (dict(max_travel=0.0), "max_travel"),
+        (dict(debounce=0), "debounce"),
+        (dict(relieve=float("inf")), "relieve"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            skills.grasp_blanket(robot, **kwargs)
+    with pytest.raises(TypeError, match="read"):
+        skills.grasp_blanket(robot, sensor=42)
+    assert robot.get_status().positions() == before
+    robot.hand_blanket()
+    before = robot.get_status().positions()
+    for kwargs in (dict(threshold=30.0), dict(speed=-0.05), dict(lower_by=float("nan")), dict(timeout=-1.0)):
+        with pytest.raises(ValueError):
+            skills.cover_manikin(robot, **kwargs)
+    assert robot.get_status().positions() == before
