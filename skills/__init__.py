@@ -8,9 +8,13 @@
   (paper: 5 N) and wipe along it with the paper's law, line by line across the marker.
 - :func:`cleaned_fraction`: the paper's colour-filter measure of cleaned marker area.
 
-Each skill returns a JSON-serializable :class:`SkillResult` and fails safe: on a stale
-estimate, a force over the limit, or no contact within its travel bound, the robot is stopped,
-``success`` is False and ``reason`` says which.
+Each skill returns a JSON-serializable :class:`SkillResult` and fails safe: on a failed
+estimate (none, lost, stale, invalid, frozen, contradicted by the motor efforts), a force over
+the limit, a driver error, the run-stop or no contact within its travel bound, the robot is
+stopped, a gripper that may be pressing is backed off, ``success`` is False and ``reason``
+says which (:class:`controllers.StopReason` for the monitor's reasons). Bad arguments raise
+``ValueError``/``TypeError`` naming the value before the robot moves, in every skill.
+:mod:`skills.fault_trials` injects faults and measures how a skill stops.
 """
 
 from .blanket import cover_manikin, grasp_blanket

@@ -177,3 +177,30 @@ def test_onnx_with_the_preprocessing_inside_matches_the_torch_pipeline(tmp_path)
         backend(torch.zeros(1, 3, 224, 224))
     with pytest.raises(ValueError, match=r"frames must be uint8 of shape \(B, 480, 640, 3\)"):
         backend.run_frames(np.zeros((1, 240, 320, 3), np.uint8))
+
+
+class _FrozenCamera:
+    """The robot's camera, but from ``at`` (s) on it keeps delivering its last image with new
+    frame numbers and times: a stuck camera driver."""
+
+    def __init__(self, robot: MockStretch, at: float) -> None:
+        self.robot, self.at, self.last = robot, at, None
+
+    def get_frame(self):
+        frame = self.robot.get_frame()
+        if self.robot.now() < self.at or self.last is None:
+            self.last = frame
+            return frame
+        return type(frame)(image=self.last.image, t=frame.t, seq=frame.seq)
+
+
+def test_the_visual_sensor_on_a_frozen_camera_stops_the_skill() -> None:
+    """The issue's case on the real live sensor: identical frames give identical network outputs
+    with fresh timestamps; the monitor sees the frozen raw output (the filter's keeps moving)."""
+    robot = MockStretch(seed=0)
+    sensor = VisualWrenchSensor(_FrozenCamera(robot, at=1.0), TorchBackend(_net()), clock=robot.now)
+    res = skills.grasp_blanket(robot, sensor=sensor, max_travel=0.05)
+    assert res.reason == "frozen_estimate" and not res.success, res.metrics
+    robot.sleep(0.3)
+    assert not robot.get_status().is_moving()
+    assert float(np.linalg.norm(robot.contact_wrench()[:3])) < 1.0
