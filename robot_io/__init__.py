@@ -7,6 +7,7 @@ Knows nothing of skills. See ``DESIGN.md`` for the conventions (SI units, wrench
 from .driver import CameraFrame, StretchDriver
 from .kinematics import GripperLoad, KinematicsError, Pose, StretchKinematics, urdf_path
 from .mock import DEFAULT_START, MockConfig, MockStretch
+from .sim_camera import SimCameraConfig
 from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
 from .specs import stretch_joint_specs
 from .types import (
@@ -44,6 +45,7 @@ __all__ = [
     "RobotStatus",
     "RunstopError",
     "SceneConfig",
+    "SimCameraConfig",
     "SimSensorConfig",
     "SimulatedWrenchSensor",
     "Tare",

@@ -23,7 +23,7 @@ import pinocchio as pin
 from .driver import CameraFrame, StretchDriver
 from .joint_motion import JointMotion
 from .kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
-from .sim_camera import render_gripper_image
+from .sim_camera import SimCameraConfig, render_gripper_image
 from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
 from .specs import gripper_aperture_m, joint_force_to_effort, stretch_joint_specs
 from .types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
@@ -49,6 +49,8 @@ class MockConfig:
             :data:`DEFAULT_START`, with ``base_x`` placed so the grasp centre is over the
             blanket's edge when not given.
         gripper_load: mass and COM beyond the sensor; None takes the URDF's.
+        camera: the look of the simulated eye-in-hand camera (gripper, environment, nuisance,
+            JPEG, motion blur); see :class:`~robot_io.sim_camera.SimCameraConfig`.
     """
 
     model: str = "SE3"
@@ -57,8 +59,11 @@ class MockConfig:
     holding_cloth: bool = False
     start: Mapping[str, float] = field(default_factory=dict)
     gripper_load: GripperLoad | None = None
+    camera: SimCameraConfig = field(default_factory=SimCameraConfig)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.camera, SimCameraConfig):
+            raise ValueError(f"camera must be a SimCameraConfig, got {type(self.camera).__name__}")
         if not (isinstance(self.physics_dt, (int, float)) and 1e-4 <= self.physics_dt <= 0.02):
             raise ValueError(f"physics_dt must be within [0.0001, 0.02] s, got {self.physics_dt!r}")
         if not (isinstance(self.effort_noise_pct, (int, float)) and self.effort_noise_pct >= 0):
@@ -207,15 +212,24 @@ class MockStretch(StretchDriver):
         return self._sensor
 
     def get_frame(self) -> CameraFrame:
-        """A synthetic 640x480 eye-in-hand image of the gripper at the last 30 Hz camera tick."""
+        """A synthetic 640x480 eye-in-hand image of the gripper at the last 30 Hz camera tick.
+
+        Drawn with ``config.camera`` and the camera's speed (for motion blur), taken as the speed
+        of the grasp centre from the lift, arm and base travel velocities (the wrist joints'
+        contribution is left out: the camera rides on the wrist).
+        """
         t = self.now()
         index = int(math.floor(t * CAMERA_RATE_HZ + 1e-9))
+        j = self._joints
+        speed = math.sqrt(j["lift"].velocity ** 2 + j["arm"].velocity ** 2 + j["base_x"].velocity ** 2)
         image = render_gripper_image(
             self._true_wrench,
-            gripper_aperture_m(self._joints["gripper"].position),
+            gripper_aperture_m(j["gripper"].position),
             holding=self._holding_name(),
             seed=self.seed,
             frame_index=index,
+            config=self.config.camera,
+            wrist_speed=speed,
         )
         return CameraFrame(image=image, t=index / CAMERA_RATE_HZ, seq=index)
 

@@ -1,67 +1,225 @@
 """A synthetic eye-in-hand image of the soft gripper, for running camera pipelines in simulation.
 
-:func:`render_gripper_image` draws, with a few OpenCV calls, a *schematic* view of what the
-Stretch's fisheye camera above the gripper sees: a vignetted background with mild noise, the
-gripper housing at the bottom, and two soft fingers whose tips move with the wrench, as the
-flexures of the real gripper bend under load. It is a stand-in so that the image -> estimator ->
-controller pipeline can run end to end without a robot; it is not a photorealistic rendering
-and a network trained on real frames will not read meaningful forces from it.
+:func:`render_gripper_image` draws, with a few OpenCV calls (polygons, ellipses, lines; no 3D
+renderer), a *schematic* view of what the Stretch's fisheye camera above the gripper sees: a
+procedural, vignetted background of the chosen environment, the gripper housing at the bottom,
+and two soft fingers whose tips move and deform with the wrench, as the flexures of the real
+gripper bend under load. The gripper sits inside the bottom-centre region that VFTS-Net's crop
+keeps (:mod:`estimator.preprocess`), centred on the crop column of the chosen gripper. It is a
+stand-in for running and training pipelines end to end without a robot, not a photorealistic
+rendering: a network trained on these frames will not read meaningful forces from real ones.
 
-How the wrench shows (sensor frame, the authors' image convention: image right = -Fy,
-image down = +Fx):
+Compliance model (sensor frame, the authors' image convention: image right = -Fy, image
+down = +Fx; gains at a 640 px wide image, for the ``"tendon"`` gripper; the ``"pneumatic"``
+gripper multiplies every gain by ``PNEUMATIC_SOFTNESS``; saturation limits are the same). Every
+displacement and angle saturates smoothly: it is linear up to half of its limit and then
+approaches the limit as ``tanh`` (:func:`_saturate`), so a huge load never leaves the view:
 
-- Fx, Fy move both fingertips by ``FORCE_GAIN_PX_PER_N`` px/N at 640 px width (10 N -> 30 px),
-  the middle of each finger by half that (a bent flexure);
-- Tz turns the pair of fingertips about their midpoint by ``TWIST_GAIN_RAD_PER_NM`` rad/(N·m),
-  positive Tz counter-clockwise as seen in the image;
-- Fz slightly changes the apparent size of the fingertips (a push along the camera axis);
-- Tx and Ty are not drawn.
+- **Fx, Fy** (``FORCE_GAIN_PX_PER_N`` = 3 px/N, limit ``MAX_TIP_SHIFT`` = 0.2 of the image
+  height): both fingertips translate in the image plane (+Fx down, +Fy left), the middle of
+  each finger by half as much (a flexure clamped at the base, loaded at the tip).
+- **Fz** (the least visible, as in the paper, where z-force was hardest): a push along the
+  fingers toward the palm (-Fz) brings the tips closer to the lens: the pads grow by
+  ``FZ_SCALE_PER_N`` = 0.4 %/N (limit ``MAX_FZ_SCALE`` = 25 %) and the tips move toward the
+  housing by ``FZ_GAIN_PX_PER_N`` = 0.2 px/N (limit ``MAX_FZ_SHIFT`` = 0.03 of the height);
+  +Fz (a pull) does the opposite.
+- **Tx** (``TILT_GAIN_DEG_PER_NM`` = 50 deg/(N·m), limit ``MAX_TILT_DEG`` = 50 deg): the pair
+  of fingertips rocks out of the image plane about the image-vertical axis: for +Tx the left tip
+  moves away from the lens (its pad shrinks by up to ``TILT_DEPTH_SCALE`` = 35 % times
+  ``sin(tilt)`` and moves up by ``TILT_DEPTH_PX`` = 14 px times ``sin(tilt)``), the right tip
+  toward it (pad grows, moves down); both pads foreshorten across (ellipse width times
+  ``cos(tilt)``) and show their side rim (a lighter crescent) on the image-left side.
+- **Ty** (same gain and limit): the fingertips pitch out of the image plane about the
+  image-horizontal axis: for +Ty both tips swing up in the image by ``TILT_SWING_PX`` = 20 px
+  times ``sin(tilt)`` while the middles of the fingers stay (a moment at the tip bends the
+  distal end, unlike Fx), the pads foreshorten along the finger (ellipse height times
+  ``cos(tilt)``) and show their rim below the pad (above it for -Ty).
+- **Tz** (``TWIST_GAIN_RAD_PER_NM`` = 0.8 rad/(N·m), limit ``MAX_TWIST_RAD`` = 0.6 rad): the
+  pair of fingertips turns about its midpoint, positive counter-clockwise as seen in the
+  image; the pad ellipses turn with it.
 
-Displacements are clipped (``MAX_TIP_SHIFT`` of the image height, ``MAX_TWIST_RAD``) so that
-the fingers stay in view under large loads.
+The aperture spreads the tips by ``APERTURE_PX_PER_M`` px/m.
+
+Grippers (:data:`CAMERA_GRIPPERS`, chosen by :class:`SimCameraConfig`): ``"tendon"`` (dark thin
+fingers with reddish silicone pads, centred on the tendon crop, 0.467 of the width) and
+``"pneumatic"`` (softer, ``PNEUMATIC_SOFTNESS`` times the deflection; thick rounded blue
+bellows fingers with yellow tips and a grey housing, centred on the pneumatic crop, 0.534 of
+the width).
+
+Environments (:data:`ENVIRONMENTS`): procedural textures, generated deterministically once per
+(environment, size) and cached: ``"bed_sheets"`` (pale sheet with soft folds), ``"kitchen"``
+(white tiles and grout), ``"floor"`` (wooden planks), ``"living_room"`` (a patterned rug).
+
+Nuisance (``SimCameraConfig.nuisance``; deterministic from ``seed`` and ``frame_index``, and
+slowly varying over frames as in a real session, periods of several seconds at 30 Hz): light
+level (about +-15 % between sessions, +-6 % within one), light direction (a brightness ramp of
+1.5-4.5 % across the view whose direction turns), a colour cast (a few % per channel), a fold of
+a held cloth or blanket over part of one finger from its outer side (5-20 % of its length,
+never the pad; a held ``"rigid"`` block sits between the pads and covers no finger), and
+sensor noise (0 to ``_NOISE_MAX`` grey levels). Without nuisance the frame is noise-free and
+evenly lit. The nuisance is kept modest so that the image check's statistics
+(:mod:`estimator.image_check`) taken over a few sessions cover unseen ones.
+
+Optional recorder effects: ``jpeg_quality`` (JPEG encode and decode, as a recorder would) and
+motion blur: with ``motion_blur`` on, a camera moving at ``wrist_speed`` m/s blurs the
+*background* (the gripper moves with the camera and stays sharp) with a horizontal box kernel
+of ``BLUR_PX_PER_M_S`` = 60 px per m/s (at most ``MAX_BLUR_PX`` = 15 px; below 2 px none).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, fields
 from functools import lru_cache
+from typing import Mapping
 
 import cv2
 import numpy as np
 
+from .validation import check_known_keys, check_number, dataclass_keys
 from .wrench import as_wrench
 
 __all__ = [
     "render_gripper_image",
+    "SimCameraConfig",
+    "CAMERA_GRIPPERS",
+    "ENVIRONMENTS",
     "HOLDING_KINDS",
     "FORCE_GAIN_PX_PER_N",
+    "FZ_GAIN_PX_PER_N",
+    "FZ_SCALE_PER_N",
+    "TILT_GAIN_DEG_PER_NM",
     "TWIST_GAIN_RAD_PER_NM",
+    "PNEUMATIC_SOFTNESS",
     "APERTURE_PX_PER_M",
+    "BLUR_PX_PER_M_S",
 ]
 
 #: Things the gripper can be drawn holding (besides None).
-HOLDING_KINDS: tuple[str, ...] = ("cloth", "blanket")
+HOLDING_KINDS: tuple[str, ...] = ("cloth", "blanket", "rigid")
+#: Grippers the camera can show.
+CAMERA_GRIPPERS: tuple[str, ...] = ("tendon", "pneumatic")
+#: Named procedural backgrounds.
+ENVIRONMENTS: tuple[str, ...] = ("bed_sheets", "kitchen", "floor", "living_room")
 
 #: Fingertip displacement per newton of Fx or Fy (px/N at a 640 px wide image).
 FORCE_GAIN_PX_PER_N = 3.0
+#: Largest fingertip shift from Fx/Fy, as a fraction of the image height.
+MAX_TIP_SHIFT = 0.2
+#: Fingertip shift toward the housing per newton of -Fz (px/N at 640 px width).
+FZ_GAIN_PX_PER_N = 0.2
+#: Largest Fz shift, as a fraction of the image height.
+MAX_FZ_SHIFT = 0.03
+#: Relative growth of the pads per newton of -Fz (1/N).
+FZ_SCALE_PER_N = 0.004
+#: Largest relative change of the pad size from Fz.
+MAX_FZ_SCALE = 0.25
+#: Out-of-plane tilt of the fingertips per N·m of Tx or Ty (deg/(N·m)).
+TILT_GAIN_DEG_PER_NM = 50.0
+#: Largest out-of-plane tilt (deg).
+MAX_TILT_DEG = 50.0
+#: Pad size change of a tip moved toward / away from the lens by a Tx rock, times sin(tilt).
+TILT_DEPTH_SCALE = 0.35
+#: Vertical shift (px at 640 px width) of a tip moved toward the lens by a Tx rock, times sin(tilt).
+TILT_DEPTH_PX = 14.0
+#: Upward swing (px at 640 px width) of the tips under +Ty, times sin(tilt).
+TILT_SWING_PX = 20.0
 #: Twist of the fingertip pair per N·m of Tz (rad/(N·m)).
 TWIST_GAIN_RAD_PER_NM = 0.8
-#: Fingertip gap in pixels per metre of aperture (px/m at a 640 px wide image).
-APERTURE_PX_PER_M = 1400.0
-#: Largest fingertip shift, as a fraction of the image height.
-MAX_TIP_SHIFT = 0.2
 #: Largest twist of the fingertip pair (rad).
 MAX_TWIST_RAD = 0.6
+#: The pneumatic gripper's deflection per unit load, times the tendon gripper's.
+PNEUMATIC_SOFTNESS = 1.8
+#: Fingertip gap in pixels per metre of aperture (px/m at a 640 px wide image).
+APERTURE_PX_PER_M = 1400.0
+#: Motion-blur length per m/s of camera speed (px at 640 px width).
+BLUR_PX_PER_M_S = 60.0
+#: Longest motion blur (px at 640 px width).
+MAX_BLUR_PX = 15.0
 
 _NOISE_PAD = 64  # the noise bank is this much larger than the image; frames use shifted windows
 _NOISE_MAX = 12  # noise amplitude (grey levels, added)
 _MIN_SIZE = 32
+_CAMERA_HZ = 30.0
 
-_FINGER_BGR = (38, 36, 40)
-_FINGER_EDGE_BGR = (70, 70, 76)
-_PAD_BGR = (60, 62, 150)  # reddish silicone fingertip pads
-_HOUSING_BGR = (30, 30, 32)
-_HOLDING_BGR = {"cloth": (190, 120, 40), "blanket": (120, 170, 200)}
+
+@dataclass(frozen=True)
+class _GripperLook:
+    centre_x: float  # fraction of the width (the gripper's crop column)
+    softness: float
+    finger_w: float  # px at 640
+    pad_r: float  # px at 640
+    finger: tuple[int, int, int]
+    edge: tuple[int, int, int]
+    pad: tuple[int, int, int]
+    rim: tuple[int, int, int]
+    housing: tuple[int, int, int]
+    housing_axes: tuple[float, float]  # fractions of (width, height)
+    bellows: bool
+
+
+_LOOKS = {
+    "tendon": _GripperLook(0.467, 1.0, 26.0, 15.0, (38, 36, 40), (70, 70, 76), (60, 62, 150), (150, 160, 205),
+                           (30, 30, 32), (0.17, 0.17), False),
+    "pneumatic": _GripperLook(0.534, PNEUMATIC_SOFTNESS, 42.0, 22.0, (150, 95, 30), (95, 55, 15), (40, 190, 235),
+                              (150, 235, 255), (85, 85, 90), (0.21, 0.13), True),
+}
+_HOLDING_BGR = {"cloth": (190, 120, 40), "blanket": (120, 170, 200), "rigid": (50, 150, 60)}
+_RIGID_TOP_BGR = (110, 210, 120)
+
+
+@dataclass(frozen=True)
+class SimCameraConfig:
+    """How the simulated eye-in-hand camera looks (see the module docstring).
+
+    Attributes:
+        gripper: one of :data:`CAMERA_GRIPPERS` (``"tendon"`` or the softer ``"pneumatic"``).
+        environment: one of :data:`ENVIRONMENTS`, the textured background.
+        nuisance: vary light level and direction, colour cast, occlusion of a finger by a held
+            object and sensor noise with the seed and frame index (deterministic).
+        jpeg_quality: None, or 1-100: JPEG-encode and decode the frame as a recorder would.
+        motion_blur: blur the background when the camera moves (``wrist_speed``).
+    """
+
+    gripper: str = "tendon"
+    environment: str = "bed_sheets"
+    nuisance: bool = True
+    jpeg_quality: int | None = None
+    motion_blur: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.gripper, str) or self.gripper not in CAMERA_GRIPPERS:
+            raise ValueError(
+                f"SimCameraConfig.gripper must be one of {', '.join(CAMERA_GRIPPERS)}, got {self.gripper!r}"
+            )
+        if not isinstance(self.environment, str) or self.environment not in ENVIRONMENTS:
+            raise ValueError(
+                f"SimCameraConfig.environment must be one of {', '.join(ENVIRONMENTS)}, got {self.environment!r}"
+            )
+        for name in ("nuisance", "motion_blur"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"SimCameraConfig.{name} must be true or false, got {getattr(self, name)!r}")
+        q = self.jpeg_quality
+        if q is not None:
+            v = check_number("SimCameraConfig.jpeg_quality", q)
+            if isinstance(q, float) and not v.is_integer() or not 1 <= v <= 100:
+                raise ValueError(f"SimCameraConfig.jpeg_quality must be None or an int in [1, 100], got {q!r}")
+            object.__setattr__(self, "jpeg_quality", int(v))
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, object]) -> "SimCameraConfig":
+        """A config from a mapping of its fields; unknown keys raise ValueError."""
+        if not isinstance(data, Mapping):
+            raise ValueError(f"SimCameraConfig.from_dict needs a mapping, got {type(data).__name__}")
+        check_known_keys("SimCameraConfig", data, dataclass_keys(cls))
+        return cls(**dict(data))
+
+    def to_dict(self) -> dict[str, object]:
+        """The fields as a plain dict (JSON-friendly)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+_DEFAULT_CONFIG = SimCameraConfig()
 
 
 def _check_size(name: str, value: object) -> int:
@@ -80,18 +238,78 @@ def _check_int(name: str, value: object) -> int:
     return int(value)
 
 
-@lru_cache(maxsize=8)
-def _background(width: int, height: int) -> np.ndarray:
-    """The noise-free background (BGR uint8, read-only): a vertical gradient with a fisheye vignette."""
+def _saturate(x: float, limit: float) -> float:
+    """``x`` unchanged up to half of ``limit``, then smoothly approaching ``limit`` (tanh knee)."""
+    knee = 0.5 * limit
+    a = abs(x)
+    if a <= knee or knee <= 0.0:
+        return x if knee > 0.0 else 0.0
+    return math.copysign(knee + knee * math.tanh((a - knee) / knee), x)
+
+
+# ---------------------------------------------------------------------------- backgrounds
+def _smooth_noise(rng: np.random.Generator, width: int, height: int, cells: tuple[int, int]) -> np.ndarray:
+    """Smooth random field in about [-1, 1] (float32, height x width) with ``cells`` (nx, ny) bumps."""
+    small = rng.standard_normal((cells[1] + 1, cells[0] + 1)).astype(np.float32)
+    return np.clip(cv2.resize(small, (width, height), interpolation=cv2.INTER_CUBIC) / 2.0, -1.0, 1.0)
+
+
+@lru_cache(maxsize=16)
+def _background(environment: str, width: int, height: int) -> np.ndarray:
+    """The noise-free background of an environment (BGR uint8, read-only), with a fisheye vignette."""
+    rng = np.random.default_rng([ENVIRONMENTS.index(environment), 2024])
     y = np.linspace(0.0, 1.0, height, dtype=np.float32)[:, None]
     x = np.linspace(-1.0, 1.0, width, dtype=np.float32)[None, :]
+    xs = np.broadcast_to(np.arange(width, dtype=np.float32)[None, :] * (640.0 / width), (height, width))
+    ys = np.broadcast_to(np.arange(height, dtype=np.float32)[:, None] * (480.0 / height), (height, width))
+    base = np.empty((height, width, 3), dtype=np.float32)
+    if environment == "bed_sheets":
+        # A pale sheet, a bit warmer towards the bottom, with soft folds.
+        folds = _smooth_noise(rng, width, height, (5, 4))
+        strength = 0.5 + 0.5 * _smooth_noise(rng, width, height, (3, 2))
+        wrinkle = np.sin((xs * 0.8 + ys * 0.6) / 23.0 + 3.0 * folds) * strength
+        shade = 1.0 + 0.05 * folds + 0.035 * wrinkle
+        base[..., 0] = (175.0 - 20.0 * y) * shade
+        base[..., 1] = (180.0 - 10.0 * y) * shade
+        base[..., 2] = (185.0 + 5.0 * y) * shade
+    elif environment == "kitchen":
+        # White-blue tiles with grey grout, each tile a little different.
+        tile = 64.0
+        tx, ty = np.floor(xs / tile).astype(np.int32), np.floor(ys / tile).astype(np.int32)
+        jitter = rng.uniform(-10, 10, (int(480 / tile) + 2, int(640 / tile) + 2)).astype(np.float32)
+        t = jitter[ty, tx]
+        grout = ((xs % tile) < 3.0) | ((ys % tile) < 3.0)
+        base[..., 0] = 225.0 + t
+        base[..., 1] = 215.0 + t
+        base[..., 2] = 200.0 + t
+        base[grout] = (120.0, 125.0, 128.0)
+        base *= (1.0 + 0.04 * _smooth_noise(rng, width, height, (4, 3)))[..., None]
+    elif environment == "floor":
+        # Wooden planks: brown boards with grain along them and dark seams.
+        plank = 72.0
+        row = np.floor(ys / plank).astype(np.int32)
+        offset = rng.uniform(0, 640, 16).astype(np.float32)[row % 16]
+        colour = rng.uniform(-14, 14, 16).astype(np.float32)[row % 16]
+        grain_small = rng.standard_normal((height // 2 + 1, max(2, width // 48))).astype(np.float32)
+        grain = cv2.resize(grain_small, (width, height), interpolation=cv2.INTER_LINEAR)
+        rings = np.sin(ys / 3.0 + 4.0 * grain) * 0.5 + 0.3 * grain
+        seam = ((ys % plank) < 2.5) | (((xs + offset) % 300.0) < 2.5)
+        base[..., 0] = 70.0 + colour + 10.0 * rings
+        base[..., 1] = 110.0 + colour + 14.0 * rings
+        base[..., 2] = 160.0 + colour + 18.0 * rings
+        base[seam] = (40.0, 60.0, 85.0)
+    else:  # living_room: a patterned rug
+        fuzz = cv2.GaussianBlur(rng.standard_normal((height, width)).astype(np.float32), (0, 0), 1.2)
+        diamonds = np.abs(((xs + ys) % 96.0) - 48.0) + np.abs(((xs - ys) % 96.0) - 48.0)
+        m = (np.clip((diamonds - 40.0) / 12.0, 0.0, 1.0))[..., None]
+        a = np.array([120.0, 70.0, 150.0], np.float32)  # plum
+        b = np.array([150.0, 185.0, 190.0], np.float32)  # sand
+        base[:] = a * m + b * (1.0 - m)
+        base += (6.0 * fuzz)[..., None]
+        base *= (1.0 + 0.06 * _smooth_noise(rng, width, height, (3, 3)))[..., None]
     r2 = x * x * (width / height) ** 2 / 1.8 + ((y - 0.5) * 2.0) ** 2 / 1.8
     vignette = np.clip(1.0 - 0.45 * r2, 0.35, 1.0)
-    base = np.empty((height, width, 3), dtype=np.float32)
-    # A pale bed sheet, a bit warmer towards the bottom of the image.
-    base[..., 0] = (175.0 - 20.0 * y) * vignette
-    base[..., 1] = (180.0 - 10.0 * y) * vignette
-    base[..., 2] = (185.0 + 5.0 * y) * vignette
+    base *= vignette[..., None]
     out = np.clip(base, 0, 255 - _NOISE_MAX).astype(np.uint8)
     out.setflags(write=False)
     return out
@@ -112,16 +330,85 @@ def _noise_offset(frame_index: int) -> tuple[int, int]:
     return (k * 37 + k // _NOISE_PAD * 11) % _NOISE_PAD, (k * 23 + 5) % _NOISE_PAD
 
 
-def _finger_centreline(base: np.ndarray, tip: np.ndarray, shift: np.ndarray, n: int = 7) -> np.ndarray:
-    """Points (px) of a bent finger from ``base`` to ``tip``; the middle moves by half ``shift``.
+# ---------------------------------------------------------------------------- nuisance
+@lru_cache(maxsize=64)
+def _session_params(seed: int) -> tuple[np.ndarray, ...]:
+    """Per-session nuisance constants: (level, cast[3], angle, side, periods[5], phases[5])."""
+    rng = np.random.default_rng([seed, 0x5EED])
+    level = np.array([rng.uniform(0.87, 1.08)])
+    cast = rng.uniform(0.95, 1.05, 3)
+    angle = np.array([rng.uniform(0.0, 2 * math.pi)])
+    side = np.array([float(rng.integers(0, 2))])
+    periods = rng.uniform(6.0, 20.0, 5)  # s
+    phases = rng.uniform(0.0, 2 * math.pi, 5)
+    return level, cast, angle, side, periods, phases
 
-    A quadratic Bezier whose control point is the unloaded midpoint moved by ``shift / 2`` and
-    whose end is ``tip`` (already shifted): a flexure clamped at the base and loaded at the tip.
+
+@dataclass(frozen=True)
+class _Nuisance:
+    level: float
+    cast: tuple[float, float, float]
+    angle: float
+    ramp: float
+    occlusion: float  # fraction of the finger length covered by a fold of the held object
+    side: int  # which finger the fold covers (0 left, 1 right)
+    blur_sign: float
+
+
+def _nuisance(seed: int, frame_index: int) -> _Nuisance:
+    level, cast, angle, side, periods, phases = _session_params(seed)
+    t = frame_index / _CAMERA_HZ
+    s = np.sin(2 * math.pi * t / periods + phases)
+    lvl = float(level[0] * (1.0 + 0.06 * s[0]))
+    c = tuple(float(cast[i] * (1.0 + 0.02 * math.sin(2 * math.pi * t / periods[1] + phases[1] + 2.1 * i)))
+              for i in range(3))
+    return _Nuisance(lvl, c, float(angle[0] + 0.6 * s[2]), float(0.03 + 0.015 * s[3]), float(0.13 + 0.08 * s[4]),
+                     int(side[0]), 1.0)
+
+
+def _apply_lighting(img: np.ndarray, n: _Nuisance) -> np.ndarray:
+    """Light level, direction (a planar ramp) and colour cast, as one gain map (exact for a plane)."""
+    h, w = img.shape[:2]
+    gx, gy = 5, 4
+    xs = np.linspace(-1.0, 1.0, gx, dtype=np.float32)[None, :]
+    ys = np.linspace(-1.0, 1.0, gy, dtype=np.float32)[:, None]
+    plane = n.level * (1.0 + n.ramp * (math.cos(n.angle) * xs + math.sin(n.angle) * ys))
+    small = plane[..., None] * np.asarray(n.cast, np.float32)[None, None, :]
+    # Corner-aligned bilinear: map the grid's corners onto the image's corner pixel centres.
+    m = np.array([[(gx - 1) / max(w - 1, 1), 0, 0], [0, (gy - 1) / max(h - 1, 1), 0]], np.float64)
+    gain = cv2.warpAffine(small.astype(np.float32), m, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                          borderMode=cv2.BORDER_REPLICATE)
+    return cv2.multiply(img, gain, dtype=cv2.CV_8U)
+
+
+# ---------------------------------------------------------------------------- geometry
+def _finger_centreline(base: np.ndarray, tip: np.ndarray, shift: np.ndarray, swing: np.ndarray,
+                       n: int = 9) -> np.ndarray:
+    """Points (px) of a bent finger from ``base`` to ``tip``.
+
+    A cubic Bezier: the tip translation ``shift`` (a force) moves the middle by half as much (a
+    flexure clamped at the base, loaded at the tip); the tip ``swing`` (a moment) moves only the
+    distal end, so the finger curls near its tip. ``tip`` already includes both.
     """
     s = np.linspace(0.0, 1.0, n)[:, None]
-    rest_tip = tip - shift
-    ctrl = 0.5 * (base + rest_tip) + 0.5 * shift
-    return (1 - s) ** 2 * base + 2 * (1 - s) * s * ctrl + s**2 * tip
+    rest_tip = tip - shift - swing
+    c1 = base + (rest_tip - base) / 3.0 + 0.3 * shift
+    c2 = base + 2.0 * (rest_tip - base) / 3.0 + 0.75 * shift
+    return (1 - s) ** 3 * base + 3 * (1 - s) ** 2 * s * c1 + 3 * (1 - s) * s**2 * c2 + s**3 * tip
+
+
+_SHIFT = 4  # fractional bits of the drawing coordinates: shapes move and grow in 1/16 px steps
+_ONE = 1 << _SHIFT
+
+
+def _pt(p: np.ndarray) -> tuple[int, int]:
+    """A point (px) as OpenCV fixed-point coordinates (``_SHIFT`` fractional bits)."""
+    return int(round(float(p[0]) * _ONE)), int(round(float(p[1]) * _ONE))
+
+
+def _ax(a: float, b: float) -> tuple[int, int]:
+    """Ellipse half-axes (px, >= 1) as fixed-point."""
+    return int(round(max(1.0, a) * _ONE)), int(round(max(1.0, b) * _ONE))
 
 
 def render_gripper_image(
@@ -133,6 +420,8 @@ def render_gripper_image(
     holding: str | None = None,
     seed: int = 0,
     frame_index: int = 0,
+    config: SimCameraConfig | None = None,
+    wrist_speed: float = 0.0,
 ) -> np.ndarray:
     """Draw a schematic eye-in-hand image of the soft gripper under a given wrench.
 
@@ -143,13 +432,17 @@ def render_gripper_image(
     Args:
         wrench_sensor: ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m) in the sensor frame, the force the
             world applies to the gripper. Fx moves the fingertips down the image, Fy to the left
-            (image right = -Fy), Tz twists them.
+            (image right = -Fy), Fz changes their apparent size, Tx and Ty tilt them out of the
+            image plane, Tz twists them.
         aperture_m: fingertip gap (m), >= 0; drawn at ``APERTURE_PX_PER_M`` px/m (640 px width).
         width: image width (px), >= 32.
         height: image height (px), >= 32.
-        holding: None, ``"cloth"`` or ``"blanket"``: draws a coloured blob between the fingertips.
-        seed: seed of the background noise (int).
-        frame_index: frame number (int); it moves the background noise from frame to frame.
+        holding: None, ``"cloth"``, ``"blanket"`` or ``"rigid"`` (a block between the fingertips).
+        seed: seed of the session's nuisance and noise (int >= 0).
+        frame_index: frame number (int); it moves the noise and the slow nuisance drift.
+        config: the camera's look (:class:`SimCameraConfig`); None: the defaults.
+        wrist_speed: speed of the camera (m/s, >= 0); with ``config.motion_blur`` it blurs the
+            background by ``BLUR_PX_PER_M_S`` px per m/s.
 
     Returns:
         A fresh BGR uint8 image of shape (height, width, 3).
@@ -172,88 +465,136 @@ def render_gripper_image(
     if seed < 0:
         raise ValueError(f"seed must be >= 0, got {seed}")
     frame_index = _check_int("frame_index", frame_index)
-
-    # Background: gradient + a window of the seeded noise bank that moves with frame_index.
-    oy, ox = _noise_offset(frame_index)
-    noise = _noise_bank(seed, width, height)[oy : oy + height, ox : ox + width]
-    img = cv2.add(_background(width, height), np.ascontiguousarray(noise))
+    if config is None:
+        config = _DEFAULT_CONFIG
+    elif not isinstance(config, SimCameraConfig):
+        raise ValueError(f"config must be a SimCameraConfig or None, got {type(config).__name__}")
+    speed = check_number("wrist_speed", wrist_speed, nonneg=True)
+    look = _LOOKS[config.gripper]
+    nuis = _nuisance(seed, frame_index) if config.nuisance else None
 
     sx = width / 640.0
     sy = height / 480.0
     scale = min(sx, sy)
-    cx = 0.467 * width  # the released model's crop is centred ~21 px left of the image centre
-    fx, fy, fz, _, _, tz = w
 
-    # Fingertip displacement (px): image right = -Fy, image down = +Fx; clipped to stay in view.
+    # Background: the environment's texture, motion-blurred when the camera moves.
+    bg = _background(config.environment, width, height)
+    blur_px = int(round(min(BLUR_PX_PER_M_S * speed, MAX_BLUR_PX) * sx)) if config.motion_blur else 0
+    img = cv2.blur(bg, (blur_px, 1), borderType=cv2.BORDER_REFLECT) if blur_px >= 2 else bg.copy()
+
+    cx = look.centre_x * width
+    fx, fy, fz, tx, ty, tz = (float(v) for v in w)
+    k = look.softness
+
+    # Fingertip displacement (px): image right = -Fy, image down = +Fx; saturated to stay in view.
     max_shift = MAX_TIP_SHIFT * height
-    gain = FORCE_GAIN_PX_PER_N * scale
-    shift = np.array([np.clip(-gain * fy, -max_shift, max_shift), np.clip(gain * fx, -max_shift, max_shift)])
-    twist = float(np.clip(TWIST_GAIN_RAD_PER_NM * tz, -MAX_TWIST_RAD, MAX_TWIST_RAD))
+    gain = FORCE_GAIN_PX_PER_N * scale * k
+    shift = np.array([_saturate(-gain * fy, max_shift), _saturate(gain * fx, max_shift)])
+    fz_shift = _saturate(-FZ_GAIN_PX_PER_N * scale * k * fz, MAX_FZ_SHIFT * height)  # + = toward the housing
+    fz_scale = 1.0 + _saturate(-FZ_SCALE_PER_N * k * fz, MAX_FZ_SCALE)
+    tilt_x = math.radians(_saturate(TILT_GAIN_DEG_PER_NM * k * tx, MAX_TILT_DEG))
+    tilt_y = math.radians(_saturate(TILT_GAIN_DEG_PER_NM * k * ty, MAX_TILT_DEG))
+    twist = _saturate(TWIST_GAIN_RAD_PER_NM * k * tz, MAX_TWIST_RAD)
+    sin_x, sin_y = math.sin(tilt_x), math.sin(tilt_y)
+    swing = np.array([0.0, -TILT_SWING_PX * scale * sin_y])  # +Ty: tips swing up
 
     half_gap = 0.5 * min(APERTURE_PX_PER_M * aperture * sx, 0.8 * width)
     tip_y = 0.56 * height
     base_y = 0.90 * height
     base_half = 0.07 * width
-    mid = np.array([cx, tip_y]) + shift
+    mid = np.array([cx, tip_y + fz_shift]) + shift + swing
     c, s = math.cos(twist), math.sin(twist)
     # Image y points down, so a counter-clockwise turn on screen is (x, y) -> (x c + y s, -x s + y c).
-    offsets = [np.array([-half_gap, 0.0]), np.array([half_gap, 0.0])]
-    tips = [mid + np.array([o[0] * c + o[1] * s, -o[0] * s + o[1] * c]) for o in offsets]
+    tips = []
+    depth = (-sin_x, sin_x)  # +Tx: the left tip goes away from the lens (-), the right one toward it (+)
+    for o, d in zip((-half_gap, half_gap), depth):
+        tips.append(mid + np.array([o * c, -o * s]) + np.array([0.0, TILT_DEPTH_PX * scale * d]))
     bases = [np.array([cx - base_half, base_y]), np.array([cx + base_half, base_y])]
 
-    # Gripper housing: a dark rounded body entering from the bottom edge.
-    cv2.ellipse(
-        img,
-        (int(round(cx)), int(round(1.02 * height))),
-        (int(round(0.17 * width)), int(round(0.17 * height))),
-        0.0,
-        180.0,
-        360.0,
-        _HOUSING_BGR,
-        -1,
-        cv2.LINE_AA,
-    )
+    # Gripper housing: a rounded body entering from the bottom edge.
+    ax, ay = look.housing_axes
+    cv2.ellipse(img, _pt((cx, 1.02 * height)), _ax(ax * width, ay * height), 0.0, 180.0, 360.0,
+                look.housing, -1, cv2.LINE_AA, _SHIFT)
+    if look.bellows:  # the pneumatic supply tube
+        cv2.line(img, _pt((cx + 0.12 * width, height)), _pt((cx + 0.05 * width, 0.93 * height)), (60, 60, 60),
+                 max(2, int(round(9 * scale))), cv2.LINE_AA, _SHIFT)
 
-    finger_w = max(3, int(round(26 * scale)))
-    pad_r = max(2, int(round(15 * scale * float(np.clip(1.0 + 0.01 * fz, 0.8, 1.2)))))
+    finger_w = max(3, int(round(look.finger_w * scale)))
+    pad_base = look.pad_r * scale * fz_scale
 
     if holding is not None:
-        centre = 0.5 * (tips[0] + tips[1]) + np.array([0.0, -0.02 * height])
-        if holding == "cloth":
-            axes = (max(4, int(round(half_gap + 20 * scale))), max(3, int(round(28 * scale))))
-        else:
-            axes = (max(6, int(round(half_gap + 70 * scale))), max(4, int(round(60 * scale))))
+        centre = 0.5 * (tips[0] + tips[1])
         angle = -math.degrees(twist)
-        cv2.ellipse(
-            img,
-            (int(round(centre[0])), int(round(centre[1]))),
-            axes,
-            angle,
-            0.0,
-            360.0,
-            _HOLDING_BGR[holding],
-            -1,
-            cv2.LINE_AA,
-        )
+        if holding == "rigid":
+            # A block held between the pads: its front face and a lighter top face.
+            bw = max(4.0, 2.0 * half_gap - 1.2 * pad_base)
+            bh = max(4.0, 60.0 * scale)
+            top = max(2.0, 16.0 * scale)
+            pts = np.array([[-bw / 2, -bh / 2], [bw / 2, -bh / 2], [bw / 2, bh / 2], [-bw / 2, bh / 2]])
+            rot = np.array([[c, s], [-s, c]])
+            face = ((pts @ rot.T + centre) * _ONE).round().astype(np.int32)
+            lid = ((np.array([[-bw / 2, -bh / 2], [bw / 2, -bh / 2], [bw / 2 - top, -bh / 2 - top],
+                              [-bw / 2 + top, -bh / 2 - top]]) @ rot.T + centre) * _ONE).round().astype(np.int32)
+            cv2.fillConvexPoly(img, face, _HOLDING_BGR["rigid"], cv2.LINE_AA, _SHIFT)
+            cv2.fillConvexPoly(img, lid, _RIGID_TOP_BGR, cv2.LINE_AA, _SHIFT)
+        else:
+            centre = centre + np.array([0.0, -0.02 * height])
+            if holding == "cloth":
+                axes = _ax(max(4.0, half_gap + 20 * scale), max(3.0, 28 * scale))
+            else:
+                axes = _ax(max(6.0, half_gap + 70 * scale), max(4.0, 60 * scale))
+            cv2.ellipse(img, _pt(centre), axes, angle, 0.0, 360.0, _HOLDING_BGR[holding], -1, cv2.LINE_AA, _SHIFT)
 
-    for base, tip in zip(bases, tips):
-        line = np.round(_finger_centreline(base, tip, shift)).astype(np.int32).reshape(-1, 1, 2)
-        cv2.polylines(img, [line], False, _FINGER_EDGE_BGR, finger_w + max(2, int(round(4 * scale))), cv2.LINE_AA)
-        cv2.polylines(img, [line], False, _FINGER_BGR, finger_w, cv2.LINE_AA)
-        cv2.circle(img, (int(round(tip[0])), int(round(tip[1]))), pad_r, _PAD_BGR, -1, cv2.LINE_AA)
+    edge_w = finger_w + max(2, int(round(4 * scale)))
+    for i, (base, tip) in enumerate(zip(bases, tips)):
+        centreline = _finger_centreline(base, tip, shift, swing)
+        line = np.round(centreline * _ONE).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(img, [line], False, look.edge, edge_w, cv2.LINE_AA, _SHIFT)
+        cv2.polylines(img, [line], False, look.finger, finger_w, cv2.LINE_AA, _SHIFT)
+        if look.bellows:  # ridges across the bellows
+            for j in (2, 4, 6):
+                p, q = centreline[j], centreline[j + 1]
+                t = q - p
+                t = t / max(1e-6, math.hypot(*t))
+                nrm = np.array([-t[1], t[0]]) * 0.5 * edge_w
+                cv2.line(img, _pt(p + nrm), _pt(p - nrm), look.edge, max(1, int(round(3 * scale))), cv2.LINE_AA,
+                         _SHIFT)
+        # The pad: an ellipse foreshortened by the out-of-plane tilt, its size set by its depth
+        # (Fz, Tx rock), turned with the twist; the side rim shows on the tilted side.
+        r = pad_base * (1.0 + TILT_DEPTH_SCALE * depth[i])
+        axes = _ax(r * math.cos(tilt_x), r * math.cos(tilt_y))
+        rim = np.array([-sin_x, sin_y]) * 0.55 * r
+        rim = np.array([rim[0] * c + rim[1] * s, -rim[0] * s + rim[1] * c])
+        ang = -math.degrees(twist)
+        if abs(rim[0]) + abs(rim[1]) >= 0.5:
+            cv2.ellipse(img, _pt(tip + rim), _ax(r, r), ang, 0.0, 360.0, look.rim, -1, cv2.LINE_AA, _SHIFT)
+        cv2.ellipse(img, _pt(tip), axes, ang, 0.0, 360.0, look.pad, -1, cv2.LINE_AA, _SHIFT)
 
     if holding == "cloth":
         # The cloth is pinched between the pads: draw its middle over the fingers.
         centre = 0.5 * (tips[0] + tips[1])
-        cv2.ellipse(
-            img,
-            (int(round(centre[0])), int(round(centre[1]))),
-            (max(3, int(round(max(half_gap - pad_r, 4)))), max(2, int(round(10 * scale)))),
-            -math.degrees(twist),
-            0.0,
-            360.0,
-            _HOLDING_BGR["cloth"],
-            -1,
-            cv2.LINE_AA,
-        )
+        cv2.ellipse(img, _pt(centre), _ax(max(3.0, half_gap - pad_base, 4.0), max(2.0, 10 * scale)),
+                    -math.degrees(twist), 0.0, 360.0, _HOLDING_BGR["cloth"], -1, cv2.LINE_AA, _SHIFT)
+    if nuis is not None and holding in ("cloth", "blanket"):
+        # A fold of the held fabric over the middle of one finger (never its pad).
+        i = nuis.side
+        b, t = bases[i], tips[i]
+        a = 0.35 + 0.3 * nuis.occlusion  # centre of the fold along the finger
+        p = b + a * (t - b)
+        length = nuis.occlusion * math.hypot(*(t - b))
+        ang = math.degrees(math.atan2(t[1] - b[1], t[0] - b[0]))
+        outward = np.array([-1.0 if i == 0 else 1.0, 0.0]) * 0.45 * edge_w  # from the outer side of the finger
+        cv2.ellipse(img, _pt(p + outward), _ax(max(2.0, 0.5 * length), max(2.0, 0.6 * edge_w)), ang, 0.0, 360.0,
+                    _HOLDING_BGR[holding], -1, cv2.LINE_AA, _SHIFT)
+
+    if nuis is not None:
+        img = _apply_lighting(img, nuis)
+        oy, ox = _noise_offset(frame_index)
+        noise = _noise_bank(seed, width, height)[oy : oy + height, ox : ox + width]
+        img = cv2.add(img, np.ascontiguousarray(noise))
+    if config.jpeg_quality is not None:
+        ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(config.jpeg_quality)])
+        if not ok:  # pragma: no cover - OpenCV always encodes a uint8 BGR image
+            raise RuntimeError("JPEG encoding of the simulated frame failed")
+        img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
     return img
