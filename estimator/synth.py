@@ -1,0 +1,455 @@
+"""Synthetic VFTS datasets: the simulated Stretch driven through the paper's data protocol.
+
+The authors recorded their data by teleoperating the Stretch: pressing the gripper down on the
+bed and on objects, sliding it, grasping and pulling a blanket, twisting and tilting the wrist
+in contact, while an ATI sensor under the gripper gave the ground truth. :func:`generate_dataset`
+does the same on :class:`~robot_io.MockStretch`: scripted episodes with seeded random targets,
+every 30 Hz camera frame written with the true sensor-frame wrench and the robot state through
+:func:`estimator.data.write_sample`, in the authors' layout::
+
+    <root>/train/<environment>_<gripper>_<k>/{cam,ft,robot_state}/<stem>.{jpg,npy,txt}
+    <root>/test/<held-out environment>_<gripper>_<k>/...
+
+so the same reader, trainer and evaluator serve synthetic and real data. Whole camera
+environments (backgrounds) are held out for the test split, as the paper held out tasks.
+
+Episodes (each picked at random, with random targets, while the session lasts):
+
+- ``press_bed``: set a random wrist (pitch, yaw, roll) in free air, lower the lift onto the bed
+  until the true force reaches a random target up to ``max_force``, hold, and in contact
+  optionally slide (base or arm), twist (yaw, roll) or tilt (pitch) the wrist; lift off.
+- ``press_limb``: the same on the manikin's forearm or thigh.
+- ``pull_blanket``: lower onto the blanket's edge, close, lift, drive the base forward until the
+  blanket pulls back with a random target, lower, release.
+
+Data collection uses the true force to keep every sample under ``max_force`` (as the operator
+watched the ATI's readings): a motion stops 6 N below it (braking adds a few newtons), and the
+targets stay 8 N below it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from robot_io import JOINTS, MockConfig, MockStretch, SceneConfig
+from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
+from robot_io.validation import check_known_keys, check_number
+
+from .data import write_sample
+
+#: Episodes of the protocol.
+EPISODES: tuple[str, ...] = ("press_bed", "press_limb", "pull_blanket")
+#: Epoch (s) of the first session's clock: stems look like a recorder's (``1700000000_000``).
+EPOCH0 = 1_700_000_000.0
+PERIOD = 1 / 30
+
+
+def _camera_module():  # noqa: ANN202 - the simulated camera's config types, imported when used
+    from robot_io import sim_camera
+
+    return sim_camera
+
+
+@dataclass(frozen=True)
+class SynthConfig:
+    """What :func:`generate_dataset` writes.
+
+    Attributes:
+        gripper: the simulated gripper, ``"tendon"`` or ``"pneumatic"``.
+        train_environments: camera environments of the train split (None: all but the test ones).
+        test_environments: environments held out for the test split.
+        sessions_per_environment: sessions recorded in each environment.
+        session_seconds: simulated time per session (s); 30 samples per second.
+        max_force: no sample's true force magnitude exceeds this (N); the skills' safety limit.
+        episode_weights: relative frequency of each episode of :data:`EPISODES`.
+        seed: seeds every session (scene, episodes, camera nuisance).
+        jpeg_quality: quality of the written JPEGs (the authors' recorder: OpenCV's default 95).
+    """
+
+    gripper: str = "tendon"
+    train_environments: tuple[str, ...] | None = None
+    test_environments: tuple[str, ...] = ("living_room",)
+    sessions_per_environment: int = 2
+    session_seconds: float = 60.0
+    max_force: float = 25.0
+    episode_weights: Mapping[str, float] = field(default_factory=lambda: {"press_bed": 0.45, "press_limb": 0.3,
+                                                                         "pull_blanket": 0.25})
+    seed: int = 0
+    jpeg_quality: int = 95
+
+    def __post_init__(self) -> None:
+        cam = _camera_module()
+        grippers = getattr(cam, "CAMERA_GRIPPERS", ("tendon", "pneumatic"))
+        if self.gripper not in grippers:
+            raise ValueError(f"SynthConfig.gripper must be one of {', '.join(grippers)}, got {self.gripper!r}")
+        envs = tuple(getattr(cam, "ENVIRONMENTS", ()))
+        test = tuple(self.test_environments)
+        train = tuple(self.train_environments) if self.train_environments is not None else tuple(e for e in envs if e not in test)
+        for name, group in (("test_environments", test), ("train_environments", train)):
+            if not group:
+                raise ValueError(f"SynthConfig.{name} must name at least one environment")
+            for e in group:
+                if e not in envs:
+                    raise ValueError(f"SynthConfig.{name}: unknown environment {e!r}; expected some of {', '.join(envs)}")
+        both = sorted(set(train) & set(test))
+        if both:
+            raise ValueError(f"SynthConfig: environments {', '.join(both)} are in both train and test; hold them out whole")
+        object.__setattr__(self, "train_environments", train)
+        object.__setattr__(self, "test_environments", test)
+        for name in ("sessions_per_environment", "seed", "jpeg_quality"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < (1 if name != "seed" else 0):
+                raise ValueError(f"SynthConfig.{name} must be an int >= {1 if name != 'seed' else 0}, got {v!r}")
+        if not 1 <= self.jpeg_quality <= 100:
+            raise ValueError(f"SynthConfig.jpeg_quality must be in [1, 100], got {self.jpeg_quality}")
+        check_number("SynthConfig.session_seconds", self.session_seconds, positive=True)
+        check_number("SynthConfig.max_force", self.max_force, positive=True)
+        weights = dict(self.episode_weights)
+        check_known_keys("SynthConfig.episode_weights", weights, EPISODES)
+        for k, v in weights.items():
+            check_number(f"SynthConfig.episode_weights[{k!r}]", v, nonneg=True)
+        if sum(weights.values()) <= 0:
+            raise ValueError("SynthConfig.episode_weights must give some episode a positive weight")
+        object.__setattr__(self, "episode_weights", weights)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, object]) -> "SynthConfig":
+        """From a mapping (e.g. YAML); unknown keys raise ValueError naming them."""
+        check_known_keys("synth config", data, tuple(f.name for f in fields(cls)))
+        d = dict(data)
+        for k in ("train_environments", "test_environments"):
+            if d.get(k) is not None:
+                d[k] = tuple(d[k])  # type: ignore[arg-type]
+        return cls(**d)  # type: ignore[arg-type]
+
+
+@dataclass
+class SplitReport:
+    """The wrench distribution of one split: samples, sessions and per-axis statistics."""
+
+    split: str
+    sessions: int = 0
+    samples: int = 0
+    wrenches: list[np.ndarray] = field(default_factory=list, repr=False)
+
+    def stats(self) -> dict[str, object]:
+        """Per axis (Fx..Tz): mean, std, min, 5th and 95th percentile, max; and force bands."""
+        w = np.array(self.wrenches) if self.wrenches else np.zeros((0, 6))
+        out: dict[str, object] = {"split": self.split, "sessions": self.sessions, "samples": self.samples}
+        if len(w):
+            f = np.linalg.norm(w[:, :3], axis=1)
+            out["axes"] = {axis: {"mean": float(w[:, i].mean()), "std": float(w[:, i].std()), "min": float(w[:, i].min()),
+                                  "p5": float(np.percentile(w[:, i], 5)), "p95": float(np.percentile(w[:, i], 95)),
+                                  "max": float(w[:, i].max())}
+                           for i, axis in enumerate(("Fx", "Fy", "Fz", "Tx", "Ty", "Tz"))}
+            out["force_bands"] = {"<1 N": float(np.mean(f < 1)), "1-5 N": float(np.mean((f >= 1) & (f < 5))),
+                                  "5-15 N": float(np.mean((f >= 5) & (f < 15))), ">=15 N": float(np.mean(f >= 15)),
+                                  "max N": float(f.max())}
+        return out
+
+    def format(self) -> str:
+        """A small text table of :meth:`stats`."""
+        s = self.stats()
+        lines = [f"{self.split}: {self.samples} samples in {self.sessions} sessions"]
+        if "axes" in s:
+            lines.append("axis |    mean |     std |     min |      p5 |     p95 |     max")
+            for axis, a in s["axes"].items():  # type: ignore[union-attr]
+                lines.append(f"{axis:>4} | {a['mean']:7.2f} | {a['std']:7.2f} | {a['min']:7.2f} | {a['p5']:7.2f} | "
+                             f"{a['p95']:7.2f} | {a['max']:7.2f}")
+            bands = s["force_bands"]
+            lines.append("|F|: " + ", ".join(f"{k} {100 * v:.0f} %" if k != "max N" else f"max {v:.1f} N"
+                                            for k, v in bands.items()))  # type: ignore[union-attr]
+        return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------- recording
+class _Session:
+    """One recorded session: a simulated Stretch, a clock offset, and the writer."""
+
+    def __init__(self, out: Path, robot: MockStretch, t0: float, seconds: float, max_force: float,
+                 jpeg_quality: int, report: SplitReport, tick: Callable[[], None] | None) -> None:
+        self.out, self.robot, self.t0, self.end = out, robot, t0, robot.now() + seconds
+        self.max_force = max_force
+        self.report = report
+        self.tick = tick
+        self.samples = 0
+        self.jpeg = int(jpeg_quality)
+        self.last_index = -1
+        # stop a motion this far below the limit: braking (a few mm) adds a few newtons
+        self.guard = max_force - 6.0
+
+    @property
+    def over(self) -> bool:
+        return self.robot.now() >= self.end
+
+    def force(self) -> float:
+        return float(np.linalg.norm(self.robot.true_wrench("sensor")[:3]))
+
+    def step(self) -> None:
+        """Advance one camera period and write the new frame with its true wrench and state."""
+        robot = self.robot
+        # sleep just past the next camera tick (the simulator's clock moves in physics steps)
+        target = (self.last_index + 1) * PERIOD if self.last_index >= 0 else robot.now() + PERIOD
+        robot.sleep(max(target - robot.now(), 0.0) + 0.006)
+        frame = robot.get_frame()
+        if frame.seq == self.last_index:
+            return
+        self.last_index = frame.seq
+        wrench = robot.true_wrench("sensor")
+        image = frame.image
+        if self.jpeg != 95:  # write_sample uses OpenCV's default quality 95
+            import cv2
+
+            ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg])
+            image = cv2.imdecode(buf, cv2.IMREAD_COLOR) if ok else image
+        t_img = self.t0 + frame.t
+        write_sample(self.out, t_img, image, t_img + 0.002, wrench, _robot_state(robot))
+        self.samples += 1
+        self.report.samples += 1
+        self.report.wrenches.append(np.asarray(wrench, float))
+        if self.tick is not None:
+            self.tick()
+
+    def wait(self, seconds: float) -> None:
+        end = self.robot.now() + seconds
+        while self.robot.now() < end - 1e-9 and not self.over:
+            self.step()
+
+    def until_still(self, timeout: float = 8.0) -> None:
+        """Record until no joint moves (or the force limit is near: then stop)."""
+        end = self.robot.now() + timeout
+        while not self.over and self.robot.now() < end:
+            self.step()
+            if self.force() > self.guard:
+                self.robot.stop()
+            if not self.robot.get_status().is_moving():
+                return
+
+    def press(self, target: float, speed: float) -> bool:
+        """Lower the lift until the true force reaches ``target`` (N); False if nothing was met."""
+        robot = self.robot
+        robot.set_velocity("lift", -speed)
+        start = robot.get_status().position("lift")
+        while not self.over:
+            self.step()
+            if self.force() >= min(target, self.guard):
+                robot.stop()
+                self.until_still(2.0)
+                return True
+            if start - robot.get_status().position("lift") > 0.35:
+                break
+        robot.stop()
+        self.until_still(2.0)
+        return False
+
+    def guarded(self, joint: str, delta: float, speed: float) -> None:
+        """Move ``joint`` by ``delta`` in contact, stopping before the force limit."""
+        robot = self.robot
+        spec = robot.spec(joint)
+        target = min(max(robot.get_status().position(joint) + delta, spec.lower), spec.upper)
+        robot.move_to(joint, target, speed=min(speed, spec.max_speed))
+        self.until_still(4.0)
+
+    def lift_to(self, height: float) -> None:
+        spec = self.robot.spec("lift")
+        self.robot.move_to("lift", min(max(height, spec.lower), spec.upper), speed=0.1)
+        self.until_still(8.0)
+
+
+def _robot_state(robot: MockStretch) -> dict[str, float]:
+    """The robot-state dict the authors' recorder writes: efforts (lift and arm as the load in N,
+    the wrist and gripper in %), then odometry x, theta, lift z, arm y, wrist roll, pitch, yaw, gripper."""
+    status = robot.get_status()
+    e = status.efforts
+    out = {
+        "lift_effort": effort_to_joint_force("lift", e["lift_effort"]),
+        "arm_effort": effort_to_joint_force("arm", e["arm_effort"]),
+        "roll_effort": e[EFFORT_OF_JOINT["wrist_roll"]],
+        "pitch_effort": e[EFFORT_OF_JOINT["wrist_pitch"]],
+        "yaw_effort": e[EFFORT_OF_JOINT["wrist_yaw"]],
+        "gripper_effort": e["gripper_effort"],
+        "x": float(status.extra.get("odom_x", status.position("base_x"))),
+        "theta": status.position("base_theta"),
+        "z": status.position("lift"),
+        "y": status.position("arm"),
+        "roll": status.position("wrist_roll"),
+        "pitch": status.position("wrist_pitch"),
+        "yaw": status.position("wrist_yaw"),
+        "gripper": status.position("gripper"),
+    }
+    return {k: float(v) for k, v in out.items()}
+
+
+# --------------------------------------------------------------------------------------- episodes
+#: Lift height (m) at which the gripper clears the bed, the blanket and the manikin, for wrist
+#: changes and horizontal moves.
+CLEAR_LIFT = 1.0
+
+
+def _clear(s: _Session) -> None:
+    s.lift_to(max(s.robot.get_status().position("lift"), CLEAR_LIFT))
+
+
+def _set_wrist(s: _Session, rng: np.random.Generator) -> None:
+    _clear(s)
+    robot = s.robot
+    robot.move_to("wrist_pitch", float(rng.uniform(-1.3, -0.4)))
+    robot.move_to("wrist_yaw", float(rng.uniform(-0.4, 0.4)))
+    robot.move_to("wrist_roll", float(rng.uniform(-0.4, 0.4)))
+    s.until_still()
+
+
+def _approach(s: _Session, surface_z: float, gap: float = 0.03) -> None:
+    """Lower the lift fast until the grasp centre is ``gap`` (m) above ``surface_z`` (the
+    simulation knows where the surfaces are, as an operator sees them)."""
+    z = s.robot.true_grasp_position("odom")[2]
+    drop = z - (surface_z + gap + 0.04)  # the grasp centre sits a few cm above the fingertips' lowest point
+    if drop > 0:
+        s.lift_to(s.robot.get_status().position("lift") - drop)
+
+
+def _in_contact(s: _Session, rng: np.random.Generator) -> None:
+    """Slide, twist or tilt while pressing, or hold."""
+    for _ in range(int(rng.integers(2, 6))):
+        kind = rng.choice(["slide_base", "slide_arm", "twist_yaw", "twist_roll", "tilt", "hold"])
+        if kind == "slide_base":
+            s.guarded("base_x", float(rng.uniform(-0.04, 0.04)), 0.03)
+        elif kind == "slide_arm":
+            s.guarded("arm", float(rng.uniform(-0.03, 0.03)), 0.03)
+        elif kind == "twist_yaw":
+            s.guarded("wrist_yaw", float(rng.uniform(-0.3, 0.3)), 0.5)
+        elif kind == "twist_roll":
+            s.guarded("wrist_roll", float(rng.uniform(-0.3, 0.3)), 0.5)
+        elif kind == "tilt":
+            s.guarded("wrist_pitch", float(rng.uniform(-0.15, 0.15)), 0.3)
+        else:
+            s.wait(float(rng.uniform(0.2, 0.8)))
+        if s.over:
+            return
+
+
+def _press_bed(s: _Session, rng: np.random.Generator) -> None:
+    _set_wrist(s, rng)
+    s.guarded("base_x", float(rng.uniform(-0.05, 0.05)), 0.05)
+    scene = s.robot.scene
+    _approach(s, scene.bed_height + scene.blanket_thickness)
+    if s.press(float(rng.uniform(1.5, s.max_force - 8.0)), float(rng.uniform(0.015, 0.04))):
+        _in_contact(s, rng)
+    _clear(s)
+
+
+def _press_limb(s: _Session, rng: np.random.Generator) -> None:
+    robot = s.robot
+    limb = robot.scene.limbs[int(rng.integers(len(robot.scene.limbs)))]
+    a, b = np.array(limb.start), np.array(limb.end)
+    point = a + rng.uniform(0.25, 0.75) * (b - a)
+    _set_wrist(s, rng)
+    # move the grasp centre over the point at the clear height: base_x along x, arm along -y
+    here = robot.true_grasp_position("odom")
+    s.guarded("base_x", float(point[0] - here[0]), 0.05)
+    s.guarded("arm", float(here[1] - point[1]), 0.05)
+    _approach(s, robot.scene.bed_height + 2 * max(limb.radius_start, limb.radius_end))
+    if s.press(float(rng.uniform(1.5, min(15.0, s.max_force - 8.0))), float(rng.uniform(0.01, 0.03))):
+        _in_contact(s, rng)
+    _clear(s)
+
+
+def _pull_blanket(s: _Session, rng: np.random.Generator, start: Mapping[str, float]) -> None:
+    robot = s.robot
+    _clear(s)
+    for joint in ("wrist_pitch", "wrist_yaw", "wrist_roll", "arm", "base_x"):
+        robot.move_to(joint, start[joint], speed=min(0.05, robot.spec(joint).max_speed))
+    robot.open_gripper()
+    s.until_still()
+    scene = robot.scene
+    _approach(s, scene.bed_height + scene.blanket_thickness)
+    if not s.press(4.0, 0.03):
+        _clear(s)
+        return
+    robot.close_gripper()
+    s.until_still(3.0)
+    s.lift_to(robot.get_status().position("lift") + 0.08)
+    target = float(rng.uniform(2.0, min(15.0, s.max_force - 8.0)))
+    robot.set_velocity("base_x", float(rng.uniform(0.03, 0.05)))
+    travelled = 0.0
+    x0 = robot.get_status().position("base_x")
+    while not s.over and travelled < 0.6:
+        s.step()
+        travelled = robot.get_status().position("base_x") - x0
+        if s.force() >= min(target, s.guard):
+            break
+    robot.stop()
+    s.until_still(2.0)
+    s.wait(float(rng.uniform(0.2, 0.6)))
+    robot.open_gripper()
+    s.until_still(3.0)
+    _clear(s)
+    robot.move_to("base_x", x0, speed=0.05)
+    s.until_still()
+
+
+def record_session(out: Path, environment: str, config: SynthConfig, index: int, seed: int,
+                   report: SplitReport, tick: Callable[[], None] | None = None) -> int:
+    """Record one session into ``out`` (its folder); return the number of samples written."""
+    cam = _camera_module()
+    rng = np.random.default_rng([seed, index, 11])
+    scene = SceneConfig.randomized(np.random.default_rng([seed, index, 12]))
+    camera = cam.SimCameraConfig(gripper=config.gripper, environment=environment)
+    robot = MockStretch(seed=int(np.random.SeedSequence([seed, index]).generate_state(1)[0] % (2**31)), scene=scene,
+                        config=MockConfig(camera=camera, holding_cloth=bool(rng.random() < 0.3)))
+    start = robot.get_status().positions()
+    s = _Session(out, robot, EPOCH0 + 1000.0 * index, config.session_seconds, config.max_force, config.jpeg_quality,
+                 report, tick)
+    names = list(config.episode_weights)
+    p = np.array([config.episode_weights[n] for n in names], float)
+    p /= p.sum()
+    s.wait(0.5)  # a still start, in free air
+    while not s.over:
+        episode = str(rng.choice(names, p=p))
+        if episode == "press_bed":
+            _press_bed(s, rng)
+        elif episode == "press_limb":
+            _press_limb(s, rng)
+        else:
+            _pull_blanket(s, rng, start)
+    report.sessions += 1
+    return s.samples
+
+
+def generate_dataset(root: str | Path, config: SynthConfig = SynthConfig(),
+                     progress: Callable[[int, int, str], None] | None = None) -> dict[str, SplitReport]:
+    """Write a synthetic dataset under ``root`` (``train/`` and ``test/``); return per-split reports.
+
+    ``progress(done_samples, expected_samples, label)`` is called after every sample.
+
+    Raises:
+        FileExistsError: ``root`` already holds a ``train/`` or ``test/`` folder (nothing is overwritten).
+    """
+    root = Path(root)
+    for split in ("train", "test"):
+        if (root / split).exists():
+            raise FileExistsError(f"{root / split} exists already; choose a new root (nothing is overwritten)")
+    jobs = [("train", e, k) for e in config.train_environments for k in range(config.sessions_per_environment)]  # type: ignore[union-attr]
+    jobs += [("test", e, k) for e in config.test_environments for k in range(config.sessions_per_environment)]
+    expected = int(len(jobs) * config.session_seconds * 30)
+    reports = {"train": SplitReport("train"), "test": SplitReport("test")}
+    done = [0]
+    for i, (split, env, k) in enumerate(jobs):
+        label = f"{split}/{env}_{config.gripper}_{k}"
+
+        def tick(label: str = label) -> None:
+            done[0] += 1
+            if progress is not None:
+                progress(done[0], expected, label)
+
+        record_session(root / split / f"{env}_{config.gripper}_{k}", env, config, i, config.seed, reports[split], tick)
+    return reports
+
+
+__all__ = ["EPISODES", "SplitReport", "SynthConfig", "generate_dataset", "record_session"]

@@ -1,0 +1,92 @@
+"""``vfts-synth``: write a synthetic VFTS dataset from the simulated Stretch (see :mod:`estimator.synth`).
+
+    vfts-synth --out data/synth_tendon [--gripper tendon] [--sessions 2] [--seconds 60]
+               [--test-environments living_room] [--train-environments ...] [--seed 0]
+               [--config synth.yaml]
+
+Prints a progress bar on stderr, then the wrench distribution of each split, and writes it to
+``<out>/report.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from .synth import SynthConfig, generate_dataset
+
+
+def _progress(done: int, total: int, label: str, started: float) -> None:
+    if done % 30 and done != total:
+        return
+    width = 30
+    frac = min(done / max(total, 1), 1.0)
+    rate = done / max(time.perf_counter() - started, 1e-9)
+    eta = max(total - done, 0) / rate if rate > 0 else 0.0
+    sys.stderr.write(f"\r[{'#' * int(width * frac)}{'.' * (width - int(width * frac))}] {done}/{total} "
+                     f"{label:<28} {rate * 60:6.0f} samples/min eta {eta:4.0f} s")
+    sys.stderr.flush()
+
+
+def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
+    ap = argparse.ArgumentParser(prog="vfts-synth", description="Write a synthetic VFTS dataset in the authors' layout.")
+    ap.add_argument("--out", type=Path, required=True, help="dataset root (must not hold train/ or test/ yet)")
+    ap.add_argument("--config", type=Path, default=None, help="YAML of SynthConfig fields (flags below override it)")
+    ap.add_argument("--gripper", default=None, help="tendon or pneumatic")
+    ap.add_argument("--sessions", type=int, default=None, help="sessions per environment")
+    ap.add_argument("--seconds", type=float, default=None, help="simulated seconds per session (30 samples/s)")
+    ap.add_argument("--test-environments", default=None, help="comma-separated environments held out for test/")
+    ap.add_argument("--train-environments", default=None, help="comma-separated environments of train/ (default: the rest)")
+    ap.add_argument("--seed", type=int, default=None)
+    args = ap.parse_args(argv)
+    data: dict[str, object] = {}
+    if args.config is not None:
+        if not args.config.is_file():
+            ap.error(f"config file not found: {args.config}")
+        loaded = yaml.safe_load(args.config.read_text(encoding="utf-8")) or {}
+        if not isinstance(loaded, dict):
+            ap.error(f"{args.config} must hold a mapping of SynthConfig fields")
+        data.update(loaded)
+    for key, value in (("gripper", args.gripper), ("sessions_per_environment", args.sessions),
+                       ("session_seconds", args.seconds), ("seed", args.seed)):
+        if value is not None:
+            data[key] = value
+    if args.test_environments is not None:
+        data["test_environments"] = [e for e in args.test_environments.split(",") if e]
+    if args.train_environments is not None:
+        data["train_environments"] = [e for e in args.train_environments.split(",") if e]
+    try:
+        config = SynthConfig.from_dict(data)
+    except (TypeError, ValueError) as exc:
+        ap.error(str(exc))
+    return args.out, config
+
+
+def main(argv: list[str] | None = None) -> int:
+    out, config = parse_args(argv)
+    started = time.perf_counter()
+    try:
+        reports = generate_dataset(out, config, lambda d, t, label: _progress(d, t, label, started))
+    except FileExistsError as exc:
+        sys.stderr.write(f"vfts-synth: {exc}\n")
+        return 2
+    wall = time.perf_counter() - started
+    sys.stderr.write("\n")
+    total = sum(r.samples for r in reports.values())
+    for r in reports.values():
+        print(r.format(), end="\n\n")
+    print(f"{total} samples in {wall:.1f} s wall ({60 * total / max(wall, 1e-9):.0f} samples/min); dataset: {out}")
+    (out / "report.json").write_text(json.dumps({"config": {k: (list(v) if isinstance(v, tuple) else v)
+                                                           for k, v in config.__dict__.items()},
+                                                "splits": {k: r.stats() for k, r in reports.items()},
+                                                "wall_s": wall}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

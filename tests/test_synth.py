@@ -1,0 +1,101 @@
+"""vfts-synth: synthetic sessions in the authors' layout, read back by the dataset reader."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from estimator.data import read_robot_state, scan_dataset, split_by_folder
+from estimator.synth import SynthConfig, generate_dataset
+from estimator.synth_cli import main
+from robot_io.sim_camera import ENVIRONMENTS
+
+TRAIN, TEST = ENVIRONMENTS[0], ENVIRONMENTS[-1]
+
+
+def _config(**kw) -> SynthConfig:
+    base = dict(train_environments=(TRAIN,), test_environments=(TEST,), sessions_per_environment=1,
+                session_seconds=6.0, seed=3)
+    base.update(kw)
+    return SynthConfig(**base)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory) -> tuple[Path, dict]:
+    root = tmp_path_factory.mktemp("synth")
+    reports = generate_dataset(root, _config())
+    return root, reports
+
+
+def test_sessions_read_back_with_every_sample_paired(dataset) -> None:
+    root, reports = dataset
+    for split in ("train", "test"):
+        index = scan_dataset(root, split)
+        n_files = {k: len(list((root / split).glob(f"*/{k}/*"))) for k in ("cam", "ft", "robot_state")}
+        assert len(index) == n_files["cam"] == n_files["ft"] == n_files["robot_state"] == reports[split].samples
+        assert reports[split].samples >= 6.0 * 30 - 2  # every camera frame of the session
+    splits = split_by_folder(root, val_fraction=0.0)
+    assert len(splits.test) == reports["test"].samples
+    # whole environments are held out: the test split's sessions are all of the test environment
+    assert {p.name.rsplit("_", 2)[0] for p in (root / "test").iterdir()} == {TEST}
+    assert {p.name.rsplit("_", 2)[0] for p in (root / "train").iterdir()} == {TRAIN}
+
+
+def test_the_robot_state_has_the_recorders_keys_and_the_wrench_stays_under_the_limit(dataset) -> None:
+    root, reports = dataset
+    state_file = sorted((root / "train").glob("*/robot_state/*.txt"))[10]
+    state = read_robot_state(state_file)
+    assert list(state) == ["lift_effort", "arm_effort", "roll_effort", "pitch_effort", "yaw_effort", "gripper_effort",
+                           "x", "theta", "z", "y", "roll", "pitch", "yaw", "gripper"]
+    assert all(np.isfinite(v) for v in state.values())
+    w = np.array(reports["train"].wrenches + reports["test"].wrenches)
+    f = np.linalg.norm(w[:, :3], axis=1)
+    assert f.max() <= 25.0
+    assert (f > 3.0).mean() > 0.1, "the protocol must press on things, not only move in free air"
+    assert np.all(np.ptp(w, axis=0) > 0), "every wrench component must vary"
+    stats = reports["train"].stats()
+    assert set(stats["axes"]) == {"Fx", "Fy", "Fz", "Tx", "Ty", "Tz"} and stats["samples"] == reports["train"].samples
+    assert "Fz" in reports["train"].format()
+
+
+def test_the_same_seed_writes_the_same_data(dataset, tmp_path) -> None:
+    root, _ = dataset
+    again = tmp_path / "again"
+    generate_dataset(again, _config())
+    a = sorted((root / "train").glob("*/ft/*.npy"))
+    b = sorted((again / "train").glob("*/ft/*.npy"))
+    assert [p.name for p in a] == [p.name for p in b]
+    assert all(np.array_equal(np.load(x), np.load(y)) for x, y in zip(a[::17], b[::17]))
+    ia = sorted((root / "train").glob("*/cam/*.jpg"))[::23]
+    ib = sorted((again / "train").glob("*/cam/*.jpg"))[::23]
+    assert all(x.read_bytes() == y.read_bytes() for x, y in zip(ia, ib))
+
+
+def test_nothing_is_overwritten_and_bad_settings_are_named(dataset) -> None:
+    root, _ = dataset
+    with pytest.raises(FileExistsError, match="exists already"):
+        generate_dataset(root, _config())
+    with pytest.raises(ValueError, match="unknown environment"):
+        SynthConfig(test_environments=("moon",))
+    with pytest.raises(ValueError, match="both train and test"):
+        SynthConfig(train_environments=(TRAIN,), test_environments=(TRAIN,))
+    with pytest.raises(ValueError, match="gripper"):
+        SynthConfig(gripper="hydraulic")
+    with pytest.raises(ValueError, match="colour"):
+        SynthConfig.from_dict({"colour": "red"})
+    with pytest.raises(ValueError, match="session_seconds"):
+        SynthConfig(session_seconds=0)
+
+
+def test_the_cli_writes_a_report(tmp_path, capsys) -> None:
+    out = tmp_path / "cli"
+    code = main(["--out", str(out), "--seconds", "2", "--sessions", "1", "--gripper", "pneumatic",
+                 "--train-environments", TRAIN, "--test-environments", TEST])
+    assert code == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["splits"]["train"]["samples"] > 50 and report["config"]["gripper"] == "pneumatic"
+    assert "samples/min" in capsys.readouterr().out
+    assert main(["--out", str(out), "--seconds", "2"]) == 2  # exists: refused, nothing overwritten
