@@ -43,7 +43,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 import torch
@@ -171,6 +171,8 @@ class TrainResult:
         history: one dict per metrics.csv row (keys :data:`METRICS_COLUMNS`).
         n_train, n_val: samples in the training and validation sets.
         skipped: training samples the data loader skipped (unreadable files).
+        weights_sha256: digest of this process's final model weights (every rank computes its
+            own: under DDP they must agree; :func:`weights_digest` of a state_dict gives the same).
     """
 
     best_val_loss: float
@@ -185,6 +187,19 @@ class TrainResult:
     n_train: int = 0
     n_val: int = 0
     skipped: int = 0
+    weights_sha256: str = ""
+
+
+def weights_digest(state_dict: Mapping[str, torch.Tensor]) -> str:
+    """SHA-256 of a state_dict's tensors (names and float32 bytes, in key order): equal digests
+    mean bit-identical weights, e.g. on every rank of a DDP run and in its checkpoint."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for name, tensor in state_dict.items():
+        h.update(name.encode())
+        h.update(tensor.detach().to("cpu", torch.float32).contiguous().numpy().tobytes())
+    return h.hexdigest()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -584,6 +599,13 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
 
     def run_validation(step: int, train_loss: float | None) -> None:
         nonlocal best_val, best_step
+        if distributed:
+            # DDP keeps the parameters equal but each rank's last forward updated its own
+            # BatchNorm statistics; take rank 0's (what it saves), as DDP's next forward would
+            import torch.distributed as dist
+
+            for buf in model.buffers():
+                dist.broadcast(buf, 0)
         if is_main:
             pred, true = predict_loader(model, val_loader, cfg.model, device, use_amp)
             m = evaluate_arrays(pred, true)
@@ -667,6 +689,7 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
         best_val_loss=best_val, best_step=best_step, step=step, output_dir=out, best_path=best_path,
         last_path=last_path, metrics_path=log.path, loss_weight_c=c, history=list(log.rows),
         n_train=len(train_samples), n_val=len(val_samples), skipped=len(getattr(train_ds, "skipped", ())),
+        weights_sha256=weights_digest(model.state_dict()),
     )
 
 
