@@ -1,0 +1,111 @@
+"""Table I on synthetic data: generate a dataset with vfts-synth, train VFTS-Net and the Effort
+Baseline, and evaluate them beside the zero and mean guessers, on the held-out environment and on
+unseen sessions of the training environments.
+
+    python examples/synthetic_table1.py --gripper tendon [--out runs/synth_tendon]
+        [--sessions 4] [--seconds 60] [--iterations N] [--effort-iterations 4000] [--seed 0]
+
+Defaults fit a 2-core CPU in about 45 minutes per gripper (``estimator/configs/vfts_synthetic.yaml``);
+on a GPU give ``--device cuda`` and the paper's schedule (``--iterations 300000 --batch 4``,
+``--set preprocess='{}'`` for the 224 px crop). Steps already done (a dataset, a checkpoint) are
+reused, so a run can be continued. Writes ``<out>/table1.md`` and ``<out>/table1.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+from estimator.config import load_config
+from estimator.evaluate import evaluate_checkpoint
+from estimator.synth import SplitReport, SynthConfig, generate_dataset, record_session
+from estimator.train import train
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "estimator" / "configs"
+
+
+def _log(msg: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
+
+
+def make_data(data: Path, gripper: str, sessions: int, seconds: float, seed: int) -> None:
+    """train/ and test/ (the held-out environment) from vfts-synth, and seen/: new sessions of the
+    training environments (another seed), to show the generalization gap."""
+    config = SynthConfig(gripper=gripper, sessions_per_environment=sessions, session_seconds=seconds, seed=seed)
+    if not (data / "train").exists():
+        started = time.perf_counter()
+        reports = generate_dataset(data, config)
+        _log(f"generated {sum(r.samples for r in reports.values())} samples in {time.perf_counter() - started:.0f} s")
+        for r in reports.values():
+            print(r.format(), flush=True)
+    if not (data / "seen").exists():
+        report = SplitReport("seen")
+        for k, env in enumerate(config.train_environments):  # type: ignore[union-attr]
+            record_session(data / "seen" / f"{env}_{gripper}_seen", env, config, 100 + k, seed + 1, report)
+        print(report.format(), flush=True)
+
+
+def _train(config_file: Path, overrides: dict[str, object], out: Path) -> Path:
+    best = out / "best.pt"
+    if best.is_file() and (out / "done").is_file():
+        _log(f"reusing {best}")
+        return best
+    cfg = load_config(config_file, {**overrides, "output_dir": str(out)})
+    started = time.perf_counter()
+    result = train(cfg)
+    (out / "done").write_text(f"{result.step} iterations in {time.perf_counter() - started:.0f} s\n")
+    _log(f"trained {config_file.name}: {result.step} iterations in {time.perf_counter() - started:.0f} s, "
+         f"best val loss {result.best_val_loss:.4g} at {result.best_step}")
+    return result.best_path
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--gripper", choices=["tendon", "pneumatic"], default="tendon")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/synth_<gripper>)")
+    ap.add_argument("--sessions", type=int, default=4, help="sessions per environment")
+    ap.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per session")
+    ap.add_argument("--iterations", type=int, default=None, help="VFTS-Net iterations (default: the config's)")
+    ap.add_argument("--batch", type=int, default=None, help="VFTS-Net batch size (default: the config's)")
+    ap.add_argument("--effort-iterations", type=int, default=4000)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    out = args.out or Path("runs") / f"synth_{args.gripper}"
+    data = out / "data"
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(max(1, torch.get_num_threads()))
+    started = time.perf_counter()
+    make_data(data, args.gripper, args.sessions, args.seconds, args.seed)
+    common = {"data_roots": [str(data)], "gripper": args.gripper, "device": args.device, "seed": args.seed}
+    vfts = {**common}
+    if args.iterations is not None:
+        vfts["iterations"] = args.iterations
+    if args.batch is not None:
+        vfts["batch_size"] = args.batch
+    best = _train(CONFIGS / "vfts_synthetic.yaml", vfts, out / "vfts")
+    effort = _train(CONFIGS / "effort_baseline.yaml",
+                    {**common, "iterations": args.effort_iterations, "val_every": 1000, "workers": 0,
+                     "loss_weight_c": None, "learning_rate": 1e-3}, out / "effort")
+    tables: dict[str, object] = {}
+    lines = [f"# Table I on synthetic data ({args.gripper} gripper)", ""]
+    for split, what in (("test", "held-out environment"), ("seen", "new sessions of the training environments")):
+        res = evaluate_checkpoint(best, data, split=split, out_dir=out / f"eval_{split}", effort_checkpoint=effort,
+                                  device=args.device)
+        tables[split] = res.rows
+        lines += [f"## {split}: {what}", "", (out / f"eval_{split}" / "report.md").read_text(encoding="utf-8"), ""]
+    lines.append(f"Total wall time {time.perf_counter() - started:.0f} s.")
+    (out / "table1.md").write_text("\n".join(lines), encoding="utf-8")
+    (out / "table1.json").write_text(json.dumps(tables, indent=1, default=float), encoding="utf-8")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
