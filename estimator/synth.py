@@ -23,8 +23,9 @@ Episodes (each picked at random, with random targets, while the session lasts):
   blanket pulls back with a random target, lower, release.
 
 Data collection uses the true force to keep every sample under ``max_force`` (as the operator
-watched the ATI's readings): a motion stops 6 N below it (braking adds a few newtons), and the
-targets stay 8 N below it.
+watched the ATI's readings): the targets stay 8 N below it, and whenever the true force passes
+6 N below it the robot stops, raises the lift 4 cm and starts the next episode. Approaches to a
+surface run at 5 cm/s and stop on an unexpected touch.
 """
 
 from __future__ import annotations
@@ -169,6 +170,10 @@ class SplitReport:
 
 
 # --------------------------------------------------------------------------------------- recording
+class _TooHard(Exception):
+    """Internal: the true force passed the guard; the episode is abandoned after backing off."""
+
+
 class _Session:
     """One recorded session: a simulated Stretch, a clock offset, and the writer."""
 
@@ -183,6 +188,7 @@ class _Session:
         self.last_index = -1
         # stop a motion this far below the limit: braking (a few mm) adds a few newtons
         self.guard = max_force - 6.0
+        self._relieving = False
 
     @property
     def over(self) -> bool:
@@ -215,6 +221,25 @@ class _Session:
         self.report.wrenches.append(np.asarray(wrench, float))
         if self.tick is not None:
             self.tick()
+        if not self._relieving and float(np.linalg.norm(wrench[:3])) > self.guard:
+            self._relieve()
+            raise _TooHard()
+
+    def _relieve(self) -> None:
+        """Stop and raise the lift 4 cm (slowly, recording), as an operator would on a hard press."""
+        robot = self.robot
+        self._relieving = True
+        try:
+            robot.stop()
+            spec = robot.spec("lift")
+            robot.move_to("lift", min(robot.get_status().position("lift") + 0.04, spec.upper), speed=0.05)
+            end = robot.now() + 3.0
+            while robot.now() < end and not self.over:
+                self.step()
+                if not robot.get_status().is_moving():
+                    break
+        finally:
+            self._relieving = False
 
     def wait(self, seconds: float) -> None:
         end = self.robot.now() + seconds
@@ -234,6 +259,8 @@ class _Session:
     def press(self, target: float, speed: float) -> bool:
         """Lower the lift until the true force reaches ``target`` (N); False if nothing was met."""
         robot = self.robot
+        if self.force() >= min(target, self.guard):
+            return True
         robot.set_velocity("lift", -speed)
         start = robot.get_status().position("lift")
         while not self.over:
@@ -306,12 +333,25 @@ def _set_wrist(s: _Session, rng: np.random.Generator) -> None:
 
 
 def _approach(s: _Session, surface_z: float, gap: float = 0.03) -> None:
-    """Lower the lift fast until the grasp centre is ``gap`` (m) above ``surface_z`` (the
-    simulation knows where the surfaces are, as an operator sees them)."""
-    z = s.robot.true_grasp_position("odom")[2]
+    """Lower the lift at 5 cm/s until the grasp centre is ``gap`` (m) above ``surface_z`` (the
+    simulation knows where the surfaces are, as an operator sees them), or until something
+    unexpected is touched (the true force rises 2 N)."""
+    robot = s.robot
+    z = robot.true_grasp_position("odom")[2]
     drop = z - (surface_z + gap + 0.04)  # the grasp centre sits a few cm above the fingertips' lowest point
-    if drop > 0:
-        s.lift_to(s.robot.get_status().position("lift") - drop)
+    if drop <= 0:
+        return
+    f0 = s.force()
+    spec = robot.spec("lift")
+    robot.move_to("lift", max(robot.get_status().position("lift") - drop, spec.lower), speed=0.05)
+    while not s.over:
+        s.step()
+        if s.force() > f0 + 2.0:
+            robot.stop()
+            s.until_still(1.0)
+            return
+        if not robot.get_status().is_moving():
+            return
 
 
 def _in_contact(s: _Session, rng: np.random.Generator) -> None:
@@ -412,12 +452,16 @@ def record_session(out: Path, environment: str, config: SynthConfig, index: int,
     s.wait(0.5)  # a still start, in free air
     while not s.over:
         episode = str(rng.choice(names, p=p))
-        if episode == "press_bed":
-            _press_bed(s, rng)
-        elif episode == "press_limb":
-            _press_limb(s, rng)
-        else:
-            _pull_blanket(s, rng, start)
+        try:
+            if episode == "press_bed":
+                _press_bed(s, rng)
+            elif episode == "press_limb":
+                _press_limb(s, rng)
+            else:
+                _pull_blanket(s, rng, start)
+        except _TooHard:  # backed off already; start the next episode from the clear height
+            robot.open_gripper()
+            _clear(s)
     report.sessions += 1
     return s.samples
 

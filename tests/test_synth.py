@@ -99,3 +99,17 @@ def test_the_cli_writes_a_report(tmp_path, capsys) -> None:
     assert report["splits"]["train"]["samples"] > 50 and report["config"]["gripper"] == "pneumatic"
     assert "samples/min" in capsys.readouterr().out
     assert main(["--out", str(out), "--seconds", "2"]) == 2  # exists: refused, nothing overwritten
+
+
+def test_a_press_past_the_guard_backs_off_and_abandons_the_episode(tmp_path) -> None:
+    from estimator.synth import SplitReport, _Session, _TooHard
+    from robot_io import MockStretch
+
+    robot = MockStretch(seed=0)
+    session = _Session(tmp_path / "s", robot, 1.7e9, 30.0, 25.0, 95, SplitReport("train"), None)
+    robot.set_velocity("lift", -0.03)  # straight into the bed, as a careless episode would
+    with pytest.raises(_TooHard):
+        for _ in range(600):
+            session.step()
+    f = [float(np.linalg.norm(w[:3])) for w in session.report.wrenches]
+    assert max(f) <= 25.0 and f[-1] < 10.0  # it stopped, raised the lift, and recorded all of it
