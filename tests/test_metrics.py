@@ -182,7 +182,13 @@ def test_shipped_configs_reproduce_the_paper():
     assert tendon.preprocess_config().gripper == "tendon" and pneu.preprocess_config().gripper == "pneumatic"
     assert 59 in crop_box(480, 640, tendon.preprocess_config()) and 84 in crop_box(480, 640, pneu.preprocess_config())
     assert effort.model == "effort_mlp" and effort.loss_weight_c == AUTHORS_LOSS_WEIGHT_C["tendon"]
-    assert sorted(p.name for p in CONFIG_DIR.glob("*.yaml")) == ["effort_baseline.yaml", "vfts_pneumatic.yaml", "vfts_tendon.yaml"]
+    assert sorted(p.name for p in CONFIG_DIR.glob("*.yaml")) == [
+        "effort_baseline.yaml", "vfts_pneumatic.yaml", "vfts_synthetic.yaml", "vfts_tendon.yaml"]
+    # the CPU-sized synthetic config: the paper's crop region at 128 px, c from the training data
+    synth = load_config(CONFIG_DIR / "vfts_synthetic.yaml")
+    pc = synth.preprocess_config()
+    assert (pc.resize_short, pc.crop_size, synth.loss_weight_c, synth.pretrained) == (157, 128, None, None)
+    assert abs(pc.crop_size / pc.resize_short - 224 / 275) < 0.01 and synth.val_split != synth.test_split
 
 
 def test_unknown_keys_are_named(tmp_path: Path):
