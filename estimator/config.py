@@ -7,8 +7,8 @@ dotted keys reach into ``jitter`` and ``preprocess``: ``jitter.hue=0.1``) and va
 result: an unknown key raises :class:`ValueError` naming it; a value of the wrong type or out of
 range raises :class:`ValueError` naming the key, the value and what was expected.
 
-The defaults are the paper's settings (Section IV; the authors' configs, see
-``reference/authors-code-facts.md`` §3.5 and §4): ResNet-18, Adam, lr 1e-4, batch 4, 300k
+The defaults are the paper's settings (Section IV; the authors' released
+configs): ResNet-18, Adam, lr 1e-4, batch 4, 300k
 iterations, loss ``mse(F) + c * mse(T)``, colour jitter brightness/contrast/saturation 0.5 and
 hue 0, no flip, the bottom-centre crop of the gripper. Shipped configs are in
 ``estimator/configs/`` (:func:`shipped_config`).

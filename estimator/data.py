@@ -1,6 +1,6 @@
 """Datasets in the authors' on-disk layout: scanning, pairing by timestamp, splits, loading.
 
-Layout (``reference/authors-code-facts.md`` §1)::
+Layout (the authors' recorder and released dataset)::
 
     <root>/<split>/<session>/cam/<stem>.jpg          BGR JPEG (640x480 in the authors' data)
     <root>/<split>/<session>/ft/<stem>.npy           float32 (6,) [Fx, Fy, Fz, Tx, Ty, Tz], N and N·m, sensor frame
@@ -151,7 +151,7 @@ def read_robot_state(path: str | Path) -> dict[str, float] | None:
 
     ``null`` (no status packet arrived during capture) and ``{"no_robot_state": null}`` (recorded
     without robot state) give None. Values keep the recorder's units (efforts in N for lift and
-    arm, % for the wrist and gripper; positions in m, rad and %; see the facts file §1.1). Values
+    arm, % for the wrist and gripper; positions in m, rad and %; as the authors' recorder writes them). Values
     that are not finite numbers (NaN, inf, null, strings, booleans) become NaN and are reported
     with a :class:`RobotStateWarning` naming the file and keys; unlike the authors' loader, large
     or non-finite values are not silently replaced by 0. Malformed JSON, or JSON that is neither
@@ -634,7 +634,7 @@ def split_by_folder(
     ``seed``); test = ``scan_dataset`` of the roots that have ``test/`` (empty if none has).
 
     The test split is kept apart and must never be used for model selection. The authors chose
-    their checkpoint on the test folder (their validation set *was* the test set, facts §8.8);
+    their checkpoint on the test folder (their validation set *was* the test set);
     this library chooses on val and touches test only for the final report.
 
     Raises:
@@ -685,7 +685,7 @@ def wrench_array(samples: DatasetIndex | Iterable[Sample]) -> np.ndarray:
 def loss_weight_c(wrenches: np.ndarray) -> float:
     """The authors' force/torque loss weight c = std(|F|) / std(|T|) (dimensionless ratio, N per N·m).
 
-    Exactly as their ``compute_loss_ratio`` (facts §1.3): take absolute values, pool the three
+    Exactly as their ``compute_loss_ratio``: take absolute values, pool the three
     force components of all samples into one set and the three torque components into another,
     and divide the (population, ``ddof=0``) standard deviations. It is a ratio of standard
     deviations of *absolute values*, not of variances nor of signed values. The authors' value

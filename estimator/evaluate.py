@@ -6,7 +6,7 @@ Run::
         --data data/final_dataset_held_out_tasks [--split test] [--out eval/] \\
         [--effort-checkpoint runs/effort_baseline/best.pt]
 
-What it computes (paper Table I, ``reference/authors-code-facts.md`` §4.5):
+What it computes (paper Table I, as the authors' evaluation code computes it):
 
 - VFTS-Net on the split: RMSE_F, RMSE_T (Euclidean over the three axes), per-axis RMSE and
   MAE, the mean force-direction error (:func:`estimator.metrics.evaluate_arrays`);

@@ -7,7 +7,7 @@ Run::
 
 or from Python: ``train(load_config(path, {"iterations": 1000}))`` -> :class:`TrainResult`.
 
-What it does (paper Section IV, ``reference/authors-code-facts.md`` §4):
+What it does (paper Section IV and the authors' training code):
 
 - loss ``mse(F_hat, F) + c * mse(T_hat, T)`` (:func:`wrench_loss`; mean squared error over each
   3-component block, as the authors), ``c`` from the config or ``std(|F|) / std(|T|)`` of the

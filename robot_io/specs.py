@@ -1,6 +1,6 @@
 """Joint limits and motion limits of the Stretch.
 
-Sources (see ``shared/reference/stretch-api-facts.md``): lift and arm ranges, speeds and
+Sources (stretch_body's published parameters): lift and arm ranges, speeds and
 accelerations are stretch_body's SE3 nominal parameters (lift 0.11 m/s default, 0.15 m/s max,
 0.2 / 0.3 m/s²; arm 0.14 m/s and 0.14 m/s² default, 0.4 / 0.4 max; base 0.12 m/s default,
 0.3 m/s max). Wrist ranges are the SE3 DW3 soft limits after padding, intersected with the URDF
