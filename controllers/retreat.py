@@ -138,6 +138,23 @@ def back_off(
     return BackOffResult(moved, end, completed, detail if not completed else "")
 
 
+def halt(robot: StretchDriver, timeout: float = 2.0, period: float = 0.01) -> str:
+    """Stop every joint and wait (driver time, at most ``timeout`` s, in ``period`` steps) until
+    none moves.
+
+    Returns "" or the text of the error that stopping raised (it is not re-raised: the caller
+    is already reporting a failure).
+    """
+    try:
+        robot.stop()
+        end = robot.now() + timeout
+        while robot.get_status().is_moving() and robot.now() < end:
+            robot.sleep(period)
+        return ""
+    except Exception as exc:  # noqa: BLE001 - a failing driver must not hide the original error
+        return f"{type(exc).__name__}: {exc}"
+
+
 def _travelled(rates: Mapping[str, float], start: Mapping[str, float], end: Mapping[str, float], norm2: float) -> float:
     """Travel along the reversed motion between two joint states (m or rad)."""
     if not start or not end:
@@ -145,4 +162,4 @@ def _travelled(rates: Mapping[str, float], start: Mapping[str, float], end: Mapp
     return -sum(r * (end[j] - start[j]) for j, r in rates.items()) / math.sqrt(norm2)
 
 
-__all__ = ["BackOffResult", "DEFAULT_BACKOFF_M", "DEFAULT_BACKOFF_SPEED", "back_off"]
+__all__ = ["BackOffResult", "DEFAULT_BACKOFF_M", "DEFAULT_BACKOFF_SPEED", "back_off", "halt"]

@@ -42,7 +42,7 @@ from robot_io import JOINTS, RobotStatus, StretchDriver, Tare, WrenchEstimate, W
 from robot_io.validation import check_number
 
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh
-from .retreat import DEFAULT_BACKOFF_M, back_off
+from .retreat import DEFAULT_BACKOFF_M, back_off, halt
 from .safety import BACKOFF_REASONS, EXCEPTION, NO_ESTIMATE, STALE_ESTIMATE, SafetyMonitor, SafetyTrip, exception_reason
 
 __all__ = [
@@ -975,16 +975,16 @@ def wipe(
         reason = wiper.wipe_phase(contact_z, normal)
         robot.stop()
         wiper.retract()
-        _halt(robot)
+        halt(robot)
         return wiper.result(True, reason)
     except _Abort as stop:
-        _halt(robot)
+        halt(robot)
         backed = wiper.back_off_if_needed(stop.reason)
         return wiper.result(False, stop.reason, _with_backoff(stop.detail, wiper), backed)
     except Exception as exc:  # noqa: BLE001 - any failure must stop the robot and be reported
         reason = exception_reason(exc)
         detail = f"{type(exc).__name__}: {exc}"
-        failed = _halt(robot)
+        failed = halt(robot)
         if failed:
             detail += f" (and stopping failed: {failed})"
         if mon.trip is None:
@@ -996,19 +996,3 @@ def wipe(
 def _with_backoff(detail: str, wiper: "_Wiper") -> str:
     note = getattr(wiper, "backoff_detail", "")
     return f"{detail} (back-off: {note})" if note else detail
-
-
-def _halt(robot: StretchDriver, timeout: float = 2.0) -> str:
-    """Stop every joint and wait (driver time, at most ``timeout`` s) until none moves.
-
-    Returns "" or the text of the error that stopping raised (it is not re-raised: the caller
-    is already reporting a failure).
-    """
-    try:
-        robot.stop()
-        end = robot.now() + timeout
-        while robot.get_status().is_moving() and robot.now() < end:
-            robot.sleep(0.01)
-        return ""
-    except Exception as exc:  # noqa: BLE001 - a failing driver must not hide the original error
-        return f"{type(exc).__name__}: {exc}"

@@ -18,7 +18,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from controllers import CompensatedWrench, GravityCompensation, GuardedMoveResult, SafetyConfig, SafetyMonitor
-from controllers.retreat import DEFAULT_BACKOFF_M, back_off
+from controllers.retreat import DEFAULT_BACKOFF_M, back_off, halt
 from controllers.safety import (
     BACKOFF_REASONS,
     INVALID_ESTIMATE,
@@ -217,13 +217,7 @@ class SkillContext:
             self.backed_off += res.distance
             self.backoff_detail = res.detail
             return
-        try:
-            self.robot.stop()
-            deadline = self.robot.now() + 3.0
-            while self.robot.get_status().is_moving() and self.robot.now() < deadline:
-                self.robot.sleep(PERIOD)
-        except Exception:  # noqa: BLE001 - a failed driver: the failure is already being reported
-            pass
+        halt(self.robot, timeout=3.0, period=PERIOD)  # a driver error here: the failure is already reported
 
     def final_position(self) -> tuple[float, float, float] | None:
         """Grasp-centre position in the base frame (m) now, or None if the driver cannot say."""
