@@ -90,6 +90,7 @@ __all__ = [
     "FZ_SCALE_PER_N",
     "TILT_GAIN_DEG_PER_NM",
     "TWIST_GAIN_RAD_PER_NM",
+    "FZ_BOW_PX_PER_N",
     "PNEUMATIC_SOFTNESS",
     "APERTURE_PX_PER_M",
     "BLUR_PX_PER_M_S",
@@ -100,34 +101,40 @@ HOLDING_KINDS: tuple[str, ...] = ("cloth", "blanket", "rigid")
 #: Grippers the camera can show.
 CAMERA_GRIPPERS: tuple[str, ...] = ("tendon", "pneumatic")
 #: Named procedural backgrounds.
-ENVIRONMENTS: tuple[str, ...] = ("bed_sheets", "kitchen", "floor", "living_room")
+ENVIRONMENTS: tuple[str, ...] = ("bed_sheets", "kitchen", "floor", "plaid_blanket", "carpet", "hospital",
+                                  "living_room")
 
 #: Fingertip displacement per newton of Fx or Fy (px/N at a 640 px wide image).
-FORCE_GAIN_PX_PER_N = 3.0
+FORCE_GAIN_PX_PER_N = 5.0
 #: Largest fingertip shift from Fx/Fy, as a fraction of the image height.
-MAX_TIP_SHIFT = 0.2
+MAX_TIP_SHIFT = 0.28
 #: Fingertip shift toward the housing per newton of -Fz (px/N at 640 px width).
-FZ_GAIN_PX_PER_N = 0.2
+FZ_GAIN_PX_PER_N = 0.8
 #: Largest Fz shift, as a fraction of the image height.
-MAX_FZ_SHIFT = 0.03
+MAX_FZ_SHIFT = 0.05
 #: Relative growth of the pads per newton of -Fz (1/N).
-FZ_SCALE_PER_N = 0.004
+FZ_SCALE_PER_N = 0.012
 #: Largest relative change of the pad size from Fz.
-MAX_FZ_SCALE = 0.25
+MAX_FZ_SCALE = 0.35
+#: Outward bow of the middle of each finger per newton of -Fz (px/N at 640 px width): a soft
+#: finger pushed along its length buckles sideways.
+FZ_BOW_PX_PER_N = 1.5
+#: Largest bow (px at 640 px width).
+MAX_FZ_BOW_PX = 40.0
 #: Out-of-plane tilt of the fingertips per N·m of Tx or Ty (deg/(N·m)).
-TILT_GAIN_DEG_PER_NM = 50.0
+TILT_GAIN_DEG_PER_NM = 25.0
 #: Largest out-of-plane tilt (deg).
-MAX_TILT_DEG = 50.0
+MAX_TILT_DEG = 60.0
 #: Pad size change of a tip moved toward / away from the lens by a Tx rock, times sin(tilt).
-TILT_DEPTH_SCALE = 0.35
+TILT_DEPTH_SCALE = 0.5
 #: Vertical shift (px at 640 px width) of a tip moved toward the lens by a Tx rock, times sin(tilt).
-TILT_DEPTH_PX = 14.0
+TILT_DEPTH_PX = 30.0
 #: Upward swing (px at 640 px width) of the tips under +Ty, times sin(tilt).
-TILT_SWING_PX = 20.0
+TILT_SWING_PX = 60.0
 #: Twist of the fingertip pair per N·m of Tz (rad/(N·m)).
-TWIST_GAIN_RAD_PER_NM = 0.8
+TWIST_GAIN_RAD_PER_NM = 1.0
 #: Largest twist of the fingertip pair (rad).
-MAX_TWIST_RAD = 0.6
+MAX_TWIST_RAD = 1.0
 #: The pneumatic gripper's deflection per unit load, times the tendon gripper's.
 PNEUMATIC_SOFTNESS = 1.8
 #: Fingertip gap in pixels per metre of aperture (px/m at a 640 px wide image).
@@ -159,9 +166,9 @@ class _GripperLook:
 
 
 _LOOKS = {
-    "tendon": _GripperLook(0.467, 1.0, 26.0, 15.0, (38, 36, 40), (70, 70, 76), (60, 62, 150), (150, 160, 205),
+    "tendon": _GripperLook(0.467, 1.0, 32.0, 26.0, (38, 36, 40), (70, 70, 76), (60, 62, 150), (150, 160, 205),
                            (30, 30, 32), (0.17, 0.17), False),
-    "pneumatic": _GripperLook(0.534, PNEUMATIC_SOFTNESS, 42.0, 22.0, (150, 95, 30), (95, 55, 15), (40, 190, 235),
+    "pneumatic": _GripperLook(0.534, PNEUMATIC_SOFTNESS, 48.0, 32.0, (150, 95, 30), (95, 55, 15), (40, 190, 235),
                               (150, 235, 255), (85, 85, 90), (0.21, 0.13), True),
 }
 _HOLDING_BGR = {"cloth": (190, 120, 40), "blanket": (120, 170, 200), "rigid": (50, 150, 60)}
@@ -179,6 +186,9 @@ class SimCameraConfig:
             object and sensor noise with the seed and frame index (deterministic).
         jpeg_quality: None, or 1-100: JPEG-encode and decode the frame as a recorder would.
         motion_blur: blur the background when the camera moves (``wrist_speed``).
+        variant: which instance of the environment (int >= 0): 0 is its canonical look, any
+            other value another room of the same kind, with its own pattern scale, angle and
+            colours (see :func:`_background`); synthetic datasets give every session its own.
     """
 
     gripper: str = "tendon"
@@ -186,6 +196,7 @@ class SimCameraConfig:
     nuisance: bool = True
     jpeg_quality: int | None = None
     motion_blur: bool = True
+    variant: int = 0
 
     def __post_init__(self) -> None:
         if not isinstance(self.gripper, str) or self.gripper not in CAMERA_GRIPPERS:
@@ -199,6 +210,9 @@ class SimCameraConfig:
         for name in ("nuisance", "motion_blur"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"SimCameraConfig.{name} must be true or false, got {getattr(self, name)!r}")
+        if isinstance(self.variant, bool) or not isinstance(self.variant, (int, np.integer)) or self.variant < 0:
+            raise ValueError(f"SimCameraConfig.variant must be an int >= 0, got {self.variant!r}")
+        object.__setattr__(self, "variant", int(self.variant))
         q = self.jpeg_quality
         if q is not None:
             v = check_number("SimCameraConfig.jpeg_quality", q)
@@ -254,14 +268,27 @@ def _smooth_noise(rng: np.random.Generator, width: int, height: int, cells: tupl
     return np.clip(cv2.resize(small, (width, height), interpolation=cv2.INTER_CUBIC) / 2.0, -1.0, 1.0)
 
 
-@lru_cache(maxsize=16)
-def _background(environment: str, width: int, height: int) -> np.ndarray:
-    """The noise-free background of an environment (BGR uint8, read-only), with a fisheye vignette."""
-    rng = np.random.default_rng([ENVIRONMENTS.index(environment), 2024])
+@lru_cache(maxsize=24)
+def _background(environment: str, width: int, height: int, variant: int = 0) -> np.ndarray:
+    """The noise-free background of an environment (BGR uint8, read-only), with a fisheye vignette.
+
+    ``variant`` 0 is the environment's canonical look; any other value draws another instance of
+    it: its own folds, tiles and grain, the pattern scaled by 0.7-1.4 and turned by up to 30 deg,
+    and its colours turned in hue by up to 120 deg and their saturation scaled by 0.6-1.5 (as
+    sheets, floors and rugs differ between rooms).
+    """
+    seed = [ENVIRONMENTS.index(environment), 2024] + ([variant] if variant else [])
+    rng = np.random.default_rng(seed)
     y = np.linspace(0.0, 1.0, height, dtype=np.float32)[:, None]
     x = np.linspace(-1.0, 1.0, width, dtype=np.float32)[None, :]
-    xs = np.broadcast_to(np.arange(width, dtype=np.float32)[None, :] * (640.0 / width), (height, width))
-    ys = np.broadcast_to(np.arange(height, dtype=np.float32)[:, None] * (480.0 / height), (height, width))
+    u = np.arange(width, dtype=np.float32)[None, :] * (640.0 / width)
+    v = np.arange(height, dtype=np.float32)[:, None] * (480.0 / height)
+    if variant:
+        k = float(rng.uniform(0.7, 1.4))
+        a = math.radians(float(rng.uniform(-30.0, 30.0)))
+        u, v = (k * (math.cos(a) * u - math.sin(a) * v) + 1000.0, k * (math.sin(a) * u + math.cos(a) * v) + 1000.0)
+    xs = np.broadcast_to(u, (height, width)).astype(np.float32)
+    ys = np.broadcast_to(v, (height, width)).astype(np.float32)
     base = np.empty((height, width, 3), dtype=np.float32)
     if environment == "bed_sheets":
         # A pale sheet, a bit warmer towards the bottom, with soft folds.
@@ -277,7 +304,7 @@ def _background(environment: str, width: int, height: int) -> np.ndarray:
         tile = 64.0
         tx, ty = np.floor(xs / tile).astype(np.int32), np.floor(ys / tile).astype(np.int32)
         jitter = rng.uniform(-10, 10, (int(480 / tile) + 2, int(640 / tile) + 2)).astype(np.float32)
-        t = jitter[ty, tx]
+        t = jitter[ty % jitter.shape[0], tx % jitter.shape[1]]
         grout = ((xs % tile) < 3.0) | ((ys % tile) < 3.0)
         base[..., 0] = 225.0 + t
         base[..., 1] = 215.0 + t
@@ -298,6 +325,36 @@ def _background(environment: str, width: int, height: int) -> np.ndarray:
         base[..., 1] = 110.0 + colour + 14.0 * rings
         base[..., 2] = 160.0 + colour + 18.0 * rings
         base[seam] = (40.0, 60.0, 85.0)
+    elif environment == "plaid_blanket":
+        # A woven plaid: crossing bands of two colours over a base colour, with soft folds.
+        period = 110.0
+        c0, c1, c2 = (rng.uniform(40, 200, 3).astype(np.float32) for _ in range(3))
+        bu = (np.abs(((xs % period) / period) - 0.5) < 0.18).astype(np.float32)
+        bv = (np.abs(((ys % period) / period) - 0.5) < 0.18).astype(np.float32)
+        thin = ((((xs + 0.5 * period) % period) < 6.0) | (((ys + 0.5 * period) % period) < 6.0)).astype(np.float32)
+        weave = 0.5 * (bu + bv)
+        base[:] = c0 * (1.0 - weave[..., None]) + c1 * weave[..., None]
+        base = base * (1.0 - thin[..., None]) + c2 * thin[..., None]
+        base *= (1.0 + 0.08 * _smooth_noise(rng, width, height, (5, 4)))[..., None]
+    elif environment == "carpet":
+        # Loop-pile carpet: one colour with a fine, grainy pile and a few darker flecks.
+        colour = rng.uniform(50, 170, 3).astype(np.float32)
+        pile = cv2.GaussianBlur(rng.standard_normal((height, width)).astype(np.float32), (0, 0), 0.8)
+        flecks = (cv2.GaussianBlur(rng.standard_normal((height, width)).astype(np.float32), (0, 0), 2.0) > 0.45)
+        base[:] = colour
+        base += (14.0 * pile)[..., None]
+        base[flecks] *= 0.6
+        base *= (1.0 + 0.05 * _smooth_noise(rng, width, height, (4, 3)))[..., None]
+    elif environment == "hospital":
+        # Speckled linoleum in large pale tiles with thin seams.
+        tile = 150.0
+        speck = rng.random((height, width)) < 0.04
+        base[..., 0] = 185.0
+        base[..., 1] = 200.0
+        base[..., 2] = 190.0
+        base[speck] = (110.0, 120.0, 115.0)
+        base[((xs % tile) < 1.5) | ((ys % tile) < 1.5)] = (150.0, 160.0, 155.0)
+        base *= (1.0 + 0.03 * _smooth_noise(rng, width, height, (3, 3)))[..., None]
     else:  # living_room: a patterned rug
         fuzz = cv2.GaussianBlur(rng.standard_normal((height, width)).astype(np.float32), (0, 0), 1.2)
         diamonds = np.abs(((xs + ys) % 96.0) - 48.0) + np.abs(((xs - ys) % 96.0) - 48.0)
@@ -307,12 +364,29 @@ def _background(environment: str, width: int, height: int) -> np.ndarray:
         base[:] = a * m + b * (1.0 - m)
         base += (6.0 * fuzz)[..., None]
         base *= (1.0 + 0.06 * _smooth_noise(rng, width, height, (3, 3)))[..., None]
+    if variant:
+        base = _recolour(base, math.radians(float(rng.uniform(-120.0, 120.0))), float(rng.uniform(0.6, 1.5)),
+                         float(rng.uniform(0.85, 1.1)))
     r2 = x * x * (width / height) ** 2 / 1.8 + ((y - 0.5) * 2.0) ** 2 / 1.8
     vignette = np.clip(1.0 - 0.45 * r2, 0.35, 1.0)
     base *= vignette[..., None]
     out = np.clip(base, 0, 255 - _NOISE_MAX).astype(np.uint8)
     out.setflags(write=False)
     return out
+
+
+def _recolour(bgr: np.ndarray, hue: float, saturation: float, gain: float) -> np.ndarray:
+    """Turn the colours of a float BGR image in hue by ``hue`` (rad) about the grey axis, scale
+    their saturation and their brightness (a linear map on the opponent-colour plane)."""
+    grey = bgr.mean(axis=2, keepdims=True)
+    chroma = bgr - grey
+    # an orthonormal basis of the plane orthogonal to grey (1, 1, 1)
+    e1 = np.array([1.0, -1.0, 0.0], np.float32) / math.sqrt(2.0)
+    e2 = np.array([1.0, 1.0, -2.0], np.float32) / math.sqrt(6.0)
+    a, b = chroma @ e1, chroma @ e2
+    c, s = math.cos(hue), math.sin(hue)
+    a2, b2 = saturation * (c * a - s * b), saturation * (s * a + c * b)
+    return gain * (grey + a2[..., None] * e1 + b2[..., None] * e2)
 
 
 @lru_cache(maxsize=8)
@@ -383,17 +457,21 @@ def _apply_lighting(img: np.ndarray, n: _Nuisance) -> np.ndarray:
 
 # ---------------------------------------------------------------------------- geometry
 def _finger_centreline(base: np.ndarray, tip: np.ndarray, shift: np.ndarray, swing: np.ndarray,
-                       n: int = 9) -> np.ndarray:
+                       bow: np.ndarray | None = None, n: int = 9) -> np.ndarray:
     """Points (px) of a bent finger from ``base`` to ``tip``.
 
     A cubic Bezier: the tip translation ``shift`` (a force) moves the middle by half as much (a
     flexure clamped at the base, loaded at the tip); the tip ``swing`` (a moment) moves only the
-    distal end, so the finger curls near its tip. ``tip`` already includes both.
+    distal end, so the finger curls near its tip. ``tip`` already includes both. ``bow`` (an
+    axial load, Fz) pushes the middle of the finger sideways and leaves both ends in place.
     """
     s = np.linspace(0.0, 1.0, n)[:, None]
     rest_tip = tip - shift - swing
     c1 = base + (rest_tip - base) / 3.0 + 0.3 * shift
     c2 = base + 2.0 * (rest_tip - base) / 3.0 + 0.75 * shift
+    if bow is not None:  # the Bezier's middle moves by 3/4 of the control points' offset
+        c1 = c1 + bow / 0.75
+        c2 = c2 + bow / 0.75
     return (1 - s) ** 3 * base + 3 * (1 - s) ** 2 * s * c1 + 3 * (1 - s) * s**2 * c2 + s**3 * tip
 
 
@@ -478,7 +556,7 @@ def render_gripper_image(
     scale = min(sx, sy)
 
     # Background: the environment's texture, motion-blurred when the camera moves.
-    bg = _background(config.environment, width, height)
+    bg = _background(config.environment, width, height, config.variant)
     blur_px = int(round(min(BLUR_PX_PER_M_S * speed, MAX_BLUR_PX) * sx)) if config.motion_blur else 0
     img = cv2.blur(bg, (blur_px, 1), borderType=cv2.BORDER_REFLECT) if blur_px >= 2 else bg.copy()
 
@@ -492,11 +570,20 @@ def render_gripper_image(
     shift = np.array([_saturate(-gain * fy, max_shift), _saturate(gain * fx, max_shift)])
     fz_shift = _saturate(-FZ_GAIN_PX_PER_N * scale * k * fz, MAX_FZ_SHIFT * height)  # + = toward the housing
     fz_scale = 1.0 + _saturate(-FZ_SCALE_PER_N * k * fz, MAX_FZ_SCALE)
+    fz_bow = _saturate(-FZ_BOW_PX_PER_N * scale * k * fz, MAX_FZ_BOW_PX * scale)  # + = outward
     tilt_x = math.radians(_saturate(TILT_GAIN_DEG_PER_NM * k * tx, MAX_TILT_DEG))
     tilt_y = math.radians(_saturate(TILT_GAIN_DEG_PER_NM * k * ty, MAX_TILT_DEG))
     twist = _saturate(TWIST_GAIN_RAD_PER_NM * k * tz, MAX_TWIST_RAD)
     sin_x, sin_y = math.sin(tilt_x), math.sin(tilt_y)
     swing = np.array([0.0, -TILT_SWING_PX * scale * sin_y])  # +Ty: tips swing up
+    # Fx, Ty and Fz all move the tips along the image vertical: their sum saturates too, so
+    # that no combination leaves the view.
+    vertical = shift[1] + swing[1] + fz_shift
+    if vertical != 0.0:
+        squeeze = _saturate(vertical, max_shift) / vertical
+        shift[1] *= squeeze
+        swing[1] *= squeeze
+        fz_shift *= squeeze
 
     half_gap = 0.5 * min(APERTURE_PX_PER_M * aperture * sx, 0.8 * width)
     tip_y = 0.56 * height
@@ -547,7 +634,7 @@ def render_gripper_image(
 
     edge_w = finger_w + max(2, int(round(4 * scale)))
     for i, (base, tip) in enumerate(zip(bases, tips)):
-        centreline = _finger_centreline(base, tip, shift, swing)
+        centreline = _finger_centreline(base, tip, shift, swing, np.array([fz_bow * (1.0 if i else -1.0), 0.0]))
         line = np.round(centreline * _ONE).astype(np.int32).reshape(-1, 1, 2)
         cv2.polylines(img, [line], False, look.edge, edge_w, cv2.LINE_AA, _SHIFT)
         cv2.polylines(img, [line], False, look.finger, finger_w, cv2.LINE_AA, _SHIFT)

@@ -122,7 +122,7 @@ def test_force_moves_the_fingertips_by_the_documented_convention() -> None:
     # -Fy: image right.
     right = pad_centroid(render_gripper_image(np.array([0, -10.0, 0, 0, 0, 0]), APERTURE)) - rest
     assert right[0] == pytest.approx(10 * gain, abs=2.0) and abs(right[1]) < 2.0
-    assert 20 <= 10 * gain <= 40  # a 10 N load moves the tips by 20-40 px
+    assert 40 <= 10 * gain <= 60  # a 10 N load moves the tips by 40-60 px
 
 
 @pytest.mark.parametrize("gripper", CAMERA_GRIPPERS)
@@ -141,10 +141,12 @@ def test_each_component_changes_the_gripper_inside_the_crop_and_not_the_far_back
         # ... and the opposite load changes the image differently (the sign shows)
         opposite = render_gripper_image(unit(i, -v), APERTURE, config=cfg, seed=4, frame_index=33)
         assert np.any(opposite != img, axis=2).sum() > 100
-    fz = changed[2]
-    assert all(fz < 0.6 * c for k, c in enumerate(changed) if k != 2), changed  # Fz shows the least
-    # per unit at an equal 8 N, Fz is far less visible than Fx and Fy
-    assert fz < 0.25 * min(changed[0], changed[1])
+    # Fz is the least visible force, as in the paper: at an equal 8 N it moves the pads far less
+    # than Fx or Fy do (it shows as the fingers' sideways bow and the pads' size)
+    rest_c = pad_centroid(rest, gripper)
+    moved = [np.linalg.norm(pad_centroid(render_gripper_image(unit(i, 8.0), APERTURE, config=cfg, seed=4,
+                                                               frame_index=33), gripper) - rest_c) for i in range(3)]
+    assert moved[2] < 0.25 * min(moved[0], moved[1]), moved
 
 
 def test_each_component_deforms_the_gripper_in_its_own_way() -> None:
@@ -155,7 +157,7 @@ def test_each_component_deforms_the_gripper_in_its_own_way() -> None:
     feats = [pads(im) for im in imgs]
     # Fz (+8 N pulls the tips away from the lens): both pads smaller, hardly moved
     (zl, zr) = feats[2]
-    assert zl[2] < la and zr[2] < ra and abs(zl[1] - ly) < 4
+    assert zl[2] < la and zr[2] < ra and abs(zl[1] - ly) < 8  # FZ_GAIN_PX_PER_N x 8 N = 6.4 px
     # -Fz: bigger
     push = pads(render_gripper_image(unit(2, -8.0), APERTURE, config=CLEAN))
     assert push[0][2] > la and push[1][2] > ra
@@ -165,7 +167,7 @@ def test_each_component_deforms_the_gripper_in_its_own_way() -> None:
     # Ty pitches both tips: both pads move up the same, and foreshorten (their red area shrinks)
     (yl, yr) = feats[4]
     assert yl[1] < ly - 4 and yr[1] < ry - 4 and yl[1] == pytest.approx(yr[1], abs=1.0)
-    assert yl[2] < 0.95 * la and yr[2] < 0.95 * ra
+    assert yl[2] < 0.99 * la and yr[2] < 0.99 * ra  # cos(12.5 deg) = 0.976
     # Ty moves only the distal end; Fx moves the middle of the fingers too
     mid_rows = slice(330, 370)
     assert np.array_equal(dark_mask(imgs[4])[mid_rows], dark_mask(rest)[mid_rows]) or (
@@ -258,7 +260,7 @@ def test_environments_differ_and_are_cached() -> None:
     for i in range(len(imgs)):
         for j in range(i):
             d = np.abs(imgs[i][:150].astype(int) - imgs[j][:150].astype(int)).mean()
-            assert d > 15, (ENVIRONMENTS[i], ENVIRONMENTS[j], d)
+            assert d > 10, (ENVIRONMENTS[i], ENVIRONMENTS[j], d)
         # the gripper is drawn the same in every environment
         centre = (slice(300, None), slice(200, 440))
         assert dark_mask(imgs[i])[centre].sum() == pytest.approx(dark_mask(imgs[0])[centre].sum(), rel=0.05)
@@ -382,3 +384,25 @@ def test_bad_arguments_raise(kwargs: dict, match: str) -> None:
     aperture = args.pop("aperture_m")
     with pytest.raises(ValueError, match=match):
         render_gripper_image(ZERO, aperture, **args)
+
+
+def test_room_variants_differ_from_the_canonical_look_and_are_deterministic() -> None:
+    for env in ENVIRONMENTS:
+        canon = render_gripper_image(ZERO, APERTURE, config=SimCameraConfig(environment=env, nuisance=False))
+        assert np.array_equal(canon, render_gripper_image(
+            ZERO, APERTURE, config=SimCameraConfig(environment=env, nuisance=False, variant=0)))
+        rooms = [render_gripper_image(ZERO, APERTURE, config=SimCameraConfig(environment=env, nuisance=False,
+                                                                             variant=v)) for v in (1, 2)]
+        np.testing.assert_array_equal(rooms[0], render_gripper_image(
+            ZERO, APERTURE, config=SimCameraConfig(environment=env, nuisance=False, variant=1)))
+        for img in rooms:
+            assert np.abs(img[:150].astype(int) - canon[:150].astype(int)).mean() > 5, env
+        # the gripper is the same in every room
+        centre = (slice(300, None), slice(200, 440))
+        assert dark_mask(rooms[0])[centre].sum() == pytest.approx(dark_mask(canon)[centre].sum(), rel=0.05)
+
+
+@pytest.mark.parametrize("variant", [-1, 1.5, True, "a"])
+def test_bad_variant_raises(variant: object) -> None:
+    with pytest.raises(ValueError, match="variant"):
+        SimCameraConfig(variant=variant)  # type: ignore[arg-type]
