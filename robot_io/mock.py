@@ -51,6 +51,13 @@ class MockConfig:
         gripper_load: mass and COM beyond the sensor; None takes the URDF's.
         camera: the look of the simulated eye-in-hand camera (gripper, environment, nuisance,
             JPEG, motion blur); see :class:`~robot_io.sim_camera.SimCameraConfig`.
+        effort_play: joint friction as the efforts see it, per joint of :data:`EFFORT_PLAY_JOINTS`
+            (N for lift and arm, N·m for the wrist joints; missing joints 0): a joint held by its
+            controller does not move, so its motor current does not change, until the load has
+            changed by more than the friction band; the reported load lags the true one by up
+            to that width (a backlash or "play" operator, rate-independent). 0 everywhere (the
+            default): the efforts follow the load exactly, up to the noise.
+            :data:`REALISTIC_EFFORT_PLAY` approximates a real Stretch's friction.
     """
 
     model: str = "SE3"
@@ -60,8 +67,16 @@ class MockConfig:
     start: Mapping[str, float] = field(default_factory=dict)
     gripper_load: GripperLoad | None = None
     camera: SimCameraConfig = field(default_factory=SimCameraConfig)
+    effort_play: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.effort_play, Mapping):
+            raise ValueError(f"effort_play must be a mapping of joint to friction band, got {self.effort_play!r}")
+        for name, width in self.effort_play.items():
+            if name not in EFFORT_PLAY_JOINTS:
+                raise ValueError(f"effort_play: unknown joint {name!r}; expected some of {', '.join(EFFORT_PLAY_JOINTS)}")
+            if isinstance(width, bool) or not isinstance(width, (int, float)) or not math.isfinite(width) or width < 0:
+                raise ValueError(f"effort_play[{name!r}] must be a finite band >= 0, got {width!r}")
         if not isinstance(self.camera, SimCameraConfig):
             raise ValueError(f"camera must be a SimCameraConfig, got {type(self.camera).__name__}")
         if not (isinstance(self.physics_dt, (int, float)) and 1e-4 <= self.physics_dt <= 0.02):
@@ -70,6 +85,15 @@ class MockConfig:
             raise ValueError(f"effort_noise_pct must be >= 0, got {self.effort_noise_pct!r}")
         for name in self.start:
             check_joint(name)
+
+
+#: Joints whose reported effort can lag the load by a friction band (:attr:`MockConfig.effort_play`).
+EFFORT_PLAY_JOINTS: tuple[str, ...] = ("lift", "arm", "wrist_roll", "wrist_pitch", "wrist_yaw")
+#: Friction bands of about a real Stretch's size: the lift's belt and carriage and the arm's
+#: telescoping sections (N), the wrist servos' gear trains (N·m). With them, an MLP on the six
+#: efforts reads forces about as poorly as the paper's Effort Baseline did on a real robot.
+REALISTIC_EFFORT_PLAY: dict[str, float] = {"lift": 8.0, "arm": 6.0, "wrist_roll": 0.15, "wrist_pitch": 0.2,
+                                           "wrist_yaw": 0.15}
 
 
 #: The paper's blanket-grasp start (the authors' make_bed HOME: lift 0.95 m, arm 0.4 m, pitch
@@ -84,6 +108,13 @@ DEFAULT_START: dict[str, float] = {
     "wrist_roll": 0.0,
     "gripper": 50.0,
 }
+
+
+def _play(output: float, load: float, width: float) -> float:
+    """The backlash ("play") operator: ``output`` follows ``load`` only once they differ by more
+    than ``width / 2``, then trails it by that much."""
+    half = 0.5 * width
+    return min(max(output, load - half), load + half)
 
 
 class MockStretch(StretchDriver):
@@ -116,6 +147,7 @@ class MockStretch(StretchDriver):
         self.joint_specs = stretch_joint_specs(self.config.model)
         self._load = self.config.gripper_load or self.kinematics.gripper_load
         self._rng = np.random.default_rng([self.seed, 1])
+        self._play: dict[str, float] = {}  # the efforts' lagging loads (effort_play)
         self._step_count = 0
         self._wake_at = 0.0
         self._dt = float(self.config.physics_dt)
@@ -337,12 +369,17 @@ class MockStretch(StretchDriver):
         tau_c = jt @ self._contact_wrench
         tau = jt @ (self._true_wrench + self._tare_gravity)
         holding = self._joints["gripper"].position < 0 and self._holding_name() is not None
+        load = {"lift": tau_c[_LIFT], "arm": tau_c[_ARM], "wrist_roll": tau[_ROLL], "wrist_pitch": tau[_PITCH],
+                "wrist_yaw": tau[_YAW]}
+        for name, width in self.config.effort_play.items():
+            true_load = float(load[name])
+            load[name] = self._play[name] = _play(self._play.get(name, true_load), true_load, float(width))
         e = np.array([
-            joint_force_to_effort("lift", tau_c[_LIFT]),
-            joint_force_to_effort("arm", tau_c[_ARM]),
-            joint_force_to_effort("wrist_roll", tau[_ROLL]),
-            joint_force_to_effort("wrist_pitch", tau[_PITCH]),
-            joint_force_to_effort("wrist_yaw", tau[_YAW]),
+            joint_force_to_effort("lift", load["lift"]),
+            joint_force_to_effort("arm", load["arm"]),
+            joint_force_to_effort("wrist_roll", load["wrist_roll"]),
+            joint_force_to_effort("wrist_pitch", load["wrist_pitch"]),
+            joint_force_to_effort("wrist_yaw", load["wrist_yaw"]),
             -40.0 if holding else 0.0,  # a squeezing gripper reads about -40 % while it holds something
         ])
         e += self._rng.normal(0.0, self.config.effort_noise_pct, size=6)

@@ -217,3 +217,40 @@ def test_every_joint_in_status_and_base_odometry() -> None:
     x0 = MockStretch(seed=0, lift=1.0).get_status().position("base_x")
     assert s.extra["odom_x"] == pytest.approx(x0, abs=1e-9)
     assert s.extra["odom_y"] == pytest.approx(0.2, abs=1e-6)  # drove along its new heading (+y)
+
+
+def test_effort_play_lags_the_load_by_the_friction_band() -> None:
+    from robot_io.mock import REALISTIC_EFFORT_PLAY, _play
+    from robot_io.specs import effort_to_joint_force
+
+    # the operator itself: inside the band nothing changes; beyond it the output trails by half the band
+    assert _play(0.0, 3.0, 8.0) == 0.0
+    assert _play(0.0, 10.0, 8.0) == pytest.approx(6.0)
+    assert _play(6.0, 7.0, 8.0) == 6.0 and _play(6.0, -3.0, 8.0) == pytest.approx(1.0)
+
+    def lift_load(play: dict) -> float:
+        robot = _pressed_robot(0.006)
+        robot.config = MockConfig(effort_noise_pct=0.0, effort_play=play)
+        return effort_to_joint_force("lift", robot.get_status().efforts["lift_effort"])
+
+    exact = lift_load({})
+    # a fresh robot starts with its band centred on the load it first reads: press from free air
+    robot = MockStretch(seed=0, sensor=NOISELESS, base_x=1.2, lift=0.9, arm=0.3, wrist_pitch=-1.57, gripper=0.0,
+                        config=MockConfig(effort_noise_pct=0.0, effort_play={"lift": 8.0}))
+    free = effort_to_joint_force("lift", robot.get_status().efforts["lift_effort"])
+    z_touch = robot.scene.bed_height + FINGERTIP_RADIUS_M
+    robot.move_to("lift", 0.9 - (_lowest_tip_z(robot, 0.9) - z_touch) - 0.006, speed=0.05)
+    while robot.get_status().is_moving():  # read the efforts as the load builds, as a driver does
+        robot.sleep(0.02)
+    robot.sleep(0.2)
+    pressed = effort_to_joint_force("lift", robot.get_status().efforts["lift_effort"])
+    assert abs(exact - free) > 8.0  # the press is larger than the band
+    assert pressed == pytest.approx(exact + math.copysign(4.0, free - exact), abs=0.3)  # trails by half the band
+    assert set(REALISTIC_EFFORT_PLAY) <= {"lift", "arm", "wrist_roll", "wrist_pitch", "wrist_yaw"}
+
+
+@pytest.mark.parametrize("play, match", [({"base_x": 1.0}, "unknown joint"), ({"lift": -1.0}, "band >= 0"),
+                                         ({"lift": float("nan")}, "band >= 0"), ([1.0], "mapping")])
+def test_bad_effort_play_raises(play: object, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        MockConfig(effort_play=play)  # type: ignore[arg-type]
