@@ -39,6 +39,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from robot_io import JOINTS, MockConfig, MockStretch, SceneConfig
+from robot_io.mock import REALISTIC_EFFORT_PLAY
 from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
 from robot_io.validation import check_known_keys, check_number
 
@@ -65,24 +66,36 @@ class SynthConfig:
         gripper: the simulated gripper, ``"tendon"`` or ``"pneumatic"``.
         train_environments: camera environments of the train split (None: all but the test ones).
         test_environments: environments held out for the test split.
-        sessions_per_environment: sessions recorded in each environment.
+        sessions_per_environment: sessions recorded in each training environment.
+        test_sessions: sessions recorded in each held-out environment (None: as many as
+            ``sessions_per_environment``); more of them make the test split's wrench
+            distribution less a matter of which episodes a few sessions happened to draw.
         session_seconds: simulated time per session (s); 30 samples per second.
         max_force: no sample's true force magnitude exceeds this (N); the skills' safety limit.
         episode_weights: relative frequency of each episode of :data:`EPISODES`.
         seed: seeds every session (scene, episodes, camera nuisance).
         jpeg_quality: quality of the written JPEGs (the authors' recorder: OpenCV's default 95).
+        vary_rooms: give every session its own instance of its environment (another pattern
+            scale, angle and colours: :attr:`~robot_io.sim_camera.SimCameraConfig.variant`), as a
+            lab records in several rooms; False: every session shows the canonical look.
+        effort_play: the simulated joints' friction as the efforts see it
+            (:attr:`~robot_io.MockConfig.effort_play`; default a real Stretch's size), so that the
+            Effort Baseline meets friction as on a real robot.
     """
 
     gripper: str = "tendon"
     train_environments: tuple[str, ...] | None = None
     test_environments: tuple[str, ...] = ("living_room",)
     sessions_per_environment: int = 2
+    test_sessions: int | None = None
     session_seconds: float = 60.0
     max_force: float = 25.0
     episode_weights: Mapping[str, float] = field(default_factory=lambda: {"press_bed": 0.45, "press_limb": 0.3,
                                                                          "pull_blanket": 0.25})
     seed: int = 0
     jpeg_quality: int = 95
+    vary_rooms: bool = True
+    effort_play: Mapping[str, float] = field(default_factory=lambda: dict(REALISTIC_EFFORT_PLAY))
 
     def __post_init__(self) -> None:
         cam = _camera_module()
@@ -103,10 +116,16 @@ class SynthConfig:
             raise ValueError(f"SynthConfig: environments {', '.join(both)} are in both train and test; hold them out whole")
         object.__setattr__(self, "train_environments", train)
         object.__setattr__(self, "test_environments", test)
-        for name in ("sessions_per_environment", "seed", "jpeg_quality"):
+        if self.test_sessions is None:
+            object.__setattr__(self, "test_sessions", self.sessions_per_environment)
+        for name in ("sessions_per_environment", "test_sessions", "seed", "jpeg_quality"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < (1 if name != "seed" else 0):
                 raise ValueError(f"SynthConfig.{name} must be an int >= {1 if name != 'seed' else 0}, got {v!r}")
+        if not isinstance(self.vary_rooms, bool):
+            raise ValueError(f"SynthConfig.vary_rooms must be true or false, got {self.vary_rooms!r}")
+        MockConfig(effort_play=self.effort_play)  # validates it
+        object.__setattr__(self, "effort_play", dict(self.effort_play))
         if not 1 <= self.jpeg_quality <= 100:
             raise ValueError(f"SynthConfig.jpeg_quality must be in [1, 100], got {self.jpeg_quality}")
         check_number("SynthConfig.session_seconds", self.session_seconds, positive=True)
@@ -435,14 +454,21 @@ def _pull_blanket(s: _Session, rng: np.random.Generator, start: Mapping[str, flo
 
 
 def record_session(out: Path, environment: str, config: SynthConfig, index: int, seed: int,
-                   report: SplitReport, tick: Callable[[], None] | None = None) -> int:
-    """Record one session into ``out`` (its folder); return the number of samples written."""
+                   report: SplitReport, tick: Callable[[], None] | None = None, variant: int | None = None) -> int:
+    """Record one session into ``out`` (its folder); return the number of samples written.
+
+    ``index`` numbers the session (it seeds the scene and the episodes); ``variant`` is the room
+    (:attr:`~robot_io.sim_camera.SimCameraConfig.variant`): None takes ``index + 1`` when
+    ``config.vary_rooms``, else 0.
+    """
     cam = _camera_module()
     rng = np.random.default_rng([seed, index, 11])
     scene = SceneConfig.randomized(np.random.default_rng([seed, index, 12]))
-    camera = cam.SimCameraConfig(gripper=config.gripper, environment=environment)
+    camera = cam.SimCameraConfig(gripper=config.gripper, environment=environment,
+                                 variant=(index + 1 if config.vary_rooms else 0) if variant is None else variant)
     robot = MockStretch(seed=int(np.random.SeedSequence([seed, index]).generate_state(1)[0] % (2**31)), scene=scene,
-                        config=MockConfig(camera=camera, holding_cloth=bool(rng.random() < 0.3)))
+                        config=MockConfig(camera=camera, holding_cloth=bool(rng.random() < 0.3),
+                                          effort_play=config.effort_play))
     start = robot.get_status().positions()
     s = _Session(out, robot, EPOCH0 + 1000.0 * index, config.session_seconds, config.max_force, config.jpeg_quality,
                  report, tick)
@@ -466,6 +492,14 @@ def record_session(out: Path, environment: str, config: SynthConfig, index: int,
     return s.samples
 
 
+def session_jobs(config: SynthConfig) -> list[tuple[str, str, int, int]]:
+    """The sessions :func:`generate_dataset` records, in order: ``(split, environment, k, index)``,
+    where ``index`` seeds the session; its folder is ``<split>/<environment>_<gripper>_<k>``."""
+    jobs = [("train", e, k) for e in config.train_environments for k in range(config.sessions_per_environment)]  # type: ignore[union-attr]
+    jobs += [("test", e, k) for e in config.test_environments for k in range(config.test_sessions)]  # type: ignore[union-attr,arg-type]
+    return [(split, env, k, i) for i, (split, env, k) in enumerate(jobs)]
+
+
 def generate_dataset(root: str | Path, config: SynthConfig = SynthConfig(),
                      progress: Callable[[int, int, str], None] | None = None) -> dict[str, SplitReport]:
     """Write a synthetic dataset under ``root`` (``train/`` and ``test/``); return per-split reports.
@@ -479,12 +513,11 @@ def generate_dataset(root: str | Path, config: SynthConfig = SynthConfig(),
     for split in ("train", "test"):
         if (root / split).exists():
             raise FileExistsError(f"{root / split} exists already; choose a new root (nothing is overwritten)")
-    jobs = [("train", e, k) for e in config.train_environments for k in range(config.sessions_per_environment)]  # type: ignore[union-attr]
-    jobs += [("test", e, k) for e in config.test_environments for k in range(config.sessions_per_environment)]
+    jobs = session_jobs(config)
     expected = int(len(jobs) * config.session_seconds * 30)
     reports = {"train": SplitReport("train"), "test": SplitReport("test")}
     done = [0]
-    for i, (split, env, k) in enumerate(jobs):
+    for split, env, k, i in jobs:
         label = f"{split}/{env}_{config.gripper}_{k}"
 
         def tick(label: str = label) -> None:
@@ -496,4 +529,4 @@ def generate_dataset(root: str | Path, config: SynthConfig = SynthConfig(),
     return reports
 
 
-__all__ = ["EPISODES", "SplitReport", "SynthConfig", "generate_dataset", "record_session"]
+__all__ = ["EPISODES", "SplitReport", "SynthConfig", "generate_dataset", "record_session", "session_jobs"]

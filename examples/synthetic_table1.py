@@ -3,7 +3,7 @@ Baseline, and evaluate them beside the zero and mean guessers, on the held-out e
 unseen sessions of the training environments.
 
     python examples/synthetic_table1.py --gripper tendon [--out runs/synth_tendon]
-        [--sessions 4] [--seconds 60] [--iterations N] [--effort-iterations 4000] [--seed 0]
+        [--sessions 3] [--test-sessions 6] [--seconds 60] [--iterations N] [--effort-iterations 4000] [--seed 0]
 
 Defaults fit a 2-core CPU in about 45 minutes per gripper (``estimator/configs/vfts_synthetic.yaml``);
 on a GPU give ``--device cuda`` and the paper's schedule (``--iterations 300000 --batch 4``,
@@ -23,7 +23,7 @@ import torch
 
 from estimator.config import load_config
 from estimator.evaluate import evaluate_checkpoint
-from estimator.synth import SplitReport, SynthConfig, generate_dataset, record_session
+from estimator.synth import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
 from estimator.train import train
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,20 +34,32 @@ def _log(msg: str) -> None:
     print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
 
 
-def make_data(data: Path, gripper: str, sessions: int, seconds: float, seed: int) -> None:
+def make_data(data: Path, gripper: str, sessions: int, seconds: float, seed: int, test_sessions: int) -> None:
     """train/ and test/ (the held-out environment) from vfts-synth, and seen/: new sessions of the
-    training environments (another seed), to show the generalization gap."""
-    config = SynthConfig(gripper=gripper, sessions_per_environment=sessions, session_seconds=seconds, seed=seed)
+    training environments (another seed), to show the generalization gap. Sessions missing from a
+    dataset that exists (a run with fewer test sessions) are recorded as generate_dataset would."""
+    config = SynthConfig(gripper=gripper, sessions_per_environment=sessions, session_seconds=seconds, seed=seed,
+                         test_sessions=test_sessions)
     if not (data / "train").exists():
         started = time.perf_counter()
         reports = generate_dataset(data, config)
         _log(f"generated {sum(r.samples for r in reports.values())} samples in {time.perf_counter() - started:.0f} s")
         for r in reports.values():
             print(r.format(), flush=True)
+    missing = [job for job in session_jobs(config) if not (data / job[0] / f"{job[1]}_{gripper}_{job[2]}").exists()]
+    if missing:
+        report = SplitReport("added")
+        for split, env, k, index in missing:
+            record_session(data / split / f"{env}_{gripper}_{k}", env, config, index, seed, report)
+        _log(f"recorded {len(missing)} missing sessions")
+        print(report.format(), flush=True)
     if not (data / "seen").exists():
         report = SplitReport("seen")
         for k, env in enumerate(config.train_environments):  # type: ignore[union-attr]
-            record_session(data / "seen" / f"{env}_{gripper}_seen", env, config, 100 + k, seed + 1, report)
+            # a new session in the room of the environment's first training session
+            room = k * sessions + 1 if config.vary_rooms else 0
+            record_session(data / "seen" / f"{env}_{gripper}_seen", env, config, 100 + k, seed + 1, report,
+                           variant=room)
         print(report.format(), flush=True)
 
 
@@ -69,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--gripper", choices=["tendon", "pneumatic"], default="tendon")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/synth_<gripper>)")
-    ap.add_argument("--sessions", type=int, default=4, help="sessions per environment")
+    ap.add_argument("--sessions", type=int, default=3, help="sessions per environment")
+    ap.add_argument("--test-sessions", type=int, default=6, help="sessions of the held-out environment")
     ap.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per session")
     ap.add_argument("--iterations", type=int, default=None, help="VFTS-Net iterations (default: the config's)")
     ap.add_argument("--batch", type=int, default=None, help="VFTS-Net batch size (default: the config's)")
@@ -82,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(max(1, torch.get_num_threads()))
     started = time.perf_counter()
-    make_data(data, args.gripper, args.sessions, args.seconds, args.seed)
+    make_data(data, args.gripper, args.sessions, args.seconds, args.seed, args.test_sessions)
     common = {"data_roots": [str(data)], "gripper": args.gripper, "device": args.device, "seed": args.seed}
     vfts = {**common}
     if args.iterations is not None:
