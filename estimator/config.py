@@ -97,6 +97,18 @@ def _yaml_load(text: str) -> Any:
     return _exponent_floats(yaml.safe_load(text))
 
 
+#: Learning-rate schedules of :attr:`TrainConfig.lr_schedule`.
+LR_SCHEDULES: tuple[str, ...] = ("constant", "cosine")
+
+
+def learning_rate_at(cfg: "TrainConfig", step: int) -> float:
+    """The learning rate for optimizer step ``step`` (0-based) of ``cfg.iterations``."""
+    if cfg.lr_schedule == "constant":
+        return cfg.learning_rate
+    frac = min(max(step / max(cfg.iterations, 1), 0.0), 1.0)
+    return cfg.learning_rate * (0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * frac)))
+
+
 # Expected types per field, for the error messages and the checks.
 _TYPES: dict[str, tuple[str, tuple[type, ...], bool]] = {
     # name: (description, accepted types, None allowed)
@@ -112,6 +124,7 @@ _TYPES: dict[str, tuple[str, tuple[type, ...], bool]] = {
     "batch_size": ("int", (int,), False),
     "learning_rate": ("float", (float, int), False),
     "weight_decay": ("float", (float, int), False),
+    "lr_schedule": ("str", (str,), False),
     "dropout": ("float or null", (float, int), True),
     "loss_weight_c": ("float or null", (float, int), True),
     "jitter": ("mapping (brightness, contrast, saturation, hue)", (dict, JitterConfig), False),
@@ -153,7 +166,10 @@ class TrainConfig:
         pair_tolerance: max |t_image - t_ft| (s) when pairing files by timestamp.
         iterations: optimizer steps (paper: 300k).
         batch_size: samples per step and process (paper: 4).
-        learning_rate: Adam learning rate (paper: 1e-4), constant.
+        learning_rate: Adam learning rate (paper: 1e-4), constant unless ``lr_schedule`` says otherwise.
+        lr_schedule: ``"constant"`` (the authors') or ``"cosine"``: from ``learning_rate`` down to
+            5 % of it at the last iteration along half a cosine (:func:`learning_rate_at`); a
+            short run on a CPU gets most of a long run's accuracy from the decay.
         weight_decay: Adam weight decay (authors: 0).
         dropout: head dropout; None: 0.0 for the tendon gripper, 0.25 for the pneumatic one.
         loss_weight_c: c in ``loss = mse(F) + c * mse(T)``; None: std(|F|)/std(|T|) of the
@@ -189,6 +205,7 @@ class TrainConfig:
     batch_size: int = 4
     learning_rate: float = 1e-4
     weight_decay: float = 0.0
+    lr_schedule: str = "constant"
     dropout: float | None = None
     loss_weight_c: float | None = None
     jitter: JitterConfig = field(default_factory=JitterConfig)
@@ -239,6 +256,8 @@ class TrainConfig:
             raise ValueError(f"pair_tolerance: value {self.pair_tolerance!r} must be > 0 (s)")
         if self.learning_rate <= 0:
             raise ValueError(f"learning_rate: value {self.learning_rate!r} must be > 0")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ValueError(f"lr_schedule: value {self.lr_schedule!r} must be one of {', '.join(LR_SCHEDULES)}")
         if self.weight_decay < 0:
             raise ValueError(f"weight_decay: value {self.weight_decay!r} must be >= 0")
         if self.loss_weight_c is not None and self.loss_weight_c <= 0:

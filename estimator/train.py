@@ -50,7 +50,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from .config import TrainConfig, load_config, parse_override
+from .config import TrainConfig, learning_rate_at, load_config, parse_override
 from .metrics import evaluate_arrays, residual_covariance
 
 __all__ = [
@@ -659,6 +659,8 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
                     raise FloatingPointError(f"the training loss is {loss.item()} at iteration {step + 1}")
                 optimizer.zero_grad(set_to_none=True)
                 scaler.scale(loss).backward()
+                for group in optimizer.param_groups:
+                    group["lr"] = learning_rate_at(cfg, step)
                 scaler.step(optimizer)
                 scaler.update()
                 step += 1

@@ -168,3 +168,18 @@ def test_force_arrows_follow_the_authors_convention():
     out = draw_force_arrows(img, pred=np.zeros(6), true=np.array([0, 3.0, 0, 0, 0, 0]), scale=20)
     ys, xs = np.nonzero((out[60:, :, 1] > 150) & (out[60:, :, 2] < 100))
     assert xs.mean() < 100 and abs(ys.mean() + 60 - 100) < 5
+
+
+def test_cosine_schedule_decays_the_learning_rate_and_is_logged(dataset, tmp_path):
+    from estimator.config import learning_rate_at
+
+    cfg = _config(dataset, tmp_path, lr_schedule="cosine", iterations=8, val_every=8, log_every=2)
+    assert learning_rate_at(cfg, 0) == pytest.approx(1e-3)
+    assert learning_rate_at(cfg, 4) == pytest.approx(1e-3 * (0.05 + 0.95 * 0.5))
+    assert learning_rate_at(cfg, 8) == pytest.approx(5e-5)
+    assert learning_rate_at(_config(dataset, tmp_path), 15) == 1e-3  # constant, the authors' schedule
+    result = train(cfg)
+    lrs = [float(r["lr"]) for r in result.history if r.get("lr") not in ("", None)]
+    assert lrs == sorted(lrs, reverse=True) and lrs[-1] < 0.2 * 1e-3, lrs
+    with pytest.raises(ValueError, match="lr_schedule"):
+        _config(dataset, tmp_path, lr_schedule="step")

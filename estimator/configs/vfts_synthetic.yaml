@@ -12,10 +12,11 @@ val_split: null                 # validation: whole training sessions held out
 val_fraction: 0.15
 test_split: test                # the held-out environment; evaluation only
 pair_tolerance: 0.05
-iterations: 3000
+iterations: 2500
 batch_size: 32
 learning_rate: 1.0e-3
 weight_decay: 0.0
+lr_schedule: cosine             # 1e-3 down to 5e-5
 dropout: 0.0
 loss_weight_c: null             # computed on the training samples
 jitter: {brightness: 0.3, contrast: 0.3, saturation: 0.3, hue: 0.0}
