@@ -1,26 +1,47 @@
-"""End-to-end live inference on this CPU: frame -> filtered wrench, torch and ONNX Runtime side by side.
+"""Live inference on this CPU, with its goals as ratios measured in one run: int8 against fp32, the live path against bare inference.
 
-Each sensor row runs the live sensor's whole per-frame path (``VisualWrenchSensor.step``: BGR
-640x480 frame -> preprocessing -> VFTS-Net -> Kalman filter (the default switching model) ->
-tare) on synthetic eye-in-hand frames, a new frame each call, one after the other, and prints
-frames per second (calls / wall time) and the per-frame latency (p50, p99) from taking the
-frame to the finished estimate. The goal row is the recommended live path with ONNX Runtime:
-the graph with the preprocessing inside (``vfts-export --frame-size 480 640``, crop before
-resize: :mod:`estimator.onnx_preprocess`). Also printed: ONNX Runtime inference alone (fixed and
-dynamic batch axis), the OpenCV preprocessing alone, the plain graph fed by OpenCV preprocessing
-(``preprocess_array``) and torch eager.
+Rows (all timed in this run, on the same frames):
+
+- ``onnxruntime fp32 inference alone`` / ``onnxruntime int8 inference alone``: the plain graph
+  (``vfts-export``, and ``vfts-export --int8``), a preprocessed (1, 3, crop, crop) tensor in, a
+  wrench out: the network and nothing else.
+- ``sensor, onnxruntime fp32`` / ``sensor, onnxruntime int8``: the live sensor's whole per-frame
+  path (``VisualWrenchSensor.step``: BGR 640x480 frame -> image check -> preprocessing ->
+  VFTS-Net -> Kalman filter (the default switching model) -> tare), on the graph with the
+  preprocessing inside (``--frame-size 480 640``, the recommended live path), a new synthetic
+  eye-in-hand frame each call.
+- ``..., OpenCV preprocessing``: the same sensor on the plain graph, the frame preprocessed by
+  OpenCV (``preprocess_array``); ``OpenCV preprocessing alone``; the fp32 graph with a dynamic
+  batch axis. For comparison only.
+- ``peer: authors' path, torch eager``: what the authors ran, torch eager (NCHW) with the
+  preprocessing done in torch on a tensor (``estimator.preprocess.preprocess``: resize, crop,
+  normalize), no filter; and ``sensor, torch eager, channels_last``. Timed after all ONNX
+  Runtime rounds (torch's OpenMP threads keep spinning for a while after a run and would slow
+  an ONNX Runtime call that starts right after them on a small CPU).
+
+Goals, each printed PASS or MISS:
+
+- int8 / fp32 inference alone, frames per second: >= 1.5 (an AVX-512 CPU without VNNI; CPUs with
+  VNNI or AMX, whose flags are printed, should give more);
+- sensor / its own bare inference, frames per second, for fp32 and for int8: >= 0.95 (the frame,
+  preprocessing, filter and tare cost at most 5 % of the network's time);
+- with ``--checkpoint`` and ``--data``: RMSE_F of int8 at most 2 % above fp32's on the split
+  (RMSE_T is printed too). Without them the weights are random (the speed does not depend on
+  them) and the int8 graph is calibrated on rendered synthetic frames.
+
 Rows are timed in alternating rounds so that a slow spell of this shared machine falls on all of
-them alike; the figures pool all rounds, and ``best round`` is the fastest round's frames per
-second (noise only ever adds time). Weights are random: the speed does not depend on them.
-Goal from the issue: at least 60 frames per second with ONNX Runtime in fp32 (the paper: 25 on
-the robot's 4-core i5; the camera gives 30).
+them alike; the figures pool all rounds (a ratio's range over the rounds is printed beside it),
+and ``best round`` is the fastest round's frames per second (noise only ever adds time).
 
-Run: python benchmarks/bench_live.py [--frames 200] [--rounds 3] [--threads 2]
+Run: python benchmarks/bench_live.py [--frames 200] [--rounds 3] [--threads 2] [--quick]
+     [--calibration-frames 64] [--checkpoint PATH --data ROOT [--split test] [--eval-frames N]]
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -29,22 +50,44 @@ from typing import Callable
 import numpy as np
 import torch
 
-from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
-from estimator.backends import OnnxBackend, TorchBackend, export_onnx
-from estimator.checkpoint import library_version
-from estimator.filtering import WrenchKalmanFilter
-from estimator.live import VisualWrenchSensor
-from estimator.preprocess import preprocess_array
-from robot_io import CameraFrame
-from robot_io.sim_camera import render_gripper_image
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import cpu_model  # noqa: E402
+
+from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, load_checkpoint, save_checkpoint  # noqa: E402
+from estimator.backends import OnnxBackend, TorchBackend, export_onnx  # noqa: E402
+from estimator.checkpoint import library_version  # noqa: E402
+from estimator.filtering import WrenchKalmanFilter  # noqa: E402
+from estimator.live import VisualWrenchSensor  # noqa: E402
+from estimator.preprocess import preprocess, preprocess_array  # noqa: E402
+from robot_io import CameraFrame  # noqa: E402
+from robot_io.sim_camera import render_gripper_image  # noqa: E402
+
+FP32, INT8 = "onnxruntime fp32 inference alone", "onnxruntime int8 inference alone"
+SENSOR_FP32, SENSOR_INT8 = "sensor, onnxruntime fp32", "sensor, onnxruntime int8"
+PEER = "peer: authors' path, torch eager"
+OPENCV = ", OpenCV preprocessing"
+INT8_SPEEDUP_GOAL = 1.5  # int8 / fp32 frames per second
+SENSOR_GOAL = 0.95  # sensor / bare inference frames per second
+RMSE_GOAL = 0.02  # relative increase of RMSE_F, int8 against fp32
+INT8_FLAGS = ("avx2", "avx512f", "avx512_vnni", "avx_vnni", "amx_int8")
+
+
+def cpu_flags(names: tuple[str, ...] = INT8_FLAGS) -> dict[str, bool]:
+    """Which of ``names`` the first CPU's ``flags`` line in /proc/cpuinfo lists (all False elsewhere)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            flags = next((line.split(":", 1)[1].split() for line in f if line.startswith("flags")), [])
+    except OSError:
+        flags = []
+    return {n: n in flags for n in names}
 
 
 class _Frames:
-    """A camera that hands out a new synthetic frame on every call."""
+    """A camera that hands out a new synthetic 480x640 BGR frame on every call."""
 
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: int = 60) -> None:
         rng = np.random.default_rng(0)
-        self.images = [render_gripper_image(rng.normal(0, 3, 6), 0.04, frame_index=i) for i in range(min(n, 60))]
+        self.images = [render_gripper_image(rng.normal(0, 3, 6), 0.04, frame_index=i) for i in range(n)]
         self.i = 0
 
     def get_frame(self) -> CameraFrame:
@@ -52,15 +95,22 @@ class _Frames:
         return CameraFrame(self.images[self.i % len(self.images)], self.i / 30.0, self.i)
 
 
-def _time(fns: dict[str, Callable[[], object]], frames: int, rounds: int) -> dict[str, tuple[float, float, float, float]]:
-    """Frames per second, p50 and p99 latency (ms), best round's frames per second of each function: ``rounds`` rounds, each
-    timing ``frames`` calls of every function in turn (after 15 warm-up calls), so that a slow
-    spell of this shared machine falls on all of them alike; figures pooled over the rounds."""
+def synthetic_frames(n: int, seed: int = 1) -> list[np.ndarray]:
+    """``n`` rendered eye-in-hand frames (BGR uint8, 480x640) under random wrenches (N, N·m):
+    calibration data when no dataset is given (a different seed from the timed frames)."""
+    rng = np.random.default_rng(seed)
+    return [render_gripper_image(rng.normal(0, 3, 6), rng.uniform(0.0, 0.08), frame_index=i, seed=seed) for i in range(n)]
+
+
+def _time(fns: dict[str, Callable[[], object]], frames: int, rounds: int) -> dict[str, dict[str, object]]:
+    """Time each function: ``rounds`` rounds, each timing ``frames`` calls of every function in
+    turn (after up to 15 warm-up calls), so that a slow spell of this shared machine falls on all of
+    them alike. Per row: ``fps`` (pooled calls / s), ``p50`` and ``p99`` latency (ms), ``best``
+    (the fastest round's frames per second) and ``rounds`` (each round's frames per second)."""
     lat: dict[str, list[float]] = {k: [] for k in fns}
-    wall = dict.fromkeys(fns, 0.0)
-    best = dict.fromkeys(fns, 0.0)
+    per_round: dict[str, list[float]] = {k: [] for k in fns}
     for fn in fns.values():
-        for _ in range(15):
+        for _ in range(min(15, frames)):
             fn()
     for _ in range(rounds):
         for name, fn in fns.items():
@@ -69,69 +119,197 @@ def _time(fns: dict[str, Callable[[], object]], frames: int, rounds: int) -> dic
                 t0 = time.perf_counter()
                 fn()
                 lat[name].append(time.perf_counter() - t0)
-            elapsed = time.perf_counter() - t_start
-            wall[name] += elapsed
-            best[name] = max(best[name], frames / elapsed)
-    out = {}
+            per_round[name].append(frames / (time.perf_counter() - t_start))
+    out: dict[str, dict[str, object]] = {}
     for name in fns:
         ms = 1e3 * np.array(lat[name])
-        out[name] = (len(ms) / wall[name], float(np.percentile(ms, 50)), float(np.percentile(ms, 99)), best[name])
+        out[name] = {"fps": len(ms) / (1e-3 * ms.sum()), "p50": float(np.percentile(ms, 50)),
+                     "p99": float(np.percentile(ms, 99)), "best": max(per_round[name]), "rounds": per_round[name]}
     return out
 
 
-def sensor_step(backend) -> Callable[[], object]:
-    """The live sensor's whole per-frame path on ``backend``."""
-    camera = _Frames(60)
-    sensor = VisualWrenchSensor(camera, backend, clock=lambda: camera.i / 30.0, filter=WrenchKalmanFilter())
+def sensor_step(backend, meta: CheckpointMeta) -> Callable[[], object]:
+    """The live sensor's whole per-frame path on ``backend`` (image check, preprocessing, network, Kalman filter, tare)."""
+    camera = _Frames()
+    sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / 30.0, filter=WrenchKalmanFilter())
     return sensor.step
 
 
-def main() -> None:
+def authors_path(model: VFTSNet, cfg: PreprocessConfig) -> Callable[[], object]:
+    """The authors' per-frame path: the frame as a float tensor, preprocessed in torch, torch eager (NCHW)."""
+    camera = _Frames()
+    model = model.eval()
+
+    def run() -> np.ndarray:
+        x = preprocess(camera.get_frame().image, cfg)[None]  # resize + crop (+ normalize) on a tensor
+        with torch.no_grad():
+            return model(x).numpy()
+
+    return run
+
+
+def _model(args: argparse.Namespace, tmp: Path) -> tuple[VFTSNet, CheckpointMeta, Path]:
+    """The checkpoint to benchmark: ``--checkpoint``, or random weights (seed 0) with the released preprocessing."""
+    if args.checkpoint is not None:
+        model, meta = load_checkpoint(args.checkpoint)
+        return model.eval(), meta, args.checkpoint
+    torch.manual_seed(0)
+    net = VFTSNet().eval()
+    meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
+                          target_mean=None, residual_cov=None, library_version=library_version())
+    save_checkpoint(tmp / "net.pt", net, meta)
+    return net, meta, tmp / "net.pt"
+
+
+def _calibration(args: argparse.Namespace) -> tuple[list[np.ndarray], str]:
+    """Calibration frames and where they came from: the data root's train split, else rendered frames."""
+    if args.data is not None:
+        from estimator.quantize import load_calibration_frames
+
+        frames = load_calibration_frames(args.data, "train", args.calibration_frames, seed=0)
+        return frames, f"{len(frames)} frames of {args.data / 'train'}"
+    return synthetic_frames(args.calibration_frames), f"{args.calibration_frames} rendered synthetic frames"
+
+
+def accuracy(fp32: OnnxBackend, int8: OnnxBackend, meta: CheckpointMeta, data: Path, split: str,
+             eval_frames: int | None, seed: int = 0) -> dict[str, float]:
+    """RMSE_F (N) and RMSE_T (N·m) of the fp32 and the int8 plain graphs against the truth of
+    ``data/split`` (all samples, or ``eval_frames`` drawn with ``seed``), the frames preprocessed
+    as the live sensor does (``preprocess_array``)."""
+    from estimator.data import FTDataset, scan_dataset
+    from estimator.metrics import rmse_force, rmse_torque
+
+    samples = scan_dataset(data, split).samples
+    if eval_frames is not None and eval_frames < len(samples):
+        pick = np.sort(np.random.default_rng(seed).choice(len(samples), size=eval_frames, replace=False))
+        samples = [samples[int(i)] for i in pick]
+    ds = FTDataset(samples, transform=lambda im: torch.from_numpy(preprocess_array(im, meta.preprocess)[0]))
+    truth, out32, out8 = [], [], []
+    for i in range(len(ds)):
+        item = ds[i]
+        x = item["image"][None].numpy()
+        truth.append(item["wrench"].numpy())
+        out32.append(fp32(x)[0])
+        out8.append(int8(x)[0])
+    truth_a, a, b = np.array(truth), np.array(out32), np.array(out8)
+    return {"n": len(ds), "skipped": len(ds.skipped), "rmse_f_fp32": rmse_force(a, truth_a), "rmse_f_int8": rmse_force(b, truth_a),
+            "rmse_t_fp32": rmse_torque(a, truth_a), "rmse_t_int8": rmse_torque(b, truth_a)}
+
+
+def _ratio(results: dict[str, dict[str, object]], num: str, den: str) -> tuple[float, float, float]:
+    """``num`` / ``den`` frames per second, pooled, and its min and max over the rounds."""
+    per = [a / b for a, b in zip(results[num]["rounds"], results[den]["rounds"])]  # type: ignore[arg-type]
+    return float(results[num]["fps"]) / float(results[den]["fps"]), min(per), max(per)  # type: ignore[arg-type]
+
+
+def _verdict(ok: bool) -> str:
+    return "PASS" if ok else "MISS"
+
+
+def _print_rows(results: dict[str, dict[str, object]]) -> None:
+    print(f"{'':<52} | frames/s | latency p50 (ms) | p99 (ms) | best round (frames/s)")
+    for label, r in results.items():
+        print(f"{label:<52} | {r['fps']:8.1f} | {r['p50']:16.2f} | {r['p99']:8.1f} | {r['best']:8.1f}")
+
+
+def _print_goals(results: dict[str, dict[str, object]], flags: dict[str, bool], acc: dict[str, float] | None) -> None:
+    vnni = flags["avx512_vnni"] or flags["avx_vnni"] or flags["amx_int8"]
+    print("\nratios (pooled over the rounds; [min-max of the rounds])")
+    r, lo, hi = _ratio(results, INT8, FP32)
+    note = " (this CPU has VNNI/AMX: expect more than on one without)" if vnni else ""
+    print(f"  int8 / fp32 inference alone:         {r:5.2f}x [{lo:.2f}-{hi:.2f}]  goal >= {INT8_SPEEDUP_GOAL}x{note}: "
+          f"{_verdict(r >= INT8_SPEEDUP_GOAL)}")
+    for sensor, bare, name in ((SENSOR_FP32, FP32, "fp32"), (SENSOR_INT8, INT8, "int8")):
+        r, lo, hi = _ratio(results, sensor, bare)
+        print(f"  sensor / inference alone, {name}:      {r:5.2f}  [{lo:.2f}-{hi:.2f}]  goal >= {SENSOR_GOAL}: "
+              f"{_verdict(r >= SENSOR_GOAL)}")
+    for sensor, bare, name in ((SENSOR_FP32, FP32, "fp32"), (SENSOR_INT8, INT8, "int8")):
+        r, lo, hi = _ratio(results, sensor + OPENCV, bare)
+        print(f"  same, OpenCV preprocessing, {name}:    {r:5.2f}  [{lo:.2f}-{hi:.2f}]  (no goal: the plain graph behind OpenCV)")
+    if PEER in results:
+        for sensor in (SENSOR_FP32, SENSOR_INT8):
+            r = float(results[sensor]["fps"]) / float(results[PEER]["fps"])
+            print(f"  {sensor} / authors' path:    {r:5.2f}x  (no goal; torch timed after the ONNX Runtime rounds)")
+    if acc is not None:
+        inc = acc["rmse_f_int8"] / acc["rmse_f_fp32"] - 1.0
+        print(f"\naccuracy on {acc['n']} frames ({acc['skipped']} unreadable skipped):  RMSE_F fp32 {acc['rmse_f_fp32']:.3f} N, "
+              f"int8 {acc['rmse_f_int8']:.3f} N;  RMSE_T fp32 {acc['rmse_t_fp32']:.4f} N·m, int8 {acc['rmse_t_int8']:.4f} N·m")
+        print(f"  RMSE_F increase int8 over fp32:      {100 * inc:+5.2f} %  goal <= {100 * RMSE_GOAL:.0f} %: "
+              f"{_verdict(inc <= RMSE_GOAL)}")
+
+
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=200, help="frames per row and round")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--threads", type=int, default=2)
-    args = parser.parse_args()
-    torch.manual_seed(0)
-    net = VFTSNet().eval()
-    rows: dict[str, Callable[[], object]] = {}
-    goal = "sensor, onnxruntime fp32, preprocessing in the graph"
+    parser.add_argument("--calibration-frames", type=int, default=64, help="frames the int8 graph is calibrated on")
+    parser.add_argument("--quick", action="store_true",
+                        help="a smoke run: 20 frames x 2 rounds, 16 calibration frames, at most 64 evaluation frames")
+    parser.add_argument("--checkpoint", type=Path, default=None, help="a trained checkpoint (default: random weights)")
+    parser.add_argument("--data", type=Path, default=None,
+                        help="dataset root (authors' layout): calibrate on its train split, report RMSE on --split")
+    parser.add_argument("--split", default="test", help="split of --data to evaluate on (default test)")
+    parser.add_argument("--eval-frames", type=int, default=None, help="evaluate on this many frames of --split (seeded)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if (args.checkpoint is None) != (args.data is None):
+        parser.error("--checkpoint and --data go together (the accuracy needs both)")
+    if args.quick:
+        args.frames, args.rounds, args.calibration_frames = 20, 2, 16
+        args.eval_frames = min(args.eval_frames or 64, 64)
     try:
         import onnxruntime  # noqa: F401
     except ImportError:
-        print("onnxruntime is not installed (pip install 'vfts-skills[onnx]'): ONNX rows skipped")
-        tmp = None
-    else:
-        tmp = tempfile.TemporaryDirectory()
-        meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
-                              target_mean=None, residual_cov=None, library_version=library_version())
-        ckpt = Path(tmp.name) / "net.pt"
-        save_checkpoint(ckpt, net, meta)
-        plain = OnnxBackend(export_onnx(ckpt, Path(tmp.name) / "plain.onnx"), threads=args.threads)
-        batched = OnnxBackend(export_onnx(ckpt, Path(tmp.name) / "batched.onnx", dynamic_batch=True), threads=args.threads)
-        fused = OnnxBackend(export_onnx(ckpt, Path(tmp.name) / "frames.onnx", frame_size=(480, 640)), threads=args.threads)
-        x = np.zeros((1, 3, 224, 224), np.float32)
+        raise SystemExit("onnxruntime is not installed (pip install 'vfts-skills[onnx]'): nothing to compare")
+    from estimator.quantize import export_onnx_int8
+
+    flags = cpu_flags()
+    print(f"CPU: {cpu_model()}; int8 instructions: " + ", ".join(f"{k} {'yes' if v else 'no'}" for k, v in flags.items()))
+    with tempfile.TemporaryDirectory() as tmp_name:
+        tmp = Path(tmp_name)
+        net, meta, ckpt = _model(args, tmp)
+        calibration, source = _calibration(args)
+        t0 = time.perf_counter()
+        int8_plain = export_onnx_int8(ckpt, tmp / "int8.onnx", calibration)
+        int8_frames = export_onnx_int8(ckpt, tmp / "int8_frames.onnx", calibration, frame_size=(480, 640))
+        print(f"int8 graphs calibrated on {source} in {time.perf_counter() - t0:.1f} s; "
+              f"weights {'of ' + str(args.checkpoint) if args.checkpoint else 'random'}")
+        backend = {
+            "fp32": OnnxBackend(export_onnx(ckpt, tmp / "fp32.onnx"), threads=args.threads),
+            "int8": OnnxBackend(int8_plain, threads=args.threads),
+            "fp32_frames": OnnxBackend(export_onnx(ckpt, tmp / "fp32_frames.onnx", frame_size=(480, 640)), threads=args.threads),
+            "int8_frames": OnnxBackend(int8_frames, threads=args.threads),
+            "fp32_dynamic": OnnxBackend(export_onnx(ckpt, tmp / "dyn.onnx", dynamic_batch=True), threads=args.threads),
+        }
+        acc = None
+        if args.data is not None:
+            acc = accuracy(backend["fp32"], backend["int8"], meta, args.data, args.split, args.eval_frames)
+        x = preprocess_array(_Frames(1).images[0], meta.preprocess)
         image = _Frames(1).images[0]
-        rows["onnxruntime inference alone, fixed batch"] = lambda: plain(x)
-        rows["onnxruntime inference alone, dynamic batch"] = lambda: batched(x)
-        rows["OpenCV preprocessing alone"] = lambda: preprocess_array(image)
-        rows[goal] = sensor_step(fused)
-        rows["sensor, onnxruntime fp32, OpenCV preprocessing"] = sensor_step(plain)
-    results = _time(rows, args.frames, args.rounds)
-    # torch after all ONNX Runtime rounds: its OpenMP threads keep spinning for a while after a
-    # run and would slow an ONNX Runtime call that starts right after them on the same two cores
-    torch_row = {"sensor, torch eager, channels_last": sensor_step(TorchBackend(net, threads=args.threads))}
-    results.update(_time(torch_row, args.frames, args.rounds))
+        rows: dict[str, Callable[[], object]] = {
+            FP32: lambda: backend["fp32"](x),
+            INT8: lambda: backend["int8"](x),
+            SENSOR_FP32: sensor_step(backend["fp32_frames"], meta),
+            SENSOR_INT8: sensor_step(backend["int8_frames"], meta),
+            SENSOR_FP32 + OPENCV: sensor_step(backend["fp32"], meta),
+            SENSOR_INT8 + OPENCV: sensor_step(backend["int8"], meta),
+            "onnxruntime fp32 inference alone, dynamic batch": lambda: backend["fp32_dynamic"](x),
+            "OpenCV preprocessing alone": lambda: preprocess_array(image, meta.preprocess),
+        }
+        results = _time(rows, args.frames, args.rounds)
+        torch.set_num_threads(args.threads)  # the ONNX backends set torch to one thread
+        channels_last = TorchBackend(copy.deepcopy(net), threads=args.threads)  # converts its model in place
+        torch_rows = {PEER: authors_path(net, meta.preprocess),
+                      "sensor, torch eager, channels_last": sensor_step(channels_last, meta)}
+        results.update(_time(torch_rows, args.frames, args.rounds))
     print(f"{args.rounds} rounds x {args.frames} frames per row, {args.threads} inference threads")
-    print(f"{'':<52} | frames/s | latency p50 (ms) | p99 (ms) | best round (frames/s)")
-    for label, (fps, p50, p99, top) in results.items():
-        note = "   (goal >= 60 frames/s)" if label == goal else ""
-        print(f"{label:<52} | {fps:8.1f} | {p50:16.2f} | {p99:8.1f} | {top:8.1f}{note}")
-    if goal in results:
-        fps = results[goal][0]
-        print(f"goal (>= 60 frames/s, all rounds pooled): {'MET' if fps >= 60.0 else 'NOT MET'} ({fps:.1f} frames/s)")
-    if tmp is not None:
-        tmp.cleanup()
+    _print_rows(results)
+    _print_goals(results, flags, acc)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@ instead (:meth:`OnnxBackend.run_frames`). :func:`export_onnx` writes the ONNX fi
 fixed batch of one by default, which runs faster than a dynamic batch axis:
 ``benchmarks/bench_live.py`` prints both) that :class:`OnnxBackend` runs; the ``vfts-export``
 command wraps it. ONNX Runtime is the optional extra ``onnx``; it is imported only when an ONNX
-backend is built.
+backend is built. ``vfts-export --int8`` writes an int8 graph of either kind
+(:mod:`estimator.quantize`) that :class:`OnnxBackend` runs unchanged.
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ class TorchBackend:
 
 
 class OnnxBackend:
-    """ONNX Runtime, CPU execution provider, fp32.
+    """ONNX Runtime, CPU execution provider; fp32 or int8 (QDQ) graphs from ``vfts-export``.
 
     ``torch_threads`` (default 1) is applied with ``torch.set_num_threads`` for the process:
     torch's OpenMP threads keep spinning for a while after each torch call and would compete
@@ -138,7 +139,8 @@ def export_onnx(
 ) -> Path:
     """Export a checkpoint's VFTS-Net to ONNX, output ``wrench`` (B, 6).
 
-    Without ``frame_size`` the input is ``image`` (1, 3, 224, 224), preprocessed. With
+    Without ``frame_size`` the input is ``image`` (1, 3, crop, crop), preprocessed (crop: the
+    checkpoint's ``preprocess.crop_size``, 224 px for the released models). With
     ``frame_size=(H, W)`` the checkpoint's preprocessing goes inside the graph and the input is
     ``frame`` (1, H, W, 3) BGR uint8 straight from the camera: one ONNX Runtime call per frame.
     The preprocessing nodes crop before they resize (:mod:`estimator.onnx_preprocess`), so they
@@ -153,15 +155,16 @@ def export_onnx(
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     crop_first = False
+    c = meta.preprocess.crop_size  # the network input is the crop: 224 px for the released models
     if frame_size is None:
-        module, dummy, name = model, torch.zeros(1, 3, 224, 224), "image"
+        module, dummy, name = model, torch.zeros(1, 3, c, c), "image"
     else:
         h, w = (int(v) for v in frame_size)
         if h < 1 or w < 1:
             raise ValueError(f"frame_size must be positive (H, W), got {frame_size}")
         crop_first = crop_first_window(h, w, meta.preprocess) is not None
         if crop_first:  # the plain graph now, the preprocessing nodes in front of it below
-            module, dummy, name = model, torch.zeros(1, 3, 224, 224), "image"
+            module, dummy, name = model, torch.zeros(1, 3, c, c), "image"
         else:  # geometry the crop-first nodes do not cover (upscaling at a border): trace it
             module, dummy, name = _FramePipeline(model, meta.preprocess).eval(), torch.zeros(1, h, w, 3, dtype=torch.uint8), "frame"
     with warnings.catch_warnings():
@@ -199,18 +202,57 @@ def make_backend(kind: str, checkpoint: str | os.PathLike[str] | None = None, mo
     raise ValueError(f"unknown backend {kind!r}; expected 'torch' or 'onnx'")
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``vfts-export CHECKPOINT OUT.onnx``: export a checkpoint for ONNX Runtime."""
-    parser = argparse.ArgumentParser(prog="vfts-export", description="Export a VFTS-Net checkpoint to ONNX.")
+def _parser() -> argparse.ArgumentParser:
+    from .quantize import CALIBRATION_METHODS, DEFAULT_CALIBRATION_FRAMES
+
+    parser = argparse.ArgumentParser(prog="vfts-export", description="Export a VFTS-Net checkpoint to ONNX (fp32, or int8 with --int8).")
     parser.add_argument("checkpoint", type=Path)
     parser.add_argument("out", type=Path)
     parser.add_argument("--opset", type=int, default=17)
     parser.add_argument("--dynamic-batch", action="store_true", help="free batch size (slower for one frame)")
     parser.add_argument("--frame-size", type=int, nargs=2, metavar=("H", "W"), default=None,
                         help="put the preprocessing in the graph for camera frames of this size (e.g. 480 640)")
+    q = parser.add_argument_group("int8 (ONNX Runtime static quantization, QDQ, per-channel int8 weights, uint8 activations)")
+    q.add_argument("--int8", action="store_true", help="quantize the network to int8 (needs --calibration)")
+    q.add_argument("--calibration", type=Path, metavar="DATA_ROOT",
+                   help="dataset folder in the authors' layout whose frames calibrate the int8 ranges")
+    q.add_argument("--calibration-split", default="train", metavar="NAME", help="split folder of DATA_ROOT to draw frames from (default train)")
+    q.add_argument("--calibration-frames", type=int, default=DEFAULT_CALIBRATION_FRAMES, metavar="N",
+                   help=f"frames to calibrate on, drawn across all sessions (default {DEFAULT_CALIBRATION_FRAMES})")
+    q.add_argument("--calibration-seed", type=int, default=0, metavar="SEED", help="seed of the frame draw (default 0)")
+    q.add_argument("--calibration-method", choices=CALIBRATION_METHODS, default="minmax", help="default minmax")
+    q.add_argument("--reduce-range", action="store_true",
+                   help="7-bit weights, against 16-bit saturation on x86 CPUs without VNNI (costs weight resolution)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``vfts-export CHECKPOINT OUT.onnx [--frame-size H W] [--int8 --calibration DATA_ROOT]``:
+    export a checkpoint for ONNX Runtime, in fp32 or int8 (:func:`estimator.quantize.export_onnx_int8`)."""
+    parser = _parser()
     args = parser.parse_args(argv)
-    path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch, args.frame_size)
-    print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+    int8_only = [flag for flag, given in (("--calibration", args.calibration is not None),
+                                          ("--reduce-range", args.reduce_range)) if given]
+    if not args.int8 and int8_only:
+        parser.error(f"{', '.join(int8_only)} only applies with --int8")
+    if args.int8 and args.calibration is None:
+        parser.error("--int8 needs --calibration DATA_ROOT (a dataset folder in the authors' layout whose "
+                     f"{args.calibration_split!r} frames calibrate the int8 ranges)")
+    if not args.int8:
+        path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch, args.frame_size)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+        return 0
+    from .quantize import export_onnx_int8, load_calibration_frames
+
+    try:
+        frames = load_calibration_frames(args.calibration, args.calibration_split, args.calibration_frames,
+                                         args.calibration_seed)
+    except (FileNotFoundError, ValueError) as exc:
+        parser.error(str(exc))
+    path = export_onnx_int8(args.checkpoint, args.out, frames, args.opset, args.dynamic_batch, args.frame_size,
+                            method=args.calibration_method, reduce_range=args.reduce_range)
+    print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, int8, calibrated on {len(frames)} frames of "
+          f"{args.calibration / args.calibration_split})")
     return 0
 
 
