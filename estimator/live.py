@@ -16,9 +16,11 @@ filter and never used for a tare.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 import os
+from collections import deque
 from dataclasses import dataclass, replace
 from typing import Callable, Mapping, Protocol
 
@@ -60,6 +62,11 @@ class LiveConfig:
         image_check: check every frame for images the model was not trained for
             (:mod:`estimator.image_check`) and mark their estimates ``invalid``. Leave it on on
             a robot; off only to benchmark the network alone.
+        delivery_delay: simulation only (s, >= 0): an estimate becomes readable this long after
+            its frame's capture time. A simulated clock stands still while the network runs, so
+            without a delay an estimate would reach the controller at the instant its frame was
+            taken; :func:`simulated_delay` gives the honest value (the measured inference time
+            rounded up to whole camera frames). Leave 0 on a robot, where real time passes.
     """
 
     backend: str = "torch"
@@ -71,6 +78,7 @@ class LiveConfig:
     poll_period: float = 1 / 120
     residual_cov: np.ndarray | None = None
     image_check: bool = True
+    delivery_delay: float = 0.0
 
     def __post_init__(self) -> None:
         if self.backend not in ("torch", "onnx"):
@@ -79,6 +87,7 @@ class LiveConfig:
             raise ValueError("LiveConfig.onnx_path is required with backend 'onnx' (write one with vfts-export)")
         for name in ("bandwidth_hz", "stale_after", "poll_period"):
             check_number(f"LiveConfig.{name}", getattr(self, name), positive=True)
+        check_number("LiveConfig.delivery_delay", self.delivery_delay, nonneg=True)
         if not isinstance(self.image_check, bool):
             raise ValueError(f"LiveConfig.image_check must be true or false, got {self.image_check!r}")
 
@@ -149,6 +158,7 @@ class VisualWrenchSensor:
         self.config = config
         self._lock = threading.Lock()
         self._latest: WrenchEstimate | None = None
+        self._pending: deque[WrenchEstimate] = deque()  # computed, not yet delivered (delivery_delay)
         self._last_frame_seq: int | None = None
         self._seq = 0
         self._thread: threading.Thread | None = None
@@ -197,14 +207,23 @@ class VisualWrenchSensor:
                              invalid=invalid)
         if self.filter is not None and invalid is None:
             est = self.filter.update(est)  # keeps raw = its input's wrench, the network's output
-        est = self.tare_state.apply(est)
+        untared, est = est, self.tare_state.apply(est)
         with self._lock:
             self._seq += 1
-            self._latest = est
+            if self.config.delivery_delay > 0.0:
+                self._pending.append(untared)  # tared when delivered, with the tare of that moment
+            else:
+                self._latest = est
             self.frames_processed += 1
             if invalid is not None:
                 self.frames_flagged += 1
         return est
+
+    def _deliver(self) -> None:
+        """Move the estimates whose delivery time has come to :attr:`_latest` (under the lock)."""
+        now = self.clock()
+        while self._pending and self._pending[0].t + self.config.delivery_delay <= now + 1e-9:
+            self._latest = self.tare_state.apply(self._pending.popleft())
 
     def read(self) -> WrenchEstimate | None:
         """The newest estimate with its age (s) at this moment and whether it is stale.
@@ -220,6 +239,7 @@ class VisualWrenchSensor:
                 with self._lock:
                     self.error = exc
         with self._lock:
+            self._deliver()
             est = self._latest
             failed = self.error is not None
         if est is None:
@@ -301,3 +321,27 @@ class VisualWrenchSensor:
     def __exit__(self, *exc: object) -> None:
         self.stop()
 
+
+def inference_seconds(sensor: VisualWrenchSensor, image: np.ndarray, runs: int = 7) -> float:
+    """The median wall time (s) of one frame through ``sensor``'s preprocessing and network on
+    this machine, after two warm-up runs (the filter and the tare are not touched)."""
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise ValueError(f"runs must be an int >= 1, got {runs!r}")
+    times = []
+    for k in range(runs + 2):
+        started = time.perf_counter()
+        if getattr(sensor.backend, "takes_frames", False):
+            sensor.backend.run_frames(image[None])
+        else:
+            sensor.backend(preprocess_array(image, sensor.preprocess_config))
+        if k >= 2:
+            times.append(time.perf_counter() - started)
+    return float(np.median(times))
+
+
+def simulated_delay(seconds: float, camera_hz: float = 30.0) -> int:
+    """Frames of latency for an inference time (s): rounded up to whole camera frames, at least
+    one (a frame's estimate cannot be used before the next frame arrives)."""
+    check_number("seconds", seconds, nonneg=True)
+    check_number("camera_hz", camera_hz, positive=True)
+    return max(1, math.ceil(seconds * camera_hz - 1e-9))

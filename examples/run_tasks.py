@@ -12,7 +12,13 @@ forearm and the thigh.
 
 ``--estimator sim`` (default) reads the simulated VFTS-like sensor; ``--estimator vfts
 --checkpoint PATH`` runs VFTS-Net on the simulated camera's frames (``--backend torch|onnx``,
-``--onnx PATH``). ``--robot`` takes only ``mock`` until the stretch_body adapter lands.
+``--onnx PATH``), with the Kalman filter on and the camera showing the checkpoint's gripper.
+The simulated clock stands still while the network runs, so each estimate is held back until
+``--latency-frames`` camera frames after its frame's capture time; by default that is the
+inference time measured on this machine at start-up, rounded up to whole frames (at least one),
+and the run says what it measured. ``--beside-sim`` then also runs the same trials on the
+simulated sensor (or takes them from the log) and prints both tables side by side.
+``--robot`` takes only ``mock`` until the stretch_body adapter lands.
 
 The log (:mod:`skills.trial_log`) is appended to, never overwritten. Each finished trial's
 record is written as one complete line in a single write and fsynced before the next trial
@@ -58,6 +64,8 @@ from skills.trial_log import (
 )
 from skills.trials import TASKS, TrialSettings, format_summary, run_trial, summarize
 
+from robot_io.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
+
 #: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
 EXIT_INTERRUPTED = 130
 
@@ -93,6 +101,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--checkpoint", type=Path, default=None, help="VFTS-Net checkpoint (with --estimator vfts)")
     parser.add_argument("--backend", choices=["torch", "onnx"], default="torch", help="inference backend (--estimator vfts)")
     parser.add_argument("--onnx", type=Path, default=None, help="ONNX model from vfts-export (--backend onnx)")
+    parser.add_argument("--beside-sim", action="store_true",
+                        help="with --estimator vfts: also run (or resume) the same trials on the simulated sensor and print both")
     parser.add_argument("--robot", choices=["mock"], default="mock", help="robot: the simulated Stretch")
     args = parser.parse_args(argv)
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
@@ -109,6 +119,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--estimator vfts needs --checkpoint PATH")
     if args.checkpoint is not None and not args.checkpoint.is_file():
         parser.error(f"checkpoint not found: {args.checkpoint}")
+    if args.beside_sim and args.estimator != "vfts":
+        parser.error("--beside-sim compares VFTS-Net with the simulated sensor; give --estimator vfts")
+    if args.latency_frames is not None and args.latency_frames < (1 if args.estimator == "vfts" else 0):
+        parser.error("--latency-frames must be >= 1 with --estimator vfts (an estimate follows its frame), >= 0 otherwise")
+    args.gripper = "tendon"
+    args.inference_ms = None
     if args.log.is_dir():
         parser.error(f"--log {args.log} is a directory; give a file path")
     args.tasks = list(dict.fromkeys(tasks))  # a task named twice runs once
@@ -121,12 +137,35 @@ def _sensor_factory(args: argparse.Namespace):
         return None
     from estimator.live import LiveConfig, VisualWrenchSensor  # torch only when asked for
 
-    config = LiveConfig(backend=args.backend, onnx_path=str(args.onnx) if args.onnx else None)
+    if args.latency_frames is None:
+        _prepare_vfts(args)
+    config = LiveConfig(backend=args.backend, onnx_path=str(args.onnx) if args.onnx else None,
+                        delivery_delay=args.latency_frames / CAMERA_RATE_HZ)
     return lambda robot: VisualWrenchSensor.from_checkpoint(robot, args.checkpoint, config, clock=robot.now)
 
 
+def _prepare_vfts(args: argparse.Namespace) -> None:
+    """Read the checkpoint's gripper and, unless ``--latency-frames`` was given, measure the
+    inference time on one simulated frame and turn it into whole camera frames of latency."""
+    from estimator.checkpoint import load_checkpoint
+    from estimator.live import LiveConfig, VisualWrenchSensor, inference_seconds, simulated_delay
+    from skills.trials import make_robot
+
+    _, meta = load_checkpoint(args.checkpoint)
+    args.gripper = meta.gripper
+    if args.latency_frames is None:
+        robot = make_robot(args.tasks[0], 0, _settings(args))
+        probe = VisualWrenchSensor.from_checkpoint(
+            robot, args.checkpoint, LiveConfig(backend=args.backend, onnx_path=str(args.onnx) if args.onnx else None),
+            clock=robot.now)
+        seconds = inference_seconds(probe, robot.get_frame().image)
+        args.inference_ms = 1000.0 * seconds
+        args.latency_frames = simulated_delay(seconds, CAMERA_RATE_HZ)
+
+
 def _settings(args: argparse.Namespace) -> TrialSettings:
-    return TrialSettings(noise_scale=args.noise_scale, latency_frames=args.latency_frames, seed=args.seed)
+    return TrialSettings(noise_scale=args.noise_scale, latency_frames=args.latency_frames, seed=args.seed,
+                         gripper=getattr(args, "gripper", "tendon"))
 
 
 def _path_field(path: Path | None) -> str | None:
@@ -239,24 +278,54 @@ def main(argv: list[str] | None = None) -> int:
     """
     args = parse_args(argv)
     jobs = _requested_jobs(args)
-    records: dict[Job, dict[str, object]] = {}
-    resumed = 0
-    started = time.perf_counter()
-    try:
-        _open_log(args.log)
-        records = _resumed(args, jobs) if args.resume else {}
-        resumed = len(records)
-        todo = [job for job in jobs if job not in records]
-        _run_jobs(args, todo, records)
-    except KeyboardInterrupt:
-        _warn(_interrupted_message(args, len(records) - resumed, len(records), len(jobs)))
-        return EXIT_INTERRUPTED
-    wall = time.perf_counter() - started
-    print(format_summary(summarize(records[job] for job in jobs)))
-    print(f"\n{len(jobs)} trials at noise scale {args.noise_scale:g} (seed {args.seed}) in {wall:.1f} s wall; log: {args.log}")
-    if args.resume:
-        print(f"resumed {resumed} trial(s) from the log; ran {len(todo)}")
+    if args.estimator == "vfts":
+        _prepare_vfts(args)
+        measured = f"measured {args.inference_ms:.1f} ms per frame, " if args.inference_ms is not None else ""
+        print(f"VFTS-Net ({args.backend}, {args.gripper} gripper): {measured}estimates delivered "
+              f"{args.latency_frames} camera frame(s) ({1000 * args.latency_frames / CAMERA_RATE_HZ:.0f} ms) "
+              "after their frame's capture", flush=True)
+    runs = [args]
+    if args.beside_sim:
+        sim = argparse.Namespace(**{**vars(args), "estimator": "sim", "latency_frames": None, "gripper": "tendon",
+                                    "checkpoint": None, "beside_sim": False, "resume": True})
+        runs.append(sim)
+    tables: list[tuple[str, str, float]] = []
+    for run in runs:
+        records: dict[Job, dict[str, object]] = {}
+        resumed = 0
+        started = time.perf_counter()
+        try:
+            _open_log(run.log)
+            records = _resumed(run, jobs) if run.resume else {}
+            resumed = len(records)
+            todo = [job for job in jobs if job not in records]
+            _run_jobs(run, todo, records)
+        except KeyboardInterrupt:
+            _warn(_interrupted_message(run, len(records) - resumed, len(records), len(jobs)))
+            return EXIT_INTERRUPTED
+        wall = time.perf_counter() - started
+        table = format_summary(summarize(records[job] for job in jobs))
+        label = "VFTS-Net on the simulated camera" if run.estimator == "vfts" else "simulated sensor"
+        tables.append((label, table, wall))
+        if not args.beside_sim:
+            print(table)
+            print(f"\n{len(jobs)} trials at noise scale {run.noise_scale:g} (seed {run.seed}) in {wall:.1f} s wall; "
+                  f"log: {run.log}")
+            if run.resume:
+                print(f"resumed {resumed} trial(s) from the log; ran {len(todo)}")
+    if args.beside_sim:
+        print(_side_by_side(tables))
+        print(f"\n{len(jobs)} trials each (seed {args.seed}); log: {args.log}")
     return 0
+
+
+def _side_by_side(tables: list[tuple[str, str, float]]) -> str:
+    """Summary tables next to each other, each headed by its estimator and wall time."""
+    columns = [[f"{label} ({wall:.0f} s wall)"] + table.splitlines() for label, table, wall in tables]
+    width = [max(len(line) for line in col) for col in columns]
+    rows = max(len(col) for col in columns)
+    return "\n".join("   ".join((col[r] if r < len(col) else "").ljust(w) for col, w in zip(columns, width)).rstrip()
+                     for r in range(rows))
 
 
 if __name__ == "__main__":

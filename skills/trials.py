@@ -14,7 +14,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from robot_io import MockStretch, SceneConfig, SimSensorConfig, WrenchSource
+from robot_io import MockConfig, MockStretch, SceneConfig, SimCameraConfig, SimSensorConfig, WrenchSource
 
 from .blanket import cover_manikin, grasp_blanket
 from .limb import clean_limb
@@ -32,11 +32,14 @@ class TrialSettings:
         noise_scale: scale of the simulated sensor's error (1 = the paper's test-set error).
         latency_frames: frames of estimate latency (default: the simulated sensor's, 2).
         seed: base seed; trial ``i`` of a task uses a seed derived from (seed, task, i).
+        gripper: the gripper the simulated camera shows (``"tendon"`` or ``"pneumatic"``); a
+            VFTS-Net checkpoint reads the gripper it was trained on.
     """
 
     noise_scale: float = 1.0
     latency_frames: int | None = None
     seed: int = 0
+    gripper: str = "tendon"
 
     def sensor(self) -> SimSensorConfig:
         """The simulated sensor's config for these settings."""
@@ -57,7 +60,8 @@ def make_robot(task: str, index: int, settings: TrialSettings) -> MockStretch:
         raise ValueError(f"unknown task {task!r}; expected one of {', '.join(TASKS)}")
     seed = trial_seed(settings.seed, task, index)
     scene = SceneConfig.randomized(np.random.default_rng(seed))
-    robot = MockStretch(seed=seed, scene=scene, sensor=settings.sensor())
+    robot = MockStretch(seed=seed, scene=scene, sensor=settings.sensor(),
+                        config=MockConfig(camera=SimCameraConfig(gripper=settings.gripper)))
     if task == "cover":
         robot.hand_blanket()  # the paper's cover trials begin with the blanket in the gripper
     return robot
@@ -93,6 +97,7 @@ def run_trial(
         "seed": robot.seed,
         "noise_scale": settings.noise_scale,
         "latency_frames": settings.sensor().latency_frames,
+        "gripper": settings.gripper,
         "scene": {
             "bed_height": scene.bed_height,
             "blanket_top_x": scene.blanket_top_x,

@@ -97,9 +97,21 @@ def test_vfts_estimator_option(tmp_path, monkeypatch, capsys) -> None:
     robot = MockStretch(seed=0)
     sensor = factory(robot)
     assert isinstance(sensor, VisualWrenchSensor)
+    # the latency is the measured inference time in whole camera frames, at least one
+    assert args.latency_frames >= 1 and args.inference_ms > 0 and args.gripper == "tendon"
+    assert sensor.config.delivery_delay == pytest.approx(args.latency_frames / 30)
     robot.sleep(0.1)
-    est = sensor.read()  # VFTS-Net on the simulated camera's newest frame
-    assert est is not None and est.t == robot.get_frame().t and sensor.frames_processed == 1
+    frame_t = robot.get_frame().t
+    assert sensor.read() is None  # computed, but not delivered before its latency has passed
+    assert sensor.frames_processed == 1
+    robot.sleep(args.latency_frames / 30 - (robot.now() - frame_t) - 0.015)  # the clock moves in 10 ms steps
+    assert sensor.read() is None  # still early
+    robot.sleep(0.02)
+    est = sensor.read()  # VFTS-Net on the frame captured a latency ago
+    assert est is not None and est.t == frame_t and args.latency_frames / 30 <= est.age <= args.latency_frames / 30 + 0.021
+    fixed = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--latency-frames", "3"])
+    assert ns["_sensor_factory"](fixed)(robot).config.delivery_delay == pytest.approx(0.1)
+    assert fixed.inference_ms is None  # nothing measured when the latency is given
     assert ns["_sensor_factory"](ns["parse_args"]([])) is None  # the simulated sensor by default
 
 
