@@ -15,28 +15,35 @@ gripper multiplies every gain by ``PNEUMATIC_SOFTNESS``; saturation limits are t
 displacement and angle saturates smoothly: it is linear up to half of its limit and then
 approaches the limit as ``tanh`` (:func:`_saturate`), so a huge load never leaves the view:
 
-- **Fx, Fy** (``FORCE_GAIN_PX_PER_N`` = 3 px/N, limit ``MAX_TIP_SHIFT`` = 0.2 of the image
+- **Fx, Fy** (``FORCE_GAIN_PX_PER_N`` = 5 px/N, limit ``MAX_TIP_SHIFT`` = 0.28 of the image
   height): both fingertips translate in the image plane (+Fx down, +Fy left), the middle of
   each finger by half as much (a flexure clamped at the base, loaded at the tip).
-- **Fz** (the least visible, as in the paper, where z-force was hardest): a push along the
-  fingers toward the palm (-Fz) brings the tips closer to the lens: the pads grow by
-  ``FZ_SCALE_PER_N`` = 0.4 %/N (limit ``MAX_FZ_SCALE`` = 25 %) and the tips move toward the
-  housing by ``FZ_GAIN_PX_PER_N`` = 0.2 px/N (limit ``MAX_FZ_SHIFT`` = 0.03 of the height);
-  +Fz (a pull) does the opposite.
-- **Tx** (``TILT_GAIN_DEG_PER_NM`` = 50 deg/(N·m), limit ``MAX_TILT_DEG`` = 50 deg): the pair
+- **Fz** (the least visible force, as in the paper, where z-force was hardest): a push along
+  the fingers toward the palm (-Fz) buckles each finger outward by ``FZ_BOW_PX_PER_N`` =
+  1.5 px/N at its middle (limit ``MAX_FZ_BOW_PX`` = 40 px), brings the tips closer to the lens
+  (the pads grow by ``FZ_SCALE_PER_N`` = 1.2 %/N, limit ``MAX_FZ_SCALE`` = 35 %) and moves them
+  toward the housing by ``FZ_GAIN_PX_PER_N`` = 0.8 px/N (limit ``MAX_FZ_SHIFT`` = 0.05 of the
+  height); +Fz (a pull) does the opposite. The tips move a sixth as far per newton as under Fx.
+- **Tx** (``TILT_GAIN_DEG_PER_NM`` = 25 deg/(N·m), limit ``MAX_TILT_DEG`` = 60 deg): the pair
   of fingertips rocks out of the image plane about the image-vertical axis: for +Tx the left tip
-  moves away from the lens (its pad shrinks by up to ``TILT_DEPTH_SCALE`` = 35 % times
-  ``sin(tilt)`` and moves up by ``TILT_DEPTH_PX`` = 14 px times ``sin(tilt)``), the right tip
+  moves away from the lens (its pad shrinks by up to ``TILT_DEPTH_SCALE`` = 50 % times
+  ``sin(tilt)`` and moves up by ``TILT_DEPTH_PX`` = 30 px times ``sin(tilt)``), the right tip
   toward it (pad grows, moves down); both pads foreshorten across (ellipse width times
   ``cos(tilt)``) and show their side rim (a lighter crescent) on the image-left side.
 - **Ty** (same gain and limit): the fingertips pitch out of the image plane about the
-  image-horizontal axis: for +Ty both tips swing up in the image by ``TILT_SWING_PX`` = 20 px
+  image-horizontal axis: for +Ty both tips swing up in the image by ``TILT_SWING_PX`` = 60 px
   times ``sin(tilt)`` while the middles of the fingers stay (a moment at the tip bends the
   distal end, unlike Fx), the pads foreshorten along the finger (ellipse height times
   ``cos(tilt)``) and show their rim below the pad (above it for -Ty).
-- **Tz** (``TWIST_GAIN_RAD_PER_NM`` = 0.8 rad/(N·m), limit ``MAX_TWIST_RAD`` = 0.6 rad): the
+- **Tz** (``TWIST_GAIN_RAD_PER_NM`` = 1.0 rad/(N·m), limit ``MAX_TWIST_RAD`` = 1.0 rad): the
   pair of fingertips turns about its midpoint, positive counter-clockwise as seen in the
   image; the pad ellipses turn with it.
+
+Fx, Ty and Fz all move the tips along the image vertical; their sum saturates at
+``MAX_TIP_SHIFT`` as well, so no combination of loads takes a tip out of the view. The gains
+are sized so that the wrenches of the data protocol (up to 25 N and a few N·m) stay mostly in
+the linear range and each component moves some pixels by a pixel or more at the 128 px input
+of ``estimator/configs/vfts_synthetic.yaml``.
 
 The aperture spreads the tips by ``APERTURE_PX_PER_M`` px/m.
 
@@ -47,8 +54,12 @@ bellows fingers with yellow tips and a grey housing, centred on the pneumatic cr
 the width).
 
 Environments (:data:`ENVIRONMENTS`): procedural textures, generated deterministically once per
-(environment, size) and cached: ``"bed_sheets"`` (pale sheet with soft folds), ``"kitchen"``
-(white tiles and grout), ``"floor"`` (wooden planks), ``"living_room"`` (a patterned rug).
+(environment, size, variant) and cached: ``"bed_sheets"`` (pale sheet with soft folds),
+``"kitchen"`` (white tiles and grout), ``"floor"`` (wooden planks), ``"plaid_blanket"``
+(crossing woven bands), ``"carpet"`` (grainy loop pile with flecks), ``"hospital"`` (speckled
+linoleum tiles), ``"living_room"`` (a patterned rug). ``SimCameraConfig.variant`` draws another
+room of the same kind: its own folds and grain, the pattern scaled by 0.7-1.4 and turned by up
+to 30 deg, the colours turned in hue by up to 120 deg and their saturation scaled by 0.6-1.5.
 
 Nuisance (``SimCameraConfig.nuisance``; deterministic from ``seed`` and ``frame_index``, and
 slowly varying over frames as in a real session, periods of several seconds at 30 Hz): light
