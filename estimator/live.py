@@ -52,12 +52,14 @@ class LiveConfig:
         onnx_path: the model written by ``vfts-export`` (for ``backend="onnx"``).
         threads: inference threads (None: the library's default).
         kalman: smooth with :class:`~estimator.filtering.WrenchKalmanFilter`; its measurement
-            covariance is the checkpoint's validation residual covariance when it has one.
+            covariance is the checkpoint's validation residual covariance when it has one. The
+            estimates report that residual covariance, filtered or not (not the filter's
+            posterior, which would be overconfident: the network's errors are correlated).
         bandwidth_hz: the Kalman filter's bandwidth (Hz; of the switching model's move mode,
             :class:`~estimator.filtering.KalmanConfig`).
         stale_after: an estimate older than this (s, from its frame's capture time) is stale.
         poll_period: how often the background thread looks for a new frame (s).
-        residual_cov: 6x6 covariance reported with unfiltered estimates (default: the
+        residual_cov: 6x6 covariance reported with the estimates (default: the
             checkpoint's validation residual covariance, else the paper-level diagonal).
         image_check: check every frame for images the model was not trained for
             (:mod:`estimator.image_check`) and mark their estimates ``invalid``. Leave it on on
@@ -206,7 +208,11 @@ class VisualWrenchSensor:
         est = WrenchEstimate(t=frame.t, wrench=raw, covariance=self._cov, frame="sensor", seq=self._seq + 1, raw=raw,
                              invalid=invalid)
         if self.filter is not None and invalid is None:
-            est = self.filter.update(est)  # keeps raw = its input's wrench, the network's output
+            # keeps raw = its input's wrench, the network's output. The covariance stays the
+            # network's residual covariance: the filter's posterior assumes independent errors
+            # from frame to frame, but VFTS-Net's are correlated over seconds (a bias per scene
+            # and pose), which no smoothing removes; the plausibility checks need the real one.
+            est = replace(self.filter.update(est), covariance=self._cov)
         untared, est = est, self.tare_state.apply(est)
         with self._lock:
             self._seq += 1

@@ -213,7 +213,8 @@ def _resumed(args: argparse.Namespace, jobs: list[Job]) -> dict[Job, dict[str, o
     fields = run_fields(args)
     done = completed_trials(contents.records, fields, jobs)
     wanted = set(jobs)
-    other = sum(1 for _, r in contents.records if (r["task"], r["trial"]) in wanted and not settings_match(r, fields))
+    other = sum(1 for _, r in contents.records if (r["task"], r["trial"]) in wanted and not settings_match(r, fields)
+                and r.get("estimator", "sim") == args.estimator)  # --beside-sim logs both estimators
     if other:
         _warn(f"--resume: {other} logged record(s) of the requested trials have other settings; not counted")
     return done

@@ -125,9 +125,11 @@ def test_torch_and_onnx_agree(tmp_path) -> None:
 def test_a_skill_runs_on_the_visual_sensor_with_the_simulated_frames() -> None:
     """grasp_blanket reads VFTS-Net on MockStretch's synthetic frames. The weights are random
     (no trained checkpoint ships), so this checks the pipeline, not the accuracy: fresh
-    estimates at camera rate through the skill's loop, and a safe stop at the travel bound."""
+    estimates at camera rate through the skill's loop, each delivered one camera frame after its
+    capture (the simulated clock stands still during inference), and a safe stop at the travel
+    bound."""
     robot = MockStretch(seed=0)
-    sensor = VisualWrenchSensor(robot, TorchBackend(_net()), clock=robot.now)
+    sensor = VisualWrenchSensor(robot, TorchBackend(_net()), clock=robot.now, config=LiveConfig(delivery_delay=1 / 30))
     res = skills.grasp_blanket(robot, sensor=sensor, max_travel=0.02)
     assert res.reason in ("no_contact", "force_limit")  # random weights: either is a safe stop
     assert not res.success
