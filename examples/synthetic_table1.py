@@ -5,10 +5,12 @@ unseen sessions of the training environments.
     python examples/synthetic_table1.py --gripper tendon [--out runs/synth_tendon]
         [--sessions 3] [--test-sessions 6] [--seconds 60] [--iterations N] [--effort-iterations 4000] [--seed 0]
 
-Defaults fit a 2-core CPU in about 45 minutes per gripper (``estimator/configs/vfts_synthetic.yaml``);
-on a GPU give ``--device cuda`` and the paper's schedule (``--iterations 300000 --batch 4``,
-``--set preprocess='{}'`` for the 224 px crop). Steps already done (a dataset, a checkpoint) are
-reused, so a run can be continued. Writes ``<out>/table1.md`` and ``<out>/table1.json``.
+Defaults fit a 2-core CPU in about 45 minutes per gripper (``estimator/configs/vfts_synthetic.yaml``:
+128 px, batch 32, 2,500 iterations, cosine decay). On a GPU, ``--device cuda --schedule paper``
+trains with the paper's schedule instead: the 224 px crop, batch 4, Adam at 1e-4 constant,
+300,000 iterations (``estimator/configs/vfts_tendon.yaml``'s settings, from scratch). Steps
+already done (a dataset, a checkpoint) are reused, so a run can be continued. Writes
+``<out>/table1.md`` and ``<out>/table1.json``.
 """
 
 from __future__ import annotations
@@ -28,6 +30,15 @@ from estimator.train import train
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "estimator" / "configs"
+
+
+#: Overrides of vfts_synthetic.yaml per --schedule: "paper" is the paper's Sec. IV schedule.
+SCHEDULES: dict[str, dict[str, object]] = {
+    "cpu": {},
+    "paper": {"iterations": 300_000, "batch_size": 4, "learning_rate": 1e-4, "lr_schedule": "constant",
+              "preprocess": {"resize_short": 275, "crop_size": 224, "crop_top": 51}, "val_every": 5000,
+              "log_every": 500},
+}
 
 
 def _log(msg: str) -> None:
@@ -87,7 +98,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--iterations", type=int, default=None, help="VFTS-Net iterations (default: the config's)")
     ap.add_argument("--batch", type=int, default=None, help="VFTS-Net batch size (default: the config's)")
     ap.add_argument("--effort-iterations", type=int, default=4000)
-    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--device", default="cpu", help="cpu, or cuda with a GPU")
+    ap.add_argument("--schedule", choices=sorted(SCHEDULES), default="cpu",
+                    help="cpu: the synthetic config's 2,500 steps at 128 px; paper: 300k steps at 224 px, batch 4")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     out = args.out or Path("runs") / f"synth_{args.gripper}"
@@ -97,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     make_data(data, args.gripper, args.sessions, args.seconds, args.seed, args.test_sessions)
     common = {"data_roots": [str(data)], "gripper": args.gripper, "device": args.device, "seed": args.seed}
-    vfts = {**common}
+    vfts = {**common, **SCHEDULES[args.schedule]}
     if args.iterations is not None:
         vfts["iterations"] = args.iterations
     if args.batch is not None:
