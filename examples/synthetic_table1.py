@@ -21,10 +21,12 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from estimator.config import load_config
 from estimator.evaluate import evaluate_checkpoint
+from estimator.metrics import rmse_force, rmse_torque
 from estimator.synth import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
 from estimator.train import train
 
@@ -88,6 +90,24 @@ def _train(config_file: Path, overrides: dict[str, object], out: Path) -> Path:
     return result.best_path
 
 
+#: How long each session starts at rest in free air (s): vfts-synth's still start.
+REST_SECONDS = 0.5
+
+
+def tared_errors(predictions: Path, rest_seconds: float = REST_SECONDS) -> tuple[float, float]:
+    """(RMSE_F, RMSE_T) of VFTS-Net after the live sensor's tare, from an evaluation's
+    ``predictions.npz``: each session's estimates minus their mean error over its first
+    ``rest_seconds`` (at rest, in free air, as a user tares before a task)."""
+    d = np.load(predictions, allow_pickle=True)
+    pred, true, session, t = d["pred"], d["true"], d["session"], d["t_image"]
+    tared = np.empty_like(pred)
+    for name in np.unique(session):
+        rows = np.flatnonzero(session == name)
+        rest = rows[t[rows] < t[rows].min() + rest_seconds]
+        tared[rows] = pred[rows] - (pred[rest] - true[rest]).mean(axis=0)
+    return rmse_force(tared, true), rmse_torque(tared, true)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--gripper", choices=["tendon", "pneumatic"], default="tendon")
@@ -124,8 +144,11 @@ def main(argv: list[str] | None = None) -> int:
     for split, what in (("test", "held-out environment"), ("seen", "new sessions of the training environments")):
         res = evaluate_checkpoint(best, data, split=split, out_dir=out / f"eval_{split}", effort_checkpoint=effort,
                                   device=args.device)
-        tables[split] = res.rows
-        lines += [f"## {split}: {what}", "", (out / f"eval_{split}" / "report.md").read_text(encoding="utf-8"), ""]
+        tared_f, tared_t = tared_errors(out / f"eval_{split}" / "predictions.npz")
+        tables[split] = res.rows + [{"method": "VFTS-Net, tared at rest", "rmse_f": tared_f, "rmse_t": tared_t}]
+        lines += [f"## {split}: {what}", "", (out / f"eval_{split}" / "report.md").read_text(encoding="utf-8"),
+                  f"VFTS-Net with each session tared over its first {REST_SECONDS} s at rest (as the live sensor "
+                  f"is tared): RMSE_F {tared_f:.3f} N, RMSE_T {tared_t:.3f} N·m.", ""]
     lines.append(f"Total wall time {time.perf_counter() - started:.0f} s.")
     (out / "table1.md").write_text("\n".join(lines), encoding="utf-8")
     (out / "table1.json").write_text(json.dumps(tables, indent=1, default=float), encoding="utf-8")

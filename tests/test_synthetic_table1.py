@@ -24,5 +24,25 @@ def test_generate_train_and_evaluate_write_table_one(tmp_path, monkeypatch) -> N
         assert split in table
     rows = json.loads((out / "table1.json").read_text())
     for split in ("test", "seen"):
-        assert [r["method"] for r in rows[split]] == ["Zero-Guesser", "Mean-Guesser", "Effort Baseline", "VFTS-Net"]
+        assert [r["method"] for r in rows[split]] == ["Zero-Guesser", "Mean-Guesser", "Effort Baseline", "VFTS-Net",
+                                                     "VFTS-Net, tared at rest"]
+        assert rows[split][-1]["rmse_f"] >= 0 and "tared over its first 0.5 s" in table
     assert (out / "data" / "seen").is_dir() and (out / "vfts" / "best.pt").is_file() and (out / "effort" / "best.pt").is_file()
+
+
+def test_tared_errors_remove_each_sessions_offset_at_rest(tmp_path) -> None:
+    import numpy as np
+
+    ns = runpy.run_path(str(ROOT / "examples" / "synthetic_table1.py"))
+    rng = np.random.default_rng(0)
+    true = rng.normal(size=(60, 6))
+    t = np.tile(np.arange(30) / 30.0, 2)
+    session = np.array(["a"] * 30 + ["b"] * 30)
+    pred = true + np.where(session[:, None] == "a", 1.0, -2.0)  # a constant offset per session
+    np.savez(tmp_path / "p.npz", pred=pred, true=true, session=session, t_image=t)
+    f, tq = ns["tared_errors"](tmp_path / "p.npz")
+    assert f == pytest.approx(0.0, abs=1e-12) and tq == pytest.approx(0.0, abs=1e-12)
+    pred[45, 0] += 3.0  # an error after the rest period stays
+    np.savez(tmp_path / "p.npz", pred=pred, true=true, session=session, t_image=t)
+    f, _ = ns["tared_errors"](tmp_path / "p.npz")
+    assert f == pytest.approx(np.sqrt(9.0 / 60), rel=1e-9)
