@@ -198,11 +198,7 @@ class VisualWrenchSensor:
             return None
         self._last_frame_seq = frame.seq
         invalid = self.image_checker.check(frame.image) if self.image_checker is not None else None
-        if getattr(self.backend, "takes_frames", False):  # an ONNX graph with the preprocessing inside
-            raw = np.asarray(self.backend.run_frames(frame.image[None]), float)[0]
-        else:
-            x = preprocess_array(frame.image, self.preprocess_config)  # (1, 3, 224, 224) float32
-            raw = np.asarray(self.backend(x)[0], float)
+        raw = self.infer(frame.image)
         if not np.all(np.isfinite(raw)):
             raise ValueError(f"VFTS-Net returned a non-finite wrench for frame {frame.seq}: {raw.tolist()}")
         est = WrenchEstimate(t=frame.t, wrench=raw, covariance=self._cov, frame="sensor", seq=self._seq + 1, raw=raw,
@@ -224,6 +220,14 @@ class VisualWrenchSensor:
             if invalid is not None:
                 self.frames_flagged += 1
         return est
+
+    def infer(self, image: np.ndarray) -> np.ndarray:
+        """The network's raw wrench (6,) (N, N·m, sensor frame) for one BGR uint8 camera frame:
+        preprocessing and inference only (no image check, filter, tare or bookkeeping)."""
+        if getattr(self.backend, "takes_frames", False):  # an ONNX graph with the preprocessing inside
+            return np.asarray(self.backend.run_frames(image[None]), float)[0]
+        x = preprocess_array(image, self.preprocess_config)  # (1, 3, crop, crop) float32
+        return np.asarray(self.backend(x)[0], float)
 
     def _deliver(self) -> None:
         """Move the estimates whose delivery time has come to :attr:`_latest` (under the lock)."""
@@ -336,10 +340,7 @@ def inference_seconds(sensor: VisualWrenchSensor, image: np.ndarray, runs: int =
     times = []
     for k in range(runs + 2):
         started = time.perf_counter()
-        if getattr(sensor.backend, "takes_frames", False):
-            sensor.backend.run_frames(image[None])
-        else:
-            sensor.backend(preprocess_array(image, sensor.preprocess_config))
+        sensor.infer(image)
         if k >= 2:
             times.append(time.perf_counter() - started)
     return float(np.median(times))

@@ -42,8 +42,7 @@ approaches the limit as ``tanh`` (:func:`_saturate`), so a huge load never leave
 Fx, Ty and Fz all move the tips along the image vertical; their sum saturates at
 ``MAX_TIP_SHIFT`` as well, so no combination of loads takes a tip out of the view. The gains
 are sized so that the wrenches of the data protocol (up to 25 N and a few N·m) stay mostly in
-the linear range and each component moves some pixels by a pixel or more at the 128 px input
-of ``estimator/configs/vfts_synthetic.yaml``.
+the linear range (Fx reaches its knee at 13 N, Tx and Ty at 1.2 N·m).
 
 The aperture spreads the tips by ``APERTURE_PX_PER_M`` px/m.
 
