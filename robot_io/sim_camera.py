@@ -24,17 +24,21 @@ approaches the limit as ``tanh`` (:func:`_saturate`), so a huge load never leave
   (the pads grow by ``FZ_SCALE_PER_N`` = 1.2 %/N, limit ``MAX_FZ_SCALE`` = 35 %) and moves them
   toward the housing by ``FZ_GAIN_PX_PER_N`` = 0.8 px/N (limit ``MAX_FZ_SHIFT`` = 0.05 of the
   height); +Fz (a pull) does the opposite. The tips move a sixth as far per newton as under Fx.
-- **Tx** (``TILT_GAIN_DEG_PER_NM`` = 25 deg/(N·m), limit ``MAX_TILT_DEG`` = 60 deg): the pair
+- **Tx** (``TILT_GAIN_DEG_PER_NM`` = 35 deg/(N·m), limit ``MAX_TILT_DEG`` = 60 deg): the pair
   of fingertips rocks out of the image plane about the image-vertical axis: for +Tx the left tip
   moves away from the lens (its pad shrinks by up to ``TILT_DEPTH_SCALE`` = 50 % times
   ``sin(tilt)`` and moves up by ``TILT_DEPTH_PX`` = 30 px times ``sin(tilt)``), the right tip
   toward it (pad grows, moves down); both pads foreshorten across (ellipse width times
-  ``cos(tilt)``) and show their side rim (a lighter crescent) on the image-left side.
+  ``cos(tilt)``) and show their side wall (a lighter crescent, offset ``TILT_RIM_SHIFT`` = 1.0
+  pad radius times ``sin(tilt)``) on the image-left side, while each pad's dome (its lighter
+  apex) moves ``TILT_DOME_SHIFT`` = 1.2 radii times ``sin(tilt)`` (at most 0.55) the other way.
+  Wall and dome move to first order in the tilt, so a small tilt is seen where foreshortening
+  (second order) is not, and they tell a tilt from a translation (Fx, Fy move a pad whole).
 - **Ty** (same gain and limit): the fingertips pitch out of the image plane about the
   image-horizontal axis: for +Ty both tips swing up in the image by ``TILT_SWING_PX`` = 60 px
   times ``sin(tilt)`` while the middles of the fingers stay (a moment at the tip bends the
   distal end, unlike Fx), the pads foreshorten along the finger (ellipse height times
-  ``cos(tilt)``) and show their rim below the pad (above it for -Ty).
+  ``cos(tilt)``) and show their wall below the pad (above it for -Ty), the dome moving up.
 - **Tz** (``TWIST_GAIN_RAD_PER_NM`` = 1.0 rad/(N·m), limit ``MAX_TWIST_RAD`` = 1.0 rad): the
   pair of fingertips turns about its midpoint, positive counter-clockwise as seen in the
   image; the pad ellipses turn with it.
@@ -42,7 +46,7 @@ approaches the limit as ``tanh`` (:func:`_saturate`), so a huge load never leave
 Fx, Ty and Fz all move the tips along the image vertical; their sum saturates at
 ``MAX_TIP_SHIFT`` as well, so no combination of loads takes a tip out of the view. The gains
 are sized so that the wrenches of the data protocol (up to 25 N and a few N·m) stay mostly in
-the linear range (Fx reaches its knee at 13 N, Tx and Ty at 1.2 N·m).
+the linear range (Fx reaches its knee at 13 N, Tx and Ty at 0.86 N·m).
 
 The aperture spreads the tips by ``APERTURE_PX_PER_M`` px/m.
 
@@ -132,7 +136,7 @@ FZ_BOW_PX_PER_N = 1.5
 #: Largest bow (px at 640 px width).
 MAX_FZ_BOW_PX = 40.0
 #: Out-of-plane tilt of the fingertips per N·m of Tx or Ty (deg/(N·m)).
-TILT_GAIN_DEG_PER_NM = 25.0
+TILT_GAIN_DEG_PER_NM = 35.0
 #: Largest out-of-plane tilt (deg).
 MAX_TILT_DEG = 60.0
 #: Pad size change of a tip moved toward / away from the lens by a Tx rock, times sin(tilt).
@@ -141,6 +145,11 @@ TILT_DEPTH_SCALE = 0.5
 TILT_DEPTH_PX = 30.0
 #: Upward swing (px at 640 px width) of the tips under +Ty, times sin(tilt).
 TILT_SWING_PX = 60.0
+#: Side wall of a tilted pad: the rim shows offset by this times the pad radius times sin(tilt).
+TILT_RIM_SHIFT = 1.0
+#: The pad's dome (a lighter apex, 0.4 of the pad radius) moves from the pad's centre by this
+#: times the pad radius times sin(tilt), away from the side that shows its rim (at most 0.55 r).
+TILT_DOME_SHIFT = 1.2
 #: Twist of the fingertip pair per N·m of Tz (rad/(N·m)).
 TWIST_GAIN_RAD_PER_NM = 1.0
 #: Largest twist of the fingertip pair (rad).
@@ -170,16 +179,17 @@ class _GripperLook:
     edge: tuple[int, int, int]
     pad: tuple[int, int, int]
     rim: tuple[int, int, int]
+    dome: tuple[int, int, int]
     housing: tuple[int, int, int]
     housing_axes: tuple[float, float]  # fractions of (width, height)
     bellows: bool
 
 
 _LOOKS = {
-    "tendon": _GripperLook(0.467, 1.0, 32.0, 26.0, (38, 36, 40), (70, 70, 76), (60, 62, 150), (150, 160, 205),
-                           (30, 30, 32), (0.17, 0.17), False),
+    "tendon": _GripperLook(0.467, 1.0, 32.0, 26.0, (38, 36, 40), (70, 70, 76), (60, 62, 150), (30, 30, 100),
+                           (120, 130, 230), (30, 30, 32), (0.17, 0.17), False),
     "pneumatic": _GripperLook(0.534, PNEUMATIC_SOFTNESS, 48.0, 32.0, (150, 95, 30), (95, 55, 15), (40, 190, 235),
-                              (150, 235, 255), (85, 85, 90), (0.21, 0.13), True),
+                              (150, 235, 255), (140, 245, 255), (85, 85, 90), (0.21, 0.13), True),
 }
 _HOLDING_BGR = {"cloth": (190, 120, 40), "blanket": (120, 170, 200), "rigid": (50, 150, 60)}
 _RIGID_TOP_BGR = (110, 210, 120)
@@ -660,12 +670,19 @@ def render_gripper_image(
         # (Fz, Tx rock), turned with the twist; the side rim shows on the tilted side.
         r = pad_base * (1.0 + TILT_DEPTH_SCALE * depth[i])
         axes = _ax(r * math.cos(tilt_x), r * math.cos(tilt_y))
-        rim = np.array([-sin_x, sin_y]) * 0.55 * r
-        rim = np.array([rim[0] * c + rim[1] * s, -rim[0] * s + rim[1] * c])
+        side = np.array([-sin_x, sin_y])
+        side = np.array([side[0] * c + side[1] * s, -side[0] * s + side[1] * c])  # turned with the twist
+        rim = side * TILT_RIM_SHIFT * r
         ang = -math.degrees(twist)
         if abs(rim[0]) + abs(rim[1]) >= 0.5:
             cv2.ellipse(img, _pt(tip + rim), _ax(r, r), ang, 0.0, 360.0, look.rim, -1, cv2.LINE_AA, _SHIFT)
         cv2.ellipse(img, _pt(tip), axes, ang, 0.0, 360.0, look.pad, -1, cv2.LINE_AA, _SHIFT)
+        dome = -side * TILT_DOME_SHIFT * r
+        dome_len = math.hypot(*dome)
+        if dome_len > 0.55 * r:
+            dome *= 0.55 * r / dome_len
+        cv2.ellipse(img, _pt(tip + dome), _ax(0.4 * r * math.cos(tilt_x), 0.4 * r * math.cos(tilt_y)), ang, 0.0,
+                    360.0, look.dome, -1, cv2.LINE_AA, _SHIFT)
 
     if holding == "cloth":
         # The cloth is pinched between the pads: draw its middle over the fingers.
