@@ -738,6 +738,8 @@ class FTDataset(Dataset):
       default transform gives float32 (3, H, W) in [0, 1] with BGR kept. For the released model
       pass ``lambda im: estimator.preprocess.preprocess(im, cfg)``.
     - ``"wrench"``: float32 (6,) ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m, sensor frame).
+      Without ``with_images`` (a model that reads no image, the Effort Baseline) no image file
+      is read and ``transform`` receives an empty (0, 0, 3) array.
     - ``"efforts"`` (only with ``with_efforts``): float32 (6,) in ``EFFORT_NAMES`` order, NaN
       where the robot state lacks a value or the sample has none (see :func:`efforts_from_state`).
     - ``"index"``: ``i``; ``"sample_index"``: the index of the sample actually returned (equal
@@ -765,6 +767,7 @@ class FTDataset(Dataset):
         augment: Callable[[torch.Tensor, torch.Tensor, torch.Generator], tuple[torch.Tensor, torch.Tensor]] | None = None,
         seed: int = 0,
         with_efforts: bool = False,
+        with_images: bool = True,
     ) -> None:
         self.samples: list[Sample] = _samples_of(samples)
         if not self.samples:
@@ -775,6 +778,7 @@ class FTDataset(Dataset):
         self.augment = augment
         self.seed = int(seed)
         self.with_efforts = bool(with_efforts)
+        self.with_images = bool(with_images)
         self.epoch = 0
         #: Paths of files found unreadable in this process (image, F/T or state files).
         self.skipped: set[Path] = set()
@@ -798,8 +802,11 @@ class FTDataset(Dataset):
 
     def _load(self, j: int) -> dict[str, Any] | None:
         s = self.samples[j]
-        image = cv2.imread(str(s.image_path), cv2.IMREAD_COLOR)
-        if image is None or image.ndim != 3 or image.shape[2] != 3 or image.size == 0:
+        if not self.with_images:
+            image = np.zeros((0, 0, 3), np.uint8)
+        else:
+            image = cv2.imread(str(s.image_path), cv2.IMREAD_COLOR)
+        if self.with_images and (image is None or image.ndim != 3 or image.shape[2] != 3 or image.size == 0):
             reason = "image missing" if not s.image_path.exists() else "image unreadable"
             self._skip(j, s.image_path, reason)
             return None

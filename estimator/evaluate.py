@@ -94,7 +94,8 @@ def predict_samples(model: torch.nn.Module, samples: Sequence[Any], *, transform
                     batch_size: int = 16, workers: int = 0, device: str = "cpu") -> tuple[np.ndarray, np.ndarray, list[Any]]:
     """Run ``model`` over ``samples`` -> ``(pred (N, 6), true (N, 6), samples used)``.
 
-    ``efforts=True`` feeds the six efforts (Effort Baseline) instead of the image. Unreadable
+    ``efforts=True`` feeds the six efforts (Effort Baseline) instead of the image (no image file
+    is read). Unreadable
     samples are left out (the returned samples say which ones were used).
     """
     from torch.utils.data import DataLoader
@@ -105,7 +106,7 @@ def predict_samples(model: torch.nn.Module, samples: Sequence[Any], *, transform
     if efforts and transform is None:
         def transform(_img: np.ndarray) -> torch.Tensor:  # noqa: E306 - the image is not used
             return torch.zeros(0)
-    ds = FTDataset(list(samples), transform=transform, augment=None, with_efforts=efforts)
+    ds = FTDataset(list(samples), transform=transform, augment=None, with_efforts=efforts, with_images=not efforts)
     loader = DataLoader(ds, batch_size=batch_size, shuffle=False, num_workers=workers)
     model = model.to(dev).eval()
     preds, trues, used = [], [], []

@@ -21,6 +21,10 @@ Episodes (each picked at random, with random targets, while the session lasts):
 - ``press_limb``: the same on the manikin's forearm or thigh.
 - ``pull_blanket``: lower onto the blanket's edge, close, lift, drive the base forward until the
   blanket pulls back with a random target, lower, release.
+- ``wipe_limb``: as the cleaning skill does: take a cloth, point it straight down (wrist pitch
+  about -1.4 rad), press it on the forearm or thigh to a random 2-9 N and slide it along the
+  limb for 8-25 cm at 1-4 cm/s, back and forth, the lift fixed (so the force changes as the limb's
+  radius does), then lift off and give the cloth back if the session did not start with one.
 
 Data collection uses the true force to keep every sample under ``max_force`` (as the operator
 watched the ATI's readings): the targets stay 8 N below it, and whenever the true force passes
@@ -39,14 +43,14 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from robot_io import JOINTS, MockConfig, MockStretch, SceneConfig
-from robot_io.mock import REALISTIC_EFFORT_PLAY
+from robot_io.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY
 from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
 from robot_io.validation import check_known_keys, check_number
 
 from .data import write_sample
 
 #: Episodes of the protocol.
-EPISODES: tuple[str, ...] = ("press_bed", "press_limb", "pull_blanket")
+EPISODES: tuple[str, ...] = ("press_bed", "press_limb", "pull_blanket", "wipe_limb")
 #: Epoch (s) of the first session's clock: stems look like a recorder's (``1700000000_000``).
 EPOCH0 = 1_700_000_000.0
 PERIOD = 1 / 30
@@ -81,6 +85,8 @@ class SynthConfig:
         effort_play: the simulated joints' friction as the efforts see it
             (:attr:`~robot_io.MockConfig.effort_play`; default a real Stretch's size), so that the
             Effort Baseline meets friction as on a real robot.
+        effort_drift: the efforts' slow offsets (:attr:`~robot_io.MockConfig.effort_drift`;
+            default :data:`~robot_io.mock.REALISTIC_EFFORT_DRIFT`).
     """
 
     gripper: str = "tendon"
@@ -90,12 +96,13 @@ class SynthConfig:
     test_sessions: int | None = None
     session_seconds: float = 60.0
     max_force: float = 25.0
-    episode_weights: Mapping[str, float] = field(default_factory=lambda: {"press_bed": 0.45, "press_limb": 0.3,
-                                                                         "pull_blanket": 0.25})
+    episode_weights: Mapping[str, float] = field(default_factory=lambda: {"press_bed": 0.35, "press_limb": 0.2,
+                                                                         "pull_blanket": 0.25, "wipe_limb": 0.2})
     seed: int = 0
     jpeg_quality: int = 95
     vary_rooms: bool = True
     effort_play: Mapping[str, float] = field(default_factory=lambda: dict(REALISTIC_EFFORT_PLAY))
+    effort_drift: Mapping[str, float] = field(default_factory=lambda: dict(REALISTIC_EFFORT_DRIFT))
 
     def __post_init__(self) -> None:
         cam = _camera_module()
@@ -124,8 +131,9 @@ class SynthConfig:
                 raise ValueError(f"SynthConfig.{name} must be an int >= {1 if name != 'seed' else 0}, got {v!r}")
         if not isinstance(self.vary_rooms, bool):
             raise ValueError(f"SynthConfig.vary_rooms must be true or false, got {self.vary_rooms!r}")
-        MockConfig(effort_play=self.effort_play)  # validates it
+        MockConfig(effort_play=self.effort_play, effort_drift=self.effort_drift)  # validates them
         object.__setattr__(self, "effort_play", dict(self.effort_play))
+        object.__setattr__(self, "effort_drift", dict(self.effort_drift))
         if not 1 <= self.jpeg_quality <= 100:
             raise ValueError(f"SynthConfig.jpeg_quality must be in [1, 100], got {self.jpeg_quality}")
         check_number("SynthConfig.session_seconds", self.session_seconds, positive=True)
@@ -214,7 +222,12 @@ class _Session:
         return self.robot.now() >= self.end
 
     def force(self) -> float:
+        """The true force magnitude the sensor reads (N), the gripper's weight change included."""
         return float(np.linalg.norm(self.robot.true_wrench("sensor")[:3]))
+
+    def contact_force(self) -> float:
+        """The magnitude of the force from contacts alone (N): what a press target means."""
+        return float(np.linalg.norm(self.robot.true_contact_wrench()[:3]))
 
     def step(self) -> None:
         """Advance one camera period and write the new frame with its true wrench and state."""
@@ -276,15 +289,16 @@ class _Session:
                 return
 
     def press(self, target: float, speed: float) -> bool:
-        """Lower the lift until the true force reaches ``target`` (N); False if nothing was met."""
+        """Lower the lift until the contact force reaches ``target`` (N), or the true force the
+        guard; False if nothing was met."""
         robot = self.robot
-        if self.force() >= min(target, self.guard):
+        if self.contact_force() >= target or self.force() >= self.guard:
             return True
         robot.set_velocity("lift", -speed)
         start = robot.get_status().position("lift")
         while not self.over:
             self.step()
-            if self.force() >= min(target, self.guard):
+            if self.contact_force() >= target or self.force() >= self.guard:
                 robot.stop()
                 self.until_still(2.0)
                 return True
@@ -299,8 +313,27 @@ class _Session:
         robot = self.robot
         spec = robot.spec(joint)
         target = min(max(robot.get_status().position(joint) + delta, spec.lower), spec.upper)
-        robot.move_to(joint, target, speed=min(speed, spec.max_speed))
-        self.until_still(4.0)
+        speed = min(speed, spec.max_speed)
+        robot.move_to(joint, target, speed=speed)
+        self.until_still(max(4.0, abs(delta) / speed + 2.0))
+
+    def slide(self, joint: str, delta: float, speed: float, force: float) -> None:
+        """Move ``joint`` by ``delta`` at ``speed`` while the lift holds the contact force near
+        ``force`` (N), as the wiping controller follows a limb's curvature."""
+        robot = self.robot
+        spec = robot.spec(joint)
+        target = min(max(robot.get_status().position(joint) + delta, spec.lower), spec.upper)
+        speed = min(speed, spec.max_speed)
+        robot.move_to(joint, target, speed=speed)
+        end = robot.now() + abs(delta) / speed + 2.0
+        while not self.over and robot.now() < end:
+            self.step()
+            err = force - self.contact_force()
+            robot.set_velocity("lift", float(np.clip(-0.004 * err, -0.02, 0.02)))
+            if abs(robot.get_status().position(joint) - target) < 1e-3:
+                break
+        robot.stop()
+        self.until_still(1.0)
 
     def lift_to(self, height: float) -> None:
         spec = self.robot.spec("lift")
@@ -419,6 +452,40 @@ def _press_limb(s: _Session, rng: np.random.Generator) -> None:
     _clear(s)
 
 
+def _wipe_limb(s: _Session, rng: np.random.Generator) -> None:
+    robot = s.robot
+    had_cloth = robot.holding_cloth
+    robot.grasp_cloth()
+    robot.close_gripper()
+    limb = robot.scene.limbs[int(rng.integers(len(robot.scene.limbs)))]
+    a, b = np.array(limb.start), np.array(limb.end)
+    u = float(rng.uniform(0.2, 0.5))
+    point = a + u * (b - a)
+    _clear(s)
+    robot.move_to("wrist_pitch", float(rng.uniform(-1.5, -1.25)))
+    robot.move_to("wrist_yaw", float(rng.uniform(-0.15, 0.15)))
+    robot.move_to("wrist_roll", float(rng.uniform(-0.15, 0.15)))
+    s.until_still()
+    here = robot.true_grasp_position("odom")
+    s.guarded("base_x", float(point[0] - here[0]), 0.05)
+    s.guarded("arm", float(here[1] - point[1]), 0.05)
+    _approach(s, robot.scene.bed_height + 2 * max(limb.radius_start, limb.radius_end))
+    target = float(rng.uniform(2.0, 9.0))
+    if s.press(target, float(rng.uniform(0.01, 0.025))):
+        along = (b - a) / max(float(np.linalg.norm(b - a)), 1e-9)
+        # base_x moves along odom x, the arm along odom -y
+        joint, sign = ("base_x", float(np.sign(along[0]) or 1.0)) if abs(along[0]) >= abs(along[1]) else \
+            ("arm", -float(np.sign(along[1]) or 1.0))
+        for _ in range(int(rng.integers(1, 4))):
+            s.slide(joint, sign * float(rng.uniform(0.08, 0.25)) * (1.0 if rng.random() < 0.5 else -1.0),
+                    float(rng.uniform(0.01, 0.04)), target)
+            if s.over:
+                break
+    _clear(s)
+    if not had_cloth:
+        robot.grasp_cloth(False)
+
+
 def _pull_blanket(s: _Session, rng: np.random.Generator, start: Mapping[str, float]) -> None:
     robot = s.robot
     _clear(s)
@@ -441,7 +508,7 @@ def _pull_blanket(s: _Session, rng: np.random.Generator, start: Mapping[str, flo
     while not s.over and travelled < 0.6:
         s.step()
         travelled = robot.get_status().position("base_x") - x0
-        if s.force() >= min(target, s.guard):
+        if s.contact_force() >= target or s.force() >= s.guard:
             break
     robot.stop()
     s.until_still(2.0)
@@ -468,7 +535,7 @@ def record_session(out: Path, environment: str, config: SynthConfig, index: int,
                                  variant=(index + 1 if config.vary_rooms else 0) if variant is None else variant)
     robot = MockStretch(seed=int(np.random.SeedSequence([seed, index]).generate_state(1)[0] % (2**31)), scene=scene,
                         config=MockConfig(camera=camera, holding_cloth=bool(rng.random() < 0.3),
-                                          effort_play=config.effort_play))
+                                          effort_play=config.effort_play, effort_drift=config.effort_drift))
     start = robot.get_status().positions()
     s = _Session(out, robot, EPOCH0 + 1000.0 * index, config.session_seconds, config.max_force, config.jpeg_quality,
                  report, tick)
@@ -483,6 +550,8 @@ def record_session(out: Path, environment: str, config: SynthConfig, index: int,
                 _press_bed(s, rng)
             elif episode == "press_limb":
                 _press_limb(s, rng)
+            elif episode == "wipe_limb":
+                _wipe_limb(s, rng)
             else:
                 _pull_blanket(s, rng, start)
         except _TooHard:  # backed off already; start the next episode from the clear height

@@ -545,8 +545,11 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
     want_efforts = cfg.model == "effort_mlp"
     transform = _transform_for(cfg) if cfg.model == "vfts" else _no_image
     augment = TrainAugment(_jitter_for(cfg), cfg.hflip) if cfg.model == "vfts" else None
-    train_ds = FTDataset(train_samples, transform=transform, augment=augment, seed=cfg.seed, with_efforts=want_efforts)
-    val_ds = FTDataset(val_samples, transform=transform, augment=None, seed=cfg.seed, with_efforts=want_efforts)
+    images = cfg.model == "vfts"
+    train_ds = FTDataset(train_samples, transform=transform, augment=augment, seed=cfg.seed, with_efforts=want_efforts,
+                         with_images=images)
+    val_ds = FTDataset(val_samples, transform=transform, augment=None, seed=cfg.seed, with_efforts=want_efforts,
+                       with_images=images)
     progress.message(
         f"training {cfg.model} ({cfg.gripper}) on {len(train_samples)} samples, validating on "
         f"{len(val_samples)} ({val_how}); c = {c:.6g}; device {device}" + (f"; {world} processes" if distributed else "")

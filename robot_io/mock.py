@@ -58,6 +58,12 @@ class MockConfig:
             to that width (a backlash or "play" operator, rate-independent). 0 everywhere (the
             default): the efforts follow the load exactly, up to the noise.
             :data:`REALISTIC_EFFORT_PLAY` approximates a real Stretch's friction.
+        effort_drift: slow offsets of the efforts, per joint of :data:`EFFORT_PLAY_JOINTS` (the
+            standard deviation, N or N·m; missing joints 0): each reported load is off by a
+            constant of the session plus a slow wander (three sinusoids of periods 10-60 s),
+            drawn from the seed, as a real Stretch's motor currents drift with temperature,
+            cable drag and the pose of the arm. :data:`REALISTIC_EFFORT_DRIFT` is sized with
+            the friction bands to the paper's Effort Baseline.
     """
 
     model: str = "SE3"
@@ -68,15 +74,19 @@ class MockConfig:
     gripper_load: GripperLoad | None = None
     camera: SimCameraConfig = field(default_factory=SimCameraConfig)
     effort_play: Mapping[str, float] = field(default_factory=dict)
+    effort_drift: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.effort_play, Mapping):
-            raise ValueError(f"effort_play must be a mapping of joint to friction band, got {self.effort_play!r}")
-        for name, width in self.effort_play.items():
-            if name not in EFFORT_PLAY_JOINTS:
-                raise ValueError(f"effort_play: unknown joint {name!r}; expected some of {', '.join(EFFORT_PLAY_JOINTS)}")
-            if isinstance(width, bool) or not isinstance(width, (int, float)) or not math.isfinite(width) or width < 0:
-                raise ValueError(f"effort_play[{name!r}] must be a finite band >= 0, got {width!r}")
+        for field_name, what in (("effort_play", "friction band"), ("effort_drift", "drift")):
+            value = getattr(self, field_name)
+            if not isinstance(value, Mapping):
+                raise ValueError(f"{field_name} must be a mapping of joint to {what}, got {value!r}")
+            for name, width in value.items():
+                if name not in EFFORT_PLAY_JOINTS:
+                    raise ValueError(f"{field_name}: unknown joint {name!r}; expected some of "
+                                     f"{', '.join(EFFORT_PLAY_JOINTS)}")
+                if isinstance(width, bool) or not isinstance(width, (int, float)) or not math.isfinite(width) or width < 0:
+                    raise ValueError(f"{field_name}[{name!r}] must be a finite {what} >= 0, got {width!r}")
         if not isinstance(self.camera, SimCameraConfig):
             raise ValueError(f"camera must be a SimCameraConfig, got {type(self.camera).__name__}")
         if not (isinstance(self.physics_dt, (int, float)) and 1e-4 <= self.physics_dt <= 0.02):
@@ -90,10 +100,16 @@ class MockConfig:
 #: Joints whose reported effort can lag the load by a friction band (:attr:`MockConfig.effort_play`).
 EFFORT_PLAY_JOINTS: tuple[str, ...] = ("lift", "arm", "wrist_roll", "wrist_pitch", "wrist_yaw")
 #: Friction bands of about a real Stretch's size: the lift's belt and carriage and the arm's
-#: telescoping sections (N), the wrist servos' gear trains (N·m). With them, an MLP on the six
-#: efforts reads forces about as poorly as the paper's Effort Baseline did on a real robot.
-REALISTIC_EFFORT_PLAY: dict[str, float] = {"lift": 8.0, "arm": 6.0, "wrist_roll": 0.15, "wrist_pitch": 0.2,
-                                           "wrist_yaw": 0.15}
+#: telescoping sections (N), the wrist servos' gear trains (N·m). Sized with
+#: ``benchmarks/effort_realism.py`` so that an MLP on the six efforts reads the wrench about as
+#: poorly as the paper's Effort Baseline did on a real robot (0.80 of the Mean-Guesser's RMSE_F,
+#: 0.63 of its RMSE_T, tendon gripper).
+REALISTIC_EFFORT_PLAY: dict[str, float] = {"lift": 12.0, "arm": 9.0, "wrist_roll": 0.225, "wrist_pitch": 0.3,
+                                           "wrist_yaw": 0.225}
+#: Slow drifts of the efforts (standard deviations, N and N·m; :attr:`MockConfig.effort_drift`),
+#: sized with the bands above.
+REALISTIC_EFFORT_DRIFT: dict[str, float] = {"lift": 6.0, "arm": 4.5, "wrist_roll": 0.15, "wrist_pitch": 0.225,
+                                            "wrist_yaw": 0.15}
 
 
 #: The paper's blanket-grasp start (the authors' make_bed HOME: lift 0.95 m, arm 0.4 m, pitch
@@ -148,6 +164,11 @@ class MockStretch(StretchDriver):
         self._load = self.config.gripper_load or self.kinematics.gripper_load
         self._rng = np.random.default_rng([self.seed, 1])
         self._play: dict[str, float] = {}  # the efforts' lagging loads (effort_play)
+        drift_rng = np.random.default_rng([self.seed, 7])
+        # per joint: a constant and three (amplitude, frequency (Hz), phase) for effort_drift
+        self._drift = {name: (drift_rng.normal() / math.sqrt(2.0), drift_rng.normal(size=3) / math.sqrt(3.0),
+                              drift_rng.uniform(1 / 60, 1 / 10, size=3), drift_rng.uniform(0, 2 * math.pi, size=3))
+                       for name in EFFORT_PLAY_JOINTS}
         self._step_count = 0
         self._wake_at = 0.0
         self._dt = float(self.config.physics_dt)
@@ -374,6 +395,10 @@ class MockStretch(StretchDriver):
         for name, width in self.config.effort_play.items():
             true_load = float(load[name])
             load[name] = self._play[name] = _play(self._play.get(name, true_load), true_load, float(width))
+        t = self.now()
+        for name, sd in self.config.effort_drift.items():
+            const, amp, freq, phase = self._drift[name]
+            load[name] += float(sd) * (const + float(np.sum(amp * np.sin(2 * math.pi * freq * t + phase))) / math.sqrt(2.0))
         e = np.array([
             joint_force_to_effort("lift", load["lift"]),
             joint_force_to_effort("arm", load["arm"]),
@@ -405,6 +430,11 @@ class MockStretch(StretchDriver):
             r = self.kinematics.sensor_to_base(self._q)
             return np.concatenate([r @ self._true_wrench[:3], r @ self._true_wrench[3:]])
         raise InvalidCommandError(f"unknown frame {frame!r}; expected 'sensor' or 'base'")
+
+    def true_contact_wrench(self) -> np.ndarray:
+        """The wrench (N, N·m, sensor frame) that contacts alone exert on the gripper now: the
+        true wrench without the gravity change since the level pose."""
+        return self._contact_wrench.copy()
 
     def true_grasp_position(self, frame: str = "odom") -> np.ndarray:
         """Where the grasp centre is now (m), in ``"odom"`` (the world) or ``"base"``; read from

@@ -471,3 +471,23 @@ def test_wrench_array_reads_every_ft(tmp_path):
     index.samples[1].ft_path.unlink()
     with pytest.raises(FileNotFoundError, match=index.samples[1].ft_path.name):
         wrench_array(index)
+
+
+def test_a_dataset_without_images_reads_no_image_file(tmp_path) -> None:
+    """The Effort Baseline reads efforts only: FTDataset(with_images=False) never opens a JPEG."""
+    from estimator.data import FTDataset, scan_dataset, write_sample
+
+    state = {"lift_effort": 1.0, "arm_effort": 2.0, "roll_effort": 0.0, "pitch_effort": 0.0, "yaw_effort": 0.0,
+             "gripper_effort": 0.0}
+    for k in range(3):
+        write_sample(tmp_path / "train" / "s", 100.0 + k, np.zeros((8, 8, 3), np.uint8), 100.0 + k, np.full(6, k, float),
+                     state)
+    for p in (tmp_path / "train" / "s" / "cam").iterdir():
+        p.write_bytes(b"not a jpeg")  # would be skipped as unreadable if it were read
+    ds = FTDataset(scan_dataset(tmp_path, "train"), transform=lambda im: torch.zeros(0), with_efforts=True,
+                   with_images=False)
+    items = [ds[i] for i in range(3)]
+    assert [float(it["wrench"][0]) for it in items] == [0.0, 1.0, 2.0] and not ds.skipped
+    assert float(items[0]["efforts"][1]) == 2.0
+    with pytest.raises(RuntimeError, match="readable"):
+        FTDataset(scan_dataset(tmp_path, "train"), transform=lambda im: torch.zeros(0))[0]

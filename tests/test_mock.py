@@ -254,3 +254,27 @@ def test_effort_play_lags_the_load_by_the_friction_band() -> None:
 def test_bad_effort_play_raises(play: object, match: str) -> None:
     with pytest.raises(ValueError, match=match):
         MockConfig(effort_play=play)  # type: ignore[arg-type]
+
+
+def test_effort_drift_is_a_slow_seeded_offset_of_the_reported_load() -> None:
+    from robot_io.specs import effort_to_joint_force
+
+    def lift_trace(seed: int, drift: dict) -> np.ndarray:
+        robot = MockStretch(seed=seed, sensor=NOISELESS, lift=1.0,
+                            config=MockConfig(effort_noise_pct=0.0, effort_drift=drift))
+        out = []
+        for _ in range(60):
+            out.append(effort_to_joint_force("lift", robot.get_status().efforts["lift_effort"]))
+            robot.sleep(1.0)
+        return np.array(out)
+
+    still = lift_trace(0, {})
+    drifting = lift_trace(0, {"lift": 4.0})
+    assert np.ptp(still) < 1e-9  # no drift, no noise: a robot at rest reads a constant load
+    offset = drifting - still
+    assert 0.5 < np.std(offset) + abs(np.mean(offset)) < 20.0  # of the size asked for (sd 4 N)
+    assert np.max(np.abs(np.diff(offset))) < 0.5 * np.ptp(offset)  # slow: no jumps from one second to the next
+    np.testing.assert_array_equal(drifting, lift_trace(0, {"lift": 4.0}))  # the seed fixes it
+    assert not np.allclose(drifting, lift_trace(1, {"lift": 4.0}))
+    with pytest.raises(ValueError, match="effort_drift"):
+        MockConfig(effort_drift={"gripper": 1.0})

@@ -113,3 +113,23 @@ def test_a_press_past_the_guard_backs_off_and_abandons_the_episode(tmp_path) -> 
             session.step()
     f = [float(np.linalg.norm(w[:3])) for w in session.report.wrenches]
     assert max(f) <= 25.0 and f[-1] < 10.0  # it stopped, raised the lift, and recorded all of it
+
+
+def test_the_wipe_episode_presses_a_held_cloth_on_a_limb_and_slides_along_it(tmp_path) -> None:
+    """The cleaning skill's contact (a held cloth pointed down, a few N, sliding) is in the data."""
+    reports = generate_dataset(tmp_path, _config(session_seconds=25.0, episode_weights={"wipe_limb": 1.0}))
+    root = tmp_path / "train"
+    w = np.array(reports["train"].wrenches)
+    states = [read_robot_state(p) for p in sorted(root.glob("*/robot_state/*.txt"))]
+    pitch = np.array([s["pitch"] for s in states])
+    x = np.array([s["x"] for s in states])
+    grip = np.array([s["gripper_effort"] for s in states])
+    down = pitch < -1.2
+    assert down.mean() > 0.5, "the cloth points straight down for most of the session"
+    # in free air at one pitch the sensor reads a constant (the weight's change since the level
+    # pose): contact is where the reading departs from it
+    free = np.median(w[down], axis=0)
+    pressing = down & (np.linalg.norm(w[:, :3] - free[:3], axis=1) > 1.5)
+    assert pressing.mean() > 0.2, "much of a wiping session is spent pressing on the limb"
+    assert np.ptp(x[pressing]) > 0.05, "the base slides the cloth along the limb while pressing"
+    assert np.all(grip[pressing] < -20), "the cloth is held (the gripper squeezes) while wiping"
