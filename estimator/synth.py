@@ -329,7 +329,7 @@ class _Session:
         while not self.over and robot.now() < end:
             self.step()
             err = force - self.contact_force()
-            robot.set_velocity("lift", float(np.clip(-0.004 * err, -0.02, 0.02)))
+            robot.set_velocity("lift", float(np.clip(-0.006 * err, -0.04, 0.04)))
             if abs(robot.get_status().position(joint) - target) < 1e-3:
                 break
         robot.stop()
@@ -373,6 +373,19 @@ CLEAR_LIFT = 1.0
 
 def _clear(s: _Session) -> None:
     s.lift_to(max(s.robot.get_status().position("lift"), CLEAR_LIFT))
+
+
+def _recover(s: _Session) -> None:
+    """After a press too hard (already backed off): rise to the clear height, then open the
+    gripper (a held blanket is let go in free air). Each new near-limit reading backs off again."""
+    for _ in range(5):
+        try:
+            _clear(s)
+            s.robot.open_gripper()
+            s.until_still(3.0)
+            return
+        except _TooHard:
+            continue
 
 
 def _set_wrist(s: _Session, rng: np.random.Generator) -> None:
@@ -470,6 +483,14 @@ def _wipe_limb(s: _Session, rng: np.random.Generator) -> None:
     s.guarded("base_x", float(point[0] - here[0]), 0.05)
     s.guarded("arm", float(here[1] - point[1]), 0.05)
     _approach(s, robot.scene.bed_height + 2 * max(limb.radius_start, limb.radius_end))
+    try:
+        _wipe_strokes(s, rng, a, b)
+    finally:
+        if not had_cloth:
+            robot.grasp_cloth(False)
+
+
+def _wipe_strokes(s: _Session, rng: np.random.Generator, a: np.ndarray, b: np.ndarray) -> None:
     target = float(rng.uniform(2.0, 9.0))
     if s.press(target, float(rng.uniform(0.01, 0.025))):
         along = (b - a) / max(float(np.linalg.norm(b - a)), 1e-9)
@@ -482,8 +503,6 @@ def _wipe_limb(s: _Session, rng: np.random.Generator) -> None:
             if s.over:
                 break
     _clear(s)
-    if not had_cloth:
-        robot.grasp_cloth(False)
 
 
 def _pull_blanket(s: _Session, rng: np.random.Generator, start: Mapping[str, float]) -> None:
@@ -555,8 +574,7 @@ def record_session(out: Path, environment: str, config: SynthConfig, index: int,
             else:
                 _pull_blanket(s, rng, start)
         except _TooHard:  # backed off already; start the next episode from the clear height
-            robot.open_gripper()
-            _clear(s)
+            _recover(s)
     report.sessions += 1
     return s.samples
 
