@@ -328,6 +328,8 @@ class _Session:
         end = robot.now() + abs(delta) / speed + 2.0
         while not self.over and robot.now() < end:
             self.step()
+            if self.contact_force() > force + 6.0:  # caught on something: stop and let the next stroke go
+                break
             err = force - self.contact_force()
             robot.set_velocity("lift", float(np.clip(-0.006 * err, -0.04, 0.04)))
             if abs(robot.get_status().position(joint) - target) < 1e-3:
@@ -493,13 +495,17 @@ def _wipe_limb(s: _Session, rng: np.random.Generator) -> None:
 def _wipe_strokes(s: _Session, rng: np.random.Generator, a: np.ndarray, b: np.ndarray) -> None:
     target = float(rng.uniform(2.0, 9.0))
     if s.press(target, float(rng.uniform(0.01, 0.025))):
-        along = (b - a) / max(float(np.linalg.norm(b - a)), 1e-9)
+        length = float(np.linalg.norm(b - a))
+        along = (b - a) / max(length, 1e-9)
         # base_x moves along odom x, the arm along odom -y
         joint, sign = ("base_x", float(np.sign(along[0]) or 1.0)) if abs(along[0]) >= abs(along[1]) else \
             ("arm", -float(np.sign(along[1]) or 1.0))
         for _ in range(int(rng.integers(1, 4))):
-            s.slide(joint, sign * float(rng.uniform(0.08, 0.25)) * (1.0 if rng.random() < 0.5 else -1.0),
-                    float(rng.uniform(0.01, 0.04)), target)
+            # stay on the limb, 10-90 % of its length: its ends are steps a cloth catches on
+            u = float(np.dot(s.robot.true_grasp_position("odom")[:2] - a, along)) / max(length, 1e-9)
+            dist = float(rng.uniform(0.08, 0.25)) / max(length, 1e-9)
+            du = float(np.clip(dist if rng.random() < 0.5 else -dist, 0.1 - u, 0.9 - u))
+            s.slide(joint, sign * du * length, float(rng.uniform(0.01, 0.04)), target)
             if s.over:
                 break
     _clear(s)
