@@ -148,8 +148,11 @@ def uninterrupted(tmp_path_factory) -> dict[tuple[str, int], dict]:
 
 def _start_and_wait(log: Path, min_lines: int = 2, timeout: float = 30.0) -> subprocess.Popen:
     """Start run_tasks.py on ``log``; return once the log has ``min_lines`` complete lines."""
+    # Ctrl-C reaches the script as it would from a terminal, even when the tests themselves run in
+    # the background (where SIGINT is ignored, and Python keeps an ignored SIGINT ignored)
     proc = subprocess.Popen([sys.executable, str(SCRIPT), *KILL_ARGS, "--log", str(log)], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + timeout
     while not (log.exists() and log.read_bytes().count(b"\n") >= min_lines):
         if proc.poll() is not None:
