@@ -22,9 +22,10 @@ Episodes (each picked at random, with random targets, while the session lasts):
 - ``pull_blanket``: lower onto the blanket's edge, close, lift, drive the base forward until the
   blanket pulls back with a random target, lower, release.
 - ``wipe_limb``: as the cleaning skill does: take a cloth, point it straight down (wrist pitch
-  about -1.4 rad), press it on the forearm or thigh to a random 2-9 N and slide it along the
-  limb for 8-25 cm at 1-4 cm/s, back and forth, the lift fixed (so the force changes as the limb's
-  radius does), then lift off and give the cloth back if the session did not start with one.
+  -1.5 to -1.25 rad), press it on the forearm or thigh to a random 2-9 N of contact force and
+  make 1-3 strokes of 8-25 cm along the limb at 1-4 cm/s while the lift follows its curve
+  (strokes stay within 10-90 % of the limb's length and stop when the cloth catches), then lift
+  off and give the cloth back if the session did not start with one.
 
 Data collection uses the true force to keep every sample under ``max_force`` (as the operator
 watched the ATI's readings): the targets stay 8 N below it, and whenever the true force passes
@@ -328,10 +329,10 @@ class _Session:
         end = robot.now() + abs(delta) / speed + 2.0
         while not self.over and robot.now() < end:
             self.step()
-            if self.contact_force() > force + 6.0:  # caught on something: stop and let the next stroke go
+            contact = self.contact_force()
+            if contact > force + 6.0:  # caught on something: stop and let the next stroke go
                 break
-            err = force - self.contact_force()
-            robot.set_velocity("lift", float(np.clip(-0.006 * err, -0.04, 0.04)))
+            robot.set_velocity("lift", float(np.clip(-0.006 * (force - contact), -0.04, 0.04)))
             if abs(robot.get_status().position(joint) - target) < 1e-3:
                 break
         robot.stop()
@@ -451,17 +452,23 @@ def _press_bed(s: _Session, rng: np.random.Generator) -> None:
     _clear(s)
 
 
+def _lower_over_limb(s: _Session, limb: object, point: np.ndarray) -> None:
+    """Move the grasp centre over ``point`` (odom x, y; m) at the clear height (base_x along x,
+    the arm along -y), then lower it toward the limb's top."""
+    robot = s.robot
+    here = robot.true_grasp_position("odom")
+    s.guarded("base_x", float(point[0] - here[0]), 0.05)
+    s.guarded("arm", float(here[1] - point[1]), 0.05)
+    _approach(s, robot.scene.bed_height + 2 * max(limb.radius_start, limb.radius_end))  # type: ignore[attr-defined]
+
+
 def _press_limb(s: _Session, rng: np.random.Generator) -> None:
     robot = s.robot
     limb = robot.scene.limbs[int(rng.integers(len(robot.scene.limbs)))]
     a, b = np.array(limb.start), np.array(limb.end)
     point = a + rng.uniform(0.25, 0.75) * (b - a)
     _set_wrist(s, rng)
-    # move the grasp centre over the point at the clear height: base_x along x, arm along -y
-    here = robot.true_grasp_position("odom")
-    s.guarded("base_x", float(point[0] - here[0]), 0.05)
-    s.guarded("arm", float(here[1] - point[1]), 0.05)
-    _approach(s, robot.scene.bed_height + 2 * max(limb.radius_start, limb.radius_end))
+    _lower_over_limb(s, limb, point)
     if s.press(float(rng.uniform(1.5, min(15.0, s.max_force - 8.0))), float(rng.uniform(0.01, 0.03))):
         _in_contact(s, rng)
     _clear(s)
@@ -481,10 +488,7 @@ def _wipe_limb(s: _Session, rng: np.random.Generator) -> None:
     robot.move_to("wrist_yaw", float(rng.uniform(-0.15, 0.15)))
     robot.move_to("wrist_roll", float(rng.uniform(-0.15, 0.15)))
     s.until_still()
-    here = robot.true_grasp_position("odom")
-    s.guarded("base_x", float(point[0] - here[0]), 0.05)
-    s.guarded("arm", float(here[1] - point[1]), 0.05)
-    _approach(s, robot.scene.bed_height + 2 * max(limb.radius_start, limb.radius_end))
+    _lower_over_limb(s, limb, point)
     try:
         _wipe_strokes(s, rng, a, b)
     finally:
