@@ -802,14 +802,14 @@ class FTDataset(Dataset):
 
     def _load(self, j: int) -> dict[str, Any] | None:
         s = self.samples[j]
-        if not self.with_images:
-            image = np.zeros((0, 0, 3), np.uint8)
-        else:
+        if self.with_images:
             image = cv2.imread(str(s.image_path), cv2.IMREAD_COLOR)
-        if self.with_images and (image is None or image.ndim != 3 or image.shape[2] != 3 or image.size == 0):
-            reason = "image missing" if not s.image_path.exists() else "image unreadable"
-            self._skip(j, s.image_path, reason)
-            return None
+            if image is None or image.ndim != 3 or image.shape[2] != 3 or image.size == 0:
+                reason = "image missing" if not s.image_path.exists() else "image unreadable"
+                self._skip(j, s.image_path, reason)
+                return None
+        else:
+            image = np.zeros((0, 0, 3), np.uint8)
         try:
             wrench = load_wrench(s.ft_path)
         except (FileNotFoundError, ValueError) as exc:

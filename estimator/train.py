@@ -543,9 +543,9 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
     target_mean = train_w.mean(axis=0)
 
     want_efforts = cfg.model == "effort_mlp"
-    transform = _transform_for(cfg) if cfg.model == "vfts" else _no_image
-    augment = TrainAugment(_jitter_for(cfg), cfg.hflip) if cfg.model == "vfts" else None
     images = cfg.model == "vfts"
+    transform = _transform_for(cfg) if images else _no_image
+    augment = TrainAugment(_jitter_for(cfg), cfg.hflip) if images else None
     train_ds = FTDataset(train_samples, transform=transform, augment=augment, seed=cfg.seed, with_efforts=want_efforts,
                          with_images=images)
     val_ds = FTDataset(val_samples, transform=transform, augment=None, seed=cfg.seed, with_efforts=want_efforts,
