@@ -61,9 +61,13 @@ Outlier gate:
     not used: the filter only predicts to its time, :attr:`WrenchKalmanFilter.gated_count` and
     :attr:`WrenchKalmanFilter.consecutive_gated` grow, and the returned estimate is the
     prediction (``raw`` still the input). After ``max_gated`` consecutive gated measurements
-    (default 5), the next one that also fails the gate re-initializes the filter on it (a real
-    step is not an outlier forever); :attr:`WrenchKalmanFilter.reinit_count` counts those. An
-    accepted measurement resets the consecutive count. ``gate_probability=None`` disables
+    (default 1), the next one that also fails the gate re-initializes the filter on it (a real
+    step is not an outlier forever); :attr:`WrenchKalmanFilter.reinit_count` counts those. The
+    default drops a single wild frame and follows a step from its second frame: a touch can
+    change the force by many times the measurement noise within one frame, and the more accurate
+    the source (a trained VFTS-Net's residual is a fraction of a newton), the more real touches
+    fail the gate. Waiting five frames (0.17 s) hid a 2 N contact from the controller and from
+    the effort cross-check, which then stopped the skill. An accepted measurement resets the consecutive count. ``gate_probability=None`` disables
     the gate.
 
 Gaps:
@@ -158,7 +162,8 @@ class KalmanConfig:
         gate_probability: probability of the chi-square (6 dof) gate on the innovation's squared
             Mahalanobis distance, in (0, 1); None disables gating.
         max_gated: consecutive gated measurements after which the next out-of-gate one
-            re-initializes the filter, an int >= 0.
+            re-initializes the filter, an int >= 0 (1: one wild frame is dropped, a step is
+            followed from its second frame).
         max_gap: a time step longer than this (s) re-initializes on the measurement.
         initial_rate_std: std of the wrench rate at (re-)initialization, per axis, as a multiple
             of ``omega_c sqrt(r_i)`` (CV model only; N/s, N·m/s after scaling).
@@ -171,7 +176,7 @@ class KalmanConfig:
     rate_hz: float = 30.0
     measurement_cov: object = None
     gate_probability: float | None = 0.999
-    max_gated: int = 5
+    max_gated: int = 1
     max_gap: float = 0.5
     initial_rate_std: float = 1.0
 

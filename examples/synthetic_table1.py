@@ -3,7 +3,7 @@ Baseline, and evaluate them beside the zero and mean guessers, on the held-out e
 unseen sessions of the training environments.
 
     python examples/synthetic_table1.py --gripper tendon [--out runs/synth_tendon]
-        [--sessions 6] [--test-sessions 10] [--seconds 30] [--iterations N] [--effort-iterations 4000] [--seed 0]
+        [--sessions 10] [--test-sessions 10] [--seconds 18] [--iterations N] [--effort-iterations 4000] [--seed 0]
 
 Defaults fit a 2-core CPU in about 45 minutes per gripper (``estimator/configs/vfts_synthetic.yaml``:
 128 px, batch 32, 2,500 iterations, cosine decay). On a GPU, ``--device cuda --schedule paper``
@@ -112,9 +112,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--gripper", choices=["tendon", "pneumatic"], default="tendon")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/synth_<gripper>)")
-    ap.add_argument("--sessions", type=int, default=6, help="sessions (rooms) per training environment")
+    ap.add_argument("--sessions", type=int, default=10, help="sessions (rooms) per training environment")
     ap.add_argument("--test-sessions", type=int, default=10, help="sessions of the held-out environment")
-    ap.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per session")
+    ap.add_argument("--seconds", type=float, default=18.0, help="simulated seconds per session")
     ap.add_argument("--iterations", type=int, default=None, help="VFTS-Net iterations (default: the config's)")
     ap.add_argument("--batch", type=int, default=None, help="VFTS-Net batch size (default: the config's)")
     ap.add_argument("--effort-iterations", type=int, default=4000)

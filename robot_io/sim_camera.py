@@ -20,8 +20,8 @@ approaches the limit as ``tanh`` (:func:`_saturate`), so a huge load never leave
   each finger by half as much (a flexure clamped at the base, loaded at the tip).
 - **Fz** (the least visible force, as in the paper, where z-force was hardest): a push along
   the fingers toward the palm (-Fz) buckles each finger outward by ``FZ_BOW_PX_PER_N`` =
-  1.5 px/N at its middle (limit ``MAX_FZ_BOW_PX`` = 40 px), brings the tips closer to the lens
-  (the pads grow by ``FZ_SCALE_PER_N`` = 1.2 %/N, limit ``MAX_FZ_SCALE`` = 35 %) and moves them
+  3 px/N at its middle (limit ``MAX_FZ_BOW_PX`` = 60 px), brings the tips closer to the lens
+  (the pads grow by ``FZ_SCALE_PER_N`` = 2 %/N, limit ``MAX_FZ_SCALE`` = 50 %) and moves them
   toward the housing by ``FZ_GAIN_PX_PER_N`` = 0.8 px/N (limit ``MAX_FZ_SHIFT`` = 0.05 of the
   height); +Fz (a pull) does the opposite. The tips move a sixth as far per newton as under Fx.
 - **Tx** (``TILT_GAIN_DEG_PER_NM`` = 35 deg/(N·m), limit ``MAX_TILT_DEG`` = 60 deg): the pair
@@ -62,7 +62,8 @@ Environments (:data:`ENVIRONMENTS`): procedural textures, generated deterministi
 (crossing woven bands), ``"carpet"`` (grainy loop pile with flecks), ``"hospital"`` (speckled
 linoleum tiles), ``"living_room"`` (a patterned rug). ``SimCameraConfig.variant`` draws another
 room of the same kind: its own folds and grain, the pattern scaled by 0.7-1.4 and turned by up
-to 30 deg, the colours turned in hue by up to 120 deg and their saturation scaled by 0.6-1.5.
+to 30 deg, the colours turned in hue by up to 120 deg and their saturation scaled by 0.6-1.5,
+the pattern's contrast about its mean colour scaled by 0.6-1.8.
 
 Nuisance (``SimCameraConfig.nuisance``; deterministic from ``seed`` and ``frame_index``, and
 slowly varying over frames as in a real session, periods of several seconds at 30 Hz): light
@@ -127,14 +128,14 @@ FZ_GAIN_PX_PER_N = 0.8
 #: Largest Fz shift, as a fraction of the image height.
 MAX_FZ_SHIFT = 0.05
 #: Relative growth of the pads per newton of -Fz (1/N).
-FZ_SCALE_PER_N = 0.012
+FZ_SCALE_PER_N = 0.02
 #: Largest relative change of the pad size from Fz.
-MAX_FZ_SCALE = 0.35
+MAX_FZ_SCALE = 0.5
 #: Outward bow of the middle of each finger per newton of -Fz (px/N at 640 px width): a soft
 #: finger pushed along its length buckles sideways.
-FZ_BOW_PX_PER_N = 1.5
+FZ_BOW_PX_PER_N = 3.0
 #: Largest bow (px at 640 px width).
-MAX_FZ_BOW_PX = 40.0
+MAX_FZ_BOW_PX = 60.0
 #: Out-of-plane tilt of the fingertips per N·m of Tx or Ty (deg/(N·m)).
 TILT_GAIN_DEG_PER_NM = 35.0
 #: Largest out-of-plane tilt (deg).
@@ -294,8 +295,9 @@ def _background(environment: str, width: int, height: int, variant: int = 0) -> 
 
     ``variant`` 0 is the environment's canonical look; any other value draws another instance of
     it: its own folds, tiles and grain, the pattern scaled by 0.7-1.4 and turned by up to 30 deg,
-    and its colours turned in hue by up to 120 deg and their saturation scaled by 0.6-1.5 (as
-    sheets, floors and rugs differ between rooms).
+    its colours turned in hue by up to 120 deg and their saturation scaled by 0.6-1.5, and its
+    contrast about the mean colour scaled by 0.6-1.8 (log-uniform), as sheets, floors and rugs
+    differ between rooms.
     """
     seed = [ENVIRONMENTS.index(environment), 2024] + ([variant] if variant else [])
     rng = np.random.default_rng(seed)
@@ -387,6 +389,9 @@ def _background(environment: str, width: int, height: int, variant: int = 0) -> 
     if variant:
         base = _recolour(base, math.radians(float(rng.uniform(-120.0, 120.0))), float(rng.uniform(0.6, 1.5)),
                          float(rng.uniform(0.85, 1.1)))
+        # rooms differ in how strongly their pattern stands out (a faded sheet, a bold rug)
+        mean = base.mean(axis=(0, 1), keepdims=True)
+        base = mean + math.exp(float(rng.uniform(math.log(0.6), math.log(1.8)))) * (base - mean)
     r2 = x * x * (width / height) ** 2 / 1.8 + ((y - 0.5) * 2.0) ** 2 / 1.8
     vignette = np.clip(1.0 - 0.45 * r2, 0.35, 1.0)
     base *= vignette[..., None]

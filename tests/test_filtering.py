@@ -98,7 +98,7 @@ def test_single_spike_is_gated():
 
 
 @pytest.mark.parametrize("model", ["switching", "constant_velocity", "random_walk"])
-@pytest.mark.parametrize("max_gated", [5, 2])
+@pytest.mark.parametrize("max_gated", [5, 2, 1])
 def test_sustained_step_is_accepted_after_max_gated(max_gated, model):
     kf = WrenchKalmanFilter(KalmanConfig(model=model, max_gated=max_gated))
     feed(kf, [np.zeros(6)] * 30)
@@ -118,6 +118,21 @@ def test_sustained_step_is_accepted_after_max_gated(max_gated, model):
         assert kf.reinit_count == 0 and outs[max_gated].wrench[2] > 0.9 * 100.0
     for o in outs[max_gated + 15:]:
         assert o.wrench[2] == pytest.approx(100.0, abs=0.5)
+
+
+def test_default_gate_follows_a_step_from_its_second_frame():
+    """A touch that steps the force far past the noise: one frame is held, the second is taken."""
+    kf = WrenchKalmanFilter(KalmanConfig(measurement_cov=np.diag([0.3**2] * 3 + [0.05**2] * 3)))
+    feed(kf, [np.zeros(6)] * 30)
+    step = unit(1, -2.0)  # 2 N on Fy against a 0.3 N residual: out of the gate
+    first = kf.update(est(30 * DT, step, 31))
+    assert kf.gated_count == 1 and abs(first.wrench[1]) < 0.1
+    second = kf.update(est(31 * DT, step, 32))
+    # taken: it re-initializes the filter, or the covariance grown while gated admits it
+    assert kf.consecutive_gated == 0 and kf.gated_count == 1
+    assert second.wrench[1] < -1.0  # more than half the step at once
+    third = kf.update(est(32 * DT, step, 33))
+    assert third.wrench[1] == pytest.approx(-2.0, abs=0.3)
 
 
 def test_gate_disabled_accepts_everything():
