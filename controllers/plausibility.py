@@ -12,7 +12,11 @@ logic over estimates and joint state, and the monitor runs both.
   use: the motor efforts. The load each joint's effort says it carries is compared with the
   load the estimated wrench puts on it (Jᵀ w, the effort model of
   :func:`robot_io.specs.effort_to_joint_force`); a joint that carries a large load the
-  estimate does not explain means the estimate is blind.
+  estimate does not explain means the estimate is blind. The
+  :class:`~controllers.safety.SafetyMonitor` feeds it the estimate's ``raw`` value when it
+  carries one (the measurement before a filter, as the efforts are measurements): a Kalman
+  filter that takes a frame or two to follow a touch is not a blind sensor, and a blind
+  sensor's raw value is blind too.
 """
 
 from __future__ import annotations

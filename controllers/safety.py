@@ -240,7 +240,9 @@ class SafetyMonitor:
                         if detail is not None:
                             return self._stop(FROZEN_ESTIMATE, detail, now)
                     if self._efforts is not None:
-                        detail = self._efforts.update(status, w_s, estimate.t, estimate.seq, cov_s)
+                        # the measurement (raw), as the efforts are: a filter's lag on a fast
+                        # change is not blindness, and a blind source's raw is blind as well
+                        detail = self._efforts.update(status, v_s, estimate.t, estimate.seq, cov_s)
                         if detail is not None:
                             return self._stop(EFFORT_MISMATCH, detail, now)
         tol = cfg.limit_tolerance

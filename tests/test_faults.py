@@ -221,3 +221,33 @@ def test_noiseless_runs_are_not_judged_frozen() -> None:
     robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
     assert skills.grasp_blanket(robot).reason == "done"
     assert SafetyMonitor(robot, SafetyConfig(frozen=None, effort_check=None)).check(robot.wrench_sensor.read()) is None
+
+
+def test_the_effort_check_judges_the_measurement_not_the_filter() -> None:
+    """A Kalman filter that has not yet followed a touch (its output still near zero) is not a
+    blind sensor when its raw measurement reads the load the lift carries; a raw that reads
+    nothing is."""
+    from robot_io import WrenchEstimate
+
+    def run(raw_reads_load: bool) -> str | None:
+        robot = MockStretch(seed=0, config=replace(MockStretch(seed=0).config, effort_noise_pct=0.0))
+        monitor = SafetyMonitor(robot, SafetyConfig(frozen=None))
+        status = robot.get_status()
+        cov = np.diag([0.3**2] * 3 + [0.03**2] * 3)
+        r = robot.kinematics.sensor_to_base(status)
+        load = np.r_[r.T @ np.array([0.0, 0.0, 15.0]), 0.0, 0.0, 0.0]
+        lift = status.efforts["lift_effort"]
+        pressed = replace(status, efforts={**status.efforts, "lift_effort": lift - 15.0 / (4.4 * 75.0) * 100.0})
+        for k in range(20):
+            t = robot.now()
+            st = replace(status if k < 8 else pressed, time=t)
+            raw = load if (k >= 8 and raw_reads_load) else np.zeros(6)
+            est = WrenchEstimate(t=t, wrench=np.zeros(6), covariance=cov, frame="sensor", seq=k, raw=raw)
+            trip = monitor.check(est, st)
+            if trip is not None:
+                return trip.reason
+            robot.sleep(1 / 30)
+        return None
+
+    assert run(raw_reads_load=True) is None
+    assert run(raw_reads_load=False) == "effort_mismatch"
