@@ -69,7 +69,9 @@ class SynthConfig:
 
     Attributes:
         gripper: the simulated gripper, ``"tendon"`` or ``"pneumatic"``.
-        train_environments: camera environments of the train split (None: all but the test ones).
+        train_environments: camera environments of the train split (None: the rooms of
+            :data:`~robot_io.sim_camera.ENVIRONMENTS` but the test ones; a randomized
+            background such as ``"patterned"`` only when named).
         test_environments: environments held out for the test split.
         sessions_per_environment: sessions recorded in each training environment.
         test_sessions: sessions recorded in each held-out environment (None: as many as
@@ -110,9 +112,10 @@ class SynthConfig:
         grippers = getattr(cam, "CAMERA_GRIPPERS", ("tendon", "pneumatic"))
         if self.gripper not in grippers:
             raise ValueError(f"SynthConfig.gripper must be one of {', '.join(grippers)}, got {self.gripper!r}")
-        envs = tuple(getattr(cam, "ENVIRONMENTS", ()))
+        rooms = tuple(getattr(cam, "ENVIRONMENTS", ()))
+        envs = tuple(getattr(cam, "ALL_ENVIRONMENTS", rooms))
         test = tuple(self.test_environments)
-        train = tuple(self.train_environments) if self.train_environments is not None else tuple(e for e in envs if e not in test)
+        train = tuple(self.train_environments) if self.train_environments is not None else tuple(e for e in rooms if e not in test)
         for name, group in (("test_environments", test), ("train_environments", train)):
             if not group:
                 raise ValueError(f"SynthConfig.{name} must name at least one environment")

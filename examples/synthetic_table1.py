@@ -29,6 +29,7 @@ from estimator.evaluate import evaluate_checkpoint
 from estimator.metrics import rmse_force, rmse_torque
 from estimator.synth import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
 from estimator.train import train
+from robot_io.sim_camera import ALL_ENVIRONMENTS, ENVIRONMENTS
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "estimator" / "configs"
@@ -47,12 +48,18 @@ def _log(msg: str) -> None:
     print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
 
 
-def make_data(data: Path, gripper: str, sessions: int, seconds: float, seed: int, test_sessions: int) -> None:
+def make_data(data: Path, gripper: str, sessions: int, seconds: float, seed: int, test_sessions: int,
+              add_environments: tuple[str, ...] = ()) -> None:
     """train/ and test/ (the held-out environment) from vfts-synth, and seen/: new sessions of the
-    training environments (another seed), to show the generalization gap. Sessions missing from a
+    training environments (another seed), to show the generalization gap. ``add_environments``
+    (e.g. the randomized ``"patterned"``) train beside the default rooms. Sessions missing from a
     dataset that exists (a run with fewer test sessions) are recorded as generate_dataset would."""
+    train = None
+    if add_environments:
+        held_out = SynthConfig.__dataclass_fields__["test_environments"].default
+        train = tuple(e for e in ENVIRONMENTS if e not in held_out) + tuple(add_environments)
     config = SynthConfig(gripper=gripper, sessions_per_environment=sessions, session_seconds=seconds, seed=seed,
-                         test_sessions=test_sessions)
+                         test_sessions=test_sessions, train_environments=train)
     if not (data / "train").exists():
         started = time.perf_counter()
         reports = generate_dataset(data, config)
@@ -115,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sessions", type=int, default=10, help="sessions (rooms) per training environment")
     ap.add_argument("--test-sessions", type=int, default=10, help="sessions of the held-out environment")
     ap.add_argument("--seconds", type=float, default=18.0, help="simulated seconds per session")
+    ap.add_argument("--add-environments", default="",
+                    help="comma-separated backgrounds to train on beside the default rooms (e.g. patterned)")
     ap.add_argument("--iterations", type=int, default=None, help="VFTS-Net iterations (default: the config's)")
     ap.add_argument("--batch", type=int, default=None, help="VFTS-Net batch size (default: the config's)")
     ap.add_argument("--effort-iterations", type=int, default=4000)
@@ -128,7 +137,11 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(max(1, torch.get_num_threads()))
     started = time.perf_counter()
-    make_data(data, args.gripper, args.sessions, args.seconds, args.seed, args.test_sessions)
+    extra = tuple(e for e in args.add_environments.split(",") if e)
+    for e in extra:
+        if e not in ALL_ENVIRONMENTS:
+            ap.error(f"--add-environments: unknown background {e!r}; expected some of {', '.join(ALL_ENVIRONMENTS)}")
+    make_data(data, args.gripper, args.sessions, args.seconds, args.seed, args.test_sessions, extra)
     common = {"data_roots": [str(data)], "gripper": args.gripper, "device": args.device, "seed": args.seed}
     vfts = {**common, **SCHEDULES[args.schedule]}
     if args.iterations is not None:

@@ -98,8 +98,10 @@ __all__ = [
     "render_gripper_image",
     "SimCameraConfig",
     "CAMERA_GRIPPERS",
+    "ALL_ENVIRONMENTS",
     "ENVIRONMENTS",
     "HOLDING_KINDS",
+    "RANDOMIZED_ENVIRONMENTS",
     "FORCE_GAIN_PX_PER_N",
     "FZ_GAIN_PX_PER_N",
     "FZ_SCALE_PER_N",
@@ -118,6 +120,12 @@ CAMERA_GRIPPERS: tuple[str, ...] = ("tendon", "pneumatic")
 #: Named procedural backgrounds.
 ENVIRONMENTS: tuple[str, ...] = ("bed_sheets", "kitchen", "floor", "plaid_blanket", "carpet", "hospital",
                                   "living_room")
+#: Backgrounds for domain randomization, not rooms: ``"patterned"`` draws, per variant, bold
+#: stripes (any angle), dots or blotches in two random colours at a random scale. Not in
+#: :data:`ENVIRONMENTS` (the rooms a default dataset trains and tests on); name it to train on it.
+RANDOMIZED_ENVIRONMENTS: tuple[str, ...] = ("patterned",)
+#: Every background :class:`SimCameraConfig` accepts.
+ALL_ENVIRONMENTS: tuple[str, ...] = ENVIRONMENTS + RANDOMIZED_ENVIRONMENTS
 
 #: Fingertip displacement per newton of Fx or Fy (px/N at a 640 px wide image).
 FORCE_GAIN_PX_PER_N = 5.0
@@ -224,9 +232,9 @@ class SimCameraConfig:
             raise ValueError(
                 f"SimCameraConfig.gripper must be one of {', '.join(CAMERA_GRIPPERS)}, got {self.gripper!r}"
             )
-        if not isinstance(self.environment, str) or self.environment not in ENVIRONMENTS:
+        if not isinstance(self.environment, str) or self.environment not in ALL_ENVIRONMENTS:
             raise ValueError(
-                f"SimCameraConfig.environment must be one of {', '.join(ENVIRONMENTS)}, got {self.environment!r}"
+                f"SimCameraConfig.environment must be one of {', '.join(ALL_ENVIRONMENTS)}, got {self.environment!r}"
             )
         for name in ("nuisance", "motion_blur"):
             if not isinstance(getattr(self, name), bool):
@@ -299,7 +307,7 @@ def _background(environment: str, width: int, height: int, variant: int = 0) -> 
     contrast about the mean colour scaled by 0.6-1.8 (log-uniform), as sheets, floors and rugs
     differ between rooms.
     """
-    seed = [ENVIRONMENTS.index(environment), 2024] + ([variant] if variant else [])
+    seed = [ALL_ENVIRONMENTS.index(environment), 2024] + ([variant] if variant else [])
     rng = np.random.default_rng(seed)
     y = np.linspace(0.0, 1.0, height, dtype=np.float32)[:, None]
     x = np.linspace(-1.0, 1.0, width, dtype=np.float32)[None, :]
@@ -377,6 +385,24 @@ def _background(environment: str, width: int, height: int, variant: int = 0) -> 
         base[speck] = (110.0, 120.0, 115.0)
         base[((xs % tile) < 1.5) | ((ys % tile) < 1.5)] = (150.0, 160.0, 155.0)
         base *= (1.0 + 0.03 * _smooth_noise(rng, width, height, (3, 3)))[..., None]
+    elif environment == "patterned":
+        # domain randomization: bold stripes at any angle, dots, or blotches, in two random colours
+        kind = int(rng.integers(0, 3))
+        period = float(rng.uniform(30.0, 150.0))
+        angle = float(rng.uniform(0.0, math.pi))
+        c0, c1 = rng.uniform(15, 240, 3).astype(np.float32), rng.uniform(15, 240, 3).astype(np.float32)
+        if kind == 0:  # stripes
+            s_ = (math.cos(angle) * xs + math.sin(angle) * ys) / period
+            m = np.clip((np.abs((s_ % 1.0) - 0.5) - 0.25) * 8.0 + 0.5, 0.0, 1.0)
+        elif kind == 1:  # dots on a lattice
+            dx, dy = (xs % period) - period / 2, (ys % period) - period / 2
+            m = np.clip((np.hypot(dx, dy) - 0.3 * period) / 4.0 + 0.5, 0.0, 1.0)
+        else:  # blotches: thresholded smooth noise
+            cells = (max(2, int(640 / period)), max(2, int(480 / period)))
+            m = np.clip(_smooth_noise(rng, width, height, cells) * 6.0 + 0.5, 0.0, 1.0)
+        m = m[..., None]
+        base[:] = c0 * m + c1 * (1.0 - m)
+        base += (5.0 * cv2.GaussianBlur(rng.standard_normal((height, width)).astype(np.float32), (0, 0), 1.0))[..., None]
     else:  # living_room: a patterned rug
         fuzz = cv2.GaussianBlur(rng.standard_normal((height, width)).astype(np.float32), (0, 0), 1.2)
         diamonds = np.abs(((xs + ys) % 96.0) - 48.0) + np.abs(((xs - ys) % 96.0) - 48.0)

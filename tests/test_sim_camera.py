@@ -406,3 +406,20 @@ def test_room_variants_differ_from_the_canonical_look_and_are_deterministic() ->
 def test_bad_variant_raises(variant: object) -> None:
     with pytest.raises(ValueError, match="variant"):
         SimCameraConfig(variant=variant)  # type: ignore[arg-type]
+
+
+def test_the_randomized_background_is_named_only_and_differs_per_variant() -> None:
+    """``"patterned"`` (domain randomization) renders a new bold pattern per variant; it is not
+    one of the rooms a default dataset uses."""
+    from robot_io.sim_camera import ALL_ENVIRONMENTS, RANDOMIZED_ENVIRONMENTS
+
+    assert "patterned" in RANDOMIZED_ENVIRONMENTS and "patterned" not in ENVIRONMENTS
+    assert set(ALL_ENVIRONMENTS) == set(ENVIRONMENTS) | set(RANDOMIZED_ENVIRONMENTS)
+    imgs = [render_gripper_image(ZERO, APERTURE, config=SimCameraConfig(environment="patterned", variant=v, nuisance=False))
+            for v in (1, 2, 3)]
+    for i, img in enumerate(imgs):
+        assert img[:150].std() > 10  # bold
+        for other in imgs[:i]:
+            assert np.abs(img[:150].astype(int) - other[:150].astype(int)).mean() > 10
+    with pytest.raises(ValueError, match="environment"):
+        SimCameraConfig(environment="patternd")

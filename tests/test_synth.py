@@ -90,6 +90,14 @@ def test_nothing_is_overwritten_and_bad_settings_are_named(dataset) -> None:
         SynthConfig(session_seconds=0)
 
 
+def test_a_randomized_background_trains_only_when_named() -> None:
+    assert "patterned" not in SynthConfig().train_environments
+    cfg = SynthConfig(train_environments=("bed_sheets", "patterned"))
+    assert cfg.train_environments == ("bed_sheets", "patterned") and "patterned" not in cfg.test_environments
+    with pytest.raises(ValueError, match="unknown environment"):
+        SynthConfig(train_environments=("bed_sheets", "patternd"))
+
+
 def test_the_cli_writes_a_report(tmp_path, capsys) -> None:
     out = tmp_path / "cli"
     code = main(["--out", str(out), "--seconds", "2", "--sessions", "1", "--gripper", "pneumatic",

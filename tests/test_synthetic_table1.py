@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_generate_train_and_evaluate_write_table_one(tmp_path, monkeypatch) -> None:
     out = tmp_path / "run"
     monkeypatch.setattr(sys, "argv", ["synthetic_table1.py", "--out", str(out), "--sessions", "1", "--test-sessions", "1", "--seconds", "2",
-                                      "--iterations", "2", "--effort-iterations", "10"])
+                                      "--iterations", "2", "--effort-iterations", "10", "--add-environments", "patterned"])
     with pytest.raises(SystemExit) as done:
         runpy.run_path(str(ROOT / "examples" / "synthetic_table1.py"), run_name="__main__")
     assert done.value.code == 0
@@ -28,6 +28,16 @@ def test_generate_train_and_evaluate_write_table_one(tmp_path, monkeypatch) -> N
                                                      "VFTS-Net, tared at rest"]
         assert rows[split][-1]["rmse_f"] >= 0 and "tared over its first 0.5 s" in table
     assert (out / "data" / "seen").is_dir() and (out / "vfts" / "best.pt").is_file() and (out / "effort" / "best.pt").is_file()
+    # the randomized background trains beside the default rooms, and is seen again in seen/
+    assert (out / "data" / "train" / "patterned_tendon_0").is_dir() and (out / "data" / "train" / "bed_sheets_tendon_0").is_dir()
+    assert (out / "data" / "seen" / "patterned_tendon_seen").is_dir()
+
+
+def test_an_unknown_added_environment_is_named(monkeypatch, capsys, tmp_path) -> None:
+    monkeypatch.setattr(sys, "argv", ["synthetic_table1.py", "--out", str(tmp_path / "x"), "--add-environments", "stripes"])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(ROOT / "examples" / "synthetic_table1.py"), run_name="__main__")
+    assert done.value.code == 2 and "unknown background 'stripes'" in capsys.readouterr().err
 
 
 def test_tared_errors_remove_each_sessions_offset_at_rest(tmp_path) -> None:
