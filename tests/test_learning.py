@@ -80,7 +80,8 @@ def test_a_few_hundred_steps_beat_every_image_blind_predictor_on_held_out_frames
 @pytest.mark.skip(reason=(
     "placeholder for issue 11 part 4: the 300-step model reads the held-out frames (test above) but its "
     "estimate lags and underestimates the press while the gripper meets the blanket, so the safety monitor's "
-    "effort cross-check stops the grasp (effort_mismatch at a true contact force of 6.3 N, measured); the "
+    "effort cross-check stops the grasp (effort_mismatch at a true contact force of 6.5 N, measured "
+    "with the step-following gate and the cross-check on raw estimates); the "
     "closed loop with the visual sensor itself runs in tests/test_run_tasks.py::test_vfts_estimator_option"))
 def test_the_learned_model_drives_a_grasp_in_closed_loop_with_its_latency(learned) -> None:
     """One grasp trial on the simulated robot reading VFTS-Net on the rendered frames (Kalman
