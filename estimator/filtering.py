@@ -67,8 +67,8 @@ Outlier gate:
     change the force by many times the measurement noise within one frame, and the more accurate
     the source (a trained VFTS-Net's residual is a fraction of a newton), the more real touches
     fail the gate. Waiting five frames (0.17 s) hid a 2 N contact from the controller and from
-    the effort cross-check, which then stopped the skill. An accepted measurement resets the consecutive count. ``gate_probability=None`` disables
-    the gate.
+    the effort cross-check, which then stopped the skill. An accepted measurement resets the
+    consecutive count. ``gate_probability=None`` disables the gate.
 
 Gaps:
     :meth:`WrenchKalmanFilter.predict` advances to a time without a measurement; an

@@ -19,6 +19,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +30,7 @@ from estimator.evaluate import evaluate_checkpoint
 from estimator.metrics import rmse_force, rmse_torque
 from estimator.synth import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
 from estimator.train import train
-from robot_io.sim_camera import ALL_ENVIRONMENTS, ENVIRONMENTS
+from robot_io.sim_camera import ALL_ENVIRONMENTS
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "estimator" / "configs"
@@ -54,12 +55,10 @@ def make_data(data: Path, gripper: str, sessions: int, seconds: float, seed: int
     training environments (another seed), to show the generalization gap. ``add_environments``
     (e.g. the randomized ``"patterned"``) train beside the default rooms. Sessions missing from a
     dataset that exists (a run with fewer test sessions) are recorded as generate_dataset would."""
-    train = None
-    if add_environments:
-        held_out = SynthConfig.__dataclass_fields__["test_environments"].default
-        train = tuple(e for e in ENVIRONMENTS if e not in held_out) + tuple(add_environments)
     config = SynthConfig(gripper=gripper, sessions_per_environment=sessions, session_seconds=seconds, seed=seed,
-                         test_sessions=test_sessions, train_environments=train)
+                         test_sessions=test_sessions)
+    if add_environments:
+        config = replace(config, train_environments=tuple(config.train_environments) + tuple(add_environments))
     if not (data / "train").exists():
         started = time.perf_counter()
         reports = generate_dataset(data, config)
