@@ -3,9 +3,12 @@ Baseline, and evaluate them beside the zero and mean guessers, on the held-out e
 unseen sessions of the training environments.
 
     python examples/synthetic_table1.py --gripper tendon [--out runs/synth_tendon]
-        [--sessions 10] [--test-sessions 10] [--seconds 18] [--iterations N] [--effort-iterations 4000] [--seed 0]
+        [--sessions 10] [--test-sessions 10] [--seconds 18] [--add-environments patterned]
+        [--iterations N] [--effort-iterations 4000] [--seed 0]
 
-Defaults fit a 2-core CPU in about 45 minutes per gripper (``estimator/configs/vfts_synthetic.yaml``:
+The training rooms are SynthConfig's defaults plus, by default, the randomized ``patterned``
+backgrounds (domain randomization; ``--add-environments none`` trains on the rooms alone).
+Defaults fit a 2-core CPU in about 50 minutes per gripper (``estimator/configs/vfts_synthetic.yaml``:
 128 px, batch 32, 2,500 iterations, cosine decay). On a GPU, ``--device cuda --schedule paper``
 trains with the paper's schedule instead: the 224 px crop, batch 4, Adam at 1e-4 constant,
 300,000 iterations (``estimator/configs/vfts_tendon.yaml``'s settings, from scratch). Steps
@@ -121,8 +124,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sessions", type=int, default=10, help="sessions (rooms) per training environment")
     ap.add_argument("--test-sessions", type=int, default=10, help="sessions of the held-out environment")
     ap.add_argument("--seconds", type=float, default=18.0, help="simulated seconds per session")
-    ap.add_argument("--add-environments", default="",
-                    help="comma-separated backgrounds to train on beside the default rooms (e.g. patterned)")
+    ap.add_argument("--add-environments", default="patterned",
+                    help="comma-separated backgrounds to train on beside the default rooms (default: patterned, "
+                         "the randomized backgrounds; 'none' for the rooms alone)")
     ap.add_argument("--iterations", type=int, default=None, help="VFTS-Net iterations (default: the config's)")
     ap.add_argument("--batch", type=int, default=None, help="VFTS-Net batch size (default: the config's)")
     ap.add_argument("--effort-iterations", type=int, default=4000)
@@ -136,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(max(1, torch.get_num_threads()))
     started = time.perf_counter()
-    extra = tuple(e for e in args.add_environments.split(",") if e)
+    extra = tuple(e for e in args.add_environments.split(",") if e and e != "none")
     for e in extra:
         if e not in ALL_ENVIRONMENTS:
             ap.error(f"--add-environments: unknown background {e!r}; expected some of {', '.join(ALL_ENVIRONMENTS)}")

@@ -77,6 +77,33 @@ def test_a_few_hundred_steps_beat_every_image_blind_predictor_on_held_out_frames
     assert rows["VFTS-Net"]["rmse_f"] < BOUND * oracle_f, (rows["VFTS-Net"]["rmse_f"], oracle_f)
 
 
+def test_a_grasp_on_the_learned_model_runs_in_closed_loop_and_ends_safely(learned) -> None:
+    """One grasp trial on the simulated robot reading VFTS-Net (the model above) on the rendered
+    frames, Kalman filter on, each estimate one camera frame after its capture: the closed loop
+    runs on learned estimates alone. Whatever the outcome, it must be a safe one: the skill
+    succeeds, or ends on one of the safety monitor's sensor faults or its force limit (never an
+    exception or a timeout), the true force stays under the 25 N safety limit, and the robot is at
+    rest afterwards. (That this model also succeeds is the skipped placeholder below.)"""
+    from controllers.safety import FORCE_LIMIT, SENSOR_FAULTS, SafetyConfig
+    from estimator.live import LiveConfig, VisualWrenchSensor
+    from skills import grasp_blanket
+    from skills.trials import TrialSettings, make_robot
+
+    _, best = learned
+    robot = make_robot("grasp", 0, TrialSettings())
+    peak = [0.0]
+    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_wrench()[:3])))))
+    sensor = VisualWrenchSensor.from_checkpoint(robot, best, LiveConfig(delivery_delay=1 / 30), clock=robot.now)
+    result = grasp_blanket(robot, sensor=sensor)
+    assert sensor.frames_processed > 30 and sensor.error is None  # it read the camera throughout
+    assert result.success or result.reason in SENSOR_FAULTS | {FORCE_LIMIT}, (result.reason, result.metrics)
+    # under the 25 N safety limit (measured: 18.2 N when the effort cross-check caught the model
+    # underestimating the press)
+    assert peak[0] < SafetyConfig().force_limit, peak
+    robot.sleep(0.3)
+    assert not robot.get_status().is_moving()
+
+
 @pytest.mark.skip(reason=(
     "placeholder for issue 11 part 4: the 300-step model reads the held-out frames (test above) but its "
     "estimate lags and underestimates the press while the gripper meets the blanket, so the safety monitor's "
