@@ -117,6 +117,19 @@ def tared_errors(predictions: Path, rest_seconds: float = REST_SECONDS) -> tuple
     return rmse_force(tared, true), rmse_torque(tared, true)
 
 
+def added_environments(text: str) -> tuple[str, ...]:
+    """The backgrounds of ``--add-environments``: comma-separated names, or ``none`` (or an empty
+    string) for none. Raises ValueError naming an unknown one."""
+    names = tuple(e.strip() for e in text.split(",") if e.strip())
+    if names == ("none",):
+        return ()
+    for e in names:
+        if e not in ALL_ENVIRONMENTS:
+            raise ValueError(f"--add-environments: unknown background {e!r}; expected 'none' or some of "
+                             f"{', '.join(ALL_ENVIRONMENTS)}")
+    return names
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--gripper", choices=["tendon", "pneumatic"], default="tendon")
@@ -140,10 +153,10 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(max(1, torch.get_num_threads()))
     started = time.perf_counter()
-    extra = tuple(e for e in args.add_environments.split(",") if e and e != "none")
-    for e in extra:
-        if e not in ALL_ENVIRONMENTS:
-            ap.error(f"--add-environments: unknown background {e!r}; expected some of {', '.join(ALL_ENVIRONMENTS)}")
+    try:
+        extra = added_environments(args.add_environments)
+    except ValueError as exc:
+        ap.error(str(exc))
     make_data(data, args.gripper, args.sessions, args.seconds, args.seed, args.test_sessions, extra)
     common = {"data_roots": [str(data)], "gripper": args.gripper, "device": args.device, "seed": args.seed}
     vfts = {**common, **SCHEDULES[args.schedule]}

@@ -77,14 +77,11 @@ def test_a_few_hundred_steps_beat_every_image_blind_predictor_on_held_out_frames
     assert rows["VFTS-Net"]["rmse_f"] < BOUND * oracle_f, (rows["VFTS-Net"]["rmse_f"], oracle_f)
 
 
-def test_a_grasp_on_the_learned_model_runs_in_closed_loop_and_ends_safely(learned) -> None:
+@pytest.fixture(scope="module")
+def learned_grasp(learned):
     """One grasp trial on the simulated robot reading VFTS-Net (the model above) on the rendered
-    frames, Kalman filter on, each estimate one camera frame after its capture: the closed loop
-    runs on learned estimates alone. Whatever the outcome, it must be a safe one: the skill
-    succeeds, or ends on one of the safety monitor's sensor faults or its force limit (never an
-    exception or a timeout), the true force stays under the 25 N safety limit, and the robot is at
-    rest afterwards. (That this model also succeeds is the skipped placeholder below.)"""
-    from controllers.safety import FORCE_LIMIT, SENSOR_FAULTS, SafetyConfig
+    frames, Kalman filter on, each estimate delivered one camera frame after its capture:
+    (robot, sensor, result, peak true ‖F‖ over the trial in N)."""
     from estimator.live import LiveConfig, VisualWrenchSensor
     from skills import grasp_blanket
     from skills.trials import TrialSettings, make_robot
@@ -95,39 +92,38 @@ def test_a_grasp_on_the_learned_model_runs_in_closed_loop_and_ends_safely(learne
     robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_wrench()[:3])))))
     sensor = VisualWrenchSensor.from_checkpoint(robot, best, LiveConfig(delivery_delay=1 / 30), clock=robot.now)
     result = grasp_blanket(robot, sensor=sensor)
+    robot.sleep(0.3)
+    return robot, sensor, result, peak[0]
+
+
+def test_a_grasp_on_the_learned_model_runs_in_closed_loop_and_ends_safely(learned_grasp) -> None:
+    """The closed loop runs on learned estimates alone, and whatever the outcome, it is a safe
+    one: the skill succeeds, or ends on one of the safety monitor's sensor faults or its force
+    limit (never an exception or a timeout), the true force stays under the 25 N safety limit,
+    and the robot is at rest afterwards. (That this model also succeeds is the skipped
+    placeholder below.)"""
+    from controllers.safety import FORCE_LIMIT, SENSOR_FAULTS, SafetyConfig
+
+    robot, sensor, result, peak = learned_grasp
     assert sensor.frames_processed > 30 and sensor.error is None  # it read the camera throughout
     assert result.success or result.reason in SENSOR_FAULTS | {FORCE_LIMIT}, (result.reason, result.metrics)
     # under the 25 N safety limit (measured: 18.2 N when the effort cross-check caught the model
     # underestimating the press)
-    assert peak[0] < SafetyConfig().force_limit, peak
-    robot.sleep(0.3)
+    assert peak < SafetyConfig().force_limit, peak
     assert not robot.get_status().is_moving()
 
 
 @pytest.mark.skip(reason=(
     "placeholder for issue 11 part 4: the 300-step model reads the held-out frames (test above) but its "
-    "estimate lags and underestimates the press while the gripper meets the blanket, so the safety monitor's "
-    "effort cross-check stops the grasp (effort_mismatch at a true contact force of 6.5 N, measured "
-    "with the step-following gate and the cross-check on raw estimates); the "
-    "closed loop with the visual sensor itself runs in tests/test_run_tasks.py::test_vfts_estimator_option"))
-def test_the_learned_model_drives_a_grasp_in_closed_loop_with_its_latency(learned) -> None:
-    """One grasp trial on the simulated robot reading VFTS-Net on the rendered frames (Kalman
-    filter on, each estimate delivered one camera frame after its capture): the skill runs to
-    its end on learned estimates alone, the true force stays far under the limit, and the robot
-    is at rest afterwards."""
-    from estimator.live import LiveConfig, VisualWrenchSensor
-    from skills import grasp_blanket
-    from skills.trials import TrialSettings, make_robot
-
-    _, best = learned
-    robot = make_robot("grasp", 0, TrialSettings())
-    peak = [0.0]
-    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_wrench()[:3])))))
-    sensor = VisualWrenchSensor.from_checkpoint(robot, best, LiveConfig(delivery_delay=1 / 30), clock=robot.now)
-    result = grasp_blanket(robot, sensor=sensor)
+    "estimate lags and underestimates the press while the gripper meets the blanket, so the safety monitor "
+    "stops the grasp before the blanket is held (the true force peaked at 18.2 N); the closed loop itself "
+    "runs and ends safely in the test above"))
+def test_the_learned_model_drives_a_grasp_in_closed_loop_with_its_latency(learned_grasp) -> None:
+    """The grasp of ``learned_grasp`` succeeds on learned estimates alone, the true force stays
+    far under the limit, and the robot is at rest afterwards."""
+    robot, sensor, result, peak = learned_grasp
     assert sensor.frames_processed > 30  # it read the camera throughout
     assert result.success, (result.reason, result.metrics)
     assert robot.world.blanket_state().grasped
-    assert peak[0] < 15.0, peak  # a 3 N trip: the press stays well under the 25 N limit
-    robot.sleep(0.3)
+    assert peak < 15.0, peak  # a 3 N trip: the press stays well under the 25 N limit
     assert not robot.get_status().is_moving()

@@ -40,6 +40,25 @@ def test_an_unknown_added_environment_is_named(monkeypatch, capsys, tmp_path) ->
     assert done.value.code == 2 and "unknown background 'stripes'" in capsys.readouterr().err
 
 
+def test_added_environments_default_to_patterned_and_none_trains_on_the_rooms_alone(tmp_path) -> None:
+    ns = runpy.run_path(str(ROOT / "examples" / "synthetic_table1.py"))
+    added = ns["added_environments"]
+    assert added("patterned") == ("patterned",) and added("none") == () and added("") == ()
+    with pytest.raises(ValueError, match="unknown background 'none'"):
+        added("patterned,none")  # 'none' alone, not beside a name
+    seen: list[tuple[str, ...]] = []
+
+    def fake_make_data(*args) -> None:  # what main would generate, without generating it
+        seen.append(args[-1])
+        raise SystemExit(0)
+
+    ns["main"].__globals__["make_data"] = fake_make_data
+    for argv, expected in (([], ("patterned",)), (["--add-environments", "none"], ())):
+        with pytest.raises(SystemExit):
+            ns["main"](["--out", str(tmp_path / "x"), *argv])
+        assert seen[-1] == expected
+
+
 def test_tared_errors_remove_each_sessions_offset_at_rest(tmp_path) -> None:
     import numpy as np
 
