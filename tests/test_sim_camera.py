@@ -423,3 +423,20 @@ def test_the_randomized_background_is_named_only_and_differs_per_variant() -> No
             assert np.abs(img[:150].astype(int) - other[:150].astype(int)).mean() > 10
     with pytest.raises(ValueError, match="environment"):
         SimCameraConfig(environment="patternd")
+
+
+def test_render_sensitivity_benchmark_reports_each_component_and_contact_loads(capsys) -> None:
+    """benchmarks/render_sensitivity.py: every component changes the crop, the grasp centre sits
+    ahead of the sensor along the fingers, and the contact rows compare a load with its parts."""
+    import runpy
+    from pathlib import Path
+
+    ns = runpy.run_path(str(Path(__file__).resolve().parents[1] / "benchmarks" / "render_sensitivity.py"))
+    r = ns["grasp_centre_lever"]()
+    assert 0.1 < r[2] < 0.4 and abs(r[0]) < 0.05 and abs(r[1]) < 0.05  # m, along the fingers
+    assert ns["main"](["--crop", "64"]) == 0
+    out = capsys.readouterr().out
+    per_unit = {line.split()[0]: float(line.split("|")[-1]) for line in out.splitlines()
+                if len(line.split()) > 1 and line.split()[1] == "alone"}
+    assert set(per_unit) == {"Fx", "Fy", "Fz", "Tx", "Ty", "Tz"} and min(per_unit.values()) > 0
+    assert out.count("contact") == 1 and "smallest together / larger part" in out
