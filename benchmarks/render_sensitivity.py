@@ -31,8 +31,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from estimator.preprocess import PreprocessConfig, preprocess_array  # noqa: E402
 from robot_io.kinematics import StretchKinematics  # noqa: E402
 from robot_io.sim_camera import CAMERA_GRIPPERS, HOLDING_KINDS, SimCameraConfig, render_gripper_image  # noqa: E402
+from robot_io.wrench import WRENCH_AXES as AXES  # noqa: E402
 
-AXES = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
 #: Per-component step sizes (N, N·m): about the skills' contact loads.
 STEPS = np.array([4.0, 4.0, 4.0, 1.0, 1.0, 0.2])
 
@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         d[i] = STEPS[i]
         print(f"{axis + ' alone':<34} | {STEPS[i]:4g} | {1e3 * crop_change(ref, d, config, holding, pre) / STEPS[i]:8.2f}")
     print(f"\n{'contact at the grasp centre':<34} | part alone (1e-3) | together (1e-3) | together / larger part")
-    worst = 1.0
+    worst = float("inf")
     for k, axis in ((0, "Fx"), (1, "Fy")):
         f = np.zeros(3)
         f[k] = args.force

@@ -107,8 +107,7 @@ def test_a_grasp_on_the_learned_model_runs_in_closed_loop_and_ends_safely(learne
     robot, sensor, result, peak = learned_grasp
     assert sensor.frames_processed > 30 and sensor.error is None  # it read the camera throughout
     assert result.success or result.reason in SENSOR_FAULTS | {FORCE_LIMIT}, (result.reason, result.metrics)
-    # under the 25 N safety limit (measured: 18.2 N when the effort cross-check caught the model
-    # underestimating the press)
+    # under the 25 N safety limit (measured: 18.2 N before the safety monitor stopped the grasp)
     assert peak < SafetyConfig().force_limit, peak
     assert not robot.get_status().is_moving()
 
