@@ -34,17 +34,25 @@ approaches the limit as ``tanh`` (:func:`_saturate`), so a huge load never leave
   apex) moves ``TILT_DOME_SHIFT`` = 1.2 radii times ``sin(tilt)`` (at most 0.55) the other way.
   Wall and dome move to first order in the tilt, so a small tilt is seen where foreshortening
   (second order) is not, and they tell a tilt from a translation (Fx, Fy move a pad whole).
+  Both tips also swing right in the image by ``TILT_SWING_PX`` = 60 px times ``sin(tilt)``
+  (the middles of the fingers stay: a moment bends the distal end), the way -Fy moves them.
 - **Ty** (same gain and limit): the fingertips pitch out of the image plane about the
-  image-horizontal axis: for +Ty both tips swing up in the image by ``TILT_SWING_PX`` = 60 px
-  times ``sin(tilt)`` while the middles of the fingers stay (a moment at the tip bends the
-  distal end, unlike Fx), the pads foreshorten along the finger (ellipse height times
-  ``cos(tilt)``) and show their wall below the pad (above it for -Ty), the dome moving up.
+  image-horizontal axis: for +Ty both tips swing down in the image by ``TILT_SWING_PX`` times
+  ``sin(tilt)`` while the middles of the fingers stay (unlike Fx, which moves them too), the
+  pads foreshorten along the finger (ellipse height times ``cos(tilt)``) and show their wall
+  below the pad (above it for -Ty), the dome moving up.
+- **A contact's force and moment add.** A force F at the grasp centre, L = 0.23 m along the
+  fingers (Stretch URDF), loads the sensor with F and its moment r x F together: Fx with
+  Ty = L Fx, Fy with Tx = -L Fy. Each moment swings the tips the way its force moves them, so
+  the pair moves them further than either alone (``benchmarks/render_sensitivity.py`` prints
+  the ratio: 1.3-1.7 at the defaults). An earlier version swung the tips up for +Ty, so a
+  contact's Fx and Ty half cancelled in the image and networks trained on it missed contacts.
 - **Tz** (``TWIST_GAIN_RAD_PER_NM`` = 1.0 rad/(N·m), limit ``MAX_TWIST_RAD`` = 1.0 rad): the
   pair of fingertips turns about its midpoint, positive counter-clockwise as seen in the
   image; the pad ellipses turn with it.
 
-Fx, Ty and Fz all move the tips along the image vertical; their sum saturates at
-``MAX_TIP_SHIFT`` as well, so no combination of loads takes a tip out of the view. The gains
+Fx, Ty and Fz all move the tips along the image vertical, Fy and Tx along the horizontal;
+each sum saturates at ``MAX_TIP_SHIFT`` as well, so no combination of loads takes a tip out of the view. The gains
 are sized so that the wrenches of the data protocol (up to 25 N and a few N·m) stay mostly in
 the linear range (Fx reaches its knee at 13 N, Tx and Ty at 0.86 N·m).
 
@@ -152,7 +160,7 @@ MAX_TILT_DEG = 60.0
 TILT_DEPTH_SCALE = 0.5
 #: Vertical shift (px at 640 px width) of a tip moved toward the lens by a Tx rock, times sin(tilt).
 TILT_DEPTH_PX = 30.0
-#: Upward swing (px at 640 px width) of the tips under +Ty, times sin(tilt).
+#: Swing (px at 640 px width) of the tips under a moment, times sin(tilt): down for +Ty, right for +Tx.
 TILT_SWING_PX = 60.0
 #: Side wall of a tilted pad: the rim shows offset by this times the pad radius times sin(tilt).
 TILT_RIM_SHIFT = 1.0
@@ -626,9 +634,17 @@ def render_gripper_image(
     tilt_y = math.radians(_saturate(TILT_GAIN_DEG_PER_NM * k * ty, MAX_TILT_DEG))
     twist = _saturate(TWIST_GAIN_RAD_PER_NM * k * tz, MAX_TWIST_RAD)
     sin_x, sin_y = math.sin(tilt_x), math.sin(tilt_y)
-    swing = np.array([0.0, -TILT_SWING_PX * scale * sin_y])  # +Ty: tips swing up
-    # Fx, Ty and Fz all move the tips along the image vertical: their sum saturates too, so
-    # that no combination leaves the view.
+    # A moment bends a finger the way the tip force that makes it at the grasp centre does (a
+    # tip force Fx comes with Ty = L Fx, Fy with Tx = -L Fy): +Ty swings the tips down like +Fx,
+    # -Tx swings them left like +Fy, so a contact's force and moment add in the image.
+    swing = np.array([TILT_SWING_PX * scale * sin_x, TILT_SWING_PX * scale * sin_y])
+    # Fx, Ty and Fz all move the tips along the image vertical, Fy and Tx along the horizontal:
+    # each sum saturates too, so that no combination leaves the view.
+    horizontal = shift[0] + swing[0]
+    if horizontal != 0.0:
+        squeeze = _saturate(horizontal, max_shift) / horizontal
+        shift[0] *= squeeze
+        swing[0] *= squeeze
     vertical = shift[1] + swing[1] + fz_shift
     if vertical != 0.0:
         squeeze = _saturate(vertical, max_shift) / vertical

@@ -161,12 +161,15 @@ def test_each_component_deforms_the_gripper_in_its_own_way() -> None:
     # -Fz: bigger
     push = pads(render_gripper_image(unit(2, -8.0), APERTURE, config=CLEAN))
     assert push[0][2] > la and push[1][2] > ra
-    # Tx rocks the pair: the left pad shrinks and rises, the right grows and sinks
+    # Tx rocks the pair: the left pad shrinks and rises, the right grows and sinks, and both
+    # swing right (image right = -Fy: the way -Fy moves them, as a tip force -Fy makes +Tx)
     (xl, xr) = feats[3]
     assert xl[2] < 0.85 * la and xr[2] > 1.1 * ra and xl[1] < ly - 2 and xr[1] > ry + 2
-    # Ty pitches both tips: both pads move up the same, and foreshorten (their red area shrinks)
+    assert xl[0] > lx + 4 and xr[0] > rx + 4
+    # Ty pitches both tips: both pads swing down the same (as +Fx moves them, a tip force +Fx
+    # making +Ty), and foreshorten (their red area shrinks)
     (yl, yr) = feats[4]
-    assert yl[1] < ly - 4 and yr[1] < ry - 4 and yl[1] == pytest.approx(yr[1], abs=1.0)
+    assert yl[1] > ly + 4 and yr[1] > ry + 4 and yl[1] == pytest.approx(yr[1], abs=1.0)
     assert yl[2] < 0.99 * la and yr[2] < 0.99 * ra  # cos(12.5 deg) = 0.976
     # Ty moves only the distal end; Fx moves the middle of the fingers too
     mid_rows = slice(330, 370)
@@ -177,6 +180,27 @@ def test_each_component_deforms_the_gripper_in_its_own_way() -> None:
     # Tz twists counter-clockwise: right tip up, left tip down, sizes equal
     (tl, tr) = feats[5]
     assert tr[1] < tl[1] - 5 and tl[2] == pytest.approx(tr[2], rel=0.1)
+
+
+def test_a_contacts_force_and_moment_move_the_pads_the_same_way() -> None:
+    """A tip force at the grasp centre (L = 0.23 m along the fingers) loads the sensor with the
+    force and its moment together: Fx with Ty = L Fx, Fy with Tx = -L Fy. The pair must move the
+    pads further than the force alone, never cancel it (the moment cue once swung the tips up
+    while the force moved them down, so a network could barely see a contact's Fx)."""
+    lever = 0.23
+    for config in (CLEAN, PNEUMATIC):
+        gripper = config.gripper
+        rest = pad_centroid(render_gripper_image(ZERO, APERTURE, config=config), gripper)
+        for k, moment, sign in ((0, 4, 1.0), (1, 3, -1.0)):
+            force = np.zeros(6)
+            force[k] = 4.0
+            pair = force.copy()
+            pair[moment] = sign * lever * 4.0
+            alone = pad_centroid(render_gripper_image(force, APERTURE, config=config), gripper) - rest
+            both = pad_centroid(render_gripper_image(pair, APERTURE, config=config), gripper) - rest
+            axis = 1 if k == 0 else 0  # Fx: image down; Fy: image left
+            assert abs(both[axis]) > 1.3 * abs(alone[axis]) and np.sign(both[axis]) == np.sign(alone[axis]), (
+                gripper, k, alone, both)
 
 
 def test_tz_twists_and_aperture_spreads_the_fingertips() -> None:
@@ -440,3 +464,5 @@ def test_render_sensitivity_benchmark_reports_each_component_and_contact_loads(c
                 if len(line.split()) > 1 and line.split()[1] == "alone"}
     assert set(per_unit) == {"Fx", "Fy", "Fz", "Tx", "Ty", "Tz"} and min(per_unit.values()) > 0
     assert out.count("contact") == 1 and "smallest together / larger part" in out
+    worst = float(out.split("smallest together / larger part:")[1].split()[0])
+    assert worst >= 1.0  # a contact's force and moment add in the image; they never cancel
