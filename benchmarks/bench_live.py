@@ -10,6 +10,9 @@ Rows (all timed in this run, on the same frames):
   VFTS-Net -> Kalman filter (the default switching model) -> tare), on the graph with the
   preprocessing inside (``--frame-size 480 640``, the recommended live path), a new synthetic
   eye-in-hand frame each call.
+- ``fp32 graph with preprocessing, frame in`` (and int8), ``image check alone``, ``Kalman filter
+  alone``: the sensor's parts, each on its own, so the goal's shortfall can be read part by part
+  (printed as "where the sensor's time goes").
 - ``..., OpenCV preprocessing``: the same sensor on the plain graph, the frame preprocessed by
   OpenCV (``preprocess_array``); ``OpenCV preprocessing alone``; the fp32 graph with a dynamic
   batch axis. For comparison only.
@@ -59,13 +62,15 @@ from estimator.checkpoint import library_version  # noqa: E402
 from estimator.filtering import WrenchKalmanFilter  # noqa: E402
 from estimator.live import VisualWrenchSensor  # noqa: E402
 from estimator.preprocess import preprocess, preprocess_array  # noqa: E402
-from robot_io import CameraFrame  # noqa: E402
+from robot_io import CameraFrame, WrenchEstimate  # noqa: E402
 from robot_io.sim_camera import render_gripper_image  # noqa: E402
 
 FP32, INT8 = "onnxruntime fp32 inference alone", "onnxruntime int8 inference alone"
 SENSOR_FP32, SENSOR_INT8 = "sensor, onnxruntime fp32", "sensor, onnxruntime int8"
 PEER = "peer: authors' path, torch eager"
 OPENCV = ", OpenCV preprocessing"
+GRAPH_FP32, GRAPH_INT8 = "fp32 graph with preprocessing, frame in", "int8 graph with preprocessing, frame in"
+CHECK, FILTER = "image check alone", "Kalman filter alone"
 INT8_SPEEDUP_GOAL = 1.5  # int8 / fp32 frames per second
 SENSOR_GOAL = 0.95  # sensor / bare inference frames per second
 RMSE_GOAL = 0.02  # relative increase of RMSE_F, int8 against fp32
@@ -133,6 +138,38 @@ def sensor_step(backend, meta: CheckpointMeta) -> Callable[[], object]:
     camera = _Frames()
     sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / 30.0, filter=WrenchKalmanFilter())
     return sensor.step
+
+
+def graph_step(backend) -> Callable[[], object]:
+    """The graph with the preprocessing inside, a new 480x640 frame each call: the sensor's
+    network call and nothing else of its path."""
+    camera = _Frames()
+    return lambda: backend.run_frames(camera.get_frame().image[None])
+
+
+def check_step(backend, meta: CheckpointMeta) -> Callable[[], object]:
+    """The live sensor's image check (the one it builds from ``meta``) on a new frame each call."""
+    camera = _Frames()
+    checker = VisualWrenchSensor(camera, backend, meta).image_checker
+    if checker is None:
+        return lambda: None
+    return lambda: checker.check(camera.get_frame().image)
+
+
+def filter_step() -> Callable[[], object]:
+    """The sensor's default Kalman filter taking in one new estimate (30 frames/s, noisy wrenches)."""
+    kf = WrenchKalmanFilter()
+    rng = np.random.default_rng(2)
+    wrenches = rng.normal(0.0, 1.0, (64, 6))
+    cov = np.eye(6)
+    i = [0]
+
+    def run() -> WrenchEstimate:
+        i[0] += 1
+        return kf.update(WrenchEstimate(t=i[0] / 30.0, wrench=wrenches[i[0] % 64], covariance=cov, frame="sensor",
+                                        seq=i[0]))
+
+    return run
 
 
 def authors_path(model: VFTSNet, cfg: PreprocessConfig) -> Callable[[], object]:
@@ -226,6 +263,13 @@ def _print_goals(results: dict[str, dict[str, object]], flags: dict[str, bool], 
     for sensor, bare, name in ((SENSOR_FP32, FP32, "fp32"), (SENSOR_INT8, INT8, "int8")):
         r, lo, hi = _ratio(results, sensor + OPENCV, bare)
         print(f"  same, OpenCV preprocessing, {name}:    {r:5.2f}  [{lo:.2f}-{hi:.2f}]  (no goal: the plain graph behind OpenCV)")
+    print("\nwhere the sensor's time goes (ms per frame, p50; the rest: tare, checks, bookkeeping)")
+    for sensor, graph, bare, name in ((SENSOR_FP32, GRAPH_FP32, FP32, "fp32"), (SENSOR_INT8, GRAPH_INT8, INT8, "int8")):
+        total, net, full = (float(results[k]["p50"]) for k in (sensor, bare, graph))
+        check, kf = float(results[CHECK]["p50"]), float(results[FILTER]["p50"])
+        print(f"  {name}: sensor {total:.2f} = network {net:.2f} + preprocessing in the graph {full - net:.2f}"
+              f" + image check {check:.2f} + filter {kf:.2f} + rest {total - full - check - kf:.2f};"
+              f" a 0.95 ratio allows {net / SENSOR_GOAL - net:.2f} beside the network")
     if PEER in results:
         for sensor in (SENSOR_FP32, SENSOR_INT8):
             r = float(results[sensor]["fps"]) / float(results[PEER]["fps"])
@@ -300,6 +344,10 @@ def main(argv: list[str] | None = None) -> None:
             SENSOR_INT8 + OPENCV: sensor_step(backend["int8"], meta),
             "onnxruntime fp32 inference alone, dynamic batch": lambda: backend["fp32_dynamic"](x),
             "OpenCV preprocessing alone": lambda: preprocess_array(image, meta.preprocess),
+            GRAPH_FP32: graph_step(backend["fp32_frames"]),
+            GRAPH_INT8: graph_step(backend["int8_frames"]),
+            CHECK: check_step(backend["fp32_frames"], meta),
+            FILTER: filter_step(),
         }
         results = _time(rows, args.frames, args.rounds)
         torch.set_num_threads(args.threads)  # the ONNX backends set torch to one thread

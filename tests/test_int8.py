@@ -272,3 +272,24 @@ def test_library_errors_name_the_problem(checkpoint, calibration, tmp_path) -> N
         quantize_onnx(fp32, tmp_path / "x.onnx", [np.zeros((1, 3, 224, 224), np.float32)] * 10)
     with pytest.raises(FileNotFoundError, match="calibration folder .*nowhere does not exist"):
         load_calibration_frames(tmp_path / "nowhere")
+
+
+def test_bench_live_quick_prints_the_goals_and_where_the_sensor_time_goes(capsys) -> None:
+    """benchmarks/bench_live.py --quick (random weights): every row is timed, each goal gets a
+    verdict, and the sensor's per-frame time is split into its measured parts."""
+    import runpy
+
+    ns = runpy.run_path(str(Path(__file__).resolve().parents[1] / "benchmarks" / "bench_live.py"))
+    ns["main"](["--quick"])
+    out = capsys.readouterr().out
+    assert out.startswith("CPU: ")
+    for row in ("onnxruntime int8 inference alone", "sensor, onnxruntime int8", "image check alone",
+                "Kalman filter alone", "int8 graph with preprocessing, frame in", "peer: authors' path"):
+        line = next(ln for ln in out.splitlines() if ln.startswith(row))
+        assert float(line.split("|")[1]) > 0  # frames/s
+    assert out.count("goal >= 0.95: ") == 2 and "int8 / fp32 inference alone" in out
+    for name in ("fp32", "int8"):
+        line = next(ln for ln in out.splitlines() if ln.strip().startswith(f"{name}: sensor "))
+        parts = [float(v) for v in line.replace(";", " ").split() if v.replace(".", "", 1).replace("-", "", 1).isdigit()]
+        sensor, network, graph_pre, check, kf = parts[:5]
+        assert sensor > network > 0 and check > 0 and kf > 0
