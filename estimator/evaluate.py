@@ -69,7 +69,8 @@ class EvalResult:
     """What :func:`evaluate_checkpoint` returns.
 
     Attributes:
-        rows: one dict per method (``method``, ``gripper``, ``rmse_f``, ``rmse_t``, ``rmse_<axis>``).
+        rows: one dict per method (``method``, ``gripper``, ``rmse_f_axes`` and ``rmse_t_axes``
+            (the paper's Table I form), ``rmse_f`` and ``rmse_t`` (Euclidean), ``rmse_<axis>``).
         metrics: the full :func:`~estimator.metrics.evaluate_arrays` dict per method.
         pred, true: the model's estimates and the ground truth on the split (N, 6).
         files: paths written (report, CSV, JSON, figures), empty without ``out_dir``.
@@ -122,8 +123,13 @@ def predict_samples(model: torch.nn.Module, samples: Sequence[Any], *, transform
     return pred[first], true[first], [ds.samples[used[k]] for k in first]
 
 
+#: The report's error columns: the paper's form (RMS over axes), then the Euclidean form.
+RMSE_KEYS = ("rmse_f_axes", "rmse_t_axes", "rmse_f", "rmse_t")
+
+
 def _row(method: str, gripper: str, m: dict[str, Any]) -> dict[str, Any]:
     row: dict[str, Any] = {"method": method, "gripper": GRIPPER_LABEL.get(gripper, gripper),
+                           "rmse_f_axes": m["rmse_f_axes"], "rmse_t_axes": m["rmse_t_axes"],
                            "rmse_f": m["rmse_f"], "rmse_t": m["rmse_t"]}
     for ax in WRENCH_AXES:
         row[f"rmse_{ax}"] = m["rmse_axis"][ax]
@@ -132,24 +138,28 @@ def _row(method: str, gripper: str, m: dict[str, Any]) -> dict[str, Any]:
 
 
 def write_report(rows: Sequence[dict[str, Any]], out_dir: str | os.PathLike[str], title: str = "") -> list[Path]:
-    """``report.md`` (Table I style: method, gripper, RMSE_F, RMSE_T, then per axis) and ``report.csv``."""
+    """``report.md`` (Table I style: method, gripper, RMSE_F and RMSE_T as the paper's table
+    computed them (RMS over samples and axes), the same in the Euclidean form, then per axis)
+    and ``report.csv`` (the same columns: ``rmse_f_axes``, ``rmse_t_axes``, ``rmse_f``,
+    ``rmse_t`` (Euclidean), ``rmse_<axis>``, ``n``)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    cols = ["method", "gripper", "rmse_f", "rmse_t"] + [f"rmse_{a}" for a in WRENCH_AXES] + ["n"]
+    cols = ["method", "gripper"] + list(RMSE_KEYS) + [f"rmse_{a}" for a in WRENCH_AXES] + ["n"]
     with open(out / "report.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=cols)
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in cols})
-    head = ["Method", "Gripper", "RMSE_F (N)", "RMSE_T (N·m)"] + [
+    head = ["Method", "Gripper", "RMSE_F (N)", "RMSE_T (N·m)", "RMSE_F Euclidean (N)", "RMSE_T Euclidean (N·m)"] + [
         f"{a} RMSE ({'N' if a.startswith('F') else 'N·m'})" for a in WRENCH_AXES] + ["N"]
     lines = [f"# {title}" if title else "# Force and torque error", "",
              "| " + " | ".join(head) + " |", "|" + "|".join(["---"] * 2 + ["---:"] * (len(head) - 2)) + "|"]
     for r in rows:
-        vals = [str(r["method"]), str(r["gripper"]), f"{r['rmse_f']:.3f}", f"{r['rmse_t']:.3f}"]
+        vals = [str(r["method"]), str(r["gripper"])] + [f"{r[k]:.3f}" for k in RMSE_KEYS]
         vals += [f"{r[f'rmse_{a}']:.3f}" for a in WRENCH_AXES] + [str(r["n"])]
         lines.append("| " + " | ".join(vals) + " |")
-    lines += ["", "RMSE_F = sqrt(mean ||F_hat - F||^2) over the samples (Euclidean over Fx, Fy, Fz); RMSE_T likewise.",
+    lines += ["", "RMSE_F = sqrt(mean of (F_hat - F)^2 over the samples and Fx, Fy, Fz), as the paper's Table I computed "
+              "it; RMSE_T likewise. The Euclidean form, sqrt(mean ||F_hat - F||^2), is sqrt(3) times larger.",
               "Mean-Guesser: the mean of the training targets; Zero-Guesser: always 0.", ""]
     (out / "report.md").write_text("\n".join(lines), encoding="utf-8")
     return [out / "report.md", out / "report.csv"]

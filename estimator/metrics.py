@@ -4,9 +4,15 @@ All functions take ``(N, 6)`` arrays ``[Fx, Fy, Fz, Tx, Ty, Tz]`` in N and N·m,
 and ground truth second, and raise :class:`ValueError` naming the problem for a wrong shape, an
 empty array or a NaN/inf.
 
-- :func:`rmse_force` / :func:`rmse_torque` are the paper's Table I metrics,
-  ``RMSE_F = sqrt(1/N * sum ||F_hat - F||^2)`` with the Euclidean norm over the three axes (so
-  it is ``sqrt(3)`` times the RMSE over all force components pooled).
+- :func:`rmse_force_axes` / :func:`rmse_torque_axes` are the paper's Table I figures as its
+  authors' code computed them (``f_rmse``): the root of the mean squared error over the samples
+  *and* the three axes, ``sqrt(1/(3N) * sum ||F_hat - F||^2)``. The paper's text prints the
+  formula without the 3 (the Euclidean form below), but its own axis-wise table gives its
+  headline figures only as the RMS over axes (tendon VFTS-Net: Fx 1.221, Fy 0.940, Fz 2.484 N,
+  RMS over axes 1.688 N, the headline; Euclidean 2.92 N).
+- :func:`rmse_force` / :func:`rmse_torque`: the Euclidean form,
+  ``RMSE_F = sqrt(1/N * sum ||F_hat - F||^2)``, exactly ``sqrt(3)`` times the RMS over axes.
+  Ratios between methods are the same in both forms.
 - :func:`rmse_per_axis`, :func:`mae_per_axis`: one value per axis.
 - :func:`mean_angle_error`: mean angle (degrees) between the estimated and true force vectors,
   only over samples whose true force is larger than ``min_force`` (1 N by default), where the
@@ -29,6 +35,8 @@ __all__ = [
     "as_wrench_array",
     "rmse_force",
     "rmse_torque",
+    "rmse_force_axes",
+    "rmse_torque_axes",
     "rmse_per_axis",
     "mae_per_axis",
     "mean_angle_error",
@@ -79,6 +87,20 @@ def rmse_torque(pred: object, true: object) -> float:
     """``sqrt(mean_i ||T_hat_i - T_i||^2)`` in N·m (the paper's RMSE_T)."""
     p, t = _pair(pred, true)
     return float(np.sqrt(np.mean(np.sum((p[:, 3:] - t[:, 3:]) ** 2, axis=1))))
+
+
+def rmse_force_axes(pred: object, true: object) -> float:
+    """``sqrt(mean over samples and Fx, Fy, Fz of (F_hat - F)^2)`` in N: the paper's Table I
+    RMSE_F as its code computed it (``rmse_force / sqrt(3)``)."""
+    p, t = _pair(pred, true)
+    return float(np.sqrt(np.mean((p[:, :3] - t[:, :3]) ** 2)))
+
+
+def rmse_torque_axes(pred: object, true: object) -> float:
+    """``sqrt(mean over samples and Tx, Ty, Tz of (T_hat - T)^2)`` in N·m: the paper's Table I
+    RMSE_T as its code computed it (``rmse_torque / sqrt(3)``)."""
+    p, t = _pair(pred, true)
+    return float(np.sqrt(np.mean((p[:, 3:] - t[:, 3:]) ** 2)))
 
 
 def rmse_per_axis(pred: object, true: object) -> np.ndarray:
@@ -150,7 +172,9 @@ def constant_predictions(guess: object, n: int) -> np.ndarray:
 def evaluate_arrays(pred: object, true: object, min_force: float = 1.0) -> dict[str, object]:
     """All metrics of ``pred`` against ``true`` as a JSON-serializable dict.
 
-    Keys: ``n``, ``rmse_f`` (N), ``rmse_t`` (N·m), ``rmse_axis`` and ``mae_axis`` (dicts by axis
+    Keys: ``n``, ``rmse_f_axes`` (N) and ``rmse_t_axes`` (N·m) (the paper's Table I form, RMS
+    over samples and axes), ``rmse_f`` (N) and ``rmse_t`` (N·m) (the Euclidean form, sqrt(3)
+    times larger), ``rmse_axis`` and ``mae_axis`` (dicts by axis
     name), ``f_mse`` / ``t_mse`` (mean squared error per component, the training loss blocks),
     ``angle_error_deg`` (NaN when no sample qualifies), ``angle_min_force`` and ``n_angle``
     (samples with ``||F_true|| > min_force``).
@@ -160,6 +184,8 @@ def evaluate_arrays(pred: object, true: object, min_force: float = 1.0) -> dict[
     ang = _angles_deg(p, t, float(min_force))
     return {
         "n": int(p.shape[0]),
+        "rmse_f_axes": rmse_force_axes(p, t),
+        "rmse_t_axes": rmse_torque_axes(p, t),
         "rmse_f": rmse_force(p, t),
         "rmse_t": rmse_torque(p, t),
         "rmse_axis": dict(zip(WRENCH_AXES, rmse_per_axis(p, t).tolist())),

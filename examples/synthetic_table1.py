@@ -30,7 +30,7 @@ import torch
 
 from estimator.config import load_config
 from estimator.evaluate import evaluate_checkpoint
-from estimator.metrics import rmse_force, rmse_torque
+from estimator.metrics import rmse_force, rmse_force_axes, rmse_torque, rmse_torque_axes
 from estimator.synth import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
 from estimator.train import train
 from robot_io.sim_camera import ALL_ENVIRONMENTS
@@ -103,10 +103,11 @@ def _train(config_file: Path, overrides: dict[str, object], out: Path) -> Path:
 REST_SECONDS = 0.5
 
 
-def tared_errors(predictions: Path, rest_seconds: float = REST_SECONDS) -> tuple[float, float]:
-    """(RMSE_F, RMSE_T) of VFTS-Net after the live sensor's tare, from an evaluation's
-    ``predictions.npz``: each session's estimates minus their mean error over its first
-    ``rest_seconds`` (at rest, in free air, as a user tares before a task)."""
+def tared_errors(predictions: Path, rest_seconds: float = REST_SECONDS) -> dict[str, float]:
+    """RMSE_F and RMSE_T of VFTS-Net after the live sensor's tare, in both forms (keys as in
+    the report rows: ``rmse_f_axes``, ``rmse_t_axes``, ``rmse_f``, ``rmse_t``), from an
+    evaluation's ``predictions.npz``: each session's estimates minus their mean error over its
+    first ``rest_seconds`` (at rest, in free air, as a user tares before a task)."""
     d = np.load(predictions, allow_pickle=True)
     pred, true, session, t = d["pred"], d["true"], d["session"], d["t_image"]
     tared = np.empty_like(pred)
@@ -114,7 +115,8 @@ def tared_errors(predictions: Path, rest_seconds: float = REST_SECONDS) -> tuple
         rows = np.flatnonzero(session == name)
         rest = rows[t[rows] < t[rows].min() + rest_seconds]
         tared[rows] = pred[rows] - (pred[rest] - true[rest]).mean(axis=0)
-    return rmse_force(tared, true), rmse_torque(tared, true)
+    return {"rmse_f_axes": rmse_force_axes(tared, true), "rmse_t_axes": rmse_torque_axes(tared, true),
+            "rmse_f": rmse_force(tared, true), "rmse_t": rmse_torque(tared, true)}
 
 
 def added_environments(text: str) -> tuple[str, ...]:
@@ -173,11 +175,12 @@ def main(argv: list[str] | None = None) -> int:
     for split, what in (("test", "held-out environment"), ("seen", "new sessions of the training environments")):
         res = evaluate_checkpoint(best, data, split=split, out_dir=out / f"eval_{split}", effort_checkpoint=effort,
                                   device=args.device)
-        tared_f, tared_t = tared_errors(out / f"eval_{split}" / "predictions.npz")
-        tables[split] = res.rows + [{"method": "VFTS-Net, tared at rest", "rmse_f": tared_f, "rmse_t": tared_t}]
+        tared = tared_errors(out / f"eval_{split}" / "predictions.npz")
+        tables[split] = res.rows + [{"method": "VFTS-Net, tared at rest", **tared}]
         lines += [f"## {split}: {what}", "", (out / f"eval_{split}" / "report.md").read_text(encoding="utf-8"),
                   f"VFTS-Net with each session tared over its first {REST_SECONDS} s at rest (as the live sensor "
-                  f"is tared): RMSE_F {tared_f:.3f} N, RMSE_T {tared_t:.3f} N·m.", ""]
+                  f"is tared): RMSE_F {tared['rmse_f_axes']:.3f} N, RMSE_T {tared['rmse_t_axes']:.3f} N·m "
+                  f"(Euclidean {tared['rmse_f']:.3f} N, {tared['rmse_t']:.3f} N·m).", ""]
     lines.append(f"Total wall time {time.perf_counter() - started:.0f} s.")
     (out / "table1.md").write_text("\n".join(lines), encoding="utf-8")
     (out / "table1.json").write_text(json.dumps(tables, indent=1, default=float), encoding="utf-8")

@@ -27,8 +27,10 @@ from estimator.metrics import (
     mean_guesser,
     residual_covariance,
     rmse_force,
+    rmse_force_axes,
     rmse_per_axis,
     rmse_torque,
+    rmse_torque_axes,
     zero_guesser,
 )
 from estimator.train import EpochBatchSampler, TrainAugment, wrench_loss
@@ -67,10 +69,36 @@ def test_angle_error_only_where_the_true_force_exceeds_the_threshold():
     assert mean_angle_error(np.zeros((1, 6)), true[:1]) == pytest.approx(90.0)
 
 
+def test_both_rmse_forms_on_a_case_computed_by_hand():
+    # two samples; force errors (3, 0, 0) and (0, 4, 0) N, torque errors (0, 0, 1) and (0, 0, 0) N·m
+    true = np.zeros((2, 6))
+    pred = np.array([[3, 0, 0, 0, 0, 1], [0, 4, 0, 0, 0, 0]], float)
+    # Euclidean: sqrt((9 + 16) / 2); over axes: sqrt((9 + 16) / 6)
+    assert rmse_force(pred, true) == pytest.approx(math.sqrt(12.5))
+    assert rmse_force_axes(pred, true) == pytest.approx(math.sqrt(25 / 6))
+    assert rmse_torque(pred, true) == pytest.approx(math.sqrt(0.5))
+    assert rmse_torque_axes(pred, true) == pytest.approx(math.sqrt(1 / 6))
+
+
+def test_the_rms_over_axes_reproduces_the_papers_headline_from_its_axis_table():
+    """The paper's axis-wise table (tendon gripper): VFTS-Net Fx 1.221, Fy 0.940, Fz 2.484 N and
+    the mean guesser's 2.331, 1.562, 3.079 N give its Table I RMSE_F of 1.688 and 2.405 N only as
+    the RMS over axes; the Euclidean form of the same errors is 2.92 N. An error that is exactly
+    the per-axis RMSE on every sample (signs alternating) has those per-axis figures."""
+    for axes, headline, euclid in (((1.221, 0.940, 2.484), 1.688, 2.92), ((2.331, 1.562, 3.079), 2.405, None)):
+        err = np.zeros((4, 6))
+        err[:, :3] = np.array(axes) * np.array([[1], [-1], [1], [-1]])
+        assert rmse_per_axis(err, np.zeros((4, 6)))[:3] == pytest.approx(axes)
+        assert rmse_force_axes(err, np.zeros((4, 6))) == pytest.approx(headline, abs=5e-4)
+        if euclid is not None:
+            assert rmse_force(err, np.zeros((4, 6))) == pytest.approx(euclid, abs=5e-3)
+
+
 def test_evaluate_arrays_holds_every_metric():
     m = evaluate_arrays(ZERO, TRUE)
     assert m["n"] == 2
     assert m["rmse_f"] == pytest.approx(math.sqrt(12.5))
+    assert m["rmse_f_axes"] == pytest.approx(math.sqrt(12.5 / 3)) and m["rmse_t_axes"] == pytest.approx(m["rmse_t"] / math.sqrt(3))
     assert m["rmse_axis"]["Fy"] == pytest.approx(math.sqrt(8))
     assert m["mae_axis"]["Ty"] == pytest.approx(1.0)
     assert m["f_mse"] == pytest.approx(25 / 6) and m["t_mse"] == pytest.approx(9 / 6)

@@ -69,9 +69,11 @@ def test_tared_errors_remove_each_sessions_offset_at_rest(tmp_path) -> None:
     session = np.array(["a"] * 30 + ["b"] * 30)
     pred = true + np.where(session[:, None] == "a", 1.0, -2.0)  # a constant offset per session
     np.savez(tmp_path / "p.npz", pred=pred, true=true, session=session, t_image=t)
-    f, tq = ns["tared_errors"](tmp_path / "p.npz")
-    assert f == pytest.approx(0.0, abs=1e-12) and tq == pytest.approx(0.0, abs=1e-12)
+    e = ns["tared_errors"](tmp_path / "p.npz")
+    assert set(e) == {"rmse_f_axes", "rmse_t_axes", "rmse_f", "rmse_t"}
+    assert max(e.values()) == pytest.approx(0.0, abs=1e-12)
     pred[45, 0] += 3.0  # an error after the rest period stays
     np.savez(tmp_path / "p.npz", pred=pred, true=true, session=session, t_image=t)
-    f, _ = ns["tared_errors"](tmp_path / "p.npz")
-    assert f == pytest.approx(np.sqrt(9.0 / 60), rel=1e-9)
+    e = ns["tared_errors"](tmp_path / "p.npz")
+    assert e["rmse_f"] == pytest.approx(np.sqrt(9.0 / 60), rel=1e-9)
+    assert e["rmse_f_axes"] == pytest.approx(np.sqrt(9.0 / 180), rel=1e-9)  # over samples and 3 axes

@@ -122,14 +122,15 @@ def test_evaluate_writes_the_report_and_figures(trained, dataset, tmp_path):
     assert methods == ["Zero-Guesser", "Mean-Guesser", "VFTS-Net"]
     assert res.pred.shape == res.true.shape == (8, 6)
     md = (tmp_path / "eval" / "report.md").read_text()
-    assert "RMSE_F (N)" in md and "Mean-Guesser" in md and "Tendon-Act." in md
+    assert "RMSE_F (N)" in md and "RMSE_F Euclidean (N)" in md and "Mean-Guesser" in md and "Tendon-Act." in md
     with open(tmp_path / "eval" / "report.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
-    assert [r["method"] for r in rows] == methods and {"rmse_f", "rmse_t", "rmse_Fx", "rmse_Tz"} <= set(rows[0])
+    assert [r["method"] for r in rows] == methods and {"rmse_f_axes", "rmse_t_axes", "rmse_f", "rmse_t", "rmse_Fx", "rmse_Tz"} <= set(rows[0])
     vfts = res.metrics["VFTS-Net"]
     from estimator.metrics import rmse_force
 
     assert vfts["rmse_f"] == pytest.approx(rmse_force(res.pred, res.true))
+    assert float(rows[-1]["rmse_f_axes"]) == pytest.approx(vfts["rmse_f"] / np.sqrt(3), rel=1e-5)
     pngs = sorted(p.name for p in (tmp_path / "eval").glob("*.png"))
     assert pngs == ["arrows_0.png", "arrows_1.png", "ft_vs_time_test_0.png", "hist2d.png"]
     for p in pngs:
