@@ -1,7 +1,7 @@
 """Robots and devices: the Stretch driver interface, its kinematics, and a simulated Stretch.
 
-Knows nothing of skills. See ``DESIGN.md`` for the conventions (SI units, wrench order
-``[Fx, Fy, Fz, Tx, Ty, Tz]``, frames ``sensor`` and ``base``).
+Knows nothing of skills. ``docs/conventions.md`` states the conventions (SI units, wrench order
+``[Fx, Fy, Fz, Tx, Ty, Tz]``, frames ``sensor`` and ``base``, the driver's clock).
 """
 
 from .driver import CameraFrame, StretchDriver
