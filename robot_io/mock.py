@@ -27,6 +27,7 @@ from .sim_camera import SimCameraConfig, render_gripper_image
 from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
 from .specs import gripper_aperture_m, joint_force_to_effort, stretch_joint_specs
 from .types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
+from .validation import check_seed
 from .world import ContactSphere, GripperState, SceneConfig, World, total_wrench
 
 _LIFT, _ARM, _YAW, _PITCH, _ROLL = (JOINTS.index(n) for n in ("lift", "arm", "wrist_yaw", "wrist_pitch", "wrist_roll"))
@@ -152,7 +153,7 @@ class MockStretch(StretchDriver):
         config: MockConfig | None = None,
         **start: float,
     ) -> None:
-        self.seed = int(seed)
+        self.seed = check_seed("seed", seed)
         self.config = config or MockConfig()
         if start:
             self.config = replace(self.config, start={**dict(self.config.start), **start})
@@ -178,6 +179,8 @@ class MockStretch(StretchDriver):
 
         pose = dict(DEFAULT_START)
         pose.update(self.config.start)
+        for name, value in self.config.start.items():  # before base_x is derived from them
+            self.joint_specs[name].check_position(value)
         if "base_x" not in self.config.start:
             pose["base_x"] = self._base_x_over_blanket(pose)
         self._joints = {n: JointMotion(self.joint_specs[n]) for n in JOINTS}

@@ -99,7 +99,7 @@ from typing import Mapping
 import cv2
 import numpy as np
 
-from .validation import check_known_keys, check_number, dataclass_keys
+from .validation import check_known_keys, check_number, check_seed, dataclass_keys
 from .wrench import as_wrench
 
 __all__ = [
@@ -598,9 +598,7 @@ def render_gripper_image(
     height = _check_size("height", height)
     if holding is not None and holding not in HOLDING_KINDS:
         raise ValueError(f"holding must be None or one of {', '.join(HOLDING_KINDS)}, got {holding!r}")
-    seed = _check_int("seed", seed)
-    if seed < 0:
-        raise ValueError(f"seed must be >= 0, got {seed}")
+    seed = check_seed("seed", seed)
     frame_index = _check_int("frame_index", frame_index)
     if config is None:
         config = _DEFAULT_CONFIG

@@ -30,7 +30,7 @@ from typing import Callable
 
 import numpy as np
 
-from .validation import check_number
+from .validation import check_number, check_seed
 from .wrench import WrenchEstimate, as_wrench
 
 __all__ = ["SimSensorConfig", "SimulatedWrenchSensor"]
@@ -276,9 +276,7 @@ class SimulatedWrenchSensor:
         """
         if seed is None:
             seed = getattr(self, "_seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ValueError(f"seed must be a non-negative int, got {seed!r}")
-        self._seed = int(seed)
+        self._seed = check_seed("seed", seed)
         noise_ss, drop_ss = np.random.SeedSequence(self._seed).spawn(2)
         self._noise_rng = np.random.default_rng(noise_ss)
         self._drop_rng = np.random.default_rng(drop_ss)

@@ -25,6 +25,18 @@ def check_number(name: str, value: object, *, positive: bool = False, nonneg: bo
     return v
 
 
+def check_seed(name: str, value: object) -> int:
+    """Return ``value`` as an int >= 0 (a seed), or raise ValueError naming ``name``.
+
+    A float, even a whole one, is refused: ``seed=1.7`` must not quietly become seed 1.
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ValueError(f"{name} must be a non-negative int, got {value!r}")
+    if int(value) < 0:
+        raise ValueError(f"{name} must be a non-negative int, got {int(value)}")
+    return int(value)
+
+
 def check_known_keys(what: str, data: Mapping[str, object], known: Iterable[str]) -> None:
     """Raise ValueError naming every key of ``data`` that is not in ``known`` (``what``: e.g. "tare")."""
     known = set(known)

@@ -141,6 +141,21 @@ _POSITIVE = frozenset({"mattress_stiffness", "skin_stiffness", "tether_stiffness
                        "wipe_radius", "blanket_mass", "hang_length", "pinch_aperture", "grasp_band_x", "slip_force"})
 _SIGNED = frozenset({"bed_x_min", "bed_x_max", "bed_y_min", "bed_y_max", "blanket_foot_x", "blanket_top_x",
                      "cover_target_x"})
+#: What the simulator represents, per parameter: (low, high, why). Outside, a scene starts the
+#: gripper inside the mattress or gives forces no gripper could survive, so it is refused.
+_RANGES: dict[str, tuple[float, float, str]] = {
+    "bed_height": (0.2, 1.0, "a bed the Stretch's lift can reach over (m)"),
+    "mattress_stiffness": (10.0, 20000.0, "from a soft topper to a hard table, per contact sphere (N/m)"),
+    "skin_stiffness": (10.0, 20000.0, "from soft tissue to a rigid limb, per contact sphere (N/m)"),
+    "mattress_damping": (0.0, 1000.0, "N·s/m"),
+    "skin_damping": (0.0, 1000.0, "N·s/m"),
+    "mattress_friction": (0.0, 2.0, "a friction coefficient"),
+    "skin_friction": (0.0, 2.0, "a friction coefficient"),
+    "blanket_friction": (0.0, 2.0, "a friction coefficient"),
+    "blanket_mass": (0.0, 10.0, "a blanket the gripper can pull (kg)"),
+    "tether_stiffness": (0.0, 20000.0, "N/m"),
+    "blanket_thickness": (0.0, 0.1, "m"),
+}
 
 
 class _class_or_instance_method:
@@ -163,7 +178,10 @@ class SceneConfig:
     """Every parameter of the world (SI units). See the module docstring for the reasons.
 
     Stiffness in N/m per contact sphere, damping in N·s/m, friction coefficients unitless,
-    positions in m (world frame), masses in kg, forces in N, apertures in m.
+    positions in m (world frame), masses in kg, forces in N, apertures in m. The physical
+    parameters are bounded to what the simulator represents (``_RANGES``: e.g. a bed 0.2-1.0 m
+    high, stiffness 10-20,000 N/m, friction 0-2, a blanket up to 10 kg); a value outside raises
+    ValueError naming it and its range.
     """
 
     bed_x_min: float = -0.6
@@ -213,6 +231,11 @@ class SceneConfig:
                     raise ValueError(f"{o}.{f.name} must be a positive integer, got {v!r}")
                 continue
             _check(o, f.name, v, positive=f.name in _POSITIVE, nonneg=f.name not in _SIGNED)
+            if f.name in _RANGES:
+                lo, hi, why = _RANGES[f.name]
+                if not lo <= v <= hi:
+                    raise ValueError(f"{o}.{f.name} = {v:g} is outside what the simulator represents: "
+                                     f"[{lo:g}, {hi:g}] ({why})")
         if self.blanket_length is not None:
             _check(o, "blanket_length", self.blanket_length, positive=True)
         for ok, name, rule in (

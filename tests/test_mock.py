@@ -9,6 +9,7 @@ import pytest
 
 from robot_io import (
     JOINTS,
+    InvalidCommandError,
     JointLimitError,
     MockConfig,
     MockStretch,
@@ -164,6 +165,14 @@ def test_start_pose_and_config_are_validated() -> None:
         MockConfig(physics_dt=0.5)
     with pytest.raises(ValueError, match="effort_noise_pct"):
         MockConfig(effort_noise_pct=-1)
+    # a seed is a non-negative int: 1.7 must not quietly become 1, -1 is named, not numpy's error
+    for bad in (1.7, -1, "3", True):
+        with pytest.raises(ValueError, match="seed must be a non-negative int"):
+            MockStretch(seed=bad)
+    assert MockStretch(seed=np.int64(3), sensor=NOISELESS).seed == 3
+    # a NaN start position is blamed on its own joint, not on base_x derived from it
+    with pytest.raises(InvalidCommandError, match="lift: position must be finite"):
+        MockStretch(lift=float("nan"))
 
 
 def test_simulated_time_and_camera() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -386,6 +387,15 @@ def test_limb_config_validation(kwargs, field) -> None:
     base = dict(name="fa", start=(0.5, -0.5), end=(0.3, -0.5), radius_start=0.04, radius_end=0.03)
     with pytest.raises(ValueError, match=field):
         LimbConfig(**{**base, **kwargs})
+
+
+@pytest.mark.parametrize("field, value", [("bed_height", 5.0), ("bed_height", 0.05), ("mattress_stiffness", 1e9),
+                                          ("skin_stiffness", 1.0), ("mattress_friction", 3.0), ("blanket_mass", 50.0)])
+def test_scene_parameters_outside_what_the_simulator_represents_are_refused(field, value) -> None:
+    with pytest.raises(ValueError, match=re.escape(f"SceneConfig.{field} = {value:g} is outside what the simulator represents")):
+        SceneConfig(**{field: value})
+    SceneConfig(**{field: {"bed_height": 0.75, "mattress_stiffness": 4000.0, "skin_stiffness": 200.0,
+                           "mattress_friction": 1.0, "blanket_mass": 2.5}[field]})  # the ranges a lab meets pass
 
 
 def test_bad_step_inputs_raise() -> None:
