@@ -45,6 +45,7 @@ with no log yet says so and starts fresh.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import sys
@@ -113,8 +114,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--tasks is empty; choose from {', '.join(TASKS)}")
     if args.trials < 1:
         parser.error("--trials must be at least 1")
-    if args.noise_scale < 0:
-        parser.error("--noise-scale must be >= 0")
+    if not (math.isfinite(args.noise_scale) and args.noise_scale >= 0):
+        parser.error(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
+    if args.seed < 0:
+        parser.error(f"--seed must be >= 0, got {args.seed}")
+    if args.backend == "onnx" and args.onnx is None:
+        parser.error("--backend onnx needs --onnx PATH (a model written by vfts-export)")
+    if args.onnx is not None and args.backend != "onnx":
+        parser.error("--onnx is read only by --backend onnx; add --backend onnx (or drop --onnx)")
+    if args.onnx is not None and not args.onnx.is_file():
+        parser.error(f"ONNX model not found: {args.onnx}")
     if args.estimator == "vfts" and args.checkpoint is None:
         parser.error("--estimator vfts needs --checkpoint PATH")
     if args.checkpoint is not None and not args.checkpoint.is_file():

@@ -74,6 +74,29 @@ def test_bad_arguments_are_refused(monkeypatch, capsys) -> None:
     assert "unknown task(s) juggle" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["--tasks", ""], "--tasks is empty"),
+    (["--noise-scale", "nan"], "--noise-scale must be a finite number >= 0, got nan"),
+    (["--noise-scale", "-1"], "--noise-scale must be a finite number >= 0"),
+    (["--seed", "-3"], "--seed must be >= 0, got -3"),
+    (["--backend", "onnx"], "--backend onnx needs --onnx PATH"),
+    (["--onnx", "model.onnx"], "--onnx is read only by --backend onnx"),
+    (["--backend", "onnx", "--onnx", "no/such/model.onnx"], "ONNX model not found: no/such/model.onnx"),
+])
+def test_each_argument_mistake_is_one_line_and_exit_status_2(argv, message, capsys) -> None:
+    ns = runpy.run_path(str(SCRIPT))
+    with pytest.raises(SystemExit) as done:
+        ns["parse_args"](argv)
+    assert done.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_a_task_named_twice_runs_once() -> None:
+    ns = runpy.run_path(str(SCRIPT))
+    assert ns["parse_args"](["--tasks", "grasp,grasp, cover"]).tasks == ["grasp", "cover"]
+
+
 def test_vfts_estimator_option(tmp_path, monkeypatch, capsys) -> None:
     import torch
 
