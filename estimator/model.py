@@ -124,7 +124,8 @@ def load_state_dict_compat(model: VFTSNet, state_dict: Mapping[str, torch.Tensor
 
     Raises:
         ValueError: naming ``source`` (the file the state_dict came from) and listing the missing
-            and unexpected keys, or the first shape mismatch.
+            and unexpected keys, or the first shape mismatch, or the first tensor holding NaN or
+            inf.
     """
     if not isinstance(state_dict, Mapping):
         raise ValueError(f"{source!r} does not hold a state_dict (got {type(state_dict).__name__})")
@@ -142,4 +143,9 @@ def load_state_dict_compat(model: VFTSNet, state_dict: Mapping[str, torch.Tensor
             "not a VFTS-Net checkpoint; use VFTSNet.from_torchvision_backbone() for an ImageNet initialization"
         )
     check_state_dict(model, mapped, source)
+    for k, value in mapped.items():  # NaN or inf weights would predict NaN on every frame
+        if isinstance(value, torch.Tensor) and value.is_floating_point() and not bool(torch.isfinite(value).all()):
+            bad = int((~torch.isfinite(value)).sum())
+            raise ValueError(f"{source!r}: tensor {k!r} holds {bad} non-finite value(s) (NaN or inf); "
+                             "the checkpoint is corrupt or its training diverged")
     model.load_state_dict(mapped, strict=True)

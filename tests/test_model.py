@@ -293,3 +293,18 @@ def test_checkpoint_unknown_format_version(tmp_path: Path, meta: CheckpointMeta)
     torch.save({"format": "vfts-checkpoint", "format_version": 2, "state_dict": {}, "meta": meta.to_dict()}, f)
     with pytest.raises(ValueError, match=r"v2\.pt.*format_version 2"):
         load_checkpoint(f)
+
+
+def test_a_checkpoint_with_non_finite_weights_is_refused_at_load_naming_the_tensor(tmp_path: Path,
+                                                                                   meta: CheckpointMeta) -> None:
+    m = VFTSNet(dropout=meta.dropout)
+    with torch.no_grad():
+        m.fc_layers[-1].weight[0, 3] = float("nan")
+        m.conv_layers[1].running_var[2] = float("inf")
+    ours, theirs = tmp_path / "ours.pt", tmp_path / "model_7.pth"
+    save_checkpoint(ours, m, meta)
+    torch.save(m.state_dict(), theirs)  # the authors' plain state_dict
+    with pytest.raises(ValueError, match=r"ours\.pt.*tensor 'conv_layers\.1\.running_var' holds 1 non-finite"):
+        load_checkpoint(ours)
+    with pytest.raises(ValueError, match=r"model_7\.pth.*non-finite value\(s\) \(NaN or inf\)"):
+        load_checkpoint(theirs)
