@@ -152,8 +152,9 @@ def export_onnx(
     """
     model, meta = load_checkpoint(checkpoint)
     model.eval()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    final = Path(out)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    out = final.with_name(final.name + ".partial")  # checked before it replaces anything at ``final``
     crop_first = False
     c = meta.preprocess.crop_size  # the network input is the crop: 224 px for the released models
     if frame_size is None:
@@ -183,7 +184,35 @@ def export_onnx(
         import onnx
 
         onnx.save(prepend_preprocessing(onnx.load(str(out)), meta.preprocess, h, w), str(out))
-    return out
+    try:
+        check_onnx_model(out)
+    except ValueError:
+        out.unlink(missing_ok=True)
+        raise
+    os.replace(out, final)
+    return final
+
+
+def check_onnx_model(path: str | os.PathLike[str]) -> None:
+    """Raise ValueError naming ``path`` unless ONNX Runtime (or, without it, ``onnx.checker``)
+    accepts the model: an exporter can write a graph that no runtime loads (e.g. an opset too old
+    for an operator's attributes)."""
+    p = Path(path)
+    try:
+        import onnxruntime as ort
+    except ImportError:
+        import onnx
+
+        try:
+            onnx.checker.check_model(str(p))
+        except Exception as exc:  # noqa: BLE001 - onnx raises several types; the message says which check
+            raise ValueError(f"the exported model is not a valid ONNX graph: {str(exc).splitlines()[0]}") from exc
+        return
+    try:
+        ort.InferenceSession(str(p), providers=["CPUExecutionProvider"])
+    except Exception as exc:  # noqa: BLE001 - ONNX Runtime raises its own classes
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(f"ONNX Runtime refuses the exported model (the default opset, 17, loads): {first[:300]}") from exc
 
 
 def make_backend(kind: str, checkpoint: str | os.PathLike[str] | None = None, model: VFTSNet | None = None,
@@ -239,7 +268,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--int8 needs --calibration DATA_ROOT (a dataset folder in the authors' layout whose "
                      f"{args.calibration_split!r} frames calibrate the int8 ranges)")
     if not args.int8:
-        path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch, args.frame_size)
+        try:
+            path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch, args.frame_size)
+        except (FileNotFoundError, ValueError) as exc:
+            parser.error(str(exc))
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
         return 0
     from .quantize import export_onnx_int8, load_calibration_frames
@@ -249,8 +281,11 @@ def main(argv: list[str] | None = None) -> int:
                                          args.calibration_seed)
     except (FileNotFoundError, ValueError) as exc:
         parser.error(str(exc))
-    path = export_onnx_int8(args.checkpoint, args.out, frames, args.opset, args.dynamic_batch, args.frame_size,
-                            method=args.calibration_method, reduce_range=args.reduce_range)
+    try:
+        path = export_onnx_int8(args.checkpoint, args.out, frames, args.opset, args.dynamic_batch, args.frame_size,
+                                method=args.calibration_method, reduce_range=args.reduce_range)
+    except (FileNotFoundError, ValueError) as exc:
+        parser.error(str(exc))
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, int8, calibrated on {len(frames)} frames of "
           f"{args.calibration / args.calibration_split})")
     return 0

@@ -320,7 +320,7 @@ def export_onnx_int8(
     Returns:
         ``out``.
     """
-    from .backends import export_onnx
+    from .backends import check_onnx_model, export_onnx
 
     if frame_size is not None and (len(frame_size) != 2 or min(int(v) for v in frame_size) < 1):
         raise ValueError(f"frame_size must be positive (H, W), got {frame_size}")
@@ -332,4 +332,5 @@ def export_onnx_int8(
     if frame_size is not None:
         h, w = (int(v) for v in frame_size)
         _with_preprocessing(out, meta.preprocess, h, w, opset, dynamic_batch)
+    check_onnx_model(out)
     return out

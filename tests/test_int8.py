@@ -293,3 +293,22 @@ def test_bench_live_quick_prints_the_goals_and_where_the_sensor_time_goes(capsys
         parts = [float(v) for v in line.replace(";", " ").split() if v.replace(".", "", 1).replace("-", "", 1).isdigit()]
         sensor, network, graph_pre, check, kf = parts[:5]
         assert sensor > network > 0 and check > 0 and kf > 0
+
+
+def test_export_refuses_a_graph_onnx_runtime_cannot_load_and_keeps_the_old_file(checkpoint, tmp_path, capsys) -> None:
+    """vfts-export --opset 5 used to say it wrote a model that ONNX Runtime then refused. Now it
+    checks the file before it replaces anything: one line, status 2, and an existing model at
+    the output path is left as it was."""
+    out = tmp_path / "model.onnx"
+    export_main([str(checkpoint), str(out)])
+    before = out.read_bytes()
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exc:
+        export_main([str(checkpoint), str(out), "--opset", "5"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "ONNX Runtime refuses the exported model" in err and "Traceback" not in err
+    assert out.read_bytes() == before and not list(tmp_path.glob("*.partial"))
+    with pytest.raises(SystemExit) as exc:
+        export_main([str(tmp_path / "no_such.pt"), str(tmp_path / "x.onnx")])
+    assert exc.value.code == 2 and "no_such.pt" in capsys.readouterr().err
