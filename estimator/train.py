@@ -498,6 +498,33 @@ def _split_samples(cfg: TrainConfig) -> tuple[list[Any], list[Any], str]:
     return list(train_samples), list(val_samples), how
 
 
+def check_output_dir(path: str | os.PathLike[str]) -> Path:
+    """Create ``path`` (with its parents) if needed and check that it is a writable folder.
+
+    Raises:
+        ValueError: it is a file, or it cannot be created or written (named in the message).
+    """
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"output_dir {out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"output_dir {out} cannot be created: {exc.strerror or exc}") from exc
+    if not os.access(out, os.W_OK):
+        raise ValueError(f"output_dir {out} is not writable")
+    return out
+
+
+def check_inputs(cfg: TrainConfig) -> None:
+    """What ``vfts-train`` checks before it starts: the data roots and splits hold samples and
+    the output folder is writable. Raises FileNotFoundError or ValueError naming the problem
+    (the same errors :func:`train` raises later)."""
+    _split_samples(cfg)
+    if _dist_env()[1] == 0:
+        check_output_dir(cfg.output_dir)
+
+
 # ---------------------------------------------------------------------------------------------
 
 
@@ -528,7 +555,7 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
 
     out = Path(cfg.output_dir)
     if is_main:
-        out.mkdir(parents=True, exist_ok=True)
+        check_output_dir(out)
         (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
     progress = _Progress(cfg.iterations, 0, bool(cfg.progress) and is_main, cfg.log_every)
     if cfg.amp and not use_amp:
@@ -745,6 +772,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         overrides = dict(parse_override(s) for s in args.overrides)
         cfg = load_config(args.config, overrides)
+        check_inputs(cfg)
     except (ValueError, FileNotFoundError) as exc:
         print(f"vfts-train: {exc}", file=sys.stderr)
         return 2

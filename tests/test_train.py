@@ -158,6 +158,26 @@ def test_cli_refuses_bad_config_and_validation_on_test(tmp_path, capsys):
     assert "test split" in capsys.readouterr().err
 
 
+def test_cli_answers_bad_inputs_in_one_line_before_training(dataset, tmp_path, capsys):
+    """A missing data root, a root without the split, and an output path that is a file: one line
+    on stderr naming the problem, status 2, no traceback and no training started."""
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "a_file").write_text("x")
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("iterations: 2\nval_split: null\nprogress: false\n")
+    cases = [
+        ([f"data_roots=[{tmp_path / 'missing'}]", f"output_dir={tmp_path / 'o1'}"], f"dataset root {tmp_path / 'missing'} does not exist"),
+        ([f"data_roots=[{tmp_path / 'empty'}]", f"output_dir={tmp_path / 'o2'}"], f"split folder {tmp_path / 'empty' / 'train'} does not exist"),
+        ([f"data_roots=[{dataset}]", f"output_dir={tmp_path / 'a_file'}"], f"output_dir {tmp_path / 'a_file'} is a file, not a folder"),
+    ]
+    for sets, message in cases:
+        argv = ["--config", str(cfg)] + [a for s in sets for a in ("--set", s)]
+        assert train_main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.strip() == f"vfts-train: {message}"
+    assert not (tmp_path / "o1").exists() and not (tmp_path / "o2").exists()
+
+
 def test_force_arrows_follow_the_authors_convention():
     img = np.zeros((200, 200, 3), np.uint8)
     # +Fx only: the ground-truth (green) arrow points down from the centre
