@@ -39,6 +39,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
+from robot_io.validation import check_output_dir
 from robot_io.wrench import WRENCH_AXES
 
 from .metrics import constant_predictions, evaluate_arrays, mean_guesser, zero_guesser
@@ -385,6 +386,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     out = args.out if args.out is not None else str(Path(args.checkpoint).parent / f"eval_{args.split}")
     try:
+        if not Path(args.checkpoint).is_file():
+            raise FileNotFoundError(f"checkpoint not found: {args.checkpoint}")
+        check_output_dir(out, "--out")
         evaluate_checkpoint(args.checkpoint, args.data, args.split, out, effort_checkpoint=args.effort_checkpoint,
                             train_split=args.train_split, batch_size=args.batch_size, workers=args.workers,
                             device=args.device, figures=not args.no_figures)

@@ -50,6 +50,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from robot_io.validation import check_output_dir
+
 from .config import TrainConfig, learning_rate_at, load_config, parse_override
 from .metrics import evaluate_arrays, residual_covariance
 
@@ -498,31 +500,13 @@ def _split_samples(cfg: TrainConfig) -> tuple[list[Any], list[Any], str]:
     return list(train_samples), list(val_samples), how
 
 
-def check_output_dir(path: str | os.PathLike[str]) -> Path:
-    """Create ``path`` (with its parents) if needed and check that it is a writable folder.
-
-    Raises:
-        ValueError: it is a file, or it cannot be created or written (named in the message).
-    """
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"output_dir {out} is a file, not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"output_dir {out} cannot be created: {exc.strerror or exc}") from exc
-    if not os.access(out, os.W_OK):
-        raise ValueError(f"output_dir {out} is not writable")
-    return out
-
-
 def check_inputs(cfg: TrainConfig) -> None:
     """What ``vfts-train`` checks before it starts: the data roots and splits hold samples and
     the output folder is writable. Raises FileNotFoundError or ValueError naming the problem
     (the same errors :func:`train` raises later)."""
     _split_samples(cfg)
     if _dist_env()[1] == 0:
-        check_output_dir(cfg.output_dir)
+        check_output_dir(cfg.output_dir, "output_dir")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -555,7 +539,7 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
 
     out = Path(cfg.output_dir)
     if is_main:
-        check_output_dir(out)
+        check_output_dir(out, "output_dir")
         (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
     progress = _Progress(cfg.iterations, 0, bool(cfg.progress) and is_main, cfg.log_every)
     if cfg.amp and not use_amp:

@@ -66,6 +66,7 @@ from skills.trial_log import (
 from skills.trials import TASKS, TrialSettings, format_summary, run_trial, summarize
 
 from robot_io.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
+from robot_io.validation import check_output_dir
 
 #: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
 EXIT_INTERRUPTED = 130
@@ -136,6 +137,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args.inference_ms = None
     if args.log.is_dir():
         parser.error(f"--log {args.log} is a directory; give a file path")
+    try:
+        check_output_dir(args.log.parent, "--log folder")
+    except ValueError as exc:
+        parser.error(str(exc))
+    if args.log.exists() and not os.access(args.log, os.W_OK):
+        parser.error(f"--log {args.log} is not writable")
     args.tasks = list(dict.fromkeys(tasks))  # a task named twice runs once
     return args
 

@@ -1,10 +1,13 @@
-"""One check for numeric settings, shared by every config and controller argument."""
+"""The checks shared by every config, controller argument and command-line tool: numbers, seeds,
+config keys, output folders."""
 
 from __future__ import annotations
 
 import math
 import numbers
+import os
 from dataclasses import fields
+from pathlib import Path
 from typing import Iterable, Mapping
 
 
@@ -48,3 +51,22 @@ def check_known_keys(what: str, data: Mapping[str, object], known: Iterable[str]
 def dataclass_keys(cls: type) -> set[str]:
     """The field names of a dataclass."""
     return {f.name for f in fields(cls)}
+
+
+def check_output_dir(path: str | os.PathLike[str], what: str = "output folder") -> Path:
+    """Create the folder ``path`` (with its parents) if needed and check that it is writable.
+
+    Raises:
+        ValueError: naming ``what`` and the path, when it is a file or cannot be created or
+            written.
+    """
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"{what} {out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{what} {out} cannot be created: {exc.strerror or exc}") from exc
+    if not os.access(out, os.W_OK):
+        raise ValueError(f"{what} {out} is not writable")
+    return out

@@ -92,6 +92,15 @@ def test_each_argument_mistake_is_one_line_and_exit_status_2(argv, message, caps
     assert message in err and "Traceback" not in err
 
 
+def test_a_log_path_that_cannot_be_created_is_one_line(tmp_path, capsys) -> None:
+    (tmp_path / "a_file").write_text("x")
+    ns = runpy.run_path(str(SCRIPT))
+    with pytest.raises(SystemExit) as done:
+        ns["parse_args"](["--log", str(tmp_path / "a_file" / "tasks.jsonl")])
+    assert done.value.code == 2
+    assert f"--log folder {tmp_path / 'a_file'} is a file, not a folder" in capsys.readouterr().err
+
+
 def test_a_task_named_twice_runs_once() -> None:
     ns = runpy.run_path(str(SCRIPT))
     assert ns["parse_args"](["--tasks", "grasp,grasp, cover"]).tasks == ["grasp", "cover"]

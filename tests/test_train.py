@@ -178,6 +178,18 @@ def test_cli_answers_bad_inputs_in_one_line_before_training(dataset, tmp_path, c
     assert not (tmp_path / "o1").exists() and not (tmp_path / "o2").exists()
 
 
+def test_eval_cli_answers_bad_inputs_in_one_line(dataset, tmp_path, capsys):
+    from estimator.evaluate import main as eval_main
+
+    (tmp_path / "a_file").write_text("x")
+    assert eval_main(["--checkpoint", str(tmp_path / "none.pt"), "--data", str(dataset)]) == 2
+    assert capsys.readouterr().err.strip() == f"vfts-eval: checkpoint not found: {tmp_path / 'none.pt'}"
+    ckpt = tmp_path / "c.pt"
+    ckpt.write_bytes(b"")
+    assert eval_main(["--checkpoint", str(ckpt), "--data", str(dataset), "--out", str(tmp_path / "a_file")]) == 2
+    assert capsys.readouterr().err.strip() == f"vfts-eval: --out {tmp_path / 'a_file'} is a file, not a folder"
+
+
 def test_force_arrows_follow_the_authors_convention():
     img = np.zeros((200, 200, 3), np.uint8)
     # +Fx only: the ground-truth (green) arrow points down from the centre
