@@ -401,6 +401,23 @@ def shipped_config_names() -> list[str]:
     return sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
 
 
+def resolve_config(name_or_path: str | os.PathLike[str]) -> Path:
+    """The config file for ``name_or_path``: the path itself when a file is there, else the
+    shipped config of that name (``"vfts_tendon"`` or ``"vfts_tendon.yaml"``), from any folder.
+
+    Raises:
+        FileNotFoundError: neither a file nor a shipped config's name (the shipped names listed).
+    """
+    p = Path(name_or_path)
+    if p.is_file():
+        return p
+    shipped = CONFIG_DIR / f"{p.name.removesuffix('.yaml')}.yaml"
+    if p.parent == Path(".") and shipped.is_file():
+        return shipped
+    raise FileNotFoundError(f"config file not found: {str(p)!r} (shipped configs, usable by name: "
+                            f"{', '.join(shipped_config_names())})")
+
+
 def shipped_config(name: str, overrides: dict[str, Any] | None = None) -> TrainConfig:
     """A shipped config by name (``"vfts_tendon"``, ``"vfts_pneumatic"``, ``"effort_baseline"``)."""
     p = CONFIG_DIR / f"{name.removesuffix('.yaml')}.yaml"

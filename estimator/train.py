@@ -52,7 +52,7 @@ from torch import nn
 
 from robot_io.validation import check_output_dir
 
-from .config import TrainConfig, learning_rate_at, load_config, parse_override
+from .config import TrainConfig, learning_rate_at, load_config, parse_override, resolve_config
 from .metrics import evaluate_arrays, residual_covariance
 
 __all__ = [
@@ -470,6 +470,11 @@ def _val_loader(dataset: Any, cfg: TrainConfig, pin: bool) -> Any:
                       worker_init_fn=_worker_init_fn if cfg.workers > 0 else None, pin_memory=pin)
 
 
+#: Largest share of the training split's samples that validation may take when it holds out
+#: whole sessions (``val_split: null``); more leaves too little to train on.
+MAX_VAL_SHARE = 0.5
+
+
 def _split_samples(cfg: TrainConfig) -> tuple[list[Any], list[Any], str]:
     from .data import scan_dataset, split_by_session
 
@@ -477,8 +482,23 @@ def _split_samples(cfg: TrainConfig) -> tuple[list[Any], list[Any], str]:
         raise ValueError("data_roots is empty: give at least one dataset root (--set data_roots='[path]')")
     train_index = scan_dataset(cfg.data_roots, cfg.train_split, tolerance=cfg.pair_tolerance)
     if cfg.val_split is None:
-        train_samples, val_samples = split_by_session(train_index, val_fraction=cfg.val_fraction, seed=cfg.seed)
-        how = f"{cfg.val_fraction:.0%} of the '{cfg.train_split}' sessions held out (seed {cfg.seed})"
+        hint = (f"record more sessions, or move some sessions to a 'val' folder beside '{cfg.train_split}' and "
+                "set val_split: val")
+        try:
+            train_samples, val_samples = split_by_session(train_index, val_fraction=cfg.val_fraction, seed=cfg.seed)
+        except ValueError as exc:
+            raise ValueError(f"cannot hold out validation sessions from split {cfg.train_split!r}: "
+                             f"{str(exc).split(';')[0]}; {hint}") from exc
+        n_sessions = len({s.session for s in train_index.samples})
+        n_val_sessions = len({s.session for s in val_samples})
+        share = len(val_samples) / max(1, len(train_index.samples))
+        if share > MAX_VAL_SHARE:
+            raise ValueError(
+                f"holding out whole sessions for validation would leave too little to train on: {n_val_sessions} "
+                f"of {n_sessions} '{cfg.train_split}' sessions, {share:.0%} of the samples (val_fraction "
+                f"{cfg.val_fraction:g} asks for {cfg.val_fraction:.0%}); {hint}")
+        how = (f"{n_val_sessions} of {n_sessions} '{cfg.train_split}' sessions, {share:.0%} of its samples, held out "
+               f"for val_fraction {cfg.val_fraction:g} (seed {cfg.seed})")
     else:
         try:
             val_index = scan_dataset(cfg.data_roots, cfg.val_split, tolerance=cfg.pair_tolerance)
@@ -575,6 +595,12 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
         )
 
     model = _build_model(cfg)
+    if cfg.model == "vfts":
+        progress.message(
+            f"backbone: ImageNet weights from {cfg.pretrained}" if cfg.pretrained else
+            "backbone: random initialization (pretrained: null). The paper fine-tuned from ImageNet: set "
+            "pretrained to a local torchvision resnet18 file (resnet18-f37072fd.pth from torchvision's "
+            "model zoo; nothing is downloaded here)")
     if want_efforts:
         eff = _efforts_of(train_samples)
         if np.isnan(eff).all(axis=0).any():
@@ -740,11 +766,17 @@ def _no_image(image: np.ndarray) -> torch.Tensor:
 
 
 def _parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    from .config import shipped_config_names
+
     ap = argparse.ArgumentParser(
         prog="vfts-train",
         description="Train VFTS-Net or the Effort Baseline (model selection on a validation split).",
+        epilog=f"shipped configs, usable by name from any folder: {', '.join(shipped_config_names())}. "
+               "A short run to try the pipeline: vfts-train --config vfts_synthetic "
+               "--set data_roots='[data/synth_tendon]' --set iterations=50 --set output_dir=runs/try",
     )
-    ap.add_argument("--config", required=True, help="YAML config (e.g. estimator/configs/vfts_tendon.yaml)")
+    ap.add_argument("--config", required=True,
+                    help="a shipped config's name (e.g. vfts_tendon) or a YAML file path")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config key; VALUE is parsed as YAML (repeatable; dotted keys for jitter.*)")
     return ap.parse_args(argv)
@@ -755,7 +787,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parse_args(argv)
     try:
         overrides = dict(parse_override(s) for s in args.overrides)
-        cfg = load_config(args.config, overrides)
+        cfg = load_config(resolve_config(args.config), overrides)
         check_inputs(cfg)
     except (ValueError, FileNotFoundError) as exc:
         print(f"vfts-train: {exc}", file=sys.stderr)

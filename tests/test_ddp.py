@@ -35,7 +35,7 @@ def test_two_gloo_ranks_write_one_checkpoint_and_agree(tmp_path) -> None:
     data, out = tmp_path / "data", tmp_path / "run"
     _dataset(data)
     out.mkdir()
-    config = {"data_roots": [str(data)], "val_split": None, "val_fraction": 0.34, "test_split": "test",
+    config = {"data_roots": [str(data)], "val_split": None, "val_fraction": 0.3, "test_split": "test",
               "iterations": 6, "batch_size": 2, "val_every": 3, "log_every": 3, "val_batch_size": 4,
               "output_dir": str(out), "device": "cpu", "progress": False, "seed": 0, "learning_rate": 1e-3,
               "preprocess": {"resize_short": 96, "crop_size": 64, "crop_top": 16}}

@@ -178,6 +178,24 @@ def test_cli_answers_bad_inputs_in_one_line_before_training(dataset, tmp_path, c
     assert not (tmp_path / "o1").exists() and not (tmp_path / "o2").exists()
 
 
+def test_the_validation_report_says_what_was_held_out_and_a_greedy_split_is_refused(dataset, tmp_path, capsys):
+    from estimator.train import _split_samples
+
+    # three sessions of 8: val_fraction 0.3 holds out one whole session, a third of the samples
+    train_s, val_s, how = _split_samples(_config(dataset, tmp_path / "o", val_fraction=0.3))
+    assert (len(train_s), len(val_s)) == (16, 8)
+    assert how.startswith("1 of 3 'train' sessions, 33% of its samples, held out for val_fraction 0.3")
+    # 0.34 needs a second session (one is 33 %): two thirds would go to validation
+    with pytest.raises(ValueError, match=r"too little to train on: 2 of 3 'train' sessions, 67% of the samples"):
+        _split_samples(_config(dataset, tmp_path / "o", val_fraction=0.34))
+    # one session cannot be split; the hint is one the config accepts (val_fraction=0 is not)
+    one = tmp_path / "one"
+    make_dataset(one, {"train": 1}, n=4)
+    with pytest.raises(ValueError, match="set val_split: val") as exc:
+        _split_samples(_config(one, tmp_path / "o"))
+    assert "val_fraction=0" not in str(exc.value)
+
+
 def test_eval_cli_answers_bad_inputs_in_one_line(dataset, tmp_path, capsys):
     from estimator.evaluate import main as eval_main
 
