@@ -107,7 +107,8 @@ def test_a_grasp_on_the_learned_model_runs_in_closed_loop_and_ends_safely(learne
     robot, sensor, result, peak = learned_grasp
     assert sensor.frames_processed > 30 and sensor.error is None  # it read the camera throughout
     assert result.success or result.reason in SENSOR_FAULTS | {FORCE_LIMIT}, (result.reason, result.metrics)
-    # under the 25 N safety limit (measured: 18.2 N before the safety monitor stopped the grasp)
+    # under the 25 N safety limit (measured on the first compliance model: 18.2 N before the safety
+    # monitor stopped the grasp)
     assert peak < SafetyConfig().force_limit, peak
     assert not robot.get_status().is_moving()
 
@@ -115,8 +116,9 @@ def test_a_grasp_on_the_learned_model_runs_in_closed_loop_and_ends_safely(learne
 @pytest.mark.skip(reason=(
     "placeholder for issue 11 part 4: the 300-step model reads the held-out frames (test above) but its "
     "estimate lags and underestimates the press while the gripper meets the blanket, so the safety monitor "
-    "stops the grasp before the blanket is held (the true force peaked at 18.2 N); the closed loop itself "
-    "runs and ends safely in the test above"))
+    "stops the grasp before the blanket is held (measured on the first compliance model, where the true force "
+    "peaked at 18.2 N; not yet re-measured on the corrected one); the closed loop itself runs and ends safely "
+    "in the test above"))
 def test_the_learned_model_drives_a_grasp_in_closed_loop_with_its_latency(learned_grasp) -> None:
     """The grasp of ``learned_grasp`` succeeds on learned estimates alone, the true force stays
     far under the limit, and the robot is at rest afterwards."""
