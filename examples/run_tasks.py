@@ -34,8 +34,8 @@ Ctrl-C abandons the trial in progress (its robot is simulated), says on stderr h
 trials this run logged and that ``--resume`` continues, and exits with code 130.
 
 ``--resume`` reads the log and runs only the requested trials it lacks with the same settings
-(base seed, noise scale, latency frames, estimator, and with ``--estimator vfts`` the
-checkpoint, backend and ONNX paths); records of other settings do not count, and a trial
+(base seed, noise scale (the simulated sensor's only; logged as null for VFTS-Net), latency
+frames, estimator, and with ``--estimator vfts`` the checkpoint, backend and ONNX paths); records of other settings do not count, and a trial
 logged twice counts once (records from before ``base_seed`` was logged match by their derived
 seed). The summary then covers all requested trials, the logged and the
 new ones. Corrupt lines are reported on stderr with their line number and skipped. ``--resume``
@@ -117,6 +117,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--trials must be at least 1")
     if not (math.isfinite(args.noise_scale) and args.noise_scale >= 0):
         parser.error(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
+    if args.estimator == "vfts" and args.noise_scale != 1.0 and not args.beside_sim:
+        parser.error("--noise-scale scales the simulated sensor's error; with --estimator vfts it applies only to "
+                     "the simulated-sensor run beside it (--beside-sim)")
     if args.seed < 0:
         parser.error(f"--seed must be >= 0, got {args.seed}")
     if args.backend == "onnx" and args.onnx is None:
@@ -197,7 +200,7 @@ def run_fields(args: argparse.Namespace) -> dict[str, object]:
     vfts = args.estimator == "vfts"
     return {
         "base_seed": args.seed,
-        "noise_scale": args.noise_scale,
+        "noise_scale": None if vfts else args.noise_scale,  # the simulated sensor's; VFTS-Net has its own error
         "latency_frames": _settings(args).sensor().latency_frames,
         "estimator": args.estimator,
         "checkpoint": _path_field(args.checkpoint) if vfts else None,
@@ -326,8 +329,8 @@ def main(argv: list[str] | None = None) -> int:
         tables.append((label, table, wall))
         if not args.beside_sim:
             print(table)
-            print(f"\n{len(jobs)} trials at noise scale {run.noise_scale:g} (seed {run.seed}) in {wall:.1f} s wall; "
-                  f"log: {run.log}")
+            on = "on VFTS-Net" if run.estimator == "vfts" else f"at noise scale {run.noise_scale:g}"
+            print(f"\n{len(jobs)} trials {on} (seed {run.seed}) in {wall:.1f} s wall; log: {run.log}")
             if run.resume:
                 print(f"resumed {resumed} trial(s) from the log; ran {len(todo)}")
     if args.beside_sim:

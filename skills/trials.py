@@ -95,7 +95,8 @@ def run_trial(
         "task": task,
         "trial": index,
         "seed": robot.seed,
-        "noise_scale": settings.noise_scale,
+        # the simulated sensor's error scale; null when another sensor (VFTS-Net) ran the skill
+        "noise_scale": settings.noise_scale if sensor is None else None,
         "latency_frames": settings.sensor().latency_frames,
         "gripper": settings.gripper,
         "scene": {

@@ -52,6 +52,14 @@ def test_same_seed_same_trial_and_scenes_are_randomized() -> None:
     assert c["scene"]["bed_height"] != a["scene"]["bed_height"]
 
 
+def test_a_trial_on_another_sensor_logs_no_noise_scale() -> None:
+    """The noise scale is the simulated sensor's; a trial run on a sensor the caller builds (as
+    VFTS-Net is) logs it as null rather than a scale that did not apply."""
+    own = run_trial("grasp", 0, TrialSettings(seed=2, noise_scale=1.5))
+    other = run_trial("grasp", 0, TrialSettings(seed=2, noise_scale=1.5), sensor=lambda robot: robot.wrench_sensor)
+    assert own["noise_scale"] == 1.5 and other["noise_scale"] is None
+
+
 def test_summary_counts_and_formats() -> None:
     recs = [
         {"task": "grasp", "result": {"success": True, "metrics": {}}},
@@ -145,6 +153,15 @@ def test_vfts_estimator_option(tmp_path, monkeypatch, capsys) -> None:
     assert ns["_sensor_factory"](fixed)(robot).config.delivery_delay == pytest.approx(0.1)
     assert fixed.inference_ms is None  # nothing measured when the latency is given
     assert ns["_sensor_factory"](ns["parse_args"]([])) is None  # the simulated sensor by default
+    # the simulated sensor's noise scale does not apply to VFTS-Net: logged as null, refused alone
+    fields = ns["run_fields"](fixed)
+    assert fields["noise_scale"] is None and fields["latency_frames"] == 3 and fields["estimator"] == "vfts"
+    assert ns["run_fields"](ns["parse_args"]([]))["noise_scale"] == 1.0
+    with pytest.raises(SystemExit):
+        ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--noise-scale", "2"])
+    assert "applies only to the simulated-sensor run beside it" in capsys.readouterr().err
+    assert ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--noise-scale", "2",
+                             "--beside-sim"]).noise_scale == 2.0
 
 
 # ---------------------------------------------------------------------------- kills and --resume
