@@ -57,6 +57,7 @@ __all__ = [
     "Splits",
     "UNEXPECTED_FILE",
     "efforts_from_state",
+    "first_of_each",
     "format_stem",
     "load_wrench",
     "loss_weight_c",
@@ -743,7 +744,11 @@ class FTDataset(Dataset):
     - ``"efforts"`` (only with ``with_efforts``): float32 (6,) in ``EFFORT_NAMES`` order, NaN
       where the robot state lacks a value or the sample has none (see :func:`efforts_from_state`).
     - ``"index"``: ``i``; ``"sample_index"``: the index of the sample actually returned (equal
-      to ``i`` unless sample ``i`` was unreadable). Evaluation code should use ``sample_index``.
+      to ``i`` unless sample ``i`` was unreadable). Evaluation code should use ``sample_index``
+      and keep each sample once (:func:`first_of_each`), so an unreadable sample is left out,
+      never counted as its neighbour.
+    - ``"skipped"``: the files found unreadable while fetching this item, ``";"``-joined ("" when
+      none), so that a training loop sees them even from DataLoader worker processes.
 
     Unreadable samples (a corrupt or missing image, a missing or bad F/T file, a malformed state
     file when efforts are asked for) do not stop an epoch: sample ``i+1``, ``i+2``, ... (wrapping)
@@ -785,6 +790,7 @@ class FTDataset(Dataset):
         #: Why each skipped path was skipped.
         self.skip_reasons: dict[Path, str] = {}
         self._bad: set[int] = set()
+        self._bad_paths: dict[int, Path] = {}
 
     def __len__(self) -> int:
         return len(self.samples)
@@ -797,8 +803,10 @@ class FTDataset(Dataset):
 
     def _skip(self, j: int, path: Path, reason: str) -> None:
         self._bad.add(j)
+        self._bad_paths[j] = path
         self.skipped.add(path)
         self.skip_reasons[path] = reason
+
 
     def _load(self, j: int) -> dict[str, Any] | None:
         s = self.samples[j]
@@ -830,6 +838,7 @@ class FTDataset(Dataset):
         if not -n <= i < n:
             raise IndexError(f"index {i} out of range for {n} samples")
         i = i % n
+        newly: list[str] = []
         for k in range(n):
             j = (i + k) % n
             if j in self._bad:
@@ -837,6 +846,8 @@ class FTDataset(Dataset):
             loaded = self._load(j)
             if loaded is not None:
                 break
+            path = self._bad_paths[j]  # found unreadable just now (known-bad ones are passed over above)
+            newly.append(f"{path} ({self.skip_reasons[path]})")
         else:
             raise RuntimeError(f"none of the {n} samples is readable; e.g. {sorted(map(str, self.skipped))[:3]}")
         image = self.transform(loaded["image"])
@@ -850,10 +861,20 @@ class FTDataset(Dataset):
             wrench = torch.as_tensor(wrench, dtype=torch.float32)
             if wrench.shape != (6,):
                 raise ValueError(f"augment must return a (6,) wrench, got shape {tuple(wrench.shape)}")
-        item: dict[str, Any] = {"image": image, "wrench": wrench, "index": i, "sample_index": j}
+        item: dict[str, Any] = {"image": image, "wrench": wrench, "index": i, "sample_index": j,
+                                "skipped": ";".join(newly)}
         if self.with_efforts:
             item["efforts"] = torch.from_numpy(loaded["efforts"].astype(np.float32))
         return item
+
+
+def first_of_each(sample_indices: Sequence[int] | np.ndarray) -> np.ndarray:
+    """Positions (sorted) of the first occurrence of each sample index in a pass over an
+    :class:`FTDataset`: where an unreadable sample was replaced by its neighbour, the neighbour
+    then counts once and the unreadable one is left out."""
+    _, first = np.unique(np.asarray(sample_indices), return_index=True)
+    first.sort()
+    return first
 
 
 # ----------------------------------------------------------------------------------------------

@@ -75,6 +75,8 @@ class EvalResult:
         metrics: the full :func:`~estimator.metrics.evaluate_arrays` dict per method.
         pred, true: the model's estimates and the ground truth on the split (N, 6).
         files: paths written (report, CSV, JSON, figures), empty without ``out_dir``.
+        left_out: image paths of the split's samples left out as unreadable (never replaced by
+            a neighbour); the report lists them.
     """
 
     rows: list[dict[str, Any]]
@@ -83,6 +85,7 @@ class EvalResult:
     true: np.ndarray
     samples: list[Any] = field(default_factory=list)
     files: list[Path] = field(default_factory=list)
+    left_out: list[str] = field(default_factory=list)
 
 
 def _device(name: str) -> torch.device:
@@ -102,7 +105,7 @@ def predict_samples(model: torch.nn.Module, samples: Sequence[Any], *, transform
     """
     from torch.utils.data import DataLoader
 
-    from .data import FTDataset
+    from .data import FTDataset, first_of_each
 
     dev = _device(device)
     if efforts and transform is None:
@@ -119,8 +122,7 @@ def predict_samples(model: torch.nn.Module, samples: Sequence[Any], *, transform
         used.extend(batch["sample_index"].tolist())
     pred, true = np.concatenate(preds), np.concatenate(trues)
     # A skipped (unreadable) sample was replaced by a later one: keep each sample once.
-    _, first = np.unique(np.asarray(used), return_index=True)
-    first.sort()
+    first = first_of_each(used)
     return pred[first], true[first], [ds.samples[used[k]] for k in first]
 
 
@@ -138,7 +140,8 @@ def _row(method: str, gripper: str, m: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
-def write_report(rows: Sequence[dict[str, Any]], out_dir: str | os.PathLike[str], title: str = "") -> list[Path]:
+def write_report(rows: Sequence[dict[str, Any]], out_dir: str | os.PathLike[str], title: str = "",
+                 left_out: Sequence[str] = ()) -> list[Path]:
     """``report.md`` (Table I style: method, gripper, RMSE_F and RMSE_T as the paper's table
     computed them (RMS over samples and axes), the same in the Euclidean form, then per axis)
     and ``report.csv`` (the same columns: ``rmse_f_axes``, ``rmse_t_axes``, ``rmse_f``,
@@ -162,6 +165,10 @@ def write_report(rows: Sequence[dict[str, Any]], out_dir: str | os.PathLike[str]
     lines += ["", "RMSE_F = sqrt(mean of (F_hat - F)^2 over the samples and Fx, Fy, Fz), as the paper's Table I computed "
               "it; RMSE_T likewise. The Euclidean form, sqrt(mean ||F_hat - F||^2), is sqrt(3) times larger.",
               "Mean-Guesser: the mean of the training targets; Zero-Guesser: always 0.", ""]
+    if left_out:
+        lines += [f"Left out as unreadable ({len(left_out)} sample(s); not replaced by a neighbour):", ""]
+        lines += [f"- {p}" for p in left_out[:50]] + ([f"- and {len(left_out) - 50} more"] if len(left_out) > 50 else [])
+        lines.append("")
     (out / "report.md").write_text("\n".join(lines), encoding="utf-8")
     return [out / "report.md", out / "report.csv"]
 
@@ -318,14 +325,16 @@ def evaluate_checkpoint(
     m = evaluate_arrays(pred, true)
     metrics["VFTS-Net"] = m
     rows.append(_row("VFTS-Net", gripper, m))
-    result = EvalResult(rows=rows, metrics=metrics, pred=pred, true=true, samples=used)
+    kept = {s.image_path for s in used}
+    left_out = [str(s.image_path) for s in samples if s.image_path not in kept]
+    result = EvalResult(rows=rows, metrics=metrics, pred=pred, true=true, samples=used, left_out=left_out)
     if out_dir is None:
         return result
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     title = f"Force and torque error on split '{split}' ({len(true)} samples, {GRIPPER_LABEL.get(gripper, gripper)})"
-    result.files += write_report(rows, out, title)
+    result.files += write_report(rows, out, title, left_out=left_out)
     info = {"checkpoint": str(checkpoint), "data": [str(r) for r in roots], "split": split, "gripper": gripper,
             "n": int(len(true)), "n_skipped": len(samples) - len(used), "mean_guesser_source": guess_src,
             "mean_guess": np.asarray(guess).tolist(), "checkpoint_step": meta.step,

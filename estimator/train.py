@@ -335,18 +335,25 @@ def _batch_input(batch: dict[str, Any], model_kind: str, device: torch.device) -
 @torch.no_grad()
 def predict_loader(model: nn.Module, loader: Any, model_kind: str, device: torch.device,
                    amp: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """``(pred, true)`` (N, 6) float64 of ``model`` (put in eval mode) over ``loader``."""
+    """``(pred, true)`` (N, 6) float64 of ``model`` (put in eval mode) over ``loader``, each
+    sample once: an unreadable sample (which the dataset replaced by its neighbour) is left out,
+    so it never counts twice in the validation loss or the residual covariance."""
+    from .data import first_of_each
+
     model.eval()
-    preds, trues = [], []
+    preds, trues, used = [], [], []
     for batch in loader:
         x = _batch_input(batch, model_kind, device)
         with torch.autocast(device.type, dtype=torch.float16, enabled=amp and device.type == "cuda"):
             out = model(x)
         preds.append(out.float().cpu().numpy().astype(np.float64))
         trues.append(batch["wrench"].numpy().astype(np.float64))
+        used.extend(batch["sample_index"].tolist() if "sample_index" in batch else
+                    range(len(used), len(used) + len(out)))
     if not preds:
         return np.zeros((0, 6)), np.zeros((0, 6))
-    return np.concatenate(preds), np.concatenate(trues)
+    keep = first_of_each(used)
+    return np.concatenate(preds)[keep], np.concatenate(trues)[keep]
 
 
 def _build_model(cfg: TrainConfig) -> nn.Module:
@@ -683,6 +690,8 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
     step = start_step
     epoch, start_batch = divmod(step, bpe)
     run_sum, run_n = 0.0, 0
+    epoch_skipped: set[str] = set()  # unreadable training files, from the batches (workers included)
+    reported: set[str] = set()
     model.train()
     try:
         while step < cfg.iterations:
@@ -690,6 +699,8 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
             sampler = EpochBatchSampler(len(train_ds), cfg.batch_size, cfg.seed, epoch, rank, world, start_batch)
             loader = _make_loader(train_ds, sampler, cfg, cfg.seed * 7919 + epoch * 31 + rank, pin)
             for batch in loader:
+                for entry in batch.get("skipped", ()):
+                    epoch_skipped.update(p for p in entry.split(";") if p)
                 x = _batch_input(batch, cfg.model, device)
                 y = batch["wrench"].to(device, non_blocking=True).float()
                 with torch.autocast(device.type, dtype=torch.float16, enabled=use_amp):
@@ -716,6 +727,11 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
                     run_sum, run_n = 0.0, 0
                 if step >= cfg.iterations:
                     break
+            if epoch_skipped - reported:
+                new = sorted(epoch_skipped - reported)
+                progress.message(f"epoch {epoch}: {len(new)} unreadable training sample(s) skipped: "
+                                 + "; ".join(new[:5]) + (f"; and {len(new) - 5} more" if len(new) > 5 else ""))
+                reported |= epoch_skipped
             epoch += 1
             start_batch = 0
         if start_step >= cfg.iterations and is_main and not last_path.is_file():
@@ -730,7 +746,7 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
     return TrainResult(
         best_val_loss=best_val, best_step=best_step, step=step, output_dir=out, best_path=best_path,
         last_path=last_path, metrics_path=log.path, loss_weight_c=c, history=list(log.rows),
-        n_train=len(train_samples), n_val=len(val_samples), skipped=len(getattr(train_ds, "skipped", ())),
+        n_train=len(train_samples), n_val=len(val_samples), skipped=len(reported | epoch_skipped),
         weights_sha256=weights_digest(model.state_dict()),
     )
 

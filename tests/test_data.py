@@ -386,6 +386,14 @@ def test_ftdataset_skips_and_counts_the_corrupt_jpeg(dataset_dir):
     for it in items:  # every returned image matches its wrench
         k = int(round(it["wrench"][0].item()))
         assert abs(it["image"][0].mean().item() * 255 - 10 * k) < 3
+    # the item that met the corrupt file says so (a DataLoader worker's copy would too); the rest
+    # say nothing, and a second pass does not report it again
+    assert items[2]["skipped"].startswith(f"{files[2][0]} (image unreadable")
+    assert all(it["skipped"] == "" for k, it in enumerate(items) if k != 2) and ds[2]["skipped"] == ""
+    # evaluation keeps each sample once: the corrupt one is left out, not counted as sample 3
+    from estimator.data import first_of_each
+
+    assert first_of_each([it["sample_index"] for it in items]).tolist() == [0, 1, 2, 4, 5]
 
 
 def test_ftdataset_skips_a_missing_ft_and_raises_when_nothing_is_readable(dataset_dir):

@@ -138,6 +138,47 @@ def test_evaluate_writes_the_report_and_figures(trained, dataset, tmp_path):
         assert img is not None and img.shape[0] > 100 and img.std() > 1
 
 
+def test_a_corrupt_test_image_is_left_out_of_the_metrics_and_named_in_the_report(trained, dataset, tmp_path):
+    """Metrics with one corrupt sample equal those computed without it (it is not replaced by
+    its neighbour), and the report names it."""
+    import shutil
+
+    result, _ = trained
+    copy = tmp_path / "data"
+    shutil.copytree(dataset / "test", copy / "test")
+    images = sorted((copy / "test").rglob("*.jpg"))
+    bad = images[3]
+    bad.write_bytes(b"not a jpeg")
+    with_bad = evaluate_checkpoint(result.best_path, copy, "test", tmp_path / "eval", figures=False)
+    bad.unlink()  # the same split without that sample (its F/T file is left unpaired)
+    without = evaluate_checkpoint(result.best_path, copy, "test", None, figures=False)
+    assert len(with_bad.true) == len(without.true) == len(images) - 1
+    np.testing.assert_allclose(with_bad.pred, without.pred, rtol=1e-6, atol=1e-7)
+    assert with_bad.metrics["VFTS-Net"]["rmse_f"] == pytest.approx(without.metrics["VFTS-Net"]["rmse_f"], rel=1e-9)
+    assert with_bad.left_out == [str(bad)] and without.left_out == []
+    assert f"- {bad}" in (tmp_path / "eval" / "report.md").read_text()
+
+
+def test_an_unreadable_training_image_is_reported_by_path_at_the_end_of_its_epoch(dataset, tmp_path, capsys):
+    """Found in a DataLoader worker process, the corrupt file still reaches the training log,
+    once, by path; the run goes on."""
+    import shutil
+
+    from estimator.train import _split_samples
+
+    copy = tmp_path / "data"
+    shutil.copytree(dataset / "train", copy / "train")
+    cfg = _config(copy, tmp_path / "run", iterations=8, val_every=8, progress=True, workers=1)
+    train_samples, _, _ = _split_samples(cfg)
+    bad = train_samples[5].image_path  # a training sample: 8 steps of 4 cover its 16 twice
+    bad.write_bytes(b"not a jpeg")
+    res = train(cfg)
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if "unreadable training sample" in ln]
+    assert res.step == 8 and res.skipped == 1
+    assert len(lines) == 1 and lines[0].startswith("epoch 0: 1 unreadable training sample(s) skipped: ")
+    assert f"{bad} (image unreadable" in lines[0]
+
+
 def test_effort_baseline_trains_and_is_evaluated(dataset, trained, tmp_path):
     result, _ = trained
     cfg = _config(dataset, tmp_path / "effort", model="effort_mlp", iterations=30, val_every=30, batch_size=8)
