@@ -116,8 +116,8 @@ def test_a_grasp_on_the_learned_model_runs_in_closed_loop_and_ends_safely(learne
 @pytest.mark.skip(reason=(
     "placeholder for issue 11 part 4: the 300-step model reads the held-out frames (test above) but its "
     "estimate lags and underestimates the press while the gripper meets the blanket, so the safety monitor "
-    "stops the grasp before the blanket is held (measured on the first compliance model, where the true force "
-    "peaked at 18.2 N; not yet re-measured on the corrected one); the closed loop itself runs and ends safely "
+    "stops the grasp before the blanket is held (on the first compliance model the true force peaked at 18.2 N; "
+    "on the corrected one it still ends on effort_mismatch); the closed loop itself runs and ends safely "
     "in the test above"))
 def test_the_learned_model_drives_a_grasp_in_closed_loop_with_its_latency(learned_grasp) -> None:
     """The grasp of ``learned_grasp`` succeeds on learned estimates alone, the true force stays
