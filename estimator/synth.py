@@ -85,6 +85,12 @@ class SynthConfig:
         vary_rooms: give every session its own instance of its environment (another pattern
             scale, angle and colours: :attr:`~robot_io.sim_camera.SimCameraConfig.variant`), as a
             lab records in several rooms; False: every session shows the canonical look.
+        rooms_per_session: with ``vary_rooms``, how many instances of its environment a session
+            shows, each for an equal span of its time (domain randomization: the background
+            switches between two frames, whatever the arm is doing). More backgrounds per sample
+            keep a network from reading the pattern behind the fingers as force; an episode
+            lasts several seconds, so switching per episode would add few. Session ``index``
+            sees variants ``index * rooms_per_session + 1`` onward, so no two sessions share a room.
         effort_play: the simulated joints' friction as the efforts see it
             (:attr:`~robot_io.MockConfig.effort_play`; default a real Stretch's size), so that the
             Effort Baseline meets friction as on a real robot.
@@ -104,6 +110,7 @@ class SynthConfig:
     seed: int = 0
     jpeg_quality: int = 95
     vary_rooms: bool = True
+    rooms_per_session: int = 1
     effort_play: Mapping[str, float] = field(default_factory=lambda: dict(REALISTIC_EFFORT_PLAY))
     effort_drift: Mapping[str, float] = field(default_factory=lambda: dict(REALISTIC_EFFORT_DRIFT))
 
@@ -129,7 +136,7 @@ class SynthConfig:
         object.__setattr__(self, "test_environments", test)
         if self.test_sessions is None:
             object.__setattr__(self, "test_sessions", self.sessions_per_environment)
-        for name in ("sessions_per_environment", "test_sessions", "seed", "jpeg_quality"):
+        for name in ("sessions_per_environment", "test_sessions", "rooms_per_session", "seed", "jpeg_quality"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < (1 if name != "seed" else 0):
                 raise ValueError(f"SynthConfig.{name} must be an int >= {1 if name != 'seed' else 0}, got {v!r}")
@@ -219,6 +226,9 @@ class _Session:
         self.last_index = -1
         # stop a motion this far below the limit: braking (a few mm) adds a few newtons
         self.guard = max_force - 6.0
+        #: camera looks shown in turn over equal spans of the session (SynthConfig.rooms_per_session)
+        self.rooms: list = []
+        self._start, self._seconds = robot.now(), float(seconds)
         self._relieving = False
 
     @property
@@ -239,6 +249,10 @@ class _Session:
         # sleep just past the next camera tick (the simulator's clock moves in physics steps)
         target = (self.last_index + 1) * PERIOD if self.last_index >= 0 else robot.now() + PERIOD
         robot.sleep(max(target - robot.now(), 0.0) + 0.006)
+        if len(self.rooms) > 1:
+            j = min(int(len(self.rooms) * (robot.now() - self._start) / self._seconds), len(self.rooms) - 1)
+            if robot.config.camera != self.rooms[j]:
+                robot.config = replace(robot.config, camera=self.rooms[j])
         frame = robot.get_frame()
         if frame.seq == self.last_index:
             return
@@ -556,21 +570,25 @@ def record_session(out: Path, environment: str, config: SynthConfig, index: int,
                    report: SplitReport, tick: Callable[[], None] | None = None, variant: int | None = None) -> int:
     """Record one session into ``out`` (its folder); return the number of samples written.
 
-    ``index`` numbers the session (it seeds the scene and the episodes); ``variant`` is the room
-    (:attr:`~robot_io.sim_camera.SimCameraConfig.variant`): None takes ``index + 1`` when
-    ``config.vary_rooms``, else 0.
+    ``index`` numbers the session (it seeds the scene and the episodes); ``variant`` is its first
+    room (:attr:`~robot_io.sim_camera.SimCameraConfig.variant`): None takes
+    ``index * config.rooms_per_session + 1`` when ``config.vary_rooms``, else 0. With
+    ``vary_rooms``, the ``j``-th of ``config.rooms_per_session`` equal spans of the session sees
+    room ``variant + j``.
     """
     cam = _camera_module()
     rng = np.random.default_rng([seed, index, 11])
     scene = SceneConfig.randomized(np.random.default_rng([seed, index, 12]))
-    camera = cam.SimCameraConfig(gripper=config.gripper, environment=environment,
-                                 variant=(index + 1 if config.vary_rooms else 0) if variant is None else variant)
+    rooms = config.rooms_per_session if config.vary_rooms else 1
+    first_room = (index * rooms + 1 if config.vary_rooms else 0) if variant is None else int(variant)
+    camera = cam.SimCameraConfig(gripper=config.gripper, environment=environment, variant=first_room)
     robot = MockStretch(seed=int(np.random.SeedSequence([seed, index]).generate_state(1)[0] % (2**31)), scene=scene,
                         config=MockConfig(camera=camera, holding_cloth=bool(rng.random() < 0.3),
                                           effort_play=config.effort_play, effort_drift=config.effort_drift))
     start = robot.get_status().positions()
     s = _Session(out, robot, EPOCH0 + 1000.0 * index, config.session_seconds, config.max_force, config.jpeg_quality,
                  report, tick)
+    s.rooms = [replace(camera, variant=first_room + j) for j in range(rooms)]
     names = list(config.episode_weights)
     p = np.array([config.episode_weights[n] for n in names], float)
     p /= p.sum()

@@ -42,6 +42,8 @@ def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
     ap.add_argument("--seconds", type=float, default=None, help="simulated seconds per session (30 samples/s)")
     ap.add_argument("--test-environments", default=None, help="comma-separated environments held out for test/")
     ap.add_argument("--train-environments", default=None, help="comma-separated environments of train/ (default: the rest)")
+    ap.add_argument("--rooms-per-session", type=int, default=None,
+                    help="instances of its environment a session shows, each for an equal span of it")
     ap.add_argument("--seed", type=int, default=None)
     args = ap.parse_args(argv)
     data: dict[str, object] = {}
@@ -53,7 +55,8 @@ def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
             ap.error(f"{args.config} must hold a mapping of SynthConfig fields")
         data.update(loaded)
     for key, value in (("gripper", args.gripper), ("sessions_per_environment", args.sessions),
-                       ("session_seconds", args.seconds), ("seed", args.seed)):
+                       ("session_seconds", args.seconds), ("rooms_per_session", args.rooms_per_session),
+                       ("seed", args.seed)):
         if value is not None:
             data[key] = value
     if args.test_environments is not None:

@@ -53,13 +53,13 @@ def _log(msg: str) -> None:
 
 
 def make_data(data: Path, gripper: str, sessions: int, seconds: float, seed: int, test_sessions: int,
-              add_environments: tuple[str, ...] = ()) -> None:
+              add_environments: tuple[str, ...] = (), rooms_per_session: int = 1) -> None:
     """train/ and test/ (the held-out environment) from vfts-synth, and seen/: new sessions of the
     training environments (another seed), to show the generalization gap. ``add_environments``
     (e.g. the randomized ``"patterned"``) train beside the default rooms. Sessions missing from a
     dataset that exists (a run with fewer test sessions) are recorded as generate_dataset would."""
     config = SynthConfig(gripper=gripper, sessions_per_environment=sessions, session_seconds=seconds, seed=seed,
-                         test_sessions=test_sessions)
+                         test_sessions=test_sessions, rooms_per_session=rooms_per_session)
     if add_environments:
         config = replace(config, train_environments=tuple(config.train_environments) + tuple(add_environments))
     if not (data / "train").exists():
@@ -79,7 +79,7 @@ def make_data(data: Path, gripper: str, sessions: int, seconds: float, seed: int
         report = SplitReport("seen")
         for k, env in enumerate(config.train_environments):  # type: ignore[union-attr]
             # a new session in the room of the environment's first training session
-            room = k * sessions + 1 if config.vary_rooms else 0
+            room = k * sessions * config.rooms_per_session + 1 if config.vary_rooms else 0
             record_session(data / "seen" / f"{env}_{gripper}_seen", env, config, 100 + k, seed + 1, report,
                            variant=room)
         print(report.format(), flush=True)
@@ -139,6 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sessions", type=int, default=10, help="sessions (rooms) per training environment")
     ap.add_argument("--test-sessions", type=int, default=10, help="sessions of the held-out environment")
     ap.add_argument("--seconds", type=float, default=18.0, help="simulated seconds per session")
+    ap.add_argument("--rooms-per-session", type=int, default=6,
+                    help="instances of its environment a session cycles through, each for an equal span of it (default 6)")
     ap.add_argument("--add-environments", default="patterned",
                     help="comma-separated backgrounds to train on beside the default rooms (default: patterned, "
                          "the randomized backgrounds; 'none' for the rooms alone)")
@@ -159,7 +161,8 @@ def main(argv: list[str] | None = None) -> int:
         extra = added_environments(args.add_environments)
     except ValueError as exc:
         ap.error(str(exc))
-    make_data(data, args.gripper, args.sessions, args.seconds, args.seed, args.test_sessions, extra)
+    make_data(data, args.gripper, args.sessions, args.seconds, args.seed, args.test_sessions, extra,
+              args.rooms_per_session)
     common = {"data_roots": [str(data)], "gripper": args.gripper, "device": args.device, "seed": args.seed}
     vfts = {**common, **SCHEDULES[args.schedule]}
     if args.iterations is not None:

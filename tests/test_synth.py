@@ -141,3 +141,37 @@ def test_the_wipe_episode_presses_a_held_cloth_on_a_limb_and_slides_along_it(tmp
     assert pressing.mean() > 0.2, "much of a wiping session is spent pressing on the limb"
     assert np.ptp(x[pressing]) > 0.05, "the base slides the cloth along the limb while pressing"
     assert np.all(grip[pressing] < -20), "the cloth is held (the gripper squeezes) while wiping"
+
+
+def test_rooms_per_session_shows_its_own_rooms_in_equal_spans(tmp_path) -> None:
+    """Each of a session's rooms fills its share of the session; the rooms are the session's own
+    (no other session draws them) and the same settings give the same frames."""
+    from estimator.synth import SplitReport, record_session
+
+    def corners(folder: Path) -> np.ndarray:  # the top-left background patch of every frame
+        import cv2
+
+        frames = sorted((folder / "cam").glob("*.jpg"))
+        return np.array([cv2.imread(str(f))[4:100, 4:140].astype(float) for f in frames])
+
+    def changes(patches: np.ndarray) -> np.ndarray:  # frames whose background differs from the last
+        return np.flatnonzero(np.abs(np.diff(patches, axis=0)).mean(axis=(1, 2, 3)) > 8.0) + 1
+
+    env = "kitchen"  # tiles: another room turns and scales the grid, so every pixel changes
+    cfg = _config(train_environments=(env,), session_seconds=4.0, rooms_per_session=4)
+    record_session(tmp_path / "a", env, cfg, 0, 3, SplitReport("train"))
+    record_session(tmp_path / "b", env, cfg, 1, 3, SplitReport("train"))
+    record_session(tmp_path / "one", env, _config(train_environments=(env,), session_seconds=4.0), 0, 3,
+                   SplitReport("train"))
+    a, b, one = corners(tmp_path / "a"), corners(tmp_path / "b"), corners(tmp_path / "one")
+    jumps = changes(a)
+    assert len(jumps) == 3 and np.all(np.abs(jumps - np.array([1, 2, 3]) * len(a) / 4) <= 2)
+    assert len(changes(one)) == 0  # one room: the background never changes
+    assert np.abs(a[0] - one[0]).mean() < 8.0  # the first room of session 0 is variant 1 either way
+    firsts_a = [a[s + 1] for s in (0, *jumps)]
+    firsts_b = [b[s + 1] for s in (0, *jumps)]
+    assert min(np.abs(x - y).mean() for x in firsts_a for y in firsts_b) > 8.0  # session 1: other rooms
+    record_session(tmp_path / "a2", env, cfg, 0, 3, SplitReport("train"))
+    assert np.array_equal(corners(tmp_path / "a2"), a)
+    with pytest.raises(ValueError, match="rooms_per_session"):
+        _config(rooms_per_session=0)
