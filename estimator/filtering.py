@@ -89,6 +89,7 @@ import scipy.stats
 from filterpy.kalman import predict as kf_predict
 from filterpy.kalman import update as kf_update
 
+from robot_io.sim_sensor import default_error_std
 from robot_io.wrench import WrenchEstimate, WrenchSource, as_wrench
 
 __all__ = [
@@ -101,10 +102,10 @@ __all__ = [
     "WrenchFilter",
 ]
 
-#: Per-axis error std of VFTS-Net at the paper's level, ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m):
-#: the per-axis test-set RMSE scaled to the headline RMSE_F = 1.688 N, RMSE_T = 0.185 N·m
-#: (the same figures as :class:`robot_io.SimSensorConfig`'s defaults).
-DEFAULT_MEASUREMENT_STD: tuple[float, ...] = (0.705, 0.543, 1.434, 0.0772, 0.1665, 0.0230)
+#: Per-axis measurement error std, ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m): the simulated sensor's
+#: default (:func:`robot_io.default_error_std`, 1/sqrt(3) of the paper's per-axis test-set RMSE,
+#: tendon gripper, so that the Euclidean RMSE is the paper's headline 1.688 N, 0.185 N·m).
+DEFAULT_MEASUREMENT_STD: tuple[float, ...] = default_error_std("tendon")
 
 _MODELS = ("switching", "constant_velocity", "random_walk")
 #: sqrt(2 + sqrt 5): -3 dB frequency of the steady-state CV filter over its natural frequency.

@@ -26,7 +26,7 @@ from typing import Callable, Mapping, Protocol
 
 import numpy as np
 
-from robot_io import CameraFrame, Tare, WrenchEstimate
+from robot_io import CameraFrame, Tare, WrenchEstimate, default_error_std
 
 from robot_io.validation import check_known_keys, check_number, dataclass_keys
 
@@ -100,8 +100,9 @@ class LiveConfig:
         return cls(**dict(data))  # type: ignore[arg-type]
 
 
-#: The paper-level error as a diagonal covariance (N², N·m²), when a checkpoint has none.
-PAPER_LEVEL_COV = np.diag(np.square([0.705, 0.543, 1.434, 0.0772, 0.1665, 0.0230]))
+#: The error as a diagonal covariance (N², N·m²), when a checkpoint has none: the simulated
+#: sensor's default error squared (1/sqrt(3) of the paper's per-axis RMSE, tendon gripper).
+PAPER_LEVEL_COV = np.diag(np.square(default_error_std("tendon")))
 
 
 class VisualWrenchSensor:

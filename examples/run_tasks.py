@@ -93,7 +93,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--trials", type=int, default=10, help="trials per task (paper: 10)")
     parser.add_argument("--tasks", default=",".join(TASKS), help=f"comma-separated subset of {','.join(TASKS)}")
     parser.add_argument("--seed", type=int, default=0, help="base seed of the scenes and sensors")
-    parser.add_argument("--noise-scale", type=float, default=1.0, help="simulated sensor error, times the paper's test-set error")
+    parser.add_argument("--noise-scale", type=float, default=1.0, help="simulated sensor error, times its default (1/sqrt(3) of the paper's per-axis "
+                             "error, Euclidean RMSE_F 1.688 N; 1.732 is the paper's per-axis error)")
     parser.add_argument("--latency-frames", type=int, default=None, help="estimate latency in camera frames (default 2)")
     parser.add_argument("--log", type=Path, default=Path("logs/tasks.jsonl"), help="JSON-lines log, one line per trial (appended to)")
     parser.add_argument("--resume", action="store_true",
@@ -106,6 +107,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--beside-sim", action="store_true",
                         help="with --estimator vfts: also run (or resume) the same trials on the simulated sensor and print both")
     parser.add_argument("--robot", choices=["mock"], default="mock", help="robot: the simulated Stretch")
+    parser.add_argument("--gripper", choices=["tendon", "pneumatic"], default=None,
+                        help="the simulated gripper: its camera look and its error figures on the simulated sensor "
+                             "(default tendon; with --estimator vfts, the checkpoint's)")
     args = parser.parse_args(argv)
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
     unknown = [t for t in tasks if t not in TASKS]
@@ -136,7 +140,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--beside-sim compares VFTS-Net with the simulated sensor; give --estimator vfts")
     if args.latency_frames is not None and args.latency_frames < (1 if args.estimator == "vfts" else 0):
         parser.error("--latency-frames must be >= 1 with --estimator vfts (an estimate follows its frame), >= 0 otherwise")
-    args.gripper = "tendon"
+    args.requested_gripper = args.gripper
+    args.gripper = args.gripper or "tendon"
     args.inference_ms = None
     if args.log.is_dir():
         parser.error(f"--log {args.log} is a directory; give a file path")
@@ -171,6 +176,10 @@ def _prepare_vfts(args: argparse.Namespace) -> None:
     from skills.trials import make_robot
 
     _, meta = load_checkpoint(args.checkpoint)
+    requested = getattr(args, "requested_gripper", None)
+    if requested is not None and requested != meta.gripper:
+        raise SystemExit(f"run_tasks: --gripper {requested} but {args.checkpoint} was trained on the "
+                         f"{meta.gripper} gripper; drop --gripper (the checkpoint's is used)")
     args.gripper = meta.gripper
     if args.latency_frames is None:
         robot = make_robot(args.tasks[0], 0, _settings(args))
@@ -201,6 +210,9 @@ def run_fields(args: argparse.Namespace) -> dict[str, object]:
     return {
         "base_seed": args.seed,
         "noise_scale": None if vfts else args.noise_scale,  # the simulated sensor's; VFTS-Net has its own error
+        # the simulated sensor's per-axis error at noise scale 1 (N, N·m): older logs had a smaller one
+        "sensor_error": None if vfts else [round(float(x), 6) for x in _settings(args).sensor().scaled(1.0).std],
+        "gripper": getattr(args, "gripper", "tendon"),
         "latency_frames": _settings(args).sensor().latency_frames,
         "estimator": args.estimator,
         "checkpoint": _path_field(args.checkpoint) if vfts else None,
@@ -306,7 +318,7 @@ def main(argv: list[str] | None = None) -> int:
               "after their frame's capture", flush=True)
     runs = [args]
     if args.beside_sim:
-        sim = argparse.Namespace(**{**vars(args), "estimator": "sim", "latency_frames": None, "gripper": "tendon",
+        sim = argparse.Namespace(**{**vars(args), "estimator": "sim", "latency_frames": None,
                                     "checkpoint": None, "beside_sim": False, "resume": True})
         runs.append(sim)
     tables: list[tuple[str, str, float]] = []

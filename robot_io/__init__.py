@@ -8,7 +8,14 @@ from .driver import CameraFrame, StretchDriver
 from .kinematics import GripperLoad, KinematicsError, Pose, StretchKinematics, urdf_path
 from .mock import DEFAULT_START, MockConfig, MockStretch
 from .sim_camera import SimCameraConfig
-from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
+from .sim_sensor import (
+    DEFAULT_ERROR_FRACTION,
+    PAPER_AXIS_RMSE,
+    SimSensorConfig,
+    SimulatedWrenchSensor,
+    default_error_std,
+    paper_error_std,
+)
 from .specs import stretch_joint_specs
 from .types import (
     EFFORT_NAMES,

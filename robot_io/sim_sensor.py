@@ -33,7 +33,45 @@ import numpy as np
 from .validation import check_number, check_seed
 from .wrench import WrenchEstimate, as_wrench
 
-__all__ = ["SimSensorConfig", "SimulatedWrenchSensor"]
+__all__ = [
+    "DEFAULT_ERROR_FRACTION",
+    "PAPER_AXIS_RMSE",
+    "SimSensorConfig",
+    "SimulatedWrenchSensor",
+    "default_error_std",
+    "paper_error_std",
+]
+
+#: VFTS-Net's per-axis RMSE on the paper's test set, ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m), per
+#: gripper: the paper's axis-wise table. Its Table I headline is the RMS over the three axes of
+#: these (tendon: RMSE_F 1.688 N, RMSE_T 0.185 N·m); the Euclidean RMSE is sqrt(3) larger. The
+#: one copy of these figures in the library: the simulated sensor's, the Kalman filter's and the
+#: live sensor's default errors all derive from it.
+PAPER_AXIS_RMSE: dict[str, tuple[float, float, float, float, float, float]] = {
+    "tendon": (1.221, 0.940, 2.484, 0.134, 0.289, 0.040),
+    "pneumatic": (0.440, 0.530, 1.219, 0.055, 0.067, 0.019),
+}
+
+#: The default simulated error as a fraction of the paper's per-axis error: 1/sqrt(3), so that
+#: its *Euclidean* RMSE is the paper's headline (1.688 N, 0.185 N·m). The paper's RMSE is the
+#: RMS over the axes, so this is an error sqrt(3) smaller than the paper measured:
+#: ``noise_scale`` sqrt(3) = 1.732 is the paper's own error. The default stays here until the
+#: skills reach the paper's task results at the full error (``examples/robustness.py`` measures them).
+DEFAULT_ERROR_FRACTION: float = 1.0 / math.sqrt(3.0)
+
+
+def paper_error_std(gripper: str = "tendon") -> np.ndarray:
+    """The paper's per-axis test-set RMSE of VFTS-Net for ``gripper`` (``"tendon"`` or
+    ``"pneumatic"``), ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m), as a new float array."""
+    if gripper not in PAPER_AXIS_RMSE:
+        raise ValueError(f"unknown gripper {gripper!r}; expected one of {', '.join(PAPER_AXIS_RMSE)}")
+    return np.array(PAPER_AXIS_RMSE[gripper], dtype=np.float64)
+
+
+def default_error_std(gripper: str = "tendon") -> tuple[float, ...]:
+    """The simulated sensor's default per-axis error std for ``gripper`` (N, N·m):
+    :data:`DEFAULT_ERROR_FRACTION` of :func:`paper_error_std`."""
+    return tuple(float(x) * DEFAULT_ERROR_FRACTION for x in paper_error_std(gripper))
 
 #: Tolerance (s) when comparing a time with a capture or delivery time, so that times computed
 #: as ``k / rate_hz`` by a caller match the sensor's own schedule despite float rounding.
@@ -69,11 +107,12 @@ def _check_tuple(field_name: str, value: object, length: int, unit: str) -> tupl
 class SimSensorConfig:
     """Rate, error statistics, latency and failure modes of :class:`SimulatedWrenchSensor`.
 
-    Why these defaults: ``force_std`` and ``torque_std`` keep the proportions of the paper's
-    per-axis test-set RMSE for VFTS-Net on the tendon-actuated gripper (Fx 1.221, Fy 0.940,
-    Fz 2.484 N; Tx 0.134, Ty 0.289, Tz 0.040 N·m) and are scaled so that the Euclidean RMSE
-    equals the paper's headline figures, RMSE_F = sqrt(sum of force variances) = 1.688 N and
-    RMSE_T = 0.185 N·m (sqrt(0.705² + 0.543² + 1.434²) ≈ 1.688). Consecutive frames of a video
+    Why these defaults: ``force_std`` and ``torque_std`` are :data:`DEFAULT_ERROR_FRACTION`
+    (1/sqrt(3)) of the paper's per-axis test-set RMSE of VFTS-Net on the tendon-actuated gripper
+    (Fx 1.221, Fy 0.940, Fz 2.484 N; Tx 0.134, Ty 0.289, Tz 0.040 N·m: :data:`PAPER_AXIS_RMSE`),
+    so that their Euclidean RMSE is the paper's headline, RMSE_F = 1.688 N and RMSE_T =
+    0.185 N·m. The paper's RMSE is the RMS over the axes, so ``noise_scale`` 1.732 is the
+    error the paper measured; :meth:`for_gripper` gives the pneumatic gripper's. Consecutive frames of a video
     look alike, so the network's errors are correlated in time: half of the error variance is an
     AR(1) process with a 0.2 s time constant. The network ran at 25 fps on the robot's CPU, so
     an estimate arrives about one inference after its frame: two frames at 30 Hz ≈ 67 ms.
@@ -94,8 +133,8 @@ class SimSensorConfig:
 
     rate_hz: float = 30.0
     noise_scale: float = 1.0
-    force_std: tuple[float, float, float] = (0.705, 0.543, 1.434)
-    torque_std: tuple[float, float, float] = (0.0772, 0.1665, 0.0230)
+    force_std: tuple[float, float, float] = default_error_std("tendon")[:3]  # type: ignore[assignment]
+    torque_std: tuple[float, float, float] = default_error_std("tendon")[3:]  # type: ignore[assignment]
     correlated_fraction: float = 0.5
     correlation_time: float = 0.2
     latency_frames: int = 2
@@ -144,6 +183,14 @@ class SimSensorConfig:
             ("stale_after", stale),
         ):
             object.__setattr__(self, name, value)
+
+    @classmethod
+    def for_gripper(cls, gripper: str, **changes: object) -> SimSensorConfig:
+        """The default config with ``gripper``'s error (``"tendon"`` or ``"pneumatic"``:
+        :func:`default_error_std`, the same fraction of the paper's per-axis error), other
+        fields changed by ``changes``."""
+        std = default_error_std(gripper)
+        return cls(**{"force_std": tuple(std[:3]), "torque_std": tuple(std[3:]), **changes})  # type: ignore[arg-type]
 
     @classmethod
     def noiseless(cls, rate_hz: float = 30.0, stale_after: float = 0.2) -> SimSensorConfig:

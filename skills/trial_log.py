@@ -27,7 +27,18 @@ from typing import Iterable, Mapping
 from .trials import TASKS, trial_seed
 
 #: Values that records written before a field was logged implicitly had.
-LEGACY_DEFAULTS: Mapping[str, object] = {"robot": "mock", "checkpoint": None, "backend": None, "onnx": None}
+LEGACY_DEFAULTS: Mapping[str, object] = {
+    "robot": "mock", "checkpoint": None, "backend": None, "onnx": None, "gripper": "tendon",
+    # records of the simulated sensor from before it took the paper's per-axis error had this
+    # one (sqrt(3) smaller); VFTS-Net records (estimator "vfts") have none
+    "sensor_error": [0.705, 0.543, 1.434, 0.0772, 0.1665, 0.023],
+}
+
+
+def _legacy(record: Mapping[str, object], key: str) -> object:
+    if key == "sensor_error" and record.get("estimator") == "vfts":
+        return None
+    return LEGACY_DEFAULTS.get(key)
 
 _CHUNK = 64 * 1024
 
@@ -194,7 +205,7 @@ def settings_match(record: Mapping[str, object], wanted: Mapping[str, object]) -
                 return False
             if record.get("seed") != trial_seed(int(value), str(record["task"]), int(record["trial"])):
                 return False
-        elif record.get(key, LEGACY_DEFAULTS.get(key)) != value:
+        elif record.get(key, _legacy(record, key)) != value:
             return False
     return True
 

@@ -29,11 +29,14 @@ class TrialSettings:
     """How trials are run.
 
     Attributes:
-        noise_scale: scale of the simulated sensor's error (1 = the paper's test-set error).
+        noise_scale: scale of the simulated sensor's default error for ``gripper``
+            (:func:`robot_io.default_error_std`: 1 gives a Euclidean RMSE equal to the paper's
+            headline, 1.732 the paper's per-axis error itself).
         latency_frames: frames of estimate latency (default: the simulated sensor's, 2).
         seed: base seed; trial ``i`` of a task uses a seed derived from (seed, task, i).
-        gripper: the gripper the simulated camera shows (``"tendon"`` or ``"pneumatic"``); a
-            VFTS-Net checkpoint reads the gripper it was trained on.
+        gripper: the gripper the simulated camera shows (``"tendon"`` or ``"pneumatic"``), and
+            whose error figures the simulated sensor takes; a VFTS-Net checkpoint reads the
+            gripper it was trained on.
     """
 
     noise_scale: float = 1.0
@@ -43,7 +46,7 @@ class TrialSettings:
 
     def sensor(self) -> SimSensorConfig:
         """The simulated sensor's config for these settings."""
-        cfg = SimSensorConfig().scaled(self.noise_scale)
+        cfg = SimSensorConfig.for_gripper(self.gripper).scaled(self.noise_scale)
         if self.latency_frames is not None:
             cfg = replace(cfg, latency_frames=int(self.latency_frames))
         return cfg

@@ -312,3 +312,49 @@ def test_repair_tail_keeps_a_whole_record_missing_only_its_newline(tmp_path) -> 
     assert "added the newline" in repair_tail(log)
     assert log.read_text() == rec + "\n" + rec + "\n"
     assert repair_tail(log) is None
+
+
+def test_the_gripper_picks_the_simulated_sensors_error_and_is_logged(tmp_path, monkeypatch) -> None:
+    from robot_io import default_error_std
+
+    log = tmp_path / "tasks.jsonl"
+    _run(["--tasks", "grasp", "--trials", "1", "--gripper", "pneumatic", "--log", str(log)], monkeypatch)
+    rec = json.loads(log.read_text().splitlines()[0])
+    assert rec["gripper"] == "pneumatic"
+    assert rec["sensor_error"] == pytest.approx(list(default_error_std("pneumatic")), abs=1e-6)
+    assert rec["sensor_error"] != pytest.approx(list(default_error_std("tendon")), abs=1e-3)
+
+
+def test_records_from_the_earlier_error_model_are_not_resumed_as_this_one(tmp_path, monkeypatch, capsys,
+                                                                          uninterrupted) -> None:
+    """Logs written before the error was derived from the paper's table (no ``sensor_error``)
+    ran the simulated sensor with the rounded figures (0.705, 0.543, ...): another model, so
+    --resume runs those trials again; a VFTS-Net record without the field still matches."""
+    from skills.trial_log import settings_match
+
+    log = tmp_path / "tasks.jsonl"
+    old = {k: v for k, v in uninterrupted[("grasp", 0)].items() if k not in ("sensor_error", "gripper")}
+    log.write_text(json.dumps(old) + "\n")
+    _run([*KILL_ARGS[:2], "--trials", "1", *KILL_ARGS[4:], "--log", str(log), "--resume"], monkeypatch)
+    assert "resumed 0 trial(s) from the log; ran 1" in capsys.readouterr().out
+    vfts = {**old, "estimator": "vfts", "noise_scale": None}
+    assert settings_match(vfts, {"estimator": "vfts", "sensor_error": None, "gripper": "tendon"})
+    assert not settings_match(old, {"estimator": "sim", "sensor_error": list(uninterrupted[("grasp", 0)]["sensor_error"])})
+
+
+def test_a_gripper_other_than_the_checkpoints_is_refused(tmp_path) -> None:
+    import torch
+
+    from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
+    from estimator.checkpoint import library_version
+
+    torch.manual_seed(0)
+    ckpt = tmp_path / "net.pt"
+    meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
+                          target_mean=None, residual_cov=None, library_version=library_version())
+    save_checkpoint(ckpt, VFTSNet().eval(), meta)
+    ns = runpy.run_path(str(SCRIPT))
+    args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--gripper", "pneumatic",
+                             "--latency-frames", "1"])
+    with pytest.raises(SystemExit, match="--gripper pneumatic but .* was trained on the tendon gripper"):
+        ns["_prepare_vfts"](args)

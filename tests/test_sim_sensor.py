@@ -207,6 +207,31 @@ def test_latency(k: int) -> None:
     np.testing.assert_array_equal(est.wrench, TRUTH + 1)  # type: ignore[union-attr]
 
 
+def test_the_errors_derive_from_the_papers_axis_wise_table() -> None:
+    """One copy of the paper's axis-wise figures (VFTS-Net, tendon: Fx 1.221, Fy 0.940, Fz
+    2.484 N, Tx 0.134, Ty 0.289, Tz 0.040 N·m; pneumatic 0.440, 0.530, 1.219, 0.055, 0.067,
+    0.019); the defaults are 1/sqrt(3) of them, the Kalman filter's and the live sensor's too."""
+    from estimator.filtering import DEFAULT_MEASUREMENT_STD
+    from estimator.live import PAPER_LEVEL_COV
+    from robot_io import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
+
+    assert PAPER_AXIS_RMSE["tendon"] == (1.221, 0.940, 2.484, 0.134, 0.289, 0.040)
+    assert PAPER_AXIS_RMSE["pneumatic"] == (0.440, 0.530, 1.219, 0.055, 0.067, 0.019)
+    assert DEFAULT_ERROR_FRACTION == pytest.approx(1 / math.sqrt(3))
+    np.testing.assert_allclose(SimSensorConfig().std, paper_error_std("tendon") / math.sqrt(3))
+    pneumatic = SimSensorConfig.for_gripper("pneumatic", latency_frames=3)
+    np.testing.assert_allclose(pneumatic.std, paper_error_std("pneumatic") / math.sqrt(3))
+    assert pneumatic.latency_frames == 3 and SimSensorConfig.for_gripper("tendon") == SimSensorConfig()
+    # the paper's own error, in its Table I form (RMS over axes), at noise scale sqrt(3)
+    full = SimSensorConfig().scaled(math.sqrt(3)).std
+    assert math.sqrt(np.mean(full[:3] ** 2)) == pytest.approx(1.688, abs=5e-4)
+    assert math.sqrt(np.mean(full[3:] ** 2)) == pytest.approx(0.185, abs=5e-4)
+    assert DEFAULT_MEASUREMENT_STD == default_error_std("tendon")
+    np.testing.assert_allclose(np.sqrt(np.diag(PAPER_LEVEL_COV)), default_error_std("tendon"))
+    with pytest.raises(ValueError, match="unknown gripper 'hydraulic'"):
+        SimSensorConfig.for_gripper("hydraulic")
+
+
 def test_default_latency_in_a_stepped_simulation() -> None:
     sensor, clock = make(replace(SimSensorConfig.noiseless(), latency_frames=2))
     for i in range(400):
