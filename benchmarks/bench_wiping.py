@@ -1,11 +1,15 @@
 """How well the wiping controller holds 5 N on the simulated forearm, by sensor noise level.
 
-For each noise scale (0, 1 and 2 times the paper's VFTS-Net test-set error, through
-``SimSensorConfig().scaled(noise_scale)``; every scale keeps the 2-frame latency and the 2 %
-dropped frames, so 0 is "noiseless but late") it runs :func:`controllers.wiping.wipe` with
-the default :class:`~controllers.wiping.WipingConfig` (4 passes along the forearm) on
-``MockStretch`` seeds 0-4, the cloth starting 7 cm above the forearm, and prints one row per
-scale, means over the seeds:
+For each noise scale (0, 1, 1.73 and 2 times the simulated sensor's default error, through
+``SimSensorConfig().scaled(noise_scale)``; 1.73 is the paper's own per-axis error; every scale
+keeps the 2-frame latency and the 2 % dropped frames, so 0 is "noiseless but late") it runs
+:func:`controllers.wiping.wipe` (4 passes along the forearm) on ``MockStretch`` seeds 0-4,
+the cloth starting 7 cm above the forearm, with two laws: ``paper``, the paper's law (the
+force's own direction as the normal, the approach ended on ``||F||``, a 0.05 s force
+filter), and ``smoothed``, the default :class:`~controllers.wiping.WipingConfig` with the
+normal taken across the path as :func:`skills.clean_limb` does (a 0.5 s normal filter, the
+approach ended on the upward force, a 0.1 s force filter). One row per law and scale, means
+over the seeds:
 
 - ``|F|-kF true``: mean | ||F|| - 5 N | (N) from the simulator's true contact wrench, over the
   cycles in true contact (true ||F|| >= 2.5 N);
@@ -85,19 +89,27 @@ def wiping_figures(noise_scale: float, seeds: Iterable[int] = range(5), config: 
     }
 
 
+#: The two laws compared: the paper's, and the default with the normal across the path.
+LAWS: dict[str, WipingConfig] = {
+    "paper": WipingConfig(force_filter=0.05, normal_filter=None, approach_vertical=False),
+    "smoothed": WipingConfig(normal_across_path=True),
+}
+SCALES = (0.0, 1.0, 1.732, 2.0)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5, help="number of seeds (0..n-1) per noise scale")
     args = parser.parse_args(argv)
     seeds = range(args.seeds)
-    print(f"wiping the simulated forearm, default WipingConfig, seeds 0-{args.seeds - 1}, means over seeds")
-    header = (f"{'noise':>5} | {'|F|-kF true':>11} | {'|F|-kF est':>10} | {'contact est':>11} | "
+    print(f"wiping the simulated forearm, seeds 0-{args.seeds - 1}, means over seeds")
+    header = (f"{'law':>8} | {'noise':>5} | {'|F|-kF true':>11} | {'|F|-kF est':>10} | {'contact est':>11} | "
               f"{'contact true':>12} | {'worst pass':>10} | {'cleaned':>15} | {'ok':>5} | {'sim s':>5}")
     print(header)
     print("-" * len(header))
-    for scale in (0.0, 1.0, 2.0):
-        f = wiping_figures(scale, seeds)
-        print(f"{scale:5.1f} | {f['true_force_error']:9.2f} N | {f['force_error']:8.2f} N | "
+    for (law, config), scale in ((item, scale) for item in LAWS.items() for scale in SCALES):
+        f = wiping_figures(scale, seeds, config)
+        print(f"{law:>8} | {scale:5.2f} | {f['true_force_error']:9.2f} N | {f['force_error']:8.2f} N | "
               f"{f['contact_fraction']:11.2f} | {f['true_contact_fraction']:12.2f} | "
               f"{f['worst_pass_true_contact']:10.2f} | {f['cleaned_fraction']:5.2f} (min {f['cleaned_min']:.2f}) | "
               f"{f['successes']:>2}/{len(f['seeds']):<2} | {f['duration']:5.0f}")

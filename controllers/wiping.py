@@ -114,6 +114,7 @@ def wiping_step(
     search_step: float | None = None,
     integral: float = 0.0,
     taper_angle: float = math.radians(10.0),
+    normal: object | None = None,
 ) -> WipingStep:
     """The paper's wiping law for one estimate: the Cartesian displacement of the gripper (m).
 
@@ -145,6 +146,9 @@ def wiping_step(
         taper_angle: when ``d`` is within this angle (rad) of ``±n`` the tangential part
             shrinks linearly with ``|d - (d.n) n|`` to zero at parallel, so that its direction
             does not flip with the noise of a nearly parallel ``F``; 0 disables the taper.
+        normal: in contact, the surface normal ``n`` to step along (any non-zero length; away
+            from the surface), e.g. a more heavily smoothed direction of ``F``; None takes
+            ``F / ||F||`` as the paper does. ``||F||`` is still the magnitude regulated.
 
     Raises:
         ValueError: a non-finite or wrongly sized force, a zero or non-finite direction or
@@ -174,10 +178,17 @@ def wiping_step(
             raise ValueError("last_normal must be a non-zero vector")
         last = last / ln
 
+    given = None
+    if normal is not None:
+        given = _vector("normal", normal)
+        gn = float(np.linalg.norm(given))
+        if gn < 1e-12:
+            raise ValueError("normal must be a non-zero vector")
+        given = given / gn
     mag = float(np.linalg.norm(f))
     in_contact = mag >= fmin and mag > 1e-9
     if in_contact:
-        n = f / mag
+        n = f / mag if given is None else given
         normal_part = (float(np.clip(g * (mag - k), -cap, cap)) + integral) * n
         t_raw = d - (d @ n) * n
         tn = float(np.linalg.norm(t_raw))
@@ -211,7 +222,8 @@ class WipingConfig:
     marker cleaned (``benchmarks/bench_wiping.py`` prints the same figures).
 
     - ``contact_force`` 5 N: the paper's ``k_F``. ``approach_force`` (None: ``contact_force``,
-      the paper's 5 N threshold): the approach stops once the filtered ``||F||`` exceeds it on
+      the paper's 5 N threshold): the approach stops once the filtered upward force (or
+      ``||F||``: ``approach_vertical``) exceeds it on
       ``approach_debounce`` (3) consecutive estimates, so one noisy estimate does not end it.
     - ``step`` 0.75 mm per estimate, 2.25 cm/s at 30 Hz. The paper's 2 cm per step would be
       0.6 m/s at 30 Hz, twice the base's speed limit; the authors' code stepped 5 mm at its
@@ -230,9 +242,18 @@ class WipingConfig:
       integral term removes it (force error 0.16 N instead of 1.53 N with latency but no
       noise; with noise and no integral, mean contact 0.68 and one pass lost). It is bounded
       by ``step`` and frozen out of contact. 0 gives the paper's law.
-    - ``force_filter`` 0.05 s: first-order low-pass of the estimated force before the law
-      (0 = none). 0.1 s lost a pass in 1 of 6 seeds (lag); none lost one in 1 of 10 seeds
-      (noise read as contact).
+    - ``force_filter`` 0.1 s: first-order low-pass of the estimated force before the law
+      (0 = none); its magnitude is what the law regulates.
+    - ``normal_filter`` 0.5 s (None: the force's own direction, the paper's law): the law
+      steps along the direction of a slower low-pass of the force. Near ``k_F`` the noise
+      scatters ``F``'s direction by tens of degrees while a limb's normal changes little over
+      the ~1 cm the cloth slides in 0.5 s. ``normal_across_path`` (default False; True in
+      :func:`skills.clean_limb`, whose path runs along the limb) also drops that normal's part
+      along the wiping direction: on a surface parallel to the path it is friction and
+      noise. ``approach_vertical`` (default True) ends the approach on the upward force
+      rather than on ``||F||``, whose noise alone averages ~1.7 times the per-axis error.
+      At 1.73 times the simulated sensor's default error (the paper's own), 10 seeds:
+      forearm 86 -> 98 % cleaned, thigh 69 -> 90 %; ``benchmarks/bench_wiping.py`` prints both laws.
     - ``min_force`` (None: 0.5 ``contact_force`` = 2.5 N): below it the filtered ``F`` is
       mostly noise and its direction is not used: the law searches toward the surface along
       the last normal by ``search_step`` (0.5 mm, 1.5 cm/s, like the approach). "In contact"
@@ -278,7 +299,10 @@ class WipingConfig:
     step: float = 0.00075
     max_normal_step: float = 0.001
     integral_gain: float = 0.00001
-    force_filter: float = 0.05
+    force_filter: float = 0.1
+    normal_filter: float | None = 0.5
+    normal_across_path: bool = False
+    approach_vertical: bool = True
     search_step: float = 0.0005
     min_force: float | None = None
     edge_angle: float | None = math.radians(20.0)
@@ -304,6 +328,11 @@ class WipingConfig:
                     "stall_distance",
                     "duration", "period", "approach_speed", "approach_travel", "max_pass_length")
         nonneg = ("step", "joint_margin", "retract", "backoff", "integral_gain", "force_filter")
+        if self.normal_filter is not None:
+            check_number(f"{type(self).__name__}.normal_filter", self.normal_filter, nonneg=True)
+        for name in ("normal_across_path", "approach_vertical"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{type(self).__name__}.{name} must be true or false, got {getattr(self, name)!r}")
         for name in positive:
             _number(f"{o}.{name}", getattr(self, name), positive=True)
         for name in nonneg:
@@ -492,6 +521,7 @@ class _Wiper:
         self.last_seq: int | None = None
         self.f_filt: np.ndarray | None = None
         self.f_filt_t = 0.0
+        self.n_filt: np.ndarray | None = None
         self.next_tick = self.t0
         self.source: Any = None
         self._sensor: WrenchSource | None = None
@@ -663,7 +693,8 @@ class _Wiper:
             self.record(APPROACH, est, status, pos)
             if is_new and est is not None:
                 f = self.filter(est)
-                if float(np.linalg.norm(f)) > cfg.approach_force_n:
+                pressed = float(f[2]) if cfg.approach_vertical else float(np.linalg.norm(f))
+                if pressed > cfg.approach_force_n:
                     hits += 1
                     if hits >= cfg.approach_debounce:
                         robot.stop()
@@ -687,15 +718,38 @@ class _Wiper:
         else:
             a = 1.0 - math.exp(-max(est.t - self.f_filt_t, 0.0) / tau)
             self.f_filt = self.f_filt + a * (f - self.f_filt)
+        tau_n = self.cfg.normal_filter
+        if tau_n is not None:
+            if self.n_filt is None or tau_n <= 0:
+                self.n_filt = f.copy()
+            else:
+                a = 1.0 - math.exp(-max(est.t - self.f_filt_t, 0.0) / tau_n)
+                self.n_filt = self.n_filt + a * (f - self.n_filt)
         self.f_filt_t = est.t
         return self.f_filt.copy()
+
+    def normal(self) -> np.ndarray | None:
+        """The surface normal the law steps along: None (the filtered force's own direction, the
+        paper's law), or the more slowly filtered force (``normal_filter``), without its part
+        along the wiping direction when ``normal_across_path`` (the surface is parallel to the
+        path: what F shows along it is friction and noise)."""
+        cfg = self.cfg
+        if cfg.normal_filter is None and not cfg.normal_across_path:
+            return None
+        n = (self.n_filt if cfg.normal_filter is not None else self.f_filt)
+        if n is None:
+            return None
+        n = n.copy()
+        if cfg.normal_across_path:
+            n = n - float(n @ self.direction) * self.direction
+        return n if float(np.linalg.norm(n)) > 1e-6 else None
 
     def law(self, force: np.ndarray, last_normal: np.ndarray, integral: float) -> WipingStep:
         cfg = self.cfg
         return wiping_step(
             force, cfg.contact_force, self.direction, gain=cfg.gain, step=cfg.step,
             last_normal=last_normal, min_force=cfg.min_force_n, max_normal_step=cfg.max_normal_step,
-            search_step=cfg.search_step, integral=integral,
+            search_step=cfg.search_step, integral=integral, normal=self.normal(),
         )
 
     def joint_step(self, status: RobotStatus, pos: np.ndarray, dx: np.ndarray, min_z: float) -> dict[str, float]:
@@ -738,7 +792,7 @@ class _Wiper:
         end_t = self.t0 + cfg.duration
         thresh = cfg.contact_threshold
         status = robot.get_status()
-        last_normal = normal
+        last_normal = last_lean = normal
         integral = 0.0
         last_contact_t = robot.now()
         last_contact_p = pass_start = self.grasp_position(status, "odom")
@@ -773,7 +827,8 @@ class _Wiper:
             edge_armed = travelled >= cfg.stall_distance
             if step.in_contact:
                 last_contact_t, last_contact_p = now, odom
-                leaning = edge_armed and float(step.normal @ self.direction) > sin_edge
+                last_lean = force / mag  # the force's own direction (the normal may be smoothed)
+                leaning = edge_armed and float(force @ self.direction) > sin_edge * mag
                 edge_hits = edge_hits + 1 if leaning else 0
             if pos[2] > min_z + 0.005:
                 min_z_armed = True
@@ -781,7 +836,7 @@ class _Wiper:
             if step.in_contact and edge_hits >= 2:
                 reason = "edge"
             elif (not step.in_contact and was_in_contact and edge_armed
-                  and float(last_normal @ self.direction) > 0.5 * sin_edge):
+                  and float(last_lean @ self.direction) > 0.5 * sin_edge):
                 reason = "edge"  # contact lost while the surface fell away ahead: ran off an edge
             elif pos[2] <= min_z + 1e-4 and min_z_armed:
                 reason = "min_z"

@@ -56,7 +56,8 @@ def clean_limb(
         contact_force: the force to hold (N, ‖F‖; paper: 5 N); also the approach threshold.
         sensor: wrench source (sensor frame); default the robot's own.
         config: wiping settings; ``contact_force`` overrides its ``contact_force``; ``passes``
-            is per line (default 1).
+            is per line (default 1), and the default takes the normal across the path
+            (``normal_across_path``: the lines run along the limb).
         direction: on a real robot, the wiping direction along the limb (base frame); on
             MockStretch taken from the limb's axis.
         lateral_offsets: on a real robot, offsets (m) of each line across the limb from
@@ -90,7 +91,8 @@ def clean_limb(
     contact_force = check_force("contact_force", contact_force, safety_cfg)
     if config is not None and not isinstance(config, WipingConfig):
         raise TypeError(f"config must be a WipingConfig, got {type(config).__name__}")
-    cfg = replace(config or WipingConfig(passes=1), contact_force=contact_force)
+    # a limb's lines run along it: the normal has no part along the path
+    cfg = replace(config or WipingConfig(passes=1, normal_across_path=True), contact_force=contact_force)
     check_force("config.approach_force", cfg.approach_force_n, safety_cfg)
     hover = check_positive("hover", hover)
     max_retries = check_count("max_retries", max_retries, 0)

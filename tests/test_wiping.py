@@ -141,6 +141,35 @@ def test_a_six_axis_wrench_uses_its_force() -> None:
     np.testing.assert_array_equal(a.displacement, b.displacement)
 
 
+def test_a_given_normal_steers_the_step_but_the_magnitude_stays_the_forces() -> None:
+    """With ``normal`` the law steps along it (normal part) and across it (tangential part),
+    while the force regulated is still ||F||: a force tilted 30 deg toward d by noise moves the
+    cloth as if it were straight up when the smoothed normal says the surface is level."""
+    tilted = 7.0 * np.array([math.sin(math.radians(30.0)), 0.0, math.cos(math.radians(30.0))])
+    own = wiping_step(tilted, K_F, X, gain=0.0002, step=0.001)
+    level = wiping_step(tilted, K_F, X, gain=0.0002, step=0.001, normal=[0.0, 0.0, 3.0])
+    np.testing.assert_allclose(level.normal, [0.0, 0.0, 1.0])
+    np.testing.assert_allclose(level.normal_part, [0.0, 0.0, 0.0002 * 2.0])  # (7 - 5) N along z
+    np.testing.assert_allclose(level.tangential_part, [0.001, 0.0, 0.0])  # along the surface: d itself
+    assert level.force_magnitude == pytest.approx(7.0) == own.force_magnitude
+    assert own.tangential_part[2] < -1e-4  # the paper's law steps into the tilt's plane instead
+    # out of contact the given normal is not used: the search goes along the last normal
+    air = wiping_step([0.0, 0.0, 0.5], K_F, X, gain=0.0002, step=0.001, normal=[1.0, 0.0, 0.0],
+                      last_normal=[0.0, 0.0, 1.0], min_force=2.5)
+    assert not air.in_contact and air.displacement[2] < 0 and air.displacement[0] == 0.0
+
+
+def test_the_smoothed_normal_options_are_validated() -> None:
+    assert WipingConfig().normal_filter == 0.5 and WipingConfig().approach_vertical
+    assert not WipingConfig().normal_across_path  # a generic surface may slope along the path
+    with pytest.raises(ValueError, match="normal_filter"):
+        WipingConfig(normal_filter=-0.1)
+    with pytest.raises(ValueError, match="normal_across_path"):
+        WipingConfig(normal_across_path="yes")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="approach_vertical"):
+        WipingConfig(approach_vertical=1)  # type: ignore[arg-type]
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
@@ -154,6 +183,8 @@ def test_a_six_axis_wrench_uses_its_force() -> None:
         ({"step": math.nan}, "step"),
         ({"max_normal_step": 0.0}, "max_normal_step"),
         ({"contact_force": 0.0}, "contact_force"),
+        ({"normal": [0.0, 0.0, 0.0]}, "normal"),
+        ({"normal": [0.0, math.nan, 1.0]}, "normal"),
     ],
 )
 def test_bad_law_inputs_raise(kwargs, match) -> None:
@@ -231,14 +262,25 @@ def noisy_run() -> tuple[MockStretch, WipingResult]:
     return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0))
 
 
+def test_the_papers_law_tracks_the_force_closely_without_noise() -> None:
+    robot = forearm_robot(seed=0, sensor=NOISELESS)
+    paper = WipingConfig(force_filter=0.05, normal_filter=None, approach_vertical=False)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), paper)
+    assert res.success and res.passes_completed == 4
+    assert res.true_force_error < 0.3  # N, measured 0.09
+    assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.69
+
+
 def test_noiseless_wipe_keeps_contact_and_cleans_the_forearm(noiseless_run) -> None:
     robot, res = noiseless_run
     assert res.success and res.reason == "completed" and res.passes_completed == 4
     assert len(res.contact_fraction) == 4 and min(res.contact_fraction) > 0.95
     assert min(res.true_contact_fraction) > 0.95
-    assert res.true_force_error < 0.3  # N, measured 0.09
-    assert res.force_error < 0.3
-    assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.69
+    # N, measured 0.39: the 0.5 s normal filter lags where the forearm's normal turns (its
+    # ends); the paper's law (below) holds 0.09 here, and loses at the paper's error instead
+    assert res.true_force_error < 0.5
+    assert res.force_error < 0.5
+    assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.68
     assert [r["reason"] for r in res.reversals] == ["edge"] * 4  # both ends of the forearm, twice
     # back and forth over the forearm's length (x 0.30..0.55), not beyond its ends
     x = [c["odom_position"][0] for c in res.trace if c["phase"] in ("wipe", "reverse")]
@@ -468,4 +510,4 @@ def test_a_base_frame_source_is_tared_in_the_base_frame() -> None:
     assert np.linalg.norm(src.read().force) > 4.0  # the gripper's pitched weight before the tare
     res = wipe(robot, src, (-1.0, 0.0, 0.0), WipingConfig(passes=1))
     assert res.success and min(res.contact_fraction) > 0.9
-    assert res.true_force_error < 0.3
+    assert res.true_force_error < 0.5  # N, measured 0.43 (one pass, the default's normal filter)
