@@ -4,7 +4,7 @@ Pure control logic over the :class:`robot_io.StretchDriver` interface; never imp
 """
 
 from .frames import CompensatedWrench, GravityCompensation, authors_sensor_to_robot, collect_fresh, express, wrench_transform
-from .guarded import GuardedMoveResult, StopCondition, braking_distance, guarded_move
+from .guarded import GuardedMoveResult, SlowDown, StopCondition, braking_distance, guarded_move
 from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector
 from .retreat import BackOffResult, back_off
 from .safety import SafetyConfig, SafetyMonitor, SafetyTrip, StopReason
@@ -22,6 +22,7 @@ __all__ = [
     "SafetyConfig",
     "SafetyMonitor",
     "SafetyTrip",
+    "SlowDown",
     "StopReason",
     "StopCondition",
     "WipingConfig",

@@ -163,6 +163,46 @@ class StopCondition:
         return d
 
 
+@dataclass(frozen=True)
+class SlowDown:
+    """Approach fast while far, slowly once the estimate starts to rise.
+
+    Once the stop condition's force measure (its axis component, or ``||F||``) exceeds
+    ``threshold`` (N, below the stop's threshold) on ``debounce`` consecutive new estimates,
+    the move slows to ``speed`` (at the braking acceleration) and stays slow. Noise that
+    crosses the lower threshold in free air costs time only, never a false stop. The touch
+    itself usually triggers it, so the robot is still decelerating when the stop trips: on the
+    simulated mattress at 3 cm/s, slowing to 0.5 cm/s at 1 N cuts the peak contact force from
+    12.5 to 3.8 N (800 N/m), 22.9 to 8.7 N (2000 N/m) and 37.1 to 17.0 N (4000 N/m), noiseless
+    (``tests/test_guarded.py``); a bound for the stiffest surfaces also needs a lower speed.
+
+    Attributes:
+        threshold: force that slows the move (N, > 0).
+        speed: the slow speed (same units as ``guarded_move``'s ``speed``, > 0, below it).
+        debounce: consecutive new estimates over ``threshold`` (int >= 1).
+    """
+
+    threshold: float
+    speed: float
+    debounce: int = 2
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "threshold", check_number("SlowDown.threshold", self.threshold, positive=True))
+        object.__setattr__(self, "speed", check_number("SlowDown.speed", self.speed, positive=True))
+        if isinstance(self.debounce, bool) or not isinstance(self.debounce, (int, np.integer)) or self.debounce < 1:
+            raise ValueError(f"SlowDown.debounce must be an int >= 1, got {self.debounce!r}")
+        object.__setattr__(self, "debounce", int(self.debounce))
+
+    def condition_for(self, stop: StopCondition) -> StopCondition:
+        """The stop condition's force measure at this lower threshold."""
+        if not stop.uses_force:
+            raise ValueError("SlowDown needs a stop condition with a force condition (axis or magnitude)")
+        return StopCondition(force_axis=stop.force_axis,
+                             force_threshold=self.threshold if stop.force_axis is not None else None,
+                             force_sign=stop.force_sign,
+                             magnitude_threshold=self.threshold if stop.magnitude_threshold is not None else None)
+
+
 def _positive(name: str, value: object) -> float:
     return check_number(f"StopCondition.{name}", value, positive=True)
 
@@ -228,6 +268,7 @@ class GuardedMoveResult:
         error: the exception's type and message for ``stop_reason="exception"``, else None.
         trace: one :class:`TracePoint` per control cycle of the approach and the braking.
         joint, direction, speed: what was asked (``direction`` normalized).
+        slowed_at: travel when a :class:`SlowDown` slowed the move, None if it did not.
     """
 
     contact: bool
@@ -252,6 +293,7 @@ class GuardedMoveResult:
     joint: str | None = None
     direction: list[float] | None = None
     speed: float = 0.0
+    slowed_at: float | None = None
 
     def to_dict(self) -> dict[str, object]:
         """A JSON-serializable dict (the trace as a list of dicts)."""
@@ -313,6 +355,12 @@ class _Profile:
     @property
     def acceleration(self) -> float:
         return float(self.inp.current_acceleration[0])
+
+    def slow_to(self, speed: float) -> None:
+        """Switch the target to a lower ``speed``, decelerating at the braking acceleration."""
+        self.inp.target_velocity = [speed]
+        self.inp.max_acceleration = [self.accel_brake]
+        self.finished = False
 
     def brake(self) -> None:
         """Switch the target to rest, at the braking acceleration."""
@@ -425,6 +473,7 @@ def guarded_move(
     max_jerk: float | None = None,
     sensor_latency: float = DEFAULT_SENSOR_LATENCY,
     backoff: float | None = DEFAULT_BACKOFF_M,
+    slow_down: SlowDown | None = None,
 ) -> GuardedMoveResult:
     """Move the gripper along one joint or a base-frame direction until ``stop`` holds, then stop.
 
@@ -513,6 +562,9 @@ def guarded_move(
         max_jerk: jerk limit (units/s³); default ``max_accel / 0.1``.
         sensor_latency: capture-to-readable delay for ``expected_stopping_distance`` (s, >= 0).
         backoff: distance to back off after a failure (m, > 0), None for none.
+        slow_down: slow to a lower speed once the force starts to rise (:class:`SlowDown`;
+            decelerating at ``max_accel``). ``expected_stopping_distance`` stays the full
+            speed's: a touch can come before the slow-down.
 
     Returns:
         A :class:`GuardedMoveResult`.
@@ -566,11 +618,20 @@ def guarded_move(
         if value is not None and value >= limit:
             raise ValueError(f"StopCondition.{name} = {value:g} N is at or above the safety monitor's force limit "
                              f"({limit:g} N): the monitor would stop the robot before the condition could hold")
+    if slow_down is not None:
+        if not isinstance(slow_down, SlowDown):
+            raise TypeError(f"slow_down must be a SlowDown, got {type(slow_down).__name__}")
+        slow_down.condition_for(stop)  # ValueError without a force condition
+        top = stop.force_threshold if stop.force_threshold is not None else stop.magnitude_threshold
+        if slow_down.threshold >= float(top):  # type: ignore[arg-type]
+            raise ValueError(f"SlowDown.threshold ({slow_down.threshold:g} N) must be below the stop's ({top:g} N)")
+        if slow_down.speed >= speed_abs:
+            raise ValueError(f"SlowDown.speed ({slow_down.speed:g}) must be below the move's speed ({speed_abs:g})")
     jerk = max_jerk if max_jerk is not None else accel_max / 0.1
     expected = speed_abs * (sensor_latency + stop.debounce * period + period) + braking_distance(speed_abs, accel_max, jerk)
 
     run = _Run(robot, sensor, axis, stop, monitor, gravity, tare, retract,
-               period, speed_abs, accel_up, accel_max, jerk, max_travel, timeout)
+               period, speed_abs, accel_up, accel_max, jerk, max_travel, timeout, slow_down)
     try:
         with run.monitor.guard():
             run.execute()
@@ -592,7 +653,9 @@ class _Run:
     """State of one guarded move, filled in as it goes, so an exception still reports what happened."""
 
     def __init__(self, robot, sensor, axis, stop, monitor, gravity, tare, retract, period, speed, accel_up,
-                 accel_max, jerk, max_travel, timeout) -> None:  # type: ignore[no-untyped-def]
+                 accel_max, jerk, max_travel, timeout, slow_down=None) -> None:  # type: ignore[no-untyped-def]
+        self.slow_down: SlowDown | None = slow_down
+        self.slowed_at: float | None = None
         self.robot: StretchDriver = robot
         self.sensor = sensor
         self.axis: _Axis = axis
@@ -693,8 +756,9 @@ class _Run:
         t0 = self.start_time = robot.now()
         tick = t0
         last_seq: int | None = None
-        force_count = effort_count = 0
+        force_count = effort_count = slow_count = 0
         braking = False
+        slow_cond = self.slow_down.condition_for(stop) if self.slow_down is not None else None
         while True:
             status = robot.get_status()
             now = robot.now()
@@ -710,6 +774,11 @@ class _Run:
             if est is not None and est.seq != last_seq:
                 last_seq = est.seq
                 force_count = force_count + 1 if met_name else 0
+                if slow_cond is not None and self.slowed_at is None:
+                    slow_count = slow_count + 1 if slow_cond.force_condition(est.wrench) else 0
+                    if slow_count >= self.slow_down.debounce and not braking:  # type: ignore[union-attr]
+                        self.slowed_at = travel
+                        profile.slow_to(self.slow_down.speed)  # type: ignore[union-attr]
             effort_met = stop.effort_condition(status.efforts, effort_ref)
             effort_count = effort_count + 1 if effort_met else 0
             if not braking:
@@ -833,6 +902,7 @@ class _Run:
             error=self.error,
             trace=list(self.trace),
             joint=joint,
+            slowed_at=self.slowed_at,
             direction=direction.tolist() if direction is not None else None,
             speed=speed,
             backed_off=backed.distance if backed is not None else 0.0,

@@ -469,3 +469,54 @@ def test_result_is_a_frozen_record() -> None:
                       "final_positions", "error", "trace"}
     assert d["duration"] == pytest.approx(d["end_time"] - d["start_time"])
     assert set(d["trace"][0]) == {"t", "travel", "velocity_command", "wrench", "condition_met"}
+
+
+# ------------------------------------------------------------------------------ slow-down
+def _peak_descent(stiffness: float, slow_down=None, seed: int = 0):
+    from robot_io import SceneConfig
+
+    robot = MockStretch(seed=seed, sensor=SimSensorConfig.noiseless(), lift=CLOSE_LIFT,
+                        scene=SceneConfig(mattress_stiffness=stiffness))
+    peak = [0.0]
+    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.contact_wrench()[:3])))))
+    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-SPEED, stop=VERTICAL_3N, max_travel=0.08,
+                       timeout=20.0, tare=True, slow_down=slow_down)
+    return res, peak[0]
+
+
+def test_a_slow_down_bounds_the_force_on_a_stiff_surface() -> None:
+    """At 3 cm/s onto a firm surface (4000 N/m) the force built between the touch and rest grows
+    with the stiffness (37 N measured); slowing to 0.5 cm/s once the force passes 1 N halves it
+    (17 N), and the soft mattress is met with under 6 N (3.8 measured, 12.5 without)."""
+    from controllers import SlowDown
+
+    fast, fast_peak = _peak_descent(4000.0)
+    slow, slow_peak = _peak_descent(4000.0, SlowDown(threshold=1.0, speed=0.005))
+    assert fast.contact and slow.contact and fast.slowed_at is None
+    assert slow.slowed_at is not None and 0.0 < slow.slowed_at < slow.travel_at_trip
+    assert fast_peak > 20.0 and slow_peak < 0.5 * fast_peak
+    assert slow.expected_stopping_distance == fast.expected_stopping_distance  # the touch may come first
+    # the soft mattress is met well under the limit either way
+    _, soft_peak = _peak_descent(800.0, SlowDown(threshold=1.0, speed=0.005))
+    assert soft_peak < 6.0
+
+
+def test_a_slow_down_is_checked_against_the_move() -> None:
+    from controllers import SlowDown
+
+    robot = MockStretch(seed=0, sensor=NOISELESS)
+    args = dict(joint="lift", speed=-SPEED, stop=VERTICAL_3N, max_travel=0.05, timeout=5.0)
+    with pytest.raises(ValueError, match=r"SlowDown.threshold \(3 N\) must be below the stop's \(3 N\)"):
+        guarded_move(robot, robot.wrench_sensor, slow_down=SlowDown(threshold=3.0, speed=0.01), **args)
+    with pytest.raises(ValueError, match="must be below the move's speed"):
+        guarded_move(robot, robot.wrench_sensor, slow_down=SlowDown(threshold=1.0, speed=0.05), **args)
+    with pytest.raises(ValueError, match="force condition"):
+        guarded_move(robot, robot.wrench_sensor, slow_down=SlowDown(threshold=1.0, speed=0.01),
+                     **{**args, "stop": StopCondition(effort=("lift_effort", 5.0))})
+    with pytest.raises(TypeError, match="slow_down must be a SlowDown"):
+        guarded_move(robot, robot.wrench_sensor, slow_down=(1.0, 0.01), **args)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="SlowDown.speed"):
+        SlowDown(threshold=1.0, speed=0.0)
+    with pytest.raises(ValueError, match="SlowDown.debounce"):
+        SlowDown(threshold=1.0, speed=0.01, debounce=0)
+    assert not robot.get_status().is_moving()  # nothing moved
