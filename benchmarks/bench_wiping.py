@@ -4,12 +4,13 @@ For each noise scale (0, 1, 1.73 and 2 times the simulated sensor's default erro
 ``SimSensorConfig().scaled(noise_scale)``; 1.73 is the paper's own per-axis error; every scale
 keeps the 2-frame latency and the 2 % dropped frames, so 0 is "noiseless but late") it runs
 :func:`controllers.wiping.wipe` (4 passes along the forearm) on ``MockStretch`` seeds 0-4,
-the cloth starting 7 cm above the forearm, with two laws: ``paper``, the paper's law (the
-force's own direction as the normal, the approach ended on ``||F||``, a 0.05 s force
-filter), and ``smoothed``, the default :class:`~controllers.wiping.WipingConfig` with the
-normal taken across the path as :func:`skills.clean_limb` does (a 0.5 s normal filter, the
-approach ended on the upward force, a 0.1 s force filter). One row per law and scale, means
-over the seeds:
+the cloth starting 7 cm above the forearm, with two laws: ``paper``, the default
+:class:`~controllers.wiping.WipingConfig` (the paper's law: the force's own direction as the
+normal, the approach ended on ``||F||``, a 0.05 s force filter), and ``limb``,
+:data:`~controllers.wiping.LIMB_SETTINGS` as :func:`skills.clean_limb` uses them (a 0.5 s
+normal filter across the path, the approach ended on the upward force, a 0.1 s force
+filter), here back and forth over the forearm's ends rather than one pass per line. One row
+per law and scale, means over the seeds:
 
 - ``|F|-kF true``: mean | ||F|| - 5 N | (N) from the simulator's true contact wrench, over the
   cycles in true contact (true ||F|| >= 2.5 N);
@@ -31,7 +32,7 @@ from typing import Iterable
 
 import numpy as np
 
-from controllers.wiping import WipingConfig, wipe
+from controllers.wiping import LIMB_SETTINGS, WipingConfig, wipe
 from robot_io import MockConfig, MockStretch, SimSensorConfig
 
 #: The wiping start over the simulated forearm (limb axis along world x, y = -0.50).
@@ -89,11 +90,8 @@ def wiping_figures(noise_scale: float, seeds: Iterable[int] = range(5), config: 
     }
 
 
-#: The two laws compared: the paper's, and the default with the normal across the path.
-LAWS: dict[str, WipingConfig] = {
-    "paper": WipingConfig(force_filter=0.05, normal_filter=None, approach_vertical=False),
-    "smoothed": WipingConfig(normal_across_path=True),
-}
+#: The two laws compared: the paper's (the default config) and the limb settings.
+LAWS: dict[str, WipingConfig] = {"paper": WipingConfig(), "limb": WipingConfig(**LIMB_SETTINGS)}  # type: ignore[arg-type]
 SCALES = (0.0, 1.0, 1.732, 2.0)
 
 

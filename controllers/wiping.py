@@ -46,6 +46,7 @@ from .retreat import DEFAULT_BACKOFF_M, back_off, halt
 from .safety import BACKOFF_REASONS, EXCEPTION, NO_ESTIMATE, STALE_ESTIMATE, SafetyMonitor, SafetyTrip, exception_reason
 
 __all__ = [
+    "LIMB_SETTINGS",
     "WipingConfig",
     "WipingResult",
     "WipingStep",
@@ -56,6 +57,11 @@ __all__ = [
 
 #: Joints the controller moves (the wrist and base rotation are held).
 MOVED_JOINTS: tuple[str, ...] = ("base_x", "lift", "arm")
+
+#: The :class:`WipingConfig` settings for wiping along a limb, one pass per line (see the
+#: ``normal_filter`` note there): a smoothed normal across the path, a vertical approach.
+LIMB_SETTINGS: Mapping[str, object] = {"force_filter": 0.1, "normal_filter": 0.5, "normal_across_path": True,
+                                       "approach_vertical": True}
 
 #: Result reasons besides the safety monitor's.
 COMPLETED = "completed"
@@ -222,8 +228,8 @@ class WipingConfig:
     marker cleaned (``benchmarks/bench_wiping.py`` prints the same figures).
 
     - ``contact_force`` 5 N: the paper's ``k_F``. ``approach_force`` (None: ``contact_force``,
-      the paper's 5 N threshold): the approach stops once the filtered upward force (or
-      ``||F||``: ``approach_vertical``) exceeds it on
+      the paper's 5 N threshold): the approach stops once the filtered ``||F||`` (or the
+      upward force: ``approach_vertical``) exceeds it on
       ``approach_debounce`` (3) consecutive estimates, so one noisy estimate does not end it.
     - ``step`` 0.75 mm per estimate, 2.25 cm/s at 30 Hz. The paper's 2 cm per step would be
       0.6 m/s at 30 Hz, twice the base's speed limit; the authors' code stepped 5 mm at its
@@ -242,18 +248,22 @@ class WipingConfig:
       integral term removes it (force error 0.16 N instead of 1.53 N with latency but no
       noise; with noise and no integral, mean contact 0.68 and one pass lost). It is bounded
       by ``step`` and frozen out of contact. 0 gives the paper's law.
-    - ``force_filter`` 0.1 s: first-order low-pass of the estimated force before the law
-      (0 = none); its magnitude is what the law regulates.
-    - ``normal_filter`` 0.5 s (None: the force's own direction, the paper's law): the law
-      steps along the direction of a slower low-pass of the force. Near ``k_F`` the noise
-      scatters ``F``'s direction by tens of degrees while a limb's normal changes little over
-      the ~1 cm the cloth slides in 0.5 s. ``normal_across_path`` (default False; True in
-      :func:`skills.clean_limb`, whose path runs along the limb) also drops that normal's part
-      along the wiping direction: on a surface parallel to the path it is friction and
-      noise. ``approach_vertical`` (default True) ends the approach on the upward force
+    - ``force_filter`` 0.05 s: first-order low-pass of the estimated force before the law
+      (0 = none); its magnitude is what the law regulates. 0.1 s lost a pass in 1 of 6 seeds
+      (lag); none lost one in 1 of 10 seeds (noise read as contact).
+    - ``normal_filter`` (None: the force's own direction, the paper's law): the law steps
+      along the direction of a slower low-pass of the force, since near ``k_F`` the noise
+      scatters ``F``'s direction by tens of degrees; ``normal_across_path`` also drops that
+      normal's part along the wiping direction (on a surface parallel to the path it is
+      friction and noise); ``approach_vertical`` ends the approach on the upward force
       rather than on ``||F||``, whose noise alone averages ~1.7 times the per-axis error.
-      At 1.73 times the simulated sensor's default error (the paper's own), 10 seeds:
-      forearm 86 -> 98 % cleaned, thigh 69 -> 90 %; ``benchmarks/bench_wiping.py`` prints both laws.
+      :data:`LIMB_SETTINGS` (0.5 s, across the path, vertical approach, a 0.1 s force filter)
+      are what :func:`skills.clean_limb` uses: one pass per line along a limb, at 1.73 times
+      the simulated sensor's default error (the paper's own; 10 seeds) forearm 88 -> 98 %
+      and thigh 69 -> 90 % cleaned, unchanged at 1x. Back and forth over the forearm's ends
+      (``benchmarks/bench_wiping.py``, 4 passes) the slow normal lags where the surface turns:
+      better than the paper's law at 1.73x (59 % cleaned against 36 %), worse at 1x (65 %
+      against 72 %), so they are not the default.
     - ``min_force`` (None: 0.5 ``contact_force`` = 2.5 N): below it the filtered ``F`` is
       mostly noise and its direction is not used: the law searches toward the surface along
       the last normal by ``search_step`` (0.5 mm, 1.5 cm/s, like the approach). "In contact"
@@ -299,10 +309,10 @@ class WipingConfig:
     step: float = 0.00075
     max_normal_step: float = 0.001
     integral_gain: float = 0.00001
-    force_filter: float = 0.1
-    normal_filter: float | None = 0.5
+    force_filter: float = 0.05
+    normal_filter: float | None = None
     normal_across_path: bool = False
-    approach_vertical: bool = True
+    approach_vertical: bool = False
     search_step: float = 0.0005
     min_force: float | None = None
     edge_angle: float | None = math.radians(20.0)

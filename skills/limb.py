@@ -17,6 +17,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from controllers import GravityCompensation, SafetyConfig, WipingConfig, cartesian_to_joints, wipe
+from controllers.wiping import LIMB_SETTINGS
 from robot_io import MockStretch, StretchDriver, WrenchSource
 from robot_io.mock import CLOTH_RADIUS_M
 
@@ -56,8 +57,9 @@ def clean_limb(
         contact_force: the force to hold (N, ‖F‖; paper: 5 N); also the approach threshold.
         sensor: wrench source (sensor frame); default the robot's own.
         config: wiping settings; ``contact_force`` overrides its ``contact_force``; ``passes``
-            is per line (default 1), and the default takes the normal across the path
-            (``normal_across_path``: the lines run along the limb).
+            is per line (default 1); the default is
+            :data:`controllers.wiping.LIMB_SETTINGS` (a smoothed normal across the path: the
+            lines run along the limb).
         direction: on a real robot, the wiping direction along the limb (base frame); on
             MockStretch taken from the limb's axis.
         lateral_offsets: on a real robot, offsets (m) of each line across the limb from
@@ -91,8 +93,8 @@ def clean_limb(
     contact_force = check_force("contact_force", contact_force, safety_cfg)
     if config is not None and not isinstance(config, WipingConfig):
         raise TypeError(f"config must be a WipingConfig, got {type(config).__name__}")
-    # a limb's lines run along it: the normal has no part along the path
-    cfg = replace(config or WipingConfig(passes=1, normal_across_path=True), contact_force=contact_force)
+    # a limb's lines run along it: a smoothed normal across the path (controllers.wiping.LIMB_SETTINGS)
+    cfg = replace(config or WipingConfig(passes=1, **LIMB_SETTINGS), contact_force=contact_force)  # type: ignore[arg-type]
     check_force("config.approach_force", cfg.approach_force_n, safety_cfg)
     hover = check_positive("hover", hover)
     max_retries = check_count("max_retries", max_retries, 0)

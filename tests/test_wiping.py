@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from controllers.safety import SafetyConfig, SafetyMonitor
-from controllers.wiping import WipingConfig, WipingResult, cartesian_to_joints, wipe, wiping_step
+from controllers.wiping import LIMB_SETTINGS, WipingConfig, WipingResult, cartesian_to_joints, wipe, wiping_step
 from robot_io import MockConfig, MockStretch, SimSensorConfig, WrenchEstimate
 
 NOISELESS = SimSensorConfig.noiseless()
@@ -160,8 +160,10 @@ def test_a_given_normal_steers_the_step_but_the_magnitude_stays_the_forces() -> 
 
 
 def test_the_smoothed_normal_options_are_validated() -> None:
-    assert WipingConfig().normal_filter == 0.5 and WipingConfig().approach_vertical
-    assert not WipingConfig().normal_across_path  # a generic surface may slope along the path
+    cfg = WipingConfig()
+    assert cfg.normal_filter is None and not cfg.normal_across_path and not cfg.approach_vertical  # the paper's law
+    limb = WipingConfig(**LIMB_SETTINGS)
+    assert limb.normal_filter == 0.5 and limb.normal_across_path and limb.approach_vertical
     with pytest.raises(ValueError, match="normal_filter"):
         WipingConfig(normal_filter=-0.1)
     with pytest.raises(ValueError, match="normal_across_path"):
@@ -262,13 +264,14 @@ def noisy_run() -> tuple[MockStretch, WipingResult]:
     return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0))
 
 
-def test_the_papers_law_tracks_the_force_closely_without_noise() -> None:
+def test_the_limb_settings_lag_a_little_without_noise() -> None:
+    """The smoothed normal of LIMB_SETTINGS lags where the forearm's normal turns (its ends):
+    0.39 N of force error measured without noise, against the paper's law's 0.09 N above."""
     robot = forearm_robot(seed=0, sensor=NOISELESS)
-    paper = WipingConfig(force_filter=0.05, normal_filter=None, approach_vertical=False)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), paper)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(**LIMB_SETTINGS))
     assert res.success and res.passes_completed == 4
-    assert res.true_force_error < 0.3  # N, measured 0.09
-    assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.69
+    assert res.true_force_error < 0.5
+    assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.68
 
 
 def test_noiseless_wipe_keeps_contact_and_cleans_the_forearm(noiseless_run) -> None:
@@ -276,11 +279,9 @@ def test_noiseless_wipe_keeps_contact_and_cleans_the_forearm(noiseless_run) -> N
     assert res.success and res.reason == "completed" and res.passes_completed == 4
     assert len(res.contact_fraction) == 4 and min(res.contact_fraction) > 0.95
     assert min(res.true_contact_fraction) > 0.95
-    # N, measured 0.39: the 0.5 s normal filter lags where the forearm's normal turns (its
-    # ends); the paper's law (below) holds 0.09 here, and loses at the paper's error instead
-    assert res.true_force_error < 0.5
-    assert res.force_error < 0.5
-    assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.68
+    assert res.true_force_error < 0.3  # N, measured 0.09
+    assert res.force_error < 0.3
+    assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.69
     assert [r["reason"] for r in res.reversals] == ["edge"] * 4  # both ends of the forearm, twice
     # back and forth over the forearm's length (x 0.30..0.55), not beyond its ends
     x = [c["odom_position"][0] for c in res.trace if c["phase"] in ("wipe", "reverse")]
@@ -510,4 +511,4 @@ def test_a_base_frame_source_is_tared_in_the_base_frame() -> None:
     assert np.linalg.norm(src.read().force) > 4.0  # the gripper's pitched weight before the tare
     res = wipe(robot, src, (-1.0, 0.0, 0.0), WipingConfig(passes=1))
     assert res.success and min(res.contact_fraction) > 0.9
-    assert res.true_force_error < 0.5  # N, measured 0.43 (one pass, the default's normal filter)
+    assert res.true_force_error < 0.3
