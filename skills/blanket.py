@@ -33,6 +33,13 @@ from .common import (
 )
 from .result import SkillResult
 
+#: Default debounce of the cover's pull (new estimates over the threshold). The pull builds
+#: slowly as the blanket tautens, so waiting longer than the guarded move's default (5) costs
+#: little: at 1.73 times the simulated sensor's default error (the paper's own), 10 trials,
+#: 8 stopped no pull early on noise (10/10 covered, mean pull at the trip 7.6 N) where 5 did
+#: once (9/10); at 1x both cover 10/10 (mean pull 6.8 N against 5.0 N).
+COVER_DEBOUNCE = 8
+
 _DOWN = np.array([0.0, 0.0, -1.0])
 _FORWARD = np.array([1.0, 0.0, 0.0])
 
@@ -143,7 +150,7 @@ def cover_manikin(
     max_travel: float = 1.2,
     timeout: float = 40.0,
     lower_by: float = 0.08,
-    debounce: int | None = None,
+    debounce: int | None = COVER_DEBOUNCE,
     safety: SafetyConfig | None = None,
     gravity: GravityCompensation | None = None,
 ) -> SkillResult:
@@ -159,7 +166,8 @@ def cover_manikin(
         max_travel: longest drive (m); reaching it fails with ``"no_contact"`` (never taut).
         timeout: longest drive time (s).
         lower_by: how far the lift lowers the blanket before opening (m).
-        debounce, safety, gravity: as in :func:`grasp_blanket`.
+        debounce: consecutive estimates over the threshold (default :data:`COVER_DEBOUNCE`, 8).
+        safety, gravity: as in :func:`grasp_blanket`.
 
     Raises and fails safe as :func:`grasp_blanket`; a failure during the pull backs the base
     off (slackening the blanket), one while lowering raises the lift.
