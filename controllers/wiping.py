@@ -82,6 +82,14 @@ def _vector(name: str, value: object, sizes: tuple[int, ...] = (3,)) -> np.ndarr
     return v[:3].copy()
 
 
+def _unit(name: str, v: np.ndarray) -> np.ndarray:
+    """``v`` scaled to length 1, or ValueError naming ``name`` for a (near) zero vector."""
+    n = float(np.linalg.norm(v))
+    if n < 1e-12:
+        raise ValueError(f"{name} must be a non-zero vector")
+    return v / n
+
+
 def _number(name: str, value: object, *, positive: bool = False, nonneg: bool = False) -> float:
     return check_number(name, value, positive=positive, nonneg=nonneg)
 
@@ -172,25 +180,9 @@ def wiping_step(
     taper_angle = _number("taper_angle", taper_angle, nonneg=True)
     if taper_angle >= math.pi / 2:
         raise ValueError(f"taper_angle must be below pi/2 rad, got {taper_angle}")
-    dn = float(np.linalg.norm(d))
-    if dn < 1e-12:
-        raise ValueError("direction must be a non-zero vector")
-    d = d / dn
-    last = None
-    if last_normal is not None:
-        last = _vector("last_normal", last_normal)
-        ln = float(np.linalg.norm(last))
-        if ln < 1e-12:
-            raise ValueError("last_normal must be a non-zero vector")
-        last = last / ln
-
-    given = None
-    if normal is not None:
-        given = _vector("normal", normal)
-        gn = float(np.linalg.norm(given))
-        if gn < 1e-12:
-            raise ValueError("normal must be a non-zero vector")
-        given = given / gn
+    d = _unit("direction", d)
+    last = None if last_normal is None else _unit("last_normal", _vector("last_normal", last_normal))
+    given = None if normal is None else _unit("normal", _vector("normal", normal))
     mag = float(np.linalg.norm(f))
     in_contact = mag >= fmin and mag > 1e-9
     if in_contact:
