@@ -49,7 +49,9 @@ def test_added_environments_default_to_patterned_and_none_trains_on_the_rooms_al
     seen: list[tuple[str, ...]] = []
 
     def fake_make_data(*args) -> None:  # what main would generate, without generating it
-        seen.append(args[-1])
+        data, gripper, sessions, seconds, seed, test_sessions, extra, rooms = args
+        assert rooms == 6  # six rooms per session by default
+        seen.append(extra)
         raise SystemExit(0)
 
     ns["main"].__globals__["make_data"] = fake_make_data
