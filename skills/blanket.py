@@ -35,9 +35,8 @@ from .result import SkillResult
 
 #: Default debounce of the cover's pull (new estimates over the threshold). The pull builds
 #: slowly as the blanket tautens, so waiting longer than the guarded move's default (5) costs
-#: little: at 1.73 times the simulated sensor's default error (the paper's own), 10 trials,
-#: 8 stopped no pull early on noise (10/10 covered, mean pull at the trip 7.6 N) where 5 did
-#: once (9/10); at 1x both cover 10/10 (mean pull 6.8 N against 5.0 N).
+#: little: ``examples/run_tasks.py --noise-scale 1.732`` (the paper's own error, 10 trials)
+#: covered 9/10 with 5 (one pull stopped early on noise) and 10/10 with 8; at 1x both 10/10.
 COVER_DEBOUNCE = 8
 
 _DOWN = np.array([0.0, 0.0, -1.0])
