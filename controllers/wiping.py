@@ -90,6 +90,14 @@ def _unit(name: str, v: np.ndarray) -> np.ndarray:
     return v / n
 
 
+def _low_pass(state: np.ndarray | None, x: np.ndarray, dt: float, tau: float) -> np.ndarray:
+    """One step of a first-order low-pass with time constant ``tau`` (s) over ``dt`` (s); the
+    first value (``state`` None) or ``tau`` <= 0 passes ``x`` through."""
+    if state is None or tau <= 0:
+        return x.copy()
+    return state + (1.0 - math.exp(-dt / tau)) * (x - state)
+
+
 def _number(name: str, value: object, *, positive: bool = False, nonneg: bool = False) -> float:
     return check_number(name, value, positive=positive, nonneg=nonneg)
 
@@ -331,10 +339,10 @@ class WipingConfig:
                     "duration", "period", "approach_speed", "approach_travel", "max_pass_length")
         nonneg = ("step", "joint_margin", "retract", "backoff", "integral_gain", "force_filter")
         if self.normal_filter is not None:
-            check_number(f"{type(self).__name__}.normal_filter", self.normal_filter, nonneg=True)
+            _number(f"{o}.normal_filter", self.normal_filter, nonneg=True)
         for name in ("normal_across_path", "approach_vertical"):
             if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{type(self).__name__}.{name} must be true or false, got {getattr(self, name)!r}")
+                raise ValueError(f"{o}.{name} must be true or false, got {getattr(self, name)!r}")
         for name in positive:
             _number(f"{o}.{name}", getattr(self, name), positive=True)
         for name in nonneg:
@@ -714,19 +722,10 @@ class _Wiper:
     def filter(self, est: WrenchEstimate) -> np.ndarray:
         """First-order low-pass of the estimated force (base frame), time constant ``force_filter``."""
         f = est.force
-        tau = self.cfg.force_filter
-        if self.f_filt is None or tau <= 0:
-            self.f_filt = f.copy()
-        else:
-            a = 1.0 - math.exp(-max(est.t - self.f_filt_t, 0.0) / tau)
-            self.f_filt = self.f_filt + a * (f - self.f_filt)
-        tau_n = self.cfg.normal_filter
-        if tau_n is not None:
-            if self.n_filt is None or tau_n <= 0:
-                self.n_filt = f.copy()
-            else:
-                a = 1.0 - math.exp(-max(est.t - self.f_filt_t, 0.0) / tau_n)
-                self.n_filt = self.n_filt + a * (f - self.n_filt)
+        dt = max(est.t - self.f_filt_t, 0.0)
+        self.f_filt = _low_pass(self.f_filt, f, dt, self.cfg.force_filter)
+        if self.cfg.normal_filter is not None:
+            self.n_filt = _low_pass(self.n_filt, f, dt, self.cfg.normal_filter)
         self.f_filt_t = est.t
         return self.f_filt.copy()
 
