@@ -17,15 +17,22 @@ Episodes (each picked at random, with random targets, while the session lasts):
 
 - ``press_bed``: set a random wrist (pitch, yaw, roll) in free air, lower the lift onto the bed
   until the true force reaches a random target up to ``max_force``, hold, and in contact
-  optionally slide (base or arm), twist (yaw, roll) or tilt (pitch) the wrist; lift off.
+  optionally slide (base or arm), twist (yaw, roll) or tilt (pitch) the wrist, or open or close
+  the gripper; lift off.
 - ``press_limb``: the same on the manikin's forearm or thigh.
 - ``pull_blanket``: lower onto the blanket's edge, close, lift, drive the base forward until the
-  blanket pulls back with a random target, lower, release.
+  blanket pulls back with a random target; then, holding it taut as the cover skill does, mostly
+  lower it 3-9 cm and sometimes turn the wrist a little (roll or yaw); release.
 - ``wipe_limb``: as the cleaning skill does: take a cloth, point it straight down (wrist pitch
   -1.5 to -1.25 rad), press it on the forearm or thigh to a random 2-9 N of contact force and
   make 1-3 strokes of 8-25 cm along the limb at 1-4 cm/s while the lift follows its curve
   (strokes stay within 10-90 % of the limb's length and stop when the cloth catches), then lift
   off and give the cloth back if the session did not start with one.
+- ``cover_pull``: the cover skill's pull as its trials begin: the blanket's corner handed to the
+  gripper at the start pose a little short of where it goes taut, the base driven forward until
+  it pulls back with a random 2-15 N, then held taut, lowered, twisted and let go as above. The
+  whole ``pull_blanket`` episode (approach, grasp, 0.6 m of slack) outlasts a short session, so
+  without this one a dataset of 18 s sessions holds few taut pulls.
 
 Data collection uses the true force to keep every sample under ``max_force`` (as the operator
 watched the ATI's readings): the targets stay 8 N below it, and whenever the true force passes
@@ -51,7 +58,7 @@ from robot_io.validation import check_known_keys, check_number
 from .data import write_sample
 
 #: Episodes of the protocol.
-EPISODES: tuple[str, ...] = ("press_bed", "press_limb", "pull_blanket", "wipe_limb")
+EPISODES: tuple[str, ...] = ("press_bed", "press_limb", "pull_blanket", "wipe_limb", "cover_pull")
 #: Epoch (s) of the first session's clock: stems look like a recorder's (``1700000000_000``).
 EPOCH0 = 1_700_000_000.0
 PERIOD = 1 / 30
@@ -105,8 +112,9 @@ class SynthConfig:
     test_sessions: int | None = None
     session_seconds: float = 60.0
     max_force: float = 25.0
-    episode_weights: Mapping[str, float] = field(default_factory=lambda: {"press_bed": 0.35, "press_limb": 0.2,
-                                                                         "pull_blanket": 0.25, "wipe_limb": 0.2})
+    episode_weights: Mapping[str, float] = field(default_factory=lambda: {"press_bed": 0.3, "press_limb": 0.2,
+                                                                         "pull_blanket": 0.15, "wipe_limb": 0.2,
+                                                                         "cover_pull": 0.15})
     seed: int = 0
     jpeg_quality: int = 95
     vary_rooms: bool = True
@@ -440,9 +448,9 @@ def _approach(s: _Session, surface_z: float, gap: float = 0.03) -> None:
 
 
 def _in_contact(s: _Session, rng: np.random.Generator) -> None:
-    """Slide, twist or tilt while pressing, or hold."""
+    """Slide, twist, tilt or open/close the gripper while pressing, or hold."""
     for _ in range(int(rng.integers(2, 6))):
-        kind = rng.choice(["slide_base", "slide_arm", "twist_yaw", "twist_roll", "tilt", "hold"])
+        kind = rng.choice(["slide_base", "slide_arm", "twist_yaw", "twist_roll", "tilt", "grip", "hold"])
         if kind == "slide_base":
             s.guarded("base_x", float(rng.uniform(-0.04, 0.04)), 0.03)
         elif kind == "slide_arm":
@@ -453,6 +461,9 @@ def _in_contact(s: _Session, rng: np.random.Generator) -> None:
             s.guarded("wrist_roll", float(rng.uniform(-0.3, 0.3)), 0.5)
         elif kind == "tilt":
             s.guarded("wrist_pitch", float(rng.uniform(-0.15, 0.15)), 0.3)
+        elif kind == "grip":  # open or close the fingers on the surface: their tips slide on it
+            s.robot.move_to("gripper", float(rng.uniform(-100.0, 100.0)))
+            s.until_still(3.0)
         else:
             s.wait(float(rng.uniform(0.2, 0.8)))
         if s.over:
@@ -558,12 +569,84 @@ def _pull_blanket(s: _Session, rng: np.random.Generator, start: Mapping[str, flo
             break
     robot.stop()
     s.until_still(2.0)
+    _hold_taut(s, rng)
     s.wait(float(rng.uniform(0.2, 0.6)))
     robot.open_gripper()
     s.until_still(3.0)
     _clear(s)
     robot.move_to("base_x", x0, speed=0.05)
     s.until_still()
+
+
+def _cover_pull(s: _Session, rng: np.random.Generator, start: Mapping[str, float]) -> None:
+    """The cover skill's pull, as its trials begin: the blanket's corner handed to the gripper at
+    the start pose, the base a random 3-25 cm short of where the blanket goes taut (the slack
+    part of the drive is the same hanging blanket the other pull records), then driven forward at
+    3-6 cm/s until the pull reaches a random 2-15 N, held taut (:func:`_hold_taut`) and let go."""
+    robot = s.robot
+    world = robot.world
+    world.reset()  # the operator lays the blanket back out
+    robot.open_gripper()
+    for joint in ("lift", "wrist_pitch", "wrist_yaw", "wrist_roll", "arm"):  # the start pose clears the bed
+        robot.move_to(joint, start[joint], speed=min(0.5, robot.spec(joint).max_speed))
+    s.until_still()
+    if s.over:
+        return
+    robot.hand_blanket()
+    # drive through the slack at the base's top speed, to where the anchor-to-grasp distance
+    # is a few cm short of the tether length
+    scene = robot.scene
+    g = robot.true_grasp_position("odom")
+    dz = float(g[2] - (scene.bed_height + scene.blanket_thickness))
+    taut_x = scene.blanket_foot_x + math.sqrt(max(world.tether_length ** 2 - dz ** 2, 0.0))
+    s.guarded("base_x", taut_x - float(g[0]) - float(rng.uniform(0.02, 0.1)), 0.12)
+    if s.over or not world.blanket_state().grasped:
+        return
+    target = float(rng.uniform(2.0, min(15.0, s.max_force - 8.0)))
+    robot.set_velocity("base_x", float(rng.uniform(0.03, 0.06)))
+    x0 = robot.get_status().position("base_x")
+    while not s.over and robot.get_status().position("base_x") - x0 < 0.4:
+        s.step()
+        if s.contact_force() >= target or s.force() >= s.guard:
+            break
+    robot.stop()
+    s.until_still(2.0)
+    _hold_taut(s, rng)
+    s.wait(float(rng.uniform(0.2, 0.6)))
+    robot.open_gripper()
+    s.until_still(3.0)
+    _clear(s)
+
+
+def _hold_taut(s: _Session, rng: np.random.Generator) -> None:
+    """With the pulled blanket still in the gripper, do what the cover skill does before it lets
+    go: mostly lower it onto the mattress (5 cm/s to 1.5 cm above it, then 1-2 cm/s until the
+    force has risen a random 3-9 N, as the skill's 8 cm drop from the start pose does), and sometimes turn the wrist a little (roll or yaw, up to
+    0.2 rad) against the pull. The caller then opens the gripper where it is: fingertips that
+    spread on the mattress twist the wrist, which the cover skill's release does and no other
+    episode showed."""
+    robot = s.robot
+    if s.over or not robot.world.blanket_state().grasped:
+        return
+    if rng.random() < 0.8:
+        scene = robot.scene
+        # pitched down as the skill holds it, the fingertips reach the mattress about when
+        # the grasp centre does: 5 cm/s to 1.5 cm above it
+        drop = float(robot.true_grasp_position("odom")[2]) - (scene.bed_height + scene.blanket_thickness + 0.015)
+        if drop > 0:
+            spec = robot.spec("lift")
+            robot.move_to("lift", max(spec.lower, robot.get_status().position("lift") - drop), speed=0.05)
+            s.until_still(4.0)
+        # then slowly onto the mattress: the press adds to the pull, and a stiff contact overshoots
+        limit = min(s.force() + float(rng.uniform(3.0, 9.0)), s.guard - 2.0)
+        robot.set_velocity("lift", -float(rng.uniform(0.01, 0.02)))
+        end = robot.now() + 4.0
+        while not s.over and robot.now() < end and s.force() <= limit:
+            s.step()
+        robot.stop()
+        s.until_still(2.0)
+    if rng.random() < 0.5:
+        s.guarded(str(rng.choice(["wrist_roll", "wrist_yaw"])), float(rng.uniform(-0.2, 0.2)), 0.3)
 
 
 def record_session(out: Path, environment: str, config: SynthConfig, index: int, seed: int,
@@ -602,6 +685,8 @@ def record_session(out: Path, environment: str, config: SynthConfig, index: int,
                 _press_limb(s, rng)
             elif episode == "wipe_limb":
                 _wipe_limb(s, rng)
+            elif episode == "cover_pull":
+                _cover_pull(s, rng, start)
             else:
                 _pull_blanket(s, rng, start)
         except _TooHard:  # backed off already; start the next episode from the clear height

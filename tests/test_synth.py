@@ -175,3 +175,24 @@ def test_rooms_per_session_shows_its_own_rooms_in_equal_spans(tmp_path) -> None:
     assert np.array_equal(corners(tmp_path / "a2"), a)
     with pytest.raises(ValueError, match="rooms_per_session"):
         _config(rooms_per_session=0)
+
+
+def test_the_cover_pull_episode_pulls_taut_presses_and_lets_go_as_the_cover_skill_does(tmp_path) -> None:
+    """The cover skill's contacts are in the data: a held blanket pulled taut (several N), then
+    lowered onto the mattress and let go there, where the opening fingertips twist the wrist."""
+    from estimator.synth import SplitReport, record_session
+
+    config = SynthConfig(gripper="tendon", episode_weights={"cover_pull": 1.0}, session_seconds=18.0)
+    twists, pulls = [], []
+    for index in (1, 2):  # two sessions: the 20 % of episodes that skip the lowering cannot hide both
+        report = SplitReport("train")
+        record_session(tmp_path / f"s{index}", "bed_sheets", config, index, 0, report)
+        w = np.array(report.wrenches)
+        states = [read_robot_state(p) for p in sorted((tmp_path / f"s{index}").glob("robot_state/*.txt"))]
+        grip = np.array([s["gripper_effort"] for s in states])
+        force = np.linalg.norm(w[:, :3] - w[0, :3], axis=1)  # change since the still start
+        pulls.append(float(force[grip < -20].max()))  # while the gripper squeezes the blanket
+        twists.append(float(np.abs(w[:, 5]).max()))
+        assert np.linalg.norm(w[:, :3], axis=1).max() <= 25.0
+    assert max(pulls) > 5.0, f"a held blanket pulled taut: {pulls} N"
+    assert max(twists) > 0.1, f"fingers opening on the mattress twist the wrist: {twists} N·m"
