@@ -16,6 +16,13 @@ Rows (all timed in this run, on the same frames):
 - ``..., OpenCV preprocessing``: the same sensor on the plain graph, the frame preprocessed by
   OpenCV (``preprocess_array``); ``OpenCV preprocessing alone``; the fp32 graph with a dynamic
   batch axis. For comparison only.
+- ``sensor, pipelined, ...`` (fp32 and int8): the live sensor as a robot runs it, on its
+  background threads (``VisualWrenchSensor.start`` with ``LiveConfig.pipelined``): the network on
+  one frame (plain graph, ``--threads`` - 1 inference threads) while the other thread checks and
+  OpenCV-preprocesses the next and filters and tares the last; frames per second of published
+  estimates, a new frame always waiting. Beside them the bare inference at the same thread count
+  (``..., N thread(s)``), their goal's denominator: the network is given the same cores either
+  way, and the sensor's other work the core left over.
 - ``peer: authors' path, torch eager``: what the authors ran, torch eager (NCHW) with the
   preprocessing done in torch on a tensor (``estimator.preprocess.preprocess``: resize, crop,
   normalize), no filter; and ``sensor, torch eager, channels_last``. Timed after all ONNX
@@ -27,7 +34,9 @@ Goals, each printed PASS or MISS:
 - int8 / fp32 inference alone, frames per second: >= 1.5 (an AVX-512 CPU without VNNI; CPUs with
   VNNI or AMX, whose flags are printed, should give more);
 - sensor / its own bare inference, frames per second, for fp32 and for int8: >= 0.95 (the frame,
-  preprocessing, filter and tare cost at most 5 % of the network's time);
+  preprocessing, filter and tare cost at most 5 % of the network's time), for the synchronous
+  ``step`` (one thread does it all in turn) and for the pipelined background sensor (against the
+  bare inference at its thread count; its ratio to the 2-thread bare inference is printed too);
 - with ``--checkpoint`` and ``--data``: RMSE_F of int8 at most 2 % above fp32's on the split
   (RMSE_T is printed too). Without them the weights are random (the speed does not depend on
   them) and the int8 graph is calibrated on rendered synthetic frames.
@@ -43,8 +52,10 @@ Run: python benchmarks/bench_live.py [--frames 200] [--rounds 3] [--threads 2] [
 from __future__ import annotations
 
 import argparse
+import contextlib
 import copy
 import sys
+import threading
 import tempfile
 import time
 from pathlib import Path
@@ -60,7 +71,7 @@ from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, load_checkpoint
 from estimator.backends import OnnxBackend, TorchBackend, export_onnx  # noqa: E402
 from estimator.checkpoint import library_version  # noqa: E402
 from estimator.filtering import WrenchKalmanFilter  # noqa: E402
-from estimator.live import VisualWrenchSensor  # noqa: E402
+from estimator.live import LiveConfig, VisualWrenchSensor  # noqa: E402
 from estimator.preprocess import preprocess, preprocess_array  # noqa: E402
 from robot_io import CameraFrame, WrenchEstimate  # noqa: E402
 from robot_io.sim_camera import render_gripper_image  # noqa: E402
@@ -71,6 +82,7 @@ PEER = "peer: authors' path, torch eager"
 OPENCV = ", OpenCV preprocessing"
 GRAPH_FP32, GRAPH_INT8 = "fp32 graph with preprocessing, frame in", "int8 graph with preprocessing, frame in"
 CHECK, FILTER = "image check alone", "Kalman filter alone"
+PIPE_FP32, PIPE_INT8 = "sensor, pipelined, onnxruntime fp32", "sensor, pipelined, onnxruntime int8"
 INT8_SPEEDUP_GOAL = 1.5  # int8 / fp32 frames per second
 SENSOR_GOAL = 0.95  # sensor / bare inference frames per second
 RMSE_GOAL = 0.02  # relative increase of RMSE_F, int8 against fp32
@@ -107,24 +119,66 @@ def synthetic_frames(n: int, seed: int = 1) -> list[np.ndarray]:
     return [render_gripper_image(rng.normal(0, 3, 6), rng.uniform(0.0, 0.08), frame_index=i, seed=seed) for i in range(n)]
 
 
+class PipelinedSensor:
+    """The live sensor on its background threads, as a timed row: entering starts it, each call
+    waits for its next published estimate, leaving stops it (so it runs only in its own turn)."""
+
+    def __init__(self, backend, meta: CheckpointMeta) -> None:
+        camera = _Frames()
+        self.sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / 30.0,
+                                         filter=WrenchKalmanFilter(), config=LiveConfig(pipelined=True))
+        self._published = threading.Semaphore(0)
+        finish = self.sensor._finish
+
+        def counted(job, raw):  # noqa: ANN001, ANN202 - the sensor's own step, counted
+            est = finish(job, raw)
+            self._published.release()
+            return est
+
+        self.sensor._finish = counted  # type: ignore[method-assign]
+
+    def __enter__(self) -> "PipelinedSensor":
+        self.sensor.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.sensor.stop()
+        if self.sensor.error is not None:
+            raise RuntimeError(f"the pipelined sensor failed: {self.sensor.error!r}")
+        self._published = threading.Semaphore(0)
+
+    def __call__(self) -> None:
+        if not self._published.acquire(timeout=10.0):
+            raise RuntimeError(f"the pipelined sensor published nothing for 10 s (error: {self.sensor.error!r})")
+
+
 def _time(fns: dict[str, Callable[[], object]], frames: int, rounds: int) -> dict[str, dict[str, object]]:
     """Time each function: ``rounds`` rounds, each timing ``frames`` calls of every function in
     turn (after up to 15 warm-up calls), so that a slow spell of this shared machine falls on all of
-    them alike. Per row: ``fps`` (pooled calls / s), ``p50`` and ``p99`` latency (ms), ``best``
-    (the fastest round's frames per second) and ``rounds`` (each round's frames per second)."""
+    them alike. A function that is a context manager runs each turn inside it. Per row: ``fps``
+    (pooled calls / s), ``p50`` and ``p99`` latency (ms), ``best`` (the fastest round's frames
+    per second) and ``rounds`` (each round's frames per second)."""
     lat: dict[str, list[float]] = {k: [] for k in fns}
     per_round: dict[str, list[float]] = {k: [] for k in fns}
+
+    def turn(fn: Callable[[], object]) -> contextlib.AbstractContextManager:
+        return fn if isinstance(fn, contextlib.AbstractContextManager) else contextlib.nullcontext()
+
     for fn in fns.values():
-        for _ in range(min(15, frames)):
-            fn()
+        with turn(fn):
+            for _ in range(min(15, frames)):
+                fn()
     for _ in range(rounds):
         for name, fn in fns.items():
-            t_start = time.perf_counter()
-            for _ in range(frames):
-                t0 = time.perf_counter()
-                fn()
-                lat[name].append(time.perf_counter() - t0)
-            per_round[name].append(frames / (time.perf_counter() - t_start))
+            with turn(fn):
+                for _ in range(3):  # the pipeline fills
+                    fn()
+                t_start = time.perf_counter()
+                for _ in range(frames):
+                    t0 = time.perf_counter()
+                    fn()
+                    lat[name].append(time.perf_counter() - t0)
+                per_round[name].append(frames / (time.perf_counter() - t_start))
     out: dict[str, dict[str, object]] = {}
     for name in fns:
         ms = 1e3 * np.array(lat[name])
@@ -249,7 +303,13 @@ def _print_rows(results: dict[str, dict[str, object]]) -> None:
         print(f"{label:<52} | {r['fps']:8.1f} | {r['p50']:16.2f} | {r['p99']:8.1f} | {r['best']:8.1f}")
 
 
-def _print_goals(results: dict[str, dict[str, object]], flags: dict[str, bool], acc: dict[str, float] | None) -> None:
+def _at(row: str, threads: int) -> str:
+    """The label of ``row`` timed at ``threads`` inference threads."""
+    return f"{row}, {threads} thread{'s' if threads > 1 else ''}"
+
+
+def _print_goals(results: dict[str, dict[str, object]], flags: dict[str, bool], acc: dict[str, float] | None,
+                 threads: int, pipe_threads: int) -> None:
     vnni = flags["avx512_vnni"] or flags["avx_vnni"] or flags["amx_int8"]
     print("\nratios (pooled over the rounds; [min-max of the rounds])")
     r, lo, hi = _ratio(results, INT8, FP32)
@@ -259,7 +319,16 @@ def _print_goals(results: dict[str, dict[str, object]], flags: dict[str, bool], 
     for sensor, bare, name in ((SENSOR_FP32, FP32, "fp32"), (SENSOR_INT8, INT8, "int8")):
         r, lo, hi = _ratio(results, sensor, bare)
         print(f"  sensor / inference alone, {name}:      {r:5.2f}  [{lo:.2f}-{hi:.2f}]  goal >= {SENSOR_GOAL}: "
-              f"{_verdict(r >= SENSOR_GOAL)}")
+              f"{_verdict(r >= SENSOR_GOAL)}  (synchronous step, one thread in turn)")
+    for sensor, bare, full, name in ((PIPE_FP32, FP32, FP32, "fp32"), (PIPE_INT8, INT8, INT8, "int8")):
+        k = pipe_threads
+        r, lo, hi = _ratio(results, sensor, _at(bare, k))
+        print(f"  pipelined sensor / inference alone at {k} thread{'s' if k > 1 else ''}, {name}: {r:5.2f}  [{lo:.2f}-{hi:.2f}]  "
+              f"goal >= {SENSOR_GOAL}: {_verdict(r >= SENSOR_GOAL)}")
+        r2, lo2, hi2 = _ratio(results, sensor, full)
+        r3, _, _ = _ratio(results, sensor, SENSOR_FP32 if name == "fp32" else SENSOR_INT8)
+        print(f"      (against inference alone at {threads} threads: {r2:.2f} [{lo2:.2f}-{hi2:.2f}]; "
+              f"against the synchronous sensor: {r3:.2f}x)")
     for sensor, bare, name in ((SENSOR_FP32, FP32, "fp32"), (SENSOR_INT8, INT8, "int8")):
         r, lo, hi = _ratio(results, sensor + OPENCV, bare)
         print(f"  same, OpenCV preprocessing, {name}:    {r:5.2f}  [{lo:.2f}-{hi:.2f}]  (no goal: the plain graph behind OpenCV)")
@@ -313,6 +382,7 @@ def main(argv: list[str] | None = None) -> None:
     from estimator.quantize import export_onnx_int8
 
     flags = cpu_flags()
+    pipe_threads = max(1, args.threads - 1)
     print(f"CPU: {cpu_model()}; int8 instructions: " + ", ".join(f"{k} {'yes' if v else 'no'}" for k, v in flags.items()))
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
@@ -329,6 +399,9 @@ def main(argv: list[str] | None = None) -> None:
             "fp32_frames": OnnxBackend(export_onnx(ckpt, tmp / "fp32_frames.onnx", frame_size=(480, 640)), threads=args.threads),
             "int8_frames": OnnxBackend(int8_frames, threads=args.threads),
             "fp32_dynamic": OnnxBackend(export_onnx(ckpt, tmp / "dyn.onnx", dynamic_batch=True), threads=args.threads),
+            # the pipelined sensor's network: the cores but one (the other checks, prepares, filters)
+            "fp32_pipe": OnnxBackend(tmp / "fp32.onnx", threads=pipe_threads),
+            "int8_pipe": OnnxBackend(int8_plain, threads=pipe_threads),
         }
         acc = None
         if args.data is not None:
@@ -348,6 +421,10 @@ def main(argv: list[str] | None = None) -> None:
             GRAPH_INT8: graph_step(backend["int8_frames"]),
             CHECK: check_step(backend["fp32_frames"], meta),
             FILTER: filter_step(),
+            _at(FP32, pipe_threads): lambda: backend["fp32_pipe"](x),
+            _at(INT8, pipe_threads): lambda: backend["int8_pipe"](x),
+            PIPE_FP32: PipelinedSensor(backend["fp32_pipe"], meta),
+            PIPE_INT8: PipelinedSensor(backend["int8_pipe"], meta),
         }
         results = _time(rows, args.frames, args.rounds)
         torch.set_num_threads(args.threads)  # the ONNX backends set torch to one thread
@@ -357,7 +434,7 @@ def main(argv: list[str] | None = None) -> None:
         results.update(_time(torch_rows, args.frames, args.rounds))
     print(f"{args.rounds} rounds x {args.frames} frames per row, {args.threads} inference threads")
     _print_rows(results)
-    _print_goals(results, flags, acc)
+    _print_goals(results, flags, acc, args.threads, pipe_threads)
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ filter and never used for a tare.
 from __future__ import annotations
 
 import math
+import queue
 import threading
 import time
 import os
@@ -69,6 +70,10 @@ class LiveConfig:
             without a delay an estimate would reach the controller at the instant its frame was
             taken; :func:`simulated_delay` gives the honest value (the measured inference time
             rounded up to whole camera frames). Leave 0 on a robot, where real time passes.
+        pipelined: on the background thread (:meth:`VisualWrenchSensor.start`), overlap the
+            network on one frame with the checks and preprocessing of the next and the filter
+            of the last, on a second thread; False: one thread does each frame in turn. The
+            synchronous :meth:`~VisualWrenchSensor.step` always does one frame in turn.
     """
 
     backend: str = "torch"
@@ -81,6 +86,7 @@ class LiveConfig:
     residual_cov: np.ndarray | None = None
     image_check: bool = True
     delivery_delay: float = 0.0
+    pipelined: bool = True
 
     def __post_init__(self) -> None:
         if self.backend not in ("torch", "onnx"):
@@ -90,8 +96,9 @@ class LiveConfig:
         for name in ("bandwidth_hz", "stale_after", "poll_period"):
             check_number(f"LiveConfig.{name}", getattr(self, name), positive=True)
         check_number("LiveConfig.delivery_delay", self.delivery_delay, nonneg=True)
-        if not isinstance(self.image_check, bool):
-            raise ValueError(f"LiveConfig.image_check must be true or false, got {self.image_check!r}")
+        for name in ("image_check", "pipelined"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"LiveConfig.{name} must be true or false, got {getattr(self, name)!r}")
 
     @classmethod
     def from_dict(cls, data: Mapping[str, object]) -> "LiveConfig":
@@ -194,12 +201,37 @@ class VisualWrenchSensor:
         A frame the image check flags gives an estimate with ``invalid`` set (see the class
         docstring); it is not fed to the filter.
         """
+        frame = self._grab()
+        if frame is None:
+            return None
+        job = self._prepare(frame)
+        return self._finish(job, self._network(job.input))
+
+    def _grab(self) -> CameraFrame | None:
+        """The camera's newest frame if it is new, else None."""
         frame = self.camera.get_frame()
         if frame.seq == self._last_frame_seq:
             return None
         self._last_frame_seq = frame.seq
+        return frame
+
+    def _prepare(self, frame: CameraFrame) -> "_Job":
+        """Everything before the network: the image check and, unless the graph does it, the
+        preprocessing."""
         invalid = self.image_checker.check(frame.image) if self.image_checker is not None else None
-        raw = self.infer(frame.image)
+        if getattr(self.backend, "takes_frames", False):  # an ONNX graph with the preprocessing inside
+            return _Job(frame, invalid, frame.image[None])
+        return _Job(frame, invalid, preprocess_array(frame.image, self.preprocess_config))
+
+    def _network(self, x: np.ndarray) -> np.ndarray:
+        """The network's raw wrench (6,) for a prepared input (a frame batch or a tensor)."""
+        if getattr(self.backend, "takes_frames", False):
+            return np.asarray(self.backend.run_frames(x), float)[0]
+        return np.asarray(self.backend(x)[0], float)
+
+    def _finish(self, job: "_Job", raw: np.ndarray) -> WrenchEstimate:
+        """Everything after the network: the finiteness check, the filter, the tare, publishing."""
+        frame, invalid = job.frame, job.invalid
         if not np.all(np.isfinite(raw)):
             raise ValueError(f"VFTS-Net returned a non-finite wrench for frame {frame.seq}: {raw.tolist()}")
         est = WrenchEstimate(t=frame.t, wrench=raw, covariance=self._cov, frame="sensor", seq=self._seq + 1, raw=raw,
@@ -226,9 +258,8 @@ class VisualWrenchSensor:
         """The network's raw wrench (6,) (N, N·m, sensor frame) for one BGR uint8 camera frame:
         preprocessing and inference only (no image check, filter, tare or bookkeeping)."""
         if getattr(self.backend, "takes_frames", False):  # an ONNX graph with the preprocessing inside
-            return np.asarray(self.backend.run_frames(image[None]), float)[0]
-        x = preprocess_array(image, self.preprocess_config)  # (1, 3, crop, crop) float32
-        return np.asarray(self.backend(x)[0], float)
+            return self._network(image[None])
+        return self._network(preprocess_array(image, self.preprocess_config))  # (1, 3, crop, crop) float32
 
     def _deliver(self) -> None:
         """Move the estimates whose delivery time has come to :attr:`_latest` (under the lock)."""
@@ -301,11 +332,19 @@ class VisualWrenchSensor:
 
     # ------------------------------------------------------------------ background thread
     def start(self) -> None:
-        """Run :meth:`step` on a background thread until :meth:`stop` (real-time use only)."""
+        """Process frames on background threads until :meth:`stop` (real-time use only).
+
+        With ``config.pipelined`` (the default) two threads overlap: one runs the network on a
+        frame while the other checks and prepares the next and finishes (filters, tares,
+        publishes) the one before, so the sensor keeps up with the network alone as long as
+        that other work takes less time than an inference and a core is free for it (give
+        the network ``threads`` = cores - 1). Otherwise one thread runs :meth:`step` in turn.
+        """
         if self._thread is not None:
             return
         self._stop_event.clear()
-        self._thread = threading.Thread(target=self._run, name="vfts-live", daemon=True)
+        target = self._run_pipelined if self.config.pipelined else self._run
+        self._thread = threading.Thread(target=target, name="vfts-live", daemon=True)
         self._thread.start()
 
     def stop(self) -> None:
@@ -325,12 +364,74 @@ class VisualWrenchSensor:
                     self.error = exc
                 return
 
+    def _run_pipelined(self) -> None:
+        jobs: queue.Queue[_Job | None] = queue.Queue()
+        done: queue.Queue[tuple[_Job, np.ndarray | BaseException]] = queue.Queue()
+
+        def network() -> None:
+            while (job := jobs.get()) is not None:
+                try:
+                    done.put((job, self._network(job.input)))
+                except BaseException as exc:  # noqa: BLE001 - handed to the other thread
+                    done.put((job, exc))
+                    return
+
+        worker = threading.Thread(target=network, name="vfts-network", daemon=True)
+        worker.start()
+        running: _Job | None = None  # on the network now
+        ready: _Job | None = None  # checked and prepared, next in line
+        try:
+            while not self._stop_event.is_set():
+                if ready is None:
+                    frame = self._grab()
+                    ready = self._prepare(frame) if frame is not None else None
+                if running is None:
+                    if ready is None:
+                        self._stop_event.wait(self.config.poll_period)
+                        continue
+                    running, ready = ready, None
+                    jobs.put(running)
+                    continue
+                try:  # wait for the network, looking up now and then for stop() or a new frame
+                    job, raw = done.get(timeout=self.config.poll_period if ready is None else 0.5)
+                except queue.Empty:
+                    continue
+                running = None
+                if isinstance(raw, BaseException):
+                    raise raw
+                if ready is not None:  # keep the network busy before finishing its last result
+                    running, ready = ready, None
+                    jobs.put(running)
+                self._finish(job, raw)
+        except Exception as exc:  # noqa: BLE001 - a camera or model failure makes read() stale
+            if running is not None:  # the camera failed: the frame on the network is still good
+                try:
+                    job, raw = done.get(timeout=2.0)
+                    if not isinstance(raw, BaseException):
+                        self._finish(job, raw)
+                except Exception:  # noqa: BLE001 - the first failure is the one to report
+                    pass
+            with self._lock:
+                self.error = exc
+        finally:
+            jobs.put(None)
+            worker.join(timeout=2.0)
+
     def __enter__(self) -> "VisualWrenchSensor":
         self.start()
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
+
+
+@dataclass(frozen=True)
+class _Job:
+    """A frame on its way through the sensor: its image check's verdict and the network input."""
+
+    frame: CameraFrame
+    invalid: str | None
+    input: np.ndarray
 
 
 def inference_seconds(sensor: VisualWrenchSensor, image: np.ndarray, runs: int = 7) -> float:

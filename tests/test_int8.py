@@ -284,10 +284,13 @@ def test_bench_live_quick_prints_the_goals_and_where_the_sensor_time_goes(capsys
     out = capsys.readouterr().out
     assert out.startswith("CPU: ")
     for row in ("onnxruntime int8 inference alone", "sensor, onnxruntime int8", "image check alone",
-                "Kalman filter alone", "int8 graph with preprocessing, frame in", "peer: authors' path"):
+                "Kalman filter alone", "int8 graph with preprocessing, frame in", "peer: authors' path",
+                "sensor, pipelined, onnxruntime int8", "onnxruntime int8 inference alone, 1 thread"):
         line = next(ln for ln in out.splitlines() if ln.startswith(row))
         assert float(line.split("|")[1]) > 0  # frames/s
-    assert out.count("goal >= 0.95: ") == 2 and "int8 / fp32 inference alone" in out
+    # the synchronous and the pipelined sensor, fp32 and int8
+    assert out.count("goal >= 0.95: ") == 4 and "int8 / fp32 inference alone" in out
+    assert out.count("pipelined sensor / inference alone at 1 thread") == 2
     for name in ("fp32", "int8"):
         line = next(ln for ln in out.splitlines() if ln.strip().startswith(f"{name}: sensor "))
         parts = [float(v) for v in line.replace(";", " ").split() if v.replace(".", "", 1).replace("-", "", 1).isdigit()]

@@ -99,6 +99,61 @@ def test_background_thread_at_camera_rate() -> None:
     assert est is not None and est.seq == sensor.frames_processed
 
 
+class _EveryCall:
+    """A camera with a new frame on every call (as fast as the sensor can take them), each frame
+    a different image, so the estimates tell which frame they came from."""
+
+    def __init__(self, n: int = 12, fail_at: int | None = None) -> None:
+        rng = np.random.default_rng(3)
+        self.images = [rng.integers(0, 255, (480, 640, 3), dtype=np.uint8) for _ in range(n)]
+        self.i, self.fail_at = 0, fail_at
+
+    def get_frame(self) -> CameraFrame:
+        if self.fail_at is not None and self.i >= self.fail_at:
+            raise OSError("camera unplugged")
+        self.i = min(self.i + 1, len(self.images))  # the last frame repeats: nothing new after it
+        return CameraFrame(self.images[self.i - 1], self.i / 30, self.i)
+
+
+@pytest.mark.parametrize("pipelined", [True, False])
+def test_the_background_threads_give_what_step_gives_frame_by_frame(pipelined) -> None:
+    """Pipelined or not, the background sensor processes every new frame once, in order, with the
+    same filter and tare as synchronous steps (the network on one thread, the rest on another)."""
+    net = _net()
+    sync = VisualWrenchSensor(_EveryCall(), TorchBackend(net, threads=1), clock=lambda: 0.0,
+                              config=LiveConfig(stale_after=1e9))
+    expected = [sync.step() for _ in range(12)]
+    threaded = VisualWrenchSensor(_EveryCall(), TorchBackend(net, threads=1), clock=lambda: 0.0,
+                                  config=LiveConfig(stale_after=1e9, pipelined=pipelined))
+    seen: list[int] = []
+    with threaded:
+        deadline = time.monotonic() + 10.0
+        while threaded.frames_processed < 12 and time.monotonic() < deadline:
+            est = threaded.read()
+            if est is not None and (not seen or est.seq != seen[-1]):
+                seen.append(est.seq)
+            time.sleep(0.001)
+    assert threaded.error is None and threaded.frames_processed == 12
+    last = threaded.read()
+    assert last.seq == 12 and last.t == pytest.approx(expected[-1].t)
+    np.testing.assert_allclose(last.wrench, expected[-1].wrench, rtol=1e-5, atol=1e-6)  # same filter path
+    assert seen == sorted(seen)  # published in frame order
+
+
+def test_a_camera_failure_on_the_pipelined_threads_reads_stale() -> None:
+    sensor = VisualWrenchSensor(_EveryCall(fail_at=3), TorchBackend(_net(), threads=1), clock=lambda: 0.1,
+                                config=LiveConfig(stale_after=1e9))
+    with sensor:
+        deadline = time.monotonic() + 10.0
+        while sensor.error is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+    assert isinstance(sensor.error, OSError)
+    est = sensor.read()
+    assert est is not None and est.stale and est.seq == 3  # the frames before the failure were finished
+    with pytest.raises(ValueError, match="pipelined"):
+        LiveConfig(pipelined="yes")
+
+
 def test_torch_and_onnx_agree(tmp_path) -> None:
     pytest.importorskip("onnxruntime", reason="onnxruntime is the optional extra 'onnx'")
     pytest.importorskip("onnx", reason="export needs the onnx package (extra 'onnx')")
