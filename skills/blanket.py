@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers import GravityCompensation, GuardedMoveResult, SafetyConfig, StopCondition, guarded_move
+from controllers import GravityCompensation, GuardedMoveResult, SafetyConfig, SlowDown, StopCondition, guarded_move
 from robot_io import MockStretch, StretchDriver, WrenchSource
 
 from .common import (
@@ -38,6 +38,16 @@ from .result import SkillResult
 #: little: ``examples/run_tasks.py --noise-scale 1.732`` (the paper's own error, 10 trials)
 #: covered 9/10 with 5 (one pull stopped early on noise) and 10/10 with 8; at 1x both 10/10.
 COVER_DEBOUNCE = 8
+#: The cover's lowering before the release: 1 cm/s, slowed to 0.4 cm/s once the vertical force
+#: passes 2 N (base +z, the mattress pushing up), stopped at 4 N on 2 new estimates or after
+#: 9 s. An early stop costs nothing (the blanket is released a little higher), so the debounce
+#: is short and noise may slow it. Why this slow: the touch itself trips the slow-down, so the
+#: force at rest grows with the speed at the touch and the stiffness; at 2 cm/s a 0.70 m bed of
+#: 3,000 N/m still reached 28 N (noiseless), at 1 cm/s 16 N (tests/test_skills_blanket.py).
+LOWER_SPEED = 0.01
+LOWER_TIMEOUT = 9.0
+LOWER_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.004, debounce=2)
+LOWER_STOP = StopCondition(force_axis="z", force_sign=1, force_threshold=4.0, debounce=2)
 
 _DOWN = np.array([0.0, 0.0, -1.0])
 _FORWARD = np.array([1.0, 0.0, 0.0])
@@ -164,7 +174,8 @@ def cover_manikin(
         speed: base speed (m/s, > 0; the base drives forward).
         max_travel: longest drive (m); reaching it fails with ``"no_contact"`` (never taut).
         timeout: longest drive time (s).
-        lower_by: how far the lift lowers the blanket before opening (m).
+        lower_by: how far at most the lift lowers the blanket before opening (m); the lowering
+            is guarded and stops earlier when the fingertips meet the mattress or the manikin.
         debounce: consecutive estimates over the threshold (default :data:`COVER_DEBOUNCE`, 8).
         safety, gravity: as in :func:`grasp_blanket`.
 
@@ -204,9 +215,19 @@ def cover_manikin(
             return ctx.result("cover_manikin", False, "released_early", metrics)
         ctx.phase = "lower"
         ctx.approach = {"lift": -1.0}  # lowering onto the manikin
-        lift = robot.get_status().position("lift")
-        robot.move_to("lift", max(robot.spec("lift").lower, lift - lower_by))
-        ctx.wait_until_stopped(timeout=10.0)
+        room = robot.get_status().position("lift") - robot.spec("lift").lower
+        if room > 1e-3:
+            # guarded: on a high or firm bed the fingertips reach the mattress within lower_by,
+            # and an unguarded lowering at the lift's default speed pressed into it at up to
+            # 200 N before the force limit stopped it (benchmarks/bench_scenes.py)
+            start = ctx.grasp_position()
+            low = guarded_move(robot, ctx.source, joint="lift", speed=-LOWER_SPEED, stop=LOWER_STOP,
+                               max_travel=min(lower_by, room), timeout=LOWER_TIMEOUT, monitor=ctx.monitor,
+                               backoff=ctx.backoff, slow_down=LOWER_SLOW_DOWN)
+            ctx.add_guarded(low, "lower", start, _DOWN)
+            metrics.update(lowered_m=low.travel, lower_contact=low.contact)
+            if low.stop_reason not in ("contact", "max_travel", "timeout"):  # lowered, if less
+                return ctx.result("cover_manikin", False, _reason(low), metrics, _why(low, ctx))
         ctx.phase = "release"
         robot.open_gripper()
         ctx.wait_until_stopped(timeout=5.0)

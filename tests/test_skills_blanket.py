@@ -67,6 +67,24 @@ def test_grasp_fails_safe_over_the_force_limit() -> None:
     assert _at_rest(robot)
 
 
+@pytest.mark.parametrize("bed_height, stiffness", [(0.70, 3000.0), (0.72, 2000.0)])
+def test_cover_lowers_onto_a_high_firm_bed_under_the_force_limit(bed_height, stiffness) -> None:
+    """A high bed puts the mattress within the cover's 8 cm lowering; unguarded at the lift's
+    default speed the fingertips pressed into it at 200 N (0.70 m, 3,000 N/m) and 80 N before the
+    force limit stopped them. The guarded lowering stops on the touch, far below the limit."""
+    import numpy as np
+
+    robot = MockStretch(seed=3, scene=SceneConfig(bed_height=bed_height, mattress_stiffness=stiffness),
+                        sensor=SimSensorConfig().scaled(0.0))
+    peak = [0.0]
+    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+    robot.hand_blanket()
+    res = skills.cover_manikin(robot)
+    assert res.success, (res.reason, res.metrics)
+    assert res.metrics["lowered_m"] < 0.08 and res.metrics["lower_contact"]  # it stopped on the mattress
+    assert peak[0] < 20.0
+
+
 def test_cover_fails_without_a_blanket_or_when_never_taut() -> None:
     robot = MockStretch(seed=0)
     res = skills.cover_manikin(robot)
