@@ -558,13 +558,21 @@ def _pull_blanket(s: _Session, rng: np.random.Generator, start: Mapping[str, flo
     robot.close_gripper()
     s.until_still(3.0)
     s.lift_to(robot.get_status().position("lift") + 0.08)
+    x0 = _pull_and_let_go(s, rng, (0.03, 0.05), 0.6)
+    robot.move_to("base_x", x0, speed=0.05)
+    s.until_still()
+
+
+def _pull_and_let_go(s: _Session, rng: np.random.Generator, speeds: tuple[float, float], max_travel: float) -> float:
+    """With the blanket in the gripper: drive the base forward at a random speed in ``speeds``
+    (m/s) until the pull reaches a random 2-15 N (or ``max_travel`` m), hold it taut
+    (:func:`_hold_taut`), open and clear. Returns the base x (m) where the drive began."""
+    robot = s.robot
     target = float(rng.uniform(2.0, min(15.0, s.max_force - 8.0)))
-    robot.set_velocity("base_x", float(rng.uniform(0.03, 0.05)))
-    travelled = 0.0
+    robot.set_velocity("base_x", float(rng.uniform(*speeds)))
     x0 = robot.get_status().position("base_x")
-    while not s.over and travelled < 0.6:
+    while not s.over and robot.get_status().position("base_x") - x0 < max_travel:
         s.step()
-        travelled = robot.get_status().position("base_x") - x0
         if s.contact_force() >= target or s.force() >= s.guard:
             break
     robot.stop()
@@ -574,14 +582,13 @@ def _pull_blanket(s: _Session, rng: np.random.Generator, start: Mapping[str, flo
     robot.open_gripper()
     s.until_still(3.0)
     _clear(s)
-    robot.move_to("base_x", x0, speed=0.05)
-    s.until_still()
+    return x0
 
 
 def _cover_pull(s: _Session, rng: np.random.Generator, start: Mapping[str, float]) -> None:
     """The cover skill's pull, as its trials begin: the blanket's corner handed to the gripper at
-    the start pose, the base a random 3-25 cm short of where the blanket goes taut (the slack
-    part of the drive is the same hanging blanket the other pull records), then driven forward at
+    the start pose, the base driven at its top speed to a random 2-10 cm short of where the
+    blanket goes taut (the slack part is the hanging blanket the other pull records), then at
     3-6 cm/s until the pull reaches a random 2-15 N, held taut (:func:`_hold_taut`) and let go."""
     robot = s.robot
     world = robot.world
@@ -602,29 +609,16 @@ def _cover_pull(s: _Session, rng: np.random.Generator, start: Mapping[str, float
     s.guarded("base_x", taut_x - float(g[0]) - float(rng.uniform(0.02, 0.1)), 0.12)
     if s.over or not world.blanket_state().grasped:
         return
-    target = float(rng.uniform(2.0, min(15.0, s.max_force - 8.0)))
-    robot.set_velocity("base_x", float(rng.uniform(0.03, 0.06)))
-    x0 = robot.get_status().position("base_x")
-    while not s.over and robot.get_status().position("base_x") - x0 < 0.4:
-        s.step()
-        if s.contact_force() >= target or s.force() >= s.guard:
-            break
-    robot.stop()
-    s.until_still(2.0)
-    _hold_taut(s, rng)
-    s.wait(float(rng.uniform(0.2, 0.6)))
-    robot.open_gripper()
-    s.until_still(3.0)
-    _clear(s)
+    _pull_and_let_go(s, rng, (0.03, 0.06), 0.4)
 
 
 def _hold_taut(s: _Session, rng: np.random.Generator) -> None:
     """With the pulled blanket still in the gripper, do what the cover skill does before it lets
     go: mostly lower it onto the mattress (5 cm/s to 1.5 cm above it, then 1-2 cm/s until the
-    force has risen a random 3-9 N, as the skill's 8 cm drop from the start pose does), and sometimes turn the wrist a little (roll or yaw, up to
-    0.2 rad) against the pull. The caller then opens the gripper where it is: fingertips that
-    spread on the mattress twist the wrist, which the cover skill's release does and no other
-    episode showed."""
+    force has risen a random 3-9 N, as the skill's 8 cm drop from the start pose does), and
+    sometimes turn the wrist a little (roll or yaw, up to 0.2 rad) against the pull. The caller
+    then opens the gripper where it is: fingertips that spread on the mattress twist the wrist,
+    which the cover skill's release does and no other episode showed."""
     robot = s.robot
     if s.over or not robot.world.blanket_state().grasped:
         return
