@@ -16,8 +16,8 @@ Rows (all timed in this run, on the same frames):
 - ``..., OpenCV preprocessing``: the same sensor on the plain graph, the frame preprocessed by
   OpenCV (``preprocess_array``); ``OpenCV preprocessing alone``; the fp32 graph with a dynamic
   batch axis. For comparison only.
-- ``sensor, pipelined, ...`` (fp32 and int8): the live sensor as a robot runs it, on its
-  background threads (``VisualWrenchSensor.start`` with ``LiveConfig.pipelined``): the network on
+- ``sensor, pipelined, ...`` (fp32 and int8): the live sensor on its pipelined background
+  threads (``VisualWrenchSensor.start`` with ``LiveConfig(pipelined=True)``): the network on
   one frame (plain graph, ``--threads`` - 1 inference threads) while the other thread checks and
   OpenCV-preprocesses the next and filters and tares the last; frames per second of published
   estimates, a new frame always waiting. Beside them the bare inference at the same thread count

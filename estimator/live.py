@@ -72,7 +72,10 @@ class LiveConfig:
             rounded up to whole camera frames). Leave 0 on a robot, where real time passes.
         pipelined: on the background thread (:meth:`VisualWrenchSensor.start`), overlap the
             network on one frame with the checks and preprocessing of the next and the filter
-            of the last, on a second thread; False: one thread does each frame in turn. The
+            of the last, on a second thread; False (default): one thread does each frame in
+            turn. Off by default: on a 2-core host the overlap lost (``bench_live.py``: 0.56x
+            and 0.71x the frames per second of one thread in turn, fp32 and int8, with the
+            network on one thread instead of two); try it where cores are spare. The
             synchronous :meth:`~VisualWrenchSensor.step` always does one frame in turn.
     """
 
@@ -86,7 +89,7 @@ class LiveConfig:
     residual_cov: np.ndarray | None = None
     image_check: bool = True
     delivery_delay: float = 0.0
-    pipelined: bool = True
+    pipelined: bool = False
 
     def __post_init__(self) -> None:
         if self.backend not in ("torch", "onnx"):
@@ -334,7 +337,7 @@ class VisualWrenchSensor:
     def start(self) -> None:
         """Process frames on background threads until :meth:`stop` (real-time use only).
 
-        With ``config.pipelined`` (the default) two threads overlap: one runs the network on a
+        With ``config.pipelined`` two threads overlap: one runs the network on a
         frame while the other checks and prepares the next and finishes (filters, tares,
         publishes) the one before, so the sensor keeps up with the network alone as long as
         that other work takes less time than an inference and a core is free for it (give

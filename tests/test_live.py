@@ -142,7 +142,7 @@ def test_the_background_threads_give_what_step_gives_frame_by_frame(pipelined) -
 
 def test_a_camera_failure_on_the_pipelined_threads_reads_stale() -> None:
     sensor = VisualWrenchSensor(_EveryCall(fail_at=3), TorchBackend(_net(), threads=1), clock=lambda: 0.1,
-                                config=LiveConfig(stale_after=1e9))
+                                config=LiveConfig(stale_after=1e9, pipelined=True))
     with sensor:
         deadline = time.monotonic() + 10.0
         while sensor.error is None and time.monotonic() < deadline:
