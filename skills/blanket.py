@@ -42,8 +42,9 @@ COVER_DEBOUNCE = 8
 #: passes 2 N (base +z, the mattress pushing up), stopped at 4 N on 2 new estimates or after
 #: 9 s. An early stop costs nothing (the blanket is released a little higher), so the debounce
 #: is short and noise may slow it. Why this slow: the touch itself trips the slow-down, so the
-#: force at rest grows with the speed at the touch and the stiffness; at 2 cm/s a 0.70 m bed of
-#: 3,000 N/m still reached 28 N (noiseless), at 1 cm/s 16 N (tests/test_skills_blanket.py).
+#: force at rest grows with the speed at the touch and the stiffness; on a 0.70 m bed of
+#: 3,000 N/m, noiseless, 2 cm/s still reached 28 N and 1 cm/s 16 N (throwaway runs of the case
+#: tests/test_skills_blanket.py bounds under 20 N).
 LOWER_SPEED = 0.01
 LOWER_TIMEOUT = 9.0
 LOWER_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.004, debounce=2)
