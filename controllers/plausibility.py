@@ -354,8 +354,10 @@ class EffortCrossCheck:
             self._count[j] = self._count[j] + 1 if bad else 0
             if self._count[j] >= cfg.persist:
                 unit = "N" if j in ("lift", "arm") else "N·m"
+                offset = self._offset.get(j, 0.0)
+                learned = f", after a learned offset of {offset:+.2f} {unit}" if abs(offset) >= 0.005 else ""
                 return (f"{j}: its effort reports a load of {m:+.2f} {unit} but the estimate explains only "
-                        f"{p:+.2f} {unit} (threshold {cfg.thresholds[j]} {unit})")
+                        f"{p:+.2f} {unit}{learned} (threshold {cfg.thresholds[j]} {unit})")
         return None
 
 

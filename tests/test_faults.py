@@ -251,3 +251,31 @@ def test_the_effort_check_judges_the_measurement_not_the_filter() -> None:
 
     assert run(raw_reads_load=True) is None
     assert run(raw_reads_load=False) == "effort_mismatch"
+
+
+def test_an_effort_mismatch_names_the_offset_the_check_had_learned() -> None:
+    """A slow drift between the effort's load and the estimate's is learned as an offset; when a
+    shortfall then trips the check, its message gives that offset, so a stale offset can be told
+    from a blind estimate."""
+    from robot_io import WrenchEstimate
+
+    robot = MockStretch(seed=0, config=replace(MockStretch(seed=0).config, effort_noise_pct=0.0))
+    monitor = SafetyMonitor(robot, SafetyConfig(frozen=None))
+    status = robot.get_status()
+    cov = np.diag([0.3**2] * 3 + [0.03**2] * 3)
+    lift = status.efforts["lift_effort"]
+    per_newton = 100.0 / (4.4 * 75.0)  # effort % per N of load on the lift
+    trip = None
+    for k in range(200):
+        drift = min(k, 120) / 120 * 2.5  # N: 2.5 N over 4 s, then held
+        load = drift + (14.0 if k >= 160 else 0.0)  # then 14 N the estimate does not see
+        st = replace(status, time=robot.now(), efforts={**status.efforts, "lift_effort": lift - load * per_newton})
+        est = WrenchEstimate(t=robot.now(), wrench=np.zeros(6), covariance=cov, frame="sensor", seq=k, raw=np.zeros(6))
+        trip = monitor.check(est, st)
+        if trip is not None:
+            break
+        robot.sleep(1 / 30)
+    assert trip is not None and trip.reason == "effort_mismatch" and k >= 160
+    assert "after a learned offset of +" in trip.detail, trip.detail
+    offset = float(trip.detail.split("learned offset of ")[1].split()[0])
+    assert 1.0 < offset < 3.0, trip.detail
