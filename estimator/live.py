@@ -222,9 +222,14 @@ class VisualWrenchSensor:
         """Everything before the network: the image check and, unless the graph does it, the
         preprocessing."""
         invalid = self.image_checker.check(frame.image) if self.image_checker is not None else None
-        if getattr(self.backend, "takes_frames", False):  # an ONNX graph with the preprocessing inside
-            return _Job(frame, invalid, frame.image[None])
-        return _Job(frame, invalid, preprocess_array(frame.image, self.preprocess_config))
+        return _Job(frame, invalid, self._network_input(frame.image))
+
+    def _network_input(self, image: np.ndarray) -> np.ndarray:
+        """The network's input for one BGR uint8 frame: the frame as a batch of one for an ONNX
+        graph with the preprocessing inside, else the preprocessed (1, 3, crop, crop) tensor."""
+        if getattr(self.backend, "takes_frames", False):
+            return image[None]
+        return preprocess_array(image, self.preprocess_config)
 
     def _network(self, x: np.ndarray) -> np.ndarray:
         """The network's raw wrench (6,) for a prepared input (a frame batch or a tensor)."""
@@ -260,9 +265,7 @@ class VisualWrenchSensor:
     def infer(self, image: np.ndarray) -> np.ndarray:
         """The network's raw wrench (6,) (N, N·m, sensor frame) for one BGR uint8 camera frame:
         preprocessing and inference only (no image check, filter, tare or bookkeeping)."""
-        if getattr(self.backend, "takes_frames", False):  # an ONNX graph with the preprocessing inside
-            return self._network(image[None])
-        return self._network(preprocess_array(image, self.preprocess_config))  # (1, 3, crop, crop) float32
+        return self._network(self._network_input(image))
 
     def _deliver(self) -> None:
         """Move the estimates whose delivery time has come to :attr:`_latest` (under the lock)."""

@@ -219,8 +219,8 @@ def cover_manikin(
         room = robot.get_status().position("lift") - robot.spec("lift").lower
         if room > 1e-3:
             # guarded: on a high or firm bed the fingertips reach the mattress within lower_by,
-            # and an unguarded lowering at the lift's default speed pressed into it at up to
-            # 200 N before the force limit stopped it (benchmarks/bench_scenes.py)
+            # and an unguarded lowering at the lift's default speed pressed into it before the
+            # force limit stopped it (peak true force 221 N in benchmarks/bench_scenes.py)
             start = ctx.grasp_position()
             low = guarded_move(robot, ctx.source, joint="lift", speed=-LOWER_SPEED, stop=LOWER_STOP,
                                max_travel=min(lower_by, room), timeout=LOWER_TIMEOUT, monitor=ctx.monitor,
