@@ -195,6 +195,13 @@ class EffortCheckConfig:
             level: the reference's own noise (the estimate's error is correlated over 0.2 s,
             so five readings leave about 1 N), a drifting bias, friction. A blind estimate
             departs within a fraction of a second and is not absorbed.
+        offset_limit: the largest learned offset, as a fraction of the joint's threshold (0.5).
+            The offset may only ever excuse part of a shortfall, never create one: a joint is
+            judged on the smaller of its shortfall with and without the offset. Why: an offset
+            learned from friction (a held servo's effort stays inside its friction band while
+            the estimate's load grows) vanishes at once when the joint slips or the contact
+            changes; applied then, it would read as a load the estimate misses. The limit keeps
+            a slowly blinding estimate from being absorbed without end.
     """
 
     thresholds: Mapping[str, float] = field(default_factory=_default_thresholds)
@@ -205,6 +212,7 @@ class EffortCheckConfig:
     persist: int = 1
     reference_samples: int = 5
     offset_time: float = 2.0
+    offset_limit: float = 0.5
 
     def __post_init__(self) -> None:
         for joint, v in self.thresholds.items():
@@ -220,6 +228,7 @@ class EffortCheckConfig:
         object.__setattr__(self, "effort_std", dict(self.effort_std))
         check_number("EffortCheckConfig.sigmas", self.sigmas, nonneg=True)
         check_number("EffortCheckConfig.offset_time", self.offset_time, positive=True)
+        check_number("EffortCheckConfig.offset_limit", self.offset_limit, nonneg=True)
         e = check_number("EffortCheckConfig.explained", self.explained, positive=True)
         if e >= 1.0:
             raise ValueError(f"EffortCheckConfig.explained must be in (0, 1), got {e}")
@@ -347,14 +356,19 @@ class EffortCrossCheck:
             last_t = self._offset_t.get(j, t)
             if abs(resid) < 0.5 * level:
                 a = min(1.0, max(t - last_t, 0.0) / cfg.offset_time)
-                self._offset[j] = self._offset.get(j, 0.0) + a * resid
+                cap = cfg.offset_limit * cfg.thresholds[j]
+                self._offset[j] = min(max(self._offset.get(j, 0.0) + a * resid, -cap), cap)
             self._offset_t[j] = t
-            shortfall = resid * math.copysign(1.0, m)
+            # the offset may excuse a shortfall, never make one
+            sign = math.copysign(1.0, m)
+            offset = self._offset.get(j, 0.0)
+            if sign * offset < 0.0:
+                offset = 0.0
+            shortfall = sign * (m - p - offset)
             bad = abs(m) > cfg.thresholds[j] and shortfall > max((1.0 - cfg.explained) * abs(m), cfg.sigmas * sigma)
             self._count[j] = self._count[j] + 1 if bad else 0
             if self._count[j] >= cfg.persist:
                 unit = "N" if j in ("lift", "arm") else "N·m"
-                offset = self._offset.get(j, 0.0)
                 learned = f", after a learned offset of {offset:+.2f} {unit}" if abs(offset) >= 0.005 else ""
                 return (f"{j}: its effort reports a load of {m:+.2f} {unit} but the estimate explains only "
                         f"{p:+.2f} {unit}{learned} (threshold {cfg.thresholds[j]} {unit})")

@@ -253,6 +253,50 @@ def test_the_effort_check_judges_the_measurement_not_the_filter() -> None:
     assert run(raw_reads_load=False) == "effort_mismatch"
 
 
+def _lift_trip(estimate_n, effort_n, steps: int):  # type: ignore[no-untyped-def]
+    """Feed the safety monitor ``steps`` cycles at rest in which the estimate puts
+    ``estimate_n(k)`` N of upward push on the lift and its effort reports ``effort_n(k)`` N;
+    returns (cycle, trip) of the first trip, or (steps, None)."""
+    from robot_io import WrenchEstimate
+
+    robot = MockStretch(seed=0, config=replace(MockStretch(seed=0).config, effort_noise_pct=0.0))
+    monitor = SafetyMonitor(robot, SafetyConfig(frozen=None))
+    status = robot.get_status()
+    cov = np.diag([0.3**2] * 3 + [0.03**2] * 3)
+    r = robot.kinematics.sensor_to_base(status)
+    lift = status.efforts["lift_effort"]
+    per_newton = 100.0 / (4.4 * 75.0)  # effort % per N of load on the lift
+    for k in range(steps):
+        w = np.r_[r.T @ np.array([0.0, 0.0, estimate_n(k)]), 0.0, 0.0, 0.0]
+        st = replace(status, time=robot.now(), efforts={**status.efforts, "lift_effort": lift - effort_n(k) * per_newton})
+        trip = monitor.check(WrenchEstimate(t=robot.now(), wrench=w, covariance=cov, frame="sensor", seq=k, raw=w), st)
+        if trip is not None:
+            return k, trip
+        robot.sleep(1 / 30)
+    return steps, None
+
+
+def test_an_offset_learned_from_friction_does_not_trip_when_the_joint_slips() -> None:
+    """A held joint's effort stays inside its friction band while the estimate's load on it
+    grows; the check learns that as an offset. When the joint slips and its effort suddenly
+    reads the load the estimate has read all along, nothing is unexplained: the offset must
+    not turn into a mismatch (it did on the pneumatic cover trials, at the wrist)."""
+    ramp = lambda k: min(k, 150) / 150 * 5.0  # noqa: E731  N: the estimate's load grows to 5 N
+    k, trip = _lift_trip(ramp, lambda k: 0.0 if k < 180 else 5.0 + 4.0, 260)  # then slips, a little over
+    assert trip is None, trip.detail
+    # the same slip with an estimate that never saw the load is still caught
+    k, trip = _lift_trip(lambda k: 0.0, lambda k: 0.0 if k < 180 else 9.0, 260)
+    assert trip is not None and trip.reason == "effort_mismatch" and k >= 180
+
+
+def test_a_slowly_blinding_estimate_is_not_absorbed_without_end() -> None:
+    """The learned offset is bounded (half the joint's threshold), so an estimate whose reading
+    of a slowly growing load lags further and further behind is eventually caught."""
+    k, trip = _lift_trip(lambda k: 0.0, lambda k: k / 30 * 1.0, 900)  # 1 N/s the estimate never sees
+    assert trip is not None and trip.reason == "effort_mismatch", "a slow 1 N/s load was absorbed for 30 s"
+    assert k / 30 < 12.0, f"caught only after {k / 30:.1f} s"
+
+
 def test_an_effort_mismatch_names_the_offset_the_check_had_learned() -> None:
     """A slow drift between the effort's load and the estimate's is learned as an offset; when a
     shortfall then trips the check, its message gives that offset, so a stale offset can be told
