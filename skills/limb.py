@@ -192,7 +192,10 @@ def _plan_on_mock(
     radius = 0.5 * (cfg.radius_start + cfg.radius_end)
     top = robot.scene.bed_height + 2 * radius
     if offsets is None:
-        offsets = _lateral_offsets(radius, cfg.marker_phi_max, robot.scene.wipe_radius)
+        # as many strips as the thickest end needs (there a strip's arc spans the least
+        # angle), placed at the mean radius
+        n = _strip_count(max(cfg.radius_start, cfg.radius_end), cfg.marker_phi_max, robot.scene.wipe_radius)
+        offsets = _lateral_offsets(radius, cfg.marker_phi_max, robot.scene.wipe_radius, n)
     theta = robot.get_status().position("base_theta")
     c, s = math.cos(theta), math.sin(theta)
     to_base = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # odom -> base axes
@@ -209,11 +212,19 @@ def _plan_on_mock(
     return plan
 
 
-def _lateral_offsets(radius: float, phi_max: float, wipe_radius: float) -> list[float]:
-    """Cloth-centre offsets (m) across a limb of ``radius`` whose cleaned strips (± ``wipe_radius``
-    of arc around each contact) cover the marker's ±``phi_max``, overlapping by a fifth."""
+def _strip_count(radius: float, phi_max: float, wipe_radius: float) -> int:
+    """How many cleaned strips (± ``wipe_radius`` of arc around each contact) cover the marker's
+    ±``phi_max`` (rad) on a limb of ``radius`` (m), overlapping by a fifth."""
     half = wipe_radius / radius  # rad of arc each strip cleans either side of its contact
-    n = max(1, math.ceil(2 * phi_max / (1.6 * half)))
+    return max(1, math.ceil(2 * phi_max / (1.6 * half)))
+
+
+def _lateral_offsets(radius: float, phi_max: float, wipe_radius: float, n: int | None = None) -> list[float]:
+    """Cloth-centre offsets (m) across a limb of ``radius`` for ``n`` cleaned strips (default
+    :func:`_strip_count` at ``radius``) spread over the marker's ±``phi_max`` (rad)."""
+    half = wipe_radius / radius  # rad of arc each strip cleans either side of its contact
+    if n is None:
+        n = _strip_count(radius, phi_max, wipe_radius)
     span = max(0.0, phi_max - 0.6 * half)
     phis = [0.0] if n == 1 else list(np.linspace(-span, span, n))
     order = sorted(phis, key=abs)  # the top first, then alternately outward

@@ -123,3 +123,25 @@ def test_on_another_driver_the_plan_comes_from_the_caller() -> None:
     assert res.success and res.reason == "done", res.metrics
     assert "cleaned_fraction" not in res.metrics  # a real robot measures it from images
     assert inner.cleaned_fraction("forearm") > 0.4  # but the cloth really wiped the limb
+
+
+def test_a_tapered_limb_gets_the_strips_its_thick_end_needs() -> None:
+    """A strip cleans ±wipe_radius of arc, so it spans the least angle where the limb is
+    thickest: the strips are counted for that end. A thigh tapering 0.083 -> 0.062 m (the
+    scenes' thickest) is cleaned over its whole marker with the noiseless sensor; counted at
+    the mean radius it got one strip fewer and cleaned 95.8 % (seed 0)."""
+    from dataclasses import replace
+
+    from robot_io import SimSensorConfig
+    from skills.limb import _strip_count
+
+    scene = MockStretch(seed=0).scene
+    limbs = tuple(replace(l, radius_start=0.083, radius_end=0.062) if l.name == "thigh" else l for l in scene.limbs)
+    robot = MockStretch(seed=0, scene=replace(scene, limbs=limbs), sensor=SimSensorConfig.noiseless())
+    thigh = {l.name: l for l in robot.scene.limbs}["thigh"]
+    res = skills.clean_limb(robot, limb="thigh")
+    assert res.success, (res.reason, res.detail)
+    n = _strip_count(0.083, thigh.marker_phi_max, robot.scene.wipe_radius)
+    assert n > _strip_count(0.5 * (0.083 + 0.062), thigh.marker_phi_max, robot.scene.wipe_radius)
+    assert len(res.metrics["lines"]) >= n
+    assert res.metrics["cleaned_fraction"] >= 0.97, res.metrics["cleaned_fraction"]
