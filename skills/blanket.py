@@ -50,6 +50,27 @@ LOWER_TIMEOUT = 9.0
 LOWER_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.004, debounce=2)
 LOWER_STOP = StopCondition(force_axis="z", force_sign=1, force_threshold=4.0, debounce=2)
 
+#: The grasp's contact confirmation: after the descent stops on the estimate, the gripper stands
+#: still for ``confirm_s`` (default 0.5 s, 15 frames) and the mean vertical force must reach this
+#: fraction of the threshold, else the stop was noise and the descent goes on. Why 1: at rest
+#: on the blanket the fingertips press with several times the threshold (the descent braked
+#: past the touch: 10-20 N on the seed-0 trials of ``examples/run_tasks.py``, at 1x and at
+#: the paper's error); in free air the mean of 15 estimates at the paper's error (Fz 2.5 N
+#: per frame, half of its variance correlated over 0.2 s) errs with a std of about 1.3 N, so
+#: a false stop is confirmed about 1 % of the time (at 0.75 one of ten trials was).
+CONFIRM_FRACTION = 1.0
+#: Frames skipped before the confirmation's average (s): the error that tripped the stop is
+#: correlated over 0.2 s and would still be in the first frames after it.
+CONFIRM_SETTLE_S = 0.3
+#: The grasp's descent slows from 3 cm/s to 1 cm/s once the vertical force passes 2 N on two
+#: new estimates. Why: the stop needs five estimates over the threshold plus the estimate's
+#: latency, about 7 mm of travel at 3 cm/s; on a firm mattress the fingertips pressed in with
+#: 31 N (2,000 N/m) before; slowed, 19 N, noiseless (``tests/test_skills_blanket.py``). Noise
+#: that trips the slow-down in free air only lengthens the descent.
+GRASP_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.01, debounce=2)
+#: Unconfirmed stops after which the grasp gives up (``no_contact``): the estimate is too noisy.
+MAX_FALSE_TRIPS = 3
+
 _DOWN = np.array([0.0, 0.0, -1.0])
 _FORWARD = np.array([1.0, 0.0, 0.0])
 
@@ -61,11 +82,12 @@ def grasp_blanket(
     sensor: WrenchSource | None = None,
     speed: float = 0.03,
     max_travel: float = 0.30,
-    timeout: float = 20.0,
+    timeout: float = 30.0,
     lift_height: float = 0.10,
     relieve: float = 0.006,
     debounce: int | None = None,
     empty_closed_aperture_m: float = 0.0,
+    confirm_s: float = 0.5,
     safety: SafetyConfig | None = None,
     gravity: GravityCompensation | None = None,
 ) -> SkillResult:
@@ -89,6 +111,11 @@ def grasp_blanket(
         debounce: consecutive estimates over the threshold (default: the guarded move's).
         empty_closed_aperture_m: on a real robot, the aperture (m) the closed gripper reports
             when empty; a larger one after closing means the blanket is between the fingers.
+        confirm_s: how long (s) the gripper stands still after the descent stops, to confirm
+            the contact: the mean vertical force of the estimates meanwhile must reach
+            :data:`CONFIRM_FRACTION` of ``threshold``, else the stop was noise and the descent
+            resumes (at most :data:`MAX_FALSE_TRIPS` times; ``metrics["false_trips"]``). 0: no
+            confirmation, the first stop counts.
         safety: limits of the safety monitor (default 25 N, 0.19 s, frozen-output and effort
             cross-checks).
         gravity: gravity compensation; the wrench is tared at the start pose anyway.
@@ -112,23 +139,47 @@ def grasp_blanket(
     lift_height = check_positive("lift_height", lift_height)
     check_lift_room("lift_height", robot, lift_height)
     relieve = check_nonneg("relieve", relieve)
+    confirm_s = check_nonneg("confirm_s", confirm_s)
     empty_closed_aperture_m = check_nonneg("empty_closed_aperture_m", empty_closed_aperture_m)
     ctx = SkillContext.open(robot, sensor, safety, gravity)
     metrics: dict[str, object] = {"threshold_n": threshold}
 
     def body() -> SkillResult:
         ctx.tare()
-        start = ctx.grasp_position()
-        ctx.phase = "descend"
-        ctx.approach = {"lift": -1.0}
-        move = guarded_move(robot, ctx.source, joint="lift", speed=-speed, stop=stop,
-                            max_travel=max_travel, timeout=timeout, monitor=ctx.monitor,
-                            retract=relieve if relieve > 0 else None, backoff=ctx.backoff)
-        ctx.add_guarded(move, "descend", start, _DOWN)
-        metrics.update(descent_m=move.travel, overshoot_m=move.overshoot,
-                       contact_force_n=None if move.trip_wrench is None else move.trip_wrench[2])
-        if not move.contact or move.stop_reason != "contact":
-            return ctx.result("grasp_blanket", False, _reason(move), metrics, _why(move, ctx))
+        travel_left, time_left, descent, false_trips = max_travel, timeout, 0.0, 0
+        while True:
+            start = ctx.grasp_position()
+            ctx.phase = "descend"
+            ctx.approach = {"lift": -1.0}
+            move = guarded_move(robot, ctx.source, joint="lift", speed=-speed, stop=stop,
+                                max_travel=travel_left, timeout=time_left, monitor=ctx.monitor,
+                                backoff=ctx.backoff, slow_down=GRASP_SLOW_DOWN)
+            ctx.add_guarded(move, "descend", start, _DOWN)
+            descent += move.travel
+            metrics.update(descent_m=descent, overshoot_m=move.overshoot, false_trips=false_trips,
+                           contact_force_n=None if move.trip_wrench is None else move.trip_wrench[2])
+            if not move.contact or move.stop_reason != "contact":
+                return ctx.result("grasp_blanket", False, _reason(move), metrics, _why(move, ctx))
+            if confirm_s == 0.0:
+                break
+            ctx.phase = "confirm contact"
+            mean, _ = ctx.hold_and_measure(confirm_s, settle=CONFIRM_SETTLE_S)
+            metrics["confirm_force_n"] = float(mean[2])
+            if mean[2] >= CONFIRM_FRACTION * threshold:
+                break
+            # a run of noise, not the blanket: go on down with what is left of the travel
+            false_trips += 1
+            metrics["false_trips"] = false_trips
+            travel_left -= move.travel
+            time_left -= move.duration or 0.0
+            if false_trips > MAX_FALSE_TRIPS or travel_left <= 0.0 or time_left <= 0.0:
+                return ctx.result("grasp_blanket", False, "no_contact", metrics,
+                                  f"{false_trips} stops on the estimate were not confirmed at rest "
+                                  f"(last mean {mean[2]:+.2f} N < {CONFIRM_FRACTION * threshold:.2f} N)")
+        if relieve > 0:
+            ctx.phase = "relieve"
+            robot.move_by("lift", relieve)
+            ctx.wait_until_stopped(timeout=5.0)
         ctx.phase = "close"
         robot.close_gripper()
         ctx.wait_until_stopped(timeout=5.0)

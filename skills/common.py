@@ -27,7 +27,7 @@ from controllers.safety import (
     STALE_ESTIMATE,
     exception_reason,
 )
-from robot_io import StretchDriver, WrenchSource
+from robot_io import StretchDriver, WrenchEstimate, WrenchSource
 from robot_io.validation import check_number
 
 from .result import SkillResult, TracePoint
@@ -92,6 +92,14 @@ def check_common(robot: StretchDriver, sensor: WrenchSource | None, safety: Safe
 
 #: Control period of the skills' own loops (s): the camera rate.
 PERIOD = 1 / 30
+
+#: Estimates averaged by a skill's tare (2 s at 30 Hz). Why: the tare's own error stays in
+#: every later reading. The estimate's error is correlated over 0.2 s, so 15 frames (0.5 s)
+#: left a bias of about 1.3 N on the vertical force at the paper's error, close to half the
+#: grasp's 3 N threshold; 60 frames leave about 0.8 N. ``examples/run_tasks.py --tasks grasp``
+#: (20 trials, seed 0) at the paper's error: 19/20 with 15 or 30 frames, 20/20 with 45 or 60;
+#: at twice it, 19/20 with 45, 20/20 with 60.
+TARE_SAMPLES = 60
 
 
 class SkillAbort(Exception):
@@ -164,8 +172,9 @@ class SkillContext:
                                          "the robot did not move")
             self.robot.sleep(PERIOD / 4)
 
-    def tare(self, n: int = 15) -> None:
-        """Zero the wrench at the present pose (at rest, out of contact)."""
+    def tare(self, n: int = TARE_SAMPLES) -> None:
+        """Zero the wrench at the present pose (at rest, out of contact), on the mean of ``n``
+        new estimates (default :data:`TARE_SAMPLES`)."""
         self.phase = "tare"
         try:
             self.source.tare(n=n, timeout=max(1.0, 4 * n * PERIOD))
@@ -176,6 +185,10 @@ class SkillContext:
 
     def sample(self) -> np.ndarray | None:
         """Read the source, check safety (raising :class:`SkillAbort` on a trip), and record a trace point."""
+        est = self._sample()
+        return None if est is None else est.wrench
+
+    def _sample(self) -> WrenchEstimate | None:
         est = self.source.read()
         status = self.robot.get_status()
         trip = self.monitor.check(est, status)
@@ -184,7 +197,33 @@ class SkillContext:
         pos = self.robot.kinematics.fk(status, "grasp_center").translation
         wrench = est.wrench if est is not None else np.full(6, np.nan)
         self.trace.append(TracePoint(self.robot.now(), tuple(wrench.tolist()), tuple(pos.tolist()), self.phase))
-        return None if est is None else est.wrench
+        return est
+
+    def hold_and_measure(self, duration: float, settle: float = 0.0) -> tuple[np.ndarray, int]:
+        """Stand still for ``settle + duration`` s under the monitor and return the mean
+        base-frame wrench (N, N·m) of the new estimates captured in the last ``duration`` s,
+        and how many there were.
+
+        Why: a guarded move decides on a few frames; standing still and looking again averages
+        the estimate's frame-to-frame error down, which tells a real contact (the force stays)
+        from a run of noise (it averages toward zero). ``settle`` skips the frames right after
+        the stop: the error that tripped it is correlated in time and would still be there.
+        Raises :class:`SkillAbort` on a safety trip, or with ``stale_estimate`` when no new
+        estimate arrived."""
+        start = self.robot.now() + settle
+        deadline = start + duration
+        seen: set[float] = set()
+        total = np.zeros(6)
+        while self.robot.now() < deadline:
+            self.robot.sleep(PERIOD)
+            est = self._sample()
+            if est is not None and est.t >= start and est.t not in seen and not est.stale and est.invalid is None:
+                seen.add(est.t)
+                total += est.wrench
+        if not seen:
+            self.robot.stop()
+            raise SkillAbort(STALE_ESTIMATE, f"{self.phase}: no new estimate within {duration} s at rest")
+        return total / len(seen), len(seen)
 
     def wait_until_stopped(self, timeout: float) -> None:
         """Sleep in control periods, under the monitor, until no joint moves (SkillAbort on timeout)."""

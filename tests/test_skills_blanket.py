@@ -129,3 +129,56 @@ def test_the_blanket_skills_refuse_unsafe_arguments_before_moving() -> None:
         with pytest.raises(ValueError):
             skills.cover_manikin(robot, **kwargs)
     assert robot.get_status().positions() == before
+
+
+class _Burst:
+    """The robot's own sensor plus ``newtons`` of upward base-frame force on every estimate
+    captured in [``start``, ``start + length``) s of driver time: a run of noise in free air."""
+
+    def __init__(self, robot: MockStretch, start: float, length: float, newtons: float) -> None:
+        self.robot, self.inner = robot, robot.wrench_sensor
+        self.start, self.end, self.newtons = start, start + length, newtons
+
+    def read(self):  # type: ignore[no-untyped-def]
+        import numpy as np
+        from dataclasses import replace
+
+        est = self.inner.read()
+        if est is None or not (self.start <= est.t < self.end):
+            return est
+        r = self.robot.kinematics.sensor_to_base(self.robot.get_status())
+        push = np.r_[r.T @ np.array([0.0, 0.0, self.newtons]), 0.0, 0.0, 0.0]
+        return replace(est, wrench=est.wrench + push, raw=None if est.raw is None else est.raw + push)
+
+
+def test_grasp_confirms_the_contact_at_rest_and_goes_on_after_a_run_of_noise() -> None:
+    """A burst of 6 N on the estimate in free air stops the descent; standing still, the mean
+    force falls back below the threshold, so the grasp goes on down and takes the blanket.
+    Without the confirmation the same burst ends the grasp in the air."""
+    def run(confirm_s: float):  # type: ignore[no-untyped-def]
+        robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
+        burst = _Burst(robot, start=robot.now() + 3.0, length=0.3, newtons=6.0)  # after the 2 s tare
+        return robot, skills.grasp_blanket(robot, sensor=burst, confirm_s=confirm_s)
+
+    robot, res = run(0.5)
+    assert res.success and res.reason == "done", (res.reason, res.metrics)
+    assert res.metrics["false_trips"] == 1 and res.metrics["confirm_force_n"] > 3.0
+    assert "confirm contact" in {p.phase for p in res.trace}
+    robot, res = run(0.0)
+    assert not res.success and res.reason == "not_grasped"
+    assert res.metrics["descent_m"] < 0.06  # it stopped on the burst, ~12 cm above the blanket
+
+
+@pytest.mark.parametrize("stiffness, bound", [(200.0, 6.0), (800.0, 12.0), (2000.0, 22.0)])
+def test_grasp_slows_down_on_the_touch_so_a_firm_mattress_stays_under_the_limit(stiffness, bound) -> None:
+    """The descent slows to 1 cm/s once the force starts to rise. Noiseless, at 3 cm/s all the
+    way the fingertips pressed in with 6.0 / 15.7 / 30.9 N (200 / 800 / 2,000 N/m; the last
+    over the 25 N limit); slowed, 4.1 / 9.8 / 19.4 N."""
+    import numpy as np
+
+    robot = MockStretch(seed=3, scene=SceneConfig(mattress_stiffness=stiffness), sensor=SimSensorConfig().scaled(0.0))
+    peak = [0.0]
+    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+    res = skills.grasp_blanket(robot)
+    assert res.success, (res.reason, res.metrics)
+    assert peak[0] < bound, peak[0]
