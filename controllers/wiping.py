@@ -299,7 +299,11 @@ class WipingConfig:
       estimate (:func:`~controllers.retreat.back_off`; 0: stop only).
     - ``wrist``: wrist joint positions to move to before the tare (None: keep the present
       wrist pose); either way the wrist is held during the run.
-    - ``tare_samples`` 15 estimates (0.5 s at 30 Hz).
+    - ``tare_samples`` 60 estimates (2 s at 30 Hz): the tare's own error stays in every later
+      reading, and the estimate's error is correlated over 0.2 s; 15 frames left about 1.3 N
+      on the normal force at the paper's error. ``examples/run_tasks.py --noise-scale 1.732``
+      (seed 0, 10 trials): thigh 93.7 % cleaned with 15, 96.2 % with 60; forearm 98.9 and
+      99.6 %. It may take twice its time at ``period`` (dropped frames), at least 2 s.
     """
 
     contact_force: float = 5.0
@@ -330,7 +334,7 @@ class WipingConfig:
     retract: float = 0.03
     backoff: float = DEFAULT_BACKOFF_M
     wrist: Mapping[str, float] | None = None
-    tare_samples: int = 15
+    tare_samples: int = 60
 
     def __post_init__(self) -> None:
         o = "WipingConfig"
@@ -629,19 +633,19 @@ class _Wiper:
             if sensor.frame != "base":
                 raise ValueError(f"a CompensatedWrench source must give frame 'base', got {sensor.frame!r}")
             if tare:
-                self.tare(sensor.tare)
+                self.tare(lambda n: sensor.tare(n, timeout=self.tare_timeout(n)))
             self.source = sensor
             return
         first = self.wait_first(sensor)
         if first.frame == "sensor":
             src = CompensatedWrench(sensor, robot, "base", gravity or GravityCompensation(robot.kinematics))
             if tare:
-                self.tare(src.tare)
+                self.tare(lambda n: src.tare(n, timeout=self.tare_timeout(n)))
             self.source = src
         elif first.frame == "base":
             if tare:
                 samples: list[WrenchEstimate] = []
-                self.tare(lambda n: samples.extend(collect_fresh(sensor, robot, n, 2.0)))
+                self.tare(lambda n: samples.extend(collect_fresh(sensor, robot, n, self.tare_timeout(n))))
                 self.source = _BaseTared(sensor, Tare.from_estimates(samples))
             else:
                 self.source = sensor
@@ -668,6 +672,11 @@ class _Wiper:
             if self.robot.now() >= end:
                 raise _Abort(NO_ESTIMATE, "no estimate arrived before the start")
             self.robot.sleep(self.cfg.period / 4)
+
+    def tare_timeout(self, n: int) -> float:
+        """How long (s) a tare of ``n`` estimates may take: twice their time at the control rate
+        (dropped frames), at least 2 s."""
+        return max(2.0, 2.0 * n * self.cfg.period)
 
     def tare(self, fn: Callable[[int], object]) -> None:
         try:
