@@ -6,6 +6,10 @@ scripted trials of ``examples/run_tasks.py`` (default 5 per task) and prints the
 of each task and the mean cleaned area of each limb.
 
     python examples/robustness.py [--trials 5] [--tasks grasp,cover,forearm,thigh] [--seed 0]
+                                  [--svg docs/robustness.svg]
+
+``--svg`` also writes the error sweep as a plot (success rate of the blanket tasks, mean
+cleaned area of the limbs, against the noise scale), a plain SVG file, no plotting library.
 """
 
 from __future__ import annotations
@@ -14,7 +18,13 @@ import argparse
 import math
 import time
 
+from pathlib import Path
+
 from skills.trials import TASKS, TrialSettings, run_trial, summarize
+
+_COLOURS = {"grasp": "#1f77b4", "cover": "#ff7f0e", "forearm": "#2ca02c", "thigh": "#d62728"}
+_LABELS = {"grasp": "grasp: success", "cover": "cover: success", "forearm": "forearm: cleaned area",
+           "thigh": "thigh: cleaned area"}
 
 
 def sweep(settings_list: list[TrialSettings], tasks: list[str], trials: int) -> list[tuple[TrialSettings, dict]]:
@@ -31,11 +41,49 @@ def _row(label: str, summary: dict, tasks: list[str]) -> str:
     return f"{label:<22}| " + " | ".join(f"{c:>14}" for c in cells)
 
 
+def task_percent(summary: dict, task: str) -> float:
+    """A task's figure in percent: the mean cleaned area of a limb, else the success rate."""
+    s = summary[task]
+    return 100 * s["mean_cleaned"] if not math.isnan(s["mean_cleaned"]) else 100 * s["successes"] / s["trials"]
+
+
+def svg_plot(points: list[tuple[float, dict]], tasks: list[str], trials: int) -> str:
+    """An SVG line chart of each task's percent (:func:`task_percent`) against the noise scale."""
+    w, h, left, right, top, bottom = 560, 340, 60, 170, 30, 50
+    xs = [x for x, _ in points]
+    x0, x1 = min(xs), max(xs) if max(xs) > min(xs) else min(xs) + 1
+    def px(x: float) -> float:
+        return left + (x - x0) / (x1 - x0) * (w - left - right)
+    def py(y: float) -> float:
+        return top + (100 - y) / 100 * (h - top - bottom)
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">',
+           f'<rect width="{w}" height="{h}" fill="white"/>',
+           f'<text x="{left}" y="18">Skills against the simulated sensor\'s error ({trials} trials per task and point)</text>']
+    for y in range(0, 101, 20):
+        out.append(f'<line x1="{left}" x2="{w - right}" y1="{py(y):.1f}" y2="{py(y):.1f}" stroke="#ddd"/>')
+        out.append(f'<text x="{left - 8}" y="{py(y) + 4:.1f}" text-anchor="end">{y} %</text>')
+    for x in xs:
+        out.append(f'<text x="{px(x):.1f}" y="{h - bottom + 18}" text-anchor="middle">{x:g}x</text>')
+    out.append(f'<text x="{(left + w - right) / 2:.0f}" y="{h - 10}" text-anchor="middle">noise scale (1x: the paper\'s per-axis error)</text>')
+    for i, t in enumerate(tasks):
+        pts = " ".join(f"{px(x):.1f},{py(task_percent(s, t)):.1f}" for x, s in points)
+        c = _COLOURS.get(t, "black")
+        out.append(f'<polyline points="{pts}" fill="none" stroke="{c}" stroke-width="2"/>')
+        for x, s in points:
+            out.append(f'<circle cx="{px(x):.1f}" cy="{py(task_percent(s, t)):.1f}" r="3" fill="{c}"/>')
+        ly = top + 10 + 20 * i
+        out.append(f'<line x1="{w - right + 12}" x2="{w - right + 32}" y1="{ly}" y2="{ly}" stroke="{c}" stroke-width="2"/>')
+        out.append(f'<text x="{w - right + 38}" y="{ly + 4}">{_LABELS.get(t, t)}</text>')
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=5)
     parser.add_argument("--tasks", default=",".join(TASKS))
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--svg", type=Path, default=None, help="also write the error sweep as an SVG plot here")
     args = parser.parse_args()
     tasks = [t for t in args.tasks.split(",") if t]
     for t in tasks:
@@ -45,8 +93,14 @@ def main() -> None:
     header = f"{'setting':<22}| " + " | ".join(f"{t:>14}" for t in tasks)
     print("success/trials (and mean cleaned area) per task\n" + header + "\n" + "-" * len(header))
     noise = [TrialSettings(noise_scale=k, seed=args.seed) for k in (0.0, 1.0, 2.0, 3.0)]
+    points = []
     for s, summary in sweep(noise, tasks, args.trials):
         print(_row(f"noise x{s.noise_scale:g}, 2 frames", summary, tasks), flush=True)
+        points.append((s.noise_scale, summary))
+    if args.svg is not None:
+        args.svg.parent.mkdir(parents=True, exist_ok=True)
+        args.svg.write_text(svg_plot(points, tasks, args.trials))
+        print(f"plot: {args.svg}")
     latency = [TrialSettings(noise_scale=1.0, latency_frames=k, seed=args.seed) for k in (0, 4, 8)]
     for s, summary in sweep(latency, tasks, args.trials):
         print(_row(f"noise x1, {s.latency_frames} frames", summary, tasks), flush=True)

@@ -56,3 +56,23 @@ def test_readme_skills_example_runs(capsys) -> None:
     exec(compile(blocks[1], "README skills example", "exec"), {})
     ok_grasp, ok_cover, cleaned = capsys.readouterr().out.split()
     assert ok_grasp == "True" and ok_cover == "True" and float(cleaned) > 0.9
+
+
+def test_robustness_plot_is_an_svg_with_one_line_per_task() -> None:
+    """``examples/robustness.py --svg`` draws each task's figure against the noise scale."""
+    import xml.etree.ElementTree as ET
+
+    sys.path.insert(0, str(ROOT / "examples"))
+    try:
+        from robustness import svg_plot, task_percent
+    finally:
+        sys.path.pop(0)
+    blanket = {"trials": 4, "successes": 3, "mean_cleaned": float("nan")}
+    limb = {"trials": 4, "successes": 4, "mean_cleaned": 0.9}
+    points = [(k, {"grasp": blanket, "thigh": limb}) for k in (0.0, 1.0, 2.0)]
+    assert task_percent(points[0][1], "grasp") == 75.0 and task_percent(points[0][1], "thigh") == pytest.approx(90.0)
+    root = ET.fromstring(svg_plot(points, ["grasp", "thigh"], 4))
+    lines = root.findall("{http://www.w3.org/2000/svg}polyline")
+    assert len(lines) == 2
+    ys = [[float(p.split(",")[1]) for p in line.get("points").split()] for line in lines]
+    assert len(ys[0]) == 3 and ys[0][0] > ys[1][0]  # 75 % is drawn lower (larger y) than 90 %
