@@ -12,14 +12,14 @@ Each trial draws its scene from a seed over ranges a little wider than
 - friction of mattress, skin and blanket, each 0.1-1.0;
 
 and runs one skill from the paper's start condition on the simulated sensor at ``--noise-scale``
-times the default error (default 1.732: the paper's per-axis error). It prints, per task: the
+times the default error (default 1: the paper's per-axis error). It prints, per task: the
 success rate, the mean cleaned area (limbs), the trials ending on the force limit and the
 largest true contact force of any trial; then, per task and per range, success in the low,
 middle and high third of that range, so a failure can be read as "too stiff", "too high", etc.
 Seeds are drawn from ``--seed``: report a seed you did not tune on beside the one you did.
 
 Run: python benchmarks/bench_scenes.py [--trials 12] [--tasks grasp,cover,forearm,thigh]
-     [--seed 0] [--noise-scale 1.732] [--log scenes.jsonl]
+     [--seed 0] [--noise-scale 1] [--log scenes.jsonl]
 """
 
 from __future__ import annotations
@@ -149,8 +149,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--trials", type=int, default=12, help="trials (scenes) per task")
     parser.add_argument("--tasks", default=",".join(TASKS))
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--noise-scale", type=float, default=1.732,
-                        help="the simulated sensor's error, times its default (1.732: the paper's per-axis error)")
+    parser.add_argument("--noise-scale", type=float, default=1.0,
+                        help="the simulated sensor's error, times its default (1: the paper's per-axis error)")
     parser.add_argument("--log", type=Path, default=None, help="write one JSON line per trial here")
     args = parser.parse_args(argv)
     tasks = [t for t in args.tasks.split(",") if t]

@@ -1,7 +1,7 @@
 """How well the wiping controller holds 5 N on the simulated forearm, by sensor noise level.
 
-For each noise scale (0, 1, 1.73 and 2 times the simulated sensor's default error, through
-``SimSensorConfig().scaled(noise_scale)``; 1.73 is the paper's own per-axis error; every scale
+For each noise scale (0, 0.58, 1 and 2 times the simulated sensor's default error, through
+``SimSensorConfig().scaled(noise_scale)``; 1 is the paper's own per-axis error; every scale
 keeps the 2-frame latency and the 2 % dropped frames, so 0 is "noiseless but late") it runs
 :func:`controllers.wiping.wipe` (4 passes along the forearm) on ``MockStretch`` seeds 0-4,
 the cloth starting 7 cm above the forearm, with two laws: ``paper``, the default
@@ -92,7 +92,7 @@ def wiping_figures(noise_scale: float, seeds: Iterable[int] = range(5), config: 
 
 #: The two laws compared: the paper's (the default config) and the limb settings.
 LAWS: dict[str, WipingConfig] = {"paper": WipingConfig(), "limb": WipingConfig(**LIMB_SETTINGS)}  # type: ignore[arg-type]
-SCALES = (0.0, 1.0, 1.732, 2.0)
+SCALES = (0.0, 0.577, 1.0, 2.0)  # times the simulated sensor's default error, the paper's
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -41,15 +41,16 @@ from .safety import BACKOFF_REASONS, EXCEPTION, JOINT_LIMIT, SafetyMonitor, Safe
 
 #: Default number of consecutive NEW estimates that must satisfy a stop condition.
 #:
-#: Why 5: with the default simulated sensor (the paper's test-set error, RMSE_F 1.69 N) the
-#: tared base-frame vertical force at a -45° wrist pitch errs with a std of about 1.27 N, half of
+#: Why 5: with the simulated sensor at 0.58 of the paper's error (1/sqrt(3), its default when
+#: this was measured: a Euclidean RMSE_F of 1.69 N) the tared base-frame vertical force at a -45° wrist pitch errs with a std of about 1.27 N, half of
 #: its variance correlated over 0.2 s, so neighbouring frames err alike and each extra frame of
 #: debounce only about halves the false trips. Reading a tared sensor in free air for 5 s
 #: (2000 seeds; ``python benchmarks/bench_guarded_move.py --study`` repeats it), a 3 N vertical
 #: threshold was exceeded on at least 1 / 2 / 3 / 4 / 5 / 6 consecutive estimates in 44 / 9.6 /
 #: 3.2 / 1.3 / 0.65 / 0.25 % of the runs. 5 keeps a false stop below 1 % for a 5-second
 #: approach; each frame of debounce costs one period of travel (33 ms, 1 mm at 3 cm/s, about
-#: 1.6 N more on the mattress) in stopping distance.
+#: 1.6 N more on the mattress) in stopping distance. At the paper's error (the default now)
+#: false stops are more frequent; :func:`skills.grasp_blanket` confirms each stop at rest.
 DEFAULT_DEBOUNCE = 5
 
 #: Default delay (s) between a capture and the moment its estimate is readable: two frames at

@@ -258,12 +258,12 @@ class WipingConfig:
       friction and noise); ``approach_vertical`` ends the approach on the upward force
       rather than on ``||F||``, whose noise alone averages ~1.7 times the per-axis error.
       :data:`LIMB_SETTINGS` (0.5 s, across the path, vertical approach, a 0.1 s force filter)
-      are what :func:`skills.clean_limb` uses: one pass per line along a limb, at 1.73 times
-      the simulated sensor's default error (the paper's own; 10 seeds) forearm 88 -> 98 %
-      and thigh 69 -> 90 % cleaned, unchanged at 1x. Back and forth over the forearm's ends
-      (``benchmarks/bench_wiping.py``, 4 passes) the slow normal lags where the surface turns:
-      better than the paper's law at 1.73x (59 % cleaned against 36 %), worse at 1x (65 %
-      against 72 %), so they are not the default.
+      are what :func:`skills.clean_limb` uses: one pass per line along a limb, at the paper's
+      error (10 seeds) forearm 88 -> 98 % and thigh 69 -> 90 % cleaned, unchanged at 0.58 of
+      it. Back and forth over the forearm's ends (``benchmarks/bench_wiping.py``, 4 passes)
+      the slow normal lags where the surface turns: better than the paper's law at the
+      paper's error (59 % cleaned against 36 %), worse at 0.58 of it (65 % against 72 %),
+      so they are not the default.
     - ``min_force`` (None: 0.5 ``contact_force`` = 2.5 N): below it the filtered ``F`` is
       mostly noise and its direction is not used: the law searches toward the surface along
       the last normal by ``search_step`` (0.5 mm, 1.5 cm/s, like the approach). "In contact"
@@ -301,9 +301,9 @@ class WipingConfig:
       wrist pose); either way the wrist is held during the run.
     - ``tare_samples`` 60 estimates (2 s at 30 Hz): the tare's own error stays in every later
       reading, and the estimate's error is correlated over 0.2 s; 15 frames left about 1.3 N
-      on the normal force at the paper's error. ``examples/run_tasks.py --noise-scale 1.732``
-      (seed 0, 10 trials): thigh 93.7 % cleaned with 15, 96.2 % with 60; forearm 98.9 and
-      99.6 %. It may take twice its time at ``period`` (dropped frames), at least 2 s.
+      on the normal force at the paper's error. ``examples/run_tasks.py`` at the paper's
+      error (seed 0, 10 trials): thigh 93.7 % cleaned with 15, 96.2 % with 60; forearm 98.9
+      and 99.6 %. It may take twice its time at ``period`` (dropped frames), at least 2 s.
     """
 
     contact_force: float = 5.0

@@ -103,8 +103,8 @@ __all__ = [
 ]
 
 #: Per-axis measurement error std, ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m): the simulated sensor's
-#: default (:func:`robot_io.default_error_std`, 1/sqrt(3) of the paper's per-axis test-set RMSE,
-#: tendon gripper, so that the Euclidean RMSE is the paper's headline 1.688 N, 0.185 N·m).
+#: default (:func:`robot_io.default_error_std`: the paper's per-axis test-set RMSE, tendon
+#: gripper, whose RMS over the axes is the paper's RMSE_F 1.688 N, RMSE_T 0.185 N·m).
 DEFAULT_MEASUREMENT_STD: tuple[float, ...] = default_error_std("tendon")
 
 _MODELS = ("switching", "constant_velocity", "random_walk")

@@ -111,7 +111,7 @@ class LiveConfig:
 
 
 #: The error as a diagonal covariance (N², N·m²), when a checkpoint has none: the simulated
-#: sensor's default error squared (1/sqrt(3) of the paper's per-axis RMSE, tendon gripper).
+#: sensor's default error squared (the paper's per-axis RMSE, tendon gripper).
 PAPER_LEVEL_COV = np.diag(np.square(default_error_std("tendon")))
 
 

@@ -52,12 +52,12 @@ PAPER_AXIS_RMSE: dict[str, tuple[float, float, float, float, float, float]] = {
     "pneumatic": (0.440, 0.530, 1.219, 0.055, 0.067, 0.019),
 }
 
-#: The default simulated error as a fraction of the paper's per-axis error: 1/sqrt(3), so that
-#: its *Euclidean* RMSE is the paper's headline (1.688 N, 0.185 N·m). The paper's RMSE is the
-#: RMS over the axes, so this is an error sqrt(3) smaller than the paper measured:
-#: ``noise_scale`` sqrt(3) = 1.732 is the paper's own error. The default stays here until the
-#: skills reach the paper's task results at the full error (``examples/robustness.py`` measures them).
-DEFAULT_ERROR_FRACTION: float = 1.0 / math.sqrt(3.0)
+#: The default simulated error as a fraction of the paper's per-axis error: 1, the error the
+#: paper measured (its RMSE is the RMS over the axes: tendon 1.688 N, 0.185 N·m; the Euclidean
+#: RMSE of this error is sqrt(3) larger, 2.92 N). Until the skills reached the paper's task
+#: results at this error the default was 1/sqrt(3) of it, whose Euclidean RMSE is the headline;
+#: ``noise_scale`` 0.577 gives that old level.
+DEFAULT_ERROR_FRACTION: float = 1.0
 
 
 def paper_error_std(gripper: str = "tendon") -> np.ndarray:
@@ -107,12 +107,13 @@ def _check_tuple(field_name: str, value: object, length: int, unit: str) -> tupl
 class SimSensorConfig:
     """Rate, error statistics, latency and failure modes of :class:`SimulatedWrenchSensor`.
 
-    Why these defaults: ``force_std`` and ``torque_std`` are :data:`DEFAULT_ERROR_FRACTION`
-    (1/sqrt(3)) of the paper's per-axis test-set RMSE of VFTS-Net on the tendon-actuated gripper
-    (Fx 1.221, Fy 0.940, Fz 2.484 N; Tx 0.134, Ty 0.289, Tz 0.040 N·m: :data:`PAPER_AXIS_RMSE`),
-    so that their Euclidean RMSE is the paper's headline, RMSE_F = 1.688 N and RMSE_T =
-    0.185 N·m. The paper's RMSE is the RMS over the axes, so ``noise_scale`` 1.732 is the
-    error the paper measured; :meth:`for_gripper` gives the pneumatic gripper's. Consecutive frames of a video
+    Why these defaults: ``force_std`` and ``torque_std`` are the paper's per-axis test-set RMSE
+    of VFTS-Net on the tendon-actuated gripper (Fx 1.221, Fy 0.940, Fz 2.484 N; Tx 0.134,
+    Ty 0.289, Tz 0.040 N·m: :data:`PAPER_AXIS_RMSE`, times :data:`DEFAULT_ERROR_FRACTION` = 1),
+    whose RMS over the axes is the paper's Table I RMSE_F = 1.688 N and RMSE_T = 0.185 N·m
+    (the Euclidean RMSE is sqrt(3) larger); :meth:`for_gripper` gives the pneumatic
+    gripper's. ``noise_scale`` 0.577 is the level the defaults had before (1/sqrt(3): a
+    Euclidean RMSE of 1.688 N). Consecutive frames of a video
     look alike, so the network's errors are correlated in time: half of the error variance is an
     AR(1) process with a 0.2 s time constant. The network ran at 25 fps on the robot's CPU, so
     an estimate arrives about one inference after its frame: two frames at 30 Hz ≈ 67 ms.

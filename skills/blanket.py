@@ -35,8 +35,8 @@ from .result import SkillResult
 
 #: Default debounce of the cover's pull (new estimates over the threshold). The pull builds
 #: slowly as the blanket tautens, so waiting longer than the guarded move's default (5) costs
-#: little: ``examples/run_tasks.py --noise-scale 1.732`` (the paper's own error, 10 trials)
-#: covered 9/10 with 5 (one pull stopped early on noise) and 10/10 with 8; at 1x both 10/10.
+#: little: ``examples/run_tasks.py`` at the paper's error (10 trials) covered 9/10 with 5 (one
+#: pull stopped early on noise) and 10/10 with 8; at 0.58 of it both 10/10.
 COVER_DEBOUNCE = 8
 #: The cover's lowering before the release: 1 cm/s, slowed to 0.4 cm/s once the vertical force
 #: passes 2 N (base +z, the mattress pushing up), stopped at 4 N on 2 new estimates or after

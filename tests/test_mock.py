@@ -210,7 +210,7 @@ def test_sensor_default_noise_matches_the_paper() -> None:
             errs.append(est.wrench)
             last = est.seq
     errs = np.array(errs)
-    rmse_f = math.sqrt(np.mean(np.sum(errs[:, :3] ** 2, axis=1)))
+    rmse_f = math.sqrt(np.mean(errs[:, :3] ** 2))  # RMS over samples and axes, as the paper's Table I
     assert 1.688 * 0.85 < rmse_f < 1.688 * 1.25  # bias drift adds a little over 50 s
 
 

@@ -66,8 +66,8 @@ def errors_default() -> np.ndarray:
 # --------------------------------------------------------------------------- config
 def test_default_stds_give_paper_headline_rmse() -> None:
     cfg = SimSensorConfig()
-    assert math.sqrt(sum(s**2 for s in cfg.force_std)) == pytest.approx(1.688, rel=2e-3)
-    assert math.sqrt(sum(s**2 for s in cfg.torque_std)) == pytest.approx(0.185, rel=2e-3)
+    assert math.sqrt(sum(s**2 for s in cfg.force_std) / 3) == pytest.approx(1.688, rel=2e-3)  # RMS over axes
+    assert math.sqrt(sum(s**2 for s in cfg.torque_std) / 3) == pytest.approx(0.185, rel=2e-3)
     # Proportions of the paper's per-axis RMSE (Fx 1.221, Fy 0.940, Fz 2.484; Tx 0.134, Ty 0.289, Tz 0.040).
     np.testing.assert_allclose(np.array(cfg.force_std) / cfg.force_std[0], np.array([1.221, 0.940, 2.484]) / 1.221, rtol=2e-3)
     np.testing.assert_allclose(np.array(cfg.torque_std) / cfg.torque_std[0], np.array([0.134, 0.289, 0.040]) / 0.134, rtol=5e-3)
@@ -210,20 +210,20 @@ def test_latency(k: int) -> None:
 def test_the_errors_derive_from_the_papers_axis_wise_table() -> None:
     """One copy of the paper's axis-wise figures (VFTS-Net, tendon: Fx 1.221, Fy 0.940, Fz
     2.484 N, Tx 0.134, Ty 0.289, Tz 0.040 N·m; pneumatic 0.440, 0.530, 1.219, 0.055, 0.067,
-    0.019); the defaults are 1/sqrt(3) of them, the Kalman filter's and the live sensor's too."""
+    0.019); the defaults are those figures, the Kalman filter's and the live sensor's too."""
     from estimator.filtering import DEFAULT_MEASUREMENT_STD
     from estimator.live import PAPER_LEVEL_COV
     from robot_io import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
 
     assert PAPER_AXIS_RMSE["tendon"] == (1.221, 0.940, 2.484, 0.134, 0.289, 0.040)
     assert PAPER_AXIS_RMSE["pneumatic"] == (0.440, 0.530, 1.219, 0.055, 0.067, 0.019)
-    assert DEFAULT_ERROR_FRACTION == pytest.approx(1 / math.sqrt(3))
-    np.testing.assert_allclose(SimSensorConfig().std, paper_error_std("tendon") / math.sqrt(3))
+    assert DEFAULT_ERROR_FRACTION == 1.0
+    np.testing.assert_allclose(SimSensorConfig().std, paper_error_std("tendon"))
     pneumatic = SimSensorConfig.for_gripper("pneumatic", latency_frames=3)
-    np.testing.assert_allclose(pneumatic.std, paper_error_std("pneumatic") / math.sqrt(3))
+    np.testing.assert_allclose(pneumatic.std, paper_error_std("pneumatic"))
     assert pneumatic.latency_frames == 3 and SimSensorConfig.for_gripper("tendon") == SimSensorConfig()
-    # the paper's own error, in its Table I form (RMS over axes), at noise scale sqrt(3)
-    full = SimSensorConfig().scaled(math.sqrt(3)).std
+    # the paper's own error, in its Table I form (RMS over axes), at the default noise scale
+    full = SimSensorConfig().std
     assert math.sqrt(np.mean(full[:3] ** 2)) == pytest.approx(1.688, abs=5e-4)
     assert math.sqrt(np.mean(full[3:] ** 2)) == pytest.approx(0.185, abs=5e-4)
     assert DEFAULT_MEASUREMENT_STD == default_error_std("tendon")
@@ -248,8 +248,8 @@ def test_default_latency_in_a_stepped_simulation() -> None:
 def test_error_rms_matches_config(errors_default: np.ndarray) -> None:
     rms = np.sqrt(np.mean(errors_default**2, axis=0))
     np.testing.assert_allclose(rms, STATS_CFG.std, rtol=0.05)
-    assert math.sqrt(np.sum(rms[:3] ** 2)) == pytest.approx(1.688, rel=0.03)
-    assert math.sqrt(np.sum(rms[3:] ** 2)) == pytest.approx(0.185, rel=0.03)
+    assert math.sqrt(np.mean(rms[:3] ** 2)) == pytest.approx(1.688, rel=0.03)  # RMS over axes, as the paper
+    assert math.sqrt(np.mean(rms[3:] ** 2)) == pytest.approx(0.185, rel=0.03)
     assert np.all(np.abs(errors_default.mean(axis=0)) < 0.1 * STATS_CFG.std)  # unbiased without drift
 
 

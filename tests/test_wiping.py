@@ -260,7 +260,10 @@ def noiseless_run() -> tuple[MockStretch, WipingResult]:
 
 @pytest.fixture(scope="module")
 def noisy_run() -> tuple[MockStretch, WipingResult]:
-    robot = forearm_robot(seed=0)  # default sensor: the paper's VFTS error, 2 frames latency
+    # 0.58 (1/sqrt(3)) of the paper's VFTS error, the simulated sensor's default when these
+    # figures were measured, 2 frames latency: the paper's law; at the full error the skills
+    # use LIMB_SETTINGS and a longer tare (tests/test_skills_limb.py, examples/run_tasks.py)
+    robot = forearm_robot(seed=0, sensor=SimSensorConfig().scaled(1 / math.sqrt(3)))
     return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0))
 
 
