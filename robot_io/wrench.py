@@ -124,19 +124,24 @@ class Tare:
     :meth:`to_dict` / :meth:`from_dict` (JSON-serializable).
     """
 
-    def __init__(self, bias: object | None = None, frame: str = "sensor") -> None:
+    def __init__(self, bias: object | None = None, frame: str = "sensor", spread: object | None = None) -> None:
         self.bias = np.zeros(6) if bias is None else as_wrench(bias, "tare bias")
         self.frame = frame
+        #: per-axis standard deviation (N, N·m) of the estimates the tare averaged, or None: how
+        #: noisy the estimate was at rest
+        self.spread = None if spread is None else as_wrench(spread, "tare spread")
 
     @classmethod
     def from_estimates(cls, estimates: list[WrenchEstimate]) -> "Tare":
-        """The mean of ``estimates`` (all in one frame) as the bias; raises on an empty list."""
+        """The mean of ``estimates`` (all in one frame) as the bias, their per-axis standard
+        deviation as :attr:`spread`; raises on an empty list."""
         if not estimates:
             raise ValueError("a tare needs at least one estimate")
         frames = {e.frame for e in estimates}
         if len(frames) != 1:
             raise ValueError(f"tare estimates mix frames: {sorted(frames)}")
-        return cls(np.mean([e.wrench for e in estimates], axis=0), frames.pop())
+        w = np.array([e.wrench for e in estimates])
+        return cls(w.mean(axis=0), frames.pop(), spread=w.std(axis=0))
 
     def apply(self, estimate: WrenchEstimate) -> WrenchEstimate:
         """``estimate`` minus the bias (same time, covariance, frame and sequence number)."""
@@ -146,12 +151,15 @@ class Tare:
 
     def to_dict(self) -> dict[str, object]:
         """JSON-serializable form."""
-        return {"bias": self.bias.tolist(), "frame": self.frame}
+        d: dict[str, object] = {"bias": self.bias.tolist(), "frame": self.frame}
+        if self.spread is not None:
+            d["spread"] = self.spread.tolist()
+        return d
 
     @classmethod
     def from_dict(cls, data: dict[str, object]) -> "Tare":
         """Inverse of :meth:`to_dict`; raises naming a missing or unknown key."""
-        check_known_keys("tare", data, ("bias", "frame"))
+        check_known_keys("tare", data, ("bias", "frame", "spread"))
         if "bias" not in data:
             raise ValueError("tare data has no 'bias'")
-        return cls(data["bias"], str(data.get("frame", "sensor")))
+        return cls(data["bias"], str(data.get("frame", "sensor")), data.get("spread"))

@@ -123,6 +123,10 @@ def grasp_blanket(
     Raises:
         ValueError, TypeError: a bad argument (named), before the robot moves.
 
+    Refuses, before anything moves, a sensor too noisy for ``threshold`` (``estimate_too_noisy``:
+    three standard deviations of the force noise at rest would reach the force limit from it;
+    :meth:`skills.common.SkillContext.tare`).
+
     Fails safe: a sensor fault, the force limit, a run-stop, a driver error or any exception
     stops the robot; if it may be pressing it backs the lift off by 3 cm without trusting the
     estimate (``metrics["backed_off_m"]``), and ``final_position`` says where it left the
@@ -145,7 +149,7 @@ def grasp_blanket(
     metrics: dict[str, object] = {"threshold_n": threshold}
 
     def body() -> SkillResult:
-        ctx.tare()
+        ctx.tare(working_force=threshold)
         travel_left, time_left, descent, false_trips = max_travel, timeout, 0.0, 0
         while True:
             start = ctx.grasp_position()
@@ -250,7 +254,7 @@ def cover_manikin(
     def body() -> SkillResult:
         if mock is not None and not mock.world.blanket_state().grasped:
             return ctx.result("cover_manikin", False, "not_holding_blanket", metrics)
-        ctx.tare()  # the hanging blanket's weight is tared out: what remains is the pull
+        ctx.tare(working_force=threshold)  # the hanging blanket's weight is tared out: what remains is the pull
         start = ctx.grasp_position()
         ctx.phase = "pull"
         ctx.approach = {"base_x": 1.0}  # the pull tightens the blanket: backing off slackens it

@@ -101,6 +101,14 @@ PERIOD = 1 / 30
 #: at twice it, 19/20 with 45, 20/20 with 60.
 TARE_SAMPLES = 60
 
+#: Stop reason of a skill that refuses a sensor too noisy for it (:meth:`SkillContext.tare`).
+ESTIMATE_TOO_NOISY = "estimate_too_noisy"
+#: Standard deviations of the force magnitude's noise that must fit between a skill's working
+#: force and the force limit. Why 3: at the paper's error the noise is 2.9 N (8.8 N at 3
+#: sigmas, far inside the 22 N from the grasp's 3 N to the 25 N limit); at three times it,
+#: 8.8 N, the monitor stopped the skills on the force limit in most trials.
+NOISE_SIGMAS = 3.0
+
 
 class SkillAbort(Exception):
     """Raised inside a running skill to end it with a reason (the robot has been stopped)."""
@@ -172,16 +180,32 @@ class SkillContext:
                                          "the robot did not move")
             self.robot.sleep(PERIOD / 4)
 
-    def tare(self, n: int = TARE_SAMPLES) -> None:
+    def tare(self, n: int = TARE_SAMPLES, working_force: float | None = None) -> None:
         """Zero the wrench at the present pose (at rest, out of contact), on the mean of ``n``
-        new estimates (default :data:`TARE_SAMPLES`)."""
+        new estimates (default :data:`TARE_SAMPLES`).
+
+        With ``working_force`` (N, the force the skill will press or pull with), refuse a
+        sensor too noisy for the skill: :class:`SkillAbort` with ``estimate_too_noisy`` when
+        :data:`NOISE_SIGMAS` standard deviations of the force magnitude's noise at rest (the
+        tare's spread) would reach the safety monitor's force limit from that force, since the
+        monitor would then stop the skill on noise alone. Nothing has moved at that point."""
         self.phase = "tare"
         try:
-            self.source.tare(n=n, timeout=max(1.0, 4 * n * PERIOD))
+            tare = self.source.tare(n=n, timeout=max(1.0, 4 * n * PERIOD))
         except TimeoutError as exc:
             self.robot.stop()
             seen = self.monitor.received or self.source.source.read() is not None
             raise SkillAbort(STALE_ESTIMATE if seen else NO_ESTIMATE, str(exc)) from exc
+        if working_force is not None and tare.spread is not None:
+            sigma = float(np.linalg.norm(tare.spread[:3]))
+            room = self.monitor.config.force_limit - working_force
+            if NOISE_SIGMAS * sigma > room:
+                self.robot.stop()
+                raise SkillAbort(ESTIMATE_TOO_NOISY,
+                                 f"the force estimate's noise at rest is {sigma:.1f} N (spread of {n} estimates); "
+                                 f"{NOISE_SIGMAS:g} times that exceeds the {room:.1f} N between the working force "
+                                 f"({working_force:g} N) and the force limit ({self.monitor.config.force_limit:g} N): "
+                                 "the robot did not move")
 
     def sample(self) -> np.ndarray | None:
         """Read the source, check safety (raising :class:`SkillAbort` on a trip), and record a trace point."""

@@ -77,6 +77,9 @@ def clean_limb(
             ``contact_force`` at or above the safety monitor's force limit, an unknown limb, or
             on a real robot a missing ``start_pose``/``direction``.
 
+    Refuses, before anything moves, a sensor too noisy for ``contact_force``
+    (``estimate_too_noisy``, as :func:`grasp_blanket`).
+
     Fails safe: a line that ends on a sensor fault, the force limit, a run-stop, a driver error
     or an exception lifts the cloth 3 cm off the limb without trusting the estimate
     (``metrics["backed_off_m"]``); ``final_position`` says where it left the gripper.
@@ -116,6 +119,7 @@ def clean_limb(
     metrics: dict[str, object] = {"limb": limb, "contact_force_n": contact_force}
 
     def body() -> SkillResult:
+        ctx.tare(working_force=contact_force)  # refuses a sensor too noisy for the contact force
         if mock is not None:
             if not mock.holding_cloth:
                 mock.grasp_cloth()

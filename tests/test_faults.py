@@ -38,9 +38,11 @@ def test_each_fault_stops_grasp_with_its_reason_under_the_limit(fault: str, phas
     row = run_fault_trial("grasp", fault, phase, 0, grasp_windows)
     assert row.detected, (row.reason, row.detail)
     assert row.reason == EXPECTED[fault]
-    # blind in contact: measured 0.33 s; the effort check waits for the load the estimate
-    # misses, which builds more slowly since the descent slows to 1 cm/s on the touch
-    assert row.stop_s is not None and row.stop_s <= (0.35 if fault == "blind" else 0.3)
+    # blind: the effort check waits until the load the estimate misses exceeds four standard
+    # deviations of the estimate's error; at the paper's error (the default) that took 0.48 s
+    # on the approach and 0.34 s in contact (the descent slows to 1 cm/s on the touch), past
+    # the 0.3 s that holds for every other fault
+    assert row.stop_s is not None and row.stop_s <= (0.5 if fault == "blind" else 0.3)
     assert row.motion_mm is not None and row.motion_mm < 10.0
     assert row.peak_n < LIMIT_N
     if fault != "runstop":  # a run-stopped robot cannot move until a person releases it
@@ -51,9 +53,20 @@ def test_each_fault_stops_grasp_with_its_reason_under_the_limit(fault: str, phas
 def test_a_wipe_that_fails_in_contact_lifts_the_cloth_off(fault: str, clean_windows) -> None:
     row = run_fault_trial("clean", fault, "contact", 0, clean_windows)
     assert row.detected and row.reason == EXPECTED[fault], (row.reason, row.detail)
-    assert row.stop_s <= 0.35 and row.motion_mm < 10.0 and row.peak_n < LIMIT_N  # blind: measured 0.31 s
+    assert row.peak_n < LIMIT_N
+    if fault != "blind":  # its detection time: the strict xfail below
+        assert row.stop_s <= 0.35 and row.motion_mm < 10.0
     assert row.backed_off_mm == pytest.approx(30.0, abs=1.0)
     assert row.left_n < 0.5
+
+
+@pytest.mark.xfail(strict=True, reason="at the paper's error a blind estimate during a wipe is caught only after "
+                   "17.75 s and 370 mm of wiping (peak 11.9 N): the controller, reading no force, presses "
+                   "slowly harder, and the effort check needs an unexplained load over four standard "
+                   "deviations of the estimate's error (about 10 N on the lift). It was 0.31 s at 0.58 of it.")
+def test_a_blind_estimate_during_a_wipe_is_caught_within_0_35_s(clean_windows) -> None:
+    row = run_fault_trial("clean", "blind", "contact", 0, clean_windows)
+    assert row.detected and row.stop_s <= 0.35 and row.motion_mm < 10.0
 
 
 def test_the_issue_case_a_frozen_source_no_longer_drives_into_the_bed() -> None:

@@ -182,3 +182,29 @@ def test_grasp_slows_down_on_the_touch_so_a_firm_mattress_stays_under_the_limit(
     res = skills.grasp_blanket(robot)
     assert res.success, (res.reason, res.metrics)
     assert peak[0] < bound, peak[0]
+
+
+def test_a_sensor_too_noisy_for_the_skill_is_refused_before_anything_moves() -> None:
+    """At 3.5 times the paper's error the force noise at rest is about 10 N: three times that
+    reaches the 25 N limit from any working force, and the monitor would stop the skill on
+    noise alone. Each skill says so before it moves; at the paper's error none refuses."""
+    for skill in (skills.grasp_blanket, skills.cover_manikin,
+                  lambda robot: skills.clean_limb(robot, limb="forearm")):
+        robot = MockStretch(seed=0, sensor=SimSensorConfig().scaled(3.5))
+        if skill is skills.cover_manikin:
+            robot.hand_blanket()
+        before = robot.get_status().positions()
+        res = skill(robot)
+        assert not res.success and res.reason == "estimate_too_noisy", (res.reason, res.metrics)
+        assert "the robot did not move" in res.metrics["error"]
+        after = robot.get_status().positions()
+        assert all(abs(after[j] - before[j]) < 1e-6 for j in ("lift", "arm", "base_x")), (before, after)
+    # the tare's spread is the noise it saw, and it survives a round trip through JSON
+    from robot_io import Tare
+
+    robot = MockStretch(seed=0)
+    res = skills.grasp_blanket(robot)
+    assert res.success
+    t = Tare.from_estimates([robot.wrench_sensor.read()] * 2)
+    assert t.spread is not None and float(abs(t.spread).max()) == 0.0
+    assert Tare.from_dict(t.to_dict()).to_dict() == t.to_dict()
