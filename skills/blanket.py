@@ -124,7 +124,8 @@ def grasp_blanket(
         ValueError, TypeError: a bad argument (named), before the robot moves.
 
     Refuses, before anything moves, a sensor too noisy for ``threshold`` (``estimate_too_noisy``:
-    three standard deviations of the force noise at rest would reach the force limit from it;
+    :data:`~skills.common.NOISE_SIGMAS` (3.5) standard deviations of the force noise at rest
+    would reach the force limit from it;
     :meth:`skills.common.SkillContext.tare`).
 
     Fails safe: a sensor fault, the force limit, a run-stop, a driver error or any exception

@@ -104,10 +104,13 @@ TARE_SAMPLES = 60
 #: Stop reason of a skill that refuses a sensor too noisy for it (:meth:`SkillContext.tare`).
 ESTIMATE_TOO_NOISY = "estimate_too_noisy"
 #: Standard deviations of the force magnitude's noise that must fit between a skill's working
-#: force and the force limit. Why 3: at the paper's error the noise is 2.9 N (8.8 N at 3
+#: force and the force limit. Why 3.5: at the paper's error the noise is 2.9 N (10.2 N at 3.5
 #: sigmas, far inside the 22 N from the grasp's 3 N to the 25 N limit); at three times it,
-#: 8.8 N, the monitor stopped the skills on the force limit in most trials.
-NOISE_SIGMAS = 3.0
+#: 8.8 N, the monitor stopped the skills on the force limit in most trials, and with 3 sigmas
+#: one of 40 trials there still passed the check on a tare that happened to read quiet and
+#: ended on the force limit. At twice the error (5.8 N) cleaning at 5 N is refused: it
+#: cleaned under 35 % there (``examples/robustness.py``).
+NOISE_SIGMAS = 3.5
 
 
 class SkillAbort(Exception):
