@@ -96,14 +96,17 @@ def test_compensated_reading_is_zero_in_the_air_at_any_pitch(pitch: float) -> No
 
 
 def test_tare_zeroes_at_the_present_pose_and_round_trips() -> None:
-    robot = MockStretch(seed=2, lift=1.0)
+    # at 0.58 (1/sqrt(3)) of the paper's error, where the 1.2 N bound below was set
+    robot = MockStretch(seed=2, lift=1.0, sensor=SimSensorConfig().scaled(1 / math.sqrt(3)))
     comp = CompensatedWrench(robot.wrench_sensor, robot, frame="sensor")
     robot.sleep(0.2)
     tare = comp.tare(n=30)
     residual = np.mean([e.wrench for e in collect_fresh(comp, robot, 30, timeout=3.0)], axis=0)
     assert np.linalg.norm(residual[:3]) < 1.2  # mean of 30 noisy estimates after the tare
+    assert 0.3 < float(np.linalg.norm(tare.spread[:3])) < 3.0  # the noise the tare saw (N)
     again = Tare.from_dict(json.loads(json.dumps(tare.to_dict())))
     np.testing.assert_array_equal(again.bias, tare.bias)
+    np.testing.assert_array_equal(again.spread, tare.spread)
     with pytest.raises(ValueError, match="unknown tare keys"):
         Tare.from_dict({"bias": [0] * 6, "colour": 1})
     with pytest.raises(ValueError, match="at least one"):
