@@ -119,11 +119,13 @@ def clean_limb(
     metrics: dict[str, object] = {"limb": limb, "contact_force_n": contact_force}
 
     def body() -> SkillResult:
-        ctx.tare(working_force=contact_force)  # refuses a sensor too noisy for the contact force
         if mock is not None:
             if not mock.holding_cloth:
                 mock.grasp_cloth()
             mock.world.reset_markers()
+            metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)  # a refusal below cleaned nothing
+        ctx.tare(working_force=contact_force)  # refuses a sensor too noisy for the contact force
+        if mock is not None:
             plan = _plan_on_mock(mock, limb, hover, lateral_offsets)
         else:
             plan = _plan_on_robot(robot, start_pose, direction, lateral_offsets)

@@ -197,6 +197,8 @@ def test_a_sensor_too_noisy_for_the_skill_is_refused_before_anything_moves() -> 
         res = skill(robot)
         assert not res.success and res.reason == "estimate_too_noisy", (res.reason, res.metrics)
         assert "the robot did not move" in res.metrics["error"]
+        if "limb" in res.metrics:  # counted in the mean cleaned area as what it cleaned: nothing
+            assert res.metrics["cleaned_fraction"] == 0.0
         after = robot.get_status().positions()
         assert all(abs(after[j] - before[j]) < 1e-6 for j in ("lift", "arm", "base_x")), (before, after)
     # the tare's spread is the noise it saw, and it survives a round trip through JSON

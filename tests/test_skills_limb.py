@@ -35,7 +35,10 @@ def test_clean_limb_fails_safe() -> None:
     res = skills.clean_limb(stale, limb="forearm")
     assert not res.success and res.reason == "stale_estimate"
     # a 7.5 N contact force overshoots an 8 N limit on the approach: the cloth is lifted off
-    robot = MockStretch(seed=0)
+    # (noiseless: with noise the skill refuses first, 0.5 N of room under the limit being too little)
+    from robot_io import SimSensorConfig
+
+    robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
     limit = skills.clean_limb(robot, limb="forearm", contact_force=7.5, safety=SafetyConfig(force_limit=8.0))
     assert not limit.success and limit.reason == "force_limit"
     assert limit.metrics["backed_off_m"] == pytest.approx(0.03, abs=1e-3)
