@@ -53,11 +53,12 @@ LOWER_STOP = StopCondition(force_axis="z", force_sign=1, force_threshold=4.0, de
 #: The grasp's contact confirmation: after the descent stops on the estimate, the gripper stands
 #: still for ``confirm_s`` (default 0.5 s, 15 frames) and the mean vertical force must reach this
 #: fraction of the threshold, else the stop was noise and the descent goes on. Why 1: at rest
-#: on the blanket the fingertips press with several times the threshold (the descent braked
-#: past the touch: 10-20 N on the seed-0 trials of ``examples/run_tasks.py``, at 1x and at
-#: the paper's error); in free air the mean of 15 estimates at the paper's error (Fz 2.5 N
-#: per frame, half of its variance correlated over 0.2 s) errs with a std of about 1.3 N, so
-#: a false stop is confirmed about 1 % of the time (at 0.75 one of ten trials was).
+#: on the blanket the fingertips press with more than the threshold (the descent braked past
+#: the touch: at least 5 N in throwaway runs of the 20 seed-0 grasp trials at 0.58,
+#: 1 and 1.15 times the paper's error); in free air the mean of 15 estimates at the paper's
+#: error (Fz 2.5 N per frame, half of its variance correlated over 0.2 s) errs with a std of
+#: about 1.3 N, so a false stop is confirmed about 1 % of the time (at 0.75 one of ten trials
+#: was).
 CONFIRM_FRACTION = 1.0
 #: Frames skipped before the confirmation's average (s): the error that tripped the stop is
 #: correlated over 0.2 s and would still be in the first frames after it.
@@ -103,11 +104,11 @@ def grasp_blanket(
         timeout: longest descent time (s).
         lift_height: how far to lift the blanket after closing (m); the lift must have that
             much room above its start height.
-        relieve: how far the lift backs off after the trip, before closing (m). The descent
-            comes to rest about 1 cm past the first touch (estimate latency, debounce and
-            braking at 3 cm/s), pressing the fingertips in with several times the threshold;
-            backing off 6 mm leaves them on the blanket with a few newtons, as a person would
-            ease off before pinching.
+        relieve: how far the lift backs off after the confirmed contact, before closing (m).
+            The descent comes to rest past the first touch (estimate latency, debounce and
+            braking), pressing the fingertips in with more than the threshold; backing off 6 mm
+            leaves them on or just above the blanket, as a person would ease off before
+            pinching.
         debounce: consecutive estimates over the threshold (default: the guarded move's).
         empty_closed_aperture_m: on a real robot, the aperture (m) the closed gripper reports
             when empty; a larger one after closing means the blanket is between the fingers.
