@@ -41,7 +41,7 @@ import numpy as np
 from robot_io import JOINTS, RobotStatus, StretchDriver, Tare, WrenchEstimate, WrenchSource
 from robot_io.validation import check_number
 
-from .frames import CompensatedWrench, GravityCompensation, collect_fresh
+from .frames import TARE_SAMPLES, CompensatedWrench, GravityCompensation, collect_fresh
 from .retreat import DEFAULT_BACKOFF_M, back_off, halt
 from .safety import BACKOFF_REASONS, EXCEPTION, NO_ESTIMATE, STALE_ESTIMATE, SafetyMonitor, SafetyTrip, exception_reason
 
@@ -299,7 +299,8 @@ class WipingConfig:
       estimate (:func:`~controllers.retreat.back_off`; 0: stop only).
     - ``wrist``: wrist joint positions to move to before the tare (None: keep the present
       wrist pose); either way the wrist is held during the run.
-    - ``tare_samples`` 60 estimates (2 s at 30 Hz): the tare's own error stays in every later
+    - ``tare_samples`` 60 estimates (2 s at 30 Hz, :data:`controllers.frames.TARE_SAMPLES`, as the
+      skills' tare): the tare's own error stays in every later
       reading, and the estimate's error is correlated over 0.2 s; 15 frames left about 1.3 N
       on the normal force at the paper's error. ``examples/run_tasks.py`` at the paper's
       error (seed 0, 10 trials): thigh 93.7 % cleaned with 15, 96.2 % with 60; forearm 98.9
@@ -334,7 +335,7 @@ class WipingConfig:
     retract: float = 0.03
     backoff: float = DEFAULT_BACKOFF_M
     wrist: Mapping[str, float] | None = None
-    tare_samples: int = 60
+    tare_samples: int = TARE_SAMPLES
 
     def __post_init__(self) -> None:
         o = "WipingConfig"

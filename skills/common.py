@@ -18,6 +18,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from controllers import CompensatedWrench, GravityCompensation, GuardedMoveResult, SafetyConfig, SafetyMonitor
+from controllers.frames import TARE_SAMPLES
 from controllers.retreat import DEFAULT_BACKOFF_M, back_off, halt
 from controllers.safety import (
     BACKOFF_REASONS,
@@ -93,13 +94,6 @@ def check_common(robot: StretchDriver, sensor: WrenchSource | None, safety: Safe
 #: Control period of the skills' own loops (s): the camera rate.
 PERIOD = 1 / 30
 
-#: Estimates averaged by a skill's tare (2 s at 30 Hz). Why: the tare's own error stays in
-#: every later reading. The estimate's error is correlated over 0.2 s, so 15 frames (0.5 s)
-#: left a bias of about 1.3 N on the vertical force at the paper's error, close to half the
-#: grasp's 3 N threshold; 60 frames leave about 0.8 N. ``examples/run_tasks.py --tasks grasp``
-#: (20 trials, seed 0) at the paper's error: 19/20 with 15 or 30 frames, 20/20 with 45 or 60;
-#: at twice it, 19/20 with 45, 20/20 with 60.
-TARE_SAMPLES = 60
 
 #: Stop reason of a skill that refuses a sensor too noisy for it (:meth:`SkillContext.tare`).
 ESTIMATE_TOO_NOISY = "estimate_too_noisy"
