@@ -48,7 +48,9 @@ class MockConfig:
         holding_cloth: whether the gripper starts holding a wiping cloth.
         start: joint positions at construction (m, rad, pct); missing joints use
             :data:`DEFAULT_START`, with ``base_x`` placed so the grasp centre is over the
-            blanket's edge when not given.
+            blanket's edge and ``lift`` moved with the bed (:data:`DEFAULT_START` is for the
+            default 0.60 m bed: a bed 10 cm higher starts the lift 10 cm higher, so the
+            fingertips hang about 12 cm over the blanket on any bed) when not given.
         gripper_load: mass and COM beyond the sensor; None takes the URDF's.
         camera: the look of the simulated eye-in-hand camera (gripper, environment, nuisance,
             JPEG, motion blur); see :class:`~robot_io.sim_camera.SimCameraConfig`.
@@ -125,6 +127,8 @@ DEFAULT_START: dict[str, float] = {
     "wrist_roll": 0.0,
     "gripper": 50.0,
 }
+#: The bed height (m) :data:`DEFAULT_START`'s lift is for; the default start moves with the bed.
+DEFAULT_START_BED_HEIGHT = 0.60
 
 
 def _play(output: float, load: float, width: float) -> float:
@@ -178,6 +182,9 @@ class MockStretch(StretchDriver):
         self._gripper_cmd_closing = False
 
         pose = dict(DEFAULT_START)
+        # the start is a height over the bed, as a lab sets it: a fixed lift height starts a high
+        # bed's trial with the fingertips in the mattress
+        pose["lift"] += self.scene.bed_height - DEFAULT_START_BED_HEIGHT
         pose.update(self.config.start)
         for name, value in self.config.start.items():  # before base_x is derived from them
             self.joint_specs[name].check_position(value)

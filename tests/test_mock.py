@@ -156,6 +156,24 @@ def test_randomized_scene_is_reproducible() -> None:
     assert r.world.surface_height(g[0], g[1]) == pytest.approx(s1.bed_height + s1.blanket_thickness)
 
 
+def test_the_default_start_is_a_height_over_the_bed() -> None:
+    """The default start's lift moves with the bed, so the fingertips hang the same ~13.6 cm over
+    the mattress on a low or a high bed; at a fixed 0.80 m lift a 0.75 m bed would start the
+    trial with the fingertips in the mattress. A given lift is kept as it is."""
+    heights = []
+    for bed in (0.45, 0.60, 0.75):
+        r = MockStretch(seed=0, scene=SceneConfig(bed_height=bed), sensor=NOISELESS)
+        status = r.get_status()
+        assert status.position("lift") == pytest.approx(0.80 + bed - 0.60)
+        tip = r.kinematics.fk(r.kinematics.configuration(status.positions()), "fingertip_left", "base").translation
+        heights.append(tip[2] - bed)
+        assert np.linalg.norm(r.true_contact_wrench()) == 0.0  # nothing touches at the start
+    assert max(heights) - min(heights) < 1e-9 and 0.10 < heights[0] < 0.15
+    assert MockStretch(seed=0, scene=SceneConfig(bed_height=0.75), lift=0.9).get_status().position("lift") == 0.9
+    with pytest.raises(JointLimitError, match="lift"):  # a bed the default start cannot clear is named
+        MockStretch(seed=0, scene=SceneConfig(bed_height=0.95))
+
+
 def test_start_pose_and_config_are_validated() -> None:
     with pytest.raises(JointLimitError, match="lift: position 2 m is above the upper limit 1.1 m"):
         MockStretch(lift=2.0)
