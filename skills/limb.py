@@ -28,8 +28,13 @@ from .result import SkillResult, TracePoint
 
 #: Wrist pose that points the cloth straight down at the limb (rad).
 CLEANING_WRIST = {"wrist_yaw": 0.0, "wrist_pitch": -1.4, "wrist_roll": 0.0}
-#: Lift height that clears the bed, the blanket and the limbs while repositioning (m).
+#: Lowest lift height (m) while repositioning: it clears the bed, the blanket and the limbs of
+#: the default scene. A higher target (a high bed, a thick limb) raises it to the target's own
+#: height plus :data:`CLEAR_MARGIN`, so the horizontal moves never run lower than the next line's
+#: start.
 CLEAR_LIFT = 1.0
+#: Height (m) over the next line's start at which the cloth crosses to it.
+CLEAR_MARGIN = 0.05
 
 
 def clean_limb(
@@ -160,7 +165,7 @@ def clean_limb(
                 ctx.phase = f"resume {i}"
                 _go_above(ctx, target + (done + 0.01) * d_odom)
         ctx.phase = "clear"
-        _lift_to(ctx, CLEAR_LIFT)
+        _lift_to(ctx, max(CLEAR_LIFT, robot.get_status().position("lift")))
         metrics["lines"] = [_line_metrics(r) for r in lines]
         errors = [r.true_force_error if r.true_force_error is not None else r.force_error for r in lines]
         metrics["force_error_n"] = float(np.mean([e for e in errors if e is not None])) if any(e is not None for e in errors) else None
@@ -285,6 +290,10 @@ def _go_above(ctx: SkillContext, target_odom: np.ndarray) -> None:
     delta_odom = target_odom - _odom_grasp(robot)
     delta_base = np.array([c * delta_odom[0] + s * delta_odom[1], -s * delta_odom[0] + c * delta_odom[1], delta_odom[2]])
     dq = cartesian_to_joints(robot, status, delta_base)
+    if dq["lift"] > -CLEAR_MARGIN:  # the target is not well below: cross above it instead
+        _lift_to(ctx, status.position("lift") + dq["lift"] + CLEAR_MARGIN)
+        status = robot.get_status()
+        dq = cartesian_to_joints(robot, status, delta_base - np.array([0.0, 0.0, dq["lift"] + CLEAR_MARGIN]))
     for joint in ("base_x", "arm"):  # horizontal first, at the clear height
         robot.move_to(joint, status.position(joint) + dq[joint])
     ctx.wait_until_stopped(timeout=30.0)
