@@ -18,11 +18,18 @@ paper's test-set error, 2 frames of latency, 2 % dropped frames) with its error 
 - ``false trips``: runs that stopped while the true contact force was zero;
 - ``no contact``: runs that ended another way (max travel, safety stop).
 
+``--stiffness`` also runs ``skills.grasp_blanket`` (its descent at 2 cm/s, slowed to 0.75 cm/s
+once the force starts to rise, then the confirmation at rest) on mattresses of 200, 800, 2,000
+and 4,000 N/m per contact sphere at 0, 1 and 2 times the paper's error, over ``--runs`` seeds,
+and prints per stiffness the largest, 90th-percentile and mean peak TRUE contact force of the
+whole skill, the successes and the force-limit endings: the bound on the force after the touch
+that the grasp keeps whatever the surface.
+
 ``--study`` also repeats the free-air study behind ``DEFAULT_DEBOUNCE``: the share of seeds in
 which a tared sensor at rest in the air reads more than 3 N vertically on at least k
 consecutive new estimates within 5 s. No timing is measured.
 
-Run: python benchmarks/bench_guarded_move.py [--runs 20] [--study] [--study-seeds 2000]
+Run: python benchmarks/bench_guarded_move.py [--runs 20] [--stiffness] [--study] [--study-seeds 2000]
 """
 
 from __future__ import annotations
@@ -143,10 +150,36 @@ def free_air_runs(seeds: int = 2000, seconds: float = 5.0, noise_scale: float = 
     return (counts / seeds).tolist()
 
 
+STIFFNESSES = (200.0, 800.0, 2000.0, 4000.0)  # N/m per contact sphere, a topper to a table
+
+
+def grasp_peak_forces(stiffness: float, noise_scale: float, runs: int) -> dict[str, float | int]:
+    """``skills.grasp_blanket`` on the default scene with a mattress of ``stiffness`` (N/m per
+    contact sphere), seeds 0..runs-1: peak true contact force (N, ``||F||`` of the whole skill)
+    max, 90th percentile and mean; successes; force-limit endings."""
+    import skills
+    from robot_io import SceneConfig
+
+    peaks, ok, limit = [], 0, 0
+    for seed in range(runs):
+        robot = MockStretch(seed=seed, scene=SceneConfig(mattress_stiffness=stiffness),
+                            sensor=SimSensorConfig().scaled(noise_scale))
+        peak = [0.0]
+        robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+        res = skills.grasp_blanket(robot)
+        peaks.append(peak[0])
+        ok += bool(res.success)
+        limit += res.reason == "force_limit"
+    return {"max": float(np.max(peaks)), "p90": float(np.percentile(peaks, 90)), "mean": float(np.mean(peaks)),
+            "successes": ok, "force_limit": limit}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=20, help="seeded descents per noise scale")
     parser.add_argument("--study", action="store_true", help="also run the free-air debounce study")
+    parser.add_argument("--stiffness", action="store_true",
+                        help="also print grasp_blanket's peak true force per mattress stiffness")
     parser.add_argument("--study-seeds", type=int, default=2000)
     args = parser.parse_args()
     print(f"guarded lift descent at {SPEED * 100:.0f} cm/s, vertical force > {THRESHOLD} N, "
@@ -159,6 +192,14 @@ def main() -> None:
               f"{f['past_threshold_mean'] * 1e3:10.2f} / {f['past_threshold_max'] * 1e3:5.2f}    | "
               f"{f['expected_stopping_distance'] * 1e3:13.2f} | {f['contact_force_mean']:10.2f} | "
               f"{f['false_trips']:11d} | {f['no_contact']:10d}")
+    if args.stiffness:
+        print(f"\ngrasp_blanket's peak true contact force (N) per mattress stiffness, {args.runs} seeds per row")
+        print(f"{'N/m':>5} | {'noise':>5} | {'max':>5} | {'p90':>5} | {'mean':>5} | {'success':>7} | force_limit")
+        for k in STIFFNESSES:
+            for scale in (0.0, 1.0, 2.0):
+                g = grasp_peak_forces(k, scale, args.runs)
+                print(f"{k:5.0f} | {scale:5.1f} | {g['max']:5.1f} | {g['p90']:5.1f} | {g['mean']:5.1f} | "
+                      f"{g['successes']:>3}/{args.runs:<3} | {g['force_limit']}")
     if args.study:
         shares = free_air_runs(args.study_seeds)
         print(f"\nfree air, tared, 5 s at rest, {args.study_seeds} seeds: share with Fz > {THRESHOLD} N on >= k "

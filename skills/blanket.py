@@ -16,6 +16,8 @@ pulls the gripper back, -Fx.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from controllers import GravityCompensation, GuardedMoveResult, SafetyConfig, SlowDown, StopCondition, guarded_move
@@ -38,6 +40,26 @@ from .result import SkillResult
 #: little: ``examples/run_tasks.py`` at the paper's error (10 trials) covered 9/10 with 5 (one
 #: pull stopped early on noise) and 10/10 with 8; at 0.58 of it both 10/10.
 COVER_DEBOUNCE = 8
+#: The cover's drag probe: the first ``PROBE_TRAVEL`` (m) of the pull, stopped only by a pull
+#: over ``PROBE_PULL`` (N, a blanket already taut), measures the pull of the blanket sliding
+#: over the bed and manikin (the mean over the probe's second half); the pull then stops at
+#: ``threshold`` over that drag. Why: the drag is the blanket's weight on the bed times its
+#: friction (2 kg at a friction of 0.7 drags with about 4 N), so the paper's 2.5 N, tuned on its
+#: own blanket, stopped heavier or grippier blankets at the start of the drive, short of the
+#: shoulders (``benchmarks/bench_scenes.py``: cover 13/20 at seed 0, 7 not covered, all in the
+#: upper two thirds of the friction range). The tare at rest cannot see the drag: it only
+#: exists while the blanket slides.
+PROBE_TRAVEL = 0.06
+PROBE_PULL = 8.0
+#: The pull slows to ``PULL_SLOW_SPEED`` (m/s) once the pull is within ``PULL_SLOW_MARGIN`` (N)
+#: of its stop on ``PULL_SLOW_DEBOUNCE`` new estimates. Why: a heavy blanket is a stiff tether
+#: (300 N/m per kg in the simulator), and the pull grows by that stiffness times the travel
+#: between the blanket going taut and rest (the debounce of 8 and the latency: 0.33 s); at
+#: 5 cm/s a 2.2 kg blanket reached the 25 N force limit.
+PULL_SLOW_MARGIN = 1.0
+PULL_SLOW_SPEED = 0.02
+PULL_SLOW_DEBOUNCE = 3
+
 #: The cover's lowering before the release: 1 cm/s, slowed to 0.4 cm/s once the vertical force
 #: passes 2 N (base +z, the mattress pushing up), stopped at 4 N on 2 new estimates or after
 #: 9 s. An early stop costs nothing (the blanket is released a little higher), so the debounce
@@ -63,12 +85,17 @@ CONFIRM_FRACTION = 1.0
 #: Frames skipped before the confirmation's average (s): the error that tripped the stop is
 #: correlated over 0.2 s and would still be in the first frames after it.
 CONFIRM_SETTLE_S = 0.3
-#: The grasp's descent slows from 3 cm/s to 1 cm/s once the vertical force passes 2 N on two
-#: new estimates. Why: the stop needs five estimates over the threshold plus the estimate's
-#: latency, about 7 mm of travel at 3 cm/s; on a firm mattress the fingertips pressed in with
-#: 31 N (2,000 N/m) before; slowed, 19 N, noiseless (``tests/test_skills_blanket.py``). Noise
-#: that trips the slow-down in free air only lengthens the descent.
-GRASP_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.01, debounce=2)
+#: The grasp's descent: 2 cm/s, slowed to 0.75 cm/s once the vertical force passes 2 N on two
+#: new estimates. Why: the force at rest is the surface's stiffness times the travel past the
+#: touch, and that travel is mostly the descent speed times the estimate's latency (2 frames)
+#: and debounce, so only the speed at the touch bounds it. At 3 cm/s slowed to 1 cm/s a firm
+#: surface (4,000 N/m per contact sphere) was met with 32.5 N noiseless (over the 25 N limit);
+#: at 2 cm/s slowed to 0.75 cm/s the peak true force stays under 25 N from 200 to 4,000 N/m
+#: (``benchmarks/bench_guarded_move.py --stiffness`` prints it per stiffness and error level).
+#: Noise that trips the slow-down in free air (at the paper's error it mostly does) only
+#: lengthens the descent: about 21 s from 12 cm above the blanket, inside the 45 s timeout.
+GRASP_SPEED = 0.02
+GRASP_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.0075, debounce=2)
 #: Unconfirmed stops after which the grasp gives up (``no_contact``): the estimate is too noisy.
 MAX_FALSE_TRIPS = 3
 
@@ -81,9 +108,9 @@ def grasp_blanket(
     threshold: float = 3.0,
     *,
     sensor: WrenchSource | None = None,
-    speed: float = 0.03,
+    speed: float = GRASP_SPEED,
     max_travel: float = 0.30,
-    timeout: float = 30.0,
+    timeout: float = 45.0,
     lift_height: float = 0.10,
     relieve: float = 0.006,
     debounce: int | None = None,
@@ -99,7 +126,9 @@ def grasp_blanket(
         threshold: vertical force (N, base +z: the bed pushing up) that ends the descent; paper:
             3 N. Must be below the safety monitor's force limit.
         sensor: wrench source (sensor frame); default the robot's own.
-        speed: descent speed of the lift (m/s, > 0; the skill moves down).
+        speed: descent speed of the lift (m/s, > 0; the skill moves down) until the force starts
+            to rise; then :data:`GRASP_SLOW_DOWN` (0.75 cm/s; a ``speed`` at or below it
+            descends at ``speed`` all the way).
         max_travel: longest descent (m); no contact within it fails with ``"no_contact"``.
         timeout: longest descent time (s).
         lift_height: how far to lift the blanket after closing (m); the lift must have that
@@ -159,7 +188,8 @@ def grasp_blanket(
             ctx.approach = {"lift": -1.0}
             move = guarded_move(robot, ctx.source, joint="lift", speed=-speed, stop=stop,
                                 max_travel=travel_left, timeout=time_left, monitor=ctx.monitor,
-                                backoff=ctx.backoff, slow_down=GRASP_SLOW_DOWN)
+                                backoff=ctx.backoff,
+                                slow_down=GRASP_SLOW_DOWN if speed > GRASP_SLOW_DOWN.speed else None)
             ctx.add_guarded(move, "descend", start, _DOWN)
             descent += move.travel
             metrics.update(descent_m=descent, overshoot_m=move.overshoot, false_trips=false_trips,
@@ -215,7 +245,7 @@ def cover_manikin(
     sensor: WrenchSource | None = None,
     speed: float = 0.05,
     max_travel: float = 1.2,
-    timeout: float = 40.0,
+    timeout: float = 60.0,
     lower_by: float = 0.08,
     debounce: int | None = COVER_DEBOUNCE,
     safety: SafetyConfig | None = None,
@@ -227,8 +257,12 @@ def cover_manikin(
     Args:
         robot: any driver holding the blanket's corner (e.g. after :func:`grasp_blanket`, or
             :meth:`MockStretch.hand_blanket`); the head of the bed lies ahead (base +x).
-        threshold: horizontal pull (N, base -x on the gripper) that stops the base; paper:
-            2.5 N. Must be below the safety monitor's force limit.
+        threshold: horizontal pull (N, base -x on the gripper) over the blanket's sliding drag
+            that stops the base; paper: 2.5 N (on a light blanket whose drag is well under a
+            newton). The drag is measured over the drive's first :data:`PROBE_TRAVEL` (6 cm;
+            ``metrics["drag_n"]``), and a blanket already pulling over :data:`PROBE_PULL` (8 N)
+            there counts as taut. Must be below the safety monitor's force limit, and so must
+            ``threshold`` plus the drag (else ``"blanket_too_heavy"``, after the probe).
         speed: base speed (m/s, > 0; the base drives forward).
         max_travel: longest drive (m); reaching it fails with ``"no_contact"`` (never taut).
         timeout: longest drive time (s).
@@ -244,7 +278,7 @@ def cover_manikin(
     and, on :class:`~robot_io.MockStretch`, it lies over the manikin up to the cover line after
     the release. On a real robot the first part is checked from the trip itself (only a held
     blanket can pull back); the coverage needs a person's eye. Metrics: ``pull_force_n``,
-    ``drive_m``, ``edge_x_m`` and ``covers_target`` (MockStretch).
+    ``drive_m``, ``drag_n``, ``edge_x_m`` and ``covers_target`` (MockStretch).
     """
     threshold, speed, max_travel, timeout, stop = _guarded_args(
         robot, "base_x", "x", -1, threshold, speed, max_travel, timeout, debounce, sensor, safety, gravity)
@@ -260,10 +294,31 @@ def cover_manikin(
         start = ctx.grasp_position()
         ctx.phase = "pull"
         ctx.approach = {"base_x": 1.0}  # the pull tightens the blanket: backing off slackens it
-        move = guarded_move(robot, ctx.source, joint="base_x", speed=speed, stop=stop,
-                            max_travel=max_travel, timeout=timeout, monitor=ctx.monitor, backoff=ctx.backoff)
-        ctx.add_guarded(move, "pull", start, _FORWARD)
-        metrics.update(drive_m=move.travel,
+        probe_travel = min(PROBE_TRAVEL, max_travel)
+        probe = guarded_move(robot, ctx.source, joint="base_x", speed=speed,
+                             stop=replace(stop, force_threshold=PROBE_PULL), max_travel=probe_travel,
+                             timeout=timeout, monitor=ctx.monitor, backoff=ctx.backoff)
+        ctx.add_guarded(probe, "pull", start, _FORWARD)
+        metrics["drive_m"] = probe.travel
+        move = probe
+        if probe.stop_reason == "max_travel" and probe_travel < max_travel:
+            drag = _sliding_pull(probe, probe_travel)
+            metrics["drag_n"] = drag
+            limit = ctx.monitor.config.force_limit
+            pull_stop = replace(stop, force_threshold=threshold + max(drag, 0.0))
+            if pull_stop.force_threshold >= limit:  # type: ignore[operator]
+                return ctx.result("cover_manikin", False, "blanket_too_heavy", metrics,
+                                  f"the blanket drags with {drag:.1f} N: {threshold:g} N over it reaches the "
+                                  f"{limit:g} N force limit")
+            start = ctx.grasp_position()
+            slow = (SlowDown(threshold=float(pull_stop.force_threshold) - PULL_SLOW_MARGIN,  # type: ignore[arg-type]
+                             speed=PULL_SLOW_SPEED, debounce=PULL_SLOW_DEBOUNCE)
+                    if speed > PULL_SLOW_SPEED else None)
+            move = guarded_move(robot, ctx.source, joint="base_x", speed=speed, stop=pull_stop,
+                                max_travel=max_travel - probe.travel, timeout=max(timeout - (probe.duration or 0.0), 1e-3),
+                                monitor=ctx.monitor, backoff=ctx.backoff, slow_down=slow)
+            ctx.add_guarded(move, "pull", start, _FORWARD)
+        metrics.update(drive_m=probe.travel + (move.travel if move is not probe else 0.0),
                        pull_force_n=None if move.trip_wrench is None else -move.trip_wrench[0])
         held_at_stop = mock.world.blanket_state().grasped if mock is not None else move.contact
         metrics["held_at_stop"] = held_at_stop
@@ -300,6 +355,13 @@ def cover_manikin(
         return ctx.result("cover_manikin", ok, "done" if ok else "not_covered", metrics)
 
     return ctx.run("cover_manikin", metrics, body)
+
+
+def _sliding_pull(probe: GuardedMoveResult, travel: float) -> float:
+    """Mean pull (N, base -x on the gripper) over the second half of a probe of ``travel`` (m),
+    cycles without an estimate skipped; 0 if none had one."""
+    pulls = [-p.wrench[0] for p in probe.trace if p.wrench is not None and p.travel >= 0.5 * travel]
+    return float(np.mean(pulls)) if pulls else 0.0
 
 
 def _guarded_args(robot: StretchDriver, joint: str, axis: str, sign: int, threshold: float, speed: float,

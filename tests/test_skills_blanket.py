@@ -71,11 +71,13 @@ def test_grasp_fails_safe_over_the_force_limit() -> None:
 def test_cover_lowers_onto_a_high_firm_bed_under_the_force_limit(bed_height, stiffness) -> None:
     """A high bed puts the mattress within the cover's 8 cm lowering; unguarded at the lift's
     default speed the fingertips pressed into it at 200 N (0.70 m, 3,000 N/m) and 80 N before the
-    force limit stopped them. The guarded lowering stops on the touch, far below the limit."""
+    force limit stopped them. The guarded lowering stops on the touch, far below the limit. (The
+    default start moves with the bed; this one is the default bed's, 0.80 m, as a lab that keeps
+    one start pose for every bed would have it.)"""
     import numpy as np
 
     robot = MockStretch(seed=3, scene=SceneConfig(bed_height=bed_height, mattress_stiffness=stiffness),
-                        sensor=SimSensorConfig().scaled(0.0))
+                        sensor=SimSensorConfig().scaled(0.0), lift=0.80)
     peak = [0.0]
     robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
     robot.hand_blanket()
@@ -169,11 +171,14 @@ def test_grasp_confirms_the_contact_at_rest_and_goes_on_after_a_run_of_noise() -
     assert res.metrics["descent_m"] < 0.06  # it stopped on the burst, ~12 cm above the blanket
 
 
-@pytest.mark.parametrize("stiffness, bound", [(200.0, 6.0), (800.0, 12.0), (2000.0, 22.0)])
+@pytest.mark.parametrize("stiffness, bound", [(200.0, 6.0), (800.0, 10.0), (2000.0, 15.0), (4000.0, 25.0)])
 def test_grasp_slows_down_on_the_touch_so_a_firm_mattress_stays_under_the_limit(stiffness, bound) -> None:
-    """The descent slows to 1 cm/s once the force starts to rise. Noiseless, at 3 cm/s all the
-    way the fingertips pressed in with 6.0 / 15.7 / 30.9 N (200 / 800 / 2,000 N/m; the last
-    over the 25 N limit); slowed, 4.1 / 9.8 / 19.4 N."""
+    """The descent runs at 2 cm/s and slows to 0.75 cm/s once the force starts to rise: the force
+    at rest is the stiffness times the travel past the touch, which the speed at the touch sets.
+    Noiseless, at the earlier 3 cm/s slowed to 1 cm/s a firm surface (4,000 N/m per contact
+    sphere) was met with 32.5 N, over the 25 N limit; now 3.4 / 6.7 / 10.1 / 18.7 N
+    (200 / 800 / 2,000 / 4,000 N/m). With the paper's error the slow-down mostly trips in the
+    air and the touch comes slower still (``benchmarks/bench_guarded_move.py --stiffness``)."""
     import numpy as np
 
     robot = MockStretch(seed=3, scene=SceneConfig(mattress_stiffness=stiffness), sensor=SimSensorConfig().scaled(0.0))
@@ -182,6 +187,46 @@ def test_grasp_slows_down_on_the_touch_so_a_firm_mattress_stays_under_the_limit(
     res = skills.grasp_blanket(robot)
     assert res.success, (res.reason, res.metrics)
     assert peak[0] < bound, peak[0]
+
+
+def _cover_peak(scene: SceneConfig, noise: float = 0.0, **kw):  # type: ignore[no-untyped-def]
+    import numpy as np
+
+    robot = MockStretch(seed=3, scene=scene, sensor=SimSensorConfig().scaled(noise))
+    peak = [0.0]
+    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+    robot.hand_blanket()
+    return robot, skills.cover_manikin(robot, **kw), peak[0]
+
+
+def test_cover_stops_on_the_pull_over_the_blankets_sliding_drag() -> None:
+    """A heavy blanket on a grippy bed drags with more than the paper's 2.5 N while it slides
+    (2 kg at a friction of 0.8: about 3.5 N); stopped at 2.5 N it would stop at once, short of
+    the shoulders. The drive's first 6 cm measure the drag and the pull stops 2.5 N over it."""
+    robot, res, _ = _cover_peak(SceneConfig(blanket_mass=2.0, tether_stiffness=600.0, blanket_friction=0.8), 1.0)
+    assert res.success, (res.reason, res.metrics)
+    assert res.metrics["drag_n"] > 2.5 and res.metrics["drive_m"] > 0.3
+    assert res.metrics["pull_force_n"] > res.metrics["drag_n"] + 2.5
+    # the default blanket drags with well under a newton: the pull stops near the paper's 2.5 N
+    _, light, _ = _cover_peak(SceneConfig(), 0.0)
+    assert light.success and 0.0 < light.metrics["drag_n"] < 1.0
+
+
+def test_cover_pulls_a_heavy_stiff_blanket_taut_under_the_limit() -> None:
+    """A 2.2 kg blanket is a stiff tether (660 N/m): the pull grows by 33 N/s at 5 cm/s once it
+    is taut, and the stop's 8 estimates and latency let it reach the 25 N force limit; the
+    pull slows to 2 cm/s once it nears the stop."""
+    _, res, peak = _cover_peak(SceneConfig(blanket_mass=2.2, tether_stiffness=660.0, blanket_friction=0.4), 1.0)
+    assert res.success, (res.reason, res.metrics)
+    assert peak < 20.0, peak
+
+
+def test_cover_refuses_a_threshold_that_the_drag_would_carry_to_the_force_limit() -> None:
+    robot, res, _ = _cover_peak(SceneConfig(blanket_mass=2.5, tether_stiffness=750.0, blanket_friction=1.0),
+                                0.0, threshold=20.0)
+    assert not res.success and res.reason == "blanket_too_heavy", (res.reason, res.metrics)
+    assert "force limit" in res.metrics["error"] and res.metrics["drive_m"] < 0.07
+    assert robot.world.blanket_state().grasped  # nothing pulled it out of the gripper
 
 
 def test_a_sensor_too_noisy_for_the_skill_is_refused_before_anything_moves() -> None:
