@@ -59,9 +59,14 @@ __all__ = [
 MOVED_JOINTS: tuple[str, ...] = ("base_x", "lift", "arm")
 
 #: The :class:`WipingConfig` settings for wiping along a limb, one pass per line (see the
-#: ``normal_filter`` note there): a smoothed normal across the path, a vertical approach.
+#: ``normal_filter`` note there): a smoothed normal across the path, a vertical approach at
+#: 0.75 cm/s. Why the slower approach: the force at its stop grows with the skin's stiffness
+#: times the travel from the touch to rest (latency, filter, debounce: ~0.25 s); at 1.5 cm/s a
+#: stiff limb (3,500-3,800 N/m per contact sphere) was met with 24-28 N, past the force limit
+#: (``benchmarks/bench_scenes.py``, seed 1: forearm 18/20 with 2 force-limit endings, 20/20 at
+#: 0.75 cm/s).
 LIMB_SETTINGS: Mapping[str, object] = {"force_filter": 0.1, "normal_filter": 0.5, "normal_across_path": True,
-                                       "approach_vertical": True}
+                                       "approach_vertical": True, "approach_speed": 0.0075}
 
 #: Result reasons besides the safety monitor's.
 COMPLETED = "completed"

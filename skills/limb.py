@@ -83,7 +83,12 @@ def clean_limb(
             on a real robot a missing ``start_pose``/``direction``.
 
     Refuses, before anything moves, a sensor too noisy for ``contact_force``
-    (``estimate_too_noisy``, as :func:`grasp_blanket`).
+    (``estimate_too_noisy``, as :func:`grasp_blanket`), and fails with ``"out_of_reach"``
+    before it moves across to a line whose start (``hover`` over the limb's top, the cloth
+    pointing down) lies above what the lift reaches (a thick limb on a high bed).
+
+    Repositions cross above the next line's start: at least :data:`CLEAR_LIFT` (1.0 m), else
+    that start plus :data:`CLEAR_MARGIN` (5 cm), never lower than the lift already is.
 
     Fails safe: a line that ends on a sensor fault, the force limit, a run-stop, a driver error
     or an exception lifts the cloth 3 cm off the limb without trusting the estimate
@@ -137,7 +142,10 @@ def clean_limb(
         lines = []
         for i, (target, d, length) in enumerate(plan):
             ctx.phase = f"reposition {i}"
-            _go_above(ctx, target)
+            try:
+                _go_above(ctx, target)
+            except _OutOfReach as exc:
+                return ctx.result("clean_limb", False, "out_of_reach", metrics, str(exc))
             start = _odom_grasp(robot)
             d_odom = _to_odom(robot, d)
             for attempt in range(1 + max_retries):
@@ -163,7 +171,10 @@ def clean_limb(
                 if length is None or done >= 0.8 * length:
                     break
                 ctx.phase = f"resume {i}"
-                _go_above(ctx, target + (done + 0.01) * d_odom)
+                try:
+                    _go_above(ctx, target + (done + 0.01) * d_odom)
+                except _OutOfReach as exc:
+                    return ctx.result("clean_limb", False, "out_of_reach", metrics, str(exc))
         ctx.phase = "clear"
         _lift_to(ctx, max(CLEAR_LIFT, robot.get_status().position("lift")))
         metrics["lines"] = [_line_metrics(r) for r in lines]
@@ -277,8 +288,13 @@ def _lift_to(ctx: SkillContext, lift: float) -> None:
     ctx.wait_until_stopped(timeout=20.0)
 
 
+class _OutOfReach(Exception):
+    """A line's start above what the lift reaches (the skill fails with ``"out_of_reach"``)."""
+
+
 def _go_above(ctx: SkillContext, target_odom: np.ndarray) -> None:
-    """Raise the cloth clear, set the cleaning wrist, move over ``target_odom``, then lower to it."""
+    """Raise the cloth clear, set the cleaning wrist, move over ``target_odom``, then lower to it.
+    A target above what the lift reaches raises :class:`_OutOfReach` before any horizontal move."""
     robot = ctx.robot
     _lift_to(ctx, max(CLEAR_LIFT, robot.get_status().position("lift")))
     for joint, value in CLEANING_WRIST.items():
@@ -290,10 +306,16 @@ def _go_above(ctx: SkillContext, target_odom: np.ndarray) -> None:
     delta_odom = target_odom - _odom_grasp(robot)
     delta_base = np.array([c * delta_odom[0] + s * delta_odom[1], -s * delta_odom[0] + c * delta_odom[1], delta_odom[2]])
     dq = cartesian_to_joints(robot, status, delta_base)
+    upper = robot.spec("lift").upper
+    target_lift = status.position("lift") + dq["lift"]
+    if target_lift > upper + 1e-6:
+        raise _OutOfReach(f"the line's start lies {100 * (target_lift - upper):.1f} cm above what the lift "
+                          f"reaches ({upper:g} m) with the cloth pointing down: the limb is too high to wipe")
     if dq["lift"] > -CLEAR_MARGIN:  # the target is not well below: cross above it instead
-        _lift_to(ctx, status.position("lift") + dq["lift"] + CLEAR_MARGIN)
+        rise = min(dq["lift"] + CLEAR_MARGIN, upper - status.position("lift"))
+        _lift_to(ctx, status.position("lift") + rise)
         status = robot.get_status()
-        dq = cartesian_to_joints(robot, status, delta_base - np.array([0.0, 0.0, dq["lift"] + CLEAR_MARGIN]))
+        dq = cartesian_to_joints(robot, status, delta_base - np.array([0.0, 0.0, rise]))
     for joint in ("base_x", "arm"):  # horizontal first, at the clear height
         robot.move_to(joint, status.position(joint) + dq[joint])
     ctx.wait_until_stopped(timeout=30.0)

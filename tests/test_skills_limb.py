@@ -154,3 +154,44 @@ def test_a_tapered_limb_gets_the_strips_its_thick_end_needs() -> None:
     assert n > _strip_count(0.5 * (0.083 + 0.062), thigh.marker_phi_max, robot.scene.wipe_radius)
     assert len(res.metrics["lines"]) >= n
     assert res.metrics["cleaned_fraction"] >= 0.97, res.metrics["cleaned_fraction"]
+
+
+def _wide_limb_scene(bed_height: float, scale: float, skin: float):  # type: ignore[no-untyped-def]
+    from dataclasses import replace
+
+    from robot_io import SceneConfig
+
+    base = SceneConfig()
+    limbs = tuple(replace(l, radius_start=l.radius_start * scale, radius_end=l.radius_end * scale) for l in base.limbs)
+    return replace(base, bed_height=bed_height, limbs=limbs, skin_stiffness=skin)
+
+
+def test_a_limb_out_of_the_lifts_reach_is_refused_before_moving_across() -> None:
+    """A thigh 1.4 times the default on a 0.75 m bed: its top is at 0.98 m, and the cloth 5 cm
+    over it needs more lift than the Stretch's 1.1 m. Moving across anyway ran the cloth into
+    the thigh at 34 N (``benchmarks/bench_scenes.py``, seed 1); the skill says so instead."""
+    from robot_io import SimSensorConfig
+
+    robot = MockStretch(seed=0, scene=_wide_limb_scene(0.75, 1.4, 1500.0), sensor=SimSensorConfig.noiseless())
+    peak = [0.0]
+    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+    base_x = robot.get_status().position("base_x")
+    res = skills.clean_limb(robot, limb="thigh")
+    assert not res.success and res.reason == "out_of_reach", (res.reason, res.metrics)
+    assert "above what the lift reaches" in res.metrics["error"]
+    assert peak[0] == 0.0 and robot.get_status().position("base_x") == pytest.approx(base_x, abs=1e-6)
+
+
+def test_a_stiff_limb_is_approached_under_the_force_limit() -> None:
+    """Skin of 3,800 N/m per contact sphere: the force at the approach's stop is the stiffness
+    times the travel past the touch. At 1.5 cm/s, at the paper's error, seeds 0 and 1 of this
+    forearm ended on the force limit (peak true force 23.7 and 26.0 N); the limb settings
+    approach at 0.75 cm/s: 15.2 and 14.9 N, both cleaned."""
+    from robot_io import SimSensorConfig
+
+    for seed in (0, 1):
+        robot = MockStretch(seed=seed, scene=_wide_limb_scene(0.60, 1.2, 3800.0), sensor=SimSensorConfig())
+        peak = [0.0]
+        robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+        res = skills.clean_limb(robot, limb="forearm")
+        assert res.success and peak[0] < 20.0, (res.reason, peak[0])
