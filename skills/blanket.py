@@ -98,6 +98,15 @@ GRASP_SPEED = 0.02
 GRASP_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.0075, debounce=2)
 #: Unconfirmed stops after which the grasp gives up (``no_contact``): the estimate is too noisy.
 MAX_FALSE_TRIPS = 3
+#: A confirmation that reads between ``PRESS_FRACTION`` of the threshold and the threshold
+#: presses ``PRESS_STEP_M`` (m) deeper and looks again, up to ``MAX_PRESSES`` times, before the
+#: stop counts as noise. Why: on a soft mattress (240 N/m per contact sphere) met at 0.75 cm/s
+#: the descent comes to rest just past 3 N, the mean at rest reads below it about half the
+#: time, and every resumed descent stopped again at once: four unconfirmed stops, no grasp
+#: (``benchmarks/bench_scenes.py``, seed 1). In free air a press costs 3 mm and a look.
+PRESS_FRACTION = 0.5
+PRESS_STEP_M = 0.003
+MAX_PRESSES = 2
 
 _DOWN = np.array([0.0, 0.0, -1.0])
 _FORWARD = np.array([1.0, 0.0, 0.0])
@@ -144,7 +153,9 @@ def grasp_blanket(
         confirm_s: how long (s) the gripper stands still after the descent stops, to confirm
             the contact: the mean vertical force of the estimates meanwhile must reach
             :data:`CONFIRM_FRACTION` of ``threshold``, else the stop was noise and the descent
-            resumes (at most :data:`MAX_FALSE_TRIPS` times; ``metrics["false_trips"]``). 0: no
+            resumes (at most :data:`MAX_FALSE_TRIPS` times; ``metrics["false_trips"]``). A mean
+            between half the threshold and the threshold first presses 3 mm deeper and looks
+            again (at most :data:`MAX_PRESSES` times; ``metrics["presses"]``). 0: no
             confirmation, the first stop counts.
         safety: limits of the safety monitor (default 25 N, 0.19 s, frozen-output and effort
             cross-checks).
@@ -200,6 +211,16 @@ def grasp_blanket(
                 break
             ctx.phase = "confirm contact"
             mean, _ = ctx.hold_and_measure(confirm_s, settle=CONFIRM_SETTLE_S)
+            presses = 0
+            while PRESS_FRACTION * threshold <= mean[2] < CONFIRM_FRACTION * threshold and presses < MAX_PRESSES:
+                # a light contact (a soft mattress met slowly) or noise: press a little deeper, look again
+                ctx.phase = "press"
+                robot.move_by("lift", -PRESS_STEP_M, speed=GRASP_SLOW_DOWN.speed)
+                ctx.wait_until_stopped(timeout=5.0)
+                presses += 1
+                ctx.phase = "confirm contact"
+                mean, _ = ctx.hold_and_measure(confirm_s, settle=CONFIRM_SETTLE_S)
+            metrics["presses"] = metrics.get("presses", 0) + presses  # type: ignore[operator]
             metrics["confirm_force_n"] = float(mean[2])
             if mean[2] >= CONFIRM_FRACTION * threshold:
                 break

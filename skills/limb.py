@@ -35,6 +35,13 @@ CLEANING_WRIST = {"wrist_yaw": 0.0, "wrist_pitch": -1.4, "wrist_roll": 0.0}
 CLEAR_LIFT = 1.0
 #: Height (m) over the next line's start at which the cloth crosses to it.
 CLEAR_MARGIN = 0.05
+#: Lowest hover (m) of the cloth over the limb's top before a line: where the lift cannot reach
+#: ``hover`` (a thick limb on a high bed) the cloth hovers lower, down to this, and crosses at the
+#: lift's top; lower still, the skill fails with ``"out_of_reach"`` before it moves across.
+#: ``benchmarks/bench_scenes.py`` (seeds 0-2, 60 thighs): refusing every line short of the
+#: full 5 cm hover refused 5 thighs; hovering down to 1.5 cm, 3 of them went on (cleaned 92.1,
+#: 90.5 and 57.4 %, peak true force under 16 N) and 2 were refused.
+MIN_HOVER = 0.015
 
 
 def clean_limb(
@@ -85,7 +92,8 @@ def clean_limb(
     Refuses, before anything moves, a sensor too noisy for ``contact_force``
     (``estimate_too_noisy``, as :func:`grasp_blanket`), and fails with ``"out_of_reach"``
     before it moves across to a line whose start (``hover`` over the limb's top, the cloth
-    pointing down) lies above what the lift reaches (a thick limb on a high bed).
+    pointing down) lies above what the lift reaches (a thick limb on a high bed) even at a
+    hover of :data:`MIN_HOVER` (1.5 cm).
 
     Repositions cross above the next line's start: at least :data:`CLEAR_LIFT` (1.0 m), else
     that start plus :data:`CLEAR_MARGIN` (5 cm), never lower than the lift already is.
@@ -143,7 +151,7 @@ def clean_limb(
         for i, (target, d, length) in enumerate(plan):
             ctx.phase = f"reposition {i}"
             try:
-                _go_above(ctx, target)
+                _go_above(ctx, target, slack=max(0.0, hover - MIN_HOVER))
             except _OutOfReach as exc:
                 return ctx.result("clean_limb", False, "out_of_reach", metrics, str(exc))
             start = _odom_grasp(robot)
@@ -172,7 +180,7 @@ def clean_limb(
                     break
                 ctx.phase = f"resume {i}"
                 try:
-                    _go_above(ctx, target + (done + 0.01) * d_odom)
+                    _go_above(ctx, target + (done + 0.01) * d_odom, slack=max(0.0, hover - MIN_HOVER))
                 except _OutOfReach as exc:
                     return ctx.result("clean_limb", False, "out_of_reach", metrics, str(exc))
         ctx.phase = "clear"
@@ -292,9 +300,10 @@ class _OutOfReach(Exception):
     """A line's start above what the lift reaches (the skill fails with ``"out_of_reach"``)."""
 
 
-def _go_above(ctx: SkillContext, target_odom: np.ndarray) -> None:
+def _go_above(ctx: SkillContext, target_odom: np.ndarray, slack: float = 0.0) -> None:
     """Raise the cloth clear, set the cleaning wrist, move over ``target_odom``, then lower to it.
-    A target above what the lift reaches raises :class:`_OutOfReach` before any horizontal move."""
+    A target up to ``slack`` (m) above what the lift reaches is lowered to it (a lower hover);
+    one higher raises :class:`_OutOfReach` before any horizontal move."""
     robot = ctx.robot
     _lift_to(ctx, max(CLEAR_LIFT, robot.get_status().position("lift")))
     for joint, value in CLEANING_WRIST.items():
@@ -308,6 +317,10 @@ def _go_above(ctx: SkillContext, target_odom: np.ndarray) -> None:
     dq = cartesian_to_joints(robot, status, delta_base)
     upper = robot.spec("lift").upper
     target_lift = status.position("lift") + dq["lift"]
+    if upper < target_lift <= upper + slack:  # hover lower: the approach starts closer
+        delta_base = delta_base - np.array([0.0, 0.0, target_lift - upper])
+        dq = cartesian_to_joints(robot, status, delta_base)
+        target_lift = status.position("lift") + dq["lift"]
     if target_lift > upper + 1e-6:
         raise _OutOfReach(f"the line's start lies {100 * (target_lift - upper):.1f} cm above what the lift "
                           f"reaches ({upper:g} m) with the cloth pointing down: the limb is too high to wipe")

@@ -39,10 +39,12 @@ def test_each_fault_stops_grasp_with_its_reason_under_the_limit(fault: str, phas
     assert row.detected, (row.reason, row.detail)
     assert row.reason == EXPECTED[fault]
     # blind: the effort check waits until the load the estimate misses exceeds four standard
-    # deviations of the estimate's error; at the paper's error (the default) that took 0.48 s
-    # on the approach and 0.34 s in contact (the descent slows to 1 cm/s on the touch), past
-    # the 0.3 s that holds for every other fault
-    assert row.stop_s is not None and row.stop_s <= (0.5 if fault == "blind" else 0.3)
+    # deviations of the estimate's error; at the paper's error (the default) that took 0.58 s
+    # on the approach and 0.35 s in contact, past the 0.3 s that holds for every other fault.
+    # The time is set by how fast the missed load builds, so it grew when the descent slowed
+    # to 0.75 cm/s on the touch (0.48 s at 1 cm/s); the motion (4.2 mm) and the peak force
+    # (8.6 N) it allows fell (4.5 mm, 9.2 N)
+    assert row.stop_s is not None and row.stop_s <= (0.65 if fault == "blind" else 0.3)
     assert row.motion_mm is not None and row.motion_mm < 10.0
     assert row.peak_n < LIMIT_N
     if fault != "runstop":  # a run-stopped robot cannot move until a person releases it
@@ -54,19 +56,24 @@ def test_a_wipe_that_fails_in_contact_lifts_the_cloth_off(fault: str, clean_wind
     row = run_fault_trial("clean", fault, "contact", 0, clean_windows)
     assert row.detected and row.reason == EXPECTED[fault], (row.reason, row.detail)
     assert row.peak_n < LIMIT_N
-    if fault != "blind":  # its detection time: the strict xfail below
+    if fault != "blind":  # its detection time: the test below
         assert row.stop_s <= 0.35 and row.motion_mm < 10.0
     assert row.backed_off_mm == pytest.approx(30.0, abs=1.0)
     assert row.left_n < 0.5
 
 
-@pytest.mark.xfail(strict=True, reason="at the paper's error a blind estimate during a wipe is caught only after "
-                   "17.75 s and 370 mm of wiping (peak 11.9 N): the controller, reading no force, presses "
-                   "slowly harder, and the effort check needs an unexplained load over four standard "
-                   "deviations of the estimate's error (about 10 N on the lift). It was 0.31 s at 0.58 of it.")
-def test_a_blind_estimate_during_a_wipe_is_caught_within_0_35_s(clean_windows) -> None:
-    row = run_fault_trial("clean", "blind", "contact", 0, clean_windows)
-    assert row.detected and row.stop_s <= 0.35 and row.motion_mm < 10.0
+def test_a_blind_estimate_during_a_wipe_is_caught_within_a_few_millimetres() -> None:
+    """A blind estimate (it repeats the free-air reading) during a wipe: the controller, reading
+    no force, presses on, and the effort check needs an unexplained load over four standard
+    deviations of the estimate's error. The last release caught it (seed 0) only after 17.75 s
+    and 370 mm of wiping; now, with the limb approached at 0.75 cm/s, seeds 0-5 are caught
+    within 0.23-0.72 s and 2.3-7.3 mm, peak true force 9.6-15.1 N. The 0.35 s of the other
+    faults holds for seeds 0 and 4 only."""
+    for seed in range(6):
+        row = run_fault_trial("clean", "blind", "contact", seed, phase_windows("clean", seed))
+        assert row.detected and row.reason == "effort_mismatch", (seed, row.reason)
+        assert row.stop_s is not None and row.stop_s <= 0.8, (seed, row.stop_s)
+        assert row.motion_mm is not None and row.motion_mm < 10.0 and row.peak_n < LIMIT_N, (seed, row)
 
 
 def test_the_issue_case_a_frozen_source_no_longer_drives_into_the_bed() -> None:

@@ -255,3 +255,29 @@ def test_a_sensor_too_noisy_for_the_skill_is_refused_before_anything_moves() -> 
     t = Tare.from_estimates([robot.wrench_sensor.read()] * 2)
     assert t.spread is not None and float(abs(t.spread).max()) == 0.0
     assert Tare.from_dict(t.to_dict()).to_dict() == t.to_dict()
+
+
+def test_grasp_presses_deeper_on_a_light_contact_instead_of_giving_up(monkeypatch) -> None:
+    """A soft mattress (238 N/m per contact sphere) met at 0.75 cm/s: the descent comes to rest
+    just past 3 N and the mean at rest read 2.0 N; every resumed descent stopped again at once,
+    and after four unconfirmed stops the grasp gave up (``no_contact``; bench_scenes.py seed 1,
+    scene 8). Pressing 3 mm deeper and looking again confirms the contact."""
+    import runpy
+    from pathlib import Path
+
+    import numpy as np
+
+    import skills.blanket as blanket
+    from skills.trials import trial_seed
+
+    ns = runpy.run_path(str(Path(__file__).resolve().parents[1] / "benchmarks" / "bench_scenes.py"))
+    seed = trial_seed(1, "grasp", 8)
+    scene, drawn = ns["wide_scene"](np.random.default_rng([seed, 7]))
+    assert drawn["mattress_stiffness"] < 250.0
+
+    res = skills.grasp_blanket(MockStretch(seed=seed, scene=scene))
+    assert res.success, (res.reason, res.metrics)
+    assert res.metrics["presses"] >= 1
+    monkeypatch.setattr(blanket, "MAX_PRESSES", 0)
+    res = skills.grasp_blanket(MockStretch(seed=seed, scene=scene))
+    assert not res.success and res.reason == "no_contact" and res.metrics["false_trips"] > blanket.MAX_FALSE_TRIPS

@@ -167,9 +167,9 @@ def _wide_limb_scene(bed_height: float, scale: float, skin: float):  # type: ign
 
 
 def test_a_limb_out_of_the_lifts_reach_is_refused_before_moving_across() -> None:
-    """A thigh 1.4 times the default on a 0.75 m bed: its top is at 0.98 m, and the cloth 5 cm
-    over it needs more lift than the Stretch's 1.1 m. Moving across anyway ran the cloth into
-    the thigh at 34 N (``benchmarks/bench_scenes.py``, seed 1); the skill says so instead."""
+    """A thigh 1.4 times the default on a 0.75 m bed: the cloth even 1.5 cm over its top needs
+    more lift than the Stretch's 1.1 m. Moving across anyway ran the cloth into the thigh at
+    34 N (``benchmarks/bench_scenes.py``, seed 1); the skill says so instead."""
     from robot_io import SimSensorConfig
 
     robot = MockStretch(seed=0, scene=_wide_limb_scene(0.75, 1.4, 1500.0), sensor=SimSensorConfig.noiseless())
