@@ -15,7 +15,9 @@ and runs one skill from the paper's start condition on the simulated sensor at `
 times the default error (default 1: the paper's per-axis error). It prints, per task: the
 success rate, the mean cleaned area (limbs), the trials ending on the force limit and the
 largest true contact force of any trial; then, per task and per range, success in the low,
-middle and high third of that range, so a failure can be read as "too stiff", "too high", etc.
+middle and high third of that range (and the limbs' mean cleaned area there), so a failure can
+be read as "too stiff", "too high", etc. A refused limb (``out_of_reach``: the lift cannot put
+the cloth over it; ``estimate_too_noisy``) counts as nothing cleaned.
 Seeds are drawn from ``--seed``: report a seed you did not tune on beside the one you did.
 
 Run: python benchmarks/bench_scenes.py [--trials 12] [--tasks grasp,cover,forearm,thigh]
@@ -132,14 +134,18 @@ def _summary(records: list[dict[str, object]], tasks: list[str]) -> str:
 
 
 def _by_range(records: list[dict[str, object]], tasks: list[str]) -> str:
-    lines = [f"{'range':<29}| {'task':<8}| low third | middle    | high third   (successes/trials)"]
+    lines = [f"{'range':<29}| {'task':<8}| low third | middle    | high third   (successes/trials, mean cleaned)"]
     for rg in RANGES:
         lo_hi = f"{rg.low:g}-{rg.high:g}"
         for t in tasks:
             cells = []
             for third in range(3):
                 rs = [r for r in records if r["task"] == t and rg.third(float(r["scene"][rg.name])) == third]  # type: ignore[index]
-                cells.append(f"{sum(bool(r['success']) for r in rs)}/{len(rs)}")
+                cell = f"{sum(bool(r['success']) for r in rs)}/{len(rs)}"
+                cleaned = [float(r["cleaned"]) for r in rs if r.get("cleaned") is not None]
+                if cleaned:
+                    cell += f" {100 * np.mean(cleaned):3.0f}%"
+                cells.append(cell)
             lines.append(f"{rg.name + ' ' + lo_hi:<29}| {t:<8}| {cells[0]:>9} | {cells[1]:>9} | {cells[2]:>9}")
     return "\n".join(lines)
 

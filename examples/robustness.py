@@ -6,7 +6,11 @@ scripted trials of ``examples/run_tasks.py`` (default 5 per task) and prints the
 of each task and the mean cleaned area of each limb.
 
     python examples/robustness.py [--trials 5] [--tasks grasp,cover,forearm,thigh] [--seed 0]
-                                  [--svg docs/robustness.svg]
+                                  [--svg docs/robustness.svg] [--kalman]
+
+``--kalman`` also runs the error sweep with the Kalman filter in front of the simulated sensor
+(``estimator.filtering.FilteredSource`` over ``WrenchKalmanFilter(KalmanConfig())``, the live
+sensor's default filter), so its rows compare with the raw ones.
 
 ``--svg`` also writes the error sweep as a plot (success rate of the blanket tasks, mean
 cleaned area of the limbs, against the noise scale), a plain SVG file, no plotting library.
@@ -20,16 +24,25 @@ import time
 
 from pathlib import Path
 
-from skills.trials import TASKS, TrialSettings, run_trial, summarize
+from estimator.filtering import FilteredSource, KalmanConfig, WrenchKalmanFilter
+from robot_io import MockStretch
+from skills.trials import TASKS, SensorFactory, TrialSettings, run_trial, summarize
 
 _COLOURS = {"grasp": "#1f77b4", "cover": "#ff7f0e", "forearm": "#2ca02c", "thigh": "#d62728"}
 _LABELS = {"grasp": "grasp: success", "cover": "cover: success", "forearm": "forearm: cleaned area",
            "thigh": "thigh: cleaned area"}
 
 
-def sweep(settings_list: list[TrialSettings], tasks: list[str], trials: int) -> list[tuple[TrialSettings, dict]]:
-    """Run ``trials`` trials of each task for each settings; return their summaries."""
-    return [(s, summarize(run_trial(t, i, s) for t in tasks for i in range(trials))) for s in settings_list]
+def sweep(settings_list: list[TrialSettings], tasks: list[str], trials: int,
+          sensor: SensorFactory | None = None) -> list[tuple[TrialSettings, dict]]:
+    """Run ``trials`` trials of each task for each settings (each skill reading ``sensor`` of
+    its robot, default the robot's own); return their summaries."""
+    return [(s, summarize(run_trial(t, i, s, sensor) for t in tasks for i in range(trials))) for s in settings_list]
+
+
+def kalman_in_front(robot: MockStretch) -> FilteredSource:
+    """The robot's simulated sensor behind the live sensor's default Kalman filter."""
+    return FilteredSource(robot.wrench_sensor, WrenchKalmanFilter(KalmanConfig()))
 
 
 def _row(label: str, summary: dict, tasks: list[str]) -> str:
@@ -84,6 +97,7 @@ def main() -> None:
     parser.add_argument("--tasks", default=",".join(TASKS))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--svg", type=Path, default=None, help="also write the error sweep as an SVG plot here")
+    parser.add_argument("--kalman", action="store_true", help="also run the error sweep with the Kalman filter in front")
     args = parser.parse_args()
     tasks = [t for t in args.tasks.split(",") if t]
     for t in tasks:
@@ -104,6 +118,9 @@ def main() -> None:
     latency = [TrialSettings(noise_scale=1.0, latency_frames=k, seed=args.seed) for k in (0, 4, 8)]
     for s, summary in sweep(latency, tasks, args.trials):
         print(_row(f"noise x1, {s.latency_frames} frames", summary, tasks), flush=True)
+    if args.kalman:
+        for s, summary in sweep(noise, tasks, args.trials, kalman_in_front):
+            print(_row(f"noise x{s.noise_scale:g}, Kalman", summary, tasks), flush=True)
     print(f"\n{time.perf_counter() - t0:.0f} s wall")
 
 
