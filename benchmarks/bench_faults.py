@@ -28,7 +28,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import cpu_model  # noqa: E402
 from estimator.image_check import ImageChecker, ImageStats  # noqa: E402
-from robot_io import MockStretch  # noqa: E402
+from robot_io import MockStretch, SimSensorConfig  # noqa: E402
+from skills import clean_limb, cover_manikin, grasp_blanket  # noqa: E402
 from skills.fault_trials import FAULTS, PHASES, SKILLS, FaultRow, phase_windows, run_fault_trial  # noqa: E402
 from skills.trials import TrialSettings  # noqa: E402
 
@@ -45,20 +46,27 @@ def meets(row: FaultRow) -> bool:
 
 def _camera_stats() -> ImageStats:
     """Image statistics of the simulated camera, as a checkpoint trained on its frames carries:
-    frames of other seeds than the table's, empty, holding the blanket and holding the cloth,
-    at rest and pressing down."""
+    frames every 0.5 s of each skill's own run (grasp, cover, cleaning the forearm; noiseless
+    sensor) on other seeds than the table's, so the check knows every view the skills show it."""
     frames = []
-    for seed, hold in ((1001, None), (1002, "blanket"), (1003, "cloth")):
-        robot = MockStretch(seed=seed)
-        if hold == "blanket":
+    for seed, skill in ((1001, "grasp"), (1002, "cover"), (1003, "forearm")):
+        robot = MockStretch(seed=seed, sensor=SimSensorConfig.noiseless())
+        if skill == "cover":
             robot.hand_blanket()
-        elif hold == "cloth":
-            robot.grasp_cloth()
-        for k in range(20):
-            robot.sleep(0.1)
-            if k == 8:
-                robot.move_to("lift", robot.get_status().position("lift") - 0.15, speed=0.05)
-            frames.append(robot.get_frame().image)
+        last = [-1.0]
+
+        def grab(r: MockStretch) -> None:
+            if r.now() - last[0] >= 0.5:
+                last[0] = r.now()
+                frames.append(r.get_frame().image)
+
+        robot.add_observer(grab)
+        if skill == "grasp":
+            grasp_blanket(robot)
+        elif skill == "cover":
+            cover_manikin(robot)
+        else:
+            clean_limb(robot, limb=skill)
     return ImageStats.from_images(frames)
 
 

@@ -8,7 +8,7 @@ of each task and the mean cleaned area of each limb.
     python examples/robustness.py [--trials 5] [--tasks grasp,cover,forearm,thigh] [--seed 0]
                                   [--svg docs/robustness.svg] [--kalman]
 
-``--kalman`` also runs the error sweep with the Kalman filter in front of the simulated sensor
+``--kalman`` also runs the error sweep (1-3x) with the Kalman filter in front of the simulated sensor
 (``estimator.filtering.FilteredSource`` over ``WrenchKalmanFilter(KalmanConfig())``, the live
 sensor's default filter), so its rows compare with the raw ones.
 
@@ -119,7 +119,9 @@ def main() -> None:
     for s, summary in sweep(latency, tasks, args.trials):
         print(_row(f"noise x1, {s.latency_frames} frames", summary, tasks), flush=True)
     if args.kalman:
-        for s, summary in sweep(noise, tasks, args.trials, kalman_in_front):
+        # not at 0: a filter fed exact values outputs a constant at rest, and the frozen-estimate
+        # check stops every skill on it, as it should on a real source that never changes
+        for s, summary in sweep([s for s in noise if s.noise_scale > 0], tasks, args.trials, kalman_in_front):
             print(_row(f"noise x{s.noise_scale:g}, Kalman", summary, tasks), flush=True)
     print(f"\n{time.perf_counter() - t0:.0f} s wall")
 

@@ -11,7 +11,10 @@ Measured per trial:
 
 - ``detected``: the skill ended with the reason that names this fault (:data:`EXPECTED`).
 - ``stop_s``: simulated time from the fault's onset to rest (all joints still) after the first
-  stop command at or after it; 0 when the robot did not move after the onset. The onset is the moment of injection, except for ``"blind"``:
+  stop command at or after it; 0 when the robot did not move after the onset, or was at rest
+  at the onset and needed no stop (the grasp standing still to confirm its contact; a back-off
+  away from the contact afterwards does not count). The onset is the moment of injection,
+  except for ``"blind"``:
   a sensor that stopped seeing force is wrong only once there is force to see, so its onset is
   the first moment at or after the injection when the true contact force has changed by more
   than the skill's own threshold since the skill began (when a working sensor would have
@@ -211,7 +214,12 @@ def _row(skill: str, fault: str, phase: str, at: float, result: SkillResult, rec
     stop_s = motion_mm = None
     if onset is not None:
         stops = [s for s in rec.stops if s >= onset - 1e-9]
-        if stops:
+        i_onset = int(np.searchsorted(t, onset - 1e-9))
+        if not stops and i_onset < len(rec.still) and rec.still[i_onset]:
+            # at rest when the fault came (e.g. the grasp standing still to confirm its contact)
+            # and no stop needed: it never moved toward the contact after it
+            stop_s, motion_mm = 0.0, 0.0
+        elif stops:
             i0 = int(np.searchsorted(t, onset - 1e-9))
             i_stop = int(np.searchsorted(t, stops[0] - 1e-9))
             rest = next((i for i in range(i_stop, len(t)) if rec.still[i]), None)
