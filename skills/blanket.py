@@ -90,8 +90,9 @@ CONFIRM_SETTLE_S = 0.3
 #: touch, and that travel is mostly the descent speed times the estimate's latency (2 frames)
 #: and debounce, so only the speed at the touch bounds it. At 3 cm/s slowed to 1 cm/s a firm
 #: surface (4,000 N/m per contact sphere) was met with 32.5 N noiseless (over the 25 N limit);
-#: at 2 cm/s slowed to 0.75 cm/s the peak true force stays under 25 N from 200 to 4,000 N/m
-#: (``benchmarks/bench_guarded_move.py --stiffness`` prints it per stiffness and error level).
+#: at 2 cm/s slowed to 0.75 cm/s the peak true force stays under 25 N from 200 to 4,000 N/m,
+#: noiseless (22.1 N at 4,000) and at the paper's error (15.0 N); at twice it 3 of 48 grasps
+#: ended on the force limit (``benchmarks/bench_guarded_move.py --stiffness``, 12 seeds).
 #: Noise that trips the slow-down in free air (at the paper's error it mostly does) only
 #: lengthens the descent: about 21 s from 12 cm above the blanket, inside the 45 s timeout.
 GRASP_SPEED = 0.02
