@@ -42,7 +42,7 @@ from .result import SkillResult
 COVER_DEBOUNCE = 8
 #: The cover's drag probe: the first ``PROBE_TRAVEL`` (m) of the pull, stopped only by a pull
 #: over ``PROBE_PULL`` (N, a blanket already taut), measures the pull of the blanket sliding
-#: over the bed and manikin (the mean over the probe's second half); the pull then stops at
+#: over the bed and manikin (the lower mean of the probe's last two quarters); the pull then stops at
 #: ``threshold`` over that drag. Why: the drag is the blanket's weight on the bed times its
 #: friction (2 kg at a friction of 0.7 drags with about 4 N), so the paper's 2.5 N, tuned on its
 #: own blanket, stopped heavier or grippier blankets at the start of the drive, short of the
@@ -282,8 +282,8 @@ def cover_manikin(
         threshold: horizontal pull (N, base -x on the gripper) over the blanket's sliding drag
             that stops the base; paper: 2.5 N (on a light blanket whose drag is well under a
             newton). The drag is measured over the drive's first :data:`PROBE_TRAVEL` (6 cm;
-            ``metrics["drag_n"]``), and a blanket already pulling over :data:`PROBE_PULL` (8 N)
-            there counts as taut. Must be below the safety monitor's force limit, and so must
+            ``metrics["drag_n"]``), and a blanket already pulling over :data:`PROBE_PULL` (8 N,
+            or ``threshold`` if higher) there counts as taut. Must be below the safety monitor's force limit, and so must
             ``threshold`` plus the drag (else ``"blanket_too_heavy"``, after the probe).
         speed: base speed (m/s, > 0; the base drives forward).
         max_travel: longest drive (m); reaching it fails with ``"no_contact"`` (never taut).
@@ -318,7 +318,7 @@ def cover_manikin(
         ctx.approach = {"base_x": 1.0}  # the pull tightens the blanket: backing off slackens it
         probe_travel = min(PROBE_TRAVEL, max_travel)
         probe = guarded_move(robot, ctx.source, joint="base_x", speed=speed,
-                             stop=replace(stop, force_threshold=PROBE_PULL), max_travel=probe_travel,
+                             stop=replace(stop, force_threshold=max(PROBE_PULL, threshold)), max_travel=probe_travel,
                              timeout=timeout, monitor=ctx.monitor, backoff=ctx.backoff)
         ctx.add_guarded(probe, "pull", start, _FORWARD)
         metrics["drive_m"] = probe.travel
@@ -380,10 +380,16 @@ def cover_manikin(
 
 
 def _sliding_pull(probe: GuardedMoveResult, travel: float) -> float:
-    """Mean pull (N, base -x on the gripper) over the second half of a probe of ``travel`` (m),
-    cycles without an estimate skipped; 0 if none had one."""
-    pulls = [-p.wrench[0] for p in probe.trace if p.wrench is not None and p.travel >= 0.5 * travel]
-    return float(np.mean(pulls)) if pulls else 0.0
+    """The blanket's sliding drag (N, base -x on the gripper) from a probe of ``travel`` (m): the
+    lower of the mean pulls over its third and its fourth quarter, so a pull already rising (the
+    blanket going taut within the probe) is not taken for drag; cycles without an estimate are
+    skipped; 0 if none had one."""
+    means = []
+    for lo, hi in ((0.5, 0.75), (0.75, 1.0 + 1e-9)):
+        pulls = [-p.wrench[0] for p in probe.trace if p.wrench is not None and lo * travel <= p.travel < hi * travel]
+        if pulls:
+            means.append(float(np.mean(pulls)))
+    return min(means) if means else 0.0
 
 
 def _guarded_args(robot: StretchDriver, joint: str, axis: str, sign: int, threshold: float, speed: float,

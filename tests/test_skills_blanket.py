@@ -281,3 +281,34 @@ def test_grasp_presses_deeper_on_a_light_contact_instead_of_giving_up(monkeypatc
     monkeypatch.setattr(blanket, "MAX_PRESSES", 0)
     res = skills.grasp_blanket(MockStretch(seed=seed, scene=scene))
     assert not res.success and res.reason == "no_contact" and res.metrics["false_trips"] > blanket.MAX_FALSE_TRIPS
+
+
+def test_the_drag_probe_does_not_take_a_tightening_pull_for_drag() -> None:
+    """The drag is the lower mean of the probe's last two quarters: flat at 1.5 N it reads
+    1.5 N; rising from 1.5 N to 7.5 N over the second half (the blanket going taut within the
+    probe) it reads the third quarter's 3.0 N, not the half's 4.5 N."""
+    from types import SimpleNamespace
+
+    from skills.blanket import _sliding_pull
+
+    def probe(pulls):  # type: ignore[no-untyped-def]
+        n = len(pulls)
+        return SimpleNamespace(trace=[SimpleNamespace(travel=0.06 * i / (n - 1), wrench=[-f, 0, 0, 0, 0, 0])
+                                      for i, f in enumerate(pulls)])
+
+    import numpy as np
+
+    flat = probe([1.5] * 41)
+    assert _sliding_pull(flat, 0.06) == pytest.approx(1.5)
+    rising = probe([1.5] * 20 + list(np.linspace(1.5, 7.5, 21)))
+    assert _sliding_pull(rising, 0.06) == pytest.approx(3.0, abs=0.2)
+    assert _sliding_pull(SimpleNamespace(trace=[]), 0.06) == 0.0
+
+
+def test_cover_with_a_threshold_over_the_probes_pull() -> None:
+    """A user's threshold above the probe's 8 N: the probe does not call the blanket taut below it."""
+    robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
+    robot.hand_blanket()
+    res = skills.cover_manikin(robot, threshold=10.0)
+    assert res.success, (res.reason, res.metrics)
+    assert res.metrics["pull_force_n"] >= 10.0 and res.metrics["drive_m"] > 0.3
