@@ -148,41 +148,44 @@ def clean_limb(
         else:
             plan = _plan_on_robot(robot, start_pose, direction, lateral_offsets)
         lines = []
-        for i, (target, d, length) in enumerate(plan):
-            ctx.phase = f"reposition {i}"
-            try:
-                _go_above(ctx, target, slack=max(0.0, hover - MIN_HOVER))
-            except _OutOfReach as exc:
-                return ctx.result("clean_limb", False, "out_of_reach", metrics, str(exc))
-            start = _odom_grasp(robot)
-            d_odom = _to_odom(robot, d)
-            for attempt in range(1 + max_retries):
-                ctx.phase = f"wipe {i}"
-                ctx.approach = {"lift": -1.0}  # the cloth presses down on the limb
-                res = wipe(robot, ctx.source.source, d, cfg, monitor=ctx.monitor, gravity=gravity)
-                ctx.backed_off += res.backed_off
-                t_start = ctx.robot.now() - res.duration
-                for p in res.trace:
-                    ctx.trace.append(TracePoint(t_start + p["t"], tuple(p["wrench"]) if p["wrench"] is not None else (math.nan,) * 6,
-                                                tuple(p["position"]), f"{p['phase']} {i}"))
-                lines.append(res)
-                if res.reason not in ("completed", "duration"):
-                    metrics["lines"] = [_line_metrics(r) for r in lines]
-                    if mock is not None:
-                        metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)
-                    return ctx.result("clean_limb", False, res.reason, metrics, res.detail)
-                ctx.approach = None  # the run lifted the cloth off
-                # a pass that reversed early (a noisy normal read as the limb's end) is
-                # resumed from where it stopped, so each line covers the marked length
-                here = _odom_grasp(robot)
-                done = float((here - start) @ d_odom)
-                if length is None or done >= 0.8 * length:
-                    break
-                ctx.phase = f"resume {i}"
-                try:
-                    _go_above(ctx, target + (done + 0.01) * d_odom, slack=max(0.0, hover - MIN_HOVER))
-                except _OutOfReach as exc:
-                    return ctx.result("clean_limb", False, "out_of_reach", metrics, str(exc))
+
+        def ended(reason: str, detail: str | None) -> SkillResult:
+            """A run that stopped before its last line: what it did so far."""
+            metrics["lines"] = [_line_metrics(r) for r in lines]
+            if mock is not None:
+                metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)
+            return ctx.result("clean_limb", False, reason, metrics, detail)
+
+        slack = max(0.0, hover - MIN_HOVER)
+        try:
+            for i, (target, d, length) in enumerate(plan):
+                ctx.phase = f"reposition {i}"
+                _go_above(ctx, target, slack)
+                start = _odom_grasp(robot)
+                d_odom = _to_odom(robot, d)
+                for attempt in range(1 + max_retries):
+                    ctx.phase = f"wipe {i}"
+                    ctx.approach = {"lift": -1.0}  # the cloth presses down on the limb
+                    res = wipe(robot, ctx.source.source, d, cfg, monitor=ctx.monitor, gravity=gravity)
+                    ctx.backed_off += res.backed_off
+                    t_start = ctx.robot.now() - res.duration
+                    for p in res.trace:
+                        ctx.trace.append(TracePoint(t_start + p["t"], tuple(p["wrench"]) if p["wrench"] is not None else (math.nan,) * 6,
+                                                    tuple(p["position"]), f"{p['phase']} {i}"))
+                    lines.append(res)
+                    if res.reason not in ("completed", "duration"):
+                        return ended(res.reason, res.detail)
+                    ctx.approach = None  # the run lifted the cloth off
+                    # a pass that reversed early (a noisy normal read as the limb's end) is
+                    # resumed from where it stopped, so each line covers the marked length
+                    here = _odom_grasp(robot)
+                    done = float((here - start) @ d_odom)
+                    if length is None or done >= 0.8 * length:
+                        break
+                    ctx.phase = f"resume {i}"
+                    _go_above(ctx, target + (done + 0.01) * d_odom, slack)
+        except _OutOfReach as exc:
+            return ended("out_of_reach", str(exc))
         ctx.phase = "clear"
         _lift_to(ctx, max(CLEAR_LIFT, robot.get_status().position("lift")))
         metrics["lines"] = [_line_metrics(r) for r in lines]
