@@ -3,7 +3,8 @@
 - :func:`grasp_blanket`: descend onto a blanket's edge until the vertical force exceeds a
   threshold (paper: 3 N), grasp and lift.
 - :func:`cover_manikin`: with the blanket's corner in the gripper, drive toward the head of the
-  bed until the pull exceeds a threshold (paper: 2.5 N), lower and release.
+  bed until the pull exceeds a threshold over the blanket's sliding drag (paper: 2.5 N),
+  lower and release.
 - :func:`clean_limb`: lower a cloth onto a limb until the force exceeds the contact force
   (paper: 5 N) and wipe along it with the paper's law, line by line across the marker.
 - :func:`cleaned_fraction`: the paper's colour-filter measure of cleaned marker area.
