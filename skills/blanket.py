@@ -75,9 +75,10 @@ LOWER_STOP = StopCondition(force_axis="z", force_sign=1, force_threshold=4.0, de
 #: The grasp's contact confirmation: after the descent stops on the estimate, the gripper stands
 #: still for ``confirm_s`` (default 0.5 s, 15 frames) and the mean vertical force must reach this
 #: fraction of the threshold, else the stop was noise and the descent goes on. Why 1: at rest
-#: on the blanket the fingertips press with more than the threshold (the descent braked past
-#: the touch: at least 5 N in throwaway runs of the 20 seed-0 grasp trials at 0.58,
-#: 1 and 1.15 times the paper's error); in free air the mean of 15 estimates at the paper's
+#: on the blanket the fingertips mostly press with more than the threshold (the descent braked
+#: past the touch: at least 5 N in throwaway runs of the 20 seed-0 grasp trials at 0.58,
+#: 1 and 1.15 times the paper's error, at the earlier 3 cm/s; on a soft mattress met slowly
+#: it can read less, which :data:`MAX_PRESSES` covers); in free air the mean of 15 estimates at the paper's
 #: error (Fz 2.5 N per frame, half of its variance correlated over 0.2 s) errs with a std of
 #: about 1.3 N, so a false stop is confirmed about 1 % of the time (at 0.75 one of ten trials
 #: was).
