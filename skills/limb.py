@@ -42,6 +42,11 @@ CLEAR_MARGIN = 0.05
 #: full 5 cm hover refused 5 thighs; hovering down to 1.5 cm, 3 of them went on (cleaned 92.1,
 #: 90.5 and 57.4 %, peak true force under 16 N) and 2 were refused.
 MIN_HOVER = 0.015
+#: How far (m) past the arm's or the base's limit a line's start may lie and still be wiped,
+#: from the limit (that much off the line); farther, ``"out_of_reach"``. A wide scene's thick
+#: thigh put one line's start 1 mm past the arm's 0.52 m (bench_scenes.py seed 3: a driver
+#: error before).
+REACH_TOLERANCE = 0.01
 
 
 def clean_limb(
@@ -93,7 +98,7 @@ def clean_limb(
     (``estimate_too_noisy``, as :func:`grasp_blanket`), and fails with ``"out_of_reach"``
     before it moves across to a line whose start (``hover`` over the limb's top, the cloth
     pointing down) lies above what the lift reaches (a thick limb on a high bed) even at a
-    hover of :data:`MIN_HOVER` (1.5 cm).
+    hover of :data:`MIN_HOVER` (1.5 cm), or beyond the arm's travel (a line far across the bed).
 
     Repositions cross above the next line's start: at least :data:`CLEAR_LIFT` (1.0 m), else
     that start plus :data:`CLEAR_MARGIN` (5 cm), never lower than the lift already is.
@@ -306,7 +311,8 @@ class _OutOfReach(Exception):
 def _go_above(ctx: SkillContext, target_odom: np.ndarray, slack: float = 0.0) -> None:
     """Raise the cloth clear, set the cleaning wrist, move over ``target_odom``, then lower to it.
     A target up to ``slack`` (m) above what the lift reaches is lowered to it (a lower hover);
-    one higher raises :class:`_OutOfReach` before any horizontal move."""
+    one higher, or one the base or the arm cannot reach within its limits, raises
+    :class:`_OutOfReach` before any horizontal move."""
     robot = ctx.robot
     _lift_to(ctx, max(CLEAR_LIFT, robot.get_status().position("lift")))
     for joint, value in CLEANING_WRIST.items():
@@ -327,15 +333,20 @@ def _go_above(ctx: SkillContext, target_odom: np.ndarray, slack: float = 0.0) ->
     if target_lift > upper + 1e-6:
         raise _OutOfReach(f"the line's start lies {100 * (target_lift - upper):.1f} cm above what the lift "
                           f"reaches ({upper:g} m) with the cloth pointing down: the limb is too high to wipe")
+    horizontal = {}
+    for joint in ("base_x", "arm"):
+        spec, target = robot.spec(joint), status.position(joint) + dq[joint]
+        if not spec.lower - REACH_TOLERANCE <= target <= spec.upper + REACH_TOLERANCE:
+            raise _OutOfReach(f"the line's start needs {joint} at {target:.3f} m, outside its limits "
+                              f"[{spec.lower:g}, {spec.upper:g}] m")
+        # a start just past a limit is wiped from the limit, that much off the line
+        horizontal[joint] = min(max(target, spec.lower), spec.upper)
     if dq["lift"] > -CLEAR_MARGIN:  # the target is not well below: cross above it instead
-        rise = min(dq["lift"] + CLEAR_MARGIN, upper - status.position("lift"))
-        _lift_to(ctx, status.position("lift") + rise)
-        status = robot.get_status()
-        dq = cartesian_to_joints(robot, status, delta_base - np.array([0.0, 0.0, rise]))
-    for joint in ("base_x", "arm"):  # horizontal first, at the clear height
-        robot.move_to(joint, status.position(joint) + dq[joint])
+        _lift_to(ctx, min(target_lift + CLEAR_MARGIN, upper))
+    for joint, target in horizontal.items():  # horizontal first, at the clear height
+        robot.move_to(joint, target)
     ctx.wait_until_stopped(timeout=30.0)
-    _lift_to(ctx, status.position("lift") + dq["lift"])
+    _lift_to(ctx, target_lift)
 
 
 def _line_metrics(res) -> dict[str, object]:

@@ -195,3 +195,39 @@ def test_a_stiff_limb_is_approached_under_the_force_limit() -> None:
         robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
         res = skills.clean_limb(robot, limb="forearm")
         assert res.success and peak[0] < 20.0, (res.reason, peak[0])
+
+
+def test_a_limb_beyond_the_arms_travel_is_refused_not_a_driver_error() -> None:
+    """A thigh 20 cm farther across the bed: its first line needs the arm at 0.61 m, past its
+    0.52 m. Commanding it anyway raised the driver's JointLimitError mid-skill (``driver_error``;
+    a wide scene of bench_scenes.py seed 3 did, 1 mm past); the skill says ``out_of_reach``
+    before it moves across, and a start within 1 cm of the limit is wiped from the limit."""
+    from dataclasses import replace
+
+    from robot_io import SceneConfig, SimSensorConfig
+
+    base = SceneConfig()
+    limbs = tuple(replace(l, start=(l.start[0], l.start[1] - 0.2), end=(l.end[0], l.end[1] - 0.2))
+                  if l.name == "thigh" else l for l in base.limbs)
+    robot = MockStretch(seed=0, scene=replace(base, limbs=limbs), sensor=SimSensorConfig.noiseless())
+    arm = robot.get_status().position("arm")
+    res = skills.clean_limb(robot, limb="thigh")
+    assert not res.success and res.reason == "out_of_reach", (res.reason, res.metrics)
+    assert "needs arm at 0.61" in res.metrics["error"]
+    assert robot.get_status().position("arm") == pytest.approx(arm, abs=1e-6)
+
+
+def test_a_line_start_just_past_the_arms_limit_is_wiped_from_the_limit() -> None:
+    """bench_scenes.py seed 3, thigh scene 0: one line's start 1 mm past the arm's 0.52 m."""
+    import runpy
+    from pathlib import Path
+
+    from skills.trials import TrialSettings, trial_seed
+
+    ns = runpy.run_path(str(Path(__file__).resolve().parents[1] / "benchmarks" / "bench_scenes.py"))
+    seed = trial_seed(3, "thigh", 0)
+    scene, _ = ns["wide_scene"](np.random.default_rng([seed, 7]))
+    robot = MockStretch(seed=seed, scene=scene, sensor=TrialSettings(seed=3).sensor())
+    res = skills.clean_limb(robot, limb="thigh")
+    assert res.reason in ("done", "not_clean"), (res.reason, res.metrics.get("error"))
+    assert len(res.metrics["lines"]) >= 6 and res.metrics["cleaned_fraction"] > 0.7
