@@ -110,7 +110,7 @@ def run_scene_trial(task: str, index: int, settings: TrialSettings) -> dict[str,
         robot.hand_blanket()
     result = _skill(task)(robot)
     record.update(success=bool(result.success), reason=str(result.reason), peak_force=peak[0],
-                  cleaned=result.metrics.get("cleaned_fraction"))
+                  cleaned=result.metrics.get("cleaned_fraction"), error=result.metrics.get("error"))
     return record
 
 

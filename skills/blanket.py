@@ -284,8 +284,9 @@ def cover_manikin(
             that stops the base; paper: 2.5 N (on a light blanket whose drag is well under a
             newton). The drag is measured over the drive's first :data:`PROBE_TRAVEL` (6 cm;
             ``metrics["drag_n"]``), and a blanket already pulling over :data:`PROBE_PULL` (8 N,
-            or ``threshold`` if higher) there counts as taut. Must be below the safety monitor's force limit, and so must
-            ``threshold`` plus the drag (else ``"blanket_too_heavy"``, after the probe).
+            or ``threshold`` if higher) there counts as taut. Must be below the safety
+            monitor's force limit, and so must ``threshold`` plus the drag (else
+            ``"blanket_too_heavy"``, after the probe).
         speed: base speed (m/s, > 0; the base drives forward).
         max_travel: longest drive (m); reaching it fails with ``"no_contact"`` (never taut).
         timeout: longest drive time (s).

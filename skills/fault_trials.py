@@ -214,13 +214,12 @@ def _row(skill: str, fault: str, phase: str, at: float, result: SkillResult, rec
     stop_s = motion_mm = None
     if onset is not None:
         stops = [s for s in rec.stops if s >= onset - 1e-9]
-        i_onset = int(np.searchsorted(t, onset - 1e-9))
-        if not stops and i_onset < len(rec.still) and rec.still[i_onset]:
+        i0 = int(np.searchsorted(t, onset - 1e-9))
+        if not stops and i0 < len(rec.still) and rec.still[i0]:
             # at rest when the fault came (e.g. the grasp standing still to confirm its contact)
             # and no stop needed: it never moved toward the contact after it
             stop_s, motion_mm = 0.0, 0.0
         elif stops:
-            i0 = int(np.searchsorted(t, onset - 1e-9))
             i_stop = int(np.searchsorted(t, stops[0] - 1e-9))
             rest = next((i for i in range(i_stop, len(t)) if rec.still[i]), None)
             if rest is not None:

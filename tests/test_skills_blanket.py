@@ -201,7 +201,7 @@ def _cover_peak(scene: SceneConfig, noise: float = 0.0, **kw):  # type: ignore[n
 
 def test_cover_stops_on_the_pull_over_the_blankets_sliding_drag() -> None:
     """A heavy blanket on a grippy bed drags with more than the paper's 2.5 N while it slides
-    (2 kg at a friction of 0.8: about 3.5 N); stopped at 2.5 N it would stop at once, short of
+    (2 kg at a friction of 0.8: 3.9 N measured here); stopped at 2.5 N it would stop at once, short of
     the shoulders. The drive's first 6 cm measure the drag and the pull stops 2.5 N over it."""
     robot, res, _ = _cover_peak(SceneConfig(blanket_mass=2.0, tether_stiffness=600.0, blanket_friction=0.8), 1.0)
     assert res.success, (res.reason, res.metrics)
