@@ -59,19 +59,25 @@ __all__ = [
 MOVED_JOINTS: tuple[str, ...] = ("base_x", "lift", "arm")
 
 #: The :class:`WipingConfig` settings for wiping along a limb, one pass per line (see the
-#: ``normal_filter`` note there): a smoothed normal across the path, a vertical approach at
-#: 0.75 cm/s. Why the slower approach: the force at its stop grows with the skin's stiffness
+#: ``normal_filter``, ``along_normal`` and ``approach_confirm`` notes there): a smoothed normal
+#: across the path, the force regulated along it, a vertical approach at 0.75 cm/s confirmed
+#: at rest for 1 s. Why the slower approach: the force at its stop grows with the skin's stiffness
 #: times the travel from the touch to rest (latency, filter, debounce: ~0.25 s); at 1.5 cm/s a
 #: stiff limb (3,500-3,800 N/m per contact sphere) was met with 24-28 N, past the force limit
 #: (``benchmarks/bench_scenes.py``, seed 1: forearm 18/20 with 2 force-limit endings, 20/20 at
 #: 0.75 cm/s).
 LIMB_SETTINGS: Mapping[str, object] = {"force_filter": 0.1, "normal_filter": 0.5, "normal_across_path": True,
-                                       "approach_vertical": True, "approach_speed": 0.0075}
+                                       "approach_vertical": True, "approach_speed": 0.0075, "along_normal": True,
+                                       "approach_confirm": 1.0}
 
 #: Result reasons besides the safety monitor's.
 COMPLETED = "completed"
 DURATION = "duration"
 NO_CONTACT = "no_contact"
+
+#: Time (s) skipped after the approach stops before its confirmation averages: the error that
+#: tripped it is correlated over ~0.2 s (the simulated VFTS error's AR time constant).
+APPROACH_SETTLE = 0.2
 
 #: Phases in the trace.
 APPROACH, WIPE, REVERSE, RETRACT = "approach", "wipe", "reverse", "retract"
@@ -117,7 +123,7 @@ class WipingStep:
         tangential_part: the part toward the wiping direction, orthogonal to ``normal`` (m).
         normal: the unit surface normal used (pointing away from the surface).
         in_contact: ``||F|| >= min_force``; False means the no-contact search step was taken.
-        force_magnitude: ``||F||`` (N) of the force given.
+        force_magnitude: ``||F||`` (N) of the force given, or ``F . n`` with ``along_normal``.
     """
 
     displacement: np.ndarray
@@ -142,6 +148,7 @@ def wiping_step(
     integral: float = 0.0,
     taper_angle: float = math.radians(10.0),
     normal: object | None = None,
+    along_normal: bool = False,
 ) -> WipingStep:
     """The paper's wiping law for one estimate: the Cartesian displacement of the gripper (m).
 
@@ -175,7 +182,13 @@ def wiping_step(
             does not flip with the noise of a nearly parallel ``F``; 0 disables the taper.
         normal: in contact, the surface normal ``n`` to step along (any non-zero length; away
             from the surface), e.g. a more heavily smoothed direction of ``F``; None takes
-            ``F / ||F||`` as the paper does. ``||F||`` is still the magnitude regulated.
+            ``F / ||F||`` as the paper does. ``||F||`` is still the magnitude regulated, unless
+            ``along_normal``.
+        along_normal: with ``normal`` given, regulate (and judge contact on) the force's signed
+            component along it, ``F . n``, instead of ``||F||``. Why: ``||F||`` of pure noise is
+            positive on average (about 1.6 times the per-axis error), so near ``k_F`` noise
+            reads as contact; the component along a normal known beforehand averages to zero
+            off the surface.
 
     Raises:
         ValueError: a non-finite or wrongly sized force, a zero or non-finite direction or
@@ -196,7 +209,7 @@ def wiping_step(
     d = _unit("direction", d)
     last = None if last_normal is None else _unit("last_normal", _vector("last_normal", last_normal))
     given = None if normal is None else _unit("normal", _vector("normal", normal))
-    mag = float(np.linalg.norm(f))
+    mag = float(f @ given) if along_normal and given is not None else float(np.linalg.norm(f))
     in_contact = mag >= fmin and mag > 1e-9
     if in_contact:
         n = f / mag if given is None else given
@@ -236,6 +249,11 @@ class WipingConfig:
       the paper's 5 N threshold): the approach stops once the filtered ``||F||`` (or the
       upward force: ``approach_vertical``) exceeds it on
       ``approach_debounce`` (3) consecutive estimates, so one noisy estimate does not end it.
+      ``approach_confirm`` (0: off; 1 s in :data:`LIMB_SETTINGS`, longer for a noisier estimate
+      in :func:`skills.clean_limb`): after the stop the robot stands still, skips 0.2 s and
+      averages the pressing force for this long; under ``min_force`` the stop was a run of
+      noise and the descent goes on. At twice the paper's error four of nine approaches on the
+      forearm (seed 0) had stopped in the air, and the wipe then hovered there.
     - ``step`` 0.75 mm per estimate, 2.25 cm/s at 30 Hz. The paper's 2 cm per step would be
       0.6 m/s at 30 Hz, twice the base's speed limit; the authors' code stepped 5 mm at its
       ~25 Hz loop, ~12 cm/s. Kinetic friction (cloth on vinyl, mu 0.4) tilts ``F`` ~22 deg
@@ -269,6 +287,17 @@ class WipingConfig:
       the slow normal lags where the surface turns: better than the paper's law at the
       paper's error (59 % cleaned against 36 %), worse at 0.58 of it (65 % against 72 %),
       so they are not the default.
+    - ``normal_prior`` (None), ``prior_weight`` 5 N, ``along_normal`` False: the surface normal
+      expected where the line runs (base frame; :func:`skills.clean_limb` takes it from its
+      wipe plan: the limb's cross-section at the line's offset), added with the weight of a
+      ``prior_weight`` force to the smoothed estimate of the normal. ``along_normal`` regulates
+      the force along the normal, ``F . n``, instead of ``||F||``, and judges contact on it:
+      noise alone gives ``||F||`` a mean near 1.6 times the per-axis error (5 N at twice the
+      paper's error: it read as contact in the air), while ``F . n`` averages zero there; the
+      approach then ends on ``F . normal_prior``. ``||F||`` in contact includes the friction,
+      so regulating ``F . n`` at ``k_F`` presses with a slightly larger ``||F||``.
+    - ``edge_after`` 0 m: the ``edge_angle`` rule is armed only after this much travel along
+      ``d`` (and ``stall_distance``); :func:`skills.clean_limb` sets 80 % of a planned line.
     - ``min_force`` (None: 0.5 ``contact_force`` = 2.5 N): below it the filtered ``F`` is
       mostly noise and its direction is not used: the law searches toward the surface along
       the last normal by ``search_step`` (0.5 mm, 1.5 cm/s, like the approach). "In contact"
@@ -315,6 +344,7 @@ class WipingConfig:
     contact_force: float = 5.0
     approach_force: float | None = None
     approach_debounce: int = 3
+    approach_confirm: float = 0.0
     gain: float = 0.0002
     step: float = 0.00075
     max_normal_step: float = 0.001
@@ -323,6 +353,10 @@ class WipingConfig:
     normal_filter: float | None = None
     normal_across_path: bool = False
     approach_vertical: bool = False
+    normal_prior: tuple[float, float, float] | None = None
+    prior_weight: float = 5.0
+    along_normal: bool = False
+    edge_after: float = 0.0
     search_step: float = 0.0005
     min_force: float | None = None
     edge_angle: float | None = math.radians(20.0)
@@ -347,10 +381,14 @@ class WipingConfig:
         positive = ("contact_force", "gain", "max_normal_step", "search_step", "max_drop", "no_contact_timeout",
                     "stall_distance",
                     "duration", "period", "approach_speed", "approach_travel", "max_pass_length")
-        nonneg = ("step", "joint_margin", "retract", "backoff", "integral_gain", "force_filter")
+        nonneg = ("step", "joint_margin", "retract", "backoff", "integral_gain", "force_filter", "prior_weight",
+                  "approach_confirm", "edge_after")
         if self.normal_filter is not None:
             _number(f"{o}.normal_filter", self.normal_filter, nonneg=True)
-        for name in ("normal_across_path", "approach_vertical"):
+        if self.normal_prior is not None:
+            prior = _vector(f"{o}.normal_prior", self.normal_prior)
+            object.__setattr__(self, "normal_prior", tuple(float(x) for x in _unit(f"{o}.normal_prior", prior)))
+        for name in ("normal_across_path", "approach_vertical", "along_normal"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{o}.{name} must be true or false, got {getattr(self, name)!r}")
         for name in positive:
@@ -445,6 +483,8 @@ class WipingResult:
         backed_off: how far the cloth was lifted off after a failure (m; see
             ``WipingConfig.backoff``), 0 when none was needed.
         final_position: the grasp centre at the end (base frame, m), where the run left it.
+        unconfirmed_touches: approach stops that the mean at rest did not confirm
+            (``approach_confirm``): runs of noise the descent went on through.
         reversals: ``{"t", "reason"}`` per reversal; reasons ``"edge"``, ``"min_z"``,
             ``"no_contact"``, ``"pass_length"``, ``"stalled"``, ``"joint_limit"``.
         trace: per control cycle: ``t`` (s since the call), ``phase`` (``"approach"``,
@@ -468,11 +508,13 @@ class WipingResult:
     trace: list[dict[str, object]] = field(default_factory=list)
     backed_off: float = 0.0
     final_position: list[float] | None = None
+    unconfirmed_touches: int = 0
 
     def to_dict(self) -> dict[str, object]:
         """JSON-serializable form."""
         return {
             "backed_off": self.backed_off,
+            "unconfirmed_touches": self.unconfirmed_touches,
             "final_position": None if self.final_position is None else list(self.final_position),
             "success": self.success,
             "reason": self.reason,
@@ -535,6 +577,7 @@ class _Wiper:
         self.direction = direction
         self.t0 = robot.now()
         self.trace: list[dict[str, object]] = []
+        self.unconfirmed = 0  # approach trips not confirmed at rest
         self.true_wrench_fn = getattr(robot, "true_wrench", None)
         self.contact_wrench_fn = getattr(robot, "contact_wrench", None) if self.true_wrench_fn is not None else None
         self.simulated = self.contact_wrench_fn is not None
@@ -695,19 +738,26 @@ class _Wiper:
         self.next_tick = self.robot.now()
 
     def approach(self) -> tuple[float, np.ndarray]:
-        """Move straight down until contact; return the contact height and the last normal."""
+        """Move straight down until contact; return the contact height and the last normal.
+
+        With ``approach_confirm``, a trip is confirmed at rest: the mean pressing force over
+        that time must reach ``min_force``, else the descent goes on (a run of noise, not a
+        touch)."""
         cfg, robot = self.cfg, self.robot
         status = robot.get_status()
         down = np.array([0.0, 0.0, -cfg.approach_travel])
         dq = cartesian_to_joints(robot, status, down)
         norm = float(np.linalg.norm(down))
+        moves = []
         for joint, delta in dq.items():
             if abs(delta) < 1e-9:
                 continue
             spec = robot.spec(joint)
             cur = status.position(joint)
             target = min(max(cur + delta, spec.lower), spec.upper)
-            robot.move_to(joint, target, min(cfg.approach_speed * abs(delta) / norm, spec.max_speed))
+            moves.append((joint, target, min(cfg.approach_speed * abs(delta) / norm, spec.max_speed)))
+        for move in moves:
+            robot.move_to(*move)
         start_z = self.grasp_position(status)[2]
         deadline = robot.now() + 1.5 * cfg.approach_travel / cfg.approach_speed + 1.0
         hits = 0
@@ -718,12 +768,17 @@ class _Wiper:
             self.record(APPROACH, est, status, pos)
             if is_new and est is not None:
                 f = self.filter(est)
-                pressed = float(f[2]) if cfg.approach_vertical else float(np.linalg.norm(f))
-                if pressed > cfg.approach_force_n:
+                if self.pressing(f) > cfg.approach_force_n:
                     hits += 1
                     if hits >= cfg.approach_debounce:
                         robot.stop()
-                        return float(pos[2]), f / float(np.linalg.norm(f))
+                        if cfg.approach_confirm <= 0 or self.confirm_contact():
+                            return float(pos[2]), f / float(np.linalg.norm(f))
+                        self.unconfirmed += 1
+                        hits = 0
+                        deadline += cfg.approach_confirm + 0.5
+                        for move in moves:
+                            robot.move_to(*move)
                 else:
                     hits = 0
             travelled = start_z - pos[2]
@@ -733,6 +788,33 @@ class _Wiper:
                 robot.stop()
                 raise _Abort(NO_CONTACT, f"no contact above {cfg.approach_force_n} N within "
                                          f"{travelled:.3f} m of descent")
+
+    def pressing(self, f: np.ndarray) -> float:
+        """How hard the cloth presses in the approach (N): the force along the expected normal
+        (``along_normal`` with a ``normal_prior``), the upward force (``approach_vertical``),
+        else ``||F||``."""
+        cfg = self.cfg
+        if cfg.along_normal and cfg.normal_prior is not None:
+            return float(f @ np.asarray(cfg.normal_prior))
+        return float(f[2]) if cfg.approach_vertical else float(np.linalg.norm(f))
+
+    def confirm_contact(self) -> bool:
+        """At rest for ``approach_confirm`` s: does the mean pressing force of the new raw
+        estimates reach ``min_force``? Frames right after the stop are skipped (the error that
+        tripped the approach is correlated over ~0.2 s)."""
+        cfg, robot = self.cfg, self.robot
+        start = robot.now() + APPROACH_SETTLE
+        end = start + cfg.approach_confirm
+        values = []
+        while robot.now() < end:
+            self.tick()
+            est, status, is_new = self.read()
+            self.record(APPROACH, est, status, self.grasp_position(status))
+            if is_new and est is not None:
+                self.filter(est)
+                if est.t >= start:
+                    values.append(self.pressing(est.force))
+        return bool(values) and float(np.mean(values)) >= cfg.min_force_n
 
     def filter(self, est: WrenchEstimate) -> np.ndarray:
         """First-order low-pass of the estimated force (base frame), time constant ``force_filter``."""
@@ -756,6 +838,8 @@ class _Wiper:
         if n is None:
             return None
         n = n.copy()
+        if cfg.normal_prior is not None:
+            n = n + cfg.prior_weight * np.asarray(cfg.normal_prior)
         if cfg.normal_across_path:
             n = n - float(n @ self.direction) * self.direction
         return n if float(np.linalg.norm(n)) > 1e-6 else None
@@ -765,7 +849,7 @@ class _Wiper:
         return wiping_step(
             force, cfg.contact_force, self.direction, gain=cfg.gain, step=cfg.step,
             last_normal=last_normal, min_force=cfg.min_force_n, max_normal_step=cfg.max_normal_step,
-            search_step=cfg.search_step, integral=integral, normal=self.normal(),
+            search_step=cfg.search_step, integral=integral, normal=self.normal(), along_normal=cfg.along_normal,
         )
 
     def joint_step(self, status: RobotStatus, pos: np.ndarray, dx: np.ndarray, min_z: float) -> dict[str, float]:
@@ -840,11 +924,12 @@ class _Wiper:
             while len(progress) > 2 and progress[1][0] <= now - cfg.no_contact_timeout:
                 progress.pop(0)
             # friction leans F toward d until the cloth slides the new way: no edge test before
-            edge_armed = travelled >= cfg.stall_distance
+            edge_armed = travelled >= max(cfg.stall_distance, cfg.edge_after)
             if step.in_contact:
                 last_contact_t, last_contact_p = now, odom
-                last_lean = force / mag  # the force's own direction (the normal may be smoothed)
-                leaning = edge_armed and float(force @ self.direction) > sin_edge * mag
+                fn = float(np.linalg.norm(force))
+                last_lean = force / fn  # the force's own direction (the normal may be smoothed)
+                leaning = edge_armed and float(force @ self.direction) > sin_edge * fn
                 edge_hits = edge_hits + 1 if leaning else 0
             if pos[2] > min_z + 0.005:
                 min_z_armed = True
@@ -966,6 +1051,7 @@ class _Wiper:
             trace=self.trace,
             backed_off=backed_off,
             final_position=self._final_position(),
+            unconfirmed_touches=self.unconfirmed,
         )
 
     def _final_position(self) -> list[float] | None:

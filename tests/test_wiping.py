@@ -10,6 +10,7 @@ back-and-forth along one line can clean.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -159,6 +160,38 @@ def test_a_given_normal_steers_the_step_but_the_magnitude_stays_the_forces() -> 
     assert not air.in_contact and air.displacement[2] < 0 and air.displacement[0] == 0.0
 
 
+def test_along_the_normal_the_law_regulates_the_normal_component() -> None:
+    """``along_normal``: the force regulated (and the contact judged) is F . n. A force of 4 N
+    up and 3 N sideways has ||F|| = 5 N (no step in the paper's law) but presses 4 N: the law
+    steps 1 N's worth toward the surface; 6 N sideways alone is no contact at all."""
+    f = [3.0, 0.0, 4.0]
+    paper = wiping_step(f, K_F, X, gain=0.0002, step=0.001, normal=UP)
+    along = wiping_step(f, K_F, X, gain=0.0002, step=0.001, normal=UP, along_normal=True)
+    np.testing.assert_allclose(paper.normal_part, [0.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(along.normal_part, [0.0, 0.0, -0.0002])  # (4 - 5) N along z
+    assert along.force_magnitude == pytest.approx(4.0) and along.in_contact
+    sideways = wiping_step([6.0, 0.0, 0.0], K_F, X, gain=0.0002, step=0.001, normal=UP, along_normal=True,
+                           min_force=2.5, last_normal=UP)
+    assert not sideways.in_contact and sideways.displacement[2] < 0  # searches down for the surface
+
+
+def test_along_the_normal_pure_noise_does_not_read_as_contact() -> None:
+    """Why ``along_normal``: ||F|| of noise alone averages about 1.6 times the per-axis error
+    (here 3 N, the paper's error twice over on Fz is 5 N), so near k_F noise reads as contact;
+    its component along a known normal averages zero."""
+    rng = np.random.default_rng(0)
+    noise = rng.normal(0.0, 3.0, size=(2000, 3))
+    norms = [wiping_step(f, K_F, X, gain=0.0002, step=0.001).force_magnitude for f in noise]
+    along = [wiping_step(f, K_F, X, gain=0.0002, step=0.001, normal=UP, along_normal=True).force_magnitude
+             for f in noise]
+    assert np.mean(norms) > 4.0  # 1.6 x 3 N = 4.8 N: close to the 5 N contact force
+    assert abs(np.mean(along)) < 0.2
+    contact = [wiping_step(f, K_F, X, gain=0.0002, step=0.001, normal=UP, along_normal=True, min_force=2.5).in_contact
+               for f in noise]
+    paper_contact = [wiping_step(f, K_F, X, gain=0.0002, step=0.001, min_force=2.5).in_contact for f in noise]
+    assert np.mean(contact) < 0.25 < 0.75 < np.mean(paper_contact)  # ~0.2 against ~0.9
+
+
 def test_the_smoothed_normal_options_are_validated() -> None:
     cfg = WipingConfig()
     assert cfg.normal_filter is None and not cfg.normal_across_path and not cfg.approach_vertical  # the paper's law
@@ -170,6 +203,15 @@ def test_the_smoothed_normal_options_are_validated() -> None:
         WipingConfig(normal_across_path="yes")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="approach_vertical"):
         WipingConfig(approach_vertical=1)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="along_normal"):
+        WipingConfig(along_normal="yes")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="normal_prior"):
+        WipingConfig(normal_prior=(0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="normal_prior"):
+        WipingConfig(normal_prior=(0.0, 1.0))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="approach_confirm"):
+        WipingConfig(approach_confirm=-1.0)
+    assert WipingConfig(normal_prior=(0.0, 0.0, 2.0)).normal_prior == (0.0, 0.0, 1.0)  # made a unit vector
 
 
 @pytest.mark.parametrize(
@@ -268,12 +310,14 @@ def noisy_run() -> tuple[MockStretch, WipingResult]:
 
 
 def test_the_limb_settings_lag_a_little_without_noise() -> None:
-    """The smoothed normal of LIMB_SETTINGS lags where the forearm's normal turns (its ends):
-    0.39 N of force error measured without noise, against the paper's law's 0.09 N above."""
+    """The smoothed normal of LIMB_SETTINGS lags where the forearm's normal turns (its ends),
+    and they regulate the force along that normal, not ||F||: 0.92 N of error in ||F|| measured
+    without noise (0.28 N regulating ||F||), against the paper's law's 0.09 N above; the same
+    area is cleaned (0.685)."""
     robot = forearm_robot(seed=0, sensor=NOISELESS)
     res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(**LIMB_SETTINGS))
     assert res.success and res.passes_completed == 4
-    assert res.true_force_error < 0.5
+    assert res.true_force_error < 1.2
     assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.68
 
 
@@ -391,6 +435,41 @@ def test_no_surface_below_ends_with_no_contact() -> None:
     assert not res.success and res.reason == "no_contact"
     assert res.passes_completed == 0 and all(c["phase"] == "approach" for c in res.trace)
     assert at_rest(robot)
+
+
+class UpwardBlip:
+    """The robot's sensor, reading ``force`` N more upward force (base frame) between driver
+    times ``t0`` and ``t1``: a run of error in the air, as the estimate makes at twice the
+    paper's error."""
+
+    def __init__(self, robot: MockStretch, t0: float, t1: float, force: float = 9.0) -> None:
+        self.robot, self.t0, self.t1, self.force = robot, t0, t1, force
+
+    def read(self) -> WrenchEstimate | None:
+        est = self.robot.wrench_sensor.read()
+        if est is None or not self.t0 <= est.t <= self.t1:
+            return est
+        r = self.robot.kinematics.sensor_to_base(self.robot.get_status())
+        w = est.wrench.copy()
+        w[:3] += r.T @ np.array([0.0, 0.0, self.force])
+        return dataclasses.replace(est, wrench=w, raw=w)
+
+
+def test_the_approach_confirms_a_touch_at_rest() -> None:
+    """A run of error in the air trips the approach; with ``approach_confirm`` the robot stands
+    still, sees the mean fall back toward zero and goes on down to the forearm."""
+    cfg = WipingConfig(approach_vertical=True, passes=1, duration=20.0)
+    blind = forearm_robot(sensor=NOISELESS)
+    res = wipe(blind, UpwardBlip(blind, 3.0, 3.5), (-1.0, 0.0, 0.0), cfg)
+    start_z = res.trace[0]["position"][2]
+    first = [c for c in res.trace if c["phase"] != "approach"][0]
+    assert first["true_wrench"] is not None and np.linalg.norm(first["true_wrench"][:3]) < 0.1  # began in the air
+    robot = forearm_robot(sensor=NOISELESS)
+    res = wipe(robot, UpwardBlip(robot, 3.0, 3.5), (-1.0, 0.0, 0.0), dataclasses.replace(cfg, approach_confirm=1.0))
+    first = [c for c in res.trace if c["phase"] != "approach"][0]
+    assert np.linalg.norm(first["true_wrench"][:3]) > 2.5  # began on the forearm
+    assert first["position"][2] < start_z - 0.03
+    assert res.success and min(res.true_contact_fraction) > 0.9 and res.unconfirmed_touches >= 1
 
 
 # ------------------------------------------------------------------------------------- safety
