@@ -9,7 +9,8 @@ It stops the robot and says why (a :class:`StopReason`, a string enum a log can 
   burst of dropped frames, a camera that stopped);
 - an estimate is not a finite 6-vector (``invalid_estimate``) or its source marked it unusable
   (``invalid_image`` for an image the model was not trained for, else ``invalid_estimate``);
-- the force magnitude exceeds a limit (default 25 N, as in the authors' demos: ``force_limit``);
+- the force magnitude exceeds a limit (default 25 N, as in the authors' demos: ``force_limit``),
+  on the mean of the newest three estimates (0.1 s), or on one estimate by half as much again;
 - new estimates stop moving (``frozen_estimate``, :class:`~controllers.plausibility.FrozenDetector`);
 - the motor efforts report a load the estimate does not explain (``effort_mismatch``,
   :class:`~controllers.plausibility.EffortCrossCheck`);
@@ -35,6 +36,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Iterator, Mapping
@@ -108,7 +110,16 @@ class SafetyConfig:
     """Limits of the safety monitor.
 
     Attributes:
-        force_limit: largest allowed ‖F‖ of an estimate (N).
+        force_limit: largest allowed ‖F‖ (N) of the mean force of the newest ``force_window``
+            estimates.
+        force_window: how many of the newest estimates (distinct captures) the limit averages;
+            1 judges each estimate alone. Why 3 (0.1 s at 30 Hz): at twice the paper's error
+            (Fz 5 N per frame) single estimates over 25 N while wiping at 5 N ended 4 of 20
+            cleaning trials (``examples/run_tasks.py --noise-scale 2``, seed 0), with the
+            true force under 12 N; the mean of three has a third less noise, and a true force
+            that crosses the limit is seen one frame (33 ms) later on average.
+        spike_factor: one estimate over ``spike_factor`` times ``force_limit`` (37.5 N) stops
+            at once, without waiting for the window.
         stale_timeout: longest allowed age of the newest estimate (s, from its capture time),
             and the longest wait for the first one. Why 0.19 s: at 30 Hz with two frames of
             latency a fresh estimate is 67-100 ms old, and two dropped frames in a row (the
@@ -124,6 +135,8 @@ class SafetyConfig:
     """
 
     force_limit: float = 25.0
+    force_window: int = 3
+    spike_factor: float = 1.5
     stale_timeout: float = 0.19
     joint_limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     limit_tolerance: float = 1e-4
@@ -131,6 +144,12 @@ class SafetyConfig:
     effort_check: EffortCheckConfig | None = field(default_factory=EffortCheckConfig)
 
     def __post_init__(self) -> None:
+        w = self.force_window
+        if isinstance(w, bool) or not isinstance(w, (int, np.integer)) or w < 1:
+            raise ValueError(f"SafetyConfig.force_window must be a positive integer, got {w!r}")
+        sf = self.spike_factor
+        if isinstance(sf, bool) or not isinstance(sf, (int, float)) or not math.isfinite(sf) or sf < 1:
+            raise ValueError(f"SafetyConfig.spike_factor must be a number >= 1, got {sf!r}")
         for name in ("force_limit", "stale_timeout"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
@@ -188,12 +207,14 @@ class SafetyMonitor:
         self._frozen = FrozenDetector(self.config.frozen) if self.config.frozen is not None else None
         self._efforts = (EffortCrossCheck(robot.kinematics, self.config.effort_check)
                          if self.config.effort_check is not None else None)
+        self._forces: deque[tuple[float, np.ndarray]] = deque(maxlen=self.config.force_window)
 
     def reset(self) -> None:
         """Forget a trip, restart the freshness clock and re-reference the plausibility checks
         (before the next motion, with the robot at rest)."""
         self.trip = None
         self._started = self.robot.now()
+        self._forces.clear()
         if self._frozen is not None:
             self._frozen.reset()
         if self._efforts is not None:
@@ -227,9 +248,9 @@ class SafetyMonitor:
             age = now - estimate.t
             if estimate.stale or age > cfg.stale_timeout:
                 return self._stop(STALE_ESTIMATE, f"newest estimate is {age:.3f} s old (limit {cfg.stale_timeout} s)", now)
-            f = float(np.linalg.norm(w[:3]))
-            if f > cfg.force_limit:
-                return self._stop(FORCE_LIMIT, f"|F| = {f:.2f} N exceeds {cfg.force_limit} N", now)
+            detail = self._force_check(estimate.t, w[:3])
+            if detail is not None:
+                return self._stop(FORCE_LIMIT, detail, now)
             if self._frozen is not None or self._efforts is not None:
                 vectors = sensor_frame_vectors(estimate, self.robot.kinematics, status)
                 if vectors is not None:
@@ -253,6 +274,21 @@ class SafetyMonitor:
             lo, hi = max(lo, spec.lower), min(hi, spec.upper)
             if not lo - tol <= p <= hi + tol:
                 return self._stop(JOINT_LIMIT, f"{joint} at {p:.4f} is outside [{lo:.4f}, {hi:.4f}]", now)
+        return None
+
+    def _force_check(self, t: float, force: np.ndarray) -> str | None:
+        """The force limit on the mean of the newest ``force_window`` estimates (an estimate
+        read again is not counted twice), and on this one alone at ``spike_factor`` times it."""
+        cfg = self.config
+        f = float(np.linalg.norm(force))
+        if f > cfg.spike_factor * cfg.force_limit:
+            return f"|F| = {f:.2f} N of one estimate exceeds {cfg.spike_factor:g} x {cfg.force_limit:g} N"
+        if not self._forces or self._forces[-1][0] != t:
+            self._forces.append((t, np.array(force, dtype=float)))
+        mean = float(np.linalg.norm(np.mean([v for _, v in self._forces], axis=0)))
+        if mean > cfg.force_limit:
+            n = len(self._forces)
+            return f"|F| = {mean:.2f} N (mean of the newest {n} estimate{'s' if n > 1 else ''}) exceeds {cfg.force_limit} N"
         return None
 
     def fail(self, reason: str, detail: str) -> SafetyTrip:

@@ -90,3 +90,50 @@ def test_config_validation() -> None:
         SafetyConfig(joint_limits={"elbow": (0, 1)})
     with pytest.raises(ValueError, match="lower < upper"):
         SafetyConfig(joint_limits={"lift": (1.0, 0.5)})
+
+
+def _at(robot: MockStretch, t: float, force) -> WrenchEstimate:
+    """An estimate captured at driver time ``t`` (read now)."""
+    return WrenchEstimate(t=t, wrench=np.r_[force, 0, 0, 0], covariance=np.eye(6), frame="base")
+
+
+def test_the_force_limit_judges_the_mean_of_the_newest_three_estimates() -> None:
+    """One estimate of 30 N among 5 N ones (noise: the mean of three is 13.3 N) does not stop the
+    robot; a force that stays over the limit does, on the estimate that lifts the mean of three
+    over it; one estimate over 1.5 times the limit (37.5 N) stops at once."""
+    robot = _moving_robot()
+    monitor = SafetyMonitor(robot)
+    t = robot.now()
+    for k, fz in enumerate([5.0, 5.0, 30.0, 5.0]):
+        assert monitor.check(_at(robot, t - 0.1 + 0.02 * k, (0.0, 0.0, fz))) is None
+    # reading the same 30 N estimate again and again is one estimate, not three
+    monitor = SafetyMonitor(robot)
+    for _ in range(5):
+        assert monitor.check(_at(robot, t, (0.0, 0.0, 5.0))) is None
+    spike = _at(robot, t + 1e-3, (0.0, 0.0, 30.0))
+    for _ in range(3):
+        assert monitor.check(spike) is None
+    # a sustained 28 N: the mean of three passes 25 N on its third estimate (5, 28, 28 average
+    # 20.3 N; 28, 28, 28 is 28 N)
+    monitor = SafetyMonitor(robot)
+    trips = [monitor.check(_at(robot, t + 0.01 * k, (0.0, 0.0, f))) for k, f in enumerate([5.0, 28.0, 28.0, 28.0])]
+    assert trips[:3] == [None, None, None] and trips[3] is not None and trips[3].reason == FORCE_LIMIT
+    assert "mean of the newest 3" in trips[3].detail
+    _assert_stopped(robot)
+    robot = _moving_robot()
+    monitor = SafetyMonitor(robot)
+    assert monitor.check(_at(robot, robot.now(), (0.0, 0.0, 5.0))) is None
+    trip = monitor.check(_at(robot, robot.now() + 1e-3, (0.0, 0.0, 38.0)))
+    assert trip is not None and trip.reason == FORCE_LIMIT and "one estimate" in trip.detail
+    _assert_stopped(robot)
+    # force_window 1 judges each estimate alone, as before
+    robot = _moving_robot()
+    monitor = SafetyMonitor(robot, SafetyConfig(force_window=1))
+    assert monitor.check(_at(robot, robot.now(), (0.0, 0.0, 26.0))).reason == FORCE_LIMIT
+
+
+@pytest.mark.parametrize("kwargs", [{"force_window": 0}, {"force_window": 2.5}, {"spike_factor": 0.5},
+                                    {"spike_factor": float("nan")}])
+def test_bad_force_window_settings_raise(kwargs) -> None:
+    with pytest.raises(ValueError, match=next(iter(kwargs))):
+        SafetyConfig(**kwargs)
