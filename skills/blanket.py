@@ -73,16 +73,19 @@ LOWER_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.004, debounce=2)
 LOWER_STOP = StopCondition(force_axis="z", force_sign=1, force_threshold=4.0, debounce=2)
 
 #: The grasp's contact confirmation: after the descent stops on the estimate, the gripper stands
-#: still for ``confirm_s`` (default 0.5 s, 15 frames) and the mean vertical force must reach this
-#: fraction of the threshold, else the stop was noise and the descent goes on. Why 1: at rest
-#: on the blanket the fingertips mostly press with more than the threshold (the descent braked
-#: past the touch: at least 5 N in throwaway runs of the 20 seed-0 grasp trials at 0.58,
-#: 1 and 1.15 times the paper's error, at the earlier 3 cm/s; on a soft mattress met slowly
-#: it can read less, which :data:`MAX_PRESSES` covers); in free air the mean of 15 estimates at the paper's
-#: error (Fz 2.5 N per frame, half of its variance correlated over 0.2 s) errs with a std of
-#: about 1.3 N, so a false stop is confirmed about 1 % of the time (at 0.75 one of ten trials
-#: was).
+#: still for ``confirm_s`` (:data:`CONFIRM_S`, 1 s at the paper's error, longer for a noisier
+#: estimate) and the mean vertical force must reach this fraction of the threshold, else the
+#: stop was noise and the descent goes on. Why 1: at rest on the blanket the fingertips mostly
+#: press with more than the threshold (the descent braked past the touch); on a soft mattress
+#: met slowly it can read less, which :data:`MAX_PRESSES` covers. Why 1 s (it was 0.5 s): at
+#: twice the paper's error a 1.7-1.9 s look (0.5 s scaled by the noise) read 3.0-4.3 N in the
+#: air and closed on nothing in 3 of 10 grasps (seed 0); 1 s scaled gives 3.5 s there and 9 of
+#: 10, and at the paper's error 10 of 10 as before.
 CONFIRM_FRACTION = 1.0
+#: The confirmation's time at the paper's error (s), and the longest it is made for a noisier
+#: estimate (:meth:`~skills.common.SkillContext.averaging_time`: about 3.5 s at twice the error).
+CONFIRM_S = 1.0
+CONFIRM_MAX_S = 5.0
 #: Frames skipped before the confirmation's average (s): the error that tripped the stop is
 #: correlated over 0.2 s and would still be in the first frames after it.
 CONFIRM_SETTLE_S = 0.3
@@ -99,7 +102,10 @@ CONFIRM_SETTLE_S = 0.3
 GRASP_SPEED = 0.02
 GRASP_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.0075, debounce=2)
 #: Unconfirmed stops after which the grasp gives up (``no_contact``): the estimate is too noisy.
-MAX_FALSE_TRIPS = 3
+#: Why 8 (it was 3): at twice the paper's error the descent stops on noise four or more times
+#: on the way down (3 of 10 grasps gave up at 3, seed 0); the travel and the timeout still
+#: bound the descent.
+MAX_FALSE_TRIPS = 8
 #: A confirmation that reads between ``PRESS_FRACTION`` of the threshold and the threshold
 #: presses ``PRESS_STEP_M`` (m) deeper and looks again, up to ``MAX_PRESSES`` times, before the
 #: stop counts as noise. Why: on a soft mattress (240 N/m per contact sphere) met at 0.75 cm/s
@@ -126,7 +132,7 @@ def grasp_blanket(
     relieve: float = 0.006,
     debounce: int | None = None,
     empty_closed_aperture_m: float = 0.0,
-    confirm_s: float = 0.5,
+    confirm_s: float | None = None,
     safety: SafetyConfig | None = None,
     gravity: GravityCompensation | None = None,
 ) -> SkillResult:
@@ -158,7 +164,9 @@ def grasp_blanket(
             resumes (at most :data:`MAX_FALSE_TRIPS` times; ``metrics["false_trips"]``). A mean
             between half the threshold and the threshold first presses 3 mm deeper and looks
             again (at most :data:`MAX_PRESSES` times; ``metrics["presses"]``). 0: no
-            confirmation, the first stop counts.
+            confirmation, the first stop counts. None (default): :data:`CONFIRM_S` (1 s)
+            at the paper's error, longer for a noisier estimate, as the noise the tare
+            measured needs (at most :data:`CONFIRM_MAX_S`; ``metrics["confirm_s"]``).
         safety: limits of the safety monitor (default 25 N, 0.19 s, frozen-output and effort
             cross-checks).
         gravity: gravity compensation; the wrench is tared at the start pose anyway.
@@ -187,13 +195,15 @@ def grasp_blanket(
     lift_height = check_positive("lift_height", lift_height)
     check_lift_room("lift_height", robot, lift_height)
     relieve = check_nonneg("relieve", relieve)
-    confirm_s = check_nonneg("confirm_s", confirm_s)
+    confirm_s = None if confirm_s is None else check_nonneg("confirm_s", confirm_s)
     empty_closed_aperture_m = check_nonneg("empty_closed_aperture_m", empty_closed_aperture_m)
     ctx = SkillContext.open(robot, sensor, safety, gravity)
     metrics: dict[str, object] = {"threshold_n": threshold}
 
     def body() -> SkillResult:
         ctx.tare(working_force=threshold)
+        confirm = ctx.averaging_time(CONFIRM_S, CONFIRM_MAX_S) if confirm_s is None else confirm_s
+        metrics["confirm_s"] = confirm
         travel_left, time_left, descent, false_trips = max_travel, timeout, 0.0, 0
         while True:
             start = ctx.grasp_position()
@@ -209,10 +219,10 @@ def grasp_blanket(
                            contact_force_n=None if move.trip_wrench is None else move.trip_wrench[2])
             if not move.contact or move.stop_reason != "contact":
                 return ctx.result("grasp_blanket", False, _reason(move), metrics, _why(move, ctx))
-            if confirm_s == 0.0:
+            if confirm == 0.0:
                 break
             ctx.phase = "confirm contact"
-            mean, _ = ctx.hold_and_measure(confirm_s, settle=CONFIRM_SETTLE_S)
+            mean, _ = ctx.hold_and_measure(confirm, settle=CONFIRM_SETTLE_S)
             presses = 0
             while PRESS_FRACTION * threshold <= mean[2] < CONFIRM_FRACTION * threshold and presses < MAX_PRESSES:
                 # a light contact (a soft mattress met slowly) or noise: press a little deeper, look again
@@ -221,7 +231,7 @@ def grasp_blanket(
                 ctx.wait_until_stopped(timeout=5.0)
                 presses += 1
                 ctx.phase = "confirm contact"
-                mean, _ = ctx.hold_and_measure(confirm_s, settle=CONFIRM_SETTLE_S)
+                mean, _ = ctx.hold_and_measure(confirm, settle=CONFIRM_SETTLE_S)
             metrics["presses"] = metrics.get("presses", 0) + presses  # type: ignore[operator]
             metrics["confirm_force_n"] = float(mean[2])
             if mean[2] >= CONFIRM_FRACTION * threshold:

@@ -98,13 +98,24 @@ PERIOD = 1 / 30
 #: Stop reason of a skill that refuses a sensor too noisy for it (:meth:`SkillContext.tare`).
 ESTIMATE_TOO_NOISY = "estimate_too_noisy"
 #: Standard deviations of the force magnitude's noise that must fit between a skill's working
-#: force and the force limit. Why 3.5: at the paper's error the noise is 2.9 N (10.2 N at 3.5
-#: sigmas, far inside the 22 N from the grasp's 3 N to the 25 N limit); at three times it,
-#: 8.8 N, the monitor stopped the skills on the force limit in most trials, and with 3 sigmas
-#: one of 40 trials there still passed the check on a tare that happened to read quiet and
-#: ended on the force limit. At twice the error (5.8 N) cleaning at 5 N is refused: it
-#: cleaned under 35 % there (``examples/robustness.py``).
-NOISE_SIGMAS = 3.5
+#: force and the force limit. Why 2.8: at the paper's error the noise at rest reads 2.9-3.3 N
+#: (9 N at 2.8 sigmas, far inside the 22 N from the grasp's 3 N to the 25 N limit); at twice
+#: it, 5.6-5.9 N over the longer tare, cleaning at 5 N fits (16.5 N of its 20 N), and with the
+#: monitor's 0.1 s force window the skills there reach 9/10 and 90 % (``examples/robustness.py``);
+#: at three times it, 8.7 N, every skill is refused (24 N against at most 22.5 N). The
+#: earlier 3.5 was set for a per-estimate limit, on which twice the error ended 4 of 20
+#: cleaning trials.
+NOISE_SIGMAS = 2.8
+
+#: The force noise at rest (N, the norm of the tare's per-axis spread) that the skills' averaging
+#: times are set for: about the paper's error (its Euclidean RMSE is 2.9 N; the tare reads
+#: 2.9-3.3 N). A mean at rest errs as ``sigma / sqrt(T)`` (the error is correlated over ~0.2 s,
+#: so frames do not average faster than that), so a noisier estimate needs ``(sigma /
+#: REFERENCE_NOISE_N)²`` times as long to tell a contact from a run of noise
+#: (:meth:`SkillContext.averaging_time`).
+REFERENCE_NOISE_N = 3.0
+#: The longest tare, as a multiple of its samples at the paper's error (4: 8 s instead of 2 s).
+LONGEST_TARE_FACTOR = 4.0
 
 
 class SkillAbort(Exception):
@@ -132,6 +143,8 @@ class SkillContext:
     #: distance backed off after failures so far (m)
     backed_off: float = 0.0
     backoff_detail: str = ""
+    #: the force noise at rest (N, norm of the tare's per-axis spread); None before the tare
+    noise: float | None = None
 
     @classmethod
     def open(
@@ -179,7 +192,12 @@ class SkillContext:
 
     def tare(self, n: int = TARE_SAMPLES, working_force: float | None = None) -> None:
         """Zero the wrench at the present pose (at rest, out of contact), on the mean of ``n``
-        new estimates (default :data:`TARE_SAMPLES`).
+        new estimates (default :data:`TARE_SAMPLES`), or more for a noisy estimate.
+
+        The tare's spread is the noise at rest (:attr:`noise`); when it exceeds
+        :data:`REFERENCE_NOISE_N` the tare is taken again over ``(noise / 3 N)²`` times as many
+        estimates (at most :data:`LONGEST_TARE_FACTOR` times), since its own error stays in
+        every later reading.
 
         With ``working_force`` (N, the force the skill will press or pull with), refuse a
         sensor too noisy for the skill: :class:`SkillAbort` with ``estimate_too_noisy`` when
@@ -187,14 +205,12 @@ class SkillContext:
         tare's spread) would reach the safety monitor's force limit from that force, since the
         monitor would then stop the skill on noise alone. Nothing has moved at that point."""
         self.phase = "tare"
-        try:
-            tare = self.source.tare(n=n, timeout=max(1.0, 4 * n * PERIOD))
-        except TimeoutError as exc:
-            self.robot.stop()
-            seen = self.monitor.received or self.source.source.read() is not None
-            raise SkillAbort(STALE_ESTIMATE if seen else NO_ESTIMATE, str(exc)) from exc
-        if working_force is not None and tare.spread is not None:
-            sigma = float(np.linalg.norm(tare.spread[:3]))
+        self._tare_once(n)
+        longer = self.averaging_samples(n)
+        if longer > n:
+            self._tare_once(longer)
+        if working_force is not None and self.noise is not None:
+            sigma = self.noise
             room = self.monitor.config.force_limit - working_force
             if NOISE_SIGMAS * sigma > room:
                 self.robot.stop()
@@ -203,6 +219,30 @@ class SkillContext:
                                  f"{NOISE_SIGMAS:g} times that exceeds the {room:.1f} N between the working force "
                                  f"({working_force:g} N) and the force limit ({self.monitor.config.force_limit:g} N): "
                                  "the robot did not move")
+
+    def _tare_once(self, n: int) -> None:
+        try:
+            tare = self.source.tare(n=n, timeout=max(1.0, 4 * n * PERIOD))
+        except TimeoutError as exc:
+            self.robot.stop()
+            seen = self.monitor.received or self.source.source.read() is not None
+            raise SkillAbort(STALE_ESTIMATE if seen else NO_ESTIMATE, str(exc)) from exc
+        if tare.spread is not None:
+            self.noise = float(np.linalg.norm(tare.spread[:3]))
+
+    def averaging_samples(self, n: int) -> int:
+        """How many estimates to average where ``n`` suffice at the paper's error: ``n`` times
+        ``(noise / REFERENCE_NOISE_N)²``, at least ``n``, at most :data:`LONGEST_TARE_FACTOR`
+        times ``n``."""
+        return int(round(n * self.averaging_time(1.0, LONGEST_TARE_FACTOR)))
+
+    def averaging_time(self, base: float, longest: float) -> float:
+        """How long (s) to average at rest where ``base`` s suffice at the paper's error:
+        ``base`` times ``(noise / REFERENCE_NOISE_N)²`` (the noise measured by the tare), at least
+        ``base`` and at most ``longest``; ``base`` before a tare."""
+        if self.noise is None:
+            return base
+        return float(min(longest, max(base, base * (self.noise / REFERENCE_NOISE_N) ** 2)))
 
     def sample(self) -> np.ndarray | None:
         """Read the source, check safety (raising :class:`SkillAbort` on a trip), and record a trace point."""

@@ -71,12 +71,17 @@ def clean_limb(
         robot: a driver holding a cloth. On :class:`~robot_io.MockStretch` the cloth is handed
             over if the gripper holds none, and the limb's pose comes from the scene.
         limb: ``"forearm"`` or ``"thigh"`` (any limb name of the scene on MockStretch).
-        contact_force: the force to hold (N, ‖F‖; paper: 5 N); also the approach threshold.
+        contact_force: the force to hold (N; paper: 5 N, on ‖F‖; with the default settings the
+            force along the line's expected normal); also the approach threshold.
         sensor: wrench source (sensor frame); default the robot's own.
         config: wiping settings; ``contact_force`` overrides its ``contact_force``; ``passes``
             is per line (default 1); the default is
             :data:`controllers.wiping.LIMB_SETTINGS` (a smoothed normal across the path: the
-            lines run along the limb).
+            lines run along the limb; the force regulated along it). Per line the skill sets
+            ``normal_prior`` (the limb's normal under the line on MockStretch; straight up on a
+            real robot), ``edge_after`` (80 % of a planned line's length), and scales the tare
+            and ``approach_confirm`` with the noise its tare measured
+            (:meth:`skills.common.SkillContext.averaging_time`).
         direction: on a real robot, the wiping direction along the limb (base frame); on
             MockStretch taken from the limb's axis.
         lateral_offsets: on a real robot, offsets (m) of each line across the limb from
@@ -163,7 +168,8 @@ def clean_limb(
 
         slack = max(0.0, hover - MIN_HOVER)
         try:
-            for i, (target, d, length) in enumerate(plan):
+            for i, (target, d, length, normal) in enumerate(plan):
+                line_cfg = _line_config(ctx, cfg, normal, length)
                 ctx.phase = f"reposition {i}"
                 _go_above(ctx, target, slack)
                 start = _odom_grasp(robot)
@@ -171,7 +177,7 @@ def clean_limb(
                 for attempt in range(1 + max_retries):
                     ctx.phase = f"wipe {i}"
                     ctx.approach = {"lift": -1.0}  # the cloth presses down on the limb
-                    res = wipe(robot, ctx.source.source, d, cfg, monitor=ctx.monitor, gravity=gravity)
+                    res = wipe(robot, ctx.source.source, d, line_cfg, monitor=ctx.monitor, gravity=gravity)
                     ctx.backed_off += res.backed_off
                     t_start = ctx.robot.now() - res.duration
                     for p in res.trace:
@@ -205,6 +211,33 @@ def clean_limb(
     return ctx.run("clean_limb", metrics, body)
 
 
+#: A line's pass may reverse at the limb's end (the wiper's ``edge_angle`` rule) only after this
+#: fraction of the line's planned length: at twice the paper's error the noise leaned the
+#: estimate past the rule within 2 s of most passes; a pass that still reverses early is
+#: resumed below (80 %). Throwaway runs at twice the error, forearm seed 0: 54 % cleaned
+#: without, 99 % with (and the confirmation below).
+EDGE_AFTER_FRACTION = 0.8
+#: The longest (s) a line's approach confirmation at rest is made for a noisy estimate: the
+#: config's ``approach_confirm`` (1 s in LIMB_SETTINGS) times ``(noise / 3 N)²``
+#: (:meth:`~skills.common.SkillContext.averaging_time`; 4 s at twice the paper's error).
+APPROACH_CONFIRM_MAX_S = 5.0
+
+
+def _line_config(ctx: SkillContext, cfg: WipingConfig, normal: np.ndarray, length: float | None) -> WipingConfig:
+    """The wiper's settings for one line: its expected normal (regulated along), the edge rule
+    armed late on a line of known length, the tare and the approach's confirmation as long as
+    the noise needs."""
+    changes: dict[str, object] = {}
+    if cfg.along_normal:
+        changes["normal_prior"] = tuple(float(x) for x in normal)
+    if length is not None:
+        changes["edge_after"] = max(cfg.edge_after, EDGE_AFTER_FRACTION * length)
+    if cfg.approach_confirm > 0:
+        changes["approach_confirm"] = ctx.averaging_time(cfg.approach_confirm, APPROACH_CONFIRM_MAX_S)
+    changes["tare_samples"] = ctx.averaging_samples(cfg.tare_samples)
+    return replace(cfg, **changes)  # type: ignore[arg-type]
+
+
 def _check_robot_plan(robot: StretchDriver, start_pose: Mapping[str, float] | None, direction: Sequence[float] | None) -> None:
     """On a real robot the plan comes from the caller: ValueError unless it is usable."""
     if start_pose is None or direction is None:
@@ -219,9 +252,10 @@ def _check_robot_plan(robot: StretchDriver, start_pose: Mapping[str, float] | No
 
 def _plan_on_mock(
     robot: MockStretch, limb: str, hover: float, offsets: Sequence[float] | None
-) -> list[tuple[np.ndarray, np.ndarray, float | None]]:
+) -> list[tuple[np.ndarray, np.ndarray, float | None, np.ndarray]]:
     """Per line: its start (odom, m) above one end of ``limb``'s marker, the wiping direction
-    (base frame) and the marked length to cover (m)."""
+    (base frame), the marked length to cover (m) and the limb's surface normal under the line
+    (base frame: the cross-section's normal at the line's offset, unit)."""
     cfg = {l.name: l for l in robot.scene.limbs}[limb]
     a = np.array([*cfg.start, 0.0])
     b = np.array([*cfg.end, 0.0])
@@ -246,7 +280,9 @@ def _plan_on_mock(
     for i, o in enumerate(offsets):
         s_start = ends[0] if i % 2 == 0 else ends[1]
         sign = 1.0 if i % 2 == 0 else -1.0
-        plan.append((a + s_start * axis + o * lateral + up, sign * (to_base @ axis), ends[1] - ends[0]))
+        phi = math.asin(max(-1.0, min(1.0, o / (radius + CLOTH_RADIUS_M))))
+        normal = to_base @ (math.cos(phi) * np.array([0.0, 0.0, 1.0]) + math.sin(phi) * lateral)
+        plan.append((a + s_start * axis + o * lateral + up, sign * (to_base @ axis), ends[1] - ends[0], normal))
     return plan
 
 
@@ -271,14 +307,15 @@ def _lateral_offsets(radius: float, phi_max: float, wipe_radius: float, n: int |
 
 def _plan_on_robot(
     robot: StretchDriver, start_pose: Mapping[str, float] | None, direction: Sequence[float] | None, offsets: Sequence[float] | None
-) -> list[tuple[np.ndarray, np.ndarray, float | None]]:
+) -> list[tuple[np.ndarray, np.ndarray, float | None, np.ndarray]]:
     assert start_pose is not None and direction is not None  # checked by _check_robot_plan
     d = np.asarray(direction, float)
     d /= np.linalg.norm(d)
     lateral = np.cross([0.0, 0.0, 1.0], d)
     q = robot.kinematics.configuration(dict(start_pose))
     start = robot.kinematics.fk(q, "grasp_center", "odom").translation
-    return [(start + o * lateral, d if i % 2 == 0 else -d, None) for i, o in enumerate(offsets if offsets is not None else [0.0])]
+    up = np.array([0.0, 0.0, 1.0])
+    return [(start + o * lateral, d if i % 2 == 0 else -d, None, up) for i, o in enumerate(offsets if offsets is not None else [0.0])]
 
 
 def _to_odom(robot: StretchDriver, v_base: np.ndarray) -> np.ndarray:
@@ -356,4 +393,5 @@ def _line_metrics(res) -> dict[str, object]:
         "force_error_n": res.force_error,
         "true_force_error_n": res.true_force_error,
         "duration_s": res.duration,
+        "unconfirmed_touches": res.unconfirmed_touches,
     }

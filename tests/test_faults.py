@@ -65,14 +65,14 @@ def test_a_wipe_that_fails_in_contact_lifts_the_cloth_off(fault: str, clean_wind
 def test_a_blind_estimate_during_a_wipe_is_caught_within_a_few_millimetres() -> None:
     """A blind estimate (it repeats the free-air reading) during a wipe: the controller, reading
     no force, presses on, and the effort check needs an unexplained load over four standard
-    deviations of the estimate's error. The last release caught it (seed 0) only after 17.75 s
-    and 370 mm of wiping; now, with the limb approached at 0.75 cm/s, seeds 0-5 are caught
-    within 0.23-0.72 s and 2.3-7.3 mm, peak true force 9.6-15.1 N. The 0.35 s of the other
-    faults holds for seeds 0 and 4 only."""
+    deviations of the estimate's error. An early release caught it (seed 0) only after 17.75 s
+    and 370 mm of wiping; with the limb approached at 0.75 cm/s and the force regulated along
+    the line's normal, seeds 0-5 are caught within 0.20-0.95 s and 1.6-9.5 mm, peak true force
+    9.6-15.6 N. The 0.35 s of the other faults holds for seeds 0 and 4 only."""
     for seed in range(6):
         row = run_fault_trial("clean", "blind", "contact", seed, phase_windows("clean", seed))
         assert row.detected and row.reason == "effort_mismatch", (seed, row.reason)
-        assert row.stop_s is not None and row.stop_s <= 0.8, (seed, row.stop_s)
+        assert row.stop_s is not None and row.stop_s <= 1.0, (seed, row.stop_s)
         assert row.motion_mm is not None and row.motion_mm < 10.0 and row.peak_n < LIMIT_N, (seed, row)
 
 

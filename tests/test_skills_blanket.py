@@ -261,7 +261,9 @@ def test_grasp_presses_deeper_on_a_light_contact_instead_of_giving_up(monkeypatc
     """A soft mattress (238 N/m per contact sphere) met at 0.75 cm/s: the descent comes to rest
     just past 3 N and the mean at rest read 2.0 N; every resumed descent stopped again at once,
     and after four unconfirmed stops the grasp gave up (``no_contact``; bench_scenes.py seed 1,
-    scene 8). Pressing 3 mm deeper and looking again confirms the contact."""
+    scene 8, when it gave up after three). Pressing 3 mm deeper and looking again confirms the
+    contact with fewer unconfirmed stops (3 against 4 without presses, now that the grasp allows
+    eight and looks for 1 s)."""
     import runpy
     from pathlib import Path
 
@@ -278,7 +280,9 @@ def test_grasp_presses_deeper_on_a_light_contact_instead_of_giving_up(monkeypatc
     res = skills.grasp_blanket(MockStretch(seed=seed, scene=scene))
     assert res.success, (res.reason, res.metrics)
     assert res.metrics["presses"] >= 1
+    pressed_trips = res.metrics["false_trips"]
     monkeypatch.setattr(blanket, "MAX_PRESSES", 0)
+    monkeypatch.setattr(blanket, "MAX_FALSE_TRIPS", pressed_trips)
     res = skills.grasp_blanket(MockStretch(seed=seed, scene=scene))
     assert not res.success and res.reason == "no_contact" and res.metrics["false_trips"] > blanket.MAX_FALSE_TRIPS
 
