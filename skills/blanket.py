@@ -209,10 +209,14 @@ def grasp_blanket(
             start = ctx.grasp_position()
             ctx.phase = "descend"
             ctx.approach = {"lift": -1.0}
-            move = guarded_move(robot, ctx.source, joint="lift", speed=-speed, stop=stop,
+            # after a stop the mean at rest did not confirm, the surface may be millimetres
+            # below: go on at the slow speed, not at ``speed`` (a firm mattress met at 2 cm/s
+            # right after a false stop took 26 N)
+            v = min(speed, GRASP_SLOW_DOWN.speed) if false_trips else speed
+            move = guarded_move(robot, ctx.source, joint="lift", speed=-v, stop=stop,
                                 max_travel=travel_left, timeout=time_left, monitor=ctx.monitor,
                                 backoff=ctx.backoff,
-                                slow_down=GRASP_SLOW_DOWN if speed > GRASP_SLOW_DOWN.speed else None)
+                                slow_down=GRASP_SLOW_DOWN if v > GRASP_SLOW_DOWN.speed else None)
             ctx.add_guarded(move, "descend", start, _DOWN)
             descent += move.travel
             metrics.update(descent_m=descent, overshoot_m=move.overshoot, false_trips=false_trips,

@@ -166,6 +166,15 @@ def test_grasp_confirms_the_contact_at_rest_and_goes_on_after_a_run_of_noise() -
     assert res.success and res.reason == "done", (res.reason, res.metrics)
     assert res.metrics["false_trips"] == 1 and res.metrics["confirm_force_n"] > 3.0
     assert "confirm contact" in {p.phase for p in res.trace}
+    # the descent after the unconfirmed stop goes on at the slow 0.75 cm/s (the surface may be
+    # right below), the one before it ran at 2 cm/s
+    first = next(i for i, p in enumerate(res.trace) if p.phase == "confirm contact")
+    def top_speed(points):  # type: ignore[no-untyped-def]
+        return max(abs(b.gripper_position[2] - a.gripper_position[2]) / (b.t - a.t)
+                   for a, b in zip(points, points[1:]) if b.t > a.t)
+    before = [p for p in res.trace[:first] if p.phase == "descend"]
+    after = [p for p in res.trace[first:] if p.phase == "descend"]
+    assert top_speed(before) > 0.019 and top_speed(after) < 0.0076, (top_speed(before), top_speed(after))
     robot, res = run(0.0)
     assert not res.success and res.reason == "not_grasped"
     assert res.metrics["descent_m"] < 0.06  # it stopped on the burst, ~12 cm above the blanket
