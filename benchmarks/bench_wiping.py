@@ -4,13 +4,16 @@ For each noise scale (0, 0.58, 1 and 2 times the simulated sensor's default erro
 ``SimSensorConfig().scaled(noise_scale)``; 1 is the paper's own per-axis error; every scale
 keeps the 2-frame latency and the 2 % dropped frames, so 0 is "noiseless but late") it runs
 :func:`controllers.wiping.wipe` (4 passes along the forearm) on ``MockStretch`` seeds 0-4,
-the cloth starting 7 cm above the forearm, with two laws: ``paper``, the default
+the cloth starting 7 cm above the forearm, with three laws: ``paper``, the default
 :class:`~controllers.wiping.WipingConfig` (the paper's law: the force's own direction as the
 normal, the approach ended on ``||F||``, a 0.05 s force filter), and ``limb``,
 :data:`~controllers.wiping.LIMB_SETTINGS` as :func:`skills.clean_limb` uses them (a 0.5 s
-normal filter across the path, the approach ended on the upward force, a 0.1 s force
-filter), here back and forth over the forearm's ends rather than one pass per line. One row
-per law and scale, means over the seeds:
+normal filter across the path, the force regulated along it, the approach ended on the upward
+force and confirmed at rest for 1 s, a 0.1 s force filter), and ``prior``, the limb settings
+with the normal expected under the line (straight up on the forearm's top) added to the
+smoothed one, as :func:`skills.clean_limb` gives each line from its plan; both here back and
+forth over the forearm's ends rather than one pass per line. One row per law and scale, means
+over the seeds:
 
 - ``|F|-kF true``: mean | ||F|| - 5 N | (N) from the simulator's true contact wrench, over the
   cycles in true contact (true ||F|| >= 2.5 N);
@@ -90,8 +93,10 @@ def wiping_figures(noise_scale: float, seeds: Iterable[int] = range(5), config: 
     }
 
 
-#: The two laws compared: the paper's (the default config) and the limb settings.
-LAWS: dict[str, WipingConfig] = {"paper": WipingConfig(), "limb": WipingConfig(**LIMB_SETTINGS)}  # type: ignore[arg-type]
+#: The laws compared: the paper's (the default config), the limb settings, and the limb settings
+#: with the forearm top's normal (straight up) known beforehand, as ``clean_limb`` gives each line.
+LAWS: dict[str, WipingConfig] = {"paper": WipingConfig(), "limb": WipingConfig(**LIMB_SETTINGS),  # type: ignore[arg-type]
+                                 "prior": WipingConfig(**LIMB_SETTINGS, normal_prior=(0.0, 0.0, 1.0))}  # type: ignore[arg-type]
 SCALES = (0.0, 0.577, 1.0, 2.0)  # times the simulated sensor's default error, the paper's
 
 

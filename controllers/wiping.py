@@ -149,6 +149,7 @@ def wiping_step(
     taper_angle: float = math.radians(10.0),
     normal: object | None = None,
     along_normal: bool = False,
+    max_force: float | None = None,
 ) -> WipingStep:
     """The paper's wiping law for one estimate: the Cartesian displacement of the gripper (m).
 
@@ -189,6 +190,10 @@ def wiping_step(
             positive on average (about 1.6 times the per-axis error), so near ``k_F`` noise
             reads as contact; the component along a normal known beforehand averages to zero
             off the surface.
+        max_force: with ``along_normal``, what ``||F||`` exceeds this by (N) is added to the
+            regulated ``F . n``, whatever its direction: where the surface turns away from the
+            normal (a limb's end) ``F . n`` stays small while ``||F||`` grows, and pressing on
+            along ``n`` reached the force limit. None: no such bound.
 
     Raises:
         ValueError: a non-finite or wrongly sized force, a zero or non-finite direction or
@@ -209,7 +214,13 @@ def wiping_step(
     d = _unit("direction", d)
     last = None if last_normal is None else _unit("last_normal", _vector("last_normal", last_normal))
     given = None if normal is None else _unit("normal", _vector("normal", normal))
-    mag = float(f @ given) if along_normal and given is not None else float(np.linalg.norm(f))
+    cap_f = None if max_force is None else _number("max_force", max_force, positive=True)
+    norm_f = float(np.linalg.norm(f))
+    if along_normal and given is not None:
+        # the push beyond max_force counts in full, whatever its direction
+        mag = float(f @ given) + (max(0.0, norm_f - cap_f) if cap_f is not None else 0.0)
+    else:
+        mag = norm_f
     in_contact = mag >= fmin and mag > 1e-9
     if in_contact:
         n = f / mag if given is None else given
@@ -296,6 +307,11 @@ class WipingConfig:
       paper's error: it read as contact in the air), while ``F . n`` averages zero there; the
       approach then ends on ``F . normal_prior``. ``||F||`` in contact includes the friction,
       so regulating ``F . n`` at ``k_F`` presses with a slightly larger ``||F||``.
+    - ``max_force`` (None: 2 ``contact_force`` = 10 N): with ``along_normal``, what ``||F||``
+      exceeds it by is added to the regulated ``F . n``: back and forth over the forearm's
+      ends, where the surface turns away from the smoothed normal, ``F . n`` stayed small while
+      ``||F||`` rose to the 25 N limit in 4 of 5 noiseless runs (``benchmarks/bench_wiping.py``).
+      Switching to the paper's law above it instead made the passes stall at the ends.
     - ``edge_after`` 0 m: the ``edge_angle`` rule is armed only after this much travel along
       ``d`` (and ``stall_distance``); :func:`skills.clean_limb` sets 80 % of a planned line.
     - ``min_force`` (None: 0.5 ``contact_force`` = 2.5 N): below it the filtered ``F`` is
@@ -356,6 +372,7 @@ class WipingConfig:
     normal_prior: tuple[float, float, float] | None = None
     prior_weight: float = 5.0
     along_normal: bool = False
+    max_force: float | None = None
     edge_after: float = 0.0
     search_step: float = 0.0005
     min_force: float | None = None
@@ -397,7 +414,7 @@ class WipingConfig:
             _number(f"{o}.{name}", getattr(self, name), nonneg=True)
         if self.gain == 0:
             raise ValueError(f"{o}.gain must be > 0, got 0")
-        for name in ("approach_force", "min_force"):
+        for name in ("approach_force", "min_force", "max_force"):
             v = getattr(self, name)
             if v is not None:
                 _number(f"{o}.{name}", v, positive=True)
@@ -415,6 +432,10 @@ class WipingConfig:
             raise ValueError(
                 f"{o}.min_force must be below contact_force ({self.contact_force} N), got {self.min_force_n}"
             )
+        if self.max_force_n <= self.contact_force:
+            raise ValueError(
+                f"{o}.max_force must be above contact_force ({self.contact_force} N), got {self.max_force_n}"
+            )
         if self.wrist is not None:
             if not isinstance(self.wrist, Mapping):
                 raise ValueError(f"{o}.wrist must be a mapping of wrist joints to positions, got {self.wrist!r}")
@@ -428,6 +449,11 @@ class WipingConfig:
     def approach_force_n(self) -> float:
         """The approach's stop threshold (N)."""
         return self.contact_force if self.approach_force is None else float(self.approach_force)
+
+    @property
+    def max_force_n(self) -> float:
+        """With ``along_normal``, the ``||F||`` (N) whose excess the law adds to ``F . n``."""
+        return 2.0 * self.contact_force if self.max_force is None else float(self.max_force)
 
     @property
     def min_force_n(self) -> float:
@@ -850,6 +876,7 @@ class _Wiper:
             force, cfg.contact_force, self.direction, gain=cfg.gain, step=cfg.step,
             last_normal=last_normal, min_force=cfg.min_force_n, max_normal_step=cfg.max_normal_step,
             search_step=cfg.search_step, integral=integral, normal=self.normal(), along_normal=cfg.along_normal,
+            max_force=cfg.max_force_n,
         )
 
     def joint_step(self, status: RobotStatus, pos: np.ndarray, dx: np.ndarray, min_z: float) -> dict[str, float]:

@@ -175,6 +175,23 @@ def test_along_the_normal_the_law_regulates_the_normal_component() -> None:
     assert not sideways.in_contact and sideways.displacement[2] < 0  # searches down for the surface
 
 
+def test_along_the_normal_a_push_beyond_max_force_counts_in_full() -> None:
+    """Where the surface turns away from the normal (a limb's end) F . n stays small while ||F||
+    grows: 12 N mostly along the path presses only 3 N along the normal. The excess of ||F||
+    over ``max_force`` (10 N) is added, so the law steps away instead of pressing on."""
+    kw = dict(gain=0.0002, step=0.001, normal=UP, along_normal=True, max_force=10.0)
+    mild = wiping_step([8.0, 0.0, 3.0], K_F, X, **kw)  # ||F|| 8.5 N: under the bound
+    assert mild.force_magnitude == pytest.approx(3.0) and mild.normal_part[2] < 0  # presses on
+    hard = wiping_step([12.0, 0.0, 3.0], K_F, X, **kw)  # ||F|| 12.4 N
+    assert hard.force_magnitude == pytest.approx(3.0 + math.hypot(12.0, 3.0) - 10.0)
+    assert hard.normal_part[2] > 0  # steps away from the surface
+    unbounded = wiping_step([12.0, 0.0, 3.0], K_F, X, **{**kw, "max_force": None})
+    assert unbounded.normal_part[2] < 0
+    with pytest.raises(ValueError, match="max_force"):
+        WipingConfig(max_force=4.0)  # not above the 5 N contact force
+    assert WipingConfig().max_force_n == 10.0
+
+
 def test_along_the_normal_pure_noise_does_not_read_as_contact() -> None:
     """Why ``along_normal``: ||F|| of noise alone averages about 1.6 times the per-axis error
     (here 3 N, the paper's error twice over on Fz is 5 N), so near k_F noise reads as contact;
@@ -311,9 +328,9 @@ def noisy_run() -> tuple[MockStretch, WipingResult]:
 
 def test_the_limb_settings_lag_a_little_without_noise() -> None:
     """The smoothed normal of LIMB_SETTINGS lags where the forearm's normal turns (its ends),
-    and they regulate the force along that normal, not ||F||: 0.92 N of error in ||F|| measured
+    and they regulate the force along that normal, not ||F||: 0.75 N of error in ||F|| measured
     without noise (0.28 N regulating ||F||), against the paper's law's 0.09 N above; the same
-    area is cleaned (0.685)."""
+    area is cleaned (0.688 and 0.685)."""
     robot = forearm_robot(seed=0, sensor=NOISELESS)
     res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(**LIMB_SETTINGS))
     assert res.success and res.passes_completed == 4
