@@ -77,7 +77,11 @@ LOWER_STOP = StopCondition(force_axis="z", force_sign=1, force_threshold=4.0, de
 #: estimate) and the mean vertical force must reach this fraction of the threshold, else the
 #: stop was noise and the descent goes on. Why 1: at rest on the blanket the fingertips mostly
 #: press with more than the threshold (the descent braked past the touch); on a soft mattress
-#: met slowly it can read less, which :data:`MAX_PRESSES` covers. Why 1 s (it was 0.5 s): at
+#: met slowly it can read less, and the slow descent after a false stop presses on until it
+#: confirms (it once pressed 3 mm deeper and looked again, which a 238 N/m mattress of
+#: ``benchmarks/bench_scenes.py`` seed 1 needed; since the slow resume and the 1 s look it
+#: does not, and at twice the paper's error the second look confirmed air in 2 of 10
+#: grasps). Why 1 s (it was 0.5 s): at
 #: twice the paper's error a 1.7-1.9 s look (0.5 s scaled by the noise) read 3.0-4.3 N in the
 #: air and closed on nothing in 3 of 10 grasps (seed 0); 1 s scaled gives 3.5 s there and 9 of
 #: 10, and at the paper's error 10 of 10 as before.
@@ -102,19 +106,10 @@ CONFIRM_SETTLE_S = 0.3
 GRASP_SPEED = 0.02
 GRASP_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.0075, debounce=2)
 #: Unconfirmed stops after which the grasp gives up (``no_contact``): the estimate is too noisy.
-#: Why 8 (it was 3): at twice the paper's error the descent stops on noise four or more times
-#: on the way down (3 of 10 grasps gave up at 3, seed 0); the travel and the timeout still
-#: bound the descent.
-MAX_FALSE_TRIPS = 8
-#: A confirmation that reads between ``PRESS_FRACTION`` of the threshold and the threshold
-#: presses ``PRESS_STEP_M`` (m) deeper and looks again, up to ``MAX_PRESSES`` times, before the
-#: stop counts as noise. Why: on a soft mattress (240 N/m per contact sphere) met at 0.75 cm/s
-#: the descent comes to rest just past 3 N, the mean at rest reads below it about half the
-#: time, and every resumed descent stopped again at once: four unconfirmed stops, no grasp
-#: (``benchmarks/bench_scenes.py``, seed 1). In free air a press costs 3 mm and a look.
-PRESS_FRACTION = 0.5
-PRESS_STEP_M = 0.003
-MAX_PRESSES = 2
+#: Why 12 (it was 3): at twice the paper's error the descent stops on noise up to 8 times on
+#: the way down (3 of 10 grasps gave up at 3, seed 0); the travel and the timeout still bound
+#: the descent.
+MAX_FALSE_TRIPS = 12
 
 _DOWN = np.array([0.0, 0.0, -1.0])
 _FORWARD = np.array([1.0, 0.0, 0.0])
@@ -161,9 +156,8 @@ def grasp_blanket(
         confirm_s: how long (s) the gripper stands still after the descent stops, to confirm
             the contact: the mean vertical force of the estimates meanwhile must reach
             :data:`CONFIRM_FRACTION` of ``threshold``, else the stop was noise and the descent
-            resumes (at most :data:`MAX_FALSE_TRIPS` times; ``metrics["false_trips"]``). A mean
-            between half the threshold and the threshold first presses 3 mm deeper and looks
-            again (at most :data:`MAX_PRESSES` times; ``metrics["presses"]``). 0: no
+            resumes at the slow speed (at most :data:`MAX_FALSE_TRIPS` times;
+            ``metrics["false_trips"]``). 0: no
             confirmation, the first stop counts. None (default): :data:`CONFIRM_S` (1 s)
             at the paper's error, longer for a noisier estimate, as the noise the tare
             measured needs (at most :data:`CONFIRM_MAX_S`; ``metrics["confirm_s"]``).
@@ -227,16 +221,6 @@ def grasp_blanket(
                 break
             ctx.phase = "confirm contact"
             mean, _ = ctx.hold_and_measure(confirm, settle=CONFIRM_SETTLE_S)
-            presses = 0
-            while PRESS_FRACTION * threshold <= mean[2] < CONFIRM_FRACTION * threshold and presses < MAX_PRESSES:
-                # a light contact (a soft mattress met slowly) or noise: press a little deeper, look again
-                ctx.phase = "press"
-                robot.move_by("lift", -PRESS_STEP_M, speed=GRASP_SLOW_DOWN.speed)
-                ctx.wait_until_stopped(timeout=5.0)
-                presses += 1
-                ctx.phase = "confirm contact"
-                mean, _ = ctx.hold_and_measure(confirm, settle=CONFIRM_SETTLE_S)
-            metrics["presses"] = metrics.get("presses", 0) + presses  # type: ignore[operator]
             metrics["confirm_force_n"] = float(mean[2])
             if mean[2] >= CONFIRM_FRACTION * threshold:
                 break

@@ -266,34 +266,39 @@ def test_a_sensor_too_noisy_for_the_skill_is_refused_before_anything_moves() -> 
     assert Tare.from_dict(t.to_dict()).to_dict() == t.to_dict()
 
 
-def test_grasp_presses_deeper_on_a_light_contact_instead_of_giving_up(monkeypatch) -> None:
+def test_grasp_on_a_soft_mattress_met_slowly_confirms_after_going_on_down() -> None:
     """A soft mattress (238 N/m per contact sphere) met at 0.75 cm/s: the descent comes to rest
-    just past 3 N and the mean at rest read 2.0 N; every resumed descent stopped again at once,
-    and after four unconfirmed stops the grasp gave up (``no_contact``; bench_scenes.py seed 1,
-    scene 8, when it gave up after three). Pressing 3 mm deeper and looking again confirms the
-    contact with fewer unconfirmed stops (3 against 4 without presses, now that the grasp allows
-    eight and looks for 1 s)."""
+    just past 3 N and the mean at rest can read below it; with a 0.5 s look and resumed
+    descents at 2 cm/s the grasp once gave up after four unconfirmed stops (``no_contact``;
+    bench_scenes.py seed 1, scene 8), which pressing 3 mm deeper for a second look mended. Now
+    the descent goes on at the slow speed after an unconfirmed stop and looks for 1 s: it
+    confirms the contact without pressing."""
     import runpy
     from pathlib import Path
 
     import numpy as np
 
-    import skills.blanket as blanket
     from skills.trials import trial_seed
 
     ns = runpy.run_path(str(Path(__file__).resolve().parents[1] / "benchmarks" / "bench_scenes.py"))
     seed = trial_seed(1, "grasp", 8)
     scene, drawn = ns["wide_scene"](np.random.default_rng([seed, 7]))
     assert drawn["mattress_stiffness"] < 250.0
-
     res = skills.grasp_blanket(MockStretch(seed=seed, scene=scene))
     assert res.success, (res.reason, res.metrics)
-    assert res.metrics["presses"] >= 1
-    pressed_trips = res.metrics["false_trips"]
-    monkeypatch.setattr(blanket, "MAX_PRESSES", 0)
-    monkeypatch.setattr(blanket, "MAX_FALSE_TRIPS", pressed_trips)
-    res = skills.grasp_blanket(MockStretch(seed=seed, scene=scene))
-    assert not res.success and res.reason == "no_contact" and res.metrics["false_trips"] > blanket.MAX_FALSE_TRIPS
+    assert "presses" not in res.metrics and res.metrics["confirm_force_n"] >= 3.0
+
+
+def test_a_noisy_estimate_grasps_at_twice_the_papers_error() -> None:
+    """At twice the paper's error trial 2 of seed 0 (examples/run_tasks.py --noise-scale 2)
+    once confirmed 3.3 N in the air after pressing for a second look and closed on nothing. With
+    one look per stop, 3.5 s long at that noise, and the slow descent after each false stop,
+    it grasps."""
+    from skills.trials import TrialSettings, run_trial
+
+    res = run_trial("grasp", 2, TrialSettings(noise_scale=2.0))["result"]
+    assert res["success"], (res["reason"], res["metrics"])
+    assert res["metrics"]["confirm_s"] > 3.0 and res["metrics"]["false_trips"] >= 1
 
 
 def test_the_drag_probe_does_not_take_a_tightening_pull_for_drag() -> None:
@@ -325,3 +330,4 @@ def test_cover_with_a_threshold_over_the_probes_pull() -> None:
     res = skills.cover_manikin(robot, threshold=10.0)
     assert res.success, (res.reason, res.metrics)
     assert res.metrics["pull_force_n"] >= 10.0 and res.metrics["drive_m"] > 0.3
+
