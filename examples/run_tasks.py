@@ -63,7 +63,7 @@ from skills.trial_log import (
     repair_tail,
     settings_match,
 )
-from skills.trials import TASKS, TrialSettings, format_summary, run_trial, summarize
+from skills.trials import TASKS, TrialSettings, format_summary, noise_range, run_trial, summarize
 
 from robot_io.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
 from robot_io.validation import check_output_dir
@@ -343,6 +343,9 @@ def main(argv: list[str] | None = None) -> int:
             print(table)
             on = "on VFTS-Net" if run.estimator == "vfts" else f"at noise scale {run.noise_scale:g}"
             print(f"\n{len(jobs)} trials {on} (seed {run.seed}) in {wall:.1f} s wall; log: {run.log}")
+            noise = noise_range(records[job] for job in jobs)
+            if noise is not None:
+                print(f"force noise at rest, as the skills' tares measured it: {noise[0]:.2f}-{noise[1]:.2f} N")
             if run.resume:
                 print(f"resumed {resumed} trial(s) from the log; ran {len(todo)}")
     if args.beside_sim:

@@ -98,18 +98,19 @@ PERIOD = 1 / 30
 #: Stop reason of a skill that refuses a sensor too noisy for it (:meth:`SkillContext.tare`).
 ESTIMATE_TOO_NOISY = "estimate_too_noisy"
 #: Standard deviations of the force magnitude's noise that must fit between a skill's working
-#: force and the force limit. Why 2.8: at the paper's error the noise at rest reads 2.9-3.3 N
-#: (9 N at 2.8 sigmas, far inside the 22 N from the grasp's 3 N to the 25 N limit); at twice
-#: it, 5.6-5.9 N over the longer tare, cleaning at 5 N fits (16.5 N of its 20 N), and with the
-#: monitor's 0.1 s force window the skills there reach 9/10 and 90 % (``examples/robustness.py``);
-#: at three times it, 8.7 N, every skill is refused (24 N against at most 22.5 N). The
-#: earlier 3.5 was set for a per-estimate limit, on which twice the error ended 4 of 20
+#: force and the force limit. Why 3: the skills' tares read the noise at rest as 2.3-3.0 N at
+#: the paper's error (9 N at 3 sigmas, far inside the 22 N from the grasp's 3 N to the 25 N
+#: limit), 5.0-6.4 N at twice it, where cleaning at 5 N fits (19.1 N of its 20 N) and, with the
+#: monitor's 0.1 s force window, the skills reach 9/10 and 90 % (``examples/robustness.py``),
+#: and 8.1-9.5 N at three times it, where every skill is refused (24.3 N against at most
+#: 22.5 N) (``examples/run_tasks.py --noise-scale 1``, ``2``, ``3`` print the range; seed 0).
+#: The earlier 3.5 was set for a per-estimate limit, on which twice the error ended 4 of 20
 #: cleaning trials.
-NOISE_SIGMAS = 2.8
+NOISE_SIGMAS = 3.0
 
 #: The force noise at rest (N, the norm of the tare's per-axis spread) that the skills' averaging
-#: times are set for: about the paper's error (its Euclidean RMSE is 2.9 N; the tare reads
-#: 2.9-3.3 N). A mean at rest errs as ``sigma / sqrt(T)`` (the error is correlated over ~0.2 s,
+#: times are set for: about the paper's error (its Euclidean RMSE is 2.9 N; the tares read
+#: 2.3-3.0 N). A mean at rest errs as ``sigma / sqrt(T)`` (the error is correlated over ~0.2 s,
 #: so frames do not average faster than that), so a noisier estimate needs ``(sigma /
 #: REFERENCE_NOISE_N)²`` times as long to tell a contact from a run of noise
 #: (:meth:`SkillContext.averaging_time`).
@@ -209,6 +210,7 @@ class SkillContext:
         longer = self.averaging_samples(n)
         if longer > n:
             self._tare_once(longer)
+            n = longer
         if working_force is not None and self.noise is not None:
             sigma = self.noise
             room = self.monitor.config.force_limit - working_force
@@ -335,8 +337,11 @@ class SkillContext:
         return self.robot.now() - self.t0
 
     def result(self, skill: str, ok: bool, reason: str, metrics: dict[str, object], error: str | None = None) -> SkillResult:
-        """The skill's record: ``metrics`` plus ``backed_off_m`` (and ``error`` when given)."""
+        """The skill's record: ``metrics`` plus ``backed_off_m``, ``noise_at_rest_n`` (the force
+        noise its tare measured, N; once tared) and ``error`` when given."""
         metrics = {**metrics, "backed_off_m": self.backed_off}
+        if self.noise is not None:
+            metrics["noise_at_rest_n"] = self.noise
         if self.backoff_detail:
             metrics["backoff_detail"] = self.backoff_detail
         if error:

@@ -219,7 +219,7 @@ def clean_limb(
 EDGE_AFTER_FRACTION = 0.8
 #: The longest (s) a line's approach confirmation at rest is made for a noisy estimate: the
 #: config's ``approach_confirm`` (1 s in LIMB_SETTINGS) times ``(noise / 3 N)²``
-#: (:meth:`~skills.common.SkillContext.averaging_time`; 4 s at twice the paper's error).
+#: (:meth:`~skills.common.SkillContext.averaging_time`; about 3.5 s at twice the paper's error).
 APPROACH_CONFIRM_MAX_S = 5.0
 
 

@@ -132,6 +132,14 @@ def summarize(records: Iterable[dict[str, object]]) -> dict[str, dict[str, float
     return out
 
 
+def noise_range(records: Iterable[dict[str, object]]) -> tuple[float, float] | None:
+    """The lowest and highest force noise at rest (N) the trials' skills measured at their tare
+    (``metrics["noise_at_rest_n"]``), or None when no trial got that far."""
+    values = [float(v) for rec in records
+              if (v := rec["result"]["metrics"].get("noise_at_rest_n")) is not None]  # type: ignore[index, union-attr]
+    return (min(values), max(values)) if values else None
+
+
 def format_summary(summary: dict[str, dict[str, float]]) -> str:
     """The summary as the paper's tables: successes/trials, and mean cleaned area per limb."""
     lines = ["Task            | Success/Trials | Mean cleaned area", "----------------|----------------|------------------"]

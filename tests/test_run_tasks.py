@@ -39,6 +39,10 @@ def test_two_trials_per_task_write_a_valid_log(tmp_path, monkeypatch, capsys) ->
         assert isinstance(r["result"]["success"], bool) and r["result"]["reason"]
     out = capsys.readouterr().out
     assert "Grasp Blanket" in out and "Clean Thigh" in out and "trials at noise scale 1" in out
+    # the noise the skills' tares measured: every trial's, and its range in the output
+    noise = [r["result"]["metrics"]["noise_at_rest_n"] for r in lines]
+    assert all(1.5 < n < 4.0 for n in noise), noise  # the paper's error reads about 3 N at rest
+    assert f"force noise at rest, as the skills' tares measured it: {min(noise):.2f}-{max(noise):.2f} N" in out
     # a second run appends: nothing recorded before is lost
     _run(["--trials", "1", "--tasks", "grasp", "--log", str(log)], monkeypatch)
     assert len(log.read_text().splitlines()) == len(lines) + 1
