@@ -81,10 +81,10 @@ LOWER_STOP = StopCondition(force_axis="z", force_sign=1, force_threshold=4.0, de
 #: confirms (it once pressed 3 mm deeper and looked again, which a 238 N/m mattress of
 #: ``benchmarks/bench_scenes.py`` seed 1 needed; since the slow resume and the 1 s look it
 #: does not, and at twice the paper's error the second look confirmed air in 2 of 10
-#: grasps). Why 1 s (it was 0.5 s): at
-#: twice the paper's error a 1.7-1.9 s look (0.5 s scaled by the noise) read 3.0-4.3 N in the
-#: air and closed on nothing in 3 of 10 grasps (seed 0); 1 s scaled gives 3.5 s there and 9 of
-#: 10, and at the paper's error 10 of 10 as before.
+#: grasps). Why 1 s (it was 0.5 s): at twice the paper's error a 1.7-1.9 s look (0.5 s scaled
+#: by the noise) read 3.0-4.3 N in the air and closed on nothing in 3 of 10 grasps (seed 0);
+#: 1 s scaled gives 3.5 s there and 9 of 10 (10 of 10 with the slow resume and no presses), and
+#: at the paper's error 10 of 10 as before.
 CONFIRM_FRACTION = 1.0
 #: The confirmation's time at the paper's error (s), and the longest it is made for a noisier
 #: estimate (:meth:`~skills.common.SkillContext.averaging_time`: about 3.5 s at twice the error).
@@ -157,10 +157,10 @@ def grasp_blanket(
             the contact: the mean vertical force of the estimates meanwhile must reach
             :data:`CONFIRM_FRACTION` of ``threshold``, else the stop was noise and the descent
             resumes at the slow speed (at most :data:`MAX_FALSE_TRIPS` times;
-            ``metrics["false_trips"]``). 0: no
-            confirmation, the first stop counts. None (default): :data:`CONFIRM_S` (1 s)
-            at the paper's error, longer for a noisier estimate, as the noise the tare
-            measured needs (at most :data:`CONFIRM_MAX_S`; ``metrics["confirm_s"]``).
+            ``metrics["false_trips"]``). 0: no confirmation, the first stop counts. None
+            (default): :data:`CONFIRM_S` (1 s) at the paper's error, longer for a noisier
+            estimate, as the noise the tare measured needs (at most :data:`CONFIRM_MAX_S`;
+            ``metrics["confirm_s"]``).
         safety: limits of the safety monitor (default 25 N, 0.19 s, frozen-output and effort
             cross-checks).
         gravity: gravity compensation; the wrench is tared at the start pose anyway.
