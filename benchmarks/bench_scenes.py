@@ -40,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import cpu_model  # noqa: E402
 
 from robot_io import MockConfig, MockStretch, SceneConfig, SimCameraConfig  # noqa: E402
-from skills.trials import TASKS, TrialSettings, _skill, trial_seed  # noqa: E402
+from skills.trials import TASKS, TrialSettings, prepare, run_task, trial_seed  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -100,17 +100,11 @@ def run_scene_trial(task: str, index: int, settings: TrialSettings) -> dict[str,
     except ValueError as exc:  # a scene the start pose cannot begin in
         record.update(success=False, reason="bad_start", error=str(exc), peak_force=0.0)
         return record
-    peak = [0.0]
-
-    def watch(r: MockStretch) -> None:
-        peak[0] = max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))
-
-    robot.add_observer(watch)
-    if task == "cover":
-        robot.hand_blanket()
-    result = _skill(task)(robot)
-    record.update(success=bool(result.success), reason=str(result.reason), peak_force=peak[0],
-                  cleaned=result.metrics.get("cleaned_fraction"), error=result.metrics.get("error"))
+    prepare(task, robot)
+    result, verdict = run_task(task, robot)
+    record.update(success=bool(verdict.success), own_success=bool(result.success), reason=str(result.reason),
+                  peak_force=verdict.metrics["peak_true_force_n"], cleaned=verdict.metrics.get("cleaned_fraction"),
+                  error=result.metrics.get("error"))
     return record
 
 

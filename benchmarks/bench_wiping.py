@@ -47,7 +47,7 @@ def run_once(noise_scale: float, seed: int, config: WipingConfig | None = None) 
     """One wipe on the forearm; its figures (see the module docstring)."""
     robot = MockStretch(seed=seed, sensor=SimSensorConfig().scaled(noise_scale),
                         config=MockConfig(holding_cloth=True), **START)
-    res = wipe(robot, robot.wrench_sensor, DIRECTION, config)
+    res = wipe(robot, robot.wrench_sensor, DIRECTION, config, truth=robot.true_contact_wrench)
     nan = float("nan")
     return {
         "success": res.success,

@@ -489,7 +489,7 @@ class WipingResult:
         success: the run made contact and ended normally: ``passes`` passes done or
             ``duration`` reached. This is the controller's own view: it cannot tell a false
             contact (noise above the approach threshold) from a real one; the contact and
-            force figures below, and in simulation the true ones, tell how well it wiped.
+            force figures below, and with a ``truth`` the true ones, tell how well it wiped.
         reason: ``"completed"``, ``"duration"``, ``"no_contact"`` (the approach found nothing),
             or the safety monitor's reason (``"force_limit"``, ``"stale_estimate"``,
             ``"joint_limit"``, ``"runstop"``, ...) or ``"exception"``.
@@ -501,11 +501,11 @@ class WipingResult:
             (filtered), is >= 0.5 k_F: "in contact".
         force_error: mean ``| ||F|| - k_F |`` (N) over wipe-phase cycles in contact, from the
             controller's (filtered) estimate; None if there were none.
-        true_force_error: the same from the simulator's TRUE contact wrench (the gripper's
+        true_force_error: the same from the ``truth`` given to :func:`wipe` (the gripper's
             weight excluded), over the cycles in true contact (true ``||F||`` >= 0.5 k_F);
-            None when the robot is not simulated or there were none.
-        true_contact_fraction: per pass, the fraction of cycles in true contact (simulation
-            only, else None).
+            None without a ``truth`` or when there were none.
+        true_contact_fraction: per pass, the fraction of cycles in true contact (with a
+            ``truth`` only, else None).
         backed_off: how far the cloth was lifted off after a failure (m; see
             ``WipingConfig.backoff``), 0 when none was needed.
         final_position: the grasp centre at the end (base frame, m), where the run left it.
@@ -517,7 +517,7 @@ class WipingResult:
             ``"wipe"``, ``"reverse"`` on the cycle a pass reverses, ``"retract"``), ``wrench``
             (the estimate, base frame, or None), ``position`` (grasp centre, base frame, m),
             ``odom_position`` (grasp centre, odometry frame, m: the base moves), ``direction``
-            (unit wiping direction, base frame), and in simulation ``true_wrench`` (true
+            (unit wiping direction, base frame), and with a ``truth`` ``true_wrench`` (true
             contact wrench, base frame).
     """
 
@@ -596,7 +596,8 @@ class _Abort(Exception):
 
 # --------------------------------------------------------------------------------------- controller
 class _Wiper:
-    def __init__(self, robot: StretchDriver, direction: np.ndarray, cfg: WipingConfig, monitor: SafetyMonitor) -> None:
+    def __init__(self, robot: StretchDriver, direction: np.ndarray, cfg: WipingConfig, monitor: SafetyMonitor,
+                 truth: Callable[[], np.ndarray] | None = None) -> None:
         self.robot = robot
         self.cfg = cfg
         self.monitor = monitor
@@ -604,9 +605,8 @@ class _Wiper:
         self.t0 = robot.now()
         self.trace: list[dict[str, object]] = []
         self.unconfirmed = 0  # approach trips not confirmed at rest
-        self.true_wrench_fn = getattr(robot, "true_wrench", None)
-        self.contact_wrench_fn = getattr(robot, "contact_wrench", None) if self.true_wrench_fn is not None else None
-        self.simulated = self.contact_wrench_fn is not None
+        self.truth = truth
+        self.simulated = truth is not None  # a ground truth to score against
         self.last_seq: int | None = None
         self.f_filt: np.ndarray | None = None
         self.f_filt_t = 0.0
@@ -655,7 +655,7 @@ class _Wiper:
         if not self.simulated:
             return None
         r = self.robot.kinematics.sensor_to_base(status)
-        w = np.asarray(self.contact_wrench_fn(), dtype=float)
+        w = np.asarray(self.truth(), dtype=float)  # type: ignore[misc]
         return np.concatenate([r @ w[:3], r @ w[3:]])
 
     def record(
@@ -1097,6 +1097,7 @@ def wipe(
     monitor: SafetyMonitor | None = None,
     tare: bool = True,
     gravity: GravityCompensation | None = None,
+    truth: Callable[[], np.ndarray] | None = None,
 ) -> WipingResult:
     """Wipe a surface below the gripper back and forth along ``direction`` with the paper's law.
 
@@ -1140,8 +1141,15 @@ def wipe(
         monitor: the safety monitor.
         tare: tare the source at the start pose.
         gravity: gravity compensation for a sensor-frame source.
+        truth: optional ground truth: a callable giving the true contact wrench now (sensor
+            frame, N and N·m, the gripper's weight excluded), e.g. a reference F/T sensor's
+            reading or the simulator's (``MockStretch.true_contact_wrench``). It only feeds
+            ``true_force_error``, ``true_contact_fraction`` and the trace's ``true_wrench``;
+            the controller never acts on it.
     """
     cfg = config if config is not None else WipingConfig()
+    if truth is not None and not callable(truth):
+        raise TypeError(f"truth must be a callable returning the true contact wrench, got {truth!r}")
     if not isinstance(cfg, WipingConfig):
         raise TypeError(f"config must be a WipingConfig, got {type(cfg).__name__}")
     d = _vector("direction", direction)
@@ -1152,7 +1160,7 @@ def wipe(
     mon.config.check_force_setting("WipingConfig.contact_force", cfg.contact_force)
     mon.config.check_force_setting("WipingConfig.approach_force", cfg.approach_force_n)
     mon.reset()
-    wiper = _Wiper(robot, d / dn, cfg, mon)
+    wiper = _Wiper(robot, d / dn, cfg, mon, truth)
     try:
         wiper.prepare(sensor, tare, gravity)
         contact_z, normal = wiper.approach()

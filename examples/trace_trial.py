@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from estimator.checkpoint import load_checkpoint  # noqa: E402
 from estimator.live import LiveConfig, VisualWrenchSensor  # noqa: E402
-from skills.trials import TASKS, TrialSettings, _skill, make_robot  # noqa: E402
+from skills.trials import TASKS, TrialSettings, make_robot, run_skill  # noqa: E402
 
 AXES = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
 
@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
             trace.append((robot.now(), robot.true_wrench("sensor"), np.asarray(est.raw, float)))
 
     robot.add_observer(record)
-    result = _skill(args.task)(robot, sensor=sensor)
+    result = run_skill(args.task, robot, sensor)
     print(f"{args.task} trial {args.trial}: success {result.success}, reason {result.reason}"
           + (f" ({result.metrics['error']})" if "error" in result.metrics else ""))
     if not trace:

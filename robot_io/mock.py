@@ -25,15 +25,19 @@ from .joint_motion import JointMotion
 from .kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
 from .sim_camera import SimCameraConfig, render_gripper_image
 from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
-from .specs import gripper_aperture_m, joint_force_to_effort, stretch_joint_specs
+from .specs import gripper_aperture_m, gripper_pct_for_aperture, joint_force_to_effort, stretch_joint_specs
 from .types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
 from .validation import check_seed
+from .wipe_plan import CLOTH_RADIUS_M
 from .world import ContactSphere, GripperState, SceneConfig, World, total_wrench
 
 _LIFT, _ARM, _YAW, _PITCH, _ROLL = (JOINTS.index(n) for n in ("lift", "arm", "wrist_yaw", "wrist_pitch", "wrist_roll"))
 
 FINGERTIP_RADIUS_M = 0.012
-CLOTH_RADIUS_M = 0.025
+#: Layers of blanket the fingertips pinch when they grasp its edge: a closing gripper stops at
+#: this many blanket thicknesses (1 cm for the default 5 mm blanket), as fingers do on cloth,
+#: so the aperture after closing tells a held blanket from an empty grasp.
+PINCHED_LAYERS = 2
 CAMERA_RATE_HZ = 30.0
 
 
@@ -206,6 +210,7 @@ class MockStretch(StretchDriver):
         self._tare_gravity = self._gravity_at_level()
         # height above which no contact sphere can touch anything (m): the tallest limb on the bed
         tallest = max((2 * max(l.radius_start, l.radius_end) for l in self.scene.limbs), default=0.0)
+        self._pinched_pct = gripper_pct_for_aperture(PINCHED_LAYERS * self.scene.blanket_thickness)
         self._clear_z = self.scene.bed_height + self.scene.blanket_thickness + tallest + 2 * CLOTH_RADIUS_M + 0.01
         self._static = False
 
@@ -326,6 +331,11 @@ class MockStretch(StretchDriver):
                     th = self._joints["base_theta"].position
                     self._odom[0] += (j.position - old) * math.cos(th)
                     self._odom[1] += (j.position - old) * math.sin(th)
+        if self.world.blanket_grasped:  # the fingertips close on the blanket between them
+            g = self._joints["gripper"]
+            floor = self._pinched_pct
+            if g.position < floor:
+                g.position, g.velocity, g.mode = floor, 0.0, "hold"
         self._step_count += 1
         if moving:
             self._static = False
@@ -399,7 +409,7 @@ class MockStretch(StretchDriver):
         jt = self.kinematics.sensor_jacobian(self._q).T
         tau_c = jt @ self._contact_wrench
         tau = jt @ (self._true_wrench + self._tare_gravity)
-        holding = self._joints["gripper"].position < 0 and self._holding_name() is not None
+        holding = (self._joints["gripper"].position < 0 or self.world.blanket_grasped) and self._holding_name() is not None
         load = {"lift": tau_c[_LIFT], "arm": tau_c[_ARM], "wrist_roll": tau[_ROLL], "wrist_pitch": tau[_PITCH],
                 "wrist_yaw": tau[_YAW]}
         for name, width in self.config.effort_play.items():
@@ -480,7 +490,7 @@ class MockStretch(StretchDriver):
         """Close the gripper on the blanket's top edge where the grasp centre is now, as a person
         would hand it over (the paper's cover trials began with the blanket in the gripper)."""
         g = self._joints["gripper"]
-        g.position = g.target = self.joint_specs["gripper"].lower
+        g.position = g.target = self._pinched_pct
         g.velocity, g.mode = 0.0, "hold"
         self._gripper_cmd_closing = False
         grasp = self.kinematics.fk(self._q, "grasp_center", "odom").translation

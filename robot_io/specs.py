@@ -56,6 +56,12 @@ def gripper_aperture_m(pct: float) -> float:
     return max(0.0, pct) * GRIPPER_OPEN_APERTURE_M / GRIPPER_OPEN_PCT
 
 
+def gripper_pct_for_aperture(aperture_m: float) -> float:
+    """The gripper position (pct) whose fingertip gap is ``aperture_m`` (m, >= 0): the inverse
+    of :func:`gripper_aperture_m` above 0 pct."""
+    return aperture_m * GRIPPER_OPEN_PCT / GRIPPER_OPEN_APERTURE_M
+
+
 #: Stepper effort conversion (stretch_body SE3): effort_pct = 100 * current / iMax.
 STEPPER_I_MAX_A = 4.4
 #: Lift gravity feed-forward current (A): a static lift reads about +27 % on SE3.

@@ -6,7 +6,9 @@
   bed until the pull exceeds a threshold over the blanket's sliding drag (paper: 2.5 N),
   lower and release.
 - :func:`clean_limb`: lower a cloth onto a limb until the force exceeds the contact force
-  (paper: 5 N) and wipe along it with the paper's law, line by line across the marker.
+  (paper: 5 N) and wipe along it with the paper's law, line by line, as a
+  :class:`WipePlan` lays them out (measured by hand: :meth:`WipePlan.across`,
+  :func:`plan_from_pose`; in simulation :func:`robot_io.sim.plan_wipe`).
 - :func:`cleaned_fraction`: the paper's colour-filter measure of cleaned marker area.
 
 Each skill returns a JSON-serializable :class:`SkillResult` and fails safe: on a failed
@@ -14,12 +16,16 @@ estimate (none, lost, stale, invalid, frozen, contradicted by the motor efforts)
 the limit, a driver error, the run-stop or no contact within its travel bound, the robot is
 stopped, a gripper that may be pressing is backed off, ``success`` is False and ``reason``
 says which (:class:`controllers.StopReason` for the monitor's reasons). Bad arguments raise
-``ValueError``/``TypeError`` naming the value before the robot moves, in every skill.
+``ValueError``/``TypeError`` naming the value before the robot moves, in every skill. A
+skill's ``success`` is what the robot's own sensing can know, the same code on every driver;
+in simulation :mod:`robot_io.sim.judges` says what really happened.
 :mod:`skills.fault_trials` injects faults and measures how a skill stops.
 """
 
 from .blanket import cover_manikin, grasp_blanket
-from .limb import clean_limb
+from robot_io.wipe_plan import WipeLine, WipePlan
+
+from .limb import clean_limb, plan_from_pose
 from .marker import MarkerColour, cleaned_fraction, marker_mask
 from .result import SkillResult, TracePoint
 
@@ -27,9 +33,12 @@ __all__ = [
     "MarkerColour",
     "SkillResult",
     "TracePoint",
+    "WipeLine",
+    "WipePlan",
     "clean_limb",
     "cleaned_fraction",
     "cover_manikin",
     "grasp_blanket",
     "marker_mask",
+    "plan_from_pose",
 ]

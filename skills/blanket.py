@@ -21,10 +21,11 @@ from dataclasses import replace
 import numpy as np
 
 from controllers import GravityCompensation, GuardedMoveResult, SafetyConfig, SlowDown, StopCondition, guarded_move
-from robot_io import MockStretch, StretchDriver, WrenchSource
+from robot_io import StretchDriver, WrenchSource
 
 from .common import (
     SkillContext,
+    holds_something,
     check_common,
     check_count,
     check_force,
@@ -151,8 +152,8 @@ def grasp_blanket(
             leaves them on or just above the blanket, as a person would ease off before
             pinching.
         debounce: consecutive estimates over the threshold (default: the guarded move's).
-        empty_closed_aperture_m: on a real robot, the aperture (m) the closed gripper reports
-            when empty; a larger one after closing means the blanket is between the fingers.
+        empty_closed_aperture_m: the aperture (m) the closed gripper reports when empty; a
+            larger one after closing means the blanket is between the fingers.
         confirm_s: how long (s) the gripper stands still after the descent stops, to confirm
             the contact: the mean vertical force of the estimates meanwhile must reach
             :data:`CONFIRM_FRACTION` of ``threshold``, else the stop was noise and the descent
@@ -178,9 +179,10 @@ def grasp_blanket(
     estimate (``metrics["backed_off_m"]``), and ``final_position`` says where it left the
     gripper.
 
-    Success: on :class:`~robot_io.MockStretch`, the world says the blanket is held and was
-    lifted at least half of ``lift_height``; on a real robot, the closed gripper's aperture
-    exceeds ``empty_closed_aperture_m`` by 3 mm. Metrics: ``contact_force_n`` (the vertical
+    Success, as the robot's own sensing knows it: the closed gripper's aperture exceeds
+    ``empty_closed_aperture_m`` by :data:`~skills.common.HELD_MARGIN_M` (3 mm: something lies
+    between the fingertips; ``"not_grasped"`` otherwise) and the lift rose at least half of
+    ``lift_height`` (``"not_lifted"``). Metrics: ``contact_force_n`` (the vertical
     force that tripped), ``descent_m``, ``overshoot_m``, ``aperture_after_close_m``,
     ``lifted_m``.
     """
@@ -248,13 +250,11 @@ def grasp_blanket(
         ctx.wait_until_stopped(timeout=10.0)
         lifted = ctx.grasp_position()[2] - z0
         metrics["lifted_m"] = lifted
-        if isinstance(robot, MockStretch):
-            state = robot.world.blanket_state()
-            ok = state.grasped and state.lifted_height >= 0.5 * lift_height
-            metrics["blanket_lifted_m"] = state.lifted_height
-        else:
-            ok = aperture > empty_closed_aperture_m + 0.003 and lifted >= 0.5 * lift_height
-        return ctx.result("grasp_blanket", ok, "done" if ok else "not_grasped", metrics)
+        if not holds_something(aperture, empty_closed_aperture_m):
+            return ctx.result("grasp_blanket", False, "not_grasped", metrics,
+                              f"the closed gripper's aperture {1000 * aperture:.1f} mm is that of an empty grasp")
+        ok = lifted >= 0.5 * lift_height
+        return ctx.result("grasp_blanket", ok, "done" if ok else "not_lifted", metrics)
 
     return ctx.run("grasp_blanket", metrics, body)
 
@@ -269,6 +269,7 @@ def cover_manikin(
     timeout: float = 60.0,
     lower_by: float = 0.08,
     debounce: int | None = COVER_DEBOUNCE,
+    empty_closed_aperture_m: float = 0.0,
     safety: SafetyConfig | None = None,
     gravity: GravityCompensation | None = None,
 ) -> SkillResult:
@@ -291,27 +292,33 @@ def cover_manikin(
         lower_by: how far at most the lift lowers the blanket before opening (m); the lowering
             is guarded and stops earlier when the fingertips meet the mattress or the manikin.
         debounce: consecutive estimates over the threshold (default :data:`COVER_DEBOUNCE`, 8).
+        empty_closed_aperture_m: as in :func:`grasp_blanket`: a gripper that is not closed on
+            something at the start fails with ``"not_holding_blanket"`` before anything moves.
         safety, gravity: as in :func:`grasp_blanket`.
 
     Raises and fails safe as :func:`grasp_blanket`; a failure during the pull backs the base
     off (slackening the blanket), one while lowering raises the lift.
 
-    Success: the blanket was still held when the pull stopped the base (not released early),
-    and, on :class:`~robot_io.MockStretch`, it lies over the manikin up to the cover line after
-    the release. On a real robot the first part is checked from the trip itself (only a held
-    blanket can pull back); the coverage needs a person's eye. Metrics: ``pull_force_n``,
-    ``drive_m``, ``drag_n``, ``edge_x_m`` and ``covers_target`` (MockStretch).
+    Success, as the robot's own sensing knows it: the gripper held something at the start,
+    the pull stopped the base (only a held blanket pulls back), and the lowering and release
+    ran. Whether the blanket lies over the manikin up to the shoulders needs a person's eye (in
+    simulation :func:`robot_io.sim.judge_cover`). Metrics: ``pull_force_n``, ``drive_m``,
+    ``drag_n``, ``aperture_at_start_m``.
     """
     threshold, speed, max_travel, timeout, stop = _guarded_args(
         robot, "base_x", "x", -1, threshold, speed, max_travel, timeout, debounce, sensor, safety, gravity)
     lower_by = check_positive("lower_by", lower_by)
+    empty_closed_aperture_m = check_nonneg("empty_closed_aperture_m", empty_closed_aperture_m)
     ctx = SkillContext.open(robot, sensor, safety, gravity)
     metrics: dict[str, object] = {"threshold_n": threshold}
-    mock = robot if isinstance(robot, MockStretch) else None
 
     def body() -> SkillResult:
-        if mock is not None and not mock.world.blanket_state().grasped:
-            return ctx.result("cover_manikin", False, "not_holding_blanket", metrics)
+        aperture = robot.get_status().gripper_aperture_m
+        metrics["aperture_at_start_m"] = aperture
+        if not holds_something(aperture, empty_closed_aperture_m):
+            return ctx.result("cover_manikin", False, "not_holding_blanket", metrics,
+                              f"the gripper's aperture {1000 * aperture:.1f} mm is not that of a closed "
+                              "gripper holding a blanket")
         ctx.tare(working_force=threshold)  # the hanging blanket's weight is tared out: what remains is the pull
         start = ctx.grasp_position()
         ctx.phase = "pull"
@@ -342,12 +349,8 @@ def cover_manikin(
             ctx.add_guarded(move, "pull", start, _FORWARD)
         metrics.update(drive_m=probe.travel + (move.travel if move is not probe else 0.0),
                        pull_force_n=None if move.trip_wrench is None else -move.trip_wrench[0])
-        held_at_stop = mock.world.blanket_state().grasped if mock is not None else move.contact
-        metrics["held_at_stop"] = held_at_stop
         if not move.contact or move.stop_reason != "contact":
             return ctx.result("cover_manikin", False, _reason(move), metrics, _why(move, ctx))
-        if not held_at_stop:
-            return ctx.result("cover_manikin", False, "released_early", metrics)
         ctx.phase = "lower"
         ctx.approach = {"lift": -1.0}  # lowering onto the manikin
         room = robot.get_status().position("lift") - robot.spec("lift").lower
@@ -369,12 +372,7 @@ def cover_manikin(
         ctx.phase = "clear"
         robot.move_by("lift", min(lower_by, robot.spec("lift").upper - robot.get_status().position("lift")))
         ctx.wait_until_stopped(timeout=10.0)
-        ok = True
-        if mock is not None:
-            state = mock.world.blanket_state()
-            metrics.update(edge_x_m=state.edge_x, covers_target=mock.world.blanket_covers_target())
-            ok = bool(metrics["covers_target"]) and not state.grasped
-        return ctx.result("cover_manikin", ok, "done" if ok else "not_covered", metrics)
+        return ctx.result("cover_manikin", True, "done", metrics)
 
     return ctx.run("cover_manikin", metrics, body)
 

@@ -91,6 +91,21 @@ def check_common(robot: StretchDriver, sensor: WrenchSource | None, safety: Safe
         raise TypeError(f"gravity must be a GravityCompensation, got {type(gravity).__name__}")
     return safety or SafetyConfig()
 
+
+#: How much wider (m) than an empty closed grasp a closed gripper must report for something to
+#: lie between its fingertips (a pinched blanket's edge gives about a centimetre).
+HELD_MARGIN_M = 0.003
+#: Wider than this (m) a gripper is open, not closed on a blanket.
+HELD_APERTURE_MAX_M = 0.03
+
+
+def holds_something(aperture_m: float, empty_closed_aperture_m: float = 0.0) -> bool:
+    """Whether a closed gripper whose fingertip gap reads ``aperture_m`` (m) holds something:
+    wider than an empty grasp (``empty_closed_aperture_m`` + :data:`HELD_MARGIN_M`), narrower
+    than an open gripper (:data:`HELD_APERTURE_MAX_M`)."""
+    return empty_closed_aperture_m + HELD_MARGIN_M < aperture_m < HELD_APERTURE_MAX_M
+
+
 #: Control period of the skills' own loops (s): the camera rate.
 PERIOD = 1 / 30
 

@@ -37,10 +37,8 @@ import numpy as np
 from robot_io import MockStretch
 from robot_io.faults import DRIVER_FAULTS, SOURCE_FAULTS, FaultySource, inject_driver_fault
 
-from .blanket import cover_manikin, grasp_blanket
-from .limb import clean_limb
 from .result import SkillResult
-from .trials import TrialSettings, make_robot
+from .trials import TrialSettings, make_robot, run_skill
 
 #: Skills of the fault table: name -> (trial task, the skill's contact threshold in N, whether
 #: its force-guarded motion in contact ends at the first stop after the touch: the guarded
@@ -123,14 +121,6 @@ class _Recorder:
         self.still.append(not any(v != 0.0 for v in robot.joint_velocities().values()))
 
 
-def _run(skill: str, robot: MockStretch, sensor) -> SkillResult:  # type: ignore[no-untyped-def]
-    if skill == "grasp":
-        return grasp_blanket(robot, sensor=sensor)
-    if skill == "cover":
-        return cover_manikin(robot, sensor=sensor)
-    return clean_limb(robot, limb=SKILLS[skill][0], sensor=sensor)
-
-
 def phase_windows(skill: str, seed: int = 0, settings: TrialSettings | None = None) -> dict[str, tuple[float, float]]:
     """From a run without faults: ``"approach"``, the motion that led to the first contact,
     from the moment the gripper last started moving from rest to that contact; and
@@ -141,7 +131,7 @@ def phase_windows(skill: str, seed: int = 0, settings: TrialSettings | None = No
     robot = make_robot(SKILLS[skill][0], 0, settings)
     rec = _Recorder()
     rec.attach(robot)
-    _run(skill, robot, None)
+    run_skill(SKILLS[skill][0], robot)
     t = np.array(rec.t)
     touch = np.array(rec.force) > CONTACT_N
     still = np.array(rec.still)
@@ -196,7 +186,7 @@ def run_fault_trial(skill: str, fault: str, phase: str, seed: int = 0,
         camera = (lambda: robot.get_frame().image) if image_check is not None else None
         sensor = FaultySource(robot.wrench_sensor, robot.now, fault, at, seed=seed, reference_time=windows["approach"][0],
                               camera=camera, image_check=image_check)
-    result = _run(skill, robot, sensor)
+    result = run_skill(SKILLS[skill][0], robot, sensor)
     try:  # watch the robot a little longer: how it was left
         robot.sleep(0.5)
     except Exception:  # noqa: BLE001 - an injected driver fault may still be active

@@ -12,16 +12,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from controllers import GravityCompensation, SafetyConfig, WipingConfig, cartesian_to_joints, wipe
+from controllers import GravityCompensation, SafetyConfig, WipingConfig, WipingResult, cartesian_to_joints, wipe
 from controllers.wiping import LIMB_SETTINGS
-from robot_io import MockStretch, StretchDriver, WrenchSource
-from robot_io.mock import CLOTH_RADIUS_M
-
-from robot_io.validation import check_number
+from robot_io import StretchDriver, WrenchSource
+from robot_io.wipe_plan import CLOTH_RADIUS_M, WipePlan
 
 from .common import SkillContext, check_common, check_count, check_force, check_nonneg, check_positive
 from .result import SkillResult, TracePoint
@@ -51,26 +49,25 @@ REACH_TOLERANCE = 0.01
 
 def clean_limb(
     robot: StretchDriver,
-    limb: str = "forearm",
+    plan: WipePlan,
     contact_force: float = 5.0,
     *,
     sensor: WrenchSource | None = None,
     config: WipingConfig | None = None,
-    direction: Sequence[float] | None = None,
-    lateral_offsets: Sequence[float] | None = None,
     hover: float = 0.05,
-    start_pose: Mapping[str, float] | None = None,
     max_retries: int = 2,
-    min_cleaned: float = 0.8,
+    min_wiped: float = 0.8,
+    truth: Callable[[], np.ndarray] | None = None,
     safety: SafetyConfig | None = None,
     gravity: GravityCompensation | None = None,
 ) -> SkillResult:
-    """Wipe ``limb`` with the wiping controller, line by line, holding ``contact_force``.
+    """Wipe the limb of ``plan`` with the wiping controller, line by line, holding ``contact_force``.
 
     Args:
-        robot: a driver holding a cloth. On :class:`~robot_io.MockStretch` the cloth is handed
-            over if the gripper holds none, and the limb's pose comes from the scene.
-        limb: ``"forearm"`` or ``"thigh"`` (any limb name of the scene on MockStretch).
+        robot: any driver, holding a cloth.
+        plan: where to wipe (:class:`~robot_io.wipe_plan.WipePlan`, odometry frame): measured by
+            hand (:meth:`WipePlan.across`, :func:`plan_from_pose`), from perception, or in
+            simulation from the scene (:func:`robot_io.sim.plan_wipe`).
         contact_force: the force to hold (N; paper: 5 N, on ‖F‖; with the default settings the
             force along the line's expected normal); also the approach threshold.
         sensor: wrench source (sensor frame); default the robot's own.
@@ -78,26 +75,21 @@ def clean_limb(
             is per line (default 1); the default is
             :data:`controllers.wiping.LIMB_SETTINGS` (a smoothed normal across the path: the
             lines run along the limb; the force regulated along it). Per line the skill sets
-            ``normal_prior`` (the limb's normal under the line on MockStretch; straight up on a
-            real robot), ``edge_after`` (80 % of a planned line's length), and scales the tare
-            and ``approach_confirm`` with the noise its tare measured
+            ``normal_prior`` (the line's normal), ``edge_after`` (80 % of the line's length),
+            and scales the tare and ``approach_confirm`` with the noise its tare measured
             (:meth:`skills.common.SkillContext.averaging_time`).
-        direction: on a real robot, the wiping direction along the limb (base frame); on
-            MockStretch taken from the limb's axis.
-        lateral_offsets: on a real robot, offsets (m) of each line across the limb from
-            ``start_pose``, along base-frame ``direction x z``; on MockStretch chosen so the
-            strips cover the marker.
-        hover: height (m) of the cloth's lowest point above the limb's top before each line.
-        start_pose: on a real robot, joint positions with the cloth above one end of the limb.
-        max_retries: on MockStretch, how often a line that reversed before covering 80 % of
-            the marked length is resumed from where it stopped.
-        min_cleaned: on MockStretch, the cleaned fraction a successful run must reach.
+        hover: height (m) of the cloth's lowest point above each line's start before it is
+            lowered onto the limb.
+        max_retries: how often a line that reversed before covering ``min_wiped`` of its length
+            is resumed from where it stopped.
+        min_wiped: the fraction of each line's length (lines of known length) the cloth must
+            have travelled along it for the run to succeed.
+        truth: optional ground truth for the force figures (see :func:`controllers.wipe`).
         safety, gravity: as for the other skills.
 
     Raises:
         ValueError, TypeError: a bad argument (named), before the robot moves: e.g. a
-            ``contact_force`` at or above the safety monitor's force limit, an unknown limb, or
-            on a real robot a missing ``start_pose``/``direction``.
+            ``contact_force`` at or above the safety monitor's force limit.
 
     Refuses, before anything moves, a sensor too noisy for ``contact_force``
     (``estimate_too_noisy``, as :func:`grasp_blanket`), and fails with ``"out_of_reach"``
@@ -112,72 +104,60 @@ def clean_limb(
     or an exception lifts the cloth 3 cm off the limb without trusting the estimate
     (``metrics["backed_off_m"]``); ``final_position`` says where it left the gripper.
 
-    Success: every line made contact and ended normally (no safety trip), and on MockStretch
-    the marker is at least ``min_cleaned`` clean (the controller alone cannot tell wiping the
-    limb from wiping the air on a false contact). Metrics:
-    ``cleaned_fraction`` (MockStretch: the world's marker; on a real robot measure it with
-    :func:`skills.cleaned_fraction` from two overhead images), ``lines``, per-line
-    ``contact_fraction`` and ``force_error`` (mean | ‖F‖ − k_F | in contact, N) and, in
-    simulation, ``true_force_error``.
+    Success, as the robot's own sensing knows it: every line made contact and ended normally
+    (no safety trip), and the cloth travelled at least ``min_wiped`` of each line's length
+    (``"not_wiped"`` otherwise). It cannot tell wiping the limb from wiping the air after a
+    false contact: measure the cleaned area with :func:`skills.cleaned_fraction` from two
+    overhead images (in simulation :func:`robot_io.sim.judge_clean`). Metrics: ``lines``
+    (per line ``contact_fraction``, ``force_error_n`` (mean | ‖F‖ − k_F | in contact, N),
+    ``wiped_m``, ``length_m``), ``wiped_fraction`` and, with a ``truth``, ``true_force_error``.
     """
     safety_cfg = check_common(robot, sensor, safety, gravity)
     contact_force = check_force("contact_force", contact_force, safety_cfg)
+    if not isinstance(plan, WipePlan):
+        raise TypeError(f"plan must be a WipePlan, got {type(plan).__name__}")
     if config is not None and not isinstance(config, WipingConfig):
         raise TypeError(f"config must be a WipingConfig, got {type(config).__name__}")
+    if truth is not None and not callable(truth):
+        raise TypeError(f"truth must be a callable returning the true contact wrench, got {truth!r}")
     # a limb's lines run along it: a smoothed normal across the path (controllers.wiping.LIMB_SETTINGS)
     cfg = replace(config or WipingConfig(passes=1, **LIMB_SETTINGS), contact_force=contact_force)  # type: ignore[arg-type]
     check_force("config.approach_force", cfg.approach_force_n, safety_cfg)
     hover = check_positive("hover", hover)
     max_retries = check_count("max_retries", max_retries, 0)
-    min_cleaned = check_nonneg("min_cleaned", min_cleaned)
-    if min_cleaned > 1:
-        raise ValueError(f"min_cleaned must be a fraction in [0, 1], got {min_cleaned:g}")
-    if lateral_offsets is not None:
-        lateral_offsets = [check_number(f"lateral_offsets[{i}]", o) for i, o in enumerate(lateral_offsets)]
-        if not lateral_offsets:
-            raise ValueError("lateral_offsets must hold at least one offset (m)")
-    mock = robot if isinstance(robot, MockStretch) else None
-    if mock is not None:
-        names = [l.name for l in mock.scene.limbs]
-        if limb not in names:
-            raise ValueError(f"unknown limb {limb!r}; the scene has {', '.join(names)}")
-    else:
-        _check_robot_plan(robot, start_pose, direction)
+    min_wiped = check_nonneg("min_wiped", min_wiped)
+    if min_wiped > 1:
+        raise ValueError(f"min_wiped must be a fraction in [0, 1], got {min_wiped:g}")
     ctx = SkillContext.open(robot, sensor, safety, gravity)
-    metrics: dict[str, object] = {"limb": limb, "contact_force_n": contact_force}
+    metrics: dict[str, object] = {"limb": plan.limb, "contact_force_n": contact_force}
 
     def body() -> SkillResult:
-        if mock is not None:
-            if not mock.holding_cloth:
-                mock.grasp_cloth()
-            mock.world.reset_markers()
-            metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)  # a refusal below cleaned nothing
         ctx.tare(working_force=contact_force)  # refuses a sensor too noisy for the contact force
-        if mock is not None:
-            plan = _plan_on_mock(mock, limb, hover, lateral_offsets)
-        else:
-            plan = _plan_on_robot(robot, start_pose, direction, lateral_offsets)
-        lines = []
+        lines: list[WipingResult] = []
+        wiped: list[tuple[float, float | None]] = []  # per line: travel along it, planned length (m)
 
         def ended(reason: str, detail: str | None) -> SkillResult:
             """A run that stopped before its last line: what it did so far."""
-            metrics["lines"] = [_line_metrics(r) for r in lines]
-            if mock is not None:
-                metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)
+            _lines_metrics(metrics, lines, wiped)
             return ctx.result("clean_limb", False, reason, metrics, detail)
 
         slack = max(0.0, hover - MIN_HOVER)
+        to_base = _odom_to_base(robot)  # the base turns no more while wiping
         try:
-            for i, (target, d, length, normal) in enumerate(plan):
-                line_cfg = _line_config(ctx, cfg, normal, length)
+            for i, line in enumerate(plan.lines):
+                target = np.array(line.start)
+                target[2] = target[2] + hover + CLOTH_RADIUS_M
+                d = to_base @ np.array(line.direction)
+                line_cfg = _line_config(ctx, cfg, to_base @ np.array(line.normal), line.length)
                 ctx.phase = f"reposition {i}"
                 _go_above(ctx, target, slack)
                 start = _odom_grasp(robot)
                 d_odom = _to_odom(robot, d)
+                done = 0.0
                 for attempt in range(1 + max_retries):
                     ctx.phase = f"wipe {i}"
                     ctx.approach = {"lift": -1.0}  # the cloth presses down on the limb
-                    res = wipe(robot, ctx.source.source, d, line_cfg, monitor=ctx.monitor, gravity=gravity)
+                    res = wipe(robot, ctx.source.source, d, line_cfg, monitor=ctx.monitor, gravity=gravity, truth=truth)
                     ctx.backed_off += res.backed_off
                     t_start = ctx.robot.now() - res.duration
                     for p in res.trace:
@@ -185,30 +165,59 @@ def clean_limb(
                                                     tuple(p["position"]), f"{p['phase']} {i}"))
                     lines.append(res)
                     if res.reason not in ("completed", "duration"):
+                        wiped.append((done, line.length))
                         return ended(res.reason, res.detail)
                     ctx.approach = None  # the run lifted the cloth off
                     # a pass that reversed early (a noisy normal read as the limb's end) is
                     # resumed from where it stopped, so each line covers the marked length
                     here = _odom_grasp(robot)
                     done = float((here - start) @ d_odom)
-                    if length is None or done >= 0.8 * length:
+                    if line.length is None or done >= min_wiped * line.length:
                         break
                     ctx.phase = f"resume {i}"
                     _go_above(ctx, target + (done + 0.01) * d_odom, slack)
+                wiped.append((done, line.length))
         except _OutOfReach as exc:
             return ended("out_of_reach", str(exc))
         ctx.phase = "clear"
         _lift_to(ctx, max(CLEAR_LIFT, robot.get_status().position("lift")))
-        metrics["lines"] = [_line_metrics(r) for r in lines]
+        _lines_metrics(metrics, lines, wiped)
         errors = [r.true_force_error if r.true_force_error is not None else r.force_error for r in lines]
         metrics["force_error_n"] = float(np.mean([e for e in errors if e is not None])) if any(e is not None for e in errors) else None
-        if mock is not None:
-            metrics["cleaned_fraction"] = mock.cleaned_fraction(limb)
-            if metrics["cleaned_fraction"] < min_cleaned:
-                return ctx.result("clean_limb", False, "not_clean", metrics)
+        planned = [(w, n) for w, n in wiped if n is not None]
+        if planned:
+            metrics["wiped_fraction"] = float(sum(min(w, n) for w, n in planned) / sum(n for _, n in planned))
+        short = [(i, w, n) for i, (w, n) in enumerate(wiped) if n is not None and w < min_wiped * n]
+        if short:
+            i, w, n = short[0]
+            return ctx.result("clean_limb", False, "not_wiped", metrics,
+                              f"{len(short)} line(s) short of {100 * min_wiped:.0f} % of their length "
+                              f"(line {i}: {100 * w:.1f} of {100 * n:.1f} cm)")
         return ctx.result("clean_limb", True, "done", metrics)
 
     return ctx.run("clean_limb", metrics, body)
+
+
+def plan_from_pose(robot: StretchDriver, start_pose: Mapping[str, float], direction: Sequence[float],
+                   lateral_offsets: Sequence[float] = (0.0,), *, hover: float = 0.05,
+                   length: float | None = None, limb: str = "limb") -> WipePlan:
+    """A wipe plan from a pose a user jogged the robot to: ``start_pose`` (joint positions, the
+    cloth pointing down ``hover`` m above one end of the limb) and the wiping ``direction``
+    (base frame at that pose), with parallel lines ``lateral_offsets`` (m) across the limb,
+    alternating direction, each ``length`` m long (None: until the limb's end)."""
+    hover = check_positive("hover", hover)
+    d = np.asarray(direction, dtype=float)
+    if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-9:
+        raise ValueError(f"direction must be a finite, non-zero 3-vector (base frame), got {direction!r}")
+    for joint, value in start_pose.items():
+        robot.spec(joint).check_position(value)
+    q = robot.kinematics.configuration(dict(start_pose))
+    grasp = robot.kinematics.fk(q, "grasp_center", "odom").translation
+    theta = float(start_pose.get("base_theta", robot.get_status().position("base_theta")))
+    c, s = math.cos(theta), math.sin(theta)
+    d_odom = np.array([c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]])
+    surface = grasp - np.array([0.0, 0.0, hover + CLOTH_RADIUS_M])
+    return WipePlan.across(surface, d_odom, lateral_offsets, length=length, limb=limb)
 
 
 #: A line's pass may reverse at the limb's end (the wiper's ``edge_angle`` rule) only after this
@@ -238,84 +247,11 @@ def _line_config(ctx: SkillContext, cfg: WipingConfig, normal: np.ndarray, lengt
     return replace(cfg, **changes)  # type: ignore[arg-type]
 
 
-def _check_robot_plan(robot: StretchDriver, start_pose: Mapping[str, float] | None, direction: Sequence[float] | None) -> None:
-    """On a real robot the plan comes from the caller: ValueError unless it is usable."""
-    if start_pose is None or direction is None:
-        raise ValueError("on a real robot give start_pose (joint positions with the cloth above the limb) "
-                         "and direction (the wiping direction, base frame)")
-    d = np.asarray(direction, dtype=float)
-    if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-9:
-        raise ValueError(f"direction must be a finite, non-zero 3-vector (base frame), got {direction!r}")
-    for joint, value in start_pose.items():
-        robot.spec(joint).check_position(value)
-
-
-def _plan_on_mock(
-    robot: MockStretch, limb: str, hover: float, offsets: Sequence[float] | None
-) -> list[tuple[np.ndarray, np.ndarray, float | None, np.ndarray]]:
-    """Per line: its start (odom, m) above one end of ``limb``'s marker, the wiping direction
-    (base frame), the marked length to cover (m) and the limb's surface normal under the line
-    (base frame: the cross-section's normal at the line's offset, unit)."""
-    cfg = {l.name: l for l in robot.scene.limbs}[limb]
-    a = np.array([*cfg.start, 0.0])
-    b = np.array([*cfg.end, 0.0])
-    axis = (b - a) / np.linalg.norm(b - a)
-    lateral = np.cross([0.0, 0.0, 1.0], axis)
-    radius = 0.5 * (cfg.radius_start + cfg.radius_end)
-    top = robot.scene.bed_height + 2 * radius
-    if offsets is None:
-        # as many strips as the thickest end needs (there a strip's arc spans the least
-        # angle), placed at the mean radius
-        n = _strip_count(max(cfg.radius_start, cfg.radius_end), cfg.marker_phi_max, robot.scene.wipe_radius)
-        offsets = _lateral_offsets(radius, cfg.marker_phi_max, robot.scene.wipe_radius, n)
+def _odom_to_base(robot: StretchDriver) -> np.ndarray:
+    """The rotation (3x3) of odometry-frame vectors into base axes (by -base_theta)."""
     theta = robot.get_status().position("base_theta")
     c, s = math.cos(theta), math.sin(theta)
-    to_base = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # odom -> base axes
-    # each line is one pass over the marker's length, starting just inside one end of the
-    # marked region and alternating ends, so consecutive lines run in opposite directions
-    length = float(np.linalg.norm(b - a))
-    ends = (cfg.marker_s_min * length, cfg.marker_s_max * length)
-    up = np.array([0.0, 0.0, top + hover + CLOTH_RADIUS_M])
-    plan = []
-    for i, o in enumerate(offsets):
-        s_start = ends[0] if i % 2 == 0 else ends[1]
-        sign = 1.0 if i % 2 == 0 else -1.0
-        phi = math.asin(max(-1.0, min(1.0, o / (radius + CLOTH_RADIUS_M))))
-        normal = to_base @ (math.cos(phi) * np.array([0.0, 0.0, 1.0]) + math.sin(phi) * lateral)
-        plan.append((a + s_start * axis + o * lateral + up, sign * (to_base @ axis), ends[1] - ends[0], normal))
-    return plan
-
-
-def _strip_count(radius: float, phi_max: float, wipe_radius: float) -> int:
-    """How many cleaned strips (± ``wipe_radius`` of arc around each contact) cover the marker's
-    ±``phi_max`` (rad) on a limb of ``radius`` (m), overlapping by a fifth."""
-    half = wipe_radius / radius  # rad of arc each strip cleans either side of its contact
-    return max(1, math.ceil(2 * phi_max / (1.6 * half)))
-
-
-def _lateral_offsets(radius: float, phi_max: float, wipe_radius: float, n: int | None = None) -> list[float]:
-    """Cloth-centre offsets (m) across a limb of ``radius`` for ``n`` cleaned strips (default
-    :func:`_strip_count` at ``radius``) spread over the marker's ±``phi_max`` (rad)."""
-    half = wipe_radius / radius  # rad of arc each strip cleans either side of its contact
-    if n is None:
-        n = _strip_count(radius, phi_max, wipe_radius)
-    span = max(0.0, phi_max - 0.6 * half)
-    phis = [0.0] if n == 1 else list(np.linspace(-span, span, n))
-    order = sorted(phis, key=abs)  # the top first, then alternately outward
-    return [(radius + CLOTH_RADIUS_M) * math.sin(p) for p in order]
-
-
-def _plan_on_robot(
-    robot: StretchDriver, start_pose: Mapping[str, float] | None, direction: Sequence[float] | None, offsets: Sequence[float] | None
-) -> list[tuple[np.ndarray, np.ndarray, float | None, np.ndarray]]:
-    assert start_pose is not None and direction is not None  # checked by _check_robot_plan
-    d = np.asarray(direction, float)
-    d /= np.linalg.norm(d)
-    lateral = np.cross([0.0, 0.0, 1.0], d)
-    q = robot.kinematics.configuration(dict(start_pose))
-    start = robot.kinematics.fk(q, "grasp_center", "odom").translation
-    up = np.array([0.0, 0.0, 1.0])
-    return [(start + o * lateral, d if i % 2 == 0 else -d, None, up) for i, o in enumerate(offsets if offsets is not None else [0.0])]
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _to_odom(robot: StretchDriver, v_base: np.ndarray) -> np.ndarray:
@@ -386,7 +322,15 @@ def _go_above(ctx: SkillContext, target_odom: np.ndarray, slack: float = 0.0) ->
     _lift_to(ctx, target_lift)
 
 
-def _line_metrics(res) -> dict[str, object]:
+def _lines_metrics(metrics: dict[str, object], lines: list[WipingResult], wiped: list[tuple[float, float | None]]) -> None:
+    """Into ``metrics``: per wiper run its figures (``lines``), per plan line how far the cloth
+    travelled along it (``wiped_m``) and its planned length (``length_m``, None if unknown)."""
+    metrics["lines"] = [_line_metrics(r) for r in lines]
+    metrics["wiped_m"] = [w for w, _ in wiped]
+    metrics["length_m"] = [n for _, n in wiped]
+
+
+def _line_metrics(res: WipingResult) -> dict[str, object]:
     return {
         "reason": res.reason,
         "contact_fraction": res.contact_fraction,

@@ -2,19 +2,22 @@
 
 One trial = a fresh :class:`~robot_io.MockStretch` with a seeded, randomized scene (bed height,
 blanket placement, limb pose and radius) and a seeded sensor, running one skill from the
-paper's start condition. :func:`run_trial` returns one JSON-serializable record; the CLI in
-``examples/run_tasks.py`` runs many and prints a summary like the paper's tables.
+paper's start condition. :func:`run_trial` returns one JSON-serializable record with the
+skill's own verdict and the judge's ground truth (:mod:`robot_io.sim.judges`); the CLI in
+``examples/run_tasks.py`` runs many and prints a summary like the paper's tables, with how
+often the skill's own verdict was wrong.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Callable, Iterable
+from typing import Callable, Iterable, Mapping
 
 import numpy as np
 
 from robot_io import MockConfig, MockStretch, SceneConfig, SimCameraConfig, SimSensorConfig, WrenchSource
+from robot_io.sim import ForceWatch, Verdict, judge, plan_wipe
 
 from .blanket import cover_manikin, grasp_blanket
 from .limb import clean_limb
@@ -59,24 +62,47 @@ def trial_seed(base: int, task: str, index: int) -> int:
 
 
 def make_robot(task: str, index: int, settings: TrialSettings) -> MockStretch:
-    """The simulated robot for one trial, at the paper's start condition of ``task``."""
+    """The simulated robot for one trial, at the paper's start condition of ``task``
+    (:func:`prepare`)."""
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}; expected one of {', '.join(TASKS)}")
     seed = trial_seed(settings.seed, task, index)
     scene = SceneConfig.randomized(np.random.default_rng(seed))
     robot = MockStretch(seed=seed, scene=scene, sensor=settings.sensor(),
                         config=MockConfig(camera=SimCameraConfig(gripper=settings.gripper)))
-    if task == "cover":
-        robot.hand_blanket()  # the paper's cover trials begin with the blanket in the gripper
+    prepare(task, robot)
     return robot
 
 
-def _skill(task: str) -> Callable[..., SkillResult]:
-    if task == "grasp":
-        return grasp_blanket
+def prepare(task: str, robot: MockStretch) -> None:
+    """Set the scene of ``task`` up as a person would before the paper's trials: the cover
+    trials begin with the blanket in the gripper, the cleaning trials with a cloth in it and
+    the limbs' markers freshly drawn."""
     if task == "cover":
-        return cover_manikin
-    return lambda robot, **kw: clean_limb(robot, limb=task, **kw)
+        robot.hand_blanket()
+    elif task != "grasp":
+        if not robot.holding_cloth:
+            robot.grasp_cloth()
+        robot.world.reset_markers()
+
+
+def run_skill(task: str, robot: MockStretch, sensor: WrenchSource | None = None) -> SkillResult:
+    """Run the skill of ``task`` with its defaults on a prepared robot; a cleaning task wipes the
+    plan the scene gives (:func:`robot_io.sim.plan_wipe`), scored against the true contact
+    force. ``sensor``: the wrench source (None: the robot's own)."""
+    if task == "grasp":
+        return grasp_blanket(robot, sensor=sensor)
+    if task == "cover":
+        return cover_manikin(robot, sensor=sensor)
+    return clean_limb(robot, plan_wipe(robot, task), sensor=sensor, truth=robot.true_contact_wrench)
+
+
+def run_task(task: str, robot: MockStretch, sensor: WrenchSource | None = None) -> tuple[SkillResult, Verdict]:
+    """:func:`run_skill`, then the judge's ground truth (:func:`robot_io.sim.judge`, with the
+    peak true contact force over the run)."""
+    watch = ForceWatch().attach(robot)
+    result = run_skill(task, robot, sensor)
+    return result, judge(task, robot, watch)
 
 
 #: Builds the wrench source a trial's skill reads from its robot (None: the robot's own sensor).
@@ -86,14 +112,15 @@ SensorFactory = Callable[[MockStretch], WrenchSource]
 def run_trial(
     task: str, index: int, settings: TrialSettings = TrialSettings(), sensor: SensorFactory | None = None
 ) -> dict[str, object]:
-    """Run trial ``index`` of ``task`` and return its log record (JSON-serializable).
+    """Run trial ``index`` of ``task`` and return its log record (JSON-serializable): the
+    skill's own ``result`` and the judge's ground truth ``judged``.
 
     ``sensor`` builds the wrench source from the trial's robot, e.g. a
     :class:`~estimator.live.VisualWrenchSensor` on the simulated camera; by default the skill
     reads the simulated VFTS-like sensor the robot carries.
     """
     robot = make_robot(task, index, settings)
-    result = _skill(task)(robot, sensor=sensor(robot) if sensor is not None else None)
+    result, verdict = run_task(task, robot, sensor(robot) if sensor is not None else None)
     scene = robot.scene
     return {
         "task": task,
@@ -109,21 +136,48 @@ def run_trial(
             "limbs": {l.name: {"start": list(l.start), "end": list(l.end), "radius": [l.radius_start, l.radius_end]} for l in scene.limbs},
         },
         "result": result.to_dict(with_trace=False),
+        "judged": verdict.to_dict(),
     }
 
 
+def judged_success(record: Mapping[str, object]) -> bool:
+    """The trial's ground truth: the judge's verdict, or for records logged before judges the
+    skill's own (which then read the simulated world)."""
+    judged = record.get("judged")
+    source = judged if isinstance(judged, Mapping) else record["result"]
+    return bool(source["success"])  # type: ignore[index]
+
+
+def cleaned_of(record: Mapping[str, object]) -> float | None:
+    """The trial's cleaned fraction (judge's, else the skill's in older records), or None."""
+    for key in ("judged", "result"):
+        part = record.get(key)
+        if isinstance(part, Mapping):
+            value = part.get("metrics", {}).get("cleaned_fraction")  # type: ignore[union-attr]
+            if value is not None:
+                return float(value)
+    return None
+
+
 def summarize(records: Iterable[dict[str, object]]) -> dict[str, dict[str, float]]:
-    """Per task: trials, successes, and for cleaning tasks the mean cleaned fraction."""
+    """Per task: trials, true successes (the judge's), the skill's own successes, false
+    successes (the skill said done, the judge not) and false failures (the reverse), and for
+    cleaning tasks the mean cleaned fraction."""
     out: dict[str, dict[str, float]] = {}
     for rec in records:
         task = str(rec["task"])
-        res = rec["result"]
-        s = out.setdefault(task, {"trials": 0, "successes": 0, "cleaned_sum": 0.0, "cleaned_n": 0})
+        own = bool(rec["result"]["success"])  # type: ignore[index]
+        true = judged_success(rec)
+        s = out.setdefault(task, {"trials": 0, "successes": 0, "own_successes": 0, "false_successes": 0,
+                                  "false_failures": 0, "cleaned_sum": 0.0, "cleaned_n": 0})
         s["trials"] += 1
-        s["successes"] += int(bool(res["success"]))
-        cleaned = res["metrics"].get("cleaned_fraction")
+        s["successes"] += int(true)
+        s["own_successes"] += int(own)
+        s["false_successes"] += int(own and not true)
+        s["false_failures"] += int(true and not own)
+        cleaned = cleaned_of(rec)
         if cleaned is not None:
-            s["cleaned_sum"] += float(cleaned)
+            s["cleaned_sum"] += cleaned
             s["cleaned_n"] += 1
     for s in out.values():
         n = s.pop("cleaned_n")
@@ -141,13 +195,16 @@ def noise_range(records: Iterable[dict[str, object]]) -> tuple[float, float] | N
 
 
 def format_summary(summary: dict[str, dict[str, float]]) -> str:
-    """The summary as the paper's tables: successes/trials, and mean cleaned area per limb."""
-    lines = ["Task            | Success/Trials | Mean cleaned area", "----------------|----------------|------------------"]
+    """The summary as the paper's tables: true successes/trials and mean cleaned area per limb,
+    beside how often the skill's own verdict was wrong (false successes, false failures)."""
+    lines = ["Task            | Success/Trials | Mean cleaned area | False success | False failure",
+             "----------------|----------------|-------------------|---------------|--------------"]
     names = {"grasp": "Grasp Blanket", "cover": "Cover Manikin", "forearm": "Clean Forearm", "thigh": "Clean Thigh"}
     for task in TASKS:
         if task not in summary:
             continue
         s = summary[task]
         cleaned = "" if math.isnan(s["mean_cleaned"]) else f"{100 * s['mean_cleaned']:.1f} %"
-        lines.append(f"{names[task]:<16}| {s['successes']:>6}/{s['trials']:<7} | {cleaned}")
+        lines.append(f"{names[task]:<16}| {s['successes']:>6}/{s['trials']:<7} | {cleaned:<17} | "
+                     f"{s['false_successes']:>13} | {s['false_failures']:>13}")
     return "\n".join(lines)

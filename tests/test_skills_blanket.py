@@ -8,7 +8,9 @@ import pytest
 
 import skills
 from controllers import SafetyConfig
+from forwarding_driver import ForwardingDriver
 from robot_io import MockStretch, SceneConfig, SimSensorConfig
+from robot_io.sim import judge_cover, judge_grasp
 
 
 def _at_rest(robot: MockStretch) -> bool:
@@ -22,7 +24,9 @@ def test_grasp_blanket_as_the_first_call() -> None:
     assert res.success and res.reason == "done"
     assert robot.world.blanket_state().grasped
     assert res.metrics["contact_force_n"] > 3.0  # the estimate that tripped the descent
-    assert res.metrics["blanket_lifted_m"] >= 0.05
+    assert res.metrics["aperture_after_close_m"] > 0.005  # the blanket between the fingertips
+    truth = judge_grasp(robot)
+    assert truth.success and truth.metrics["blanket_lifted_m"] >= 0.05
     phases = {p.phase for p in res.trace}
     assert {"descend", "close", "lift"} <= phases
     json.dumps(res.to_dict(), allow_nan=False)  # JSON-serializable, trace included
@@ -34,12 +38,38 @@ def test_cover_manikin_after_the_grasp_and_from_a_handed_blanket() -> None:
     assert skills.grasp_blanket(robot).success
     res = skills.cover_manikin(robot, threshold=2.5)
     assert res.success and res.reason == "done"
-    assert res.metrics["held_at_stop"] and res.metrics["covers_target"]
+    assert judge_cover(robot).success and judge_cover(robot).metrics["covers_target"]
     assert res.metrics["pull_force_n"] > 2.5
     assert not robot.world.blanket_state().grasped  # released over the manikin
     handed = MockStretch(seed=1, lift=0.75)
     handed.hand_blanket()
     assert skills.cover_manikin(handed).success
+
+
+def test_a_grasp_that_closes_on_the_mattress_beside_the_blanket_is_no_success() -> None:
+    """The gripper 25 cm ahead of the blanket's edge: the descent stops on the bare mattress and
+    the fingers close on nothing. The skill knows it from the aperture (no false success)."""
+    x = MockStretch(seed=0).get_status().position("base_x")
+    robot = MockStretch(seed=0, base_x=x + 0.25)
+    res = skills.grasp_blanket(robot)
+    assert not res.success and res.reason == "not_grasped", (res.reason, res.metrics)
+    assert res.metrics["aperture_after_close_m"] < 0.003
+    assert not judge_grasp(robot).success
+
+
+def test_the_blanket_skills_on_another_driver_class() -> None:
+    """One code path: on a driver that only forwards to the simulated Stretch each skill does
+    exactly what it does on the MockStretch itself."""
+    for skill, handed in ((skills.grasp_blanket, False), (skills.cover_manikin, True)):
+        runs = []
+        for wrap in (False, True):
+            robot = MockStretch(seed=2)
+            if handed:
+                robot.hand_blanket()
+            res = skill(ForwardingDriver(robot) if wrap else robot)
+            runs.append((res.to_dict(with_trace=False), judge_grasp(robot) if not handed else judge_cover(robot)))
+        assert runs[0] == runs[1]
+        assert runs[0][0]["success"] and runs[0][1].success
 
 
 def test_grasp_fails_safe_without_contact() -> None:
@@ -242,17 +272,18 @@ def test_a_sensor_too_noisy_for_the_skill_is_refused_before_anything_moves() -> 
     """At 3.5 times the paper's error the force noise at rest is about 10 N: three times that
     reaches the 25 N limit from any working force, and the monitor would stop the skill on
     noise alone. Each skill says so before it moves; at the paper's error none refuses."""
-    for skill in (skills.grasp_blanket, skills.cover_manikin,
-                  lambda robot: skills.clean_limb(robot, limb="forearm")):
+    from skills.trials import TASKS, prepare, run_task
+
+    for task in TASKS[:3]:
         robot = MockStretch(seed=0, sensor=SimSensorConfig().scaled(3.5))
-        if skill is skills.cover_manikin:
-            robot.hand_blanket()
+        prepare(task, robot)
         before = robot.get_status().positions()
-        res = skill(robot)
+        res, truth = run_task(task, robot)
         assert not res.success and res.reason == "estimate_too_noisy", (res.reason, res.metrics)
         assert "the robot did not move" in res.metrics["error"]
-        if "limb" in res.metrics:  # counted in the mean cleaned area as what it cleaned: nothing
-            assert res.metrics["cleaned_fraction"] == 0.0
+        assert not truth.success and truth.metrics["peak_true_force_n"] < 5.0  # at most the held blanket's load
+        if task == "forearm":  # counted in the mean cleaned area as what it cleaned: nothing
+            assert truth.metrics["cleaned_fraction"] == 0.0
         after = robot.get_status().positions()
         assert all(abs(after[j] - before[j]) < 1e-6 for j in ("lift", "arm", "base_x")), (before, after)
     # the tare's spread is the noise it saw, and it survives a round trip through JSON

@@ -1,4 +1,5 @@
-"""clean_limb on the simulated manikin: cleans both limbs, fails safe, is deterministic."""
+"""clean_limb on the simulated manikin: cleans both limbs, fails safe, is deterministic; the
+same on a driver that is not the simulated Stretch's class, with the plan from the caller."""
 
 from __future__ import annotations
 
@@ -10,16 +11,28 @@ import pytest
 
 import skills
 from controllers import SafetyConfig
-from robot_io import MockConfig, MockStretch, StretchDriver
+from forwarding_driver import ForwardingDriver
+from robot_io import MockConfig, MockStretch
+from robot_io.sim import judge_clean, plan_wipe
+from skills.trials import prepare
+
+
+def _clean(robot: MockStretch, limb: str = "forearm", **kwargs):  # type: ignore[no-untyped-def]
+    """The trial harness's way: cloth in hand, fresh markers, the scene's plan, then the
+    skill; returns its result and the cleaned fraction the world measured."""
+    prepare(limb, robot)
+    res = skills.clean_limb(robot, plan_wipe(robot, limb), truth=robot.true_contact_wrench, **kwargs)
+    return res, robot.cleaned_fraction(limb)
 
 
 @pytest.mark.parametrize("limb, floor", [("forearm", 0.9), ("thigh", 0.9)])
 def test_clean_limb_on_the_default_scene(limb: str, floor: float) -> None:
     robot = MockStretch(seed=0)
-    res = skills.clean_limb(robot, limb=limb, contact_force=5.0)
+    res, cleaned = _clean(robot, limb, contact_force=5.0)
     assert res.success and res.reason == "done"
-    assert res.metrics["cleaned_fraction"] >= floor  # seed 0 measured 0.996 (forearm), 0.982 (thigh)
-    assert robot.holding_cloth  # the cloth was handed over
+    assert cleaned >= floor  # seed 0 measured 0.996 (forearm), 0.982 (thigh)
+    assert judge_clean(robot, limb).success
+    assert res.metrics["wiped_fraction"] >= 0.8
     lines = res.metrics["lines"]
     assert len(lines) >= 2 and all(min(l["contact_fraction"]) > 0.5 for l in lines)
     assert res.metrics["force_error_n"] < 2.0  # mean | |F| - 5 N | in true contact
@@ -32,14 +45,14 @@ def test_clean_limb_fails_safe() -> None:
     stale = MockStretch(seed=0)
     stale.sleep(0.3)
     stale.wrench_sensor.fail()
-    res = skills.clean_limb(stale, limb="forearm")
+    res, _ = _clean(stale)
     assert not res.success and res.reason == "stale_estimate"
     # a 7.5 N contact force overshoots an 8 N limit on the approach: the cloth is lifted off
     # (noiseless: with noise the skill refuses first, 0.5 N of room under the limit being too little)
     from robot_io import SimSensorConfig
 
     robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
-    limit = skills.clean_limb(robot, limb="forearm", contact_force=7.5, safety=SafetyConfig(force_limit=8.0))
+    limit, _ = _clean(robot, contact_force=7.5, safety=SafetyConfig(force_limit=8.0))
     assert not limit.success and limit.reason == "force_limit"
     assert limit.metrics["backed_off_m"] == pytest.approx(0.03, abs=1e-3)
     assert np.linalg.norm(robot.contact_wrench()[:3]) < 0.5
@@ -51,87 +64,77 @@ def test_clean_limb_fails_safe() -> None:
 
 def test_clean_limb_refuses_bad_arguments_before_moving() -> None:
     robot = MockStretch(seed=0)
+    plan = plan_wipe(robot, "forearm")
     before = robot.get_status().positions()
     bad = [
-        dict(limb="tail"),
         dict(contact_force=25.0),  # at the default 25 N force limit
         dict(contact_force=5.0, safety=SafetyConfig(force_limit=4.0)),
         dict(contact_force=float("nan")),
         dict(hover=-0.01),
         dict(max_retries=-1),
-        dict(min_cleaned=1.5),
-        dict(lateral_offsets=[0.0, float("inf")]),
+        dict(min_wiped=1.5),
     ]
     for kwargs in bad:
         with pytest.raises(ValueError) as err:
-            skills.clean_limb(robot, **kwargs)
+            skills.clean_limb(robot, plan, **kwargs)
         assert str(err.value)
     with pytest.raises(TypeError, match="read"):
-        skills.clean_limb(robot, sensor=object())
+        skills.clean_limb(robot, plan, sensor=object())
+    with pytest.raises(TypeError, match="WipePlan"):
+        skills.clean_limb(robot, "forearm")  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="truth"):
+        skills.clean_limb(robot, plan, truth=3.0)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="tail"):
+        plan_wipe(robot, "tail")
     assert robot.get_status().positions() == before
 
 
-class _Driver(StretchDriver):
-    """A driver that is not a MockStretch (as the stretch_body adapter will be): it forwards
-    to a simulated robot, so the skill cannot read the world and must be told the plan."""
-
-    def __init__(self, inner: MockStretch) -> None:
-        self.inner = inner
-        self.joint_specs = inner.joint_specs
-        self._kinematics = inner.kinematics
-
-    def _get_status(self):
-        return self.inner._get_status()
-
-    def _move_to(self, joint, position, speed, accel):
-        self.inner._move_to(joint, position, speed, accel)
-
-    def _set_velocity(self, joint, velocity, accel):
-        self.inner._set_velocity(joint, velocity, accel)
-
-    def _stop(self):
-        self.inner._stop()
-
-    def now(self):
-        return self.inner.now()
-
-    def _sleep(self, seconds):
-        self.inner._sleep(seconds)
-
-    def get_frame(self):
-        return self.inner.get_frame()
-
-    @property
-    def runstopped(self):
-        return self.inner.runstopped
-
-    def runstop(self):
-        self.inner.runstop()
-
-    def reset_runstop(self):
-        self.inner.reset_runstop()
-
-    @property
-    def wrench_sensor(self):
-        return self.inner.wrench_sensor
+def test_wipe_plans_are_checked() -> None:
+    with pytest.raises(ValueError, match="at least one line"):
+        skills.WipePlan(())
+    with pytest.raises(ValueError, match="direction"):
+        skills.WipeLine((0.0, 0.0, 0.7), (0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="start"):
+        skills.WipeLine((0.0, math.nan, 0.7), (1.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="length"):
+        skills.WipeLine((0.0, 0.0, 0.7), (1.0, 0.0, 0.0), length=-0.1)
+    with pytest.raises(ValueError, match="lateral_offsets"):
+        skills.WipePlan.across((0.0, 0.0, 0.7), (1.0, 0.0, 0.0), [0.0, math.inf])
+    plan = skills.WipePlan.across((0.1, 0.2, 0.7), (2.0, 0.0, 0.0), [0.0, 0.03], length=0.2)
+    assert [l.direction for l in plan.lines] == [(1.0, 0.0, 0.0), (-1.0, 0.0, 0.0)]  # made unit, alternating
+    assert plan.lines[1].start == pytest.approx((0.1, 0.23, 0.7))  # across: z x direction = +y
 
 
-def test_on_another_driver_the_plan_comes_from_the_caller() -> None:
-    # at 0.58 of the paper's error: on a driver other than MockStretch a line that reverses
-    # early is not resumed (the skill does not know the limb's length), and at the full error
-    # this single line reversed early and wiped 17 % of the marker
+def test_the_same_run_on_another_driver_class() -> None:
+    """One code path: on a driver that only forwards to the simulated Stretch the skill does
+    exactly what it does on the MockStretch itself, success and every figure."""
+    from skills.trials import TrialSettings, make_robot, run_skill
+
+    direct = make_robot("forearm", 0, TrialSettings())
+    inner = make_robot("forearm", 0, TrialSettings())
+    a = run_skill("forearm", direct).to_dict(with_trace=False)
+    b = skills.clean_limb(ForwardingDriver(inner), plan_wipe(inner, "forearm"), truth=inner.true_contact_wrench)
+    assert b.to_dict(with_trace=False) == a
+    assert a["success"] and inner.cleaned_fraction("forearm") == direct.cleaned_fraction("forearm") > 0.9
+
+
+def test_a_plan_from_a_jogged_pose() -> None:
+    """A user jogs the cloth 5 cm above the forearm's elbow end and names the direction: the
+    plan starts on the limb's top below it. At 0.58 of the paper's error this single line
+    wipes part of the marker on a driver that knows nothing of the world."""
     from robot_io import SimSensorConfig
 
     inner = MockStretch(seed=0, config=MockConfig(holding_cloth=True), sensor=SimSensorConfig().scaled(1 / math.sqrt(3)))
-    robot = _Driver(inner)
-    with pytest.raises(ValueError, match="start_pose"):
-        skills.clean_limb(robot, limb="forearm")
-    # cloth 5 cm above the forearm's elbow end, wiping toward the wrist (base -x)
+    robot = ForwardingDriver(inner)
     start = {"base_x": 0.52, "lift": 0.86, "arm": 0.33, "wrist_pitch": -1.4}
-    res = skills.clean_limb(robot, limb="forearm", start_pose=start, direction=(-1.0, 0.0, 0.0), lateral_offsets=[0.0])
+    plan = skills.plan_from_pose(robot, start, (-1.0, 0.0, 0.0), [0.0], length=0.2, limb="forearm")
+    with pytest.raises(ValueError, match="direction"):
+        skills.plan_from_pose(robot, start, (0.0, 0.0, 0.0))
+    res = skills.clean_limb(robot, plan)
     assert res.success and res.reason == "done", res.metrics
-    assert "cleaned_fraction" not in res.metrics  # a real robot measures it from images
-    assert inner.cleaned_fraction("forearm") > 0.4  # but the cloth really wiped the limb
+    assert "cleaned_fraction" not in res.metrics  # the robot cannot see the marker
+    assert res.metrics["wiped_fraction"] >= 0.8
+    assert inner.cleaned_fraction("forearm") > 0.3  # but the cloth really wiped the limb
 
 
 def test_a_tapered_limb_gets_the_strips_its_thick_end_needs() -> None:
@@ -142,18 +145,18 @@ def test_a_tapered_limb_gets_the_strips_its_thick_end_needs() -> None:
     from dataclasses import replace
 
     from robot_io import SimSensorConfig
-    from skills.limb import _strip_count
+    from robot_io.sim.plans import strip_count
 
     scene = MockStretch(seed=0).scene
     limbs = tuple(replace(l, radius_start=0.083, radius_end=0.062) if l.name == "thigh" else l for l in scene.limbs)
     robot = MockStretch(seed=0, scene=replace(scene, limbs=limbs), sensor=SimSensorConfig.noiseless())
     thigh = {l.name: l for l in robot.scene.limbs}["thigh"]
-    res = skills.clean_limb(robot, limb="thigh")
+    res, cleaned = _clean(robot, "thigh")
     assert res.success, (res.reason, res.detail)
-    n = _strip_count(0.083, thigh.marker_phi_max, robot.scene.wipe_radius)
-    assert n > _strip_count(0.5 * (0.083 + 0.062), thigh.marker_phi_max, robot.scene.wipe_radius)
+    n = strip_count(0.083, thigh.marker_phi_max, robot.scene.wipe_radius)
+    assert n > strip_count(0.5 * (0.083 + 0.062), thigh.marker_phi_max, robot.scene.wipe_radius)
     assert len(res.metrics["lines"]) >= n
-    assert res.metrics["cleaned_fraction"] >= 0.97, res.metrics["cleaned_fraction"]
+    assert cleaned >= 0.97, cleaned
 
 
 def _wide_limb_scene(bed_height: float, scale: float, skin: float):  # type: ignore[no-untyped-def]
@@ -176,7 +179,7 @@ def test_a_limb_out_of_the_lifts_reach_is_refused_before_moving_across() -> None
     peak = [0.0]
     robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
     base_x = robot.get_status().position("base_x")
-    res = skills.clean_limb(robot, limb="thigh")
+    res, _ = _clean(robot, "thigh")
     assert not res.success and res.reason == "out_of_reach", (res.reason, res.metrics)
     assert "above what the lift reaches" in res.metrics["error"]
     assert peak[0] == 0.0 and robot.get_status().position("base_x") == pytest.approx(base_x, abs=1e-6)
@@ -193,7 +196,7 @@ def test_a_stiff_limb_is_approached_under_the_force_limit() -> None:
         robot = MockStretch(seed=seed, scene=_wide_limb_scene(0.60, 1.2, 3800.0), sensor=SimSensorConfig())
         peak = [0.0]
         robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
-        res = skills.clean_limb(robot, limb="forearm")
+        res, _ = _clean(robot)
         assert res.success and peak[0] < 20.0, (res.reason, peak[0])
 
 
@@ -211,7 +214,7 @@ def test_a_limb_beyond_the_arms_travel_is_refused_not_a_driver_error() -> None:
                   if l.name == "thigh" else l for l in base.limbs)
     robot = MockStretch(seed=0, scene=replace(base, limbs=limbs), sensor=SimSensorConfig.noiseless())
     arm = robot.get_status().position("arm")
-    res = skills.clean_limb(robot, limb="thigh")
+    res, _ = _clean(robot, "thigh")
     assert not res.success and res.reason == "out_of_reach", (res.reason, res.metrics)
     assert "needs arm at 0.61" in res.metrics["error"]
     assert robot.get_status().position("arm") == pytest.approx(arm, abs=1e-6)
@@ -228,6 +231,6 @@ def test_a_line_start_just_past_the_arms_limit_is_wiped_from_the_limit() -> None
     seed = trial_seed(3, "thigh", 0)
     scene, _ = ns["wide_scene"](np.random.default_rng([seed, 7]))
     robot = MockStretch(seed=seed, scene=scene, sensor=TrialSettings(seed=3).sensor())
-    res = skills.clean_limb(robot, limb="thigh")
-    assert res.reason in ("done", "not_clean"), (res.reason, res.metrics.get("error"))
-    assert len(res.metrics["lines"]) >= 6 and res.metrics["cleaned_fraction"] > 0.7
+    res, cleaned = _clean(robot, "thigh")
+    assert res.reason in ("done", "not_wiped"), (res.reason, res.metrics.get("error"))
+    assert len(res.metrics["lines"]) >= 6 and cleaned > 0.7

@@ -314,7 +314,7 @@ def test_cartesian_step_maps_to_base_lift_and_arm() -> None:
 @pytest.fixture(scope="module")
 def noiseless_run() -> tuple[MockStretch, WipingResult]:
     robot = forearm_robot(sensor=NOISELESS)
-    return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0))
+    return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), truth=robot.true_contact_wrench)
 
 
 @pytest.fixture(scope="module")
@@ -323,7 +323,7 @@ def noisy_run() -> tuple[MockStretch, WipingResult]:
     # figures were measured, 2 frames latency: the paper's law; at the full error the skills
     # use LIMB_SETTINGS and a longer tare (tests/test_skills_limb.py, examples/run_tasks.py)
     robot = forearm_robot(seed=0, sensor=SimSensorConfig().scaled(1 / math.sqrt(3)))
-    return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0))
+    return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), truth=robot.true_contact_wrench)
 
 
 def test_the_limb_settings_lag_a_little_without_noise() -> None:
@@ -332,7 +332,7 @@ def test_the_limb_settings_lag_a_little_without_noise() -> None:
     without noise (0.28 N regulating ||F||), against the paper's law's 0.09 N above; the same
     area is cleaned (0.688 and 0.685)."""
     robot = forearm_robot(seed=0, sensor=NOISELESS)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(**LIMB_SETTINGS))
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(**LIMB_SETTINGS), truth=robot.true_contact_wrench)
     assert res.success and res.passes_completed == 4
     assert res.true_force_error < 1.2
     assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.68
@@ -393,10 +393,10 @@ def test_same_seed_gives_the_same_result() -> None:
     results = []
     for _ in range(2):
         robot = forearm_robot(seed=3)
-        results.append(wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg).to_dict())
+        results.append(wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg, truth=robot.true_contact_wrench).to_dict())
     assert results[0] == results[1]
     robot = forearm_robot(seed=4)
-    assert wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg).to_dict() != results[0]
+    assert wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg, truth=robot.true_contact_wrench).to_dict() != results[0]
 
 
 # ------------------------------------------------------------------------------------- reversals
@@ -404,7 +404,7 @@ def test_no_contact_for_three_seconds_reverses() -> None:
     # wiping the bare mattress toward its edge (y = -0.35): past it the cloth finds nothing
     robot = mattress_robot(arm=0.2)
     cfg = WipingConfig(min_z=0.3, passes=2)  # min_z far below: only the timeout can reverse
-    res = wipe(robot, robot.wrench_sensor, (0.0, 1.0, 0.0), cfg)
+    res = wipe(robot, robot.wrench_sensor, (0.0, 1.0, 0.0), cfg, truth=robot.true_contact_wrench)
     first = res.reversals[0]
     assert first["reason"] == "no_contact"
     in_contact = [c["t"] for c in res.trace
@@ -420,7 +420,7 @@ def test_no_contact_for_three_seconds_reverses() -> None:
 def test_reaching_min_z_reverses() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     cfg = WipingConfig(edge_angle=None, passes=1)  # the paper's rules only: roll off the end
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg, truth=robot.true_contact_wrench)
     assert [r["reason"] for r in res.reversals] == ["min_z"]
     contact_z = [c["position"][2] for c in res.trace if c["phase"] == "approach"][-1]
     z = [c["position"][2] for c in res.trace if c["phase"] in ("wipe", "reverse")]
@@ -430,7 +430,7 @@ def test_reaching_min_z_reverses() -> None:
 
 def test_pass_length_reverses() -> None:
     robot = forearm_robot(sensor=NOISELESS)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(max_pass_length=0.05, passes=3))
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(max_pass_length=0.05, passes=3), truth=robot.true_contact_wrench)
     assert [r["reason"] for r in res.reversals] == ["pass_length"] * 3
     x = [c["odom_position"][0] for c in reversal_cycles(res)]
     np.testing.assert_allclose(np.abs(np.diff(x)), 0.05, atol=0.003)
@@ -439,7 +439,7 @@ def test_pass_length_reverses() -> None:
 def test_nearing_a_joint_limit_reverses() -> None:
     robot = mattress_robot(arm=0.47)  # the arm extends toward -y, limit 0.52 m
     cfg = WipingConfig(passes=1)
-    res = wipe(robot, robot.wrench_sensor, (0.0, -1.0, 0.0), cfg)
+    res = wipe(robot, robot.wrench_sensor, (0.0, -1.0, 0.0), cfg, truth=robot.true_contact_wrench)
     assert [r["reason"] for r in res.reversals] == ["joint_limit"]
     assert res.success
     assert robot.get_status().position("arm") <= robot.spec("arm").upper - cfg.joint_margin + 1e-3
@@ -448,7 +448,7 @@ def test_nearing_a_joint_limit_reverses() -> None:
 def test_no_surface_below_ends_with_no_contact() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS, config=MockConfig(holding_cloth=True),
                         base_x=0.45, lift=1.0, arm=0.33, wrist_pitch=-1.4)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(approach_travel=0.05))
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(approach_travel=0.05), truth=robot.true_contact_wrench)
     assert not res.success and res.reason == "no_contact"
     assert res.passes_completed == 0 and all(c["phase"] == "approach" for c in res.trace)
     assert at_rest(robot)
@@ -477,12 +477,12 @@ def test_the_approach_confirms_a_touch_at_rest() -> None:
     still, sees the mean fall back toward zero and goes on down to the forearm."""
     cfg = WipingConfig(approach_vertical=True, passes=1, duration=20.0)
     blind = forearm_robot(sensor=NOISELESS)
-    res = wipe(blind, UpwardBlip(blind, 3.0, 3.5), (-1.0, 0.0, 0.0), cfg)
+    res = wipe(blind, UpwardBlip(blind, 3.0, 3.5), (-1.0, 0.0, 0.0), cfg, truth=blind.true_contact_wrench)
     start_z = res.trace[0]["position"][2]
     first = [c for c in res.trace if c["phase"] != "approach"][0]
     assert first["true_wrench"] is not None and np.linalg.norm(first["true_wrench"][:3]) < 0.1  # began in the air
     robot = forearm_robot(sensor=NOISELESS)
-    res = wipe(robot, UpwardBlip(robot, 3.0, 3.5), (-1.0, 0.0, 0.0), dataclasses.replace(cfg, approach_confirm=1.0))
+    res = wipe(robot, UpwardBlip(robot, 3.0, 3.5), (-1.0, 0.0, 0.0), dataclasses.replace(cfg, approach_confirm=1.0), truth=robot.true_contact_wrench)
     first = [c for c in res.trace if c["phase"] != "approach"][0]
     assert np.linalg.norm(first["true_wrench"][:3]) > 2.5  # began on the forearm
     assert first["position"][2] < start_z - 0.03
@@ -517,7 +517,7 @@ class Exploding:
 
 def test_a_stale_sensor_during_the_wipe_stops_the_robot() -> None:
     robot = forearm_robot(sensor=NOISELESS)
-    res = wipe(robot, FailAfter(robot, 8.0), (-1.0, 0.0, 0.0))
+    res = wipe(robot, FailAfter(robot, 8.0), (-1.0, 0.0, 0.0), truth=robot.true_contact_wrench)
     assert not res.success and res.reason == "stale_estimate"
     assert any(c["phase"] == "wipe" for c in res.trace)  # it was wiping when the camera failed
     assert at_rest(robot)
@@ -527,7 +527,7 @@ def test_a_sensor_failed_before_the_start_stops_at_the_tare() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     robot.wrench_sensor.fail()
     robot.sleep(0.5)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0))
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), truth=robot.true_contact_wrench)
     assert not res.success and res.reason == "stale_estimate"
     assert res.trace == [] and at_rest(robot)
 
@@ -536,7 +536,7 @@ def test_force_limit_trip_stops_the_robot_and_lifts_the_cloth_off() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     monitor = SafetyMonitor(robot, SafetyConfig(force_limit=3.0))
     # a 2 N approach overshoots past the 3 N limit (latency, debounce, braking)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=2.0), monitor=monitor)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=2.0), monitor=monitor, truth=robot.true_contact_wrench)
     assert not res.success and res.reason == "force_limit"
     assert monitor.trip is not None and monitor.trip.reason == "force_limit"
     assert at_rest(robot)
@@ -552,14 +552,14 @@ def test_a_contact_force_at_or_above_the_force_limit_is_refused() -> None:
         wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=5.0),
              monitor=SafetyMonitor(robot, SafetyConfig(force_limit=5.0)))
     with pytest.raises(ValueError, match="approach_force"):
-        wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=5.0, approach_force=30.0))
+        wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=5.0, approach_force=30.0), truth=robot.true_contact_wrench)
     assert robot.get_status().position("lift") == lift and at_rest(robot)
 
 
 def test_an_exception_in_the_sensor_stops_the_robot() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     monitor = SafetyMonitor(robot)
-    res = wipe(robot, Exploding(robot, 200), (-1.0, 0.0, 0.0), monitor=monitor)
+    res = wipe(robot, Exploding(robot, 200), (-1.0, 0.0, 0.0), monitor=monitor, truth=robot.true_contact_wrench)
     assert not res.success and res.reason == "exception"
     assert "RuntimeError" in res.detail and "camera unplugged" in res.detail
     assert monitor.trip is not None and monitor.trip.reason == "exception"
@@ -570,14 +570,14 @@ def test_bad_direction_raises_before_anything_moves() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     before = robot.get_status().positions()
     with pytest.raises(ValueError, match="direction"):
-        wipe(robot, robot.wrench_sensor, (0.0, 0.0, 0.0))
+        wipe(robot, robot.wrench_sensor, (0.0, 0.0, 0.0), truth=robot.true_contact_wrench)
     assert robot.get_status().positions() == before
 
 
 # ------------------------------------------------------------------------------------- options
 def test_duration_ends_the_run_normally() -> None:
     robot = forearm_robot(sensor=NOISELESS)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(duration=9.0))
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(duration=9.0), truth=robot.true_contact_wrench)
     assert res.success and res.reason == "duration"
     assert res.passes_completed == 0 and len(res.contact_fraction) == 1  # one pass, cut short
     assert res.contact_fraction[0] > 0.95 and at_rest(robot)
@@ -586,7 +586,7 @@ def test_duration_ends_the_run_normally() -> None:
 def test_the_wrist_is_moved_before_the_tare_and_held() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS, config=MockConfig(holding_cloth=True),
                         base_x=0.45, lift=0.9, arm=0.33, wrist_pitch=-1.0)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(wrist={"wrist_pitch": -1.4}, passes=1))
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(wrist={"wrist_pitch": -1.4}, passes=1), truth=robot.true_contact_wrench)
     assert res.success and res.reversals[0]["reason"] == "edge"
     assert robot.get_status().position("wrist_pitch") == pytest.approx(-1.4)
     assert min(res.contact_fraction) > 0.9
@@ -608,6 +608,6 @@ def test_a_base_frame_source_is_tared_in_the_base_frame() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     src = BaseFrameSource(robot)
     assert np.linalg.norm(src.read().force) > 4.0  # the gripper's pitched weight before the tare
-    res = wipe(robot, src, (-1.0, 0.0, 0.0), WipingConfig(passes=1))
+    res = wipe(robot, src, (-1.0, 0.0, 0.0), WipingConfig(passes=1), truth=robot.true_contact_wrench)
     assert res.success and min(res.contact_fraction) > 0.9
     assert res.true_force_error < 0.3
