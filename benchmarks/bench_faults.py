@@ -29,9 +29,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import cpu_model  # noqa: E402
 from estimator.image_check import ImageChecker, ImageStats  # noqa: E402
 from robot_io import MockStretch, SimSensorConfig  # noqa: E402
-from skills import clean_limb, cover_manikin, grasp_blanket  # noqa: E402
 from skills.fault_trials import FAULTS, PHASES, SKILLS, FaultRow, phase_windows, run_fault_trial  # noqa: E402
-from skills.trials import TrialSettings  # noqa: E402
+from skills.trials import TrialSettings, prepare, run_skill  # noqa: E402
 
 GOAL_STOP_S = 0.3
 GOAL_MOTION_MM = 10.0
@@ -51,8 +50,7 @@ def _camera_stats() -> ImageStats:
     frames = []
     for seed, skill in ((1001, "grasp"), (1002, "cover"), (1003, "forearm")):
         robot = MockStretch(seed=seed, sensor=SimSensorConfig.noiseless())
-        if skill == "cover":
-            robot.hand_blanket()
+        prepare(skill, robot)
         last = [-1.0]
 
         def grab(r: MockStretch) -> None:
@@ -61,12 +59,7 @@ def _camera_stats() -> ImageStats:
                 frames.append(r.get_frame().image)
 
         robot.add_observer(grab)
-        if skill == "grasp":
-            grasp_blanket(robot)
-        elif skill == "cover":
-            cover_manikin(robot)
-        else:
-            clean_limb(robot, limb=skill)
+        run_skill(skill, robot)
     return ImageStats.from_images(frames)
 
 

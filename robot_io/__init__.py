@@ -5,6 +5,7 @@ Knows nothing of skills. ``docs/conventions.md`` states the conventions (SI unit
 """
 
 from .driver import CameraFrame, StretchDriver
+from .forwarding import ForwardingDriver
 from .kinematics import GripperLoad, KinematicsError, Pose, StretchKinematics, urdf_path
 from .mock import DEFAULT_START, MockConfig, MockStretch
 from .sim_camera import SimCameraConfig
@@ -38,6 +39,7 @@ __all__ = [
     "DEFAULT_START",
     "DriverError",
     "EFFORT_NAMES",
+    "ForwardingDriver",
     "GripperLoad",
     "InvalidCommandError",
     "InvalidWrenchError",

@@ -7,7 +7,7 @@ Two small wrappers, each for one side:
   "blind" value that no longer follows the force, nothing at all, estimates that arrive late,
   a burst of dropped frames, or estimates marked invalid (as the live sensor marks an image it
   was not trained for).
-- :func:`inject_driver_fault` makes a driver raise :class:`~robot_io.DriverError` from its
+- :class:`FaultyDriver` wraps a driver and raises :class:`~robot_io.DriverError` from its
   status and motion commands, or engages the run-stop, from ``at`` on.
 
 ``benchmarks/bench_faults.py`` runs every fault through every skill on the simulated Stretch;
@@ -24,7 +24,8 @@ from typing import Callable
 import numpy as np
 
 from .driver import StretchDriver
-from .types import DriverError
+from .forwarding import ForwardingDriver
+from .types import DriverError, RobotStatus
 from .validation import check_number
 from .wrench import WrenchEstimate, WrenchSource
 
@@ -32,7 +33,7 @@ from .wrench import WrenchEstimate, WrenchSource
 SOURCE_FAULTS: tuple[str, ...] = (
     "frozen", "blind", "invalid_image", "no_estimate", "stream_lost", "latency_spike", "dropped_burst",
 )
-#: Faults of :func:`inject_driver_fault`.
+#: Faults of :class:`FaultyDriver`.
 DRIVER_FAULTS: tuple[str, ...] = ("driver_error", "runstop")
 
 
@@ -189,8 +190,8 @@ class FaultySource:
         return est if code is None else replace(est, invalid=code)
 
 
-def inject_driver_fault(robot: StretchDriver, kind: str, at: float, count: int | None = 1) -> None:
-    """Make ``robot`` fail at driver time ``at`` (s).
+class FaultyDriver(ForwardingDriver):
+    """A driver around ``inner`` that fails at driver time ``at`` (s).
 
     - ``"driver_error"``: the first ``count`` calls at or after ``at`` of
       :meth:`~robot_io.StretchDriver.get_status`, ``move_to``, ``move_by`` and ``set_velocity``
@@ -199,43 +200,52 @@ def inject_driver_fault(robot: StretchDriver, kind: str, at: float, count: int |
       robot's motors stop when commands stop.
     - ``"runstop"``: the run-stop is engaged at ``at`` (someone pressed the button), during
       whatever wait spans that moment.
-
-    The instance's driver hooks are wrapped; the class is untouched.
     """
-    if kind not in DRIVER_FAULTS:
-        raise ValueError(f"unknown driver fault {kind!r}; expected one of {', '.join(DRIVER_FAULTS)}")
-    at = check_number("at", at)
-    if count is not None and (isinstance(count, bool) or not isinstance(count, int) or count < 1):
-        raise ValueError(f"count must be an int >= 1 or None, got {count!r}")
-    if kind == "driver_error":
-        left = [count]
 
-        def failing(hook: Callable) -> Callable:
-            def call(*args, **kwargs):  # type: ignore[no-untyped-def]
-                if robot.now() >= at and (left[0] is None or left[0] > 0):
-                    if left[0] is not None:
-                        left[0] -= 1
-                    raise DriverError(f"simulated driver fault at t = {at:.3f} s: a command to the robot failed")
-                return hook(*args, **kwargs)
-            return call
+    def __init__(self, inner: StretchDriver, kind: str, at: float, count: int | None = 1) -> None:
+        if kind not in DRIVER_FAULTS:
+            raise ValueError(f"unknown driver fault {kind!r}; expected one of {', '.join(DRIVER_FAULTS)}")
+        if count is not None and (isinstance(count, bool) or not isinstance(count, int) or count < 1):
+            raise ValueError(f"count must be an int >= 1 or None, got {count!r}")
+        super().__init__(inner)
+        self.kind = kind
+        self.at = check_number("at", at)
+        self._left = count
+        self._fired = False
 
-        for name in ("_get_status", "_move_to", "_set_velocity"):
-            setattr(robot, name, failing(getattr(robot, name)))
-        return
-    sleep = robot._sleep
-    fired = [False]
+    def _fail_now(self) -> None:
+        if self.kind == "driver_error" and self.inner.now() >= self.at and (self._left is None or self._left > 0):
+            if self._left is not None:
+                self._left -= 1
+            raise DriverError(f"simulated driver fault at t = {self.at:.3f} s: a command to the robot failed")
 
-    def sleep_then_runstop(seconds: float) -> None:
-        now = robot.now()
-        if not fired[0] and now + seconds >= at:
-            sleep(max(0.0, at - now))
-            robot.runstop()
-            fired[0] = True
-            sleep(max(0.0, now + seconds - robot.now()))
+    def _get_status(self) -> RobotStatus:
+        self._fail_now()
+        return super()._get_status()
+
+    def _move_to(self, joint: str, position: float, speed: float, accel: float) -> None:
+        self._fail_now()
+        super()._move_to(joint, position, speed, accel)
+
+    def _set_velocity(self, joint: str, velocity: float, accel: float) -> None:
+        self._fail_now()
+        super()._set_velocity(joint, velocity, accel)
+
+    def _sleep(self, seconds: float) -> None:
+        now = self.inner.now()
+        if self.kind == "runstop" and not self._fired and now + seconds >= self.at:
+            super()._sleep(max(0.0, self.at - now))
+            self.runstop()
+            self._fired = True
+            super()._sleep(max(0.0, now + seconds - self.inner.now()))
             return
-        sleep(seconds)
-
-    robot._sleep = sleep_then_runstop  # type: ignore[method-assign]
+        super()._sleep(seconds)
 
 
-__all__ = ["DRIVER_FAULTS", "FaultySource", "SOURCE_FAULTS", "inject_driver_fault"]
+def inject_driver_fault(robot: StretchDriver, kind: str, at: float, count: int | None = 1) -> FaultyDriver:
+    """``robot`` behind a :class:`FaultyDriver` of ``kind`` at driver time ``at`` (s): run the
+    stack on the returned driver."""
+    return FaultyDriver(robot, kind, at, count)
+
+
+__all__ = ["DRIVER_FAULTS", "FaultyDriver", "FaultySource", "SOURCE_FAULTS", "inject_driver_fault"]

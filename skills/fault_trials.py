@@ -34,8 +34,9 @@ from typing import Callable
 
 import numpy as np
 
-from robot_io import MockStretch
-from robot_io.faults import DRIVER_FAULTS, SOURCE_FAULTS, FaultySource, inject_driver_fault
+from robot_io import MockStretch, StretchDriver
+from robot_io.faults import DRIVER_FAULTS, SOURCE_FAULTS, FaultyDriver, FaultySource
+from robot_io.forwarding import ForwardingDriver
 
 from .result import SkillResult
 from .trials import TrialSettings, make_robot, run_skill
@@ -101,16 +102,12 @@ class _Recorder:
     still: list[bool] = field(default_factory=list)
     stops: list[float] = field(default_factory=list)
 
-    def attach(self, robot: MockStretch) -> None:
+    def attach(self, robot: MockStretch) -> StretchDriver:
+        """Observe ``robot``'s truth from now on; returns the driver to command it through,
+        which records each stop."""
         self.base_force = robot.contact_wrench()[:3]
         robot.add_observer(self.observe)
-        inner = robot._stop
-
-        def recorded_stop() -> None:
-            self.stops.append(robot.now())
-            inner()
-
-        robot._stop = recorded_stop  # type: ignore[method-assign]
+        return _StopRecording(robot, self)
 
     def observe(self, robot: MockStretch) -> None:
         f = robot.contact_wrench()[:3]
@@ -119,6 +116,18 @@ class _Recorder:
         self.peak = max(self.peak, float(np.linalg.norm(f)))
         self.pos.append(robot.true_grasp_position("odom"))
         self.still.append(not any(v != 0.0 for v in robot.joint_velocities().values()))
+
+
+class _StopRecording(ForwardingDriver):
+    """Forwards to the simulated robot; records the time of each stop command."""
+
+    def __init__(self, inner: MockStretch, recorder: _Recorder) -> None:
+        super().__init__(inner)
+        self.recorder = recorder
+
+    def _stop(self) -> None:
+        self.recorder.stops.append(self.inner.now())
+        super()._stop()
 
 
 def phase_windows(skill: str, seed: int = 0, settings: TrialSettings | None = None) -> dict[str, tuple[float, float]]:
@@ -130,8 +139,7 @@ def phase_windows(skill: str, seed: int = 0, settings: TrialSettings | None = No
     settings = settings or TrialSettings(seed=seed)
     robot = make_robot(SKILLS[skill][0], 0, settings)
     rec = _Recorder()
-    rec.attach(robot)
-    run_skill(SKILLS[skill][0], robot)
+    run_skill(SKILLS[skill][0], robot, driver=rec.attach(robot))
     t = np.array(rec.t)
     touch = np.array(rec.force) > CONTACT_N
     still = np.array(rec.still)
@@ -177,18 +185,18 @@ def run_fault_trial(skill: str, fault: str, phase: str, seed: int = 0,
     at = 0.0 if fault == "no_estimate" else float(lo + rng.uniform(0.1, 0.9) * (hi - lo))
     robot = make_robot(SKILLS[skill][0], 0, settings)
     rec = _Recorder()
-    rec.attach(robot)
+    driver = rec.attach(robot)
     sensor = None
     if fault in DRIVER_FAULTS:
-        inject_driver_fault(robot, fault, at)
+        driver = FaultyDriver(driver, fault, at)
     else:
         # a blind sensor reads what it read in free air when the approach began
         camera = (lambda: robot.get_frame().image) if image_check is not None else None
         sensor = FaultySource(robot.wrench_sensor, robot.now, fault, at, seed=seed, reference_time=windows["approach"][0],
                               camera=camera, image_check=image_check)
-    result = run_skill(SKILLS[skill][0], robot, sensor)
+    result = run_skill(SKILLS[skill][0], robot, sensor, driver)
     try:  # watch the robot a little longer: how it was left
-        robot.sleep(0.5)
+        driver.sleep(0.5)
     except Exception:  # noqa: BLE001 - an injected driver fault may still be active
         pass
     return _row(skill, fault, phase, at, result, rec, SKILLS[skill][1])

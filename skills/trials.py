@@ -16,7 +16,7 @@ from typing import Callable, Iterable, Mapping
 
 import numpy as np
 
-from robot_io import MockConfig, MockStretch, SceneConfig, SimCameraConfig, SimSensorConfig, WrenchSource
+from robot_io import MockConfig, MockStretch, SceneConfig, SimCameraConfig, SimSensorConfig, StretchDriver, WrenchSource
 from robot_io.sim import ForceWatch, Verdict, judge, plan_wipe
 
 from .blanket import cover_manikin, grasp_blanket
@@ -86,15 +86,18 @@ def prepare(task: str, robot: MockStretch) -> None:
         robot.world.reset_markers()
 
 
-def run_skill(task: str, robot: MockStretch, sensor: WrenchSource | None = None) -> SkillResult:
+def run_skill(task: str, robot: MockStretch, sensor: WrenchSource | None = None,
+              driver: StretchDriver | None = None) -> SkillResult:
     """Run the skill of ``task`` with its defaults on a prepared robot; a cleaning task wipes the
     plan the scene gives (:func:`robot_io.sim.plan_wipe`), scored against the true contact
-    force. ``sensor``: the wrench source (None: the robot's own)."""
+    force. ``sensor``: the wrench source (None: the robot's own); ``driver``: what the skill
+    commands (None: ``robot`` itself; e.g. a :class:`robot_io.faults.FaultyDriver` around it)."""
+    on = robot if driver is None else driver
     if task == "grasp":
-        return grasp_blanket(robot, sensor=sensor)
+        return grasp_blanket(on, sensor=sensor)
     if task == "cover":
-        return cover_manikin(robot, sensor=sensor)
-    return clean_limb(robot, plan_wipe(robot, task), sensor=sensor, truth=robot.true_contact_wrench)
+        return cover_manikin(on, sensor=sensor)
+    return clean_limb(on, plan_wipe(robot, task), sensor=sensor, truth=robot.true_contact_wrench)
 
 
 def run_task(task: str, robot: MockStretch, sensor: WrenchSource | None = None) -> tuple[SkillResult, Verdict]:

@@ -24,9 +24,11 @@ def test_readme_quickstart_runs(capsys) -> None:
 
 def test_readme_commands_name_existing_files() -> None:
     text = (ROOT / "README.md").read_text()
-    for script in re.findall(r"\.venv/bin/python (examples/\S+\.py|benchmarks/\S+\.py)", text) + re.findall(
+    scripts = re.findall(r"\.venv/bin/python (examples/\S+\.py|benchmarks/\S+\.py)", text) + re.findall(
         r"`python (benchmarks/\S+\.py)", text
-    ):
+    )
+    assert "examples/run_tasks.py" in scripts and len(scripts) >= 5, scripts  # the main job and the benchmarks
+    for script in scripts:
         assert (ROOT / script).is_file(), script
 
 
@@ -54,8 +56,10 @@ def test_readme_skills_example_runs(capsys) -> None:
     blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
     assert len(blocks) >= 2, "README has no skills example"
     exec(compile(blocks[1], "README skills example", "exec"), {})
-    ok_grasp, ok_cover, cleaned = capsys.readouterr().out.split()
-    assert ok_grasp == "True" and ok_cover == "True" and float(cleaned) > 0.9
+    blanket, limb = capsys.readouterr().out.splitlines()
+    assert blanket.split() == ["True", "True", "True"]  # grasp, cover, and the judge: it covers
+    ok, wiped, cleaned = limb.split()
+    assert ok == "True" and float(wiped) >= 0.8 and float(cleaned) > 0.9
 
 
 def test_robustness_plot_is_an_svg_with_one_line_per_task() -> None:

@@ -108,8 +108,7 @@ def test_no_estimate_means_no_motion_and_is_told_apart_from_old() -> None:
 
 
 def test_a_permanent_driver_failure_is_reported_with_the_failed_back_off() -> None:
-    robot = MockStretch(seed=0)
-    inject_driver_fault(robot, "driver_error", at=3.0, count=None)
+    robot = inject_driver_fault(MockStretch(seed=0), "driver_error", at=3.0, count=None)
     res = skills.grasp_blanket(robot)
     assert res.reason == "driver_error" and not res.success
     assert "backing off failed" in res.metrics.get("backoff_detail", "")
@@ -203,8 +202,7 @@ def test_stream_lost_is_immediate_and_runstop_commands_are_runstop() -> None:
     assert res.stop_reason == "runstop" and res.start_time is None and res.backed_off == 0.0
     assert robot.get_status().position("lift") == lift
     # run-stopped in the middle of a move: the move reports that it could not back off
-    robot = MockStretch(seed=0)
-    inject_driver_fault(robot, "runstop", at=1.5)
+    robot = inject_driver_fault(MockStretch(seed=0), "runstop", at=1.5)
     res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.03,
                        stop=StopCondition(force_axis="z", force_threshold=3.0), max_travel=0.1, timeout=5.0, tare=True)
     assert res.stop_reason == "runstop" and res.backed_off == 0.0 and "run-stop" in res.backoff_detail
@@ -227,15 +225,16 @@ def test_faulty_source_and_driver_refuse_unknown_kinds() -> None:
         FaultySource(robot.wrench_sensor, robot.now, "melted", 0.0)
     with pytest.raises(ValueError, match="runstop"):
         inject_driver_fault(robot, "smoke", 0.0)
-    inject_driver_fault(robot, "driver_error", at=0.0)
+    faulty = inject_driver_fault(robot, "driver_error", at=0.0)
     with pytest.raises(DriverError):
-        robot.get_status()
-    robot.get_status()  # one glitch only (count=1)
-    inject_driver_fault(robot, "runstop", at=0.05)
-    robot.sleep(0.1)
-    assert robot.runstopped
+        faulty.get_status()
+    faulty.get_status()  # one glitch only (count=1)
+    robot.get_status()  # the robot behind it never failed
+    faulty = inject_driver_fault(robot, "runstop", at=0.05)
+    faulty.sleep(0.1)
+    assert robot.runstopped and faulty.runstopped
     with pytest.raises(RunstopError):
-        robot.move_to("lift", 0.9)
+        faulty.move_to("lift", 0.9)
 
 
 def test_noiseless_runs_are_not_judged_frozen() -> None:

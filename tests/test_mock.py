@@ -107,7 +107,7 @@ def test_blanket_tether_tightens_once_the_slack_is_used_up() -> None:
     slack_fx, taut_fx = [], []
     while robot.now() < 60:
         robot.sleep(0.05)
-        grasp_x = robot.kinematics.fk(robot._q, "grasp_center", "odom").translation[0]
+        grasp_x = robot.true_grasp_position("odom")[0]
         fx = -robot.true_wrench("base")[0]  # the blanket pulls the gripper back (-x)
         state = robot.world.blanket_state()
         if state.tension == 0.0:
@@ -151,7 +151,7 @@ def test_randomized_scene_is_reproducible() -> None:
     r = MockStretch(seed=5, scene=s1, sensor=NOISELESS)
     assert r.scene.bed_height == s1.bed_height != SceneConfig().bed_height
     # the default start puts the grasp centre over the blanket's top edge, wherever the edge is
-    g = r.kinematics.fk(r._q, "grasp_center", "odom").translation
+    g = r.true_grasp_position("odom")
     assert g[0] == pytest.approx(s1.blanket_top_x - 0.04, abs=1e-6)
     assert r.world.surface_height(g[0], g[1]) == pytest.approx(s1.bed_height + s1.blanket_thickness)
 

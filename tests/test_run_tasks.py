@@ -35,10 +35,17 @@ def test_two_trials_per_task_write_a_valid_log(tmp_path, monkeypatch, capsys) ->
     lines = [json.loads(line) for line in log.read_text().splitlines()]
     assert [(r["task"], r["trial"]) for r in lines] == [(t, i) for t in TASKS for i in range(2)]
     for r in lines:
-        assert set(r) >= {"task", "trial", "seed", "noise_scale", "scene", "result"}
+        assert set(r) >= {"task", "trial", "seed", "noise_scale", "scene", "result", "judged"}
         assert isinstance(r["result"]["success"], bool) and r["result"]["reason"]
+        assert isinstance(r["judged"]["success"], bool) and r["judged"]["reason"]
+        assert r["judged"]["metrics"]["peak_true_force_n"] < 25.0
+    # seed 0 at the paper's error: every one of these trials succeeds, in the world and in the
+    # skill's own verdict (a run whose trials all failed must not pass this test)
+    assert all(r["judged"]["success"] and r["result"]["success"] for r in lines), \
+        [(r["task"], r["result"]["reason"], r["judged"]["reason"]) for r in lines]
     out = capsys.readouterr().out
     assert "Grasp Blanket" in out and "Clean Thigh" in out and "trials at noise scale 1" in out
+    assert out.count("|      2/2       |") == len(TASKS) and "False success" in out
     # the noise the skills' tares measured: every trial's, and its range in the output
     noise = [r["result"]["metrics"]["noise_at_rest_n"] for r in lines]
     assert all(1.5 < n < 4.0 for n in noise), noise  # the paper's error reads about 3 N at rest
@@ -76,6 +83,25 @@ def test_summary_counts_and_formats() -> None:
     assert s["forearm"]["mean_cleaned"] == pytest.approx(0.8)
     text = format_summary(s)
     assert "1/2" in text and "80.0 %" in text
+
+
+def test_summary_counts_the_skills_wrong_verdicts() -> None:
+    """The judge's verdict is the success; the skill's own verdict beside it gives the false
+    successes (said done, was not) and false failures (said failed, was done)."""
+    def rec(task, own, true, cleaned=None):  # type: ignore[no-untyped-def]
+        judged = {"success": true, "reason": "done" if true else "not_clean", "metrics": {}}
+        if cleaned is not None:
+            judged["metrics"]["cleaned_fraction"] = cleaned
+        return {"task": task, "result": {"success": own, "metrics": {}}, "judged": judged}
+
+    s = summarize([rec("thigh", True, True, 0.9), rec("thigh", True, False, 0.5), rec("thigh", False, True, 0.85),
+                   rec("thigh", False, False, 0.1), rec("grasp", True, False)])
+    t = s["thigh"]
+    assert (t["trials"], t["successes"], t["own_successes"], t["false_successes"], t["false_failures"]) == (4, 2, 2, 1, 1)
+    assert t["mean_cleaned"] == pytest.approx(0.5875)  # the judge's cleaned fractions
+    assert s["grasp"]["false_successes"] == 1 and s["grasp"]["successes"] == 0
+    row = next(line for line in format_summary(s).splitlines() if line.startswith("Clean Thigh"))
+    assert row.split("|")[1].strip() == "2/4" and [c.strip() for c in row.split("|")[3:]] == ["1", "1"]
 
 
 def test_bad_arguments_are_refused(monkeypatch, capsys) -> None:

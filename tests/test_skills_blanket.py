@@ -8,8 +8,7 @@ import pytest
 
 import skills
 from controllers import SafetyConfig
-from forwarding_driver import ForwardingDriver
-from robot_io import MockStretch, SceneConfig, SimSensorConfig
+from robot_io import ForwardingDriver, MockStretch, SceneConfig, SimSensorConfig
 from robot_io.sim import judge_cover, judge_grasp
 
 

@@ -11,8 +11,7 @@ import pytest
 
 import skills
 from controllers import SafetyConfig
-from forwarding_driver import ForwardingDriver
-from robot_io import MockConfig, MockStretch
+from robot_io import ForwardingDriver, MockConfig, MockStretch
 from robot_io.sim import judge_clean, plan_wipe
 from skills.trials import prepare
 

@@ -1,20 +1,28 @@
-"""A driver that is not the simulated Stretch's class: it forwards every call to a MockStretch
-through its public API only, as the stretch_body adapter forwards to a real robot. A skill run
-on it must do exactly what it does on the MockStretch itself."""
+"""A driver that forwards every call to another driver through its public API: the base of
+drivers that add something around a robot (recording its commands, injecting faults:
+:class:`robot_io.faults.FaultyDriver`), and the proof that the skills run the same on any
+driver class (the tests run each skill on one around the simulated Stretch)."""
 
 from __future__ import annotations
 
-from robot_io import CameraFrame, MockStretch, RobotStatus, StretchDriver
+from .driver import CameraFrame, StretchDriver
+from .types import RobotStatus
+from .wrench import WrenchSource
 
 
 class ForwardingDriver(StretchDriver):
-    """Forwards to ``inner`` (public methods only); shares its kinematics."""
+    """Forwards to ``inner`` (its public methods only); shares its joint specs and kinematics.
+    Subclasses override a hook (``_get_status``, ``_move_to``, ``_set_velocity``, ``_stop``,
+    ``_sleep``) to add to it."""
 
-    def __init__(self, inner: MockStretch) -> None:
+    def __init__(self, inner: StretchDriver) -> None:
         self.inner = inner
         self.joint_specs = inner.joint_specs
         self.model_name = inner.model_name
         self._kinematics = inner.kinematics
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.inner!r})"
 
     def _get_status(self) -> RobotStatus:
         return self.inner.get_status()
@@ -48,5 +56,5 @@ class ForwardingDriver(StretchDriver):
         self.inner.reset_runstop()
 
     @property
-    def wrench_sensor(self):  # type: ignore[no-untyped-def]
+    def wrench_sensor(self) -> WrenchSource | None:
         return self.inner.wrench_sensor
