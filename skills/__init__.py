@@ -15,7 +15,8 @@ Each skill returns a JSON-serializable :class:`SkillResult` and fails safe: on a
 estimate (none, lost, stale, invalid, frozen, contradicted by the motor efforts), a force over
 the limit, a driver error, the run-stop or no contact within its travel bound, the robot is
 stopped, a gripper that may be pressing is backed off, ``success`` is False and ``reason``
-says which (:class:`controllers.StopReason` for the monitor's reasons). Bad arguments raise
+says which (:class:`SkillReason` for the skill's own, :class:`controllers.StopReason` for the
+monitor's). Bad arguments raise
 ``ValueError``/``TypeError`` naming the value before the robot moves, in every skill. A
 skill's ``success`` is what the robot's own sensing can know, the same code on every driver;
 in simulation :mod:`robot_io.sim.judges` says what really happened.
@@ -27,10 +28,12 @@ from robot_io.wipe_plan import WipeLine, WipePlan
 
 from .limb import clean_limb, plan_from_pose
 from .marker import MarkerColour, cleaned_fraction, marker_mask
+from .reasons import SkillReason
 from .result import SkillResult, TracePoint
 
 __all__ = [
     "MarkerColour",
+    "SkillReason",
     "SkillResult",
     "TracePoint",
     "WipeLine",

@@ -34,6 +34,7 @@ from .common import (
     check_positive,
     check_speed,
 )
+from .reasons import SkillReason
 from .result import SkillResult
 
 #: Default debounce of the cover's pull (new estimates over the threshold). The pull builds
@@ -106,7 +107,7 @@ CONFIRM_SETTLE_S = 0.3
 #: lengthens the descent: about 21 s from 12 cm above the blanket, inside the 45 s timeout.
 GRASP_SPEED = 0.02
 GRASP_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.0075, debounce=2)
-#: Unconfirmed stops after which the grasp gives up (``no_contact``): the estimate is too noisy.
+#: Unconfirmed stops after which the grasp gives up (``unconfirmed_contact``): the estimate is too noisy.
 #: Why 12 (it was 3): at twice the paper's error the descent stops on noise up to 8 times on
 #: the way down (3 of 10 grasps gave up at 3, seed 0); the travel and the timeout still bound
 #: the descent.
@@ -232,7 +233,7 @@ def grasp_blanket(
             travel_left -= move.travel
             time_left -= move.duration or 0.0
             if false_trips > MAX_FALSE_TRIPS or travel_left <= 0.0 or time_left <= 0.0:
-                return ctx.result("grasp_blanket", False, "no_contact", metrics,
+                return ctx.result("grasp_blanket", False, SkillReason.UNCONFIRMED_CONTACT, metrics,
                                   f"{false_trips} stops on the estimate were not confirmed at rest "
                                   f"(last mean {mean[2]:+.2f} N < {CONFIRM_FRACTION * threshold:.2f} N)")
         if relieve > 0:
@@ -251,10 +252,10 @@ def grasp_blanket(
         lifted = ctx.grasp_position()[2] - z0
         metrics["lifted_m"] = lifted
         if not holds_something(aperture, empty_closed_aperture_m):
-            return ctx.result("grasp_blanket", False, "not_grasped", metrics,
+            return ctx.result("grasp_blanket", False, SkillReason.NOT_GRASPED, metrics,
                               f"the closed gripper's aperture {1000 * aperture:.1f} mm is that of an empty grasp")
         ok = lifted >= 0.5 * lift_height
-        return ctx.result("grasp_blanket", ok, "done" if ok else "not_lifted", metrics)
+        return ctx.result("grasp_blanket", ok, SkillReason.DONE if ok else SkillReason.NOT_LIFTED, metrics)
 
     return ctx.run("grasp_blanket", metrics, body)
 
@@ -316,7 +317,7 @@ def cover_manikin(
         aperture = robot.get_status().gripper_aperture_m
         metrics["aperture_at_start_m"] = aperture
         if not holds_something(aperture, empty_closed_aperture_m):
-            return ctx.result("cover_manikin", False, "not_holding_blanket", metrics,
+            return ctx.result("cover_manikin", False, SkillReason.NOT_HOLDING_BLANKET, metrics,
                               f"the gripper's aperture {1000 * aperture:.1f} mm is not that of a closed "
                               "gripper holding a blanket")
         ctx.tare(working_force=threshold)  # the hanging blanket's weight is tared out: what remains is the pull
@@ -336,7 +337,7 @@ def cover_manikin(
             limit = ctx.monitor.config.force_limit
             pull_stop = replace(stop, force_threshold=threshold + max(drag, 0.0))
             if pull_stop.force_threshold >= limit:  # type: ignore[operator]
-                return ctx.result("cover_manikin", False, "blanket_too_heavy", metrics,
+                return ctx.result("cover_manikin", False, SkillReason.BLANKET_TOO_HEAVY, metrics,
                                   f"the blanket drags with {drag:.1f} N: {threshold:g} N over it reaches the "
                                   f"{limit:g} N force limit")
             start = ctx.grasp_position()
@@ -372,7 +373,7 @@ def cover_manikin(
         ctx.phase = "clear"
         robot.move_by("lift", min(lower_by, robot.spec("lift").upper - robot.get_status().position("lift")))
         ctx.wait_until_stopped(timeout=10.0)
-        return ctx.result("cover_manikin", True, "done", metrics)
+        return ctx.result("cover_manikin", True, SkillReason.DONE, metrics)
 
     return ctx.run("cover_manikin", metrics, body)
 
@@ -407,8 +408,9 @@ def _guarded_args(robot: StretchDriver, joint: str, axis: str, sign: int, thresh
 
 
 def _reason(move: GuardedMoveResult) -> str:
-    """A skill's reason for a guarded move that did not end on a contact."""
-    return "no_contact" if move.stop_reason in ("max_travel", "timeout", "joint_limit") else str(move.stop_reason)
+    """A skill's reason for a guarded move that did not end on a contact: ``no_contact`` when it
+    ran out of travel or time, else the safety monitor's reason."""
+    return SkillReason.NO_CONTACT if move.stop_reason in ("max_travel", "timeout", "joint_limit") else str(move.stop_reason)
 
 
 def _why(move: GuardedMoveResult, ctx: SkillContext) -> str | None:

@@ -31,6 +31,7 @@ from controllers.safety import (
 from robot_io import StretchDriver, WrenchEstimate, WrenchSource
 from robot_io.validation import check_number
 
+from .reasons import SkillReason
 from .result import SkillResult, TracePoint
 
 
@@ -111,7 +112,7 @@ PERIOD = 1 / 30
 
 
 #: Stop reason of a skill that refuses a sensor too noisy for it (:meth:`SkillContext.tare`).
-ESTIMATE_TOO_NOISY = "estimate_too_noisy"
+ESTIMATE_TOO_NOISY = SkillReason.ESTIMATE_TOO_NOISY
 #: Standard deviations of the force magnitude's noise that must fit between a skill's working
 #: force and the force limit. Why 3: the skills' tares read the noise at rest as 2.3-3.0 N at
 #: the paper's error (9 N at 3 sigmas, far inside the 22 N from the grasp's 3 N to the 25 N

@@ -22,6 +22,7 @@ from robot_io import StretchDriver, WrenchSource
 from robot_io.wipe_plan import CLOTH_RADIUS_M, WipePlan
 
 from .common import SkillContext, check_common, check_count, check_force, check_nonneg, check_positive
+from .reasons import SkillReason
 from .result import SkillResult, TracePoint
 
 #: Wrist pose that points the cloth straight down at the limb (rad).
@@ -178,7 +179,7 @@ def clean_limb(
                     _go_above(ctx, target + (done + 0.01) * d_odom, slack)
                 wiped.append((done, line.length))
         except _OutOfReach as exc:
-            return ended("out_of_reach", str(exc))
+            return ended(SkillReason.OUT_OF_REACH, str(exc))
         ctx.phase = "clear"
         _lift_to(ctx, max(CLEAR_LIFT, robot.get_status().position("lift")))
         _lines_metrics(metrics, lines, wiped)
@@ -190,10 +191,10 @@ def clean_limb(
         short = [(i, w, n) for i, (w, n) in enumerate(wiped) if n is not None and w < min_wiped * n]
         if short:
             i, w, n = short[0]
-            return ctx.result("clean_limb", False, "not_wiped", metrics,
+            return ctx.result("clean_limb", False, SkillReason.NOT_WIPED, metrics,
                               f"{len(short)} line(s) short of {100 * min_wiped:.0f} % of their length "
                               f"(line {i}: {100 * w:.1f} of {100 * n:.1f} cm)")
-        return ctx.result("clean_limb", True, "done", metrics)
+        return ctx.result("clean_limb", True, SkillReason.DONE, metrics)
 
     return ctx.run("clean_limb", metrics, body)
 

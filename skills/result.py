@@ -32,7 +32,8 @@ class SkillResult:
     Attributes:
         skill: the skill's name.
         success: whether the task succeeded by the skill's own criterion.
-        reason: why it ended (``"done"`` on success, else e.g. ``"no_contact"``, ``"force_limit"``).
+        reason: why it ended (``"done"`` on success, else e.g. ``"no_contact"``, ``"force_limit"``):
+            a :class:`~skills.reasons.SkillReason` or :class:`~controllers.StopReason` value.
         duration: driver time the skill took (s).
         metrics: numbers the skill measured (documented per skill); every skill also reports
             ``backed_off_m``, how far it backed off after a failure to relieve a contact.

@@ -182,6 +182,33 @@ class _Burst:
         return replace(est, wrench=est.wrench + push, raw=None if est.raw is None else est.raw + push)
 
 
+class _Bursts(_Burst):
+    """Bursts of ``newtons`` for ``length`` s every ``every`` s from ``start`` on."""
+
+    def __init__(self, robot: MockStretch, start: float, length: float, newtons: float, every: float) -> None:
+        super().__init__(robot, start, length, newtons)
+        self.first, self.every, self.length = start, every, length
+
+    def read(self):  # type: ignore[no-untyped-def]
+        est = self.inner.read()
+        if est is not None and est.t >= self.first:  # the burst that this estimate falls in
+            self.start = self.first + ((est.t - self.first) // self.every) * self.every
+            self.end = self.start + self.length
+        return super().read()
+
+
+def test_grasp_gives_up_when_the_stops_are_never_confirmed() -> None:
+    """A burst of noise every 0.9 s in free air: each stops the descent and none is confirmed at
+    rest, so after 12 the grasp says ``unconfirmed_contact`` (not ``no_contact``: a contact-like
+    force kept appearing) and closes on nothing."""
+    robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
+    bursts = _Bursts(robot, start=robot.now() + 3.0, length=0.25, newtons=6.0, every=0.9)
+    res = skills.grasp_blanket(robot, sensor=bursts, max_travel=0.08)
+    assert not res.success and res.reason == "unconfirmed_contact", (res.reason, res.metrics)
+    assert res.metrics["false_trips"] > 1
+    assert not judge_grasp(robot).success
+
+
 def test_grasp_confirms_the_contact_at_rest_and_goes_on_after_a_run_of_noise() -> None:
     """A burst of 6 N on the estimate in free air stops the descent; standing still, the mean
     force falls back below the threshold, so the grasp goes on down and takes the blanket.
