@@ -37,80 +37,47 @@ from .common import (
 from .reasons import SkillReason
 from .result import SkillResult
 
-#: Default debounce of the cover's pull (new estimates over the threshold). The pull builds
-#: slowly as the blanket tautens, so waiting longer than the guarded move's default (5) costs
-#: little: ``examples/run_tasks.py`` at the paper's error (10 trials) covered 9/10 with 5 (one
-#: pull stopped early on noise) and 10/10 with 8; at 0.58 of it both 10/10.
+# Each setting's why in short; the measurements behind them: docs/tuning.md.
+
+#: The cover's pull debounce (new estimates over the threshold): the pull builds slowly, so
+#: waiting longer than the guarded move's 5 costs little and stops fewer pulls on noise.
 COVER_DEBOUNCE = 8
-#: The cover's drag probe: the first ``PROBE_TRAVEL`` (m) of the pull, stopped only by a pull
-#: over ``PROBE_PULL`` (N, a blanket already taut), measures the pull of the blanket sliding
-#: over the bed and manikin (the lower mean of the probe's last two quarters); the pull then stops at
-#: ``threshold`` over that drag. Why: the drag is the blanket's weight on the bed times its
-#: friction (2 kg at a friction of 0.7 drags with about 4 N), so the paper's 2.5 N, tuned on its
-#: own blanket, stopped heavier or grippier blankets at the start of the drive, short of the
-#: shoulders (``benchmarks/bench_scenes.py``: cover 13/20 at seed 0, 7 not covered, all in the
-#: upper two thirds of the friction range). The tare at rest cannot see the drag: it only
-#: exists while the blanket slides.
+#: The cover's drag probe: the first ``PROBE_TRAVEL`` (m) of the drive, stopped only by a pull
+#: over ``PROBE_PULL`` (N, a blanket already taut), measures the blanket's sliding drag (the
+#: lower mean of its last two quarters); the pull then stops at ``threshold`` over that drag,
+#: since a heavy or grippy blanket drags with more than the paper's 2.5 N.
 PROBE_TRAVEL = 0.06
 PROBE_PULL = 8.0
-#: The pull slows to ``PULL_SLOW_SPEED`` (m/s) once the pull is within ``PULL_SLOW_MARGIN`` (N)
-#: of its stop on ``PULL_SLOW_DEBOUNCE`` new estimates. Why: a heavy blanket is a stiff tether
-#: (300 N/m per kg in the simulator), and the pull grows by that stiffness times the travel
-#: between the blanket going taut and rest (the debounce of 8 and the latency: 0.33 s); at
-#: 5 cm/s a 2.2 kg blanket reached the 25 N force limit.
+#: The pull slows to ``PULL_SLOW_SPEED`` (m/s) within ``PULL_SLOW_MARGIN`` (N) of its stop, on
+#: ``PULL_SLOW_DEBOUNCE`` new estimates: a heavy blanket is a stiff tether.
 PULL_SLOW_MARGIN = 1.0
 PULL_SLOW_SPEED = 0.02
 PULL_SLOW_DEBOUNCE = 3
 
-#: The cover's lowering before the release: 1 cm/s, slowed to 0.4 cm/s once the vertical force
-#: passes 2 N (base +z, the mattress pushing up), stopped at 4 N on 2 new estimates or after
-#: 9 s. An early stop costs nothing (the blanket is released a little higher), so the debounce
-#: is short and noise may slow it. Why this slow: the touch itself trips the slow-down, so the
-#: force at rest grows with the speed at the touch and the stiffness; on a 0.70 m bed of
-#: 3,000 N/m, noiseless, 2 cm/s still reached 28 N and 1 cm/s 16 N (throwaway runs of the case
-#: tests/test_skills_blanket.py bounds under 20 N).
+#: The cover's lowering before the release: 1 cm/s, slowed to 0.4 cm/s past 2 N (base +z),
+#: stopped at 4 N on 2 new estimates or after 9 s; an early stop only releases a little higher.
 LOWER_SPEED = 0.01
 LOWER_TIMEOUT = 9.0
 LOWER_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.004, debounce=2)
 LOWER_STOP = StopCondition(force_axis="z", force_sign=1, force_threshold=4.0, debounce=2)
 
 #: The grasp's contact confirmation: after the descent stops on the estimate, the gripper stands
-#: still for ``confirm_s`` (:data:`CONFIRM_S`, 1 s at the paper's error, longer for a noisier
-#: estimate) and the mean vertical force must reach this fraction of the threshold, else the
-#: stop was noise and the descent goes on. Why 1: at rest on the blanket the fingertips mostly
-#: press with more than the threshold (the descent braked past the touch); on a soft mattress
-#: met slowly it can read less, and the slow descent after a false stop presses on until it
-#: confirms (it once pressed 3 mm deeper and looked again, which a 238 N/m mattress of
-#: ``benchmarks/bench_scenes.py`` seed 1 needed; since the slow resume and the 1 s look it
-#: does not, and at twice the paper's error the second look confirmed air in 2 of 10
-#: grasps). Why 1 s (it was 0.5 s): at twice the paper's error a 1.7-1.9 s look (0.5 s scaled
-#: by the noise) read 3.0-4.3 N in the air and closed on nothing in 3 of 10 grasps (seed 0);
-#: 1 s scaled gives 3.5 s there and 9 of 10 (10 of 10 with the slow resume and no presses), and
-#: at the paper's error 10 of 10 as before.
+#: still for ``confirm_s`` and the mean vertical force must reach this fraction of the
+#: threshold, else the stop was noise and the descent goes on slowly.
 CONFIRM_FRACTION = 1.0
 #: The confirmation's time at the paper's error (s), and the longest it is made for a noisier
 #: estimate (:meth:`~skills.common.SkillContext.averaging_time`: about 3.5 s at twice the error).
 CONFIRM_S = 1.0
 CONFIRM_MAX_S = 5.0
-#: Frames skipped before the confirmation's average (s): the error that tripped the stop is
-#: correlated over 0.2 s and would still be in the first frames after it.
+#: Time skipped before the confirmation's average (s): the error that tripped the stop is
+#: correlated over 0.2 s.
 CONFIRM_SETTLE_S = 0.3
 #: The grasp's descent: 2 cm/s, slowed to 0.75 cm/s once the vertical force passes 2 N on two
-#: new estimates. Why: the force at rest is the surface's stiffness times the travel past the
-#: touch, and that travel is mostly the descent speed times the estimate's latency (2 frames)
-#: and debounce, so only the speed at the touch bounds it. At 3 cm/s slowed to 1 cm/s a firm
-#: surface (4,000 N/m per contact sphere) was met with 32.5 N noiseless (over the 25 N limit);
-#: at 2 cm/s slowed to 0.75 cm/s the peak true force stays under 25 N from 200 to 4,000 N/m,
-#: noiseless (22.1 N at 4,000) and at the paper's error (15.0 N); at twice it 3 of 48 grasps
-#: ended on the force limit (``benchmarks/bench_guarded_move.py --stiffness``, 12 seeds).
-#: Noise that trips the slow-down in free air (at the paper's error it mostly does) only
-#: lengthens the descent: about 21 s from 12 cm above the blanket, inside the 45 s timeout.
+#: new estimates: the force at rest grows with the speed at the touch.
 GRASP_SPEED = 0.02
 GRASP_SLOW_DOWN = SlowDown(threshold=2.0, speed=0.0075, debounce=2)
-#: Unconfirmed stops after which the grasp gives up (``unconfirmed_contact``): the estimate is too noisy.
-#: Why 12 (it was 3): at twice the paper's error the descent stops on noise up to 8 times on
-#: the way down (3 of 10 grasps gave up at 3, seed 0); the travel and the timeout still bound
-#: the descent.
+#: Unconfirmed stops after which the grasp gives up (``unconfirmed_contact``): at twice the
+#: paper's error up to 8 occur on the way down.
 MAX_FALSE_TRIPS = 12
 
 _DOWN = np.array([0.0, 0.0, -1.0])

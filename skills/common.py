@@ -113,23 +113,13 @@ PERIOD = 1 / 30
 
 #: Stop reason of a skill that refuses a sensor too noisy for it (:meth:`SkillContext.tare`).
 ESTIMATE_TOO_NOISY = SkillReason.ESTIMATE_TOO_NOISY
-#: Standard deviations of the force magnitude's noise that must fit between a skill's working
-#: force and the force limit. Why 3: the skills' tares read the noise at rest as 2.3-3.0 N at
-#: the paper's error (9 N at 3 sigmas, far inside the 22 N from the grasp's 3 N to the 25 N
-#: limit), 5.0-6.4 N at twice it, where cleaning at 5 N fits (19.1 N of its 20 N) and, with the
-#: monitor's 0.1 s force window, the skills reach 9/10 and 90 % (``examples/robustness.py``),
-#: and 8.1-9.5 N at three times it, where every skill is refused (24.3 N against at most
-#: 22.5 N) (``examples/run_tasks.py --noise-scale 1``, ``2``, ``3`` print the range; seed 0).
-#: The earlier 3.5 was set for a per-estimate limit, on which twice the error ended 4 of 20
-#: cleaning trials.
+#: Standard deviations of the force noise at rest that must fit between a skill's working
+#: force and the force limit, else it refuses before moving (docs/tuning.md).
 NOISE_SIGMAS = 3.0
 
-#: The force noise at rest (N, the norm of the tare's per-axis spread) that the skills' averaging
-#: times are set for: about the paper's error (its Euclidean RMSE is 2.9 N; the tares read
-#: 2.3-3.0 N). A mean at rest errs as ``sigma / sqrt(T)`` (the error is correlated over ~0.2 s,
-#: so frames do not average faster than that), so a noisier estimate needs ``(sigma /
-#: REFERENCE_NOISE_N)²`` times as long to tell a contact from a run of noise
-#: (:meth:`SkillContext.averaging_time`).
+#: The force noise at rest (N, the norm of the tare's per-axis spread) the skills' averaging
+#: times are set for (about the paper's error); a noisier estimate averages ``(noise / this)²``
+#: times as long (:meth:`SkillContext.averaging_time`).
 REFERENCE_NOISE_N = 3.0
 #: The longest tare, as a multiple of its samples at the paper's error (4: 8 s instead of 2 s).
 LONGEST_TARE_FACTOR = 4.0

@@ -35,16 +35,11 @@ CLEAR_LIFT = 1.0
 #: Height (m) over the next line's start at which the cloth crosses to it.
 CLEAR_MARGIN = 0.05
 #: Lowest hover (m) of the cloth over the limb's top before a line: where the lift cannot reach
-#: ``hover`` (a thick limb on a high bed) the cloth hovers lower, down to this, and crosses at the
-#: lift's top; lower still, the skill fails with ``"out_of_reach"`` before it moves across.
-#: ``benchmarks/bench_scenes.py`` (seeds 0-2, 60 thighs): refusing every line short of the
-#: full 5 cm hover refused 5 thighs; hovering down to 1.5 cm, 3 of them went on (cleaned 92.1,
-#: 90.5 and 57.4 %, peak true force under 16 N) and 2 were refused.
+#: ``hover`` the cloth hovers lower, down to this; lower still, ``"out_of_reach"`` before it
+#: moves across (docs/tuning.md).
 MIN_HOVER = 0.015
 #: How far (m) past the arm's or the base's limit a line's start may lie and still be wiped,
-#: from the limit (that much off the line); farther, ``"out_of_reach"``. A wide scene's thick
-#: thigh put one line's start 1 mm past the arm's 0.52 m (bench_scenes.py seed 3: a driver
-#: error before).
+#: from the limit (that much off the line); farther, ``"out_of_reach"``.
 REACH_TOLERANCE = 0.01
 
 
@@ -222,10 +217,7 @@ def plan_from_pose(robot: StretchDriver, start_pose: Mapping[str, float], direct
 
 
 #: A line's pass may reverse at the limb's end (the wiper's ``edge_angle`` rule) only after this
-#: fraction of the line's planned length: at twice the paper's error the noise leaned the
-#: estimate past the rule within 2 s of most passes; a pass that still reverses early is
-#: resumed below (80 %). Throwaway runs at twice the error, forearm seed 0: 54 % cleaned
-#: without, 99 % with (and the confirmation below).
+#: fraction of its planned length: noise leans the estimate past the rule early (docs/tuning.md).
 EDGE_AFTER_FRACTION = 0.8
 #: The longest (s) a line's approach confirmation at rest is made for a noisy estimate: the
 #: config's ``approach_confirm`` (1 s in LIMB_SETTINGS) times ``(noise / 3 N)²``
