@@ -22,11 +22,13 @@ import cv2
 import numpy as np
 import torch
 
-from estimator.augment import ColorJitter
-from estimator.data import FTDataset, scan_dataset, write_sample
+from estimator.augment import ColorJitter, TrainAugment
+from estimator.dataset_layout import write_sample
+from estimator.index import scan_dataset
+from estimator.loss import wrench_loss
 from estimator.model import VFTSNet
 from estimator.preprocess import PreprocessConfig, preprocess
-from estimator.train import TrainAugment, wrench_loss
+from estimator.torch_dataset import FTDataset
 
 
 def _camera_like(rng: np.random.Generator) -> np.ndarray:

@@ -267,7 +267,8 @@ def accuracy(fp32: OnnxBackend, int8: OnnxBackend, meta: CheckpointMeta, data: P
     """RMSE_F (N) and RMSE_T (N·m) of the fp32 and the int8 plain graphs against the truth of
     ``data/split`` (all samples, or ``eval_frames`` drawn with ``seed``), the frames preprocessed
     as the live sensor does (``preprocess_array``)."""
-    from estimator.data import FTDataset, scan_dataset
+    from estimator.index import scan_dataset
+    from estimator.torch_dataset import FTDataset
     from estimator.metrics import rmse_force, rmse_torque
 
     samples = scan_dataset(data, split).samples

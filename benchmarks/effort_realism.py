@@ -27,11 +27,10 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks._common import cpu_model  # noqa: E402
-from estimator.data import scan_dataset, wrench_array  # noqa: E402
+from estimator.index import effort_array, scan_dataset, wrench_array  # noqa: E402
 from estimator.effort_baseline import EffortMLP  # noqa: E402
 from estimator.metrics import rmse_force, rmse_torque  # noqa: E402
 from estimator.synth import SynthConfig, generate_dataset  # noqa: E402
-from estimator.train import _efforts_of  # noqa: E402
 from robot_io.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY  # noqa: E402
 
 #: The paper's Table I, tendon gripper: Effort Baseline over Mean-Guesser (1.936/2.405, 0.246/0.389).
@@ -72,9 +71,9 @@ def measure(scale: float, seconds: float, steps: int, seed: int, gripper: str) -
         train = scan_dataset(tmp, "train").samples
         test = scan_dataset(tmp, "test").samples
         w_train, w_test = wrench_array(train), wrench_array(test)
-        model = fit_effort_mlp(_efforts_of(train), w_train, steps, seed)
+        model = fit_effort_mlp(effort_array(train), w_train, steps, seed)
         with torch.no_grad():
-            pred = model(torch.as_tensor(np.nan_to_num(_efforts_of(test), nan=0.0), dtype=torch.float32)).numpy()
+            pred = model(torch.as_tensor(np.nan_to_num(effort_array(test), nan=0.0), dtype=torch.float32)).numpy()
     mean = np.broadcast_to(w_train.mean(axis=0), w_test.shape)
     return {"effort_f": rmse_force(pred, w_test), "effort_t": rmse_torque(pred, w_test),
             "mean_f": rmse_force(mean, w_test), "mean_t": rmse_torque(mean, w_test), "n": len(test)}

@@ -5,7 +5,12 @@ Both work on preprocessed tensors in [0, 1] whose channels are in the camera's *
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import torch
+
+if TYPE_CHECKING:
+    from .config import JitterConfig
 
 #: torchvision's grayscale weights for channels (0, 1, 2) taken as (R, G, B).
 GRAY_WEIGHTS: tuple[float, float, float] = (0.2989, 0.587, 0.114)
@@ -136,3 +141,33 @@ def hflip(image: torch.Tensor, wrench: torch.Tensor) -> tuple[torch.Tensor, torc
     sign = torch.ones(6, dtype=wrench.dtype, device=wrench.device)
     sign[list(FLIP_NEGATED_AXES)] = -1
     return torch.flip(image, dims=(-1,)), wrench * sign
+
+
+class TrainAugment:
+    """Training augmentation ``(image, wrench, generator) -> (image, wrench)``: colour jitter, then
+    (when ``hflip``) a horizontal flip with p=0.5 that negates Fy, Tx and Tz."""
+
+    def __init__(self, jitter: ColorJitter | None, hflip: bool = False) -> None:
+        self.jitter = jitter
+        self.hflip = bool(hflip)
+
+    def __call__(self, image: torch.Tensor, wrench: torch.Tensor,
+                 generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        if self.jitter is not None:
+            image = self.jitter(image, generator)
+        if self.hflip and float(torch.rand(1, generator=generator)) < 0.5:
+            image, wrench = hflip(image, wrench)
+        return image, wrench
+
+    def __repr__(self) -> str:
+        return f"TrainAugment(jitter={self.jitter!r}, hflip={self.hflip})"
+
+
+def train_augment(jitter: JitterConfig, flip: bool) -> TrainAugment:
+    """The augmentation a training config asks for: :class:`ColorJitter` with ``jitter``'s factors
+    (none when all are 0), then the mirror flip when ``flip``."""
+    j = jitter
+    if j.brightness == 0 and j.contrast == 0 and j.saturation == 0 and j.hue == 0:
+        return TrainAugment(None, flip)
+    return TrainAugment(ColorJitter(brightness=j.brightness, contrast=j.contrast, saturation=j.saturation, hue=j.hue),
+                        flip)

@@ -12,7 +12,7 @@ Input standardization: the module holds two buffers, ``input_mean`` and ``input_
 0 and 1, i.e. the raw efforts, which is what the authors used. A NaN effort (missing from the robot state)
 is replaced by ``input_mean`` (0 after standardization; the authors' loader replaced it by 0). Because the efforts mix N and %,
 training a new baseline with the training set's statistics (:meth:`EffortMLP.set_input_stats`,
-what :mod:`estimator.train` does) is better conditioned. A state_dict without the two buffers
+what :mod:`estimator.model_kinds` does for training) is better conditioned. A state_dict without the two buffers
 (the authors' files) loads with them left at 0 and 1.
 
 Checkpoints of this model: :func:`save_effort_checkpoint` / :func:`load_effort_checkpoint`

@@ -105,7 +105,7 @@ def predict_samples(model: torch.nn.Module, samples: Sequence[Any], *, transform
     """
     from torch.utils.data import DataLoader
 
-    from .data import FTDataset, first_of_each
+    from .torch_dataset import FTDataset, first_of_each
 
     dev = _device(device)
     if efforts and transform is None:
@@ -285,7 +285,7 @@ def evaluate_checkpoint(
         session: the session of the F/T-vs-time figure (default: the one with most samples).
     """
     from .checkpoint import load_checkpoint
-    from .data import scan_dataset, wrench_array
+    from .index import scan_dataset, wrench_array
     from .preprocess import preprocess
 
     model, meta = load_checkpoint(checkpoint)

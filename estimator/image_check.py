@@ -39,8 +39,9 @@ move with whatever images the model was trained on.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, fields
+from typing import Any
 
 import cv2
 import numpy as np
@@ -58,7 +59,9 @@ __all__ = [
     "ImageLimits",
     "ImageMeasures",
     "ImageStats",
+    "IMAGE_STATS_MAX_IMAGES",
     "default_check",
+    "image_stats_of",
 ]
 
 #: Mostly near-black, or much darker than any training image (camera off, lens cap in the dark).
@@ -579,3 +582,40 @@ def default_check(image: np.ndarray, config: ImageCheckConfig = ImageCheckConfig
     """The absolute check alone (no training statistics): ``image_dark``, ``image_overexposed``,
     ``image_covered`` or None, for a BGR uint8 (H, W, 3) frame. Raises ValueError on a bad image."""
     return ImageChecker(None, config).check(image)
+
+
+#: At most this many training frames are read for the image-check statistics (a few hundred
+#: spread over the sessions are plenty; reading them takes well under a second per hundred).
+IMAGE_STATS_MAX_IMAGES = 256
+
+
+def image_stats_of(samples: Sequence[Any], seed: int, hflip: bool = False,
+                   max_images: int = IMAGE_STATS_MAX_IMAGES) -> tuple[dict[str, Any] | None, int]:
+    """Image-check statistics (:meth:`~estimator.image_check.ImageStats.to_dict`) of the raw
+    camera frames of a seeded sample of ``samples``, and how many frames were read.
+
+    At most ``max_images`` samples are drawn without replacement with their own generator
+    (``numpy.random.default_rng(seed)``; the global RNGs are untouched, so training is not
+    changed). Frames are read as the dataset reads them (``cv2.imread``, BGR uint8), before
+    any preprocessing or augmentation; with ``hflip`` each frame's mirror image is added too,
+    since the model is trained on flipped frames. Unreadable or too small frames are skipped;
+    ``(None, 0)`` when none is readable.
+    """
+    if not samples or max_images < 1:
+        return None, 0
+    rng = np.random.default_rng(int(seed))
+    picked = rng.choice(len(samples), size=min(len(samples), int(max_images)), replace=False)
+    thumb_w, thumb_h = ImageCheckConfig().thumb_size
+    images: list[np.ndarray] = []
+    n_read = 0
+    for i in np.sort(picked):
+        image = cv2.imread(str(samples[int(i)].image_path), cv2.IMREAD_COLOR)
+        if image is None or image.ndim != 3 or image.shape[1] < thumb_w or image.shape[0] < thumb_h:
+            continue
+        n_read += 1
+        images.append(image)
+        if hflip:
+            images.append(cv2.flip(image, 1))
+    if not images:
+        return None, 0
+    return ImageStats.from_images(images).to_dict(), n_read

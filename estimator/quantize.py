@@ -56,7 +56,8 @@ import numpy as np
 import torch
 
 from .checkpoint import load_checkpoint
-from .data import Sample, scan_dataset
+from .index import scan_dataset
+from .pairing import Sample
 from .preprocess import PreprocessConfig, preprocess_array, preprocess_tensor
 
 __all__ = [
@@ -92,7 +93,7 @@ def select_calibration_samples(
     """``n`` samples of ``<root>/<split>/`` drawn without replacement with
     ``numpy.random.default_rng(seed)`` from all its sessions, in dataset order.
 
-    The draw depends only on the paired samples the reader finds (:func:`~estimator.data.scan_dataset`)
+    The draw depends only on the paired samples the reader finds (:func:`~estimator.index.scan_dataset`)
     and on ``seed``, so the same folder gives the same frames on every machine.
 
     Raises:

@@ -5,7 +5,7 @@ bed and on objects, sliding it, grasping and pulling a blanket, twisting and til
 in contact, while an ATI sensor under the gripper gave the ground truth. :func:`generate_dataset`
 does the same on :class:`~robot_io.MockStretch`: scripted episodes with seeded random targets,
 every 30 Hz camera frame written with the true sensor-frame wrench and the robot state through
-:func:`estimator.data.write_sample`, in the authors' layout::
+:func:`estimator.dataset_layout.write_sample`, in the authors' layout::
 
     <root>/train/<environment>_<gripper>_<k>/{cam,ft,robot_state}/<stem>.{jpg,npy,txt}
     <root>/test/<held-out environment>_<gripper>_<k>/...
@@ -55,7 +55,7 @@ from robot_io.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY
 from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
 from robot_io.validation import check_known_keys, check_number
 
-from .data import write_sample
+from .dataset_layout import write_sample
 
 #: Episodes of the protocol.
 EPISODES: tuple[str, ...] = ("press_bed", "press_limb", "pull_blanket", "wipe_limb", "cover_pull")

@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 
 from estimator.config import config_from_dict
-from estimator.train import train
+from estimator.trainer import train
 
 
 def main() -> int:

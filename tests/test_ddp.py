@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from estimator.checkpoint import load_checkpoint
-from estimator.data import write_sample
-from estimator.train import weights_digest
+from estimator.dataset_layout import write_sample
+from estimator.trainer import weights_digest
 
 ROOT = Path(__file__).resolve().parents[1]
 

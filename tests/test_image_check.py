@@ -5,7 +5,6 @@ frames invalid without feeding them to its filter."""
 from __future__ import annotations
 
 import json
-import sys
 
 import cv2
 import numpy as np
@@ -24,15 +23,13 @@ from estimator.image_check import (
     ImageChecker,
     ImageStats,
     default_check,
+    image_stats_of,
 )
 from estimator.live import LiveConfig, VisualWrenchSensor
 from estimator.model import VFTSNet
 from estimator.preprocess import PreprocessConfig
 from robot_io import CameraFrame, MockStretch
 from robot_io.sim_camera import render_gripper_image
-
-train_module = sys.modules["estimator.train"]  # the package re-exports the function `train` under that name
-
 
 def _frames(seeds: range, per_seed: int, salt: int) -> list[np.ndarray]:
     """Simulated views over seeds, apertures, held objects and wrenches (every 4th a large, clipped load)."""
@@ -296,7 +293,8 @@ def test_from_checkpoint_wires_the_stats_and_the_check_can_be_turned_off(checkpo
 
 
 def test_image_stats_of_samples_the_raw_training_frames_without_touching_the_global_rngs(tmp_path) -> None:
-    from estimator.data import scan_dataset, write_sample
+    from estimator.dataset_layout import write_sample
+    from estimator.index import scan_dataset
 
     views = _frames(range(500, 503), 4, salt=5)
     for k, image in enumerate(views):
@@ -304,14 +302,14 @@ def test_image_stats_of_samples_the_raw_training_frames_without_touching_the_glo
     (tmp_path / "train" / "s0" / "cam" / "1663012345_000.jpg").write_bytes(b"not a jpeg")  # unreadable: skipped
     samples = scan_dataset(tmp_path, "train").samples
     np_state, torch_state = np.random.get_state()[1].copy(), torch.get_rng_state().clone()
-    d, n = train_module.image_stats_of(samples, seed=0, max_images=8)
+    d, n = image_stats_of(samples, seed=0, max_images=8)
     assert np.array_equal(np.random.get_state()[1], np_state) and torch.equal(torch.get_rng_state(), torch_state)
     assert 7 <= n <= 8 and d["n_images"] == n
-    assert train_module.image_stats_of(samples, seed=0, max_images=8) == (d, n)  # seeded
-    d_all, n_all = train_module.image_stats_of(samples, seed=0, hflip=True)
+    assert image_stats_of(samples, seed=0, max_images=8) == (d, n)  # seeded
+    d_all, n_all = image_stats_of(samples, seed=0, hflip=True)
     assert n_all == 11 and d_all["n_images"] == 22  # each readable frame and its mirror image
     assert ImageChecker(ImageStats.from_dict(d_all)).check(cv2.flip(views[3], 1)) is None
-    assert train_module.image_stats_of([], seed=0) == (None, 0)
+    assert image_stats_of([], seed=0) == (None, 0)
 
 
 def test_bad_inputs_raise_clear_errors(stats, base_frame) -> None:

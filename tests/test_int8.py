@@ -23,7 +23,8 @@ import torch
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, preprocess, save_checkpoint
 from estimator.backends import OnnxBackend, export_onnx, main as export_main
 from estimator.checkpoint import library_version
-from estimator.data import scan_dataset, wrench_array, write_sample
+from estimator.dataset_layout import write_sample
+from estimator.index import scan_dataset, wrench_array
 from estimator.live import LiveConfig, VisualWrenchSensor
 from estimator.metrics import rmse_force, rmse_torque
 from estimator.preprocess import preprocess_array

@@ -26,10 +26,10 @@ import pytest
 import torch
 
 from estimator.config import config_from_dict
-from estimator.data import scan_dataset, wrench_array
+from estimator.index import scan_dataset, wrench_array
 from estimator.evaluate import evaluate_checkpoint
 from estimator.synth import SynthConfig, generate_dataset
-from estimator.train import train
+from estimator.trainer import train
 
 #: The paper's crop region at 64 px (the 224 px crop of a 275 px short side, scaled).
 SMALL = {"resize_short": 79, "crop_size": 64, "crop_top": 15}

@@ -18,6 +18,7 @@ from estimator.config import (
     parse_override,
     shipped_config,
 )
+from estimator.augment import TrainAugment
 from estimator.effort_baseline import EFFORT_KEYS, EffortMLP, load_effort_checkpoint, save_effort_checkpoint
 from estimator.metrics import (
     constant_predictions,
@@ -33,7 +34,8 @@ from estimator.metrics import (
     rmse_torque_axes,
     zero_guesser,
 )
-from estimator.train import EpochBatchSampler, TrainAugment, wrench_loss
+from estimator.loaders import EpochBatchSampler
+from estimator.loss import wrench_loss
 
 TRUE = np.array([[3.0, 4.0, 0.0, 0.0, 0.0, 0.0],
                  [0.0, 0.0, 0.0, 1.0, 2.0, 2.0]])

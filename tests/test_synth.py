@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from estimator.data import read_robot_state, scan_dataset, split_by_folder
+from estimator.dataset_layout import read_robot_state
+from estimator.index import scan_dataset
+from estimator.splits import split_by_folder
 from estimator.synth import SynthConfig, generate_dataset
 from estimator.synth_cli import main
 from robot_io.sim_camera import ENVIRONMENTS

@@ -1,4 +1,5 @@
-"""Tests of estimator.train and estimator.evaluate on a tiny synthetic dataset in the authors' layout.
+"""Tests of the trainer (estimator.trainer, its CLI estimator.train) and estimator.evaluate on a tiny
+synthetic dataset in the authors' layout.
 
 The images encode the wrench (a bright square whose position follows Fx and Fy), so a few dozen
 iterations lower the training loss. A reduced input size (crop 112 of a 128-px resize) keeps the
@@ -17,9 +18,11 @@ import torch
 
 from estimator.checkpoint import load_checkpoint, load_optimizer_state
 from estimator.config import TrainConfig, config_from_dict
-from estimator.data import write_sample
+from estimator.dataset_layout import write_sample
 from estimator.evaluate import draw_force_arrows, evaluate_checkpoint
-from estimator.train import METRICS_COLUMNS, main as train_main, train
+from estimator.train import main as train_main
+from estimator.train_log import METRICS_COLUMNS
+from estimator.trainer import train
 
 SMALL_INPUT = {"resize_short": 128, "crop_size": 112, "crop_top": 16}
 
@@ -87,7 +90,9 @@ def test_best_checkpoint_loads_with_its_meta(trained, dataset):
     model, meta = load_checkpoint(result.best_path)
     assert meta.step == result.best_step and meta.val_loss == pytest.approx(result.best_val_loss)
     assert meta.gripper == "tendon" and meta.preprocess.crop_size == 112 and meta.dropout == 0.0
-    from estimator.data import loss_weight_c, scan_dataset, split_by_session, wrench_array
+    from estimator.index import scan_dataset, wrench_array
+    from estimator.loss import loss_weight_c
+    from estimator.splits import split_by_session
 
     train_s, val_s = split_by_session(scan_dataset(dataset, "train"), val_fraction=0.3, seed=0)
     # c computed on the training samples only (loss_weight_c: null), and their mean wrench
@@ -164,12 +169,12 @@ def test_an_unreadable_training_image_is_reported_by_path_at_the_end_of_its_epoc
     once, by path; the run goes on."""
     import shutil
 
-    from estimator.train import _split_samples
+    from estimator.splits import split_for_training
 
     copy = tmp_path / "data"
     shutil.copytree(dataset / "train", copy / "train")
     cfg = _config(copy, tmp_path / "run", iterations=8, val_every=8, progress=True, workers=1)
-    train_samples, _, _ = _split_samples(cfg)
+    train_samples, _, _ = split_for_training(cfg)
     bad = train_samples[5].image_path  # a training sample: 8 steps of 4 cover its 16 twice
     bad.write_bytes(b"not a jpeg")
     res = train(cfg)
@@ -220,20 +225,20 @@ def test_cli_answers_bad_inputs_in_one_line_before_training(dataset, tmp_path, c
 
 
 def test_the_validation_report_says_what_was_held_out_and_a_greedy_split_is_refused(dataset, tmp_path, capsys):
-    from estimator.train import _split_samples
+    from estimator.splits import split_for_training
 
     # three sessions of 8: val_fraction 0.3 holds out one whole session, a third of the samples
-    train_s, val_s, how = _split_samples(_config(dataset, tmp_path / "o", val_fraction=0.3))
+    train_s, val_s, how = split_for_training(_config(dataset, tmp_path / "o", val_fraction=0.3))
     assert (len(train_s), len(val_s)) == (16, 8)
     assert how.startswith("1 of 3 'train' sessions, 33% of its samples, held out for val_fraction 0.3")
     # 0.34 needs a second session (one is 33 %): two thirds would go to validation
     with pytest.raises(ValueError, match=r"too little to train on: 2 of 3 'train' sessions, 67% of the samples"):
-        _split_samples(_config(dataset, tmp_path / "o", val_fraction=0.34))
+        split_for_training(_config(dataset, tmp_path / "o", val_fraction=0.34))
     # one session cannot be split; the hint is one the config accepts (val_fraction=0 is not)
     one = tmp_path / "one"
     make_dataset(one, {"train": 1}, n=4)
     with pytest.raises(ValueError, match="set val_split: val") as exc:
-        _split_samples(_config(one, tmp_path / "o"))
+        split_for_training(_config(one, tmp_path / "o"))
     assert "val_fraction=0" not in str(exc.value)
 
 
