@@ -35,7 +35,7 @@ from estimator.metrics import (
     zero_guesser,
 )
 from estimator.loaders import EpochBatchSampler
-from estimator.loss import wrench_loss
+from estimator.loss import loss_weight_c, wrench_loss
 
 TRUE = np.array([[3.0, 4.0, 0.0, 0.0, 0.0, 0.0],
                  [0.0, 0.0, 0.0, 1.0, 2.0, 2.0]])
@@ -142,6 +142,20 @@ def test_residual_covariance():
 
 
 # --- loss and sampling ----------------------------------------------------------------------------
+
+
+def test_loss_weight_c_is_ratio_of_stds_of_absolute_values():
+    w = np.array([[1, -2, 3, 0.1, -0.2, 0.3],
+                  [-4, 5, -6, -0.4, 0.5, 0.6]])
+    # |F| pooled = 1..6, |T| pooled = 0.1..0.6: std ratio exactly 10.
+    assert loss_weight_c(w) == pytest.approx(10.0, rel=1e-12)
+    rng = np.random.default_rng(0)
+    w = rng.normal(size=(50, 6)) * [3, 4, 5, 0.1, 0.2, 0.3] + [1, 0, -2, 0, 0.05, 0]
+    hand = np.std(np.abs(w[:, :3]).ravel()) / np.std(np.abs(w[:, 3:]).ravel())
+    assert loss_weight_c(w) == pytest.approx(hand, rel=1e-12)
+    assert loss_weight_c(w) != pytest.approx(np.std(w[:, :3]) / np.std(w[:, 3:]), rel=1e-3)  # not signed values
+    with pytest.raises(ValueError):
+        loss_weight_c(np.zeros((3, 5)))
 
 
 def test_wrench_loss_is_force_mse_plus_c_times_torque_mse():
