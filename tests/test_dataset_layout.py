@@ -1,9 +1,12 @@
-"""Tests of estimator.dataset_layout: stems, single files, the writer."""
+"""Tests of estimator.dataset_layout: stems, single files, the writer, and that it needs no torch."""
 
 from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -79,3 +82,40 @@ def test_efforts_order_and_missing_values():
     assert partial[1] == 2.0 and np.isnan(np.delete(partial, 1)).all()
     assert efforts_from_state(None).shape == (6,) and np.isnan(efforts_from_state(None)).all()
 
+
+#: Run in a fresh interpreter: torch cannot be imported, yet the layout module writes and reads a sample.
+_WITHOUT_TORCH = """
+import sys
+
+class NoTorch:
+    def find_spec(self, name, path=None, target=None):
+        if name == "torch" or name.startswith("torch."):
+            raise ModuleNotFoundError(f"No module named {name!r} (blocked by the test)", name=name)
+        return None
+
+sys.meta_path.insert(0, NoTorch())
+import numpy as np
+from estimator.dataset_layout import load_wrench, parse_stem, read_robot_state, write_sample
+
+img, ft, st = write_sample(sys.argv[1], 1663012345.0, np.zeros((8, 8, 3), np.uint8), 1663012345.008,
+                           [1, 2, 3, 0.1, 0.2, 0.3], {"lift_effort": 1.5})
+assert parse_stem(ft.stem) == 1663012345.008
+assert load_wrench(ft).tolist() == np.float32([1, 2, 3, 0.1, 0.2, 0.3]).tolist()
+assert read_robot_state(st) == {"lift_effort": 1.5}
+assert not any(m == "torch" or m.startswith("torch.") for m in sys.modules), "torch was imported"
+try:
+    from estimator import VFTSNet
+except ImportError as exc:
+    assert "needs torch" in str(exc), exc
+else:
+    raise AssertionError("estimator.VFTSNet imported without torch")
+print("ok")
+"""
+
+
+def test_the_layout_and_writer_work_without_torch(tmp_path):
+    """A recorder on the robot writes datasets without torch installed."""
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, "-c", _WITHOUT_TORCH, str(tmp_path / "s")], cwd=root,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr
