@@ -42,6 +42,7 @@ from robot_io import JOINTS, RobotStatus, StretchDriver, Tare, WrenchEstimate, W
 from robot_io.validation import check_number
 
 from .frames import TARE_SAMPLES, CompensatedWrench, GravityCompensation, collect_fresh
+from .reversal import ReversalPolicy
 from .retreat import DEFAULT_BACKOFF_M, back_off, halt
 from .safety import BACKOFF_REASONS, EXCEPTION, NO_ESTIMATE, STALE_ESTIMATE, SafetyMonitor, SafetyTrip, exception_reason
 
@@ -512,7 +513,8 @@ class WipingResult:
         unconfirmed_touches: approach stops that the mean at rest did not confirm
             (``approach_confirm``): runs of noise the descent went on through.
         reversals: ``{"t", "reason"}`` per reversal; reasons ``"edge"``, ``"min_z"``,
-            ``"no_contact"``, ``"pass_length"``, ``"stalled"``, ``"joint_limit"``.
+            ``"contact_lost"``, ``"pass_length"``, ``"stalled"``, ``"joint_margin"``
+            (:class:`~controllers.reversal.Reversal`).
         trace: per control cycle: ``t`` (s since the call), ``phase`` (``"approach"``,
             ``"wipe"``, ``"reverse"`` on the cycle a pass reverses, ``"retract"``), ``wrench``
             (the estimate, base frame, or None), ``position`` (grasp centre, base frame, m),
@@ -915,17 +917,16 @@ class _Wiper:
     def wipe_phase(self, contact_z: float, normal: np.ndarray) -> str:
         cfg, robot = self.cfg, self.robot
         min_z = cfg.min_z if cfg.min_z is not None else contact_z - cfg.max_drop
-        sin_edge = math.sin(cfg.edge_angle) if cfg.edge_angle is not None else math.inf
         end_t = self.t0 + cfg.duration
         thresh = cfg.contact_threshold
         status = robot.get_status()
-        last_normal = last_lean = normal
+        last_normal = normal
         integral = 0.0
-        last_contact_t = robot.now()
-        last_contact_p = pass_start = self.grasp_position(status, "odom")
-        progress: list[tuple[float, float]] = [(robot.now(), 0.0)]  # (t, travel along d), this pass
-        min_z_armed = joint_armed = was_in_contact = True
-        edge_hits = 0
+        last_contact_p = self.grasp_position(status, "odom")
+        rules = ReversalPolicy(edge_angle=cfg.edge_angle, edge_after=cfg.edge_after, min_z=min_z,
+                               no_contact_timeout=cfg.no_contact_timeout, stall_distance=cfg.stall_distance,
+                               max_pass_length=cfg.max_pass_length, now=robot.now(), start=last_contact_p,
+                               normal=normal)
         while True:
             self.tick()
             est, status, is_new = self.read()
@@ -945,41 +946,11 @@ class _Wiper:
             if mag >= thresh:
                 self.pass_contact[-1] += 1
                 self.errors.append(abs(mag - cfg.contact_force))
-            # ---- reversal checks
-            travelled = float((odom - pass_start) @ self.direction)
-            progress.append((now, travelled))
-            while len(progress) > 2 and progress[1][0] <= now - cfg.no_contact_timeout:
-                progress.pop(0)
-            # friction leans F toward d until the cloth slides the new way: no edge test before
-            edge_armed = travelled >= max(cfg.stall_distance, cfg.edge_after)
             if step.in_contact:
-                last_contact_t, last_contact_p = now, odom
-                fn = float(np.linalg.norm(force))
-                last_lean = force / fn  # the force's own direction (the normal may be smoothed)
-                leaning = edge_armed and float(force @ self.direction) > sin_edge * fn
-                edge_hits = edge_hits + 1 if leaning else 0
-            if pos[2] > min_z + 0.005:
-                min_z_armed = True
-            reason = None
-            if step.in_contact and edge_hits >= 2:
-                reason = "edge"
-            elif (not step.in_contact and was_in_contact and edge_armed
-                  and float(last_lean @ self.direction) > 0.5 * sin_edge):
-                reason = "edge"  # contact lost while the surface fell away ahead: ran off an edge
-            elif pos[2] <= min_z + 1e-4 and min_z_armed:
-                reason = "min_z"
-            elif now - last_contact_t > cfg.no_contact_timeout:
-                reason = "no_contact"
-            elif travelled >= cfg.max_pass_length:
-                reason = "pass_length"
-            elif now - progress[0][0] >= cfg.no_contact_timeout and travelled - progress[0][1] < cfg.stall_distance:
-                reason = "stalled"
+                last_contact_p = odom
+            reason = rules.check(now, odom, float(pos[2]), force, step.in_contact, self.direction)
             dq = self.joint_step(status, pos, self.displacement(step, odom, last_contact_p), min_z)
-            if self.near_limit(status, dq):
-                if reason is None and joint_armed:
-                    reason = "joint_limit"
-            else:
-                joint_armed = True
+            reason = rules.check_joints(reason, self.near_limit(status, dq))
             true_w = self.record(REVERSE if reason else WIPE, est, status, pos)
             if true_w is not None:
                 tm = float(np.linalg.norm(true_w[:3]))
@@ -987,23 +958,18 @@ class _Wiper:
                     self.pass_true_contact[-1] += 1
                     self.true_errors.append(abs(tm - cfg.contact_force))
             if reason is not None:
-                self.reversals.append({"t": now - self.t0, "reason": reason})
+                self.reversals.append({"t": now - self.t0, "reason": str(reason)})
                 self.passes_completed += 1
                 if self.passes_completed >= cfg.passes:
                     return COMPLETED
-                min_z_armed = min_z_armed and reason != "min_z"
-                joint_armed = joint_armed and reason != "joint_limit"
+                rules.reversed(reason, now, odom)
                 self.direction = -self.direction
-                pass_start = odom
-                progress = [(now, 0.0)]
-                last_contact_t = now
-                edge_hits = 0
                 self.pass_cycles.append(0)
                 self.pass_contact.append(0)
                 self.pass_true_contact.append(0)
                 step = self.law(force, last_normal, integral)  # this cycle's step in the new direction
                 dq = self.joint_step(status, pos, self.displacement(step, odom, last_contact_p), min_z)
-            was_in_contact = step.in_contact
+            rules.end_cycle(step.in_contact)
             if step.in_contact:
                 last_normal = step.normal
                 # integral term: frozen out of contact, bounded by the tangential step (anti-windup)

@@ -406,7 +406,7 @@ def test_no_contact_for_three_seconds_reverses() -> None:
     cfg = WipingConfig(min_z=0.3, passes=2)  # min_z far below: only the timeout can reverse
     res = wipe(robot, robot.wrench_sensor, (0.0, 1.0, 0.0), cfg, truth=robot.true_contact_wrench)
     first = res.reversals[0]
-    assert first["reason"] == "no_contact"
+    assert first["reason"] == "contact_lost"
     in_contact = [c["t"] for c in res.trace
                   if c["t"] < first["t"] and c["wrench"] and np.linalg.norm(c["wrench"][:3]) >= 2.5]
     assert first["t"] - max(in_contact) >= 3.0 - 1e-6  # > 3 s without contact (noiseless sensor)
@@ -440,7 +440,7 @@ def test_nearing_a_joint_limit_reverses() -> None:
     robot = mattress_robot(arm=0.47)  # the arm extends toward -y, limit 0.52 m
     cfg = WipingConfig(passes=1)
     res = wipe(robot, robot.wrench_sensor, (0.0, -1.0, 0.0), cfg, truth=robot.true_contact_wrench)
-    assert [r["reason"] for r in res.reversals] == ["joint_limit"]
+    assert [r["reason"] for r in res.reversals] == ["joint_margin"]
     assert res.success
     assert robot.get_status().position("arm") <= robot.spec("arm").upper - cfg.joint_margin + 1e-3
 
