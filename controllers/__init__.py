@@ -4,11 +4,12 @@ Pure control logic over the :class:`robot_io.StretchDriver` interface; never imp
 """
 
 from .frames import CompensatedWrench, GravityCompensation, authors_sensor_to_robot, collect_fresh, express, wrench_transform
-from .guarded import GuardedMoveResult, SlowDown, StopCondition, braking_distance, guarded_move
+from .guarded import GuardedMoveResult, MoveEnd, SlowDown, StopCondition, braking_distance, guarded_move
 from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector
 from .retreat import BackOffResult, back_off
 from .safety import SafetyConfig, SafetyMonitor, SafetyTrip, StopReason
 from .wiping import WipingConfig, WipingResult, WipingStep, cartesian_to_joints, wipe, wiping_step
+from .reversal import Reversal, ReversalPolicy
 
 __all__ = [
     "BackOffResult",
@@ -19,6 +20,9 @@ __all__ = [
     "FrozenDetector",
     "GravityCompensation",
     "GuardedMoveResult",
+    "MoveEnd",
+    "Reversal",
+    "ReversalPolicy",
     "SafetyConfig",
     "SafetyMonitor",
     "SafetyTrip",

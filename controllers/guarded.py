@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from enum import Enum
 from typing import Sequence
 
 import numpy as np
@@ -37,7 +38,7 @@ from robot_io.validation import check_number
 
 from .frames import CompensatedWrench, GravityCompensation
 from .retreat import DEFAULT_BACKOFF_M, BackOffResult, back_off
-from .safety import BACKOFF_REASONS, EXCEPTION, JOINT_LIMIT, SafetyMonitor, SafetyTrip, exception_reason
+from .safety import BACKOFF_REASONS, EXCEPTION, SafetyMonitor, SafetyTrip, exception_reason
 
 #: Default number of consecutive NEW estimates that must satisfy a stop condition.
 #:
@@ -57,11 +58,25 @@ DEFAULT_DEBOUNCE = 5
 #: 30 Hz, the simulated sensor's default (the paper's network ran at 25 fps on the robot's CPU).
 DEFAULT_SENSOR_LATENCY = 0.067
 
-#: Stop reasons of a guarded move besides the safety monitor's (``force_limit``, ``stale_estimate``,
-#: ``invalid_estimate``, ``joint_limit``, ``runstop``, ``exception``).
-CONTACT = "contact"
-MAX_TRAVEL = "max_travel"
-TIMEOUT = "timeout"
+class MoveEnd(str, Enum):
+    """How a guarded move ended when the safety monitor did not stop it (its reasons are
+    :class:`~controllers.safety.StopReason`). A ``str`` enum: each member equals its value."""
+
+    #: The stop condition held: a contact was felt.
+    CONTACT = "contact"
+    #: The move came to rest within ``max_travel`` without a contact.
+    MAX_TRAVEL = "max_travel"
+    #: ``timeout`` passed without a contact.
+    TIMEOUT = "timeout"
+    #: The joint's travel ends ahead (its soft limit): the move stopped before it. Not the
+    #: monitor's ``joint_limit``, which stops a joint found outside its limits.
+    TRAVEL_END = "travel_end"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+CONTACT, MAX_TRAVEL, TIMEOUT, TRAVEL_END = MoveEnd.CONTACT, MoveEnd.MAX_TRAVEL, MoveEnd.TIMEOUT, MoveEnd.TRAVEL_END
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 _CARTESIAN_JOINTS = ("base_x", "lift", "arm")
@@ -243,7 +258,8 @@ class GuardedMoveResult:
 
     Attributes:
         contact: True when the stop condition tripped (a contact was felt).
-        stop_reason: what ended the motion: ``"contact"``, ``"max_travel"``, ``"timeout"``, a
+        stop_reason: what ended the motion: ``"contact"``, ``"max_travel"``, ``"timeout"``,
+            ``"travel_end"`` (:class:`MoveEnd`), a
             safety monitor reason (``"force_limit"``, ``"stale_estimate"``, ``"invalid_estimate"``,
             ``"joint_limit"``, ``"runstop"``) or ``"exception"``. A safety trip after a contact
             (while braking or retracting) keeps ``contact=True`` and gives the safety reason.
@@ -526,7 +542,7 @@ def guarded_move(
     ``set_velocity`` cannot brake at ``max_accel``), and stops when
     ``timeout`` (s of driver time from the start of the motion) has passed, or before a joint's
     soft limit; these return ``contact=False`` with ``stop_reason`` ``"max_travel"``,
-    ``"timeout"`` or ``"joint_limit"``, not an exception.
+    ``"timeout"`` or ``"travel_end"``, not an exception.
 
     Safety: ``monitor`` (default ``SafetyMonitor(robot)``) checks the base-frame estimate and the
     status every cycle (force limit, stale or invalid estimate, joint limits, run-stop); a trip
@@ -795,7 +811,7 @@ class _Run:
                     if travel + ahead >= self.max_travel:
                         reason = MAX_TRAVEL
                     elif axis.room(robot, status) <= ahead + 1e-3:
-                        reason = JOINT_LIMIT
+                        reason = TRAVEL_END
                 if reason is not None:
                     braking = True
                     self.contact = reason == CONTACT
@@ -917,8 +933,10 @@ __all__ = [
     "DEFAULT_SENSOR_LATENCY",
     "GuardedMoveResult",
     "MAX_TRAVEL",
+    "MoveEnd",
     "StopCondition",
     "TIMEOUT",
+    "TRAVEL_END",
     "TracePoint",
     "braking_distance",
     "guarded_move",

@@ -21,6 +21,7 @@ from dataclasses import replace
 import numpy as np
 
 from controllers import GravityCompensation, GuardedMoveResult, SafetyConfig, SlowDown, StopCondition, guarded_move
+from controllers.guarded import CONTACT, MAX_TRAVEL, TIMEOUT, TRAVEL_END
 from robot_io import StretchDriver, WrenchSource
 
 from .common import (
@@ -185,7 +186,7 @@ def grasp_blanket(
             descent += move.travel
             metrics.update(descent_m=descent, overshoot_m=move.overshoot, false_trips=false_trips,
                            contact_force_n=None if move.trip_wrench is None else move.trip_wrench[2])
-            if not move.contact or move.stop_reason != "contact":
+            if not move.contact or move.stop_reason != CONTACT:
                 return ctx.result("grasp_blanket", False, _reason(move), metrics, _why(move, ctx))
             if confirm == 0.0:
                 break
@@ -298,7 +299,7 @@ def cover_manikin(
         ctx.add_guarded(probe, "pull", start, _FORWARD)
         metrics["drive_m"] = probe.travel
         move = probe
-        if probe.stop_reason == "max_travel" and probe_travel < max_travel:
+        if probe.stop_reason == MAX_TRAVEL and probe_travel < max_travel:
             drag = _sliding_pull(probe, probe_travel)
             metrics["drag_n"] = drag
             limit = ctx.monitor.config.force_limit
@@ -317,7 +318,7 @@ def cover_manikin(
             ctx.add_guarded(move, "pull", start, _FORWARD)
         metrics.update(drive_m=probe.travel + (move.travel if move is not probe else 0.0),
                        pull_force_n=None if move.trip_wrench is None else -move.trip_wrench[0])
-        if not move.contact or move.stop_reason != "contact":
+        if not move.contact or move.stop_reason != CONTACT:
             return ctx.result("cover_manikin", False, _reason(move), metrics, _why(move, ctx))
         ctx.phase = "lower"
         ctx.approach = {"lift": -1.0}  # lowering onto the manikin
@@ -332,7 +333,7 @@ def cover_manikin(
                                backoff=ctx.backoff, slow_down=LOWER_SLOW_DOWN)
             ctx.add_guarded(low, "lower", start, _DOWN)
             metrics.update(lowered_m=low.travel, lower_contact=low.contact)
-            if low.stop_reason not in ("contact", "max_travel", "timeout"):  # lowered, if less
+            if low.stop_reason not in (CONTACT, MAX_TRAVEL, TIMEOUT, TRAVEL_END):  # lowered, if less
                 return ctx.result("cover_manikin", False, _reason(low), metrics, _why(low, ctx))
         ctx.phase = "release"
         robot.open_gripper()
@@ -377,7 +378,7 @@ def _guarded_args(robot: StretchDriver, joint: str, axis: str, sign: int, thresh
 def _reason(move: GuardedMoveResult) -> str:
     """A skill's reason for a guarded move that did not end on a contact: ``no_contact`` when it
     ran out of travel or time, else the safety monitor's reason."""
-    return SkillReason.NO_CONTACT if move.stop_reason in ("max_travel", "timeout", "joint_limit") else str(move.stop_reason)
+    return SkillReason.NO_CONTACT if move.stop_reason in (MAX_TRAVEL, TIMEOUT, TRAVEL_END) else str(move.stop_reason)
 
 
 def _why(move: GuardedMoveResult, ctx: SkillContext) -> str | None:

@@ -228,7 +228,7 @@ def test_a_joint_limit_ahead_stops_before_it() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS, lift=1.08)
     res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=SPEED, stop=VERTICAL_3N,
                        max_travel=0.5, timeout=5.0)
-    assert not res.contact and res.stop_reason == "joint_limit"
+    assert not res.contact and res.stop_reason == "travel_end"
     assert robot.get_status().position("lift") <= robot.spec("lift").upper
     assert_at_rest(robot)
 
