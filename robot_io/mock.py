@@ -26,6 +26,7 @@ from .kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rota
 from .sim_camera import SimCameraConfig, render_gripper_image
 from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
 from .specs import gripper_aperture_m, joint_force_to_effort, stretch_joint_specs
+from .typed_config import ConfigBase, check_fields
 from .types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
 from .validation import check_seed
 from .world import ContactSphere, GripperState, SceneConfig, World, total_wrench
@@ -38,7 +39,7 @@ CAMERA_RATE_HZ = 30.0
 
 
 @dataclass(frozen=True)
-class MockConfig:
+class MockConfig(ConfigBase):
     """Settings of the simulated robot (not of the scene).
 
     Attributes:
@@ -80,21 +81,17 @@ class MockConfig:
     effort_drift: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        check_fields(self)
         for field_name, what in (("effort_play", "friction band"), ("effort_drift", "drift")):
-            value = getattr(self, field_name)
-            if not isinstance(value, Mapping):
-                raise ValueError(f"{field_name} must be a mapping of joint to {what}, got {value!r}")
-            for name, width in value.items():
+            for name, width in getattr(self, field_name).items():
                 if name not in EFFORT_PLAY_JOINTS:
                     raise ValueError(f"{field_name}: unknown joint {name!r}; expected some of "
                                      f"{', '.join(EFFORT_PLAY_JOINTS)}")
-                if isinstance(width, bool) or not isinstance(width, (int, float)) or not math.isfinite(width) or width < 0:
+                if width < 0:
                     raise ValueError(f"{field_name}[{name!r}] must be a finite {what} >= 0, got {width!r}")
-        if not isinstance(self.camera, SimCameraConfig):
-            raise ValueError(f"camera must be a SimCameraConfig, got {type(self.camera).__name__}")
-        if not (isinstance(self.physics_dt, (int, float)) and 1e-4 <= self.physics_dt <= 0.02):
+        if not 1e-4 <= self.physics_dt <= 0.02:
             raise ValueError(f"physics_dt must be within [0.0001, 0.02] s, got {self.physics_dt!r}")
-        if not (isinstance(self.effort_noise_pct, (int, float)) and self.effort_noise_pct >= 0):
+        if not self.effort_noise_pct >= 0:
             raise ValueError(f"effort_noise_pct must be >= 0, got {self.effort_noise_pct!r}")
         for name in self.start:
             check_joint(name)

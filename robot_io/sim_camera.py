@@ -92,14 +92,14 @@ of ``BLUR_PX_PER_M_S`` = 60 px per m/s (at most ``MAX_BLUR_PX`` = 15 px; below 2
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from functools import lru_cache
-from typing import Mapping
 
 import cv2
 import numpy as np
 
-from .validation import check_known_keys, check_number, check_seed, dataclass_keys
+from .typed_config import ConfigBase, check_fields
+from .validation import check_number, check_seed
 from .wrench import as_wrench
 
 __all__ = [
@@ -213,7 +213,7 @@ _RIGID_TOP_BGR = (110, 210, 120)
 
 
 @dataclass(frozen=True)
-class SimCameraConfig:
+class SimCameraConfig(ConfigBase):
     """How the simulated eye-in-hand camera looks (see the module docstring).
 
     Attributes:
@@ -236,38 +236,20 @@ class SimCameraConfig:
     variant: int = 0
 
     def __post_init__(self) -> None:
-        if not isinstance(self.gripper, str) or self.gripper not in CAMERA_GRIPPERS:
+        check_fields(self)
+        if self.gripper not in CAMERA_GRIPPERS:
             raise ValueError(
                 f"SimCameraConfig.gripper must be one of {', '.join(CAMERA_GRIPPERS)}, got {self.gripper!r}"
             )
-        if not isinstance(self.environment, str) or self.environment not in ALL_ENVIRONMENTS:
+        if self.environment not in ALL_ENVIRONMENTS:
             raise ValueError(
                 f"SimCameraConfig.environment must be one of {', '.join(ALL_ENVIRONMENTS)}, got {self.environment!r}"
             )
-        for name in ("nuisance", "motion_blur"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"SimCameraConfig.{name} must be true or false, got {getattr(self, name)!r}")
-        if isinstance(self.variant, bool) or not isinstance(self.variant, (int, np.integer)) or self.variant < 0:
+        if self.variant < 0:
             raise ValueError(f"SimCameraConfig.variant must be an int >= 0, got {self.variant!r}")
-        object.__setattr__(self, "variant", int(self.variant))
         q = self.jpeg_quality
-        if q is not None:
-            v = check_number("SimCameraConfig.jpeg_quality", q)
-            if isinstance(q, float) and not v.is_integer() or not 1 <= v <= 100:
-                raise ValueError(f"SimCameraConfig.jpeg_quality must be None or an int in [1, 100], got {q!r}")
-            object.__setattr__(self, "jpeg_quality", int(v))
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, object]) -> "SimCameraConfig":
-        """A config from a mapping of its fields; unknown keys raise ValueError."""
-        if not isinstance(data, Mapping):
-            raise ValueError(f"SimCameraConfig.from_dict needs a mapping, got {type(data).__name__}")
-        check_known_keys("SimCameraConfig", data, dataclass_keys(cls))
-        return cls(**dict(data))
-
-    def to_dict(self) -> dict[str, object]:
-        """The fields as a plain dict (JSON-friendly)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        if q is not None and not 1 <= q <= 100:
+            raise ValueError(f"SimCameraConfig.jpeg_quality must be None or an int in [1, 100], got {q!r}")
 
 
 _DEFAULT_CONFIG = SimCameraConfig()

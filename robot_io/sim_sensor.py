@@ -25,12 +25,13 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
 
-from .validation import check_number, check_seed
+from .typed_config import ConfigBase, check_fields
+from .validation import check_seed
 from .wrench import WrenchEstimate, as_wrench
 
 __all__ = [
@@ -81,30 +82,16 @@ _TIME_EPS = 1e-9
 _COV_FLOOR = 1e-9
 
 
-def _check_number(field_name: str, value: object) -> float:
-    """Return ``value`` as a finite float, or raise ValueError naming ``field_name``."""
-    return check_number(f"SimSensorConfig.{field_name}", value)
-
-
-def _check_tuple(field_name: str, value: object, length: int, unit: str) -> tuple[float, ...]:
-    """Return ``value`` as a tuple of ``length`` finite non-negative floats, or raise naming the field."""
-    try:
-        items = tuple(value)  # type: ignore[arg-type]
-    except TypeError:
-        raise ValueError(f"SimSensorConfig.{field_name} must be a sequence of {length} numbers ({unit}), got {value!r}") from None
-    if len(items) != length:
-        raise ValueError(
-            f"SimSensorConfig.{field_name} must have {length} values ({unit}), got {len(items)}: {value!r}"
-        )
-    out = tuple(_check_number(f"{field_name}[{i}]", x) for i, x in enumerate(items))
-    for i, x in enumerate(out):
+def _nonneg_floats(field_name: str, values: tuple[float, ...], unit: str) -> tuple[float, ...]:
+    """``values`` (already type-checked) as floats, or raise ValueError naming the negative one."""
+    for i, x in enumerate(values):
         if x < 0.0:
             raise ValueError(f"SimSensorConfig.{field_name}[{i}] must be >= 0 {unit}, got {x}")
-    return out
+    return tuple(float(x) for x in values)
 
 
 @dataclass(frozen=True)
-class SimSensorConfig:
+class SimSensorConfig(ConfigBase):
     """Rate, error statistics, latency and failure modes of :class:`SimulatedWrenchSensor`.
 
     Why these defaults: ``force_std`` and ``torque_std`` are the paper's per-axis test-set RMSE
@@ -145,30 +132,29 @@ class SimSensorConfig:
 
     def __post_init__(self) -> None:
         """Validate every field; raise ValueError naming the bad one."""
-        rate = _check_number("rate_hz", self.rate_hz)
+        check_fields(self)
+        rate = float(self.rate_hz)
         if rate <= 0.0:
             raise ValueError(f"SimSensorConfig.rate_hz must be > 0 Hz, got {rate}")
-        scale = _check_number("noise_scale", self.noise_scale)
+        scale = float(self.noise_scale)
         if scale < 0.0:
             raise ValueError(f"SimSensorConfig.noise_scale must be >= 0, got {scale}")
-        force_std = _check_tuple("force_std", self.force_std, 3, "N")
-        torque_std = _check_tuple("torque_std", self.torque_std, 3, "N·m")
-        frac = _check_number("correlated_fraction", self.correlated_fraction)
+        force_std = _nonneg_floats("force_std", self.force_std, "N")
+        torque_std = _nonneg_floats("torque_std", self.torque_std, "N·m")
+        frac = float(self.correlated_fraction)
         if not 0.0 <= frac <= 1.0:
             raise ValueError(f"SimSensorConfig.correlated_fraction must be in [0, 1], got {frac}")
-        tau = _check_number("correlation_time", self.correlation_time)
+        tau = float(self.correlation_time)
         if tau <= 0.0:
             raise ValueError(f"SimSensorConfig.correlation_time must be > 0 s, got {tau}")
         lat = self.latency_frames
-        if isinstance(lat, bool) or not isinstance(lat, (int, np.integer)):
-            raise ValueError(f"SimSensorConfig.latency_frames must be an int, got {lat!r}")
         if lat < 0:
             raise ValueError(f"SimSensorConfig.latency_frames must be >= 0, got {lat}")
-        drift = _check_tuple("bias_drift", self.bias_drift, 2, "per sqrt(s)")
-        drop = _check_number("drop_probability", self.drop_probability)
+        drift = _nonneg_floats("bias_drift", self.bias_drift, "per sqrt(s)")
+        drop = float(self.drop_probability)
         if not 0.0 <= drop <= 1.0:
             raise ValueError(f"SimSensorConfig.drop_probability must be in [0, 1], got {drop}")
-        stale = _check_number("stale_after", self.stale_after)
+        stale = float(self.stale_after)
         if stale <= 0.0:
             raise ValueError(f"SimSensorConfig.stale_after must be > 0 s, got {stale}")
         for name, value in (
@@ -228,10 +214,6 @@ class SimSensorConfig:
     def latency(self) -> float:
         """Delay between a capture and the moment its estimate becomes readable (s)."""
         return self.latency_frames / self.rate_hz
-
-    def to_dict(self) -> dict[str, object]:
-        """A JSON-serializable dict of the config."""
-        return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v) for f in fields(self)}
 
 
 class SimulatedWrenchSensor:

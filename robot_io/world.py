@@ -66,6 +66,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from .typed_config import ConfigBase, check_fields
 from .validation import check_number
 
 #: Gravitational acceleration (m/s²).
@@ -83,7 +84,7 @@ def _check(owner: str, name: str, value: float, *, positive: bool = False, nonne
 
 
 @dataclass(frozen=True)
-class LimbConfig:
+class LimbConfig(ConfigBase):
     """One manikin limb: a truncated cone whose lowest line rests on the mattress.
 
     ``start``/``end`` are the (x, y) ends of its axis (m, world frame); the axis height at each end
@@ -102,15 +103,12 @@ class LimbConfig:
     marker_phi_max: float = math.radians(50.0)
 
     def __post_init__(self) -> None:
+        check_fields(self)
         o = f"LimbConfig({self.name!r})"
-        if not isinstance(self.name, str) or not self.name:
+        if not self.name:
             raise ValueError(f"LimbConfig.name must be a non-empty string, got {self.name!r}")
         for attr in ("start", "end"):
-            xy = tuple(getattr(self, attr))
-            if len(xy) != 2:
-                raise ValueError(f"{o}.{attr} must be (x, y), got {xy!r}")
-            for v in xy:
-                _check(o, attr, v)
+            xy = getattr(self, attr)
             object.__setattr__(self, attr, (float(xy[0]), float(xy[1])))
         for attr in ("radius_start", "radius_end", "marker_phi_max", "marker_s_max"):
             _check(o, attr, getattr(self, attr), positive=True)
@@ -174,7 +172,7 @@ class _class_or_instance_method:
 
 
 @dataclass(frozen=True)
-class SceneConfig:
+class SceneConfig(ConfigBase):
     """Every parameter of the world (SI units). See the module docstring for the reasons.
 
     Stiffness in N/m per contact sphere, damping in N·s/m, friction coefficients unitless,
@@ -221,13 +219,14 @@ class SceneConfig:
     cover_tolerance: float = 0.05
 
     def __post_init__(self) -> None:
+        check_fields(self)
         o = "SceneConfig"
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name in ("limbs", "blanket_length"):
                 continue
             if f.name.startswith("marker_cells"):
-                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                if v < 1:
                     raise ValueError(f"{o}.{f.name} must be a positive integer, got {v!r}")
                 continue
             _check(o, f.name, v, positive=f.name in _POSITIVE, nonneg=f.name not in _SIGNED)
@@ -250,12 +249,10 @@ class SceneConfig:
         ):
             if not ok:
                 raise ValueError(f"{o}.{name} must {rule}, got {getattr(self, name)}")
-        limbs = tuple(self.limbs)
-        object.__setattr__(self, "limbs", limbs)
-        names = [limb.name for limb in limbs if isinstance(limb, LimbConfig)]
-        if len(names) != len(limbs) or len(set(names)) != len(names):
-            raise ValueError(f"{o}.limbs must hold LimbConfig objects with unique names, got {limbs!r}")
-        for limb in limbs:
+        names = [limb.name for limb in self.limbs]
+        if len(set(names)) != len(names):
+            raise ValueError(f"{o}.limbs must hold LimbConfig objects with unique names, got {self.limbs!r}")
+        for limb in self.limbs:
             for xy in (limb.start, limb.end):
                 if not (self.bed_x_min <= xy[0] <= self.bed_x_max and self.bed_y_min <= xy[1] <= self.bed_y_max):
                     raise ValueError(f"{o}.limbs: {limb.name!r} end {xy} is off the mattress")

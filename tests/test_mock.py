@@ -9,7 +9,6 @@ import pytest
 
 from robot_io import (
     JOINTS,
-    InvalidCommandError,
     JointLimitError,
     MockConfig,
     MockStretch,
@@ -189,7 +188,7 @@ def test_start_pose_and_config_are_validated() -> None:
             MockStretch(seed=bad)
     assert MockStretch(seed=np.int64(3), sensor=NOISELESS).seed == 3
     # a NaN start position is blamed on its own joint, not on base_x derived from it
-    with pytest.raises(InvalidCommandError, match="lift: position must be finite"):
+    with pytest.raises(ValueError, match=r"MockConfig.start\['lift'\]: expected a finite float, got nan"):
         MockStretch(lift=float("nan"))
 
 
@@ -277,7 +276,7 @@ def test_effort_play_lags_the_load_by_the_friction_band() -> None:
 
 
 @pytest.mark.parametrize("play, match", [({"base_x": 1.0}, "unknown joint"), ({"lift": -1.0}, "band >= 0"),
-                                         ({"lift": float("nan")}, "band >= 0"), ([1.0], "mapping")])
+                                         ({"lift": float("nan")}, r"effort_play\['lift'\]: expected a finite float"), ([1.0], "mapping")])
 def test_bad_effort_play_raises(play: object, match: str) -> None:
     with pytest.raises(ValueError, match=match):
         MockConfig(effort_play=play)  # type: ignore[arg-type]

@@ -340,8 +340,10 @@ def test_mock_stretch_renders_with_its_camera_config() -> None:
     assert moving.seq == rest.seq
     assert np.abs(np.diff(moving.image[:150].astype(float), axis=1)).mean() < 0.8 * np.abs(
         np.diff(rest.image[:150].astype(float), axis=1)).mean()
-    with pytest.raises(ValueError, match="camera must be a SimCameraConfig"):
-        MockConfig(camera={"gripper": "tendon"})  # type: ignore[arg-type]
+    # a mapping of its fields is built into a SimCameraConfig (as from YAML); anything else is refused
+    assert MockConfig(camera={"gripper": "pneumatic"}).camera == SimCameraConfig(gripper="pneumatic")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="MockConfig.camera: expected a SimCameraConfig"):
+        MockConfig(camera="pneumatic")  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize(
@@ -349,8 +351,8 @@ def test_mock_stretch_renders_with_its_camera_config() -> None:
     [
         ({"gripper": "hard"}, "SimCameraConfig.gripper must be one of tendon, pneumatic"),
         ({"environment": "moon"}, "SimCameraConfig.environment must be one of bed_sheets"),
-        ({"nuisance": 1}, "SimCameraConfig.nuisance must be true or false"),
-        ({"motion_blur": "yes"}, "SimCameraConfig.motion_blur must be true or false"),
+        ({"nuisance": 1}, "SimCameraConfig.nuisance: expected true or false, got 1"),
+        ({"motion_blur": "yes"}, "SimCameraConfig.motion_blur: expected true or false, got 'yes'"),
         ({"jpeg_quality": 0}, "SimCameraConfig.jpeg_quality"),
         ({"jpeg_quality": 101}, "SimCameraConfig.jpeg_quality"),
         ({"jpeg_quality": 90.5}, "SimCameraConfig.jpeg_quality"),
