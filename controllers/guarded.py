@@ -33,6 +33,7 @@ import numpy as np
 from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, Trajectory
 
 from robot_io import EFFORT_NAMES, JOINTS, VELOCITY_JOINTS, RobotStatus, StretchDriver, WrenchEstimate, WrenchSource
+from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_number
 
 from .frames import CompensatedWrench, GravityCompensation
@@ -73,7 +74,7 @@ _REST_TIMEOUT = 3.0  # s of driver time allowed for the robot to come to rest af
 # stop condition
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class StopCondition:
+class StopCondition(ConfigBase):
     """When a guarded move stops. Any condition that is set can trip it; at least one must be set.
 
     Forces are the force the world applies to the gripper, in the robot's base frame
@@ -107,28 +108,24 @@ class StopCondition:
     debounce: int = DEFAULT_DEBOUNCE
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if (self.force_axis is None) != (self.force_threshold is None):
             raise ValueError("StopCondition: force_axis and force_threshold must be given together")
         if self.force_axis is not None and self.force_axis not in _AXES:
             raise ValueError(f"StopCondition.force_axis must be 'x', 'y' or 'z', got {self.force_axis!r}")
         if self.force_threshold is not None:
             object.__setattr__(self, "force_threshold", _positive("force_threshold", self.force_threshold))
-        if isinstance(self.force_sign, bool) or self.force_sign not in (1, -1):
+        if self.force_sign not in (1, -1):
             raise ValueError(f"StopCondition.force_sign must be +1 or -1, got {self.force_sign!r}")
-        object.__setattr__(self, "force_sign", int(self.force_sign))
         if self.magnitude_threshold is not None:
             object.__setattr__(self, "magnitude_threshold", _positive("magnitude_threshold", self.magnitude_threshold))
         if self.effort is not None:
-            try:
-                name, threshold = self.effort
-            except (TypeError, ValueError):
-                raise ValueError(f"StopCondition.effort must be (effort name, threshold %), got {self.effort!r}") from None
+            name, threshold = self.effort
             if name not in EFFORT_NAMES:
                 raise ValueError(f"StopCondition.effort: unknown effort {name!r}; expected one of {', '.join(EFFORT_NAMES)}")
             object.__setattr__(self, "effort", (name, _positive("effort threshold", threshold)))
-        if isinstance(self.debounce, bool) or not isinstance(self.debounce, (int, np.integer)) or self.debounce < 1:
+        if self.debounce < 1:
             raise ValueError(f"StopCondition.debounce must be an int >= 1, got {self.debounce!r}")
-        object.__setattr__(self, "debounce", int(self.debounce))
         if self.force_axis is None and self.magnitude_threshold is None and self.effort is None:
             raise ValueError("StopCondition needs at least one condition: force_axis/force_threshold, "
                              "magnitude_threshold or effort")
@@ -157,15 +154,9 @@ class StopCondition:
         name, threshold = self.effort
         return abs(float(efforts[name]) - reference) > threshold
 
-    def to_dict(self) -> dict[str, object]:
-        """JSON-serializable form."""
-        d = asdict(self)
-        d["effort"] = list(self.effort) if self.effort is not None else None
-        return d
-
 
 @dataclass(frozen=True)
-class SlowDown:
+class SlowDown(ConfigBase):
     """Approach fast while far, slowly once the estimate starts to rise.
 
     Once the stop condition's force measure (its axis component, or ``||F||``) exceeds
@@ -188,11 +179,11 @@ class SlowDown:
     debounce: int = 2
 
     def __post_init__(self) -> None:
+        check_fields(self)
         object.__setattr__(self, "threshold", check_number("SlowDown.threshold", self.threshold, positive=True))
         object.__setattr__(self, "speed", check_number("SlowDown.speed", self.speed, positive=True))
-        if isinstance(self.debounce, bool) or not isinstance(self.debounce, (int, np.integer)) or self.debounce < 1:
+        if self.debounce < 1:
             raise ValueError(f"SlowDown.debounce must be an int >= 1, got {self.debounce!r}")
-        object.__setattr__(self, "debounce", int(self.debounce))
 
     def condition_for(self, stop: StopCondition) -> StopCondition:
         """The stop condition's force measure at this lower threshold."""
@@ -204,8 +195,11 @@ class SlowDown:
                              magnitude_threshold=self.threshold if stop.magnitude_threshold is not None else None)
 
 
-def _positive(name: str, value: object) -> float:
-    return check_number(f"StopCondition.{name}", value, positive=True)
+def _positive(name: str, value: float) -> float:
+    """``value`` (type-checked by :func:`check_fields`) as a float, or ValueError unless > 0."""
+    if not value > 0:
+        raise ValueError(f"StopCondition.{name} must be positive, got {float(value)}")
+    return float(value)
 
 
 # --------------------------------------------------------------------------------------------

@@ -30,6 +30,7 @@ import numpy as np
 
 from robot_io import RobotStatus, StretchKinematics, WrenchEstimate
 from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
+from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_number
 
 _WRIST = ("wrist_yaw", "wrist_pitch", "wrist_roll")
@@ -59,7 +60,7 @@ def sensor_frame_vectors(
 
 # --------------------------------------------------------------------------------------- frozen
 @dataclass(frozen=True)
-class FrozenConfig:
+class FrozenConfig(ConfigBase):
     """When new estimates count as frozen.
 
     Two tests, each over new estimates only (distinct ``seq``), on all six axes at once, in
@@ -93,6 +94,7 @@ class FrozenConfig:
     min_std: float = 1e-3
 
     def __post_init__(self) -> None:
+        check_fields(self)
         check_number("FrozenConfig.window", self.window, positive=True)
         check_number("FrozenConfig.tolerance", self.tolerance, nonneg=True)
         if self.spread is not None:
@@ -163,7 +165,7 @@ def _default_effort_std() -> dict[str, float]:
 
 
 @dataclass(frozen=True)
-class EffortCheckConfig:
+class EffortCheckConfig(ConfigBase):
     """When the motor efforts contradict the estimate.
 
     A joint is implausible when, averaged over ``samples`` new estimates, the load ``m`` its
@@ -215,6 +217,7 @@ class EffortCheckConfig:
     offset_limit: float = 0.5
 
     def __post_init__(self) -> None:
+        check_fields(self)
         for joint, v in self.thresholds.items():
             if joint not in EFFORT_OF_JOINT:
                 raise ValueError(f"EffortCheckConfig.thresholds: no effort for joint {joint!r}; "
@@ -234,7 +237,7 @@ class EffortCheckConfig:
             raise ValueError(f"EffortCheckConfig.explained must be in (0, 1), got {e}")
         for name in ("samples", "persist", "reference_samples"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            if v < 1:
                 raise ValueError(f"EffortCheckConfig.{name} must be an int >= 1, got {v!r}")
 
 

@@ -44,6 +44,7 @@ from typing import Iterator, Mapping
 import numpy as np
 
 from robot_io import JOINTS, DriverError, RobotStatus, RunstopError, StretchDriver, WrenchEstimate
+from robot_io.typed_config import ConfigBase, check_fields
 
 from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector, sensor_frame_vectors
 
@@ -106,7 +107,7 @@ def exception_reason(exc: BaseException) -> StopReason:
 
 
 @dataclass(frozen=True)
-class SafetyConfig:
+class SafetyConfig(ConfigBase):
     """Limits of the safety monitor.
 
     Attributes:
@@ -134,36 +135,30 @@ class SafetyConfig:
         effort_check: when the efforts contradict the estimate; None turns the check off.
     """
 
-    force_limit: float = 25.0
+    force_limit: float = field(default=25.0, metadata={"unit": "N"})
     force_window: int = 3
     spike_factor: float = 1.5
-    stale_timeout: float = 0.19
+    stale_timeout: float = field(default=0.19, metadata={"unit": "s"})
     joint_limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     limit_tolerance: float = 1e-4
     frozen: FrozenConfig | None = field(default_factory=FrozenConfig)
     effort_check: EffortCheckConfig | None = field(default_factory=EffortCheckConfig)
 
     def __post_init__(self) -> None:
-        w = self.force_window
-        if isinstance(w, bool) or not isinstance(w, (int, np.integer)) or w < 1:
-            raise ValueError(f"SafetyConfig.force_window must be a positive integer, got {w!r}")
-        sf = self.spike_factor
-        if isinstance(sf, bool) or not isinstance(sf, (int, float)) or not math.isfinite(sf) or sf < 1:
-            raise ValueError(f"SafetyConfig.spike_factor must be a number >= 1, got {sf!r}")
+        check_fields(self)
+        if self.force_window < 1:
+            raise ValueError(f"SafetyConfig.force_window must be a positive integer, got {self.force_window!r}")
+        if self.spike_factor < 1:
+            raise ValueError(f"SafetyConfig.spike_factor must be a number >= 1, got {self.spike_factor!r}")
         for name in ("force_limit", "stale_timeout"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            if v <= 0:
                 raise ValueError(f"SafetyConfig.{name} must be a positive number, got {v!r}")
         for joint, lim in self.joint_limits.items():
             if joint not in JOINTS:
                 raise ValueError(f"SafetyConfig.joint_limits: unknown joint {joint!r}")
-            if len(lim) != 2 or not lim[0] < lim[1]:
+            if not lim[0] < lim[1]:
                 raise ValueError(f"SafetyConfig.joint_limits[{joint!r}] must be (lower, upper) with lower < upper, got {lim!r}")
-        if self.frozen is not None and not isinstance(self.frozen, FrozenConfig):
-            raise TypeError(f"SafetyConfig.frozen must be a FrozenConfig or None, got {type(self.frozen).__name__}")
-        if self.effort_check is not None and not isinstance(self.effort_check, EffortCheckConfig):
-            raise TypeError(f"SafetyConfig.effort_check must be an EffortCheckConfig or None, "
-                            f"got {type(self.effort_check).__name__}")
 
     def check_force_setting(self, name: str, value: float) -> float:
         """Raise ValueError unless ``value`` (N) is a finite positive force below :attr:`force_limit`."""

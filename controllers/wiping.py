@@ -33,12 +33,13 @@ What the paper's law needed to work on the simulated forearm (each measured, see
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
 from robot_io import JOINTS, RobotStatus, StretchDriver, Tare, WrenchEstimate, WrenchSource
+from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_number
 
 from .frames import TARE_SAMPLES, CompensatedWrench, GravityCompensation, collect_fresh
@@ -247,7 +248,7 @@ def wiping_step(
 
 # --------------------------------------------------------------------------------------- config
 @dataclass(frozen=True)
-class WipingConfig:
+class WipingConfig(ConfigBase):
     """Settings of :func:`wipe` (SI units: N, m, s, rad; positions in the base frame).
 
     Why these defaults. Figures are from the simulated forearm with the default sensor (the
@@ -394,38 +395,35 @@ class WipingConfig:
     tare_samples: int = TARE_SAMPLES
 
     def __post_init__(self) -> None:
+        check_fields(self)
         o = "WipingConfig"
         positive = ("contact_force", "gain", "max_normal_step", "search_step", "max_drop", "no_contact_timeout",
                     "stall_distance",
                     "duration", "period", "approach_speed", "approach_travel", "max_pass_length")
         nonneg = ("step", "joint_margin", "retract", "backoff", "integral_gain", "force_filter", "prior_weight",
                   "approach_confirm", "edge_after")
-        if self.normal_filter is not None:
-            _number(f"{o}.normal_filter", self.normal_filter, nonneg=True)
+        if self.normal_filter is not None and self.normal_filter < 0:
+            raise ValueError(f"{o}.normal_filter must be non-negative, got {float(self.normal_filter)}")
         if self.normal_prior is not None:
-            prior = _vector(f"{o}.normal_prior", self.normal_prior)
+            prior = np.asarray(self.normal_prior, dtype=np.float64)
             object.__setattr__(self, "normal_prior", tuple(float(x) for x in _unit(f"{o}.normal_prior", prior)))
-        for name in ("normal_across_path", "approach_vertical", "along_normal"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{o}.{name} must be true or false, got {getattr(self, name)!r}")
         for name in positive:
-            _number(f"{o}.{name}", getattr(self, name), positive=True)
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{o}.{name} must be positive, got {float(getattr(self, name))}")
         for name in nonneg:
-            _number(f"{o}.{name}", getattr(self, name), nonneg=True)
-        if self.gain == 0:
-            raise ValueError(f"{o}.gain must be > 0, got 0")
+            if getattr(self, name) < 0:
+                raise ValueError(f"{o}.{name} must be non-negative, got {float(getattr(self, name))}")
         for name in ("approach_force", "min_force", "max_force"):
             v = getattr(self, name)
-            if v is not None:
-                _number(f"{o}.{name}", v, positive=True)
-        if self.min_z is not None:
-            _number(f"{o}.min_z", self.min_z)
+            if v is not None and not v > 0:
+                raise ValueError(f"{o}.{name} must be positive, got {float(v)}")
         for name in ("passes", "approach_debounce", "tare_samples"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            if v < 1:
                 raise ValueError(f"{o}.{name} must be a positive integer, got {v!r}")
         if self.edge_angle is not None:
-            _number(f"{o}.edge_angle", self.edge_angle, positive=True)
+            if not self.edge_angle > 0:
+                raise ValueError(f"{o}.edge_angle must be positive, got {float(self.edge_angle)}")
             if self.edge_angle >= math.pi / 2:
                 raise ValueError(f"{o}.edge_angle must be below pi/2 rad, got {self.edge_angle}")
         if self.min_force_n >= self.contact_force:
@@ -437,12 +435,9 @@ class WipingConfig:
                 f"{o}.max_force must be above contact_force ({self.contact_force} N), got {self.max_force_n}"
             )
         if self.wrist is not None:
-            if not isinstance(self.wrist, Mapping):
-                raise ValueError(f"{o}.wrist must be a mapping of wrist joints to positions, got {self.wrist!r}")
-            for joint, value in self.wrist.items():
+            for joint in self.wrist:
                 if joint not in ("wrist_yaw", "wrist_pitch", "wrist_roll"):
                     raise ValueError(f"{o}.wrist: {joint!r} is not a wrist joint (wrist_yaw, wrist_pitch, wrist_roll)")
-                _number(f"{o}.wrist[{joint!r}]", value)
             object.__setattr__(self, "wrist", dict(self.wrist))
 
     @property
@@ -464,20 +459,6 @@ class WipingConfig:
     def contact_threshold(self) -> float:
         """``||F||`` (N) at or above which a cycle counts as in contact in the result: 0.5 k_F."""
         return 0.5 * self.contact_force
-
-    def to_dict(self) -> dict[str, object]:
-        """JSON-serializable form."""
-        return {f.name: (dict(v) if isinstance(v := getattr(self, f.name), Mapping) else v) for f in fields(self)}
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, object]) -> "WipingConfig":
-        """Inverse of :meth:`to_dict` (missing keys take the defaults); raises ValueError naming
-        an unknown key."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"WipingConfig: unknown field(s) {', '.join(map(repr, unknown))}")
-        return cls(**dict(data))
 
 
 # --------------------------------------------------------------------------------------- result
