@@ -21,12 +21,13 @@ from __future__ import annotations
 
 import math
 import os
-import re
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from robot_io.typed_config import ConfigBase, check_fields, read_yaml, yaml_load
 
 __all__ = [
     "TrainConfig",
@@ -56,7 +57,7 @@ DEFAULT_DROPOUT: dict[str, float] = {"tendon": 0.0, "pneumatic": 0.25}
 
 
 @dataclass(frozen=True)
-class JitterConfig:
+class JitterConfig(ConfigBase):
     """Colour jitter of the training images (factors uniform in [1 - x, 1 + x]; hue in [-h, h])."""
 
     brightness: float = 0.5
@@ -65,9 +66,9 @@ class JitterConfig:
     hue: float = 0.0
 
     def __post_init__(self) -> None:
+        check_fields(self)
         for f in fields(self):
             v = getattr(self, f.name)
-            _check_number(f"jitter.{f.name}", v)
             if float(v) < 0.0:
                 raise ValueError(f"jitter.{f.name}: value {v!r} must be >= 0")
             object.__setattr__(self, f.name, float(v))
@@ -76,25 +77,6 @@ class JitterConfig:
                 f"jitter.hue: value {self.hue!r} is not supported (hue jitter is not implemented); the released "
                 "model was trained with hue 0 (the authors' 'lighting' transform)"
             )
-
-
-#: PyYAML (YAML 1.1) reads ``learning_rate: 1e-4`` (an exponent without a dot) as the string
-#: "1e-4"; such strings are read back as floats after ``yaml.safe_load``.
-_EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
-
-
-def _exponent_floats(value: Any) -> Any:
-    if isinstance(value, str) and _EXPONENT_FLOAT.match(value):
-        return float(value)
-    if isinstance(value, dict):
-        return {k: _exponent_floats(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_exponent_floats(v) for v in value]
-    return value
-
-
-def _yaml_load(text: str) -> Any:
-    return _exponent_floats(yaml.safe_load(text))
 
 
 #: Learning-rate schedules of :attr:`TrainConfig.lr_schedule`.
@@ -109,48 +91,8 @@ def learning_rate_at(cfg: "TrainConfig", step: int) -> float:
     return cfg.learning_rate * (0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * frac)))
 
 
-# Expected types per field, for the error messages and the checks.
-_TYPES: dict[str, tuple[str, tuple[type, ...], bool]] = {
-    # name: (description, accepted types, None allowed)
-    "model": ("str", (str,), False),
-    "gripper": ("str", (str,), False),
-    "data_roots": ("list of str", (list,), False),
-    "train_split": ("str", (str,), False),
-    "val_split": ("str or null", (str,), True),
-    "val_fraction": ("float", (float, int), False),
-    "test_split": ("str", (str,), False),
-    "pair_tolerance": ("float", (float, int), False),
-    "iterations": ("int", (int,), False),
-    "batch_size": ("int", (int,), False),
-    "learning_rate": ("float", (float, int), False),
-    "weight_decay": ("float", (float, int), False),
-    "lr_schedule": ("str", (str,), False),
-    "dropout": ("float or null", (float, int), True),
-    "loss_weight_c": ("float or null", (float, int), True),
-    "jitter": ("mapping (brightness, contrast, saturation, hue)", (dict, JitterConfig), False),
-    "hflip": ("bool", (bool,), False),
-    "pretrained": ("str (path) or null", (str,), True),
-    "preprocess": ("mapping of PreprocessConfig fields", (dict,), False),
-    "seed": ("int", (int,), False),
-    "workers": ("int", (int,), False),
-    "val_every": ("int", (int,), False),
-    "val_batch_size": ("int", (int,), False),
-    "log_every": ("int", (int,), False),
-    "output_dir": ("str (path)", (str,), False),
-    "amp": ("bool", (bool,), False),
-    "device": ("str", (str,), False),
-    "resume": ("str (path) or null", (str,), True),
-    "progress": ("bool", (bool,), False),
-}
-
-
-def _check_number(key: str, v: object) -> None:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise ValueError(f"{key}: value {v!r} has type {type(v).__name__}, expected a finite float")
-
-
 @dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(ConfigBase):
     """Everything :func:`estimator.train.train` needs. Defaults are the paper's settings.
 
     Attributes:
@@ -195,7 +137,7 @@ class TrainConfig:
 
     model: str = "vfts"
     gripper: str = "tendon"
-    data_roots: list[str] = field(default_factory=list)
+    data_roots: list[str | os.PathLike[str]] = field(default_factory=list)
     train_split: str = "train"
     val_split: str | None = "val"
     val_fraction: float = 0.15
@@ -224,26 +166,14 @@ class TrainConfig:
     progress: bool = True
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            desc, types, nullable = _TYPES[f.name]
-            if v is None and nullable:
-                continue
-            bad_bool = isinstance(v, bool) and bool not in types
-            if bad_bool or not isinstance(v, types):
-                raise ValueError(f"{f.name}: value {v!r} has type {type(v).__name__}, expected {desc}")
-            if float in types and not math.isfinite(float(v)):
-                raise ValueError(f"{f.name}: value {v!r} must be finite")
+        check_fields(self)
         if self.model not in MODELS:
             raise ValueError(f"model: value {self.model!r} is not one of {MODELS}")
         if self.gripper not in GRIPPERS:
             raise ValueError(f"gripper: value {self.gripper!r} is not one of {GRIPPERS}")
         if self.device not in DEVICES:
             raise ValueError(f"device: value {self.device!r} is not one of {DEVICES}")
-        roots = self.data_roots
-        if not all(isinstance(r, (str, os.PathLike)) and not isinstance(r, bool) for r in roots):
-            raise ValueError(f"data_roots: value {roots!r} has an item that is not a str, expected list of str")
-        object.__setattr__(self, "data_roots", [os.fspath(r) for r in roots])
+        object.__setattr__(self, "data_roots", [os.fspath(r) for r in self.data_roots])
         for name in ("iterations", "batch_size", "val_every", "val_batch_size", "log_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name}: value {getattr(self, name)!r} must be >= 1")
@@ -270,12 +200,6 @@ class TrainConfig:
             object.__setattr__(self, name, float(getattr(self, name)))
         if self.loss_weight_c is not None:
             object.__setattr__(self, "loss_weight_c", float(self.loss_weight_c))
-        if isinstance(self.jitter, dict):
-            known = {f.name for f in fields(JitterConfig)}
-            unknown = sorted(set(self.jitter) - known)
-            if unknown:
-                raise ValueError(f"unknown config keys: {', '.join('jitter.' + k for k in unknown)} (known: {sorted(known)})")
-            object.__setattr__(self, "jitter", JitterConfig(**self.jitter))
         if "gripper" in self.preprocess:
             raise ValueError("preprocess.gripper: set the top-level 'gripper' key instead")
         try:
@@ -300,13 +224,6 @@ class TrainConfig:
         """``loss_weight_c`` as given (None: computed from the training set by the trainer)."""
         return self.loss_weight_c
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain Python values (YAML/JSON and ``weights_only`` safe); ``config_from_dict`` inverts it."""
-        d = asdict(self)
-        d["data_roots"] = list(self.data_roots)
-        d["preprocess"] = dict(self.preprocess)
-        return d
-
     def to_yaml(self) -> str:
         """The config as YAML text."""
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
@@ -319,16 +236,9 @@ class TrainConfig:
 
 
 def config_from_dict(data: dict[str, Any] | None) -> TrainConfig:
-    """A validated :class:`TrainConfig` from a mapping; unknown keys raise ValueError naming them."""
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise ValueError(f"a config must be a mapping of keys to values, got {type(data).__name__}")
-    known = {f.name for f in fields(TrainConfig)}
-    unknown = sorted(str(k) for k in set(data) - known)
-    if unknown:
-        raise ValueError(f"unknown config keys: {', '.join(unknown)} (known keys: {', '.join(sorted(known))})")
-    return TrainConfig(**data)
+    """A validated :class:`TrainConfig` from a mapping (None: the defaults); unknown keys raise
+    ValueError naming them (:func:`robot_io.typed_config.from_dict`)."""
+    return TrainConfig.from_dict({} if data is None else data)
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -340,7 +250,7 @@ def parse_override(text: str) -> tuple[str, Any]:
     if not key:
         raise ValueError(f"override {text!r} has an empty key")
     try:
-        value = _yaml_load(raw) if raw.strip() else None
+        value = yaml_load(raw) if raw.strip() else None
     except yaml.YAMLError as exc:
         raise ValueError(f"override {text!r}: the value is not valid YAML: {exc}") from exc
     return key, value
@@ -375,20 +285,7 @@ def load_config(path: str | os.PathLike[str] | None, overrides: dict[str, Any] |
         FileNotFoundError: no file at ``path``.
         ValueError: not YAML, not a mapping, unknown keys, wrong types or values (each named).
     """
-    data: dict[str, Any] = {}
-    if path is not None:
-        p = Path(path)
-        if not p.is_file():
-            raise FileNotFoundError(f"config file not found: {str(p)!r}")
-        try:
-            loaded = _yaml_load(p.read_text(encoding="utf-8"))
-        except yaml.YAMLError as exc:
-            raise ValueError(f"config file {str(p)!r} is not valid YAML: {exc}") from exc
-        if loaded is None:
-            loaded = {}
-        if not isinstance(loaded, dict):
-            raise ValueError(f"config file {str(p)!r} must hold a mapping of keys to values, got {type(loaded).__name__}")
-        data = loaded
+    data = {} if path is None else read_yaml(path, "config")
     try:
         return config_from_dict(apply_overrides(data, overrides))
     except ValueError as exc:

@@ -90,6 +90,7 @@ from filterpy.kalman import predict as kf_predict
 from filterpy.kalman import update as kf_update
 
 from robot_io.sim_sensor import default_error_std
+from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.wrench import WrenchEstimate, WrenchSource, as_wrench
 
 __all__ = [
@@ -141,7 +142,7 @@ def _positive(name: str, value: object) -> float:
 
 
 @dataclass(frozen=True)
-class KalmanConfig:
+class KalmanConfig(ConfigBase):
     """Settings of :class:`WrenchKalmanFilter`.
 
     Attributes:
@@ -175,13 +176,14 @@ class KalmanConfig:
     hold_bandwidth_hz: float = 0.3
     switch_rate_hz: float = 1.0
     rate_hz: float = 30.0
-    measurement_cov: object = None
+    measurement_cov: np.ndarray | None = None
     gate_probability: float | None = 0.999
     max_gated: int = 1
     max_gap: float = 0.5
     initial_rate_std: float = 1.0
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if self.model not in _MODELS:
             raise ValueError(f"KalmanConfig.model must be one of {_MODELS}, got {self.model!r}")
         object.__setattr__(self, "bandwidth_hz", _positive("KalmanConfig.bandwidth_hz", self.bandwidth_hz))
@@ -213,10 +215,8 @@ class KalmanConfig:
             if not 0.0 < p < 1.0:
                 raise ValueError(f"KalmanConfig.gate_probability must be in (0, 1) or None, got {self.gate_probability!r}")
             object.__setattr__(self, "gate_probability", p)
-        mg = self.max_gated
-        if isinstance(mg, bool) or not isinstance(mg, (int, np.integer)) or mg < 0:
-            raise ValueError(f"KalmanConfig.max_gated must be an int >= 0, got {mg!r}")
-        object.__setattr__(self, "max_gated", int(mg))
+        if self.max_gated < 0:
+            raise ValueError(f"KalmanConfig.max_gated must be an int >= 0, got {self.max_gated!r}")
 
     @property
     def gate_threshold(self) -> float:

@@ -45,6 +45,7 @@ from dataclasses import dataclass, fields
 import cv2
 import numpy as np
 
+from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_known_keys, check_number
 
 __all__ = [
@@ -101,7 +102,7 @@ def _check_in(name: str, value: object, lo: float, hi: float, *, lo_open: bool =
 
 
 @dataclass(frozen=True)
-class ImageCheckConfig:
+class ImageCheckConfig(ConfigBase):
     """Thresholds and measurement settings of the image check.
 
     Measurement settings (recorded in :class:`ImageStats` by :meth:`ImageStats.from_images`;
@@ -175,6 +176,7 @@ class ImageCheckConfig:
     min_unfamiliar_distance: float = 1.0
 
     def __post_init__(self) -> None:
+        check_fields(self)
         name = "ImageCheckConfig"
         thumb = _check_size(f"{name}.thumb_size", self.thumb_size, _MIN_THUMB)
         template = _check_size(f"{name}.template_size", self.template_size, _MIN_TEMPLATE)

@@ -29,7 +29,8 @@ import numpy as np
 
 from robot_io import CameraFrame, Tare, WrenchEstimate, default_error_std
 
-from robot_io.validation import check_known_keys, check_number, dataclass_keys
+from robot_io.typed_config import ConfigBase, check_fields
+from robot_io.validation import check_number
 
 from .backends import Backend, make_backend
 from .checkpoint import CheckpointMeta, load_checkpoint
@@ -45,7 +46,7 @@ class FrameSource(Protocol):
 
 
 @dataclass(frozen=True)
-class LiveConfig:
+class LiveConfig(ConfigBase):
     """Settings of the live sensor.
 
     Attributes:
@@ -92,6 +93,7 @@ class LiveConfig:
     pipelined: bool = False
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if self.backend not in ("torch", "onnx"):
             raise ValueError(f"LiveConfig.backend must be 'torch' or 'onnx', got {self.backend!r}")
         if self.backend == "onnx" and not self.onnx_path:
@@ -99,15 +101,6 @@ class LiveConfig:
         for name in ("bandwidth_hz", "stale_after", "poll_period"):
             check_number(f"LiveConfig.{name}", getattr(self, name), positive=True)
         check_number("LiveConfig.delivery_delay", self.delivery_delay, nonneg=True)
-        for name in ("image_check", "pipelined"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"LiveConfig.{name} must be true or false, got {getattr(self, name)!r}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, object]) -> "LiveConfig":
-        """From a config mapping (e.g. YAML); unknown keys raise ValueError naming them."""
-        check_known_keys("live config", data, dataclass_keys(cls))
-        return cls(**dict(data))  # type: ignore[arg-type]
 
 
 #: The error as a diagonal covariance (N², N·m²), when a checkpoint has none: the simulated

@@ -15,21 +15,21 @@ without the training-only jitter, which lives in :mod:`estimator.augment`):
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 import torch
 import torch.nn.functional as F
 
-from robot_io.validation import check_known_keys, dataclass_keys
+from robot_io.typed_config import ConfigBase, check_fields
 
 #: Grippers with a known crop.
 GRIPPERS: tuple[str, ...] = ("tendon", "pneumatic")
 
 
 @dataclass(frozen=True)
-class PreprocessConfig:
+class PreprocessConfig(ConfigBase):
     """Geometry and normalization of the network input.
 
     Attributes:
@@ -55,17 +55,16 @@ class PreprocessConfig:
     std: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if self.gripper not in GRIPPERS:
             raise ValueError(f"gripper must be one of {GRIPPERS}, got {self.gripper!r}")
         for name in ("resize_short", "crop_size"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            if v < 1:
                 raise ValueError(f"{name} must be a positive int (px), got {v!r}")
-        if isinstance(self.crop_top, bool) or not isinstance(self.crop_top, int) or self.crop_top < 0:
+        if self.crop_top < 0:
             raise ValueError(f"crop_top must be an int >= 0 (px), got {self.crop_top!r}")
-        if self.crop_left is not None and (
-            isinstance(self.crop_left, bool) or not isinstance(self.crop_left, int) or self.crop_left < 0
-        ):
+        if self.crop_left is not None and self.crop_left < 0:
             raise ValueError(f"crop_left must be None or an int >= 0 (px), got {self.crop_left!r}")
         if self.crop_size > self.resize_short:
             raise ValueError(f"crop_size {self.crop_size} is larger than resize_short {self.resize_short}")
@@ -74,30 +73,10 @@ class PreprocessConfig:
         if self.mean is not None:
             mean = tuple(float(v) for v in self.mean)
             std = tuple(float(v) for v in self.std)  # type: ignore[union-attr]
-            if len(mean) != 3 or len(std) != 3:
-                raise ValueError(f"mean and std need 3 values (one per channel), got {mean} and {std}")
-            if any(not np.isfinite(s) or s <= 0 for s in std) or not all(np.isfinite(mean)):
-                raise ValueError(f"std must be finite and > 0 and mean finite, got mean={mean}, std={std}")
+            if any(s <= 0 for s in std):
+                raise ValueError(f"std must be > 0, got mean={mean}, std={std}")
             object.__setattr__(self, "mean", mean)
             object.__setattr__(self, "std", std)
-
-    def to_dict(self) -> dict[str, object]:
-        """A JSON- and ``weights_only``-safe dict (tuples become lists)."""
-        d = asdict(self)
-        for k in ("mean", "std"):
-            if d[k] is not None:
-                d[k] = list(d[k])
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict[str, object]) -> "PreprocessConfig":
-        """Inverse of :meth:`to_dict`; missing keys take the defaults; unknown keys raise ValueError."""
-        check_known_keys("preprocess config", d, dataclass_keys(cls))
-        kw = dict(d)
-        for k in ("mean", "std"):
-            if kw.get(k) is not None:
-                kw[k] = tuple(float(v) for v in kw[k])  # type: ignore[union-attr]
-        return cls(**kw)  # type: ignore[arg-type]
 
 
 DEFAULT_CONFIG = PreprocessConfig()

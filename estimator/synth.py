@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
@@ -53,6 +53,7 @@ import numpy as np
 from robot_io import JOINTS, MockConfig, MockStretch, SceneConfig
 from robot_io.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY
 from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
+from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_known_keys, check_number
 
 from .data import write_sample
@@ -71,7 +72,7 @@ def _camera_module():  # noqa: ANN202 - the simulated camera's config types, imp
 
 
 @dataclass(frozen=True)
-class SynthConfig:
+class SynthConfig(ConfigBase):
     """What :func:`generate_dataset` writes.
 
     Attributes:
@@ -123,6 +124,7 @@ class SynthConfig:
     effort_drift: Mapping[str, float] = field(default_factory=lambda: dict(REALISTIC_EFFORT_DRIFT))
 
     def __post_init__(self) -> None:
+        check_fields(self)
         cam = _camera_module()
         grippers = getattr(cam, "CAMERA_GRIPPERS", ("tendon", "pneumatic"))
         if self.gripper not in grippers:
@@ -146,10 +148,8 @@ class SynthConfig:
             object.__setattr__(self, "test_sessions", self.sessions_per_environment)
         for name in ("sessions_per_environment", "test_sessions", "rooms_per_session", "seed", "jpeg_quality"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < (1 if name != "seed" else 0):
+            if v < (1 if name != "seed" else 0):
                 raise ValueError(f"SynthConfig.{name} must be an int >= {1 if name != 'seed' else 0}, got {v!r}")
-        if not isinstance(self.vary_rooms, bool):
-            raise ValueError(f"SynthConfig.vary_rooms must be true or false, got {self.vary_rooms!r}")
         MockConfig(effort_play=self.effort_play, effort_drift=self.effort_drift)  # validates them
         object.__setattr__(self, "effort_play", dict(self.effort_play))
         object.__setattr__(self, "effort_drift", dict(self.effort_drift))
@@ -160,20 +160,11 @@ class SynthConfig:
         weights = dict(self.episode_weights)
         check_known_keys("SynthConfig.episode_weights", weights, EPISODES)
         for k, v in weights.items():
-            check_number(f"SynthConfig.episode_weights[{k!r}]", v, nonneg=True)
+            if v < 0:
+                raise ValueError(f"SynthConfig.episode_weights[{k!r}] must be non-negative, got {float(v)}")
         if sum(weights.values()) <= 0:
             raise ValueError("SynthConfig.episode_weights must give some episode a positive weight")
         object.__setattr__(self, "episode_weights", weights)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, object]) -> "SynthConfig":
-        """From a mapping (e.g. YAML); unknown keys raise ValueError naming them."""
-        check_known_keys("synth config", data, tuple(f.name for f in fields(cls)))
-        d = dict(data)
-        for k in ("train_environments", "test_environments"):
-            if d.get(k) is not None:
-                d[k] = tuple(d[k])  # type: ignore[arg-type]
-        return cls(**d)  # type: ignore[arg-type]
 
 
 @dataclass

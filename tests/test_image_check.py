@@ -334,14 +334,14 @@ def test_bad_inputs_raise_clear_errors(stats, base_frame) -> None:
         ({"template_size": (100, 30)}, "template_size .* must not exceed thumb_size"),
         ({"saturated_level": 10.0}, "saturated_level .* must be above dark_level"),
         ({"unfamiliar_factor": 0.5}, "unfamiliar_factor must be in"),
-        ({"min_texture": float("nan")}, "min_texture must be finite"),
-        ({"brightness_margin": True}, "brightness_margin must be a number"),
+        ({"min_texture": float("nan")}, "ImageCheckConfig.min_texture: expected a finite float, got nan"),
+        ({"brightness_margin": True}, "ImageCheckConfig.brightness_margin: expected a finite float, got True"),
     ]:
         with pytest.raises(ValueError, match=msg):
             ImageCheckConfig(**kw)
     with pytest.raises(ValueError, match="stats must be ImageStats"):
         ImageChecker(stats.to_dict())  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="image_check must be true or false"):
+    with pytest.raises(ValueError, match="LiveConfig.image_check: expected true or false, got 'yes'"):
         LiveConfig(image_check="yes")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="image_checker was given but LiveConfig.image_check is False"):
         VisualWrenchSensor(_Camera(black=range(0)), _MeanBackend(), image_checker=checker,

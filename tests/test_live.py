@@ -206,7 +206,7 @@ def test_from_checkpoint_picks_backend_and_filter_from_the_config(tmp_path) -> N
     np.testing.assert_allclose(sensor.filter.config.measurement_cov, np.asarray(cov))  # R from the checkpoint
     clock.t = 0.05
     assert sensor.read().seq == 1
-    with pytest.raises(ValueError, match="unknown live config keys"):
+    with pytest.raises(ValueError, match=r"unknown LiveConfig keys: \['gpu'\]"):
         LiveConfig.from_dict({"backend": "torch", "gpu": True})
     with pytest.raises(ValueError, match="onnx_path is required"):
         LiveConfig(backend="onnx")

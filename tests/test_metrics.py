@@ -222,23 +222,24 @@ def test_shipped_configs_reproduce_the_paper():
 def test_unknown_keys_are_named(tmp_path: Path):
     p = tmp_path / "c.yaml"
     p.write_text("iterations: 10\nlearnig_rate: 0.1\nbatchsize: 2\n")
-    with pytest.raises(ValueError, match="unknown config keys: batchsize, learnig_rate"):
+    with pytest.raises(ValueError, match=r"unknown TrainConfig keys: \['batchsize', 'learnig_rate'\] "
+                                         r"\(did you mean 'batch_size' for 'batchsize', 'learning_rate'"):
         load_config(p)
-    with pytest.raises(ValueError, match="jitter.hues"):
+    with pytest.raises(ValueError, match=r"TrainConfig.jitter: unknown JitterConfig keys: \['hues'\]"):
         config_from_dict({"jitter": {"hues": 0.1}})
 
 
 @pytest.mark.parametrize(
     ("key", "value", "expected"),
-    [("iterations", "many", "int"), ("iterations", 1.5, "int"), ("hflip", "yes", "bool"),
-     ("learning_rate", "fast", "float"), ("data_roots", "data/x", "list of str"), ("batch_size", True, "int"),
-     ("val_split", 3, "str or null")],
+    [("iterations", "many", "an int"), ("iterations", 1.5, "an int"), ("hflip", "yes", "true or false"),
+     ("learning_rate", "fast", "a finite float"), ("data_roots", "data/x", "a list of"), ("batch_size", True, "an int"),
+     ("val_split", 3, "a str or None"), ("learning_rate", float("inf"), "a finite float")],
 )
 def test_wrong_types_name_key_value_and_type(key, value, expected):
     with pytest.raises(ValueError) as err:
         config_from_dict({key: value})
     msg = str(err.value)
-    assert key in msg and repr(value) in msg and f"expected {expected}" in msg
+    assert f"TrainConfig.{key}" in msg and repr(value) in msg and f"expected {expected}" in msg
 
 
 def test_bad_values_are_refused():
@@ -266,7 +267,7 @@ def test_overrides_are_parsed_as_yaml(tmp_path: Path):
     cfg = load_config(p, dict(parse_override(s) for s in ["iterations=20", "jitter.brightness=0.2", "hflip=true"]))
     assert (cfg.iterations, cfg.jitter.brightness, cfg.jitter.contrast, cfg.hflip) == (20, 0.2, 0.5, True)
     assert cfg.learning_rate == 1e-4 and cfg.dropout == 0.25
-    with pytest.raises(ValueError, match="iterations: value 'x'"):
+    with pytest.raises(ValueError, match="TrainConfig.iterations: expected an int, got 'x'"):
         load_config(p, {"iterations": "x"})
     assert config_from_dict(cfg.to_dict()) == cfg  # round trip
 

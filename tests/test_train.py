@@ -194,7 +194,7 @@ def test_cli_refuses_bad_config_and_validation_on_test(tmp_path, capsys):
     p = tmp_path / "c.yaml"
     p.write_text("iterations: ten\n")
     assert train_main(["--config", str(p)]) == 2
-    assert "iterations: value 'ten'" in capsys.readouterr().err
+    assert "TrainConfig.iterations: expected an int, got 'ten'" in capsys.readouterr().err
     assert train_main(["--config", str(p), "--set", "iterations=5", "--set", "val_split=test"]) == 2
     assert "test split" in capsys.readouterr().err
 
