@@ -15,6 +15,7 @@ from typing import Callable, Iterable
 import numpy as np
 
 from robot_io import MockConfig, MockStretch, SceneConfig, SimCameraConfig, SimSensorConfig, WrenchSource
+from robot_io.typed_config import ConfigBase, check_fields
 
 from .blanket import cover_manikin, grasp_blanket
 from .limb import clean_limb
@@ -25,7 +26,7 @@ TASKS: tuple[str, ...] = ("grasp", "cover", "forearm", "thigh")
 
 
 @dataclass(frozen=True)
-class TrialSettings:
+class TrialSettings(ConfigBase):
     """How trials are run.
 
     Attributes:
@@ -44,6 +45,9 @@ class TrialSettings:
     latency_frames: int | None = None
     seed: int = 0
     gripper: str = "tendon"
+
+    def __post_init__(self) -> None:
+        check_fields(self)
 
     def sensor(self) -> SimSensorConfig:
         """The simulated sensor's config for these settings."""
