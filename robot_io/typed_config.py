@@ -41,7 +41,6 @@ import numbers
 import os
 import re
 import types
-import typing
 from collections.abc import Mapping, MutableMapping
 from pathlib import Path
 from typing import Any, Callable, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
@@ -89,6 +88,10 @@ def _a(noun: str) -> str:
 
 
 def _plural(noun: str) -> str:
+    """``noun`` for several items ("finite floats in N", "strings", "items (a str or None)")."""
+    if " in " in noun and " or " not in noun:
+        head, unit = noun.split(" in ", 1)
+        return f"{_plural(head)} in {unit}"
     if noun == "true or false":
         return "bools"
     if noun == "str":
@@ -371,7 +374,7 @@ def _compile(hint: Any, meta: Mapping[str, Any]) -> tuple[Checker, str] | None:
         return _tuple_checker([_compile(a, meta) or (lambda v: v, "value") for a in args], None)
     if origin is list:
         return _list_checker((_compile(args[0], meta) or (lambda v: v, "value")) if args else (lambda v: v, "value"))
-    if origin in (dict, Mapping, MutableMapping, typing.Mapping):
+    if origin in (dict, Mapping, MutableMapping):
         if not args:
             return _mapping_checker(None, None)
         k, v = (_compile(a, meta) for a in args)
