@@ -5,7 +5,7 @@ Runs N trials per task (default 10, as the paper) on MockStretch with seeded, ra
 file, and prints successes/trials for the two blanket tasks and the mean cleaned area for the
 forearm and the thigh.
 
-    python examples/run_tasks.py [--trials 10] [--tasks grasp,cover,forearm,thigh]
+    python examples/run_tasks.py [--config trials.yaml] [--trials 10] [--tasks grasp,cover,forearm,thigh]
                                  [--seed 0] [--noise-scale 1.0] [--latency-frames 2]
                                  [--log logs/tasks.jsonl] [--resume]
                                  [--estimator sim] [--robot mock]
@@ -19,6 +19,11 @@ inference time measured on this machine at start-up, rounded up to whole frames 
 and the run says what it measured. ``--beside-sim`` then also runs the same trials on the
 simulated sensor (or takes them from the log) and prints both tables side by side.
 ``--robot`` takes only ``mock`` until the stretch_body adapter lands.
+
+``--config FILE`` reads a trials config (:class:`skills.trials.TrialsConfig`, YAML, keys as
+the options with underscores; unknown keys and wrong types are refused by name); options on
+the command line override it. Every record logs the run's resolved config under ``config``:
+written to a YAML file, it repeats the run.
 
 The log (:mod:`skills.trial_log`) is appended to, never overwritten. Each finished trial's
 record is written as one complete line in a single write and fsynced before the next trial
@@ -63,7 +68,7 @@ from skills.trial_log import (
     repair_tail,
     settings_match,
 )
-from skills.trials import TASKS, TrialSettings, format_summary, noise_range, run_trial, summarize
+from skills.trials import TASKS, TrialsConfig, TrialSettings, format_summary, noise_range, run_trial, summarize
 
 from robot_io.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
 from robot_io.validation import check_output_dir
@@ -90,6 +95,10 @@ def _warn(message: str) -> None:
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description="Scripted VFTS task trials on the simulated Stretch.")
+    parser.add_argument("--config", type=Path, default=None,
+                        help="a trials config (YAML; keys as these options, with underscores: trials, tasks, seed, "
+                             "noise_scale, ...); options given here override it. Each log record holds the run's "
+                             "resolved config under 'config'")
     parser.add_argument("--trials", type=int, default=10, help="trials per task (paper: 10)")
     parser.add_argument("--tasks", default=",".join(TASKS), help=f"comma-separated subset of {','.join(TASKS)}")
     parser.add_argument("--seed", type=int, default=0, help="base seed of the scenes and sensors")
@@ -110,6 +119,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--gripper", choices=["tendon", "pneumatic"], default=None,
                         help="the simulated gripper: its camera look and its error figures on the simulated sensor "
                              "(default tendon; with --estimator vfts, the checkpoint's)")
+    known, _ = parser.parse_known_args(argv)
+    if known.config is not None:
+        try:
+            cfg = TrialsConfig.from_yaml(known.config)
+        except (OSError, ValueError, TypeError) as exc:
+            parser.error(f"--config {known.config}: {exc}")
+        parser.set_defaults(**_defaults_from(cfg))
     args = parser.parse_args(argv)
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
     unknown = [t for t in tasks if t not in TASKS]
@@ -153,6 +169,26 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--log {args.log} is not writable")
     args.tasks = list(dict.fromkeys(tasks))  # a task named twice runs once
     return args
+
+
+def _defaults_from(cfg: TrialsConfig) -> dict[str, object]:
+    """A trials config as the parser's defaults (the options' own types)."""
+    values = cfg.to_dict()
+    values["tasks"] = ",".join(cfg.tasks)
+    values["log"] = Path(cfg.log)
+    for key in ("checkpoint", "onnx"):
+        values[key] = Path(values[key]) if values[key] is not None else None
+    return values
+
+
+def config_of(args: argparse.Namespace) -> TrialsConfig:
+    """The run's resolved trials config (what ``--config`` reads back to repeat it)."""
+    return TrialsConfig(
+        trials=args.trials, tasks=tuple(args.tasks), seed=args.seed, noise_scale=args.noise_scale,
+        latency_frames=args.latency_frames, gripper=getattr(args, "requested_gripper", None),
+        estimator=args.estimator, checkpoint=_path_field(args.checkpoint), backend=args.backend,
+        onnx=_path_field(args.onnx), log=str(args.log), robot=args.robot,
+    )
 
 
 def _sensor_factory(args: argparse.Namespace):
@@ -278,7 +314,7 @@ def _run_jobs(args: argparse.Namespace, todo: list[Job], records: dict[Job, dict
     """Run ``todo``, appending each record to the log (durably) and to ``records``."""
     sensor = _sensor_factory(args)
     settings = _settings(args)
-    fields = run_fields(args)
+    fields = {**run_fields(args), "config": config_of(args).to_dict()}
     started = time.perf_counter()
     fd = open_for_append(args.log)
     try:

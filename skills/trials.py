@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Callable, Iterable, Mapping
+from typing import Callable, Iterable, Literal, Mapping
 
 import numpy as np
 
@@ -58,6 +58,63 @@ class TrialSettings(ConfigBase):
         if self.latency_frames is not None:
             cfg = replace(cfg, latency_frames=int(self.latency_frames))
         return cfg
+
+
+@dataclass(frozen=True)
+class TrialsConfig(ConfigBase):
+    """A run of scripted trials, as ``examples/run_tasks.py --config FILE`` reads it from YAML
+    (keys as the command line's options, with underscores); every trial's log record holds the
+    resolved config under ``"config"``, so a run can be repeated from its log.
+
+    Attributes:
+        trials: trials per task (>= 1; the paper: 10).
+        tasks: the tasks, each once, from :data:`TASKS`.
+        seed, noise_scale, latency_frames, gripper: as :class:`TrialSettings`.
+        estimator: ``"sim"`` (the simulated VFTS-like sensor) or ``"vfts"`` (VFTS-Net on the
+            simulated camera, with ``checkpoint``).
+        checkpoint: a VFTS-Net checkpoint (``estimator: vfts``).
+        backend: ``"torch"`` or ``"onnx"`` (with ``onnx``, a model from ``vfts-export``).
+        onnx: the ONNX model (``backend: onnx``).
+        log: the JSON-lines log, appended to.
+        robot: ``"mock"``, the simulated Stretch.
+    """
+
+    trials: int = 10
+    tasks: tuple[str, ...] = TASKS
+    seed: int = 0
+    noise_scale: float = 1.0
+    latency_frames: int | None = None
+    gripper: Literal["tendon", "pneumatic"] | None = None
+    estimator: Literal["sim", "vfts"] = "sim"
+    checkpoint: str | None = None
+    backend: Literal["torch", "onnx"] = "torch"
+    onnx: str | None = None
+    log: str = "logs/tasks.jsonl"
+    robot: Literal["mock"] = "mock"
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if self.trials < 1:
+            raise ValueError(f"TrialsConfig.trials must be at least 1, got {self.trials}")
+        if not self.tasks:
+            raise ValueError(f"TrialsConfig.tasks is empty; choose from {', '.join(TASKS)}")
+        unknown = [t for t in self.tasks if t not in TASKS]
+        if unknown:
+            raise ValueError(f"TrialsConfig.tasks: unknown task(s) {', '.join(unknown)}; choose from {', '.join(TASKS)}")
+        twice = sorted({t for t in self.tasks if self.tasks.count(t) > 1})
+        if twice:
+            raise ValueError(f"TrialsConfig.tasks names {', '.join(twice)} more than once")
+        if self.seed < 0:
+            raise ValueError(f"TrialsConfig.seed must be >= 0, got {self.seed}")
+        if self.noise_scale < 0:
+            raise ValueError(f"TrialsConfig.noise_scale must be >= 0, got {self.noise_scale}")
+        if self.latency_frames is not None and self.latency_frames < 0:
+            raise ValueError(f"TrialsConfig.latency_frames must be >= 0, got {self.latency_frames}")
+
+    def settings(self) -> TrialSettings:
+        """The per-trial settings of this run."""
+        return TrialSettings(noise_scale=self.noise_scale, latency_frames=self.latency_frames, seed=self.seed,
+                             gripper=self.gripper or "tendon")
 
 
 def trial_seed(base: int, task: str, index: int) -> int:

@@ -388,3 +388,40 @@ def test_a_gripper_other_than_the_checkpoints_is_refused(tmp_path) -> None:
                              "--latency-frames", "1"])
     with pytest.raises(SystemExit, match="--gripper pneumatic but .* was trained on the tendon gripper"):
         ns["_prepare_vfts"](args)
+
+
+def test_a_trials_config_runs_and_a_logged_config_repeats_the_run(tmp_path, monkeypatch, capsys) -> None:
+    import yaml
+
+    cfg = tmp_path / "trials.yaml"
+    cfg.write_text("trials: 3\ntasks: [grasp]\nseed: 4\nnoise_scale: 0.5\n")
+    log = tmp_path / "a.jsonl"
+    _run(["--config", str(cfg), "--trials", "1", "--log", str(log)], monkeypatch)  # the option overrides the file
+    (rec,) = [json.loads(line) for line in log.read_text().splitlines()]
+    assert rec["base_seed"] == 4 and rec["noise_scale"] == 0.5 and rec["config"]["trials"] == 1
+    assert rec["config"]["tasks"] == ["grasp"] and rec["config"]["log"] == str(log)
+    # the logged config, written back as YAML, repeats the trial exactly
+    again = tmp_path / "again.yaml"
+    again.write_text(yaml.safe_dump({**rec["config"], "log": str(tmp_path / "b.jsonl")}))
+    _run(["--config", str(again)], monkeypatch)
+    (rec2,) = [json.loads(line) for line in (tmp_path / "b.jsonl").read_text().splitlines()]
+    assert rec2["result"] == rec["result"] and rec2["judged"] == rec["judged"]
+
+
+@pytest.mark.parametrize("text, words", [
+    ("trials: 2\ntaks: [grasp]\n", ["taks", "tasks"]),
+    ("trials: two\n", ["trials", "int"]),
+    ("tasks: [grasp, grasp]\n", ["grasp", "more than once"]),
+    ("noise_scale: .nan\n", ["noise_scale", "finite"]),
+    ("trials: [1\n", ["line"]),
+])
+def test_a_bad_trials_config_is_one_clear_error(tmp_path, monkeypatch, capsys, text, words) -> None:
+    cfg = tmp_path / "trials.yaml"
+    cfg.write_text(text)
+    monkeypatch.setattr(sys, "argv", ["run_tasks.py", "--config", str(cfg), "--log", str(tmp_path / "x.jsonl")])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(ROOT / "examples" / "run_tasks.py"), run_name="__main__")
+    assert done.value.code == 2
+    err = capsys.readouterr().err
+    assert all(w in err for w in words), err
+    assert not (tmp_path / "x.jsonl").exists()
