@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import importlib.resources
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
@@ -36,6 +37,11 @@ import numpy as np
 import pinocchio as pin
 
 from .types import JOINTS, RobotStatus, check_joint
+
+_JOINT_SET = frozenset(JOINTS)
+#: How many joint configurations :class:`StretchKinematics` keeps the frames of (the simulator's
+#: own and a controller's view of the same instant differ, so more than one is in use at a time).
+FK_CACHE_SIZE = 4
 
 #: Rotation taking sensor-frame vectors to base-frame vectors at zero wrist yaw, pitch, roll
 #: (the authors' mapping: base = (Fy_s, -Fz_s, -Fx_s)).
@@ -140,6 +146,10 @@ class StretchKinematics:
         self._add_frames(full, locked)
         self.data = m.createData()
         self._q_shape = (int(m.nq),)
+        # configuration bytes -> [data holding its frame placements, {(frame, relative_to): (R, p)},
+        # {frame: Jacobian}]; least recently used first. Every query goes through it (see _entry).
+        self._cache: OrderedDict[bytes, list] = OrderedDict()
+        self._status_q: tuple[RobotStatus, tuple, np.ndarray] | None = None  # see _q
 
         self._iq = {n: m.joints[m.getJointId(n)].idx_q for n in ("joint_lift", *_ARM_JOINTS)}
         self._iq.update({n: m.joints[m.getJointId(f"joint_{n}")].idx_q for n in ("wrist_yaw", "wrist_pitch", "wrist_roll")})
@@ -231,17 +241,15 @@ class StretchKinematics:
         ``base_x``/``base_theta`` place the base in the odometry frame together with ``base_y``.
         """
         pos = joints.positions() if isinstance(joints, RobotStatus) else joints
-        for name in pos:
-            check_joint(name)
-        q = np.zeros(self.model.nq)
-        th = float(pos.get("base_theta", 0.0))
-        q[0], q[1], q[2], q[3] = float(pos.get("base_x", 0.0)), base_y, np.cos(th), np.sin(th)
-        q[self._iq["joint_lift"]] = pos.get("lift", 0.0)
-        a = float(pos.get("arm", 0.0)) / 4.0
-        for j in _ARM_JOINTS:
-            q[self._iq[j]] = a
-        for n in ("wrist_yaw", "wrist_pitch", "wrist_roll"):
-            q[self._iq[n]] = pos.get(n, 0.0)
+        if not _JOINT_SET.issuperset(pos):
+            for name in pos:
+                check_joint(name)
+        get = pos.get
+        th = float(get("base_theta", 0.0))
+        a = float(get("arm", 0.0)) / 4.0
+        q = np.empty(self._q_shape)
+        q[self._q_order] = (float(get("base_x", 0.0)), base_y, np.cos(th), np.sin(th), get("lift", 0.0), a, a, a, a,
+                            get("wrist_yaw", 0.0), get("wrist_pitch", 0.0), get("wrist_roll", 0.0))
         return q
 
     def configuration_unchecked(
@@ -258,6 +266,16 @@ class StretchKinematics:
             if joints.shape != self._q_shape:
                 raise KinematicsError(f"configuration must have shape {self._q_shape}, got {joints.shape}")
             return joints
+        if isinstance(joints, RobotStatus):
+            # a controller asks several questions of one status: its configuration once, kept
+            # while the status holds the same joint states (JointState is immutable)
+            states = tuple(joints.joints.items())
+            memo = self._status_q
+            if memo is not None and memo[0] is joints and memo[1] == states:
+                return memo[2]
+            q = self.configuration(joints)
+            self._status_q = (joints, states, q)
+            return q
         return self.configuration(joints)
 
     def _fid(self, frame: str) -> int:
@@ -271,20 +289,53 @@ class StretchKinematics:
             ) from None
 
     # ------------------------------------------------------------------ queries
+    def _entry(self, q: np.ndarray) -> list:
+        """The cache entry of configuration ``q``, computing its frame placements when new.
+
+        Keyed on ``q``'s bytes, so a changed (or mutated) configuration is a new entry; the
+        results are those of a fresh computation, bit for bit.
+        """
+        key = q.tobytes()
+        entry = self._cache.get(key)
+        if entry is not None:
+            self._cache.move_to_end(key)
+            return entry
+        if len(self._cache) >= FK_CACHE_SIZE:
+            _, entry = self._cache.popitem(last=False)
+            data = entry[0]
+        else:
+            data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, q)
+        entry = [data, {}, {}]
+        self._cache[key] = entry
+        return entry
+
     def fk(self, joints: Mapping[str, float] | RobotStatus | np.ndarray, frame: str, relative_to: str = "base") -> Pose:
         """Pose of ``frame`` in ``relative_to`` (``"base"``, ``"odom"`` or any frame name).
 
         ``joints`` is a dict of positions, a :class:`RobotStatus`, or a configuration vector.
+        Repeated queries at one configuration are served from a cache.
         """
-        q = self._q(joints)
-        pin.framesForwardKinematics(self.model, self.data, q)
-        o_f = self.data.oMf[self._fid(frame)]
-        if relative_to == "odom":
-            ref = pin.SE3.Identity()
-        else:
-            ref = self.data.oMf[self._fid(relative_to)]
-        rel = ref.actInv(o_f)
-        return Pose(rotation=rel.rotation.copy(), translation=rel.translation.copy())
+        rotation, translation = self._pose(joints, frame, relative_to)
+        return Pose(rotation=rotation.copy(), translation=translation.copy())
+
+    def _pose(self, joints: Mapping[str, float] | RobotStatus | np.ndarray, frame: str,
+              relative_to: str) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`fk`'s rotation and translation as the cache holds them (read-only arrays)."""
+        data, poses, _ = self._entry(self._q(joints))
+        cached = poses.get((frame, relative_to))
+        if cached is None:
+            o_f = data.oMf[self._fid(frame)]
+            if relative_to == "odom":
+                ref = pin.SE3.Identity()
+            else:
+                ref = data.oMf[self._fid(relative_to)]
+            rel = ref.actInv(o_f)
+            rotation, translation = rel.rotation.copy(), rel.translation.copy()
+            rotation.setflags(write=False)
+            translation.setflags(write=False)
+            cached = poses[(frame, relative_to)] = (rotation, translation)
+        return cached
 
     def sensor_jacobian(self, joints: Mapping[str, float] | RobotStatus | np.ndarray, frame: str = "sensor") -> np.ndarray:
         """Jacobian (6 x 8) of ``frame``'s twist [v; ω], expressed in that frame, over :data:`JOINTS`.
@@ -292,19 +343,21 @@ class StretchKinematics:
         Columns follow :data:`robot_io.JOINTS` (m/s and rad/s per unit joint rate); the gripper
         column is zero because the fingers are beyond the chain.
         """
-        q = self._q(joints)
-        full = pin.computeFrameJacobian(self.model, self.data, q, self._fid(frame), pin.LOCAL)
-        return self._library_columns(full)
+        return self._jacobian(self._q(joints), frame).copy()
+
+    def _jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
+        jacobians = self._entry(q)[2]
+        jac = jacobians.get(frame)
+        if jac is None:
+            full = pin.computeFrameJacobian(self.model, self.data, q, self._fid(frame), pin.LOCAL)
+            jac = jacobians[frame] = self._library_columns(full)
+            jac.setflags(write=False)
+        return jac
 
     def fk_and_jacobian(self, joints: Mapping[str, float] | RobotStatus | np.ndarray, frame: str = "sensor") -> tuple[Pose, np.ndarray]:
         """Pose of ``frame`` in the base frame and its local Jacobian (6 x 8), in one pass."""
         q = self._q(joints)
-        fid = self._fid(frame)
-        full = pin.computeFrameJacobian(self.model, self.data, q, fid, pin.LOCAL)
-        pin.updateFramePlacement(self.model, self.data, fid)
-        o_b = self.data.oMf[self._frame_ids["base"]]
-        rel = o_b.actInv(self.data.oMf[fid])
-        return Pose(rel.rotation.copy(), rel.translation.copy()), self._library_columns(full)
+        return self.fk(q, frame, "base"), self._jacobian(q, frame).copy()
 
     def _library_columns(self, full: np.ndarray) -> np.ndarray:
         return full @ self._selection
@@ -323,7 +376,7 @@ class StretchKinematics:
 
     def sensor_to_base(self, joints: Mapping[str, float] | RobotStatus | np.ndarray) -> np.ndarray:
         """Rotation (3x3) taking sensor-frame vectors into the base frame."""
-        return self.fk(joints, "sensor", "base").rotation
+        return self._pose(joints, "sensor", "base")[0].copy()
 
     def gravity_wrench(self, joints: Mapping[str, float] | RobotStatus | np.ndarray, load: GripperLoad | None = None) -> np.ndarray:
         """Wrench (sensor frame, N and N·m) that the weight of ``load`` puts on the sensor.
