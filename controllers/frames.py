@@ -16,13 +16,13 @@ The authors re-expressed wrenches with a fixed matrix and the wrist pitch and ro
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Mapping
 
 import numpy as np
 
 from robot_io import RobotStatus, StretchDriver, StretchKinematics, Tare, WrenchEstimate, WrenchSource
 from robot_io.kinematics import GripperLoad, gravity_wrench_from_rotation
+from robot_io.wrench import replace_unchecked
 
 Joints = Mapping[str, float] | RobotStatus
 
@@ -67,7 +67,8 @@ def express(
     pose = kinematics.fk(joints, "sensor", frame)
     a = wrench_transform(pose.rotation, pose.translation if about == "frame" else None)
     raw = None if estimate.raw is None else a @ estimate.raw
-    return replace(estimate, wrench=a @ estimate.wrench, covariance=a @ estimate.covariance @ a.T, frame=frame, raw=raw)
+    return replace_unchecked(estimate, wrench=a @ estimate.wrench, covariance=a @ estimate.covariance @ a.T, frame=frame,
+                             raw=raw)
 
 
 def authors_sensor_to_robot(wrench: np.ndarray, pitch: float, roll: float) -> np.ndarray:
@@ -121,7 +122,7 @@ class GravityCompensation:
         """``estimate`` (sensor frame) with the weight change removed."""
         if estimate.frame != "sensor":
             raise ValueError(f"gravity compensation takes a sensor-frame estimate, got {estimate.frame!r}")
-        return replace(estimate, wrench=estimate.wrench - self.change(joints))
+        return replace_unchecked(estimate, wrench=estimate.wrench - self.change(joints))
 
 
 class CompensatedWrench:

@@ -31,7 +31,7 @@ from typing import Callable
 import numpy as np
 
 from .validation import check_number, check_seed
-from .wrench import WrenchEstimate, as_wrench
+from .wrench import WrenchEstimate, as_wrench, estimate_unchecked
 
 __all__ = [
     "DEFAULT_ERROR_FRACTION",
@@ -432,7 +432,8 @@ class SimulatedWrenchSensor:
             return None
         _, t, noisy, seq = latest
         age = now - t
-        return WrenchEstimate(
+        # noisy was checked at its capture, the covariance at construction
+        return estimate_unchecked(
             t=t,
             wrench=noisy.copy(),
             covariance=self._cov.copy(),

@@ -9,7 +9,7 @@ old value is never passed off as new.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -32,7 +32,7 @@ def as_wrench(values: object, name: str = "wrench") -> np.ndarray:
     w = np.asarray(values, dtype=np.float64)
     if w.shape != (6,):
         raise InvalidWrenchError(f"{name} must have shape (6,) [Fx, Fy, Fz, Tx, Ty, Tz], got shape {w.shape}")
-    if not np.all(np.isfinite(w)):
+    if not np.isfinite(w).all():
         bad = [WRENCH_AXES[i] for i in np.flatnonzero(~np.isfinite(w))]
         raise InvalidWrenchError(f"{name} holds non-finite values in {', '.join(bad)}: {w.tolist()}")
     return w
@@ -107,6 +107,40 @@ class WrenchEstimate:
         }
 
 
+def estimate_unchecked(
+    t: float,
+    wrench: np.ndarray,
+    covariance: np.ndarray,
+    frame: str = "sensor",
+    seq: int = 0,
+    age: float = 0.0,
+    stale: bool = False,
+    raw: np.ndarray | None = None,
+    invalid: str | None = None,
+) -> WrenchEstimate:
+    """A :class:`WrenchEstimate` of values that are already what its constructor makes of valid
+    input (float64 arrays of shape (6,) and (6, 6), finite), without checking them again.
+
+    For a source's or a filter's per-sample path, on values it computed from checked ones;
+    anything taken from outside goes through the constructor.
+    """
+    est = object.__new__(WrenchEstimate)
+    est.__dict__.update(t=t, wrench=wrench, covariance=covariance, frame=frame, seq=seq, age=age, stale=stale,
+                        raw=raw, invalid=invalid)
+    return est
+
+
+def replace_unchecked(estimate: WrenchEstimate, **changes: object) -> WrenchEstimate:
+    """``dataclasses.replace(estimate, **changes)`` without the constructor's checks, for changes
+    computed from the (checked) estimate itself: a float64 wrench, raw or covariance of the
+    right shape, a frame name, an age."""
+    est = object.__new__(type(estimate))
+    d = est.__dict__
+    d.update(estimate.__dict__)
+    d.update(changes)
+    return est
+
+
 @runtime_checkable
 class WrenchSource(Protocol):
     """Anything that yields wrench estimates."""
@@ -147,7 +181,7 @@ class Tare:
         """``estimate`` minus the bias (same time, covariance, frame and sequence number)."""
         if estimate.frame != self.frame:
             raise ValueError(f"tare was taken in frame {self.frame!r}, estimate is in {estimate.frame!r}")
-        return replace(estimate, wrench=estimate.wrench - self.bias)
+        return replace_unchecked(estimate, wrench=estimate.wrench - self.bias)
 
     def to_dict(self) -> dict[str, object]:
         """JSON-serializable form."""
