@@ -29,6 +29,7 @@ from typing import Mapping
 import numpy as np
 
 from robot_io import RobotStatus, StretchKinematics, WrenchEstimate
+from robot_io import numeric
 from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
 from robot_io.validation import check_number
 
@@ -121,7 +122,7 @@ class FrozenDetector:
             return None  # the same estimate read again: nothing new to judge
         self._last_seq = seq
         cfg = self.config
-        if float(np.max(std)) < cfg.min_std:
+        if float(np.asarray(std).max()) < cfg.min_std:
             self._history.clear()
             return None
         hist = self._history
@@ -290,7 +291,8 @@ class EffortCrossCheck:
         jt = self.kinematics.sensor_jacobian(status).T
         tau = jt @ np.asarray(wrench_sensor, float)
         var = np.einsum("ij,jk,ik->i", jt, cov_sensor, jt) if cov_sensor is not None else np.zeros(len(tau))
-        return {j: (float(tau[self._idx[j]]), math.sqrt(max(float(var[self._idx[j]]), 0.0))) for j in self._joints}
+        tau_l, var_l, idx = tau.tolist(), var.tolist(), self._idx  # plain floats, as float() of each entry
+        return {j: (tau_l[idx[j]], math.sqrt(max(var_l[idx[j]], 0.0))) for j in self._joints}
 
     def _effort_at(self, t: float) -> dict[str, float]:
         """The effort loads at time ``t`` (s), interpolated linearly between the statuses read
@@ -344,8 +346,8 @@ class EffortCrossCheck:
             self._hist[j].append((at_capture.get(j, loads_now[j]) - r_e, predicted[j][0] - r_w))
             if len(self._hist[j]) < cfg.samples:
                 continue
-            m = float(np.mean([h[0] for h in self._hist[j]]))
-            p = float(np.mean([h[1] for h in self._hist[j]]))
+            m = numeric.mean([h[0] for h in self._hist[j]])
+            p = numeric.mean([h[1] for h in self._hist[j]])
             # the effort's noise averages down over the samples; the estimate's is taken whole
             # (its error is partly correlated from frame to frame)
             sigma = math.hypot(predicted[j][1], cfg.effort_std.get(j, 0.0) / math.sqrt(cfg.samples))

@@ -44,6 +44,7 @@ from typing import Iterator, Mapping
 import numpy as np
 
 from robot_io import JOINTS, DriverError, RobotStatus, RunstopError, StretchDriver, WrenchEstimate
+from robot_io import numeric
 
 from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector, sensor_frame_vectors
 
@@ -208,6 +209,7 @@ class SafetyMonitor:
         self._efforts = (EffortCrossCheck(robot.kinematics, self.config.effort_check)
                          if self.config.effort_check is not None else None)
         self._forces: deque[tuple[float, np.ndarray]] = deque(maxlen=self.config.force_window)
+        self._bounds: list[tuple[str, float, float, float, float]] | None = None
 
     def reset(self) -> None:
         """Forget a trip, restart the freshness clock and re-reference the plausibility checks
@@ -239,7 +241,7 @@ class SafetyMonitor:
         else:
             self.received = True
             w = np.asarray(getattr(estimate, "wrench", None), dtype=float)
-            if w.shape != (6,) or not np.all(np.isfinite(w)):
+            if w.shape != (6,) or not np.isfinite(w).all():
                 return self._stop(INVALID_ESTIMATE, f"estimate is not a finite 6-vector: {w.tolist()}", now)
             flag = getattr(estimate, "invalid", None)
             if flag is not None:
@@ -256,7 +258,7 @@ class SafetyMonitor:
                 if vectors is not None:
                     w_s, v_s, cov_s = vectors
                     if self._frozen is not None:
-                        std_s = np.sqrt(np.clip(np.diag(cov_s), 0.0, None))
+                        std_s = np.sqrt(np.maximum(np.diag(cov_s), 0.0))  # what np.clip(., 0.0, None) calls
                         detail = self._frozen.update(estimate.t, estimate.seq, v_s, std_s)
                         if detail is not None:
                             return self._stop(FROZEN_ESTIMATE, detail, now)
@@ -266,26 +268,38 @@ class SafetyMonitor:
                         detail = self._efforts.update(status, v_s, estimate.t, estimate.seq, cov_s)
                         if detail is not None:
                             return self._stop(EFFORT_MISMATCH, detail, now)
-        tol = cfg.limit_tolerance
-        for joint in JOINTS:
-            p = status.position(joint)
-            spec = self.robot.spec(joint)
-            lo, hi = cfg.joint_limits.get(joint, (spec.lower, spec.upper))
-            lo, hi = max(lo, spec.lower), min(hi, spec.upper)
-            if not lo - tol <= p <= hi + tol:
+        joints = status.joints
+        for joint, lo, hi, lo_tol, hi_tol in self._joint_bounds():
+            p = joints[joint].position
+            if not lo_tol <= p <= hi_tol:
                 return self._stop(JOINT_LIMIT, f"{joint} at {p:.4f} is outside [{lo:.4f}, {hi:.4f}]", now)
         return None
+
+    def _joint_bounds(self) -> list[tuple[str, float, float, float, float]]:
+        """Per joint: the limits the monitor holds it to (the task's within the driver's soft
+        limits, which do not change) and those widened by the tolerance; computed once."""
+        if self._bounds is None:
+            cfg = self.config
+            tol = cfg.limit_tolerance
+            bounds = []
+            for joint in JOINTS:
+                spec = self.robot.spec(joint)
+                lo, hi = cfg.joint_limits.get(joint, (spec.lower, spec.upper))
+                lo, hi = max(lo, spec.lower), min(hi, spec.upper)
+                bounds.append((joint, lo, hi, lo - tol, hi + tol))
+            self._bounds = bounds
+        return self._bounds
 
     def _force_check(self, t: float, force: np.ndarray) -> str | None:
         """The force limit on the mean of the newest ``force_window`` estimates (an estimate
         read again is not counted twice), and on this one alone at ``spike_factor`` times it."""
         cfg = self.config
-        f = float(np.linalg.norm(force))
+        f = numeric.norm(force)
         if f > cfg.spike_factor * cfg.force_limit:
             return f"|F| = {f:.2f} N of one estimate exceeds {cfg.spike_factor:g} x {cfg.force_limit:g} N"
         if not self._forces or self._forces[-1][0] != t:
             self._forces.append((t, np.array(force, dtype=float)))
-        mean = float(np.linalg.norm(np.mean([v for _, v in self._forces], axis=0)))
+        mean = numeric.norm(numeric.mean_rows([v for _, v in self._forces]))
         if mean > cfg.force_limit:
             n = len(self._forces)
             return f"|F| = {mean:.2f} N (mean of the newest {n} estimate{'s' if n > 1 else ''}) exceeds {cfg.force_limit} N"
