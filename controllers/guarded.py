@@ -25,6 +25,7 @@ code runs faster than real time on :class:`robot_io.MockStretch` and is reproduc
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass, field
 from typing import Sequence
@@ -313,6 +314,13 @@ def braking_distance(velocity: float, max_accel: float, max_jerk: float, accel: 
     """
     if velocity <= 0.0 and accel <= 0.0:
         return 0.0
+    return _braking_distance(float(velocity), float(max_accel), float(max_jerk), float(accel))
+
+
+@functools.lru_cache(maxsize=1024)
+def _braking_distance(velocity: float, max_accel: float, max_jerk: float, accel: float) -> float:
+    """:func:`braking_distance` by ruckig, remembered: a cruise at constant speed asks the same
+    question every control cycle, and ruckig's answer depends on nothing else."""
     inp = InputParameter(1)
     inp.control_interface = ControlInterface.Velocity
     inp.current_position = [0.0]

@@ -39,6 +39,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from robot_io import JOINTS, RobotStatus, StretchDriver, Tare, WrenchEstimate, WrenchSource
+from robot_io import numeric
 from robot_io.validation import check_number
 
 from .frames import TARE_SAMPLES, CompensatedWrench, GravityCompensation, collect_fresh
@@ -95,7 +96,7 @@ def _vector(name: str, value: object, sizes: tuple[int, ...] = (3,)) -> np.ndarr
 
 def _unit(name: str, v: np.ndarray) -> np.ndarray:
     """``v`` scaled to length 1, or ValueError naming ``name`` for a (near) zero vector."""
-    n = float(np.linalg.norm(v))
+    n = numeric.norm(v)
     if n < 1e-12:
         raise ValueError(f"{name} must be a non-zero vector")
     return v / n
@@ -107,6 +108,10 @@ def _low_pass(state: np.ndarray | None, x: np.ndarray, dt: float, tau: float) ->
     if state is None or tau <= 0:
         return x.copy()
     return state + (1.0 - math.exp(-dt / tau)) * (x - state)
+
+
+#: The law's default taper angle (rad).
+_TAPER_ANGLE = math.radians(10.0)
 
 
 def _number(name: str, value: object, *, positive: bool = False, nonneg: bool = False) -> float:
@@ -146,7 +151,7 @@ def wiping_step(
     max_normal_step: float = 0.001,
     search_step: float | None = None,
     integral: float = 0.0,
-    taper_angle: float = math.radians(10.0),
+    taper_angle: float = _TAPER_ANGLE,
     normal: object | None = None,
     along_normal: bool = False,
     max_force: float | None = None,
@@ -215,7 +220,17 @@ def wiping_step(
     last = None if last_normal is None else _unit("last_normal", _vector("last_normal", last_normal))
     given = None if normal is None else _unit("normal", _vector("normal", normal))
     cap_f = None if max_force is None else _number("max_force", max_force, positive=True)
-    norm_f = float(np.linalg.norm(f))
+    return _wiping_step(f, k, d, g, s, fmin, cap, search, integral, taper_angle, last, given, along_normal, cap_f)
+
+
+def _wiping_step(
+    f: np.ndarray, k: float, d: np.ndarray, g: float, s: float, fmin: float, cap: float, search: float,
+    integral: float, taper_angle: float, last: np.ndarray | None, given: np.ndarray | None, along_normal: bool,
+    cap_f: float | None,
+) -> WipingStep:
+    """:func:`wiping_step` on checked values: ``f`` a finite float64 3-vector, ``d``, ``last``
+    and ``given`` unit vectors (or None), the numbers in range (the controller's per-cycle path)."""
+    norm_f = numeric.norm(f)
     if along_normal and given is not None:
         # the push beyond max_force counts in full, whatever its direction
         mag = float(f @ given) + (max(0.0, norm_f - cap_f) if cap_f is not None else 0.0)
@@ -224,9 +239,9 @@ def wiping_step(
     in_contact = mag >= fmin and mag > 1e-9
     if in_contact:
         n = f / mag if given is None else given
-        normal_part = (float(np.clip(g * (mag - k), -cap, cap)) + integral) * n
+        normal_part = (min(max(g * (mag - k), -cap), cap) + integral) * n  # np.clip's value
         t_raw = d - (d @ n) * n
-        tn = float(np.linalg.norm(t_raw))
+        tn = numeric.norm(t_raw)
         sin_taper = math.sin(taper_angle) if taper_angle > 0 else 0.0
         length = s * min(1.0, tn / sin_taper) if sin_taper > 0 else s
         tangential = (length / tn) * t_raw if tn > 1e-9 else np.zeros(3)
@@ -623,6 +638,7 @@ class _Wiper:
         self.true_errors: list[float] = []
         self.reversals: list[dict[str, object]] = []
         self.passes_completed = 0
+        self.law_numbers: tuple | None = None  # the config's numbers for the law, once checked (law)
 
     # -------------------------------------------------------------- helpers
     def tick(self) -> None:
@@ -868,15 +884,27 @@ class _Wiper:
             n = n + cfg.prior_weight * np.asarray(cfg.normal_prior)
         if cfg.normal_across_path:
             n = n - float(n @ self.direction) * self.direction
-        return n if float(np.linalg.norm(n)) > 1e-6 else None
+        return n if numeric.norm(n) > 1e-6 else None
 
     def law(self, force: np.ndarray, last_normal: np.ndarray, integral: float) -> WipingStep:
+        """:func:`wiping_step` on the filtered force (finite: the monitor passed its estimate),
+        with the config's numbers checked on the first call only."""
         cfg = self.cfg
-        return wiping_step(
-            force, cfg.contact_force, self.direction, gain=cfg.gain, step=cfg.step,
-            last_normal=last_normal, min_force=cfg.min_force_n, max_normal_step=cfg.max_normal_step,
-            search_step=cfg.search_step, integral=integral, normal=self.normal(), along_normal=cfg.along_normal,
-            max_force=cfg.max_force_n,
+        if self.law_numbers is None:
+            # wiping_step's checks of the config's numbers (it checks them on every call)
+            probe = np.array([0.0, 0.0, 1.0])
+            wiping_step(probe, cfg.contact_force, probe, gain=cfg.gain, step=cfg.step, min_force=cfg.min_force_n,
+                        max_normal_step=cfg.max_normal_step, search_step=cfg.search_step, max_force=cfg.max_force_n)
+            cap = float(cfg.max_normal_step)
+            self.law_numbers = (float(cfg.contact_force), float(cfg.gain), float(cfg.step), float(cfg.min_force_n), cap,
+                                cap if cfg.search_step is None else float(cfg.search_step),
+                                None if cfg.max_force_n is None else float(cfg.max_force_n))
+        k, g, s, fmin, cap, search, cap_f = self.law_numbers
+        normal = self.normal()
+        return _wiping_step(
+            force, k, _unit("direction", self.direction), g, s, fmin, cap, search, float(integral), _TAPER_ANGLE,
+            None if last_normal is None else _unit("last_normal", last_normal),
+            None if normal is None else _unit("normal", normal), cfg.along_normal, cap_f,
         )
 
     def joint_step(self, status: RobotStatus, pos: np.ndarray, dx: np.ndarray, min_z: float) -> dict[str, float]:
