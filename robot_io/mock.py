@@ -28,7 +28,7 @@ from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
 from .specs import gripper_aperture_m, joint_force_to_effort, stretch_joint_specs
 from .types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
 from .validation import check_seed
-from .world import ContactSphere, GripperState, SceneConfig, World, total_wrench
+from .world import ContactSphere, GripperState, SceneConfig, World, wrench_about
 
 _LIFT, _ARM, _YAW, _PITCH, _ROLL = (JOINTS.index(n) for n in ("lift", "arm", "wrist_yaw", "wrist_pitch", "wrist_roll"))
 
@@ -214,6 +214,8 @@ class MockStretch(StretchDriver):
         self._observers: list[Callable[["MockStretch"], None]] = []
         self._sensor = SimulatedWrenchSensor(self.now, sensor or SimSensorConfig(), seed=self.seed)
         self._frame_seq = -1
+        self._states: dict[str, JointState] = {}  # the last status's joint states (_get_status)
+        self._effort_memo: tuple | None = None  # (physics state, noiseless efforts) (_efforts)
         self._physics_step(self._dt)  # contacts and a first sensor capture at t = 0
 
     # ------------------------------------------------------------------ setup helpers
@@ -297,7 +299,15 @@ class MockStretch(StretchDriver):
         return CameraFrame(image=image, t=index / CAMERA_RATE_HZ, seq=index)
 
     def _get_status(self) -> RobotStatus:
-        joints = {n: JointState(j.position, j.velocity, j.moving) for n, j in self._joints.items()}
+        # a joint's state object is kept while its values are the very same (a held joint's)
+        states = self._states
+        joints = {}
+        for n, j in self._joints.items():
+            s = states.get(n)
+            p, v, m = j.position, j.velocity, j.moving
+            if s is None or s.position is not p or s.velocity is not v or s.moving is not m:
+                s = states[n] = JointState(p, v, m)
+            joints[n] = s
         grip = self._joints["gripper"].position
         return RobotStatus(
             time=self.now(),
@@ -351,10 +361,14 @@ class MockStretch(StretchDriver):
         kin = self.kinematics
         model, data = kin.model, kin.data
         pin.forwardKinematics(model, data, self._q)
-        o_sensor, o_left, o_right, o_grasp = (pin.updateFramePlacement(model, data, f) for f in self._fids)
+        f_sensor, f_left, f_right, f_grasp = self._fids
+        update = pin.updateFramePlacement
+        o_sensor, o_left, o_right, o_grasp = (update(model, data, f_sensor), update(model, data, f_left),
+                                              update(model, data, f_right), update(model, data, f_grasp))
         r = o_sensor.rotation
         gravity = gravity_wrench_from_rotation(r, self._load)
-        lowest = min(o_left.translation[2], o_right.translation[2], o_grasp.translation[2])
+        left, right, grasp = o_left.translation, o_right.translation, o_grasp.translation
+        lowest = min(left[2], right[2], grasp[2])
         if lowest > self._clear_z and not self.world.blanket_grasped:
             # far above everything in the world: no contact; only the weight change is felt
             self._prev_points = None
@@ -364,11 +378,10 @@ class MockStretch(StretchDriver):
             self._static = not any(j.moving for j in self._joints.values())
             return
         aperture = gripper_aperture_m(self._joints["gripper"].position)
-        left, right = o_left.translation, o_right.translation
         axis = left - right
         axis *= (0.5 * aperture + FINGERTIP_RADIUS_M) / math.sqrt(axis @ axis)
         mid = 0.5 * (left + right)
-        points = np.array([mid + axis, mid - axis, o_grasp.translation])  # left tip, right tip, grasp centre
+        points = np.array([mid + axis, mid - axis, grasp])  # left tip, right tip, grasp centre
         prev = self._prev_points
         vel = (points - prev) / dt if prev is not None else np.zeros((3, 3))
         self._prev_points = points
@@ -382,7 +395,7 @@ class MockStretch(StretchDriver):
         closing = self._gripper_cmd_closing and self._joints["gripper"].moving
         gripper = GripperState.trusted(aperture, closing, self._holding_cloth, points[2], vel[2])
         self._contacts = self.world.step(t, dt, spheres, gripper)
-        w_odom = total_wrench(self._contacts, o_sensor.translation)
+        w_odom = wrench_about(self._contacts, *o_sensor.translation.tolist())
         contact = (w_odom.reshape(2, 3) @ r).ravel()  # rows: F and T, each re-expressed as R.T @ v
         self._contact_wrench = contact
         self._true_wrench = contact + gravity - self._tare_gravity
@@ -396,10 +409,17 @@ class MockStretch(StretchDriver):
         # (N, N·m); each motor supplies the opposite to hold still. The lift's feed-forward current
         # carries the arm's weight, so the steppers see the contact alone; the wrist servos also
         # hold the gripper's weight.
+        holding = self._joints["gripper"].position < 0 and self._holding_name() is not None
+        state = (self._q, self._contact_wrench, self._true_wrench, holding)
+        memo = self._effort_memo
+        plain = not self.config.effort_play and not self.config.effort_drift
+        if plain and memo is not None and all(a is b for a, b in zip(memo[0], state)):
+            # the physics state is the very same (a second status at one instant, or at rest):
+            # the same noiseless efforts
+            return self._noisy_efforts(memo[1])
         jt = self.kinematics.sensor_jacobian(self._q).T
         tau_c = jt @ self._contact_wrench
         tau = jt @ (self._true_wrench + self._tare_gravity)
-        holding = self._joints["gripper"].position < 0 and self._holding_name() is not None
         load = {"lift": tau_c[_LIFT], "arm": tau_c[_ARM], "wrist_roll": tau[_ROLL], "wrist_pitch": tau[_PITCH],
                 "wrist_yaw": tau[_YAW]}
         for name, width in self.config.effort_play.items():
@@ -417,8 +437,14 @@ class MockStretch(StretchDriver):
             joint_force_to_effort("wrist_yaw", load["wrist_yaw"]),
             -40.0 if holding else 0.0,  # a squeezing gripper reads about -40 % while it holds something
         ])
-        e += self._rng.normal(0.0, self.config.effort_noise_pct, size=6)
-        return dict(zip(EFFORT_NAMES, np.clip(e, -100.0, 100.0).tolist()))
+        if plain:
+            self._effort_memo = (state, e)
+        return self._noisy_efforts(e)
+
+    def _noisy_efforts(self, e: np.ndarray) -> dict[str, float]:
+        """The noiseless efforts ``e`` with this reading's noise, clipped to ±100 % (np.clip's values)."""
+        e = e + self._rng.normal(0.0, self.config.effort_noise_pct, size=6)
+        return {name: min(max(x, -100.0), 100.0) for name, x in zip(EFFORT_NAMES, e.tolist())}
 
     # ------------------------------------------------------------------ simulation-only accessors
     def add_observer(self, observer: Callable[["MockStretch"], None]) -> None:

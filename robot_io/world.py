@@ -316,8 +316,7 @@ class ContactSphere:
     def trusted(cls, name: str, center: np.ndarray, velocity: np.ndarray, radius: float) -> "ContactSphere":
         """Build without validation, for a simulator whose inputs are finite by construction."""
         obj = object.__new__(cls)
-        for key, value in (("name", name), ("center", center), ("velocity", velocity), ("radius", radius)):
-            object.__setattr__(obj, key, value)
+        obj.__dict__.update(name=name, center=center, velocity=velocity, radius=radius)
         return obj
 
 
@@ -343,9 +342,8 @@ class GripperState:
     ) -> "GripperState":
         """Build without validation, for a simulator whose inputs are finite by construction."""
         obj = object.__new__(cls)
-        for key, value in (("aperture_m", aperture_m), ("closing", closing), ("holding_cloth", holding_cloth),
-                           ("grasp_center", grasp_center), ("grasp_velocity", grasp_velocity)):
-            object.__setattr__(obj, key, value)
+        obj.__dict__.update(aperture_m=aperture_m, closing=closing, holding_cloth=holding_cloth,
+                            grasp_center=grasp_center, grasp_velocity=grasp_velocity)
         return obj
 
 
@@ -389,7 +387,11 @@ class BlanketState:
 
 def total_wrench(contacts: Iterable[Contact], about_point: object) -> np.ndarray:
     """``[F, sum (p_i - about_point) x F_i]`` (N, N·m) of ``contacts`` in the world frame."""
-    ox, oy, oz = _vec3("about_point", about_point).tolist()
+    return wrench_about(contacts, *_vec3("about_point", about_point).tolist())
+
+
+def wrench_about(contacts: Iterable[Contact], ox: float, oy: float, oz: float) -> np.ndarray:
+    """:func:`total_wrench` about the point (``ox``, ``oy``, ``oz``), given as finite floats."""
     fx = fy = fz = tx = ty = tz = 0.0
     for c in contacts:  # plain floats: ~10x faster than np.cross for a handful of contacts
         (px, py, pz), (gx, gy, gz) = c.point.tolist(), c.force.tolist()
