@@ -32,7 +32,7 @@ import numpy as np
 
 from .typed_config import ConfigBase, check_fields
 from .validation import check_seed
-from .wrench import WrenchEstimate, as_wrench
+from .wrench import WrenchEstimate, as_wrench, estimate_unchecked
 
 __all__ = [
     "DEFAULT_ERROR_FRACTION",
@@ -414,7 +414,8 @@ class SimulatedWrenchSensor:
             return None
         _, t, noisy, seq = latest
         age = now - t
-        return WrenchEstimate(
+        # noisy was checked at its capture, the covariance at construction
+        return estimate_unchecked(
             t=t,
             wrench=noisy.copy(),
             covariance=self._cov.copy(),
