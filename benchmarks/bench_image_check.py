@@ -21,7 +21,7 @@ import numpy as np
 
 from estimator.image_check import ImageChecker, ImageStats
 from estimator.preprocess import resized_size
-from robot_io.sim_camera import render_gripper_image
+from robot_io.sim.camera import render_gripper_image
 
 from _common import cpu_model
 

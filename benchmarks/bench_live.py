@@ -74,7 +74,7 @@ from estimator.filtering import WrenchKalmanFilter  # noqa: E402
 from estimator.live import LiveConfig, VisualWrenchSensor  # noqa: E402
 from estimator.preprocess import preprocess, preprocess_array  # noqa: E402
 from robot_io import CameraFrame, WrenchEstimate  # noqa: E402
-from robot_io.sim_camera import render_gripper_image  # noqa: E402
+from robot_io.sim.camera import render_gripper_image  # noqa: E402
 
 FP32, INT8 = "onnxruntime fp32 inference alone", "onnxruntime int8 inference alone"
 SENSOR_FP32, SENSOR_INT8 = "sensor, onnxruntime fp32", "sensor, onnxruntime int8"

@@ -4,7 +4,7 @@ Run: python benchmarks/bench_render.py [--frames 300] [--threads 2] [--gripper t
                                        [--environment bed_sheets]
 
 Prints the CPU model, the median time per 640x480 frame of
-:func:`robot_io.sim_camera.render_gripper_image` with nuisance (light, colour cast, noise,
+:func:`robot_io.sim.camera.render_gripper_image` with nuisance (light, colour cast, noise,
 a held cloth's fold) without and with JPEG encoding (quality 95, as the dataset writer),
 and, in the same run, the median fp32 inference time of VFTS-Net (``VFTSNet().eval()``,
 ``torch.no_grad``, one (1, 3, 224, 224) float32 tensor, after warm-up runs, with
@@ -30,7 +30,7 @@ from _common import cpu_model  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from robot_io.sim_camera import CAMERA_GRIPPERS, ENVIRONMENTS, SimCameraConfig, render_gripper_image  # noqa: E402
+from robot_io.sim.camera import CAMERA_GRIPPERS, ENVIRONMENTS, SimCameraConfig, render_gripper_image  # noqa: E402
 
 GOAL_RATIO = 1.0 / 6.0
 

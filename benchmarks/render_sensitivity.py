@@ -30,7 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from estimator.preprocess import PreprocessConfig, preprocess_array  # noqa: E402
 from robot_io.kinematics import StretchKinematics  # noqa: E402
-from robot_io.sim_camera import CAMERA_GRIPPERS, HOLDING_KINDS, SimCameraConfig, render_gripper_image  # noqa: E402
+from robot_io.sim.camera import CAMERA_GRIPPERS, HOLDING_KINDS, SimCameraConfig, render_gripper_image  # noqa: E402
 from robot_io.wrench import WRENCH_AXES as AXES  # noqa: E402
 
 #: Per-component step sizes (N, N·m): about the skills' contact loads.

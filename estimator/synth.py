@@ -51,7 +51,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from robot_io import JOINTS, MockConfig, MockStretch, SceneConfig
-from robot_io.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY
+from robot_io.sim.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY
 from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
 from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_known_keys, check_number
@@ -66,7 +66,7 @@ PERIOD = 1 / 30
 
 
 def _camera_module():  # noqa: ANN202 - the simulated camera's config types, imported when used
-    from robot_io import sim_camera
+    from robot_io.sim import camera as sim_camera
 
     return sim_camera
 
@@ -78,7 +78,7 @@ class SynthConfig(ConfigBase):
     Attributes:
         gripper: the simulated gripper, ``"tendon"`` or ``"pneumatic"``.
         train_environments: camera environments of the train split (None: the rooms of
-            :data:`~robot_io.sim_camera.ENVIRONMENTS` but the test ones; a randomized
+            :data:`~robot_io.sim.camera.ENVIRONMENTS` but the test ones; a randomized
             background such as ``"patterned"`` only when named).
         test_environments: environments held out for the test split.
         sessions_per_environment: sessions recorded in each training environment.
@@ -91,7 +91,7 @@ class SynthConfig(ConfigBase):
         seed: seeds every session (scene, episodes, camera nuisance).
         jpeg_quality: quality of the written JPEGs (the authors' recorder: OpenCV's default 95).
         vary_rooms: give every session its own instance of its environment (another pattern
-            scale, angle and colours: :attr:`~robot_io.sim_camera.SimCameraConfig.variant`), as a
+            scale, angle and colours: :attr:`~robot_io.sim.camera.SimCameraConfig.variant`), as a
             lab records in several rooms; False: every session shows the canonical look.
         rooms_per_session: with ``vary_rooms``, how many instances of its environment a session
             shows, each for an equal span of its time (domain randomization: the background
@@ -103,7 +103,7 @@ class SynthConfig(ConfigBase):
             (:attr:`~robot_io.MockConfig.effort_play`; default a real Stretch's size), so that the
             Effort Baseline meets friction as on a real robot.
         effort_drift: the efforts' slow offsets (:attr:`~robot_io.MockConfig.effort_drift`;
-            default :data:`~robot_io.mock.REALISTIC_EFFORT_DRIFT`).
+            default :data:`~robot_io.sim.mock.REALISTIC_EFFORT_DRIFT`).
     """
 
     gripper: str = "tendon"
@@ -639,7 +639,7 @@ def record_session(out: Path, environment: str, config: SynthConfig, index: int,
     """Record one session into ``out`` (its folder); return the number of samples written.
 
     ``index`` numbers the session (it seeds the scene and the episodes); ``variant`` is its first
-    room (:attr:`~robot_io.sim_camera.SimCameraConfig.variant`): None takes
+    room (:attr:`~robot_io.sim.camera.SimCameraConfig.variant`): None takes
     ``index * config.rooms_per_session + 1`` when ``config.vary_rooms``, else 0. With
     ``vary_rooms``, the ``j``-th of ``config.rooms_per_session`` equal spans of the session sees
     room ``variant + j``.

@@ -22,8 +22,8 @@ simulated sensor (or takes them from the log) and prints both tables side by sid
 
 ``--config FILE`` reads a trials config (:class:`skills.trials.TrialsConfig`, YAML, keys as
 the options with underscores; unknown keys and wrong types are refused by name); options on
-the command line override it. Every record logs the run's resolved config under ``config``:
-written to a YAML file, it repeats the run.
+the command line override it. Every record logs the run's resolved config under ``config``
+(all but the log's path): written to a YAML file, it repeats the run.
 
 The log (:mod:`skills.trial_log`) is appended to, never overwritten. Each finished trial's
 record is written as one complete line in a single write and fsynced before the next trial
@@ -70,7 +70,7 @@ from skills.trial_log import (
 )
 from skills.trials import TASKS, TrialsConfig, TrialSettings, format_summary, noise_range, run_trial, summarize
 
-from robot_io.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
+from robot_io.sim.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
 from robot_io.validation import check_output_dir
 
 #: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
@@ -314,7 +314,8 @@ def _run_jobs(args: argparse.Namespace, todo: list[Job], records: dict[Job, dict
     """Run ``todo``, appending each record to the log (durably) and to ``records``."""
     sensor = _sensor_factory(args)
     settings = _settings(args)
-    fields = {**run_fields(args), "config": config_of(args).to_dict()}
+    # the log's own path is left out: a repeated run chooses its log
+    fields = {**run_fields(args), "config": {k: v for k, v in config_of(args).to_dict().items() if k != "log"}}
     started = time.perf_counter()
     fd = open_for_append(args.log)
     try:

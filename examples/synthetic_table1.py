@@ -33,7 +33,7 @@ from estimator.evaluate import evaluate_checkpoint
 from estimator.metrics import rmse_force, rmse_force_axes, rmse_torque, rmse_torque_axes
 from estimator.synth import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
 from estimator.trainer import train
-from robot_io.sim_camera import ALL_ENVIRONMENTS
+from robot_io.sim.camera import ALL_ENVIRONMENTS
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "estimator" / "configs"

@@ -7,9 +7,9 @@ Knows nothing of skills. ``docs/conventions.md`` states the conventions (SI unit
 from .driver import CameraFrame, StretchDriver
 from .forwarding import ForwardingDriver
 from .kinematics import GripperLoad, KinematicsError, Pose, StretchKinematics, urdf_path
-from .mock import DEFAULT_START, MockConfig, MockStretch
-from .sim_camera import SimCameraConfig
-from .sim_sensor import (
+from .sim.mock import DEFAULT_START, MockConfig, MockStretch
+from .sim.camera import SimCameraConfig
+from .sim.sensor import (
     DEFAULT_ERROR_FRACTION,
     PAPER_AXIS_RMSE,
     SimSensorConfig,
@@ -31,7 +31,8 @@ from .types import (
     RunstopError,
     UnknownJointError,
 )
-from .world import SceneConfig, World
+from .sim.scene import SceneConfig
+from .sim.world import World
 from .wrench import WRENCH_AXES, InvalidWrenchError, Tare, WrenchEstimate, WrenchSource, as_wrench
 
 __all__ = [

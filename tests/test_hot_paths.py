@@ -189,7 +189,7 @@ def test_mock_effort_memo_gives_the_same_readings_as_none() -> None:
 
 def test_simulator_boundaries_still_check_their_input() -> None:
     from robot_io import SimSensorConfig, SimulatedWrenchSensor
-    from robot_io.world import total_wrench, wrench_about
+    from robot_io.sim.contact import total_wrench, wrench_about
 
     sensor = SimulatedWrenchSensor(lambda: 0.0, SimSensorConfig(), seed=0)
     with pytest.raises(InvalidWrenchError):

@@ -29,7 +29,7 @@ from estimator.live import LiveConfig, VisualWrenchSensor
 from estimator.model import VFTSNet
 from estimator.preprocess import PreprocessConfig
 from robot_io import CameraFrame, MockStretch
-from robot_io.sim_camera import render_gripper_image
+from robot_io.sim.camera import render_gripper_image
 
 def _frames(seeds: range, per_seed: int, salt: int) -> list[np.ndarray]:
     """Simulated views over seeds, apertures, held objects and wrenches (every 4th a large, clipped load)."""

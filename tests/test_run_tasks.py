@@ -297,7 +297,9 @@ def test_partial_last_line_is_cut_and_the_run_continues(tmp_path, monkeypatch, c
     assert log.read_text().startswith("".join(first))  # complete lines untouched
     after = _log_lines(log)
     assert [(r["task"], r["trial"]) for r in after] == [("grasp", i) for i in range(4)]
-    assert all(r == uninterrupted[(r["task"], r["trial"])] for r in after)
+    # the same trials, logged by a run of 4 instead of 20 (the config says so)
+    assert all({**r, "config": None} == {**uninterrupted[(r["task"], r["trial"])], "config": None} for r in after)
+    assert {r["config"]["trials"] for r in after} == {20, 4}
     # without --resume too: the tail is cut before appending, so the new line stays readable
     log.write_text(log.read_text() + "{\"task\": \"gr")
     _run([*KILL_ARGS[:2], "--trials", "1", *KILL_ARGS[4:], "--log", str(log)], monkeypatch)
@@ -319,7 +321,7 @@ def test_resume_skips_corrupt_lines_other_settings_and_duplicates(tmp_path, monk
     assert _grasp_summary(captured.out)[1] == 3
     assert log.read_text().startswith(original)
     new = [json.loads(x) for x in log.read_text().splitlines()[len(lines):]]
-    assert new == [uninterrupted[("grasp", 1)], uninterrupted[("grasp", 2)]]
+    assert [{**r, "config": None} for r in new] == [{**uninterrupted[("grasp", i)], "config": None} for i in (1, 2)]
 
 
 def test_resume_without_a_log_starts_fresh(tmp_path, monkeypatch, capsys) -> None:
@@ -399,7 +401,7 @@ def test_a_trials_config_runs_and_a_logged_config_repeats_the_run(tmp_path, monk
     _run(["--config", str(cfg), "--trials", "1", "--log", str(log)], monkeypatch)  # the option overrides the file
     (rec,) = [json.loads(line) for line in log.read_text().splitlines()]
     assert rec["base_seed"] == 4 and rec["noise_scale"] == 0.5 and rec["config"]["trials"] == 1
-    assert rec["config"]["tasks"] == ["grasp"] and rec["config"]["log"] == str(log)
+    assert rec["config"]["tasks"] == ["grasp"] and "log" not in rec["config"]
     # the logged config, written back as YAML, repeats the trial exactly
     again = tmp_path / "again.yaml"
     again.write_text(yaml.safe_dump({**rec["config"], "log": str(tmp_path / "b.jsonl")}))

@@ -1,4 +1,4 @@
-"""Tests of robot_io.sim_camera: the synthetic eye-in-hand gripper image."""
+"""Tests of robot_io.sim.camera: the synthetic eye-in-hand gripper image."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from robot_io import MockConfig, MockStretch, SimCameraConfig
-from robot_io.sim_camera import (
+from robot_io.sim.camera import (
     CAMERA_GRIPPERS,
     ENVIRONMENTS,
     FORCE_GAIN_PX_PER_N,
@@ -437,7 +437,7 @@ def test_bad_variant_raises(variant: object) -> None:
 def test_the_randomized_background_is_named_only_and_differs_per_variant() -> None:
     """``"patterned"`` (domain randomization) renders a new bold pattern per variant; it is not
     one of the rooms a default dataset uses."""
-    from robot_io.sim_camera import ALL_ENVIRONMENTS, RANDOMIZED_ENVIRONMENTS
+    from robot_io.sim.camera import ALL_ENVIRONMENTS, RANDOMIZED_ENVIRONMENTS
 
     assert "patterned" in RANDOMIZED_ENVIRONMENTS and "patterned" not in ENVIRONMENTS
     assert set(ALL_ENVIRONMENTS) == set(ENVIRONMENTS) | set(RANDOMIZED_ENVIRONMENTS)

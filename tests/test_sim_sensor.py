@@ -1,4 +1,4 @@
-"""Tests of robot_io.sim_sensor: the simulated wrench sensor with VFTS-like error."""
+"""Tests of robot_io.sim.sensor: the simulated wrench sensor with VFTS-like error."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from robot_io.sim_sensor import SimSensorConfig, SimulatedWrenchSensor
+from robot_io.sim.sensor import SimSensorConfig, SimulatedWrenchSensor
 from robot_io.wrench import InvalidWrenchError, WrenchEstimate, WrenchSource
 
 TRUTH = np.array([1.5, -2.0, 3.0, 0.1, -0.2, 0.05])

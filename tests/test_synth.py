@@ -13,7 +13,7 @@ from estimator.index import scan_dataset
 from estimator.splits import split_by_folder
 from estimator.synth import SynthConfig, generate_dataset
 from estimator.synth_cli import main
-from robot_io.sim_camera import ENVIRONMENTS
+from robot_io.sim.camera import ENVIRONMENTS
 
 TRAIN, TEST = ENVIRONMENTS[0], ENVIRONMENTS[-1]
 

@@ -24,11 +24,11 @@ from estimator.live import LiveConfig
 from estimator.preprocess import PreprocessConfig
 from estimator.synth import SynthConfig
 from robot_io import typed_config
-from robot_io.mock import MockConfig
-from robot_io.sim_camera import SimCameraConfig
-from robot_io.sim_sensor import SimSensorConfig
+from robot_io.sim.mock import MockConfig
+from robot_io.sim.camera import SimCameraConfig
+from robot_io.sim.sensor import SimSensorConfig
 from robot_io.typed_config import ConfigBase, ConfigError, check_fields, from_dict, load_yaml, to_dict
-from robot_io.world import LimbConfig, SceneConfig
+from robot_io.sim.scene import LimbConfig, SceneConfig
 from skills.trials import TrialSettings
 
 #: One instance of every config class (the defaults where every field has one).

@@ -1,10 +1,20 @@
-"""The simulation's side of a trial: what a person or a camera would do and see around the
-robot. The skills never import it; the trial harness (:mod:`skills.trials`) and the benchmarks
-do.
+"""The simulated Stretch and its world, each piece in its own module, and the simulation's side
+of a trial (what a person or a camera would do and see around the robot). The skills never
+import it; the trial harness (:mod:`skills.trials`), the benchmarks and the tests do.
 
-- :mod:`.plans`: a wipe plan built from the simulated scene (a user measures one by hand).
+- :mod:`.mock`: :class:`~robot_io.sim.mock.MockStretch`, the driver over the simulated robot.
+- :mod:`.joint_motion`: speed- and acceleration-limited joint motion.
+- :mod:`.scene`: the scene's configuration (bed, blanket, limbs, physical parameters).
+- :mod:`.contact`: contact spheres in, contacts and their wrench out.
+- :mod:`.limbs`: a limb's geometry and its marker cells.
+- :mod:`.world`: the world's physics step, the blanket and the markers' state.
+- :mod:`.camera`: the synthetic eye-in-hand image.
+- :mod:`.sensor`: the simulated VFTS-like wrench sensor (error, latency, dropped frames).
+- :mod:`.plans`: a wipe plan built from the scene (a user measures one by hand).
 - :mod:`.judges`: ground truth after a skill (blanket held and lifted, blanket over the manikin,
   cleaned fraction, the true contact force), to compare with the skill's own verdict.
+
+The model and its parameters: ``docs/simulation.md``.
 """
 
 from .judges import ForceWatch, Verdict, judge, judge_clean, judge_cover, judge_grasp

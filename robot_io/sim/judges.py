@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ..mock import MockStretch
+from .mock import MockStretch
 
 #: What :func:`judge_clean` asks of a limb's marker by default (fraction cleaned).
 MIN_CLEANED = 0.8

@@ -7,7 +7,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..mock import MockStretch
+from .mock import MockStretch
 from ..wipe_plan import CLOTH_RADIUS_M, WipeLine, WipePlan
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .types import JointSpec
+from ..types import JointSpec
 
 HOLD, POSITION, VELOCITY = "hold", "position", "velocity"
 

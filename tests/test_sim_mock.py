@@ -16,7 +16,7 @@ from robot_io import (
     SimSensorConfig,
     UnknownJointError,
 )
-from robot_io.mock import FINGERTIP_RADIUS_M
+from robot_io.sim.mock import FINGERTIP_RADIUS_M
 from robot_io.specs import LIFT_I_FEEDFORWARD_A, STEPPER_I_MAX_A
 
 NOISELESS = SimSensorConfig.noiseless()
@@ -246,7 +246,7 @@ def test_every_joint_in_status_and_base_odometry() -> None:
 
 
 def test_effort_play_lags_the_load_by_the_friction_band() -> None:
-    from robot_io.mock import REALISTIC_EFFORT_PLAY, _play
+    from robot_io.sim.mock import REALISTIC_EFFORT_PLAY, _play
     from robot_io.specs import effort_to_joint_force
 
     # the operator itself: inside the band nothing changes; beyond it the output trails by half the band

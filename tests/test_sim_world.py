@@ -1,4 +1,4 @@
-"""Tests of robot_io.world: contact forces, limbs, markers, blanket, configuration."""
+"""Tests of robot_io.sim (scene, contact, limbs, world): contact forces, limbs, markers, blanket, configuration."""
 
 from __future__ import annotations
 
@@ -8,17 +8,9 @@ import re
 import numpy as np
 import pytest
 
-from robot_io.world import (
-    BLANKET,
-    MATTRESS,
-    Contact,
-    ContactSphere,
-    GripperState,
-    LimbConfig,
-    SceneConfig,
-    World,
-    total_wrench,
-)
+from robot_io.sim.contact import Contact, ContactSphere, GripperState, total_wrench
+from robot_io.sim.scene import BLANKET, MATTRESS, LimbConfig, SceneConfig
+from robot_io.sim.world import World
 
 R_TIP = 0.012
 R_CLOTH = 0.025

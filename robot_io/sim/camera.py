@@ -98,9 +98,9 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from .typed_config import ConfigBase, check_fields
-from .validation import check_number, check_seed
-from .wrench import as_wrench
+from ..typed_config import ConfigBase, check_fields
+from ..validation import check_number, check_seed
+from ..wrench import as_wrench
 
 __all__ = [
     "render_gripper_image",

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from robot_io.joint_motion import HOLD, JointMotion
+from robot_io.sim.joint_motion import HOLD, JointMotion
 from robot_io.types import JointSpec
 
 SPEC = JointSpec("lift", 0.0, 1.1, 0.11, 0.15, 0.2, 0.3, "m")

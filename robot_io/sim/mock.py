@@ -3,8 +3,8 @@
 ``MockStretch`` implements :class:`~robot_io.StretchDriver` without hardware. Its joints follow
 speed- and acceleration-limited profiles; :meth:`sleep` advances the world in fixed physics
 steps (10 ms by default); contacts between the gripper and the bed, blanket and manikin come from
-:mod:`robot_io.world`; the true wrench at the F/T sensor frame feeds a simulated wrench sensor
-with VFTS-like error (:mod:`robot_io.sim_sensor`) that has the same ``read()`` contract as the
+:mod:`robot_io.sim.world`; the true wrench at the F/T sensor frame feeds a simulated wrench sensor
+with VFTS-like error (:mod:`robot_io.sim.sensor`) that has the same ``read()`` contract as the
 visual estimator. Everything is deterministic from ``seed``.
 
 The sensor reads like the real ATI after a bias in the level pose: the contact wrench plus the
@@ -20,17 +20,19 @@ from typing import Callable, Mapping
 import numpy as np
 import pinocchio as pin
 
-from .driver import CameraFrame, StretchDriver
+from ..driver import CameraFrame, StretchDriver
 from .joint_motion import JointMotion
-from .kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
-from .sim_camera import SimCameraConfig, render_gripper_image
-from .sim_sensor import SimSensorConfig, SimulatedWrenchSensor
-from .specs import gripper_aperture_m, gripper_pct_for_aperture, joint_force_to_effort, stretch_joint_specs
-from .typed_config import ConfigBase, check_fields
-from .types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
-from .validation import check_seed
-from .wipe_plan import CLOTH_RADIUS_M
-from .world import ContactSphere, GripperState, SceneConfig, World, wrench_about
+from ..kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
+from .camera import SimCameraConfig, render_gripper_image
+from .sensor import SimSensorConfig, SimulatedWrenchSensor
+from ..specs import gripper_aperture_m, gripper_pct_for_aperture, joint_force_to_effort, stretch_joint_specs
+from ..typed_config import ConfigBase, check_fields
+from ..types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
+from ..validation import check_seed
+from ..wipe_plan import CLOTH_RADIUS_M
+from .contact import ContactSphere, GripperState, wrench_about
+from .scene import SceneConfig
+from .world import World
 
 _LIFT, _ARM, _YAW, _PITCH, _ROLL = (JOINTS.index(n) for n in ("lift", "arm", "wrist_yaw", "wrist_pitch", "wrist_roll"))
 
@@ -58,7 +60,7 @@ class MockConfig(ConfigBase):
             fingertips hang about 12 cm over the blanket on any bed) when not given.
         gripper_load: mass and COM beyond the sensor; None takes the URDF's.
         camera: the look of the simulated eye-in-hand camera (gripper, environment, nuisance,
-            JPEG, motion blur); see :class:`~robot_io.sim_camera.SimCameraConfig`.
+            JPEG, motion blur); see :class:`~robot_io.sim.camera.SimCameraConfig`.
         effort_play: joint friction as the efforts see it, per joint of :data:`EFFORT_PLAY_JOINTS`
             (N for lift and arm, N·m for the wrist joints; missing joints 0): a joint held by its
             controller does not move, so its motor current does not change, until the load has
@@ -144,7 +146,7 @@ class MockStretch(StretchDriver):
 
     Args:
         seed: seeds every random process (sensor error, effort noise, camera noise).
-        scene: the world (bed, blanket, manikin); default :class:`~robot_io.world.SceneConfig`.
+        scene: the world (bed, blanket, manikin); default :class:`~robot_io.sim.scene.SceneConfig`.
         sensor: error model of the simulated wrench sensor; default: the paper's test-set error.
         config: robot settings (model, physics step, start pose, ...).
         **start: joint positions overriding ``config.start`` (e.g. ``lift=0.9``).
@@ -496,7 +498,7 @@ class MockStretch(StretchDriver):
 
     @property
     def contacts(self) -> list:
-        """Contacts of the last physics step (see :class:`robot_io.world.Contact`)."""
+        """Contacts of the last physics step (see :class:`robot_io.sim.contact.Contact`)."""
         return list(self._contacts)
 
     @property

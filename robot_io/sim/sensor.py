@@ -30,9 +30,9 @@ from typing import Callable
 
 import numpy as np
 
-from .typed_config import ConfigBase, check_fields
-from .validation import check_seed
-from .wrench import WrenchEstimate, as_wrench, estimate_unchecked
+from ..typed_config import ConfigBase, check_fields
+from ..validation import check_seed
+from ..wrench import WrenchEstimate, as_wrench, estimate_unchecked
 
 __all__ = [
     "DEFAULT_ERROR_FRACTION",
