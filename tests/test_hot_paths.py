@@ -165,6 +165,7 @@ def test_remembered_braking_distance_is_ruckigs() -> None:
 
 def test_mock_status_reuse_matches_fresh_values() -> None:
     robot = MockStretch(seed=0)
+    z0 = robot.true_grasp_position("odom")[2]
     a, b = robot.get_status(), robot.get_status()  # the same instant: same noiseless efforts, new noise
     assert a.joints["lift"] is b.joints["lift"]  # a held joint's state object is kept
     assert a.efforts != b.efforts
@@ -172,7 +173,8 @@ def test_mock_status_reuse_matches_fresh_values() -> None:
     robot.sleep(0.1)
     c = robot.get_status()
     assert c.joints["lift"] is not a.joints["lift"] and c.position("lift") != a.position("lift")
-    assert c.position("lift") == robot._joints["lift"].position
+    # the status's lift is the simulation's own: the grasp centre rose by as much (the lift is vertical)
+    assert robot.true_grasp_position("odom")[2] - z0 == pytest.approx(c.position("lift") - a.position("lift"), abs=1e-12)
 
 
 def test_mock_effort_memo_gives_the_same_readings_as_none() -> None:
