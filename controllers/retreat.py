@@ -18,6 +18,8 @@ from typing import Mapping
 from robot_io import JOINTS, StretchDriver
 from robot_io.validation import check_number
 
+from .runtime import wait_until_still
+
 #: Default back-off distance (m): more than the mattress or skin compresses under the 25 N
 #: force limit (1.6 kN/m under two fingertips: 16 mm), so the contact is relieved.
 DEFAULT_BACKOFF_M = 0.03
@@ -93,9 +95,8 @@ def back_off(
     start: dict[str, float] = {}
     try:
         robot.stop()
-        deadline = robot.now() + timeout
-        while robot.get_status().is_moving() and robot.now() < deadline:
-            robot.sleep(period)
+        deadline = robot.now() + timeout  # for stopping and backing off together
+        wait_until_still(robot, timeout, period)
         status = robot.get_status()
         start = status.positions()
         if status.runstop or robot.runstopped:
@@ -147,9 +148,7 @@ def halt(robot: StretchDriver, timeout: float = 2.0, period: float = 0.01) -> st
     """
     try:
         robot.stop()
-        end = robot.now() + timeout
-        while robot.get_status().is_moving() and robot.now() < end:
-            robot.sleep(period)
+        wait_until_still(robot, timeout, period)
         return ""
     except Exception as exc:  # noqa: BLE001 - a failing driver must not hide the original error
         return f"{type(exc).__name__}: {exc}"

@@ -20,6 +20,7 @@ import numpy as np
 from controllers import CompensatedWrench, GravityCompensation, GuardedMoveResult, SafetyConfig, SafetyMonitor
 from controllers.frames import TARE_SAMPLES
 from controllers.retreat import DEFAULT_BACKOFF_M, back_off, halt
+from controllers.runtime import ControlAbort, base_frame_source, run_tare, tare_timeout, wait_for_estimate
 from controllers.safety import (
     BACKOFF_REASONS,
     INVALID_ESTIMATE,
@@ -125,13 +126,9 @@ REFERENCE_NOISE_N = 3.0
 LONGEST_TARE_FACTOR = 4.0
 
 
-class SkillAbort(Exception):
-    """Raised inside a running skill to end it with a reason (the robot has been stopped)."""
-
-    def __init__(self, reason: str, detail: str = "") -> None:
-        super().__init__(f"{reason}: {detail}" if detail else reason)
-        self.reason = reason
-        self.detail = detail
+#: Raised inside a running skill to end it with a reason (the robot has been stopped): the
+#: controllers' one abort, :class:`controllers.runtime.ControlAbort`.
+SkillAbort = ControlAbort
 
 
 @dataclass
@@ -161,16 +158,16 @@ class SkillContext:
         safety: SafetyConfig | None = None,
         gravity: GravityCompensation | None = None,
     ) -> "SkillContext":
-        """Wrap ``sensor`` (default: the robot's own) into a tared, gravity-compensated (default:
-        the URDF's gripper load) base-frame source under a monitor."""
+        """Wrap ``sensor`` (default: the robot's own; a sensor-frame source) into a
+        gravity-compensated (default: the URDF's gripper load) base-frame source
+        (:func:`controllers.runtime.base_frame_source`) under a monitor; :meth:`tare` tares it."""
         sensor = sensor if sensor is not None else robot.wrench_sensor
         if sensor is None:
             raise ValueError("no wrench source: pass sensor=... (this robot carries none)")
         # the wrist moves between phases (clean_limb turns the cloth down): without gravity
         # compensation the gripper's weight change (up to 5 N) would read as force
-        gravity = gravity if gravity is not None else GravityCompensation(robot.kinematics)
-        source = CompensatedWrench(sensor, robot, frame="base", gravity=gravity)
-        return cls(robot, source, SafetyMonitor(robot, safety), t0=robot.now())
+        source = base_frame_source(sensor, robot, "sensor", gravity, default_gravity=True)
+        return cls(robot, source, SafetyMonitor(robot, safety), t0=robot.now())  # type: ignore[arg-type]
 
     def wait_for_estimate(self, timeout: float = 1.0) -> None:
         """Wait, at rest, for the first fresh estimate: nothing moves before one arrived.
@@ -178,24 +175,22 @@ class SkillContext:
         Raises :class:`SkillAbort` with ``no_estimate`` (none ever arrived) or
         ``stale_estimate`` (only old ones) after ``timeout`` s of driver time."""
         self.phase = "wait for estimate"
-        deadline = self.robot.now() + timeout
-        seen = False
-        while True:
-            est = self.source.source.read()
-            if est is not None:
-                seen = True
-                if not est.stale and est.invalid is None and self.robot.now() - est.t <= self.monitor.config.stale_timeout:
-                    self.monitor.received = True
-                    return
-            if self.robot.now() >= deadline:
-                self.robot.stop()
-                if not seen:
-                    raise SkillAbort(NO_ESTIMATE, f"no estimate arrived within {timeout} s; the robot did not move")
-                flag = None if est is None else est.invalid
-                reason = STALE_ESTIMATE if flag is None else INVALID_IMAGE if flag.startswith("image") else INVALID_ESTIMATE
-                raise SkillAbort(reason, f"no fresh, valid estimate within {timeout} s (last: {flag or 'old'}); "
-                                         "the robot did not move")
-            self.robot.sleep(PERIOD / 4)
+        stale_timeout = self.monitor.config.stale_timeout
+
+        def fresh(est: WrenchEstimate) -> bool:
+            return not est.stale and est.invalid is None and self.robot.now() - est.t <= stale_timeout
+
+        got = wait_for_estimate(self.robot, self.source.source.read, poll=PERIOD / 4, timeout=timeout, accept=fresh)
+        if got.estimate is not None:
+            self.monitor.received = True
+            return
+        self.robot.stop()
+        if not got.seen:
+            raise SkillAbort(NO_ESTIMATE, f"no estimate arrived within {timeout} s; the robot did not move")
+        flag = None if got.last is None else got.last.invalid
+        reason = STALE_ESTIMATE if flag is None else INVALID_IMAGE if flag.startswith("image") else INVALID_ESTIMATE
+        raise SkillAbort(reason, f"no fresh, valid estimate within {timeout} s (last: {flag or 'old'}); "
+                                 "the robot did not move")
 
     def tare(self, n: int = TARE_SAMPLES, working_force: float | None = None) -> None:
         """Zero the wrench at the present pose (at rest, out of contact), on the mean of ``n``
@@ -229,12 +224,8 @@ class SkillContext:
                                  "the robot did not move")
 
     def _tare_once(self, n: int) -> None:
-        try:
-            tare = self.source.tare(n=n, timeout=max(1.0, 4 * n * PERIOD))
-        except TimeoutError as exc:
-            self.robot.stop()
-            seen = self.monitor.received or self.source.source.read() is not None
-            raise SkillAbort(STALE_ESTIMATE if seen else NO_ESTIMATE, str(exc)) from exc
+        tare = run_tare(self.robot, self.monitor, lambda: self.source.tare(n=n, timeout=tare_timeout(n, PERIOD)),
+                        self.source.source)
         if tare.spread is not None:
             self.noise = float(np.linalg.norm(tare.spread[:3]))
 

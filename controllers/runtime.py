@@ -1,0 +1,196 @@
+"""What every controller and skill runs on: the abort, the base-frame wrench source, the tare's
+time-out and the wait for an estimate, written once.
+
+- :class:`ControlAbort`: raised inside a running controller or skill to end it with a reason
+  (``skills.SkillAbort`` is this class).
+- :func:`base_frame_source`: a wrench source in the robot's base frame from any source.
+- :func:`tare_timeout`: how long a tare may wait for its estimates; :func:`run_tare`: a tare
+  whose estimates do not come ends the run with ``stale_estimate`` or ``no_estimate``.
+- :func:`wait_for_estimate`: poll a source until it gives an estimate one accepts.
+- :func:`wait_until_still`: sleep in control periods until the robot (or some joints) stops.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence, TypeVar
+
+from robot_io import StretchDriver, WrenchEstimate, WrenchSource
+
+from .frames import CompensatedWrench, GravityCompensation
+from .safety import NO_ESTIMATE, STALE_ESTIMATE, SafetyMonitor
+
+T = TypeVar("T")
+
+#: The frames a wrench source's estimates may be in.
+SOURCE_FRAMES: tuple[str, ...] = ("sensor", "base")
+
+
+class ControlAbort(Exception):
+    """Raised inside a running controller or skill to end it with ``reason`` (a stop reason,
+    e.g. a :class:`~controllers.safety.StopReason`) and a human-readable ``detail``; whoever
+    raises it has stopped the robot, whoever catches it turns it into a result."""
+
+    def __init__(self, reason: str, detail: str = "") -> None:
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+        self.reason = reason
+        self.detail = detail
+
+
+def base_frame_source(
+    source: WrenchSource,
+    robot: StretchDriver,
+    frame: str | None,
+    gravity: GravityCompensation | None = None,
+    *,
+    default_gravity: bool = False,
+) -> WrenchSource:
+    """A source of base-frame estimates from ``source``, whose estimates are in ``frame``.
+
+    - a :class:`~controllers.frames.CompensatedWrench` is used as it is when it gives the base
+      frame (its own gravity compensation applies, a ``gravity`` given is refused; ``frame`` is
+      not looked at);
+    - ``frame == "sensor"``: wrapped in a ``CompensatedWrench`` into the base frame with
+      ``gravity`` (None: none, or with ``default_gravity`` the URDF's gripper load,
+      :class:`~controllers.frames.GravityCompensation` ``(robot.kinematics)``);
+    - ``frame == "base"``: used as it is; a ``gravity`` given is refused (it applies to
+      sensor-frame estimates only);
+    - anything else is refused, naming the frame.
+
+    ``frame`` is the frame of the source's estimates, e.g. its first estimate's
+    (:func:`wait_for_estimate`). Nothing is read or tared here.
+
+    Raises:
+        ValueError: a ``CompensatedWrench`` into another frame than the base, a base-frame
+            source or a ``CompensatedWrench`` with ``gravity``, or an unknown ``frame`` (named).
+    """
+    if isinstance(source, CompensatedWrench):
+        if source.frame != "base":
+            raise ValueError(f"a CompensatedWrench source must give frame 'base', got {source.frame!r}")
+        if gravity is not None:
+            raise ValueError("gravity compensation applies to a sensor-frame source; a CompensatedWrench has its own")
+        return source
+    if frame == "sensor":
+        if gravity is None and default_gravity:
+            gravity = GravityCompensation(robot.kinematics)
+        return CompensatedWrench(source, robot, "base", gravity)
+    if frame == "base":
+        if gravity is not None:
+            raise ValueError("gravity compensation applies to a sensor-frame source; this one is in 'base'")
+        return source
+    raise ValueError(f"the wrench source gives frame {frame!r}; expected one of {', '.join(map(repr, SOURCE_FRAMES))}")
+
+
+#: The shortest wait for a tare's estimates (s).
+TARE_TIMEOUT_MIN_S = 2.0
+#: A tare may take this many times its estimates' time at the control rate (dropped frames).
+TARE_TIMEOUT_FACTOR = 4.0
+
+
+def tare_timeout(n: int, period: float) -> float:
+    """How long (s) a tare of ``n`` estimates arriving every ``period`` (s) may wait for them:
+    :data:`TARE_TIMEOUT_FACTOR` times their time (dropped frames), at least
+    :data:`TARE_TIMEOUT_MIN_S`. Only a failing tare waits that long."""
+    return max(TARE_TIMEOUT_MIN_S, TARE_TIMEOUT_FACTOR * n * period)
+
+
+def run_tare(robot: StretchDriver, monitor: SafetyMonitor, tare: Callable[[], T], raw: WrenchSource | None,
+             prefix: str = "") -> T:
+    """Run ``tare()`` (a tare that raises TimeoutError when its estimates do not arrive) and
+    return what it returns; on a time-out stop the robot and raise :class:`ControlAbort`:
+    ``stale_estimate`` when estimates came before (the monitor received one, or the ``raw``
+    source gives one now), else ``no_estimate``, with ``prefix`` and the time-out's text."""
+    try:
+        return tare()
+    except TimeoutError as exc:
+        robot.stop()
+        seen = monitor.received or raw is not None and raw.read() is not None
+        raise ControlAbort(STALE_ESTIMATE if seen else NO_ESTIMATE, f"{prefix}{exc}") from exc
+
+
+@dataclass(frozen=True)
+class EstimateWait:
+    """How :func:`wait_for_estimate` ended.
+
+    Attributes:
+        estimate: the accepted estimate; None when the wait ended without one.
+        last: the last value read (an estimate or None).
+        seen: whether any estimate was read at all.
+    """
+
+    estimate: WrenchEstimate | None
+    last: WrenchEstimate | None
+    seen: bool
+
+
+def wait_for_estimate(
+    robot: StretchDriver,
+    read: Callable[[], WrenchEstimate | None],
+    *,
+    poll: float,
+    timeout: float = math.inf,
+    accept: Callable[[WrenchEstimate], bool] | None = None,
+    between: Callable[[], bool] | None = None,
+) -> EstimateWait:
+    """Read ``read()`` every ``poll`` s of driver time until it gives an estimate ``accept``
+    takes (default: any estimate), for at most ``timeout`` s (default: no limit).
+
+    Each round: read; an accepted estimate ends the wait; else ``between()`` (e.g. a safety
+    check) ends it when it returns True; else the deadline ends it; else sleep ``poll`` s.
+    The robot is not stopped here: on a failed wait (``estimate`` None) the caller decides.
+    """
+    deadline = robot.now() + timeout
+    seen = False
+    while True:
+        est = read()
+        if est is not None:
+            seen = True
+            if accept is None or accept(est):
+                return EstimateWait(est, est, True)
+        if between is not None and between():
+            return EstimateWait(None, est, seen)
+        if robot.now() >= deadline:
+            return EstimateWait(None, est, seen)
+        robot.sleep(poll)
+
+
+def wait_until_still(
+    robot: StretchDriver,
+    timeout: float,
+    period: float,
+    *,
+    joints: Sequence[str] | None = None,
+    each: Callable[[], None] | None = None,
+) -> bool:
+    """Sleep ``period`` s at a time (driver time) while any joint moves (or any of ``joints``),
+    calling ``each()`` after every sleep (e.g. a safety check, which may raise); True once
+    still, False when ``timeout`` s passed first (the robot is not stopped here)."""
+    deadline = robot.now() + timeout
+    while _moving(robot, joints):
+        if robot.now() >= deadline:
+            return False
+        robot.sleep(period)
+        if each is not None:
+            each()
+    return True
+
+
+def _moving(robot: StretchDriver, joints: Sequence[str] | None) -> bool:
+    if joints is None:
+        return robot.get_status().is_moving()
+    return any(robot.get_status().is_moving(j) for j in joints)
+
+
+__all__ = [
+    "ControlAbort",
+    "EstimateWait",
+    "SOURCE_FRAMES",
+    "TARE_TIMEOUT_FACTOR",
+    "TARE_TIMEOUT_MIN_S",
+    "base_frame_source",
+    "run_tare",
+    "tare_timeout",
+    "wait_for_estimate",
+    "wait_until_still",
+]
