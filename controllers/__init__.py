@@ -3,17 +3,25 @@
 Pure control logic over the :class:`robot_io.StretchDriver` interface; never imports torch.
 """
 
+from .cartesian import cartesian_to_joints
 from .frames import CompensatedWrench, GravityCompensation, authors_sensor_to_robot, collect_fresh, express, wrench_transform
-from .guarded import GuardedMoveResult, MoveEnd, SlowDown, StopCondition, braking_distance, guarded_move
+from .guarded import guarded_move
+from .guarded_result import GuardedMoveResult, MoveEnd
+from .motion_profile import braking_distance
 from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector
 from .retreat import BackOffResult, back_off
 from .safety import SafetyConfig, SafetyMonitor, SafetyTrip, StopReason
-from .wiping import WipingConfig, WipingResult, WipingStep, cartesian_to_joints, wipe, wiping_step
+from .runtime import ControlAbort, base_frame_source, tare_timeout, wait_for_estimate
+from .stop_condition import SlowDown, StopCondition
+from .wiping import WipingResult, wipe
+from .wiping_config import WipingConfig
+from .wiping_law import WipingStep, wiping_step
 from .reversal import Reversal, ReversalPolicy
 
 __all__ = [
     "BackOffResult",
     "CompensatedWrench",
+    "ControlAbort",
     "EffortCheckConfig",
     "EffortCrossCheck",
     "FrozenConfig",
@@ -34,11 +42,14 @@ __all__ = [
     "WipingStep",
     "authors_sensor_to_robot",
     "back_off",
+    "base_frame_source",
     "braking_distance",
     "cartesian_to_joints",
     "collect_fresh",
     "express",
     "guarded_move",
+    "tare_timeout",
+    "wait_for_estimate",
     "wipe",
     "wiping_step",
     "wrench_transform",

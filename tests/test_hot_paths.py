@@ -14,8 +14,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from controllers.guarded import _braking_distance, braking_distance
-from controllers.wiping import _unit, _wiping_step, wiping_step
+from controllers.motion_profile import _braking_distance, braking_distance
+from controllers.vectors import unit
+from controllers.wiping_law import _wiping_step, wiping_step
 from robot_io import InvalidWrenchError, JointState, MockStretch, RobotStatus, StretchKinematics, Tare, WrenchEstimate
 from robot_io import numeric
 from robot_io.wrench import estimate_unchecked, replace_unchecked
@@ -145,8 +146,8 @@ def test_wiping_core_equals_the_checked_law() -> None:
                   integral=float(rng.normal(0, 1e-3)), normal=normal, along_normal=bool(rng.random() < 0.5),
                   max_force=10.0)
         ref = wiping_step(f, 5.0, d, **kw)
-        fast = _wiping_step(f, 5.0, _unit("d", d), 0.002, 0.01, 0.5, 0.001, 0.002, kw["integral"], np.radians(10.0),
-                            _unit("l", last), _unit("n", normal), kw["along_normal"], 10.0)
+        fast = _wiping_step(f, 5.0, unit("d", d), 0.002, 0.01, 0.5, 0.001, 0.002, kw["integral"], np.radians(10.0),
+                            unit("l", last), unit("n", normal), kw["along_normal"], 10.0)
         for name in ("displacement", "normal_part", "tangential_part", "normal"):
             assert getattr(fast, name).tobytes() == getattr(ref, name).tobytes()
         assert (fast.in_contact, fast.force_magnitude) == (ref.in_contact, ref.force_magnitude)
