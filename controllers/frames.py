@@ -201,11 +201,8 @@ def collect_fresh(source: WrenchSource, robot: StretchDriver, n: int, timeout: f
 
 
 #: Estimates a skill's or the wiping controller's tare averages (2 s at 30 Hz). Why: the tare's
-#: own error stays in every later reading. The estimate's error is correlated over 0.2 s, so
-#: 15 frames (0.5 s) left a bias of about 1.3 N on the vertical force at the paper's error,
-#: close to half the grasp's 3 N threshold; 60 frames leave about 0.8 N.
-#: ``examples/run_tasks.py --tasks grasp`` (20 trials, seed 0) at the paper's error: 19/20 with
-#: 15 or 30 frames, 20/20 with 45 or 60; at 1.15 times it, 19/20 with 45, 20/20 with 60.
+#: own error stays in every later reading, and the estimate's error is correlated over 0.2 s;
+#: 15 frames left about 1.3 N, 60 about 0.8 N (``docs/controllers.md``, ``examples/run_tasks.py``).
 TARE_SAMPLES = 60
 
 __all__ = [

@@ -115,20 +115,15 @@ class SafetyConfig(ConfigBase):
         force_limit: largest allowed ‖F‖ (N) of the mean force of the newest ``force_window``
             estimates.
         force_window: how many of the newest estimates (distinct captures) the limit averages;
-            1 judges each estimate alone. Why 3 (0.1 s at 30 Hz): at twice the paper's error
-            (Fz 5 N per frame) single estimates over 25 N while wiping at 5 N ended 4 of 20
-            cleaning trials (``examples/run_tasks.py --noise-scale 2``, seed 0), with the
-            true force under 12 N; the mean of three has a third less noise, and a true force
-            that crosses the limit is seen one frame (33 ms) later on average.
+            1 judges each estimate alone. Why 3 (0.1 s at 30 Hz): a third less noise, one
+            frame later; single estimates over the limit on noise ended cleaning trials at twice
+            the paper's error (``docs/controllers.md``, ``examples/run_tasks.py --noise-scale 2``).
         spike_factor: one estimate over ``spike_factor`` times ``force_limit`` (37.5 N) stops
             at once, without waiting for the window.
         stale_timeout: longest allowed age of the newest estimate (s, from its capture time),
-            and the longest wait for the first one. Why 0.19 s: at 30 Hz with two frames of
-            latency a fresh estimate is 67-100 ms old, and two dropped frames in a row (the
-            simulated camera drops 2 % of frames, so that happens about once a minute) make
-            it up to 0.18 s with the capture jitter of 10 ms physics steps; three in a row is
-            a fault. Shorter than the 0.2 s used before, so that a base driving at 5 cm/s
-            moves under 10 mm between the last frame and rest.
+            and the longest wait for the first one. Why 0.19 s: two dropped frames in a row
+            (about once a minute) make an estimate up to 0.18 s old; three are a fault
+            (``docs/controllers.md``).
         joint_limits: tighter (lower, upper) limits per joint for the task (joint units); the
             driver's soft limits always apply too.
         limit_tolerance: slack on the soft limits (joint units) for sensor rounding.
