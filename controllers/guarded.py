@@ -19,6 +19,11 @@ Typical use (lower the lift until the bed pushes up with more than 3 N)::
     if result.contact:
         ...
 
+The pieces it runs on have their own modules, re-exported here: the stop and slow-down
+conditions (:mod:`controllers.stop_condition`), the ruckig profile and braking distance
+(:mod:`controllers.motion_profile`), the axis (:mod:`controllers.motion_axis`), the result
+(:mod:`controllers.guarded_result`) and the runtime (:mod:`controllers.runtime`).
+
 Only driver time is used (:meth:`StretchDriver.now` / :meth:`StretchDriver.sleep`), so the same
 code runs faster than real time on :class:`robot_io.MockStretch` and is reproducible.
 """

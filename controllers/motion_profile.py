@@ -41,7 +41,9 @@ def _braking_distance(velocity: float, max_accel: float, max_jerk: float, accel:
 
 
 class VelocityProfile:
-    """A 1-DOF ruckig velocity-interface generator for the rate of travel, stepped every period."""
+    """A 1-DOF ruckig velocity-interface generator for the rate of travel, stepped every
+    ``period`` (s): it ramps to ``speed`` at ``accel_up`` and brakes or slows at
+    ``accel_brake`` (units/s²), with the jerk limit ``jerk`` (units/s³)."""
 
     def __init__(self, period: float, speed: float, accel_up: float, accel_brake: float, jerk: float) -> None:
         self.otg = Ruckig(1, period)
@@ -61,10 +63,12 @@ class VelocityProfile:
 
     @property
     def velocity(self) -> float:
+        """The present rate of travel (units/s)."""
         return float(self.inp.current_velocity[0])
 
     @property
     def acceleration(self) -> float:
+        """The present acceleration of travel (units/s²)."""
         return float(self.inp.current_acceleration[0])
 
     def slow_to(self, speed: float) -> None:

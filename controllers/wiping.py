@@ -158,6 +158,7 @@ class _BaseTared:
         self.tare_state = tare
 
     def read(self) -> WrenchEstimate | None:
+        """The source's newest estimate less the tare; None before the first."""
         est = self.source.read()
         return None if est is None else self.tare_state.apply(est)
 
@@ -632,7 +633,8 @@ def wipe(
     1. Tare: a sensor-frame source is wrapped in a :class:`~controllers.frames.CompensatedWrench`
        (base frame, with ``gravity`` compensation, default the URDF's gripper load) and tared
        here, in the air; a ``CompensatedWrench`` given is tared as is; a base-frame source gets
-       a base-frame tare. ``tare=False`` skips it. No fresh estimate for the tare: ``stale_estimate``.
+       a base-frame tare (:func:`~controllers.runtime.base_frame_source`; ``gravity`` with a
+       base-frame source is refused). ``tare=False`` skips it. No fresh estimate for the tare: ``stale_estimate``.
     2. Approach: straight down at ``approach_speed`` until ``||F||`` > ``approach_force`` on
        ``approach_debounce`` consecutive estimates; none within ``approach_travel``: the result
        has ``success=False``, reason ``"no_contact"``.
