@@ -8,6 +8,7 @@ time-out and the wait for an estimate, written once.
   whose estimates do not come ends the run with ``stale_estimate`` or ``no_estimate``.
 - :func:`wait_for_estimate`: poll a source until it gives an estimate one accepts.
 - :func:`wait_until_still`: sleep in control periods until the robot (or some joints) stops.
+- :func:`collect_at_rest`: hold still, skip a settle time and gather the new estimates after it.
 """
 
 from __future__ import annotations
@@ -176,6 +177,31 @@ def wait_until_still(
     return True
 
 
+def collect_at_rest(
+    robot: StretchDriver,
+    settle: float,
+    duration: float,
+    cycle: Callable[[], tuple[WrenchEstimate | None, bool]],
+    value: Callable[[WrenchEstimate], T],
+) -> list[T]:
+    """While the robot stands still for ``settle + duration`` s (driver time), run ``cycle()``
+    (wait one control period, read and check: it returns the estimate and whether it is new)
+    and gather ``value(estimate)`` of each new estimate captured after the first ``settle`` s.
+
+    Why the settle: the error that made a controller stop is correlated in time, so the frames
+    right after the stop would still carry it; averaging the later ones tells a real contact
+    (the force stays) from a run of noise (it averages toward zero). The caller averages.
+    """
+    start = robot.now() + settle
+    end = start + duration
+    values: list[T] = []
+    while robot.now() < end:
+        est, is_new = cycle()
+        if is_new and est is not None and est.t >= start:
+            values.append(value(est))
+    return values
+
+
 def _moving(robot: StretchDriver, joints: Sequence[str] | None) -> bool:
     if joints is None:
         return robot.get_status().is_moving()
@@ -189,6 +215,7 @@ __all__ = [
     "TARE_TIMEOUT_FACTOR",
     "TARE_TIMEOUT_MIN_S",
     "base_frame_source",
+    "collect_at_rest",
     "run_tare",
     "tare_timeout",
     "wait_for_estimate",

@@ -29,7 +29,7 @@ from .cartesian import CARTESIAN_JOINTS, cartesian_to_joints
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh
 from .reversal import ReversalPolicy
 from .retreat import back_off, halt
-from .runtime import ControlAbort, base_frame_source, run_tare, tare_timeout, wait_for_estimate, wait_until_still
+from .runtime import ControlAbort, base_frame_source, collect_at_rest, run_tare, tare_timeout, wait_for_estimate, wait_until_still
 from .safety import BACKOFF_REASONS, EXCEPTION, NO_ESTIMATE, SafetyMonitor, SafetyTrip, exception_reason
 from .vectors import check_vector, unit
 from .wiping_config import LIMB_SETTINGS, WipingConfig
@@ -379,18 +379,18 @@ class _Wiper:
         """At rest for ``approach_confirm`` s: does the mean pressing force of the new raw
         estimates reach ``min_force``? Frames right after the stop are skipped (the error that
         tripped the approach is correlated over ~0.2 s)."""
-        cfg, robot = self.cfg, self.robot
-        start = robot.now() + APPROACH_SETTLE
-        end = start + cfg.approach_confirm
-        values = []
-        while robot.now() < end:
+        cfg = self.cfg
+
+        def cycle() -> tuple[WrenchEstimate | None, bool]:
             self.tick()
             est, status, is_new = self.read()
             self.record(APPROACH, est, status, self.grasp_position(status))
             if is_new and est is not None:
-                self.filter(est)
-                if est.t >= start:
-                    values.append(self.pressing(est.force))
+                self.filter(est)  # the filter sees every new estimate, the settle's too
+            return est, is_new
+
+        values = collect_at_rest(self.robot, APPROACH_SETTLE, cfg.approach_confirm, cycle,
+                                 lambda est: self.pressing(est.force))
         return bool(values) and float(np.mean(values)) >= cfg.min_force_n
 
     def filter(self, est: WrenchEstimate) -> np.ndarray:

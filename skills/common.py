@@ -20,7 +20,7 @@ import numpy as np
 from controllers import CompensatedWrench, GravityCompensation, GuardedMoveResult, SafetyConfig, SafetyMonitor
 from controllers.frames import TARE_SAMPLES
 from controllers.retreat import DEFAULT_BACKOFF_M, back_off, halt
-from controllers.runtime import ControlAbort, base_frame_source, run_tare, tare_timeout, wait_for_estimate
+from controllers.runtime import ControlAbort, base_frame_source, collect_at_rest, run_tare, tare_timeout, wait_for_estimate
 from controllers.safety import (
     BACKOFF_REASONS,
     INVALID_ESTIMATE,
@@ -270,20 +270,24 @@ class SkillContext:
         the stop: the error that tripped it is correlated in time and would still be there.
         Raises :class:`SkillAbort` on a safety trip, or with ``stale_estimate`` when no new
         estimate arrived."""
-        start = self.robot.now() + settle
-        deadline = start + duration
-        seen: set[float] = set()
-        total = np.zeros(6)
-        while self.robot.now() < deadline:
+        seen: set[float] = set()  # capture times read so far: a new estimate has a new one
+
+        def cycle() -> tuple[WrenchEstimate | None, bool]:
             self.robot.sleep(PERIOD)
             est = self._sample()
-            if est is not None and est.t >= start and est.t not in seen and not est.stale and est.invalid is None:
-                seen.add(est.t)
-                total += est.wrench
-        if not seen:
+            new = est is not None and est.t not in seen and not est.stale and est.invalid is None
+            if new:
+                seen.add(est.t)  # type: ignore[union-attr]
+            return est, new
+
+        wrenches = collect_at_rest(self.robot, settle, duration, cycle, lambda est: est.wrench)
+        if not wrenches:
             self.robot.stop()
             raise SkillAbort(STALE_ESTIMATE, f"{self.phase}: no new estimate within {duration} s at rest")
-        return total / len(seen), len(seen)
+        total = np.zeros(6)
+        for w in wrenches:  # summed in arrival order, as they come
+            total += w
+        return total / len(wrenches), len(wrenches)
 
     def wait_until_stopped(self, timeout: float) -> None:
         """Sleep in control periods, under the monitor, until no joint moves (SkillAbort on timeout)."""

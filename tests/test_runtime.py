@@ -8,7 +8,14 @@ import pytest
 import skills
 from controllers import CompensatedWrench, ControlAbort, GravityCompensation, SafetyMonitor
 from controllers.cartesian import CARTESIAN_JOINTS, cartesian_block, cartesian_to_joints, solve_cartesian
-from controllers.runtime import base_frame_source, run_tare, tare_timeout, wait_for_estimate, wait_until_still
+from controllers.runtime import (
+    base_frame_source,
+    collect_at_rest,
+    run_tare,
+    tare_timeout,
+    wait_for_estimate,
+    wait_until_still,
+)
 from robot_io import MockStretch, WrenchEstimate
 
 
@@ -136,6 +143,22 @@ def test_wait_until_still_returns_at_rest_or_false_at_the_deadline() -> None:
     assert robot.now() - t0 == pytest.approx(0.5, abs=0.11) and len(ticks) >= 4
     robot.stop()
     assert wait_until_still(robot, 3.0, 1 / 30)
+
+
+def test_collect_at_rest_skips_the_settle_and_keeps_only_new_estimates() -> None:
+    clock = Clock()
+    reads: list[float] = []
+
+    def cycle() -> tuple[WrenchEstimate | None, bool]:
+        clock.sleep(0.1)
+        reads.append(clock.t)
+        est = _estimate(t=round(clock.t, 6) - 0.05)  # captured half a period ago
+        return est, len(reads) % 2 == 1  # every other read repeats the last estimate
+
+    got = collect_at_rest(clock, 0.3, 0.6, cycle, lambda est: est.t)  # type: ignore[arg-type]
+    assert clock.t == pytest.approx(0.9) and len(reads) == 9
+    # new at reads 1, 3, 5, 7, 9 (t = 0.05, 0.25, 0.45, 0.65, 0.85); the settle drops the first two
+    assert got == pytest.approx([0.45, 0.65, 0.85])
 
 
 # ---------------------------------------------------------------------------------------- Cartesian
