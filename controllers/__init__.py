@@ -13,7 +13,7 @@ from .retreat import BackOffResult, back_off
 from .safety import SafetyConfig, SafetyMonitor, SafetyTrip, StopReason
 from .runtime import ControlAbort, base_frame_source, tare_timeout, wait_for_estimate
 from .stop_condition import SlowDown, StopCondition
-from .wiping import WipingResult, wipe
+from .wiping import WipeEnd, WipingResult, wipe
 from .wiping_config import WipingConfig
 from .wiping_law import WipingStep, wiping_step
 from .reversal import Reversal, ReversalPolicy
@@ -37,6 +37,7 @@ __all__ = [
     "SlowDown",
     "StopReason",
     "StopCondition",
+    "WipeEnd",
     "WipingConfig",
     "WipingResult",
     "WipingStep",

@@ -17,6 +17,7 @@ The law, the config and the Cartesian map are re-exported here (their old home).
 from __future__ import annotations
 
 import math
+from enum import Enum
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
@@ -42,6 +43,7 @@ __all__ = [
     "WipingStep",
     "cartesian_to_joints",
     "wipe",
+    "WipeEnd",
     "wiping_step",
 ]
 
@@ -49,10 +51,22 @@ __all__ = [
 MOVED_JOINTS: tuple[str, ...] = CARTESIAN_JOINTS
 
 
-#: Result reasons besides the safety monitor's.
-COMPLETED = "completed"
-DURATION = "duration"
-NO_CONTACT = "no_contact"
+class WipeEnd(str, Enum):
+    """How a wipe ended when the safety monitor did not stop it (its reasons are
+    :class:`~controllers.safety.StopReason`). A ``str`` enum: each member equals its value."""
+
+    #: ``passes`` passes were wiped.
+    COMPLETED = "completed"
+    #: ``duration`` passed first.
+    DURATION = "duration"
+    #: The approach found no contact within its travel (nothing touched).
+    NO_CONTACT = "no_contact"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+COMPLETED, DURATION, NO_CONTACT = WipeEnd.COMPLETED, WipeEnd.DURATION, WipeEnd.NO_CONTACT
 
 #: Time (s) skipped after the approach stops before its confirmation averages: the error that
 #: tripped it is correlated over ~0.2 s (the simulated VFTS error's AR time constant).
@@ -82,7 +96,8 @@ class WipingResult:
             ``duration`` reached. This is the controller's own view: it cannot tell a false
             contact (noise above the approach threshold) from a real one; the contact and
             force figures below, and with a ``truth`` the true ones, tell how well it wiped.
-        reason: ``"completed"``, ``"duration"``, ``"no_contact"`` (the approach found nothing),
+        reason: ``"completed"``, ``"duration"``, ``"no_contact"`` (the approach found nothing;
+            :class:`WipeEnd`),
             or the safety monitor's reason (``"force_limit"``, ``"stale_estimate"``,
             ``"joint_limit"``, ``"runstop"``, ...) or ``"exception"``.
         detail: human-readable detail (the trip's or the exception's text).

@@ -17,7 +17,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from controllers import GravityCompensation, SafetyConfig, WipingConfig, WipingResult, cartesian_to_joints, wipe
-from controllers.wiping import LIMB_SETTINGS
+from controllers.wiping import LIMB_SETTINGS, WipeEnd
 from robot_io import StretchDriver, WrenchSource
 from robot_io.wipe_plan import CLOTH_RADIUS_M, WipePlan
 
@@ -160,7 +160,7 @@ def clean_limb(
                         ctx.trace.append(TracePoint(t_start + p["t"], tuple(p["wrench"]) if p["wrench"] is not None else (math.nan,) * 6,
                                                     tuple(p["position"]), f"{p['phase']} {i}"))
                     lines.append(res)
-                    if res.reason not in ("completed", "duration"):
+                    if res.reason not in (WipeEnd.COMPLETED, WipeEnd.DURATION):
                         wiped.append((done, line.length))
                         return ended(res.reason, res.detail)
                     ctx.approach = None  # the run lifted the cloth off
