@@ -4,10 +4,11 @@ and its result (:class:`GuardedMoveResult`)."""
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from enum import Enum
+
+from robot_io.reasons import Reason
 
 
-class MoveEnd(str, Enum):
+class MoveEnd(Reason):
     """How a guarded move ended when the safety monitor did not stop it (its reasons are
     :class:`~controllers.safety.StopReason`). A ``str`` enum: each member equals its value."""
 
@@ -20,9 +21,6 @@ class MoveEnd(str, Enum):
     #: The joint's travel ends ahead (its soft limit): the move stopped before it. Not the
     #: monitor's ``joint_limit``, which stops a joint found outside its limits.
     TRAVEL_END = "travel_end"
-
-    def __str__(self) -> str:
-        return self.value
 
 
 CONTACT, MAX_TRAVEL, TIMEOUT, TRAVEL_END = MoveEnd.CONTACT, MoveEnd.MAX_TRAVEL, MoveEnd.TIMEOUT, MoveEnd.TRAVEL_END

@@ -10,12 +10,13 @@ on numbers alone.
 from __future__ import annotations
 
 import math
-from enum import Enum
 
 import numpy as np
 
+from robot_io.reasons import Reason
 
-class Reversal(str, Enum):
+
+class Reversal(Reason):
     """Why a pass reversed (a ``str`` enum: each member equals its value)."""
 
     #: The estimated normal leaned past ``edge_angle`` toward the wiping direction (the limb's
@@ -31,9 +32,6 @@ class Reversal(str, Enum):
     STALLED = "stalled"
     #: ``lift`` or ``arm`` would come within ``joint_margin`` of a soft limit.
     JOINT_MARGIN = "joint_margin"
-
-    def __str__(self) -> str:
-        return self.value
 
 
 class ReversalPolicy:

@@ -38,19 +38,19 @@ import contextlib
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from enum import Enum
 from typing import Iterator, Mapping
 
 import numpy as np
 
 from robot_io import JOINTS, DriverError, RobotStatus, RunstopError, StretchDriver, WrenchEstimate
 from robot_io import numeric
+from robot_io.reasons import Reason
 from robot_io.typed_config import ConfigBase, check_fields
 
 from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector, sensor_frame_vectors
 
 
-class StopReason(str, Enum):
+class StopReason(Reason):
     """Why the robot was stopped. A ``str`` enum: each member equals its value (``"force_limit"``),
     so results and JSON logs hold the plain string."""
 
@@ -66,12 +66,6 @@ class StopReason(str, Enum):
     RUNSTOP = "runstop"
     DRIVER_ERROR = "driver_error"
     EXCEPTION = "exception"
-
-    def __str__(self) -> str:
-        return self.value
-
-    def __format__(self, spec: str) -> str:
-        return format(self.value, spec)
 
 
 #: The reasons as module constants (the same enum members).

@@ -17,7 +17,6 @@ The law, the config and the Cartesian map are re-exported here (their old home).
 from __future__ import annotations
 
 import math
-from enum import Enum
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
@@ -25,6 +24,7 @@ import numpy as np
 
 from robot_io import RobotStatus, StretchDriver, Tare, WrenchEstimate, WrenchSource
 from robot_io import numeric
+from robot_io.reasons import Reason
 
 from .cartesian import CARTESIAN_JOINTS, cartesian_to_joints
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh
@@ -51,7 +51,7 @@ __all__ = [
 MOVED_JOINTS: tuple[str, ...] = CARTESIAN_JOINTS
 
 
-class WipeEnd(str, Enum):
+class WipeEnd(Reason):
     """How a wipe ended when the safety monitor did not stop it (its reasons are
     :class:`~controllers.safety.StopReason`). A ``str`` enum: each member equals its value."""
 
@@ -62,9 +62,6 @@ class WipeEnd(str, Enum):
     #: The approach found no contact within its travel (nothing touched).
     NO_CONTACT = "no_contact"
 
-    def __str__(self) -> str:
-        return self.value
-
 
 COMPLETED, DURATION, NO_CONTACT = WipeEnd.COMPLETED, WipeEnd.DURATION, WipeEnd.NO_CONTACT
 
@@ -74,7 +71,6 @@ APPROACH_SETTLE = 0.2
 
 #: Phases in the trace.
 APPROACH, WIPE, REVERSE, RETRACT = "approach", "wipe", "reverse", "retract"
-
 
 
 def _low_pass(state: np.ndarray | None, x: np.ndarray, dt: float, tau: float) -> np.ndarray:
@@ -162,7 +158,6 @@ class WipingResult:
             "reversals": [dict(r) for r in self.reversals],
             "trace": [dict(c) for c in self.trace],
         }
-
 
 
 class _BaseTared:

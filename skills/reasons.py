@@ -4,10 +4,10 @@ equals its value, so results and JSON logs hold the plain string."""
 
 from __future__ import annotations
 
-from enum import Enum
+from robot_io.reasons import Reason
 
 
-class SkillReason(str, Enum):
+class SkillReason(Reason):
     """A skill's own reasons (the safety monitor's are :class:`controllers.StopReason`)."""
 
     #: The skill did what it set out to do, as far as its sensing can tell.
@@ -33,8 +33,4 @@ class SkillReason(str, Enum):
     #: The noise at rest is too large for the skill's working force under the force limit.
     ESTIMATE_TOO_NOISY = "estimate_too_noisy"
 
-    def __str__(self) -> str:
-        return self.value
 
-    def __format__(self, spec: str) -> str:
-        return format(self.value, spec)
