@@ -328,8 +328,10 @@ def test_the_examples_in_the_docs_load() -> None:
     """Every ```yaml block of docs/configuration.md whose first line names a class loads."""
     import re
 
+    from skills.trials import TrialsConfig
+
     classes = {"SceneConfig": SceneConfig, "SimSensorConfig": SimSensorConfig, "SafetyConfig": SafetyConfig,
-               "WipingConfig": WipingConfig}
+               "WipingConfig": WipingConfig, "TrialsConfig": TrialsConfig}
     text = (Path(__file__).resolve().parents[1] / "docs" / "configuration.md").read_text(encoding="utf-8")
     blocks = re.findall(r"```yaml\n# (\w+)\n(.*?)```", text, flags=re.S)
     assert sorted(name for name, _ in blocks) == sorted(classes)
@@ -339,3 +341,4 @@ def test_the_examples_in_the_docs_load() -> None:
     assert loaded["SimSensorConfig"].latency_frames == 3
     assert loaded["SafetyConfig"].frozen.spread == 0.05 and loaded["SafetyConfig"].effort_check is None
     assert loaded["WipingConfig"].gain == 2e-4 and loaded["WipingConfig"].wrist == {"wrist_pitch": -0.8}
+    assert loaded["TrialsConfig"].noise_scale == 2.0 and loaded["TrialsConfig"].settings().gripper == "tendon"
