@@ -1,10 +1,11 @@
 """Lower the simulated Stretch's gripper onto the bed and print the wrench it feels.
 
-A scripted run on ``MockStretch``: the wrist tilts down 45° over the blanket's edge (the
-paper's blanket-grasp start), the sensor's reading in that pose is taken as its zero, and the
-lift descends at 3 cm/s until the vertical force in the base frame exceeds a threshold (3 N, as
-in the paper) on three consecutive estimates. It then stops and prints the estimated and the true wrench, in the sensor and the
-base frame, and how far the lift went past the first touch.
+A scripted run on ``MockStretch`` with the library's guarded move: the wrist tilts down 45° over
+the blanket's edge (the paper's blanket-grasp start), the reading in that pose is taken as its
+zero (the move's tare), and the lift descends at 3 cm/s until the vertical force in the base
+frame exceeds a threshold (3 N, as in the paper) on three consecutive estimates. It then stops
+and prints the estimate that stopped it and the true wrench, in the sensor and the base frame,
+and how far the lift went.
 
     python examples/lower_onto_bed.py [--seed 0] [--noise-scale 1.0] [--threshold 3.0]
 """
@@ -16,6 +17,7 @@ import time
 
 import numpy as np
 
+from controllers import StopCondition, guarded_move
 from robot_io import MockStretch, SimSensorConfig
 
 
@@ -27,50 +29,28 @@ def lower_onto_bed(seed: int = 0, noise_scale: float = 1.0, threshold: float = 3
                    max_travel: float = 0.3, debounce: int = 3) -> dict[str, object]:
     """Run the descent and return what happened (times in s, distances in m, wrenches in N, N·m).
 
-    The descent stops once ``debounce`` consecutive estimates exceed ``threshold``, so that one
-    noisy estimate does not stop it in the air.
+    The descent is the library's :func:`controllers.guarded_move` on the lift, tared at the
+    start pose, and stops once ``debounce`` consecutive estimates exceed ``threshold`` (base
+    +z, the bed pushing up), so that one noisy estimate does not stop it in the air.
     """
     sensor = SimSensorConfig().scaled(noise_scale)
     with MockStretch(seed=seed, sensor=sensor) as robot:
-        kin, src = robot.kinematics, robot.wrench_sensor
-        robot.sleep(0.5)  # let the sensor fill its pipeline
-        # zero the reading in the start pose, as one biases an F/T sensor before a task
-        samples = []
-        for _ in range(15):
-            robot.sleep(1 / 30)
-            samples.append(src.read().wrench)
-        bias = np.mean(samples, axis=0)
+        kin = robot.kinematics
         lift0 = robot.get_status().position("lift")
-        robot.set_velocity("lift", -speed)
-        stop_reason, est = "max travel", None
-        last_seq, above = -1, 0
-        while robot.get_status().position("lift") > lift0 - max_travel:
-            robot.sleep(0.005)
-            reading = src.read()
-            if reading is None or reading.seq == last_seq:
-                continue
-            last_seq = reading.seq
-            if reading.stale:
-                stop_reason = "stale estimate"
-                break
-            r = kin.sensor_to_base(robot.get_status())
-            est = reading.wrench - bias
-            above = above + 1 if (r @ est[:3])[2] > threshold else 0
-            if above >= debounce:
-                stop_reason = f"vertical force above {threshold} N"
-                break
-        robot.stop()
-        robot.wait_until_stopped()
+        stop = StopCondition(force_axis="z", force_sign=1, force_threshold=threshold, debounce=debounce)
+        move = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-speed, stop=stop,
+                            max_travel=max_travel, timeout=max_travel / speed + 5.0, tare=True)
         status = robot.get_status()
         r = kin.sensor_to_base(status)
-        true_s = robot.contact_wrench()
-        est = est if est is not None else np.zeros(6)
+        est_base = np.asarray(move.trip_wrench if move.trip_wrench is not None else np.zeros(6), float)
+        true_s = robot.true_contact_wrench()
+        reason = f"vertical force above {threshold} N" if move.contact else str(move.stop_reason)
         return {
-            "stop_reason": stop_reason,
+            "stop_reason": reason,
             "time_s": robot.now(),
             "lift_travel_m": lift0 - status.position("lift"),
-            "estimated_sensor": est,
-            "estimated_base": np.concatenate([r @ est[:3], r @ est[3:]]),
+            "estimated_sensor": np.concatenate([r.T @ est_base[:3], r.T @ est_base[3:]]),
+            "estimated_base": est_base,
             "true_contact_sensor": true_s,
             "true_contact_base": np.concatenate([r @ true_s[:3], r @ true_s[3:]]),
             "contacts": [(c.sphere, c.surface, c.normal_force) for c in robot.contacts],
