@@ -89,7 +89,7 @@ import scipy.stats
 from filterpy.kalman import predict as kf_predict
 from filterpy.kalman import update as kf_update
 
-from robot_io.sim.sensor import default_error_std
+from robot_io.error_figures import default_error_std
 from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.wrench import WrenchEstimate, WrenchSource, as_wrench
 

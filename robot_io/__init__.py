@@ -5,18 +5,12 @@ Knows nothing of skills. ``docs/conventions.md`` states the conventions (SI unit
 """
 
 from .driver import CameraFrame, StretchDriver
+from .error_figures import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
 from .forwarding import ForwardingDriver
 from .kinematics import GripperLoad, KinematicsError, Pose, StretchKinematics, urdf_path
-from .sim.mock import DEFAULT_START, MockConfig, MockStretch
 from .sim.camera import SimCameraConfig
-from .sim.sensor import (
-    DEFAULT_ERROR_FRACTION,
-    PAPER_AXIS_RMSE,
-    SimSensorConfig,
-    SimulatedWrenchSensor,
-    default_error_std,
-    paper_error_std,
-)
+from .sim.mock import DEFAULT_START, MockConfig, MockStretch
+from .sim.sensor import SimSensorConfig, SimulatedWrenchSensor
 from .specs import stretch_joint_specs
 from .types import (
     EFFORT_NAMES,
