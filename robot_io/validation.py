@@ -10,6 +10,8 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Iterable, Mapping
 
+import numpy as np
+
 
 def check_number(name: str, value: object, *, positive: bool = False, nonneg: bool = False) -> float:
     """Return ``value`` as a finite float, or raise ValueError naming ``name``.
@@ -25,6 +27,24 @@ def check_number(name: str, value: object, *, positive: bool = False, nonneg: bo
         raise ValueError(f"{name} must be positive, got {v}")
     if nonneg and v < 0:
         raise ValueError(f"{name} must be non-negative, got {v}")
+    return v
+
+
+def check_vector(name: str, value: object, sizes: tuple[int, ...] = (3,), *, nonzero: bool = False) -> np.ndarray:
+    """``value`` as a finite float64 vector of one of ``sizes`` entries, its first three entries
+    copied (a 6-vector wrench gives its force), or ValueError naming ``name``; ``nonzero``
+    also refuses a (near) zero vector (a direction)."""
+    try:
+        v = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a vector of numbers, got {value!r}") from None
+    if v.ndim != 1 or v.shape[0] not in sizes:
+        raise ValueError(f"{name} must be a vector of length {' or '.join(map(str, sizes))}, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must be finite, got {v.tolist()}")
+    v = v[:3].copy()
+    if nonzero and float(np.linalg.norm(v)) < 1e-9:
+        raise ValueError(f"{name} must be a non-zero vector, got {v.tolist()}")
     return v
 
 

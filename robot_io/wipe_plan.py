@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import check_number
+from .validation import check_number, check_vector
 
 #: How far the wiping cloth reaches below the grasp centre (m): the simulated cloth is a sphere
 #: of this radius there; a folded cloth in the Stretch's fingertips reaches about as far.
@@ -19,16 +19,11 @@ CLOTH_RADIUS_M = 0.025
 
 
 def _vector(name: str, value: object, unit: bool = False) -> tuple[float, float, float]:
-    try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a 3-vector of numbers, got {value!r}") from None
-    if v.shape != (3,) or not np.all(np.isfinite(v)):
-        raise ValueError(f"{name} must be a finite 3-vector, got {value!r}")
+    """A finite 3-vector as floats (:func:`~robot_io.validation.check_vector`); ``unit``: a
+    non-zero direction made unit (left as given when it is within 1e-9 of unit length)."""
+    v = check_vector(name, value, nonzero=unit)
     if unit:
         n = float(np.linalg.norm(v))
-        if n < 1e-9:
-            raise ValueError(f"{name} must be a non-zero direction, got {value!r}")
         if abs(n - 1.0) > 1e-9:
             v = v / n
     return (float(v[0]), float(v[1]), float(v[2]))

@@ -19,6 +19,7 @@ import numpy as np
 from controllers import GravityCompensation, SafetyConfig, WipingConfig, WipingResult, cartesian_to_joints, wipe
 from controllers.wiping import LIMB_SETTINGS, WipeEnd
 from robot_io import StretchDriver, WrenchSource
+from robot_io.validation import check_vector
 from robot_io.wipe_plan import CLOTH_RADIUS_M, WipePlan
 
 from .common import SkillContext, check_common, check_count, check_force, check_nonneg, check_positive
@@ -202,16 +203,12 @@ def plan_from_pose(robot: StretchDriver, start_pose: Mapping[str, float], direct
     (base frame at that pose), with parallel lines ``lateral_offsets`` (m) across the limb,
     alternating direction, each ``length`` m long (None: until the limb's end)."""
     hover = check_positive("hover", hover)
-    d = np.asarray(direction, dtype=float)
-    if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-9:
-        raise ValueError(f"direction must be a finite, non-zero 3-vector (base frame), got {direction!r}")
+    d = check_vector("direction", direction, nonzero=True)
     for joint, value in start_pose.items():
         robot.spec(joint).check_position(value)
     q = robot.kinematics.configuration(dict(start_pose))
     grasp = robot.kinematics.fk(q, "grasp_center", "odom").translation
-    theta = float(start_pose.get("base_theta", robot.get_status().position("base_theta")))
-    c, s = math.cos(theta), math.sin(theta)
-    d_odom = np.array([c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]])
+    d_odom = _turn(d, float(start_pose.get("base_theta", robot.get_status().position("base_theta"))))
     surface = grasp - np.array([0.0, 0.0, hover + CLOTH_RADIUS_M])
     return WipePlan.across(surface, d_odom, lateral_offsets, length=length, limb=limb)
 
@@ -247,11 +244,18 @@ def _odom_to_base(robot: StretchDriver) -> np.ndarray:
     return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def _turn(v: Sequence[float], theta: float, to_base: bool = False) -> np.ndarray:
+    """A vector between the base's axes and the odometry frame's, the base turned by ``theta``
+    (rad) about z: base -> odometry, or with ``to_base`` odometry -> base."""
+    c, s = math.cos(theta), math.sin(theta)
+    if to_base:
+        return np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]])
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+
 def _to_odom(robot: StretchDriver, v_base: np.ndarray) -> np.ndarray:
     """A base-frame direction in odometry axes (the base rotated by base_theta)."""
-    theta = robot.get_status().position("base_theta")
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([c * v_base[0] - s * v_base[1], s * v_base[0] + c * v_base[1], v_base[2]])
+    return _turn(v_base, robot.get_status().position("base_theta"))
 
 
 def _odom_grasp(robot: StretchDriver) -> np.ndarray:
@@ -285,10 +289,7 @@ def _go_above(ctx: SkillContext, target_odom: np.ndarray, slack: float = 0.0) ->
         robot.move_to(joint, value)
     ctx.wait_until_stopped(timeout=10.0)
     status = robot.get_status()
-    theta = status.position("base_theta")
-    c, s = math.cos(theta), math.sin(theta)
-    delta_odom = target_odom - _odom_grasp(robot)
-    delta_base = np.array([c * delta_odom[0] + s * delta_odom[1], -s * delta_odom[0] + c * delta_odom[1], delta_odom[2]])
+    delta_base = _turn(target_odom - _odom_grasp(robot), status.position("base_theta"), to_base=True)
     dq = cartesian_to_joints(robot, status, delta_base)
     upper = robot.spec("lift").upper
     target_lift = status.position("lift") + dq["lift"]
