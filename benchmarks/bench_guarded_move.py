@@ -41,6 +41,7 @@ import numpy as np
 from controllers.frames import CompensatedWrench
 from controllers.guarded import DEFAULT_DEBOUNCE, StopCondition, guarded_move
 from robot_io import MockStretch, SimSensorConfig
+from robot_io.sim import ForceWatch
 
 SPEED = 0.03  # m/s
 THRESHOLD = 3.0  # N, vertical, up
@@ -164,10 +165,9 @@ def grasp_peak_forces(stiffness: float, noise_scale: float, runs: int) -> dict[s
     for seed in range(runs):
         robot = MockStretch(seed=seed, scene=SceneConfig(mattress_stiffness=stiffness),
                             sensor=SimSensorConfig().scaled(noise_scale))
-        peak = [0.0]
-        robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+        watch = ForceWatch().attach(robot)  # the largest true contact force (N)
         res = skills.grasp_blanket(robot)
-        peaks.append(peak[0])
+        peaks.append(watch.peak_n)
         ok += bool(res.success)
         limit += res.reason == "force_limit"
     return {"max": float(np.max(peaks)), "p90": float(np.percentile(peaks, 90)), "mean": float(np.mean(peaks)),

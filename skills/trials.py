@@ -111,11 +111,6 @@ class TrialsConfig(ConfigBase):
         if self.latency_frames is not None and self.latency_frames < 0:
             raise ValueError(f"TrialsConfig.latency_frames must be >= 0, got {self.latency_frames}")
 
-    def settings(self) -> TrialSettings:
-        """The per-trial settings of this run."""
-        return TrialSettings(noise_scale=self.noise_scale, latency_frames=self.latency_frames, seed=self.seed,
-                             gripper=self.gripper or "tendon")
-
 
 def trial_seed(base: int, task: str, index: int) -> int:
     """A seed for trial ``index`` of ``task`` that does not collide with other tasks' seeds."""

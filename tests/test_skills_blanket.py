@@ -9,7 +9,7 @@ import pytest
 import skills
 from controllers import SafetyConfig
 from robot_io import ForwardingDriver, MockStretch, SceneConfig, SimSensorConfig
-from robot_io.sim import judge_cover, judge_grasp
+from robot_io.sim import ForceWatch, judge_cover, judge_grasp
 
 
 def _at_rest(robot: MockStretch) -> bool:
@@ -107,13 +107,12 @@ def test_cover_lowers_onto_a_high_firm_bed_under_the_force_limit(bed_height, sti
 
     robot = MockStretch(seed=3, scene=SceneConfig(bed_height=bed_height, mattress_stiffness=stiffness),
                         sensor=SimSensorConfig().scaled(0.0), lift=0.80)
-    peak = [0.0]
-    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+    watch = ForceWatch().attach(robot)  # the largest true contact force (N)
     robot.hand_blanket()
     res = skills.cover_manikin(robot)
     assert res.success, (res.reason, res.metrics)
     assert res.metrics["lowered_m"] < 0.08 and res.metrics["lower_contact"]  # it stopped on the mattress
-    assert peak[0] < 20.0
+    assert watch.peak_n < 20.0
 
 
 def test_cover_fails_without_a_blanket_or_when_never_taut() -> None:
@@ -247,21 +246,19 @@ def test_grasp_slows_down_on_the_touch_so_a_firm_mattress_stays_under_the_limit(
     import numpy as np
 
     robot = MockStretch(seed=3, scene=SceneConfig(mattress_stiffness=stiffness), sensor=SimSensorConfig().scaled(0.0))
-    peak = [0.0]
-    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+    watch = ForceWatch().attach(robot)  # the largest true contact force (N)
     res = skills.grasp_blanket(robot)
     assert res.success, (res.reason, res.metrics)
-    assert peak[0] < bound, peak[0]
+    assert watch.peak_n < bound, watch.peak_n
 
 
 def _cover_peak(scene: SceneConfig, noise: float = 0.0, **kw):  # type: ignore[no-untyped-def]
     import numpy as np
 
     robot = MockStretch(seed=3, scene=scene, sensor=SimSensorConfig().scaled(noise))
-    peak = [0.0]
-    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+    watch = ForceWatch().attach(robot)  # the largest true contact force (N)
     robot.hand_blanket()
-    return robot, skills.cover_manikin(robot, **kw), peak[0]
+    return robot, skills.cover_manikin(robot, **kw), watch.peak_n
 
 
 def test_cover_stops_on_the_pull_over_the_blankets_sliding_drag() -> None:

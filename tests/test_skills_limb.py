@@ -12,7 +12,7 @@ import pytest
 import skills
 from controllers import SafetyConfig
 from robot_io import ForwardingDriver, MockConfig, MockStretch
-from robot_io.sim import judge_clean, plan_wipe
+from robot_io.sim import ForceWatch, judge_clean, plan_wipe
 from skills.trials import prepare
 
 
@@ -175,13 +175,12 @@ def test_a_limb_out_of_the_lifts_reach_is_refused_before_moving_across() -> None
     from robot_io import SimSensorConfig
 
     robot = MockStretch(seed=0, scene=_wide_limb_scene(0.75, 1.4, 1500.0), sensor=SimSensorConfig.noiseless())
-    peak = [0.0]
-    robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+    watch = ForceWatch().attach(robot)  # the largest true contact force (N)
     base_x = robot.get_status().position("base_x")
     res, _ = _clean(robot, "thigh")
     assert not res.success and res.reason == "out_of_reach", (res.reason, res.metrics)
     assert "above what the lift reaches" in res.metrics["error"]
-    assert peak[0] == 0.0 and robot.get_status().position("base_x") == pytest.approx(base_x, abs=1e-6)
+    assert watch.peak_n == 0.0 and robot.get_status().position("base_x") == pytest.approx(base_x, abs=1e-6)
 
 
 def test_a_stiff_limb_is_approached_under_the_force_limit() -> None:
@@ -193,10 +192,9 @@ def test_a_stiff_limb_is_approached_under_the_force_limit() -> None:
 
     for seed in (0, 1):
         robot = MockStretch(seed=seed, scene=_wide_limb_scene(0.60, 1.2, 3800.0), sensor=SimSensorConfig())
-        peak = [0.0]
-        robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.true_contact_wrench()[:3])))))
+        watch = ForceWatch().attach(robot)  # the largest true contact force (N)
         res, _ = _clean(robot)
-        assert res.success and peak[0] < 20.0, (res.reason, peak[0])
+        assert res.success and watch.peak_n < 20.0, (res.reason, watch.peak_n)
 
 
 def test_a_limb_beyond_the_arms_travel_is_refused_not_a_driver_error() -> None:

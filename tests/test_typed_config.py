@@ -341,4 +341,4 @@ def test_the_examples_in_the_docs_load() -> None:
     assert loaded["SimSensorConfig"].latency_frames == 3
     assert loaded["SafetyConfig"].frozen.spread == 0.05 and loaded["SafetyConfig"].effort_check is None
     assert loaded["WipingConfig"].gain == 2e-4 and loaded["WipingConfig"].wrist == {"wrist_pitch": -0.8}
-    assert loaded["TrialsConfig"].noise_scale == 2.0 and loaded["TrialsConfig"].settings().gripper == "tendon"
+    assert loaded["TrialsConfig"].noise_scale == 2.0 and loaded["TrialsConfig"].gripper is None
