@@ -21,17 +21,17 @@ import numpy as np
 import pinocchio as pin
 
 from ..driver import CameraFrame, StretchDriver
-from .joint_motion import JointMotion
 from ..kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
-from .camera import SimCameraConfig, render_gripper_image
-from .sensor import SimSensorConfig, SimulatedWrenchSensor
 from ..specs import gripper_aperture_m, gripper_pct_for_aperture, joint_force_to_effort, stretch_joint_specs
 from ..typed_config import ConfigBase, check_fields
 from ..types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
 from ..validation import check_seed
 from ..wipe_plan import CLOTH_RADIUS_M
+from .camera import SimCameraConfig, render_gripper_image
 from .contact import ContactSphere, GripperState, wrench_about
+from .joint_motion import JointMotion
 from .scene import SceneConfig
+from .sensor import SimSensorConfig, SimulatedWrenchSensor
 from .world import World
 
 _LIFT, _ARM, _YAW, _PITCH, _ROLL = (JOINTS.index(n) for n in ("lift", "arm", "wrist_yaw", "wrist_pitch", "wrist_roll"))
