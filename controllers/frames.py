@@ -22,6 +22,7 @@ import numpy as np
 
 from robot_io import RobotStatus, StretchDriver, StretchKinematics, Tare, WrenchEstimate, WrenchSource
 from robot_io.kinematics import GripperLoad, gravity_wrench_from_rotation
+from robot_io.polling import collect_estimates
 from robot_io.wrench import replace_unchecked
 
 Joints = Mapping[str, float] | RobotStatus
@@ -182,22 +183,10 @@ class CompensatedWrench:
 
 
 def collect_fresh(source: WrenchSource, robot: StretchDriver, n: int, timeout: float, poll: float = 0.01) -> list[WrenchEstimate]:
-    """``n`` estimates with distinct sequence numbers, waiting in driver time (s) up to ``timeout``."""
-    if n < 1:
-        raise ValueError(f"n must be >= 1, got {n}")
-    out: list[WrenchEstimate] = []
-    last = None
-    deadline = robot.now() + timeout
-    while len(out) < n:
-        est = source.read()
-        if est is not None and est.seq != last and not est.stale:
-            out.append(est)
-            last = est.seq
-        elif robot.now() >= deadline:
-            raise TimeoutError(f"only {len(out)} of {n} fresh estimates arrived within {timeout} s")
-        else:
-            robot.sleep(poll)
-    return out
+    """``n`` fresh (not stale) estimates with distinct sequence numbers, waiting in driver time
+    (s) up to ``timeout`` (:func:`robot_io.polling.collect_estimates`; TimeoutError after)."""
+    return collect_estimates(source.read, n, now=robot.now, sleep=robot.sleep, poll=poll, timeout=timeout,
+                             accept=lambda est: not est.stale)
 
 
 #: Estimates a skill's or the wiping controller's tare averages (2 s at 30 Hz). Why: the tare's

@@ -6,7 +6,8 @@ time-out and the wait for an estimate, written once.
 - :func:`base_frame_source`: a wrench source in the robot's base frame from any source.
 - :func:`tare_timeout`: how long a tare may wait for its estimates; :func:`run_tare`: a tare
   whose estimates do not come ends the run with ``stale_estimate`` or ``no_estimate``.
-- :func:`wait_for_estimate`: poll a source until it gives an estimate one accepts.
+- :func:`wait_for_estimate`: poll a source until it gives an estimate one accepts (on the driver's
+  clock; the loop itself is :mod:`robot_io.polling`'s, shared with the live sensor).
 - :func:`wait_until_still`: sleep in control periods until the robot (or some joints) stops.
 - :func:`collect_at_rest`: hold still, skip a settle time and gather the new estimates after it.
 """
@@ -14,10 +15,10 @@ time-out and the wait for an estimate, written once.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Callable, Sequence, TypeVar
 
 from robot_io import StretchDriver, WrenchEstimate, WrenchSource
+from robot_io.polling import EstimateWait, poll_estimate
 
 from .frames import CompensatedWrench, GravityCompensation
 from .safety import NO_ESTIMATE, STALE_ESTIMATE, SafetyMonitor
@@ -110,21 +111,6 @@ def run_tare(robot: StretchDriver, monitor: SafetyMonitor, tare: Callable[[], T]
         raise ControlAbort(STALE_ESTIMATE if seen else NO_ESTIMATE, f"{prefix}{exc}") from exc
 
 
-@dataclass(frozen=True)
-class EstimateWait:
-    """How :func:`wait_for_estimate` ended.
-
-    Attributes:
-        estimate: the accepted estimate; None when the wait ended without one.
-        last: the last value read (an estimate or None).
-        seen: whether any estimate was read at all.
-    """
-
-    estimate: WrenchEstimate | None
-    last: WrenchEstimate | None
-    seen: bool
-
-
 def wait_for_estimate(
     robot: StretchDriver,
     read: Callable[[], WrenchEstimate | None],
@@ -135,25 +121,15 @@ def wait_for_estimate(
     between: Callable[[], bool] | None = None,
 ) -> EstimateWait:
     """Read ``read()`` every ``poll`` s of driver time until it gives an estimate ``accept``
-    takes (default: any estimate), for at most ``timeout`` s (default: no limit).
+    takes (default: any estimate), for at most ``timeout`` s (default: no limit):
+    :func:`robot_io.polling.poll_estimate` on the driver's clock.
 
     Each round: read; an accepted estimate ends the wait; else ``between()`` (e.g. a safety
     check) ends it when it returns True; else the deadline ends it; else sleep ``poll`` s.
     The robot is not stopped here: on a failed wait (``estimate`` None) the caller decides.
     """
-    deadline = robot.now() + timeout
-    seen = False
-    while True:
-        est = read()
-        if est is not None:
-            seen = True
-            if accept is None or accept(est):
-                return EstimateWait(est, est, True)
-        if between is not None and between():
-            return EstimateWait(None, est, seen)
-        if robot.now() >= deadline:
-            return EstimateWait(None, est, seen)
-        robot.sleep(poll)
+    return poll_estimate(read, now=robot.now, sleep=robot.sleep, poll=poll, deadline=robot.now() + timeout,
+                         accept=accept, between=between)
 
 
 def wait_until_still(

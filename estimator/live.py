@@ -28,6 +28,7 @@ from typing import Callable, Mapping, Protocol
 import numpy as np
 
 from robot_io import CameraFrame, Tare, WrenchEstimate, default_error_std
+from robot_io.polling import collect_estimates
 
 from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_number
@@ -298,36 +299,35 @@ class VisualWrenchSensor:
         """
         wait = sleep or time.sleep
         old, self.tare_state = self.tare_state, Tare()
-        samples: list[WrenchEstimate] = []
         flagged: dict[str, int] = {}
-        last_flagged_seq: int | None = None
-        deadline = self.clock() + timeout
+        last_flagged_seq: list[int | None] = [None]
+
+        def usable(est: WrenchEstimate) -> bool:
+            if est.invalid is None:
+                return True
+            if est.seq != last_flagged_seq[0]:  # the thread's newest estimate may be read twice
+                flagged[est.invalid] = flagged.get(est.invalid, 0) + 1
+                last_flagged_seq[0] = est.seq
+            return False
+
+        read = self.step if self._thread is None else self._fresh_from_thread
         try:
-            while len(samples) < n:
-                est = self.step() if self._thread is None else self._fresh_from_thread(samples)
-                if est is not None and est.invalid is not None:
-                    if est.seq != last_flagged_seq:  # the thread's newest estimate may be read twice
-                        flagged[est.invalid] = flagged.get(est.invalid, 0) + 1
-                        last_flagged_seq = est.seq
-                    est = None
-                if est is not None:
-                    samples.append(est)
-                elif self.clock() > deadline:
-                    why = f" ({sum(flagged.values())} frames flagged: {flagged})" if flagged else ""
-                    raise TimeoutError(f"only {len(samples)} of {n} usable new frames arrived within {timeout} s{why}")
-                else:
-                    wait(self.config.poll_period)
+            samples = collect_estimates(read, n, now=self.clock, sleep=wait, poll=self.config.poll_period,
+                                        timeout=timeout, accept=usable, what="usable new frames")
+        except TimeoutError as exc:
+            self.tare_state = old
+            why = f" ({sum(flagged.values())} frames flagged: {flagged})" if flagged else ""
+            raise TimeoutError(f"{exc}{why}") from None
         except BaseException:
             self.tare_state = old
             raise
         self.tare_state = Tare.from_estimates(samples)
         return self.tare_state
 
-    def _fresh_from_thread(self, samples: list[WrenchEstimate]) -> WrenchEstimate | None:
+    def _fresh_from_thread(self) -> WrenchEstimate | None:
+        """The thread's newest estimate unless it is stale (the tare's read)."""
         est = self.read()
-        if est is None or (samples and est.seq == samples[-1].seq) or est.stale:
-            return None
-        return est
+        return None if est is None or est.stale else est
 
     # ------------------------------------------------------------------ background thread
     def start(self) -> None:

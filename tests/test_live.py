@@ -86,6 +86,23 @@ def test_tare_zeroes_a_static_scene() -> None:
     np.testing.assert_allclose(sensor.read().wrench, 0.0, atol=1e-5)
 
 
+def test_a_tare_on_flagged_frames_times_out_saying_so_and_keeps_the_old_tare() -> None:
+    """A black image is flagged by the image check: such frames never enter a tare, the time-out
+    says how many were flagged and why, and the previous tare stays."""
+    clock = _Clock()
+    camera = _Camera(clock)
+    camera.image = np.zeros_like(camera.image)
+    sensor = VisualWrenchSensor(camera, TorchBackend(_net()), clock=clock)
+    before = sensor.tare_state
+
+    def sleep(dt: float) -> None:
+        clock.t += dt
+
+    with pytest.raises(TimeoutError, match=r"only 0 of 3 usable new frames arrived within 0.1 s \(\d+ frames flagged"):
+        sensor.tare(n=3, timeout=0.1, sleep=sleep)
+    assert sensor.tare_state is before
+
+
 def test_background_thread_at_camera_rate() -> None:
     t0 = time.monotonic()
     clock = lambda: time.monotonic() - t0  # noqa: E731
