@@ -23,7 +23,16 @@ simulated sensor (or takes them from the log) and prints both tables side by sid
 ``--config FILE`` reads a trials config (:class:`skills.trials.TrialsConfig`, YAML, keys as
 the options with underscores; unknown keys and wrong types are refused by name); options on
 the command line override it. Every record logs the run's resolved config under ``config``
-(all but the log's path): written to a YAML file, it repeats the run.
+(all but the log's path; with ``--estimator vfts`` its ``noise_scale`` null, as the record's,
+and its ``latency_frames`` the latency VFTS-Net's estimates had): written to a YAML file, it
+repeats the run.
+
+A mistake in the options, or in the files they name (a config, a checkpoint or ONNX model
+that is missing or unreadable, a log that cannot be written), is one line on stderr
+(``run_tasks: ...``) and exit status 2, before any trial runs. The options are checked by the
+config's own checks (:meth:`~skills.trials.TrialsConfig.check_run`), which the message names
+as the options: a task named twice, an empty task list, a negative or non-finite number, and
+``--onnx`` without ``--backend onnx`` are refused, never ignored.
 
 The log (:mod:`skills.trial_log`) is appended to, never overwritten. Each finished trial's
 record is written as one complete line in a single write and fsynced before the next trial
@@ -50,15 +59,16 @@ with no log yet says so and starts fresh.
 from __future__ import annotations
 
 import argparse
-import math
 import os
+import re
 import signal
 import sys
 import threading
 import time
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, NoReturn
 
 from skills.trial_log import (
     append_record,
@@ -75,6 +85,8 @@ from robot_io.validation import check_output_dir
 
 #: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
 EXIT_INTERRUPTED = 130
+#: Exit status of a mistake in the options or the files they name (argparse's).
+EXIT_USAGE = 2
 
 Job = tuple[str, int]
 
@@ -93,8 +105,35 @@ def _warn(message: str) -> None:
     sys.stderr.flush()
 
 
+def _fail(message: str) -> NoReturn:
+    """Say ``message`` on one line of stderr (``run_tasks: ...``) and exit with :data:`EXIT_USAGE`."""
+    _warn("; ".join(line.strip() for line in str(message).splitlines() if line.strip()))
+    raise SystemExit(EXIT_USAGE)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with every mistake (its own and the run's checks) answered by :func:`_fail`."""
+
+    def error(self, message: str) -> NoReturn:
+        _fail(message)
+
+
+def _as_options(message: str) -> str:
+    """A :class:`~skills.trials.TrialsConfig` message with its fields named as the options
+    (``TrialsConfig.noise_scale`` -> ``--noise-scale``); an option always has a value, so "or
+    None" is left out of what it expects."""
+    text = re.sub(r"TrialsConfig\.(\w+)", lambda m: "--" + m.group(1).replace("_", "-"), message)
+    return text.replace(" or None, got ", ", got ")
+
+
+def _about(option: str, path: Path, exc: BaseException) -> str:
+    """``exc``'s message, headed by the option (and its path unless the message names it)."""
+    text = str(exc)
+    return f"{option}: {text}" if str(path) in text else f"{option} {path}: {text}"
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description="Scripted VFTS task trials on the simulated Stretch.")
+    parser = _Parser(description="Scripted VFTS task trials on the simulated Stretch.")
     parser.add_argument("--config", type=Path, default=None,
                         help="a trials config (YAML; keys as these options, with underscores: trials, tasks, seed, "
                              "noise_scale, ...); options given here override it. Each log record holds the run's "
@@ -124,50 +163,34 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         try:
             cfg = TrialsConfig.from_yaml(known.config)
         except (OSError, ValueError, TypeError) as exc:
-            parser.error(f"--config {known.config}: {exc}")
+            _fail(_about("--config", known.config, exc))
         parser.set_defaults(**_defaults_from(cfg))
     args = parser.parse_args(argv)
-    tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
-    unknown = [t for t in tasks if t not in TASKS]
-    if unknown:
-        parser.error(f"unknown task(s) {', '.join(unknown)}; choose from {', '.join(TASKS)}")
-    if not tasks:
-        parser.error(f"--tasks is empty; choose from {', '.join(TASKS)}")
-    if args.trials < 1:
-        parser.error("--trials must be at least 1")
-    if not (math.isfinite(args.noise_scale) and args.noise_scale >= 0):
-        parser.error(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
+    args.tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
+    try:  # the config's checks, once, with its fields named as the options
+        config_of(args).check_run()
+    except ValueError as exc:
+        _fail(_as_options(str(exc)))
     if args.estimator == "vfts" and args.noise_scale != 1.0 and not args.beside_sim:
-        parser.error("--noise-scale scales the simulated sensor's error; with --estimator vfts it applies only to "
-                     "the simulated-sensor run beside it (--beside-sim)")
-    if args.seed < 0:
-        parser.error(f"--seed must be >= 0, got {args.seed}")
-    if args.backend == "onnx" and args.onnx is None:
-        parser.error("--backend onnx needs --onnx PATH (a model written by vfts-export)")
-    if args.onnx is not None and args.backend != "onnx":
-        parser.error("--onnx is read only by --backend onnx; add --backend onnx (or drop --onnx)")
+        _fail("--noise-scale scales the simulated sensor's error; with --estimator vfts it applies only to "
+              "the simulated-sensor run beside it (--beside-sim)")
     if args.onnx is not None and not args.onnx.is_file():
-        parser.error(f"ONNX model not found: {args.onnx}")
-    if args.estimator == "vfts" and args.checkpoint is None:
-        parser.error("--estimator vfts needs --checkpoint PATH")
+        _fail(f"ONNX model not found: {args.onnx}")
     if args.checkpoint is not None and not args.checkpoint.is_file():
-        parser.error(f"checkpoint not found: {args.checkpoint}")
+        _fail(f"checkpoint not found: {args.checkpoint}")
     if args.beside_sim and args.estimator != "vfts":
-        parser.error("--beside-sim compares VFTS-Net with the simulated sensor; give --estimator vfts")
-    if args.latency_frames is not None and args.latency_frames < (1 if args.estimator == "vfts" else 0):
-        parser.error("--latency-frames must be >= 1 with --estimator vfts (an estimate follows its frame), >= 0 otherwise")
+        _fail("--beside-sim compares VFTS-Net with the simulated sensor; give --estimator vfts")
     args.requested_gripper = args.gripper
     args.gripper = args.gripper or "tendon"
     args.inference_ms = None
     if args.log.is_dir():
-        parser.error(f"--log {args.log} is a directory; give a file path")
+        _fail(f"--log {args.log} is a directory; give a file path")
     try:
         check_output_dir(args.log.parent, "--log folder")
     except ValueError as exc:
-        parser.error(str(exc))
+        _fail(str(exc))
     if args.log.exists() and not os.access(args.log, os.W_OK):
-        parser.error(f"--log {args.log} is not writable")
-    args.tasks = list(dict.fromkeys(tasks))  # a task named twice runs once
+        _fail(f"--log {args.log} is not writable")
     return args
 
 
@@ -175,6 +198,8 @@ def _defaults_from(cfg: TrialsConfig) -> dict[str, object]:
     """A trials config as the parser's defaults (the options' own types)."""
     values = cfg.to_dict()
     values["tasks"] = ",".join(cfg.tasks)
+    if values["noise_scale"] is None:  # what a VFTS-Net run logs: the simulated sensor's default
+        values["noise_scale"] = 1.0
     values["log"] = Path(cfg.log)
     for key in ("checkpoint", "onnx"):
         values[key] = Path(values[key]) if values[key] is not None else None
@@ -182,13 +207,24 @@ def _defaults_from(cfg: TrialsConfig) -> dict[str, object]:
 
 
 def config_of(args: argparse.Namespace) -> TrialsConfig:
-    """The run's resolved trials config (what ``--config`` reads back to repeat it)."""
+    """The run's trials config as requested (its values checked as the config checks them)."""
     return TrialsConfig(
         trials=args.trials, tasks=tuple(args.tasks), seed=args.seed, noise_scale=args.noise_scale,
         latency_frames=args.latency_frames, gripper=getattr(args, "requested_gripper", None),
         estimator=args.estimator, checkpoint=_path_field(args.checkpoint), backend=args.backend,
         onnx=_path_field(args.onnx), log=str(args.log), robot=args.robot,
     )
+
+
+def logged_config(args: argparse.Namespace) -> dict[str, object]:
+    """The run's resolved config as each record logs it under ``config`` (what ``--config``
+    reads back to repeat it): all but the log's path, and with ``--estimator vfts`` the noise
+    scale null, as the record's own ``noise_scale`` (the simulated sensor's error does not apply;
+    the latency is the one VFTS-Net's estimates were delivered with, measured or given)."""
+    cfg = config_of(args)
+    if args.estimator == "vfts":
+        cfg = replace(cfg, noise_scale=None)
+    return {k: v for k, v in cfg.to_dict().items() if k != "log"}
 
 
 def _sensor_factory(args: argparse.Namespace):
@@ -206,16 +242,29 @@ def _sensor_factory(args: argparse.Namespace):
 
 def _prepare_vfts(args: argparse.Namespace) -> None:
     """Read the checkpoint's gripper and, unless ``--latency-frames`` was given, measure the
-    inference time on one simulated frame and turn it into whole camera frames of latency."""
+    inference time on one simulated frame and turn it into whole camera frames of latency.
+
+    A checkpoint or ONNX model that cannot be read, or a ``--gripper`` other than the
+    checkpoint's, is one line on stderr and exit status 2 (before any trial runs).
+    """
+    from estimator.backends import make_backend
     from estimator.checkpoint import load_checkpoint
     from estimator.live import LiveConfig, VisualWrenchSensor, inference_seconds, simulated_delay
     from skills.trials import make_robot
 
-    _, meta = load_checkpoint(args.checkpoint)
+    try:
+        _, meta = load_checkpoint(args.checkpoint)
+    except (OSError, ValueError) as exc:
+        _fail(_about("--checkpoint", args.checkpoint, exc))
     requested = getattr(args, "requested_gripper", None)
     if requested is not None and requested != meta.gripper:
-        raise SystemExit(f"run_tasks: --gripper {requested} but {args.checkpoint} was trained on the "
-                         f"{meta.gripper} gripper; drop --gripper (the checkpoint's is used)")
+        _fail(f"--gripper {requested} but {args.checkpoint} was trained on the "
+              f"{meta.gripper} gripper; drop --gripper (the checkpoint's is used)")
+    if args.backend == "onnx":  # read now, not in the first trial
+        try:
+            make_backend("onnx", onnx_path=args.onnx)
+        except (ImportError, OSError, ValueError) as exc:
+            _fail(_about("--onnx", args.onnx, exc))
     args.gripper = meta.gripper
     if args.latency_frames is None:
         robot = make_robot(args.tasks[0], 0, _settings(args))
@@ -314,10 +363,12 @@ def _run_jobs(args: argparse.Namespace, todo: list[Job], records: dict[Job, dict
     """Run ``todo``, appending each record to the log (durably) and to ``records``."""
     sensor = _sensor_factory(args)
     settings = _settings(args)
-    # the log's own path is left out: a repeated run chooses its log
-    fields = {**run_fields(args), "config": {k: v for k, v in config_of(args).to_dict().items() if k != "log"}}
+    fields = {**run_fields(args), "config": logged_config(args)}
     started = time.perf_counter()
-    fd = open_for_append(args.log)
+    try:
+        fd = open_for_append(args.log)
+    except OSError as exc:
+        _fail(_about("--log", args.log, exc))
     try:
         for n, (task, i) in enumerate(todo):
             _progress(n, len(todo), started, task)
@@ -349,10 +400,7 @@ def main(argv: list[str] | None = None) -> int:
     jobs = _requested_jobs(args)
     if args.estimator == "vfts":
         _prepare_vfts(args)
-        measured = f"measured {args.inference_ms:.1f} ms per frame, " if args.inference_ms is not None else ""
-        print(f"VFTS-Net ({args.backend}, {args.gripper} gripper): {measured}estimates delivered "
-              f"{args.latency_frames} camera frame(s) ({1000 * args.latency_frames / CAMERA_RATE_HZ:.0f} ms) "
-              "after their frame's capture", flush=True)
+        print(vfts_line(args), flush=True)
     runs = [args]
     if args.beside_sim:
         sim = argparse.Namespace(**{**vars(args), "estimator": "sim", "latency_frames": None,
@@ -364,8 +412,11 @@ def main(argv: list[str] | None = None) -> int:
         resumed = 0
         started = time.perf_counter()
         try:
-            _open_log(run.log)
-            records = _resumed(run, jobs) if run.resume else {}
+            try:
+                _open_log(run.log)
+                records = _resumed(run, jobs) if run.resume else {}
+            except OSError as exc:  # e.g. a log that cannot be read
+                _fail(_about("--log", run.log, exc))
             resumed = len(records)
             todo = [job for job in jobs if job not in records]
             _run_jobs(run, todo, records)
@@ -374,12 +425,12 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_INTERRUPTED
         wall = time.perf_counter() - started
         table = format_summary(summarize(records[job] for job in jobs))
-        label = "VFTS-Net on the simulated camera" if run.estimator == "vfts" else "simulated sensor"
+        label = ("VFTS-Net on the simulated camera" if run.estimator == "vfts"
+                 else f"simulated sensor at noise scale {run.noise_scale:g}")
         tables.append((label, table, wall))
         if not args.beside_sim:
             print(table)
-            on = "on VFTS-Net" if run.estimator == "vfts" else f"at noise scale {run.noise_scale:g}"
-            print(f"\n{len(jobs)} trials {on} (seed {run.seed}) in {wall:.1f} s wall; log: {run.log}")
+            print(f"\n{len(jobs)} trials {ran_on(run)} (seed {run.seed}) in {wall:.1f} s wall; log: {run.log}")
             noise = noise_range(records[job] for job in jobs)
             if noise is not None:
                 print(f"force noise at rest, as the skills' tares measured it: {noise[0]:.2f}-{noise[1]:.2f} N")
@@ -389,6 +440,24 @@ def main(argv: list[str] | None = None) -> int:
         print(_side_by_side(tables))
         print(f"\n{len(jobs)} trials each (seed {args.seed}); log: {args.log}")
     return 0
+
+
+def vfts_line(args: argparse.Namespace) -> str:
+    """What a VFTS-Net run says before its trials: the backend, the gripper, and the latency its
+    estimates are delivered with (the inference time measured here, or ``--latency-frames``)."""
+    how = (f"measured {args.inference_ms:.1f} ms per frame, " if args.inference_ms is not None
+           else "latency as --latency-frames gives it, ")
+    return (f"VFTS-Net ({args.backend}, {args.gripper} gripper): {how}estimates delivered "
+            f"{args.latency_frames} camera frame(s) ({1000 * args.latency_frames / CAMERA_RATE_HZ:.0f} ms) "
+            "after their frame's capture")
+
+
+def ran_on(run: argparse.Namespace) -> str:
+    """What the summary's last line says the trials ran on: the simulated sensor at its noise
+    scale, or VFTS-Net with its latency (its error is its own: no noise scale)."""
+    if run.estimator == "vfts":
+        return f"on VFTS-Net ({run.latency_frames} camera frame(s) latency)"
+    return f"at noise scale {run.noise_scale:g}"
 
 
 def _side_by_side(tables: list[tuple[str, str, float]]) -> str:

@@ -69,7 +69,10 @@ class TrialsConfig(ConfigBase):
     Attributes:
         trials: trials per task (>= 1; the paper: 10).
         tasks: the tasks, each once, from :data:`TASKS`.
-        seed, noise_scale, latency_frames, gripper: as :class:`TrialSettings`.
+        seed, latency_frames, gripper: as :class:`TrialSettings` (``latency_frames`` >= 1
+            with ``estimator: vfts``: an estimate follows its frame).
+        noise_scale: as :class:`TrialSettings`; None where it does not apply: a VFTS-Net run
+            logs null (the simulated sensor's error is not its error), read back as 1.
         estimator: ``"sim"`` (the simulated VFTS-like sensor) or ``"vfts"`` (VFTS-Net on the
             simulated camera, with ``checkpoint``).
         checkpoint: a VFTS-Net checkpoint (``estimator: vfts``).
@@ -82,7 +85,7 @@ class TrialsConfig(ConfigBase):
     trials: int = 10
     tasks: tuple[str, ...] = TASKS
     seed: int = 0
-    noise_scale: float = 1.0
+    noise_scale: float | None = 1.0
     latency_frames: int | None = None
     gripper: Literal["tendon", "pneumatic"] | None = None
     estimator: Literal["sim", "vfts"] = "sim"
@@ -103,13 +106,32 @@ class TrialsConfig(ConfigBase):
             raise ValueError(f"TrialsConfig.tasks: unknown task(s) {', '.join(unknown)}; choose from {', '.join(TASKS)}")
         twice = sorted({t for t in self.tasks if self.tasks.count(t) > 1})
         if twice:
-            raise ValueError(f"TrialsConfig.tasks names {', '.join(twice)} more than once")
+            raise ValueError(f"TrialsConfig.tasks names {', '.join(twice)} more than once; give each task once")
         if self.seed < 0:
             raise ValueError(f"TrialsConfig.seed must be >= 0, got {self.seed}")
-        if self.noise_scale < 0:
+        if self.noise_scale is not None and self.noise_scale < 0:
             raise ValueError(f"TrialsConfig.noise_scale must be >= 0, got {self.noise_scale}")
         if self.latency_frames is not None and self.latency_frames < 0:
             raise ValueError(f"TrialsConfig.latency_frames must be >= 0, got {self.latency_frames}")
+
+    def check_run(self) -> None:
+        """Raise ValueError naming the fields when they do not make a run together.
+
+        Kept out of ``__post_init__`` so that a config file may leave a part to the command line
+        (e.g. ``estimator: vfts`` in the file, ``--checkpoint`` given when it runs); the CLI
+        checks the resolved config with it once.
+        """
+        vfts = self.estimator == "vfts"
+        if vfts and self.checkpoint is None:
+            raise ValueError("TrialsConfig.estimator vfts needs TrialsConfig.checkpoint (a VFTS-Net checkpoint file)")
+        if self.backend == "onnx" and self.onnx is None:
+            raise ValueError("TrialsConfig.backend onnx needs TrialsConfig.onnx (a model written by vfts-export)")
+        if self.onnx is not None and self.backend != "onnx":
+            raise ValueError("TrialsConfig.onnx is read only by TrialsConfig.backend onnx; add TrialsConfig.backend "
+                             "onnx (or drop TrialsConfig.onnx)")
+        if vfts and self.latency_frames is not None and self.latency_frames < 1:
+            raise ValueError(f"TrialsConfig.latency_frames must be >= 1 with TrialsConfig.estimator vfts (an estimate "
+                             f"follows its frame), got {self.latency_frames}")
 
 
 def trial_seed(base: int, task: str, index: int) -> int:

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from skills.trials import TASKS, TrialSettings, format_summary, run_trial, summarize
 
@@ -112,36 +113,143 @@ def test_bad_arguments_are_refused(monkeypatch, capsys) -> None:
     assert "unknown task(s) juggle" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--tasks", ""], "--tasks is empty"),
-    (["--noise-scale", "nan"], "--noise-scale must be a finite number >= 0, got nan"),
-    (["--noise-scale", "-1"], "--noise-scale must be a finite number >= 0"),
-    (["--seed", "-3"], "--seed must be >= 0, got -3"),
-    (["--backend", "onnx"], "--backend onnx needs --onnx PATH"),
-    (["--onnx", "model.onnx"], "--onnx is read only by --backend onnx"),
-    (["--backend", "onnx", "--onnx", "no/such/model.onnx"], "ONNX model not found: no/such/model.onnx"),
-])
-def test_each_argument_mistake_is_one_line_and_exit_status_2(argv, message, capsys) -> None:
+def _one_line_error(capsys) -> str:
+    """The stderr of a refused run: exactly one line, ``run_tasks: ...``, no traceback."""
+    err = capsys.readouterr().err
+    assert err.startswith("run_tasks: ") and err.endswith("\n") and err.count("\n") == 1, err
+    assert "Traceback" not in err and "usage:" not in err
+    return err
+
+
+def _refused(argv, capsys) -> str:
     ns = runpy.run_path(str(SCRIPT))
     with pytest.raises(SystemExit) as done:
         ns["parse_args"](argv)
     assert done.value.code == 2
-    err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err
+    return _one_line_error(capsys)
+
+
+# the config's own checks (skills.trials.TrialsConfig), its fields named as the options
+@pytest.mark.parametrize("argv, message", [
+    (["--tasks", ""], "--tasks is empty; choose from grasp, cover, forearm, thigh"),
+    (["--tasks", ","], "--tasks is empty"),
+    (["--tasks", "grasp,juggle"], "--tasks: unknown task(s) juggle; choose from"),
+    (["--tasks", "grasp,cover,grasp"], "--tasks names grasp more than once; give each task once"),
+    (["--trials", "0"], "--trials must be at least 1, got 0"),
+    (["--noise-scale", "nan"], "--noise-scale: expected a finite float, got nan"),
+    (["--noise-scale", "inf"], "--noise-scale: expected a finite float, got inf"),
+    (["--noise-scale", "-1"], "--noise-scale must be >= 0, got -1.0"),
+    (["--seed", "-3"], "--seed must be >= 0, got -3"),
+    (["--latency-frames", "-1"], "--latency-frames must be >= 0, got -1"),
+    (["--estimator", "vfts", "--checkpoint", "net.pt", "--latency-frames", "0"],
+     "--latency-frames must be >= 1 with --estimator vfts (an estimate follows its frame), got 0"),
+    (["--backend", "onnx"], "--backend onnx needs --onnx (a model written by vfts-export)"),
+    (["--onnx", "model.onnx"], "--onnx is read only by --backend onnx; add --backend onnx (or drop --onnx)"),
+    (["--estimator", "vfts"], "--estimator vfts needs --checkpoint (a VFTS-Net checkpoint file)"),
+    # the files the options name, and argparse's own mistakes
+    (["--backend", "onnx", "--onnx", "no/such/model.onnx"], "ONNX model not found: no/such/model.onnx"),
+    (["--estimator", "vfts", "--checkpoint", "no/such/net.pt"], "checkpoint not found: no/such/net.pt"),
+    (["--seed", "abc"], "argument --seed: invalid int value: 'abc'"),
+    (["--estimator", "onnx"], "argument --estimator: invalid choice: 'onnx'"),
+])
+def test_each_argument_mistake_is_one_line_and_exit_status_2(argv, message, capsys) -> None:
+    assert message in _refused(argv, capsys)
+
+
+def test_a_mistake_from_the_command_line_is_one_line_and_exit_status_2(tmp_path) -> None:
+    """As a user runs it: no usage block, no traceback, status 2, nothing logged."""
+    done = subprocess.run([sys.executable, str(SCRIPT), "--tasks", "grasp,grasp", "--log", str(tmp_path / "x.jsonl")],
+                          cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr == "run_tasks: --tasks names grasp more than once; give each task once\n"
+    assert not (tmp_path / "x.jsonl").exists()
 
 
 def test_a_log_path_that_cannot_be_created_is_one_line(tmp_path, capsys) -> None:
     (tmp_path / "a_file").write_text("x")
+    err = _refused(["--log", str(tmp_path / "a_file" / "tasks.jsonl")], capsys)
+    assert f"--log folder {tmp_path / 'a_file'} is a file, not a folder" in err
+    err = _refused(["--log", str(tmp_path)], capsys)
+    assert f"--log {tmp_path} is a directory; give a file path" in err
+
+
+def test_a_log_in_an_unwritable_folder_or_an_unwritable_log_is_one_line(tmp_path, monkeypatch, capsys) -> None:
+    # os.access is asked (as root a chmod would not stop the writes): the folder, then the file, refuse
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    (folder / "old.jsonl").write_text("")
+    monkeypatch.setattr("os.access", lambda path, mode: Path(path) != folder)
+    assert f"--log folder {folder} is not writable" in _refused(["--log", str(folder / "tasks.jsonl")], capsys)
+    monkeypatch.setattr("os.access", lambda path, mode: Path(path) != folder / "old.jsonl")
+    assert f"--log {folder / 'old.jsonl'} is not writable" in _refused(["--log", str(folder / "old.jsonl")], capsys)
+
+
+def test_a_task_named_twice_is_refused_not_run_once(capsys) -> None:
+    assert "--tasks names grasp more than once" in _refused(["--tasks", "grasp,grasp, cover"], capsys)
     ns = runpy.run_path(str(SCRIPT))
+    assert ns["parse_args"](["--tasks", " grasp, cover"]).tasks == ["grasp", "cover"]
+
+
+@pytest.fixture(scope="module")
+def tiny_checkpoint(tmp_path_factory) -> Path:
+    """An untrained VFTS-Net checkpoint of the tendon gripper."""
+    import torch
+
+    from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
+    from estimator.checkpoint import library_version
+
+    torch.manual_seed(0)
+    ckpt = tmp_path_factory.mktemp("ckpt") / "net.pt"
+    meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
+                          target_mean=None, residual_cov=None, library_version=library_version())
+    save_checkpoint(ckpt, VFTSNet().eval(), meta)
+    return ckpt
+
+
+@pytest.mark.parametrize("extra, message", [
+    ([], "--checkpoint: checkpoint '{bad}' is not a readable checkpoint"),
+    (["--backend", "onnx", "--onnx", "{bad}"], "--onnx: {bad} is not a readable ONNX model"),
+    (["--gripper", "pneumatic"], "--gripper pneumatic but {ckpt} was trained on the tendon gripper; drop --gripper"),
+])
+def test_a_checkpoint_or_model_that_cannot_be_used_is_one_line_before_any_trial(extra, message, tiny_checkpoint,
+                                                                                tmp_path, capsys) -> None:
+    pytest.importorskip("onnxruntime")
+    bad = tmp_path / "garbage.bin"
+    bad.write_bytes(b"not a model")
+    ckpt = bad if not extra else tiny_checkpoint
+    extra = [a.format(bad=bad) for a in extra]
+    ns = runpy.run_path(str(SCRIPT))
+    args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--latency-frames", "1",
+                             "--log", str(tmp_path / "x.jsonl"), *extra])
     with pytest.raises(SystemExit) as done:
-        ns["parse_args"](["--log", str(tmp_path / "a_file" / "tasks.jsonl")])
+        ns["_prepare_vfts"](args)
     assert done.value.code == 2
-    assert f"--log folder {tmp_path / 'a_file'} is a file, not a folder" in capsys.readouterr().err
+    assert message.format(bad=bad, ckpt=ckpt) in _one_line_error(capsys)
 
 
-def test_a_task_named_twice_runs_once() -> None:
+def test_a_vfts_run_logs_and_prints_no_noise_scale_but_its_latency(tiny_checkpoint, tmp_path) -> None:
+    """VFTS-Net's error is its own: its config logs the noise scale null (as the record does) and
+    reads back as a run of the same settings; the latency it prints and logs is its own."""
+    from skills.trials import TrialsConfig
+
     ns = runpy.run_path(str(SCRIPT))
-    assert ns["parse_args"](["--tasks", "grasp,grasp, cover"]).tasks == ["grasp", "cover"]
+    args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(tiny_checkpoint), "--latency-frames", "3"])
+    logged = ns["logged_config"](args)
+    assert logged["noise_scale"] is None and ns["run_fields"](args)["noise_scale"] is None
+    assert logged["latency_frames"] == 3 and "log" not in logged
+    again = tmp_path / "again.yaml"
+    again.write_text(yaml.safe_dump(logged))
+    assert TrialsConfig.from_yaml(again).noise_scale is None
+    back = ns["parse_args"](["--config", str(again)])  # the logged config repeats the run
+    assert ns["logged_config"](back) == logged and back.noise_scale == 1.0
+    assert ns["ran_on"](args) == "on VFTS-Net (3 camera frame(s) latency)"
+    assert "noise" not in ns["vfts_line"](args)
+    assert "latency as --latency-frames gives it, estimates delivered 3 camera frame(s) (100 ms)" in ns["vfts_line"](args)
+    args.inference_ms = 40.0
+    assert "measured 40.0 ms per frame, estimates delivered 3" in ns["vfts_line"](args)
+    # the simulated sensor's run logs and prints its noise scale
+    sim = ns["parse_args"](["--noise-scale", "2"])
+    assert ns["logged_config"](sim)["noise_scale"] == 2.0 and ns["ran_on"](sim) == "at noise scale 2"
 
 
 def test_vfts_estimator_option(tmp_path, monkeypatch, capsys) -> None:
@@ -374,24 +482,6 @@ def test_records_from_the_earlier_error_model_are_not_resumed_as_this_one(tmp_pa
     assert not settings_match(old, {"estimator": "sim", "sensor_error": list(uninterrupted[("grasp", 0)]["sensor_error"])})
 
 
-def test_a_gripper_other_than_the_checkpoints_is_refused(tmp_path) -> None:
-    import torch
-
-    from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
-    from estimator.checkpoint import library_version
-
-    torch.manual_seed(0)
-    ckpt = tmp_path / "net.pt"
-    meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
-                          target_mean=None, residual_cov=None, library_version=library_version())
-    save_checkpoint(ckpt, VFTSNet().eval(), meta)
-    ns = runpy.run_path(str(SCRIPT))
-    args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--gripper", "pneumatic",
-                             "--latency-frames", "1"])
-    with pytest.raises(SystemExit, match="--gripper pneumatic but .* was trained on the tendon gripper"):
-        ns["_prepare_vfts"](args)
-
-
 def test_a_trials_config_runs_and_a_logged_config_repeats_the_run(tmp_path, monkeypatch, capsys) -> None:
     import yaml
 
@@ -415,15 +505,18 @@ def test_a_trials_config_runs_and_a_logged_config_repeats_the_run(tmp_path, monk
     ("trials: two\n", ["trials", "int"]),
     ("tasks: [grasp, grasp]\n", ["grasp", "more than once"]),
     ("noise_scale: .nan\n", ["noise_scale", "finite"]),
-    ("trials: [1\n", ["line"]),
+    ("trials: [1\n", ["line", "not valid YAML"]),
+    ("- 1\n", ["must hold a mapping"]),
+    (None, ["TrialsConfig file not found"]),
 ])
 def test_a_bad_trials_config_is_one_clear_error(tmp_path, monkeypatch, capsys, text, words) -> None:
     cfg = tmp_path / "trials.yaml"
-    cfg.write_text(text)
+    if text is not None:
+        cfg.write_text(text)
     monkeypatch.setattr(sys, "argv", ["run_tasks.py", "--config", str(cfg), "--log", str(tmp_path / "x.jsonl")])
     with pytest.raises(SystemExit) as done:
         runpy.run_path(str(ROOT / "examples" / "run_tasks.py"), run_name="__main__")
     assert done.value.code == 2
-    err = capsys.readouterr().err
-    assert all(w in err for w in words), err
+    err = _one_line_error(capsys)
+    assert all(w in err for w in words) and str(cfg) in err and err.count(str(cfg)) == 1, err
     assert not (tmp_path / "x.jsonl").exists()
