@@ -169,8 +169,20 @@ def test_the_default_start_is_a_height_over_the_bed() -> None:
         assert np.linalg.norm(r.true_contact_wrench()) == 0.0  # nothing touches at the start
     assert max(heights) - min(heights) < 1e-9 and 0.10 < heights[0] < 0.15
     assert MockStretch(seed=0, scene=SceneConfig(bed_height=0.75), lift=0.9).get_status().position("lift") == 0.9
-    with pytest.raises(JointLimitError, match="lift"):  # a bed the default start cannot clear is named
-        MockStretch(seed=0, scene=SceneConfig(bed_height=0.95))
+    # a bed the default start cannot clear is refused by the scene, naming the lift's reach
+    with pytest.raises(ValueError, match=r"SceneConfig.bed_height = 0.95 is outside .* \[0.2, 0.9\] .*lift reaches 1.1 m"):
+        SceneConfig(bed_height=0.95)
+    top = MockStretch(seed=0, scene=SceneConfig(bed_height=0.9), sensor=NOISELESS)  # the highest bed: lift at the top
+    assert top.get_status().position("lift") == pytest.approx(top.joint_specs["lift"].upper)
+
+
+def test_the_scenes_bed_bound_is_the_default_starts_reach() -> None:
+    from robot_io.sim.mock import DEFAULT_START, DEFAULT_START_BED_HEIGHT
+    from robot_io.sim.scene import _RANGES, LIFT_MAX_M, START_LIFT_OVER_BED_M
+
+    assert START_LIFT_OVER_BED_M == pytest.approx(DEFAULT_START["lift"] - DEFAULT_START_BED_HEIGHT)
+    assert _RANGES["bed_height"][1] == pytest.approx(LIFT_MAX_M - START_LIFT_OVER_BED_M)
+    assert LIFT_MAX_M == MockStretch(seed=0, sensor=NOISELESS).joint_specs["lift"].upper
 
 
 def test_start_pose_and_config_are_validated() -> None:

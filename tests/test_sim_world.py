@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -381,13 +382,64 @@ def test_limb_config_validation(kwargs, field) -> None:
         LimbConfig(**{**base, **kwargs})
 
 
-@pytest.mark.parametrize("field, value", [("bed_height", 5.0), ("bed_height", 0.05), ("mattress_stiffness", 1e9),
-                                          ("skin_stiffness", 1.0), ("mattress_friction", 3.0), ("blanket_mass", 50.0)])
-def test_scene_parameters_outside_what_the_simulator_represents_are_refused(field, value) -> None:
-    with pytest.raises(ValueError, match=re.escape(f"SceneConfig.{field} = {value:g} is outside what the simulator represents")):
+@pytest.mark.parametrize("field, value, why, fine", [
+    ("bed_height", 5.0, "[0.2, 0.9] (m: the default start holds the lift 0.2 m above the bed, and the lift reaches 1.1 m",
+     0.75),
+    ("bed_height", 0.05, "[0.2, 0.9]", 0.45),
+    ("mattress_stiffness", 1e9, "[100, 20000] (N/m per contact sphere: stiffer, one 10 ms physics step at 1.5 cm/s "
+                                "jumps the force past the 3 N contact threshold", 4000.0),
+    ("skin_stiffness", 1.0, "[100, 20000]", 200.0),
+    ("tether_stiffness", 1e6, "[10, 20000]", 750.0),
+    ("mattress_damping", 1e4, "[0, 200] (N·s/m: more, the damping alone at 1.5 cm/s exceeds the 3 N", 50.0),
+    ("skin_damping", 300.0, "[0, 200]", 0.0),
+    ("tether_damping", 1e3, "[0, 200]", 20.0),
+    ("mattress_friction", 3.0, "[0, 2] (a friction coefficient", 1.0),
+    ("blanket_friction", 2.5, "[0, 2]", 0.1),
+    ("blanket_mass", 50.0, "[0, 10] (kg", 2.5),
+    ("blanket_thickness", 0.02, "pinched to 2 layers (0.04 m), which must stay within pinch_aperture + release_margin "
+                                "(0.03 m)", 0.015),
+    ("hang_length", 3.0, "(0, 2] (m: the blanket hangs from the gripper by at most the bed's length", 1.0),
+])
+def test_scene_parameters_outside_what_the_simulator_represents_are_refused(field, value, why, fine) -> None:
+    """The message names the parameter, its value, the range and why; the ranges a lab meets pass."""
+    with pytest.raises(ValueError) as refused:
         SceneConfig(**{field: value})
-    SceneConfig(**{field: {"bed_height": 0.75, "mattress_stiffness": 4000.0, "skin_stiffness": 200.0,
-                           "mattress_friction": 1.0, "blanket_mass": 2.5}[field]})  # the ranges a lab meets pass
+    assert f"SceneConfig.{field} = {value:g} is outside what the simulator represents: " in str(refused.value)
+    assert why in str(refused.value)
+    assert getattr(SceneConfig(**{field: fine}), field) == fine
+
+
+@pytest.mark.parametrize("radius", [0.005, 0.3])
+def test_a_limb_outside_what_the_simulator_represents_is_refused(radius) -> None:
+    with pytest.raises(ValueError, match=re.escape(f"LimbConfig('fa').radius_end = {radius:g} is outside what the "
+                                                   "simulator represents: [0.01, 0.15] (m: thinner than the gripper's")):
+        LimbConfig("fa", (0.5, -0.5), (0.3, -0.5), 0.04, radius)
+
+
+def test_every_scene_the_randomizations_draw_is_one_the_simulator_represents() -> None:
+    """The trials' seeded scenes (SceneConfig.randomized) and bench_scenes' wide ones, at the
+    ends of their ranges too, pass the bounds."""
+    import runpy
+    from pathlib import Path
+
+    heights = [SceneConfig.randomized(np.random.default_rng(seed)).bed_height for seed in range(300)]
+    assert 0.55 <= min(heights) < max(heights) <= 0.65  # the bounds did not clip or refuse any
+    bench = runpy.run_path(str(Path(__file__).parents[1] / "benchmarks" / "bench_scenes.py"))
+    wide = [bench["wide_scene"](np.random.default_rng(seed))[0] for seed in range(300)]
+    assert max(sc.mattress_stiffness for sc in wide) > 3000.0 and min(sc.skin_stiffness for sc in wide) < 300.0
+
+    for end in (0, 1):  # every draw at one end of its range
+        drawn = {r.name: (r.low, r.high)[end] for r in bench["RANGES"]}
+        scene = SceneConfig()
+        k = 1.1 if end else 0.9
+        limbs = tuple(replace(lb, radius_start=lb.radius_start * k * drawn["limb_scale"],
+                              radius_end=lb.radius_end * k * drawn["limb_scale"]) for lb in scene.limbs)
+        built = replace(scene, bed_height=drawn["bed_height"], limbs=limbs, mattress_stiffness=drawn["mattress_stiffness"],
+                skin_stiffness=drawn["skin_stiffness"], blanket_mass=drawn["blanket_mass"],
+                tether_stiffness=300.0 * drawn["blanket_mass"], mattress_friction=drawn["friction"],
+                skin_friction=drawn["friction"], blanket_friction=drawn["friction"])
+        assert (built.bed_height, built.mattress_stiffness) == (drawn["bed_height"], drawn["mattress_stiffness"])
+        assert replace(scene, bed_height=scene.bed_height + (0.05 if end else -0.05)).bed_height != scene.bed_height
 
 
 def test_bad_step_inputs_raise() -> None:

@@ -30,17 +30,16 @@ from ..wipe_plan import CLOTH_RADIUS_M
 from .camera import SimCameraConfig, render_gripper_image
 from .contact import ContactSphere, GripperState, wrench_about
 from .joint_motion import JointMotion
-from .scene import SceneConfig
+from .scene import PINCHED_LAYERS, SceneConfig
 from .sensor import SimSensorConfig, SimulatedWrenchSensor
 from .world import World
 
 _LIFT, _ARM, _YAW, _PITCH, _ROLL = (JOINTS.index(n) for n in ("lift", "arm", "wrist_yaw", "wrist_pitch", "wrist_roll"))
 
 FINGERTIP_RADIUS_M = 0.012
-#: Layers of blanket the fingertips pinch when they grasp its edge: a closing gripper stops at
-#: this many blanket thicknesses (1 cm for the default 5 mm blanket), as fingers do on cloth,
-#: so the aperture after closing tells a held blanket from an empty grasp.
-PINCHED_LAYERS = 2
+# PINCHED_LAYERS (from .scene): layers of blanket the fingertips pinch when they grasp its edge:
+# a closing gripper stops at this many blanket thicknesses (1 cm for the default 5 mm blanket),
+# as fingers do on cloth, so the aperture after closing tells a held blanket from an empty grasp.
 CAMERA_RATE_HZ = 30.0
 
 

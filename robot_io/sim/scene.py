@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from ..specs import stretch_joint_specs
 from ..typed_config import ConfigBase, check_fields
 from ..validation import check_number
 
@@ -54,6 +55,11 @@ class LimbConfig(ConfigBase):
             object.__setattr__(self, attr, (float(xy[0]), float(xy[1])))
         for attr in ("radius_start", "radius_end", "marker_phi_max", "marker_s_max"):
             _check(o, attr, getattr(self, attr), positive=True)
+        lo, hi, why = LIMB_RADIUS_RANGE
+        for attr in ("radius_start", "radius_end"):
+            v = getattr(self, attr)
+            if not lo <= v <= hi:
+                raise ValueError(f"{o}.{attr} = {v:g} is outside what the simulator represents: [{lo:g}, {hi:g}] ({why})")
         _check(o, "marker_s_min", self.marker_s_min, nonneg=True)
         if self.length <= 1e-6:
             raise ValueError(f"{o}: start and end must differ (length {self.length:.3g} m)")
@@ -81,23 +87,64 @@ _POSITIVE = frozenset({"mattress_stiffness", "skin_stiffness", "tether_stiffness
                        "wipe_radius", "blanket_mass", "hang_length", "pinch_aperture", "grasp_band_x", "slip_force"})
 _SIGNED = frozenset({"bed_x_min", "bed_x_max", "bed_y_min", "bed_y_max", "blanket_foot_x", "blanket_top_x",
                      "cover_target_x"})
+#: The lift's highest position (m), :func:`robot_io.specs.stretch_joint_specs` (stretch_body's 1.1 m).
+LIFT_MAX_M = stretch_joint_specs()["lift"].upper
+#: How far above the bed height the simulated Stretch's default start holds the lift (m):
+#: :data:`robot_io.sim.mock.DEFAULT_START`'s 0.80 m lift for its 0.60 m bed, moved with the bed.
+START_LIFT_OVER_BED_M = 0.20
+#: Layers of blanket the fingertips pinch when they grasp its edge (the gripper closes on
+#: this many thicknesses, :class:`~robot_io.sim.mock.MockStretch`).
+PINCHED_LAYERS = 2
+#: What the bounds on contact stiffness and damping are sized with: the physics step (s,
+#: :class:`~robot_io.sim.mock.MockConfig`'s default), the fastest approach to a surface that the
+#: skills then press (m/s: the wiper's 1.5 cm/s; the grasp's descent slows to 0.75 cm/s) and
+#: their contact threshold (N: the grasp's 3 N).
+BOUNDS_STEP_S = 0.01
+BOUNDS_APPROACH_M_S = 0.015
+BOUNDS_CONTACT_N = 3.0
+#: Stiffest contact (N/m) whose onset the step still shows: one step of the approach (0.15 mm)
+#: then adds the whole contact threshold; stiffer, a contact is all or nothing from one step to
+#: the next (a 1e9 N/m mattress gives 150 kN in one step).
+STIFFNESS_MAX = BOUNDS_CONTACT_N / (BOUNDS_APPROACH_M_S * BOUNDS_STEP_S)
+#: Softest contact (N/m): the contact threshold is met 3 cm into the surface, the forearm's
+#: radius; softer, the fingertip sinks through a limb before any skill feels it.
+STIFFNESS_MIN = BOUNDS_CONTACT_N / 0.03
+#: Most damping (N·s/m): at the approach speed the damping alone is the contact threshold.
+DAMPING_MAX = BOUNDS_CONTACT_N / BOUNDS_APPROACH_M_S
+
 #: What the simulator represents, per parameter: (low, high, why). Outside, a scene starts the
-#: gripper inside the mattress or gives forces no gripper could survive, so it is refused.
+#: gripper inside the mattress or gives forces no gripper could survive, so it is refused with
+#: the name, the value, the range and the reason (docs/simulation.md, "Bounds").
 _RANGES: dict[str, tuple[float, float, str]] = {
-    "bed_height": (0.2, 1.0, "a bed the Stretch's lift can reach over (m)"),
-    "mattress_stiffness": (10.0, 20000.0, "from a soft topper to a hard table, per contact sphere (N/m)"),
-    "skin_stiffness": (10.0, 20000.0, "from soft tissue to a rigid limb, per contact sphere (N/m)"),
-    "mattress_damping": (0.0, 1000.0, "N·s/m"),
-    "skin_damping": (0.0, 1000.0, "N·s/m"),
-    "mattress_friction": (0.0, 2.0, "a friction coefficient"),
-    "skin_friction": (0.0, 2.0, "a friction coefficient"),
-    "blanket_friction": (0.0, 2.0, "a friction coefficient"),
-    "blanket_mass": (0.0, 10.0, "a blanket the gripper can pull (kg)"),
-    "tether_stiffness": (0.0, 20000.0, "N/m"),
-    "blanket_thickness": (0.0, 0.1, "m"),
+    "bed_height": (0.2, LIFT_MAX_M - START_LIFT_OVER_BED_M,
+                   f"m: the default start holds the lift {START_LIFT_OVER_BED_M:g} m above the bed, and the lift "
+                   f"reaches {LIFT_MAX_M:g} m; below 0.2 m the mattress is under the arm's lowest height (0.195 m)"),
+    "mattress_stiffness": (STIFFNESS_MIN, STIFFNESS_MAX,
+                           f"N/m per contact sphere: stiffer, one {BOUNDS_STEP_S * 1000:g} ms physics step at "
+                           f"{BOUNDS_APPROACH_M_S * 100:g} cm/s jumps the force past the {BOUNDS_CONTACT_N:g} N contact "
+                           f"threshold; softer, that threshold lies 3 cm inside the surface"),
+    "skin_stiffness": (STIFFNESS_MIN, STIFFNESS_MAX,
+                       f"N/m per contact sphere: stiffer, one {BOUNDS_STEP_S * 1000:g} ms physics step at "
+                       f"{BOUNDS_APPROACH_M_S * 100:g} cm/s jumps the force past the {BOUNDS_CONTACT_N:g} N contact "
+                       f"threshold; softer, that threshold lies 3 cm inside the limb"),
+    "mattress_damping": (0.0, DAMPING_MAX, f"N·s/m: more, the damping alone at {BOUNDS_APPROACH_M_S * 100:g} cm/s "
+                                           f"exceeds the {BOUNDS_CONTACT_N:g} N contact threshold"),
+    "skin_damping": (0.0, DAMPING_MAX, f"N·s/m: more, the damping alone at {BOUNDS_APPROACH_M_S * 100:g} cm/s "
+                                       f"exceeds the {BOUNDS_CONTACT_N:g} N contact threshold"),
+    "mattress_friction": (0.0, 2.0, "a friction coefficient: cloth and rubber on a sheet slide at 0.4-0.6"),
+    "skin_friction": (0.0, 2.0, "a friction coefficient: cloth and rubber on vinyl slide at 0.3-0.6"),
+    "blanket_friction": (0.0, 2.0, "a friction coefficient: a blanket on a sheet slides at 0.2-0.5"),
+    "blanket_mass": (0.0, 10.0, "kg: a heavy duvet is 2-3 kg; 10 kg hung from the gripper is 98 N"),
+    "tether_stiffness": (10.0, STIFFNESS_MAX,
+                         f"N/m: stiffer, one {BOUNDS_STEP_S * 1000:g} ms step of a 5 cm/s pull on the taut blanket "
+                         "adds 10 N, a third of the default 30 N slip force; softer, it holds the blanket back by "
+                         "less than 20 N across the whole 2 m bed"),
+    "tether_damping": (0.0, DAMPING_MAX, "N·s/m: more, the damping alone at a 5 cm/s pull exceeds 10 N"),
 }
-
-
+#: A limb's radius (m) at either end: (low, high, why), as :data:`_RANGES`.
+LIMB_RADIUS_RANGE: tuple[float, float, str] = (
+    0.01, 0.15, "m: thinner than the gripper's 12 mm fingertips it is no limb to wipe; an adult's thigh is "
+                "6-9 cm, 15 cm nearly twice that")
 class _class_or_instance_method:
     """Like classmethod, but also passes the instance (or None when called on the class)."""
 
@@ -119,9 +166,11 @@ class SceneConfig(ConfigBase):
 
     Stiffness in N/m per contact sphere, damping in N·s/m, friction coefficients unitless,
     positions in m (world frame), masses in kg, forces in N, apertures in m. The physical
-    parameters are bounded to what the simulator represents (``_RANGES``: e.g. a bed 0.2-1.0 m
-    high, stiffness 10-20,000 N/m, friction 0-2, a blanket up to 10 kg); a value outside raises
-    ValueError naming it and its range.
+    parameters are bounded to what the simulator represents (``_RANGES``, and the blanket's and
+    limbs' sizes against the gripper and the bed; docs/simulation.md, "Bounds"): e.g. a bed
+    0.2-0.9 m high (the lift's reach above the default start), contact stiffness 100-20,000 N/m
+    (the physics step), damping up to 200 N·s/m, friction 0-2, a blanket up to 10 kg. A value
+    outside raises ValueError naming it, its value, the range and why.
     """
 
     bed_x_min: float = -0.6
@@ -191,6 +240,16 @@ class SceneConfig(ConfigBase):
         ):
             if not ok:
                 raise ValueError(f"{o}.{name} must {rule}, got {getattr(self, name)}")
+        held = PINCHED_LAYERS * self.blanket_thickness
+        if held > self.pinch_aperture + self.release_margin:
+            raise ValueError(f"{o}.blanket_thickness = {self.blanket_thickness:g} is outside what the simulator "
+                             f"represents: a held blanket is pinched to {PINCHED_LAYERS} layers ({held:g} m), which "
+                             f"must stay within pinch_aperture + release_margin "
+                             f"({self.pinch_aperture + self.release_margin:g} m) or the gripper lets go at once")
+        bed_length = self.bed_x_max - self.bed_x_min
+        if self.hang_length > bed_length:
+            raise ValueError(f"{o}.hang_length = {self.hang_length:g} is outside what the simulator represents: "
+                             f"(0, {bed_length:g}] (m: the blanket hangs from the gripper by at most the bed's length)")
         names = [limb.name for limb in self.limbs]
         if len(set(names)) != len(names):
             raise ValueError(f"{o}.limbs must hold LimbConfig objects with unique names, got {self.limbs!r}")
