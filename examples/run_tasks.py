@@ -139,7 +139,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                              "noise_scale, ...); options given here override it. Each log record holds the run's "
                              "resolved config under 'config'")
     parser.add_argument("--trials", type=int, default=10, help="trials per task (paper: 10)")
-    parser.add_argument("--tasks", default=",".join(TASKS), help=f"comma-separated subset of {','.join(TASKS)}")
+    parser.add_argument("--tasks", default=",".join(TASKS),
+                        help=f"comma-separated subset of {','.join(TASKS)}, each named once")
     parser.add_argument("--seed", type=int, default=0, help="base seed of the scenes and sensors")
     parser.add_argument("--noise-scale", type=float, default=1.0, help="simulated sensor error, times its default (the paper's per-axis "
                              "error, RMSE_F 1.688 N as RMS over the axes; 0.577 is the earlier default)")
