@@ -31,11 +31,11 @@ code runs faster than real time on :class:`robot_io.MockStretch` and is reproduc
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
-from robot_io import VELOCITY_JOINTS, StretchDriver, WrenchEstimate, WrenchSource
+from robot_io import VELOCITY_JOINTS, RobotStatus, StretchDriver, WrenchEstimate, WrenchSource
 from robot_io.validation import check_number
 
 from .frames import GravityCompensation
@@ -74,6 +74,9 @@ def guarded_move(
     sensor_latency: float = DEFAULT_SENSOR_LATENCY,
     backoff: float | None = DEFAULT_BACKOFF_M,
     slow_down: SlowDown | None = None,
+    force_filter: Callable[[WrenchEstimate], np.ndarray] | None = None,
+    on_cycle: Callable[[RobotStatus, WrenchEstimate | None], None] | None = None,
+    reset_monitor: bool = True,
 ) -> GuardedMoveResult:
     """Move the gripper along one joint or a base-frame direction until ``stop`` holds, then stop.
 
@@ -165,6 +168,20 @@ def guarded_move(
         slow_down: slow to a lower speed once the force starts to rise (:class:`SlowDown`;
             decelerating at ``max_accel``). ``expected_stopping_distance`` stays the full
             speed's: a touch can come before the slow-down.
+        force_filter: a filter stage between the estimate and the stop (and slow-down)
+            condition: called once with each new base-frame estimate, it returns the force
+            (N, base frame, 3-vector) the conditions judge, e.g. a low-pass
+            (:class:`~controllers.low_pass.LowPass`). A stateful filter keeps its state after
+            the move, so a caller can carry it on (the wiper does). Its lag adds to the
+            stopping distance. None: the raw estimate is judged.
+        on_cycle: called once per control cycle of the motion with the status and the newest
+            estimate (base frame, None before the first), after the safety check: a caller's
+            own trace or observer. It must not command the robot.
+        reset_monitor: reset ``monitor`` at the start (its freshness clock and the plausibility
+            checks' references, taken at rest). False for a move inside a longer run whose
+            monitor was referenced already (the wiper's approach, after its tare): re-referencing
+            there gave the wrist's effort check false alarms later in the wipe
+            (``docs/controllers.md``).
 
     Returns:
         A :class:`GuardedMoveResult`.
@@ -205,6 +222,11 @@ def guarded_move(
         backoff = check_number("backoff", backoff, positive=True)
     if not callable(getattr(sensor, "read", None)):
         raise TypeError(f"sensor must have a read() method, got {type(sensor).__name__}")
+    for name, fn in (("force_filter", force_filter), ("on_cycle", on_cycle)):
+        if fn is not None and not callable(fn):
+            raise TypeError(f"{name} must be callable, got {type(fn).__name__}")
+    if force_filter is not None and not stop.uses_force:
+        raise ValueError("force_filter needs a stop condition with a force condition (axis, direction or magnitude)")
 
     status = robot.get_status()
     axis = MotionAxis(robot, status, joint, d_unit, math.copysign(1.0, v))
@@ -231,7 +253,8 @@ def guarded_move(
     expected = speed_abs * (sensor_latency + stop.debounce * period + period) + braking_distance(speed_abs, accel_max, jerk)
 
     run = _Run(robot, sensor, axis, stop, monitor, gravity, tare, retract,
-               period, speed_abs, accel_up, accel_max, jerk, max_travel, timeout, slow_down)
+               period, speed_abs, accel_up, accel_max, jerk, max_travel, timeout, slow_down, force_filter, on_cycle,
+               reset_monitor)
     try:
         with run.monitor.guard():
             run.execute()
@@ -246,12 +269,20 @@ def guarded_move(
 
 
 
+class _Tripped(Exception):
+    """The safety monitor tripped during a wait (caught by the move itself)."""
+
+
 class _Run:
     """State of one guarded move, filled in as it goes, so an exception still reports what happened."""
 
     def __init__(self, robot, sensor, axis, stop, monitor, gravity, tare, retract, period, speed, accel_up,
-                 accel_max, jerk, max_travel, timeout, slow_down=None) -> None:  # type: ignore[no-untyped-def]
+                 accel_max, jerk, max_travel, timeout, slow_down=None, force_filter=None,
+                 on_cycle=None, reset_monitor=True) -> None:  # type: ignore[no-untyped-def]
+        self.reset_monitor = reset_monitor
         self.slow_down: SlowDown | None = slow_down
+        self.force_filter = force_filter
+        self.on_cycle = on_cycle
         self.slowed_at: float | None = None
         self.robot: StretchDriver = robot
         self.sensor = sensor
@@ -277,6 +308,7 @@ class _Run:
         self.end_time: float | None = None
         self.travel_at_trip: float | None = None
         self.trip_wrench: list[float] | None = None
+        self.trip_force: list[float] | None = None
         self.rest_positions: dict[str, float] | None = None
         self.retracted = 0.0
         self.error: str | None = None
@@ -290,7 +322,8 @@ class _Run:
         if monitor.trip is not None:  # a tripped monitor must be reset by its owner
             self._safety(monitor.trip)
             return
-        monitor.reset()  # restart the freshness clock for this motion
+        if self.reset_monitor:
+            monitor.reset()  # restart the freshness clock for this motion
         first = self._first_estimate()
         if first is None:
             return
@@ -346,6 +379,7 @@ class _Run:
         t0 = self.start_time = robot.now()
         tick = t0
         last_seq: int | None = None
+        judged: np.ndarray | None = None  # what the force conditions judge: the newest estimate, filtered
         force_count = effort_count = slow_count = 0
         braking = False
         slow_cond = self.slow_down.condition_for(stop) if self.slow_down is not None else None
@@ -359,13 +393,18 @@ class _Run:
                 self._record(now, travel, 0.0, est, False)
                 self._safety(trip)
                 return
+            if self.on_cycle is not None:
+                self.on_cycle(status, est)
             # ---- stop condition, debounced on new estimates (force) or cycles (effort)
-            met_name = stop.force_condition(est.wrench) if (est is not None and stop.uses_force) else None
-            if est is not None and est.seq != last_seq:
-                last_seq = est.seq
+            is_new = est is not None and est.seq != last_seq
+            if is_new:
+                judged = est.wrench if self.force_filter is None else self.force_filter(est)  # type: ignore[union-attr]
+            met_name = stop.force_condition(judged) if (est is not None and stop.uses_force) else None
+            if is_new:
+                last_seq = est.seq  # type: ignore[union-attr]
                 force_count = force_count + 1 if met_name else 0
                 if slow_cond is not None and self.slowed_at is None:
-                    slow_count = slow_count + 1 if slow_cond.force_condition(est.wrench) else 0
+                    slow_count = slow_count + 1 if slow_cond.force_condition(judged) else 0
                     if slow_count >= self.slow_down.debounce and not braking:  # type: ignore[union-attr]
                         self.slowed_at = travel
                         profile.slow_to(self.slow_down.speed)  # type: ignore[union-attr]
@@ -375,6 +414,7 @@ class _Run:
                 reason = None
                 if met_name and force_count >= stop.debounce:
                     reason, self.condition = CONTACT, met_name
+                    self.trip_force = [float(x) for x in judged[:3]]  # type: ignore[index]
                 elif effort_met and effort_count >= stop.debounce:
                     reason, self.condition = CONTACT, "effort"
                 elif now - t0 >= self.timeout - 1e-9:
@@ -413,16 +453,20 @@ class _Run:
             delta = -r * self.retract
             s = robot.spec(j)
             robot.move_by(j, delta, speed=min(s.max_speed, max(abs(delta) / duration, 1e-4)))
-        deadline = robot.now() + duration + _REST_TIMEOUT
-        while True:
-            robot.sleep(self.period)
-            status = robot.get_status()
-            trip = self.monitor.check(self._read(), status)
+        tripped: list[SafetyTrip] = []
+
+        def check() -> None:
+            trip = self.monitor.check(self._read(), robot.get_status())
             if trip is not None:
-                self._safety(trip)
-                break
-            if not any(status.is_moving(j) for j in axis.joints) or robot.now() >= deadline:
-                break
+                tripped.append(trip)
+                raise _Tripped
+
+        robot.sleep(self.period)  # the move was just commanded: a status may not show it moving yet
+        try:
+            check()
+            wait_until_still(robot, duration + _REST_TIMEOUT - self.period, self.period, joints=axis.joints, each=check)
+        except _Tripped:
+            self._safety(tripped[0])
         self.retracted = before - axis.travel(robot.get_status())
 
     # ---------------------------------------------------------------- endings
@@ -493,6 +537,7 @@ class _Run:
             trace=list(self.trace),
             joint=joint,
             slowed_at=self.slowed_at,
+            trip_force=self.trip_force,
             direction=direction.tolist() if direction is not None else None,
             speed=speed,
             backed_off=backed.distance if backed is not None else 0.0,

@@ -86,6 +86,9 @@ class GuardedMoveResult:
         trace: one :class:`TracePoint` per control cycle of the approach and the braking.
         joint, direction, speed: what was asked (``direction`` normalized).
         slowed_at: travel when a :class:`SlowDown` slowed the move, None if it did not.
+        trip_force: the force the stop condition judged when a force condition tripped (N, base
+            frame, list of 3): the ``force_filter``'s output, else the estimate's force. None
+            for other stops.
     """
 
     contact: bool
@@ -111,6 +114,7 @@ class GuardedMoveResult:
     direction: list[float] | None = None
     speed: float = 0.0
     slowed_at: float | None = None
+    trip_force: list[float] | None = None
 
     def to_dict(self) -> dict[str, object]:
         """A JSON-serializable dict (the trace as a list of dicts)."""

@@ -12,6 +12,10 @@ from robot_io import RobotStatus, StretchDriver
 from .cartesian import CARTESIAN_JOINTS, cartesian_block, solve_cartesian
 
 
+#: Joint rate per unit rate of travel below which a Cartesian move holds the joint (m/m).
+_HELD_SHARE = 1e-4
+
+
 class MotionAxis:
     """Maps the rate of travel onto joint velocities and joint positions onto travel."""
 
@@ -29,7 +33,10 @@ class MotionAxis:
             if np.linalg.norm(b @ u - direction) > 1e-6:
                 raise ValueError(f"direction {direction.tolist()} is not reachable with base_x, lift and arm")
             self.jacobian = b
-            self.rates = {j: float(x) for j, x in zip(CARTESIAN_JOINTS, u) if abs(x) > 1e-9}
+            # a joint whose share is under _HELD_SHARE (its mount's tilt in the URDF: 4e-6 for base_x
+            # and arm in a vertical move) is held: it would move microns, yet end the move at once
+            # when it sits at its soft limit (an arm at 0.52 m under a straight descent)
+            self.rates = {j: float(x) for j, x in zip(CARTESIAN_JOINTS, u) if abs(x) > _HELD_SHARE}
             self.direction = direction
         self.joints = tuple(self.rates)
 

@@ -8,7 +8,9 @@ import numpy as np
 
 from robot_io import EFFORT_NAMES
 from robot_io.typed_config import ConfigBase, check_fields
-from robot_io.validation import check_number
+from robot_io.validation import check_number, check_vector
+
+from .vectors import unit
 
 #: Default number of consecutive NEW estimates that must satisfy a stop condition. Why 5:
 #: neighbouring estimates err alike (the error is correlated over 0.2 s), and 5 kept a false
@@ -29,8 +31,12 @@ class StopCondition(ConfigBase):
 
     Attributes:
         force_axis: ``"x"``, ``"y"`` or ``"z"``: trip on that base-frame force component.
-        force_threshold: with ``force_axis``: trip when ``force_sign * F[axis] > force_threshold``
-            (N, > 0). Example: the bed pushing the gripper up with more than 3 N is
+        force_direction: a base-frame direction (3-vector, normalized here; exclusive with
+            ``force_axis``): trip on the force along it, ``F . n``. Example: a limb's expected
+            surface normal, so that only the surface's push counts, not friction along it.
+        force_threshold: with ``force_axis`` or ``force_direction``: trip when
+            ``force_sign * F[axis] > force_threshold`` (or ``force_sign * F . n``) (N, > 0).
+            Example: the bed pushing the gripper up with more than 3 N is
             ``force_axis="z", force_threshold=3.0, force_sign=+1``.
         force_sign: +1 or -1, the sign of the component that counts (see above).
         magnitude_threshold: trip when ``‖F‖ > magnitude_threshold`` (N, > 0).
@@ -48,6 +54,7 @@ class StopCondition(ConfigBase):
     """
 
     force_axis: str | None = None
+    force_direction: tuple[float, float, float] | None = None
     force_threshold: float | None = None
     force_sign: int = 1
     magnitude_threshold: float | None = None
@@ -56,10 +63,16 @@ class StopCondition(ConfigBase):
 
     def __post_init__(self) -> None:
         check_fields(self)
-        if (self.force_axis is None) != (self.force_threshold is None):
-            raise ValueError("StopCondition: force_axis and force_threshold must be given together")
+        if self.force_axis is not None and self.force_direction is not None:
+            raise ValueError("StopCondition: give force_axis or force_direction, not both")
+        along = self.force_axis is not None or self.force_direction is not None
+        if along != (self.force_threshold is not None):
+            raise ValueError("StopCondition: force_threshold and force_axis (or force_direction) must be given together")
         if self.force_axis is not None and self.force_axis not in _AXES:
             raise ValueError(f"StopCondition.force_axis must be 'x', 'y' or 'z', got {self.force_axis!r}")
+        if self.force_direction is not None:
+            n = unit("StopCondition.force_direction", check_vector("StopCondition.force_direction", self.force_direction))
+            object.__setattr__(self, "force_direction", (float(n[0]), float(n[1]), float(n[2])))
         if self.force_threshold is not None:
             object.__setattr__(self, "force_threshold", check_number("StopCondition.force_threshold", self.force_threshold, positive=True))
         if self.force_sign not in (1, -1):
@@ -73,26 +86,48 @@ class StopCondition(ConfigBase):
             object.__setattr__(self, "effort", (name, check_number("StopCondition.effort threshold", threshold, positive=True)))
         if self.debounce < 1:
             raise ValueError(f"StopCondition.debounce must be an int >= 1, got {self.debounce!r}")
-        if self.force_axis is None and self.magnitude_threshold is None and self.effort is None:
+        if not along and self.magnitude_threshold is None and self.effort is None:
             raise ValueError("StopCondition needs at least one condition: force_axis/force_threshold, "
-                             "magnitude_threshold or effort")
+                             "force_direction/force_threshold, magnitude_threshold or effort")
 
     @property
     def uses_force(self) -> bool:
-        """Whether a force condition (axis or magnitude) is set."""
-        return self.force_axis is not None or self.magnitude_threshold is not None
+        """Whether a force condition (axis, direction or magnitude) is set."""
+        return self.force_threshold is not None or self.magnitude_threshold is not None
 
     def force_condition(self, wrench: np.ndarray) -> str | None:
-        """The name of the force condition that ``wrench`` (base frame) satisfies, or None.
+        """The name of the force condition that ``wrench`` (base frame; its first three values,
+        the force in N, are judged, so a force 3-vector does too) satisfies, or None.
 
-        Names: ``"force_x"``, ``"force_y"``, ``"force_z"``, ``"magnitude"``.
+        Names: ``"force_x"``, ``"force_y"``, ``"force_z"``, ``"force_along"``, ``"magnitude"``.
         """
         f = wrench[:3]
         if self.force_axis is not None and self.force_sign * f[_AXES[self.force_axis]] > self.force_threshold:
             return f"force_{self.force_axis}"
+        if self.force_direction is not None:
+            n = self.force_direction
+            if self.force_sign * (f[0] * n[0] + f[1] * n[1] + f[2] * n[2]) > self.force_threshold:
+                return "force_along"
         if self.magnitude_threshold is not None and float(np.linalg.norm(f)) > self.magnitude_threshold:
             return "magnitude"
         return None
+
+    def force_measure(self, force: np.ndarray) -> float:
+        """The measure the first force condition compares with its threshold (N): the signed
+        axis component, the signed component along ``force_direction``, else ``||F||``.
+
+        Raises:
+            ValueError: no force condition is set.
+        """
+        f = force[:3]
+        if self.force_axis is not None:
+            return float(self.force_sign * f[_AXES[self.force_axis]])
+        if self.force_direction is not None:
+            n = self.force_direction
+            return float(self.force_sign * (f[0] * n[0] + f[1] * n[1] + f[2] * n[2]))
+        if self.magnitude_threshold is not None:
+            return float(np.linalg.norm(f))
+        raise ValueError("StopCondition.force_measure: no force condition is set")
 
     def effort_condition(self, efforts: dict[str, float] | None, reference: float | None) -> bool:
         """Whether the effort condition holds for ``efforts`` against the start ``reference`` (%)."""
@@ -134,8 +169,8 @@ class SlowDown(ConfigBase):
         """The stop condition's force measure at this lower threshold."""
         if not stop.uses_force:
             raise ValueError("SlowDown needs a stop condition with a force condition (axis or magnitude)")
-        return StopCondition(force_axis=stop.force_axis,
-                             force_threshold=self.threshold if stop.force_axis is not None else None,
+        return StopCondition(force_axis=stop.force_axis, force_direction=stop.force_direction,
+                             force_threshold=self.threshold if stop.force_threshold is not None else None,
                              force_sign=stop.force_sign,
                              magnitude_threshold=self.threshold if stop.magnitude_threshold is not None else None)
 

@@ -2,7 +2,8 @@
 and :class:`WipingResult` says how it went.
 
 :func:`wipe` runs the law (:func:`~controllers.wiping_law.wiping_step`) on a
-:class:`~robot_io.StretchDriver`: tare in the air, approach straight down until contact, then
+:class:`~robot_io.StretchDriver`: tare in the air, approach straight down until contact (a
+:func:`~controllers.guarded.guarded_move` judged on the low-passed force), then
 one law step per new estimate, converted to ``base_x``, ``lift`` and ``arm`` motion through
 the grasp centre's Jacobian (:func:`~controllers.cartesian.cartesian_to_joints`; the wrist is
 held), with the paper's reversals (minimum height, no contact for 3 s) and a few more (end of
@@ -28,10 +29,14 @@ from robot_io.reasons import Reason
 
 from .cartesian import CARTESIAN_JOINTS, cartesian_to_joints
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh
+from .guarded import guarded_move
+from .guarded_result import MoveEnd
+from .low_pass import LowPass
 from .reversal import ReversalPolicy
 from .retreat import back_off, halt
 from .runtime import ControlAbort, base_frame_source, collect_at_rest, run_tare, tare_timeout, wait_for_estimate, wait_until_still
 from .safety import BACKOFF_REASONS, EXCEPTION, NO_ESTIMATE, SafetyMonitor, SafetyTrip, exception_reason
+from .stop_condition import StopCondition
 from .vectors import check_vector, unit
 from .wiping_config import LIMB_SETTINGS, WipingConfig
 from .wiping_law import TAPER_ANGLE, WipingStep, _wiping_step, wiping_step
@@ -71,14 +76,6 @@ APPROACH_SETTLE = 0.2
 
 #: Phases in the trace.
 APPROACH, WIPE, REVERSE, RETRACT = "approach", "wipe", "reverse", "retract"
-
-
-def _low_pass(state: np.ndarray | None, x: np.ndarray, dt: float, tau: float) -> np.ndarray:
-    """One step of a first-order low-pass with time constant ``tau`` (s) over ``dt`` (s); the
-    first value (``state`` None) or ``tau`` <= 0 passes ``x`` through."""
-    if state is None or tau <= 0:
-        return x.copy()
-    return state + (1.0 - math.exp(-dt / tau)) * (x - state)
 
 
 
@@ -174,6 +171,18 @@ class _BaseTared:
 
 
 
+def approach_condition(cfg: WipingConfig) -> StopCondition:
+    """The approach's stop condition: the force along the expected normal (``along_normal``
+    with a ``normal_prior``), the upward force (``approach_vertical``), else ``||F||``, over
+    ``approach_force`` (N) on ``approach_debounce`` consecutive new estimates."""
+    n, debounce = cfg.approach_force_n, cfg.approach_debounce
+    if cfg.along_normal and cfg.normal_prior is not None:
+        return StopCondition(force_direction=cfg.normal_prior, force_threshold=n, debounce=debounce)
+    if cfg.approach_vertical:
+        return StopCondition(force_axis="z", force_threshold=n, debounce=debounce)
+    return StopCondition(magnitude_threshold=n, debounce=debounce)
+
+
 # --------------------------------------------------------------------------------------- controller
 class _Wiper:
     def __init__(self, robot: StretchDriver, direction: np.ndarray, cfg: WipingConfig, monitor: SafetyMonitor,
@@ -188,9 +197,9 @@ class _Wiper:
         self.truth = truth
         self.simulated = truth is not None  # a ground truth to score against
         self.last_seq: int | None = None
-        self.f_filt: np.ndarray | None = None
-        self.f_filt_t = 0.0
-        self.n_filt: np.ndarray | None = None
+        self.f_lp = LowPass(cfg.force_filter)
+        self.n_lp = LowPass(cfg.normal_filter) if cfg.normal_filter is not None else None
+        self.approach_stop = approach_condition(cfg)
         self.next_tick = self.t0
         self.source: Any = None
         self._sensor: WrenchSource | None = None
@@ -325,65 +334,55 @@ class _Wiper:
         self.next_tick = self.robot.now()
 
     def approach(self) -> tuple[float, np.ndarray]:
-        """Move straight down until contact; return the contact height and the last normal.
+        """Move straight down until contact; return the contact height (m, base z of the grasp
+        centre at the trip) and the normal (the filtered force's direction at the trip).
 
-        With ``approach_confirm``, a trip is confirmed at rest: the mean pressing force over
-        that time must reach ``min_force``, else the descent goes on (a run of noise, not a
-        touch)."""
+        The descent is a :func:`~controllers.guarded.guarded_move` along base -z at
+        ``approach_speed`` under this wipe's monitor, its stop condition
+        (:func:`approach_condition`) judged on the low-passed force, whose state the wipe
+        carries on. With ``approach_confirm``, a trip is confirmed at rest: the mean pressing
+        force over that time must reach ``min_force``, else the descent goes on (a run of
+        noise, not a touch) with the travel and time it has left."""
         cfg, robot = self.cfg, self.robot
-        status = robot.get_status()
-        down = np.array([0.0, 0.0, -cfg.approach_travel])
-        dq = cartesian_to_joints(robot, status, down)
-        norm = float(np.linalg.norm(down))
-        moves = []
-        for joint, delta in dq.items():
-            if abs(delta) < 1e-9:
-                continue
-            spec = robot.spec(joint)
-            cur = status.position(joint)
-            target = min(max(cur + delta, spec.lower), spec.upper)
-            moves.append((joint, target, min(cfg.approach_speed * abs(delta) / norm, spec.max_speed)))
-        for move in moves:
-            robot.move_to(*move)
-        start_z = self.grasp_position(status)[2]
+        start_z = float(self.grasp_position(robot.get_status())[2])
         deadline = robot.now() + 1.5 * cfg.approach_travel / cfg.approach_speed + 1.0
-        hits = 0
         while True:
-            self.tick()
-            est, status, is_new = self.read()
-            pos = self.grasp_position(status)
-            self.record(APPROACH, est, status, pos)
-            if is_new and est is not None:
-                f = self.filter(est)
-                if self.pressing(f) > cfg.approach_force_n:
-                    hits += 1
-                    if hits >= cfg.approach_debounce:
-                        robot.stop()
-                        if cfg.approach_confirm <= 0 or self.confirm_contact():
-                            return float(pos[2]), f / float(np.linalg.norm(f))
-                        self.unconfirmed += 1
-                        hits = 0
-                        deadline += cfg.approach_confirm + 0.5
-                        for move in moves:
-                            robot.move_to(*move)
-                else:
-                    hits = 0
-            travelled = start_z - pos[2]
-            if travelled >= cfg.approach_travel - 1e-4 or robot.now() > deadline or (
-                not status.is_moving() and travelled > 1e-3
-            ):
-                robot.stop()
+            seg_z = float(self.grasp_position(robot.get_status())[2])
+            travelled = start_z - seg_z
+            left, time_left = cfg.approach_travel - travelled, deadline - robot.now()
+            if left <= 1e-4 or time_left <= 0:
                 raise ControlAbort(NO_CONTACT, f"no contact above {cfg.approach_force_n} N within "
-                                         f"{travelled:.3f} m of descent")
+                                               f"{travelled:.3f} m of descent")
+            res = guarded_move(robot, self.source, direction=(0.0, 0.0, -1.0), speed=cfg.approach_speed,
+                               stop=self.approach_stop, max_travel=left, timeout=time_left, monitor=self.monitor,
+                               period=cfg.period, backoff=None, force_filter=self.filter, reset_monitor=False,
+                               on_cycle=lambda status, est: self.record(APPROACH, est, status,
+                                                                       self.grasp_position(status)))
+            self.next_tick = robot.now()
+            if not res.contact:
+                self.approach_failed(res.stop_reason, res.error, start_z)
+            trip_f = np.asarray(res.trip_force, dtype=float)
+            if cfg.approach_confirm <= 0 or self.confirm_contact():
+                return seg_z - float(res.travel_at_trip or 0.0), trip_f / float(np.linalg.norm(trip_f))
+            self.unconfirmed += 1
+            deadline += cfg.approach_confirm + 0.5
+
+    def approach_failed(self, reason: str, error: str | None, start_z: float) -> None:
+        """End the wipe for an approach that stopped without a contact (raises ControlAbort)."""
+        if reason in (MoveEnd.MAX_TRAVEL, MoveEnd.TIMEOUT, MoveEnd.TRAVEL_END):
+            travelled = start_z - float(self.grasp_position(self.robot.get_status())[2])
+            raise ControlAbort(NO_CONTACT, f"no contact above {self.cfg.approach_force_n} N within "
+                                           f"{travelled:.3f} m of descent ({reason})")
+        trip = self.monitor.trip
+        detail = error if error is not None else (trip.detail if trip is not None else "")
+        if trip is None:
+            self.monitor.trip = SafetyTrip(reason, detail, math.nan)
+        raise ControlAbort(reason, detail)
 
     def pressing(self, f: np.ndarray) -> float:
-        """How hard the cloth presses in the approach (N): the force along the expected normal
-        (``along_normal`` with a ``normal_prior``), the upward force (``approach_vertical``),
-        else ``||F||``."""
-        cfg = self.cfg
-        if cfg.along_normal and cfg.normal_prior is not None:
-            return float(f @ np.asarray(cfg.normal_prior))
-        return float(f[2]) if cfg.approach_vertical else float(np.linalg.norm(f))
+        """How hard the cloth presses in the approach (N): the approach's stop measure
+        (:meth:`StopCondition.force_measure`)."""
+        return self.approach_stop.force_measure(f)
 
     def confirm_contact(self) -> bool:
         """At rest for ``approach_confirm`` s: does the mean pressing force of the new raw
@@ -404,14 +403,11 @@ class _Wiper:
         return bool(values) and float(np.mean(values)) >= cfg.min_force_n
 
     def filter(self, est: WrenchEstimate) -> np.ndarray:
-        """First-order low-pass of the estimated force (base frame), time constant ``force_filter``."""
-        f = est.force
-        dt = max(est.t - self.f_filt_t, 0.0)
-        self.f_filt = _low_pass(self.f_filt, f, dt, self.cfg.force_filter)
-        if self.cfg.normal_filter is not None:
-            self.n_filt = _low_pass(self.n_filt, f, dt, self.cfg.normal_filter)
-        self.f_filt_t = est.t
-        return self.f_filt.copy()
+        """First-order low-pass of the estimated force (base frame), time constant
+        ``force_filter``; steps the normal's slower filter (``normal_filter``) too."""
+        if self.n_lp is not None:
+            self.n_lp(est)
+        return self.f_lp(est)
 
     def normal(self) -> np.ndarray | None:
         """The surface normal the law steps along: None (the filtered force's own direction, the
@@ -421,7 +417,7 @@ class _Wiper:
         cfg = self.cfg
         if cfg.normal_filter is None and not cfg.normal_across_path:
             return None
-        n = (self.n_filt if cfg.normal_filter is not None else self.f_filt)
+        n = (self.n_lp.state if self.n_lp is not None else self.f_lp.state)
         if n is None:
             return None
         n = n.copy()
@@ -645,9 +641,13 @@ def wipe(
        here, in the air; a ``CompensatedWrench`` given is tared as is; a base-frame source gets
        a base-frame tare (:func:`~controllers.runtime.base_frame_source`; ``gravity`` with a
        base-frame source is refused). ``tare=False`` skips it. No fresh estimate for the tare: ``stale_estimate``.
-    2. Approach: straight down at ``approach_speed`` until ``||F||`` > ``approach_force`` on
-       ``approach_debounce`` consecutive estimates; none within ``approach_travel``: the result
-       has ``success=False``, reason ``"no_contact"``.
+    2. Approach: a :func:`~controllers.guarded.guarded_move` straight down at ``approach_speed``
+       until the low-passed force's pressing measure (:func:`approach_condition`: ``||F||``,
+       the upward force with ``approach_vertical``, or the force along ``normal_prior`` with
+       ``along_normal``) exceeds ``approach_force`` on ``approach_debounce`` consecutive
+       estimates, braking to rest; with ``approach_confirm`` the touch is confirmed at rest
+       (else the descent goes on). None within ``approach_travel``: the result has
+       ``success=False``, reason ``"no_contact"``.
     3. Wipe: per new estimate, low-passed (``force_filter``), one :func:`wiping_step` with the
        integral term; its base-frame displacement becomes ``base_x``, ``lift``, ``arm``
        displacements (:func:`cartesian_to_joints`), each commanded with ``move_to`` at

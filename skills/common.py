@@ -20,7 +20,8 @@ import numpy as np
 from controllers import CompensatedWrench, GravityCompensation, GuardedMoveResult, SafetyConfig, SafetyMonitor
 from controllers.frames import TARE_SAMPLES
 from controllers.retreat import DEFAULT_BACKOFF_M, back_off, halt
-from controllers.runtime import ControlAbort, base_frame_source, collect_at_rest, run_tare, tare_timeout, wait_for_estimate
+from controllers.runtime import (ControlAbort, base_frame_source, collect_at_rest, run_tare, tare_timeout,
+                                 wait_for_estimate, wait_until_still)
 from controllers.safety import (
     BACKOFF_REASONS,
     INVALID_ESTIMATE,
@@ -291,13 +292,9 @@ class SkillContext:
 
     def wait_until_stopped(self, timeout: float) -> None:
         """Sleep in control periods, under the monitor, until no joint moves (SkillAbort on timeout)."""
-        deadline = self.robot.now() + timeout
-        while self.robot.get_status().is_moving():
-            if self.robot.now() > deadline:
-                self.robot.stop()
-                raise SkillAbort("timeout", f"{self.phase}: still moving after {timeout} s")
-            self.robot.sleep(PERIOD)
-            self.sample()
+        if not wait_until_still(self.robot, timeout, PERIOD, each=self.sample):
+            self.robot.stop()
+            raise SkillAbort("timeout", f"{self.phase}: still moving after {timeout} s")
 
     def add_guarded(self, result: GuardedMoveResult, phase: str, start: np.ndarray, motion: np.ndarray) -> None:
         """Append a guarded move's trace; the grasp-centre position is ``start`` plus its travel

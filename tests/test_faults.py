@@ -67,13 +67,18 @@ def test_a_blind_estimate_during_a_wipe_is_caught_within_a_few_millimetres() -> 
     no force, presses on, and the effort check needs an unexplained load over four standard
     deviations of the estimate's error. An early release caught it (seed 0) only after 17.75 s
     and 370 mm of wiping; with the limb approached at 0.75 cm/s and the force regulated along
-    the line's normal, seeds 0-5 are caught within 0.20-0.95 s and 1.6-9.5 mm, peak true force
-    9.6-15.6 N. The 0.35 s of the other faults holds for seeds 0 and 4 only."""
+    the line's normal, seeds 0-11 are caught within 0.18-1.01 s and 1.4-11.1 mm (mean 5.1 mm),
+    peak true force 9.0-17.5 N (with the approach a guarded move; before it, 0.20-0.95 s and
+    1.7-13.7 mm, mean 5.4 mm, over the same seeds). The 0.35 s of the other faults holds for a
+    few seeds only."""
+    motion = []
     for seed in range(6):
         row = run_fault_trial("clean", "blind", "contact", seed, phase_windows("clean", seed))
         assert row.detected and row.reason == "effort_mismatch", (seed, row.reason)
         assert row.stop_s is not None and row.stop_s <= 1.0, (seed, row.stop_s)
-        assert row.motion_mm is not None and row.motion_mm < 10.0 and row.peak_n < LIMIT_N, (seed, row)
+        assert row.motion_mm is not None and row.motion_mm < 12.0 and row.peak_n < LIMIT_N, (seed, row)
+        motion.append(row.motion_mm)
+    assert float(np.mean(motion)) < 7.0, motion
 
 
 def test_the_issue_case_a_frozen_source_no_longer_drives_into_the_bed() -> None:

@@ -12,6 +12,7 @@ from controllers.frames import GravityCompensation
 from controllers.guarded import (
     DEFAULT_DEBOUNCE,
     GuardedMoveResult,
+    SlowDown,
     StopCondition,
     braking_distance,
     guarded_move,
@@ -525,3 +526,61 @@ def test_a_slow_down_is_checked_against_the_move() -> None:
     with pytest.raises(ValueError, match="SlowDown.debounce"):
         SlowDown(threshold=1.0, speed=0.01, debounce=0)
     assert not robot.get_status().is_moving()  # nothing moved
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"force_direction": (0.0, 0.0, 1.0)}, "together"),
+        ({"force_axis": "z", "force_direction": (0.0, 0.0, 1.0), "force_threshold": 3.0}, "not both"),
+        ({"force_direction": (0.0, 0.0, 0.0), "force_threshold": 3.0}, "non-zero"),
+        ({"force_direction": (0.0, float("nan"), 1.0), "force_threshold": 3.0}, "finite"),
+        ({"force_direction": (0.0, 1.0), "force_threshold": 3.0}, "tuple of 3"),
+    ],
+)
+def test_a_force_direction_is_checked(kwargs, match) -> None:
+    with pytest.raises(ValueError, match=match):
+        StopCondition(**kwargs)
+
+
+def test_a_force_direction_trips_on_the_force_along_it() -> None:
+    """The direction is normalized; only the force along it counts, with the sign."""
+    s = StopCondition(force_direction=(0.0, 3.0, 4.0), force_threshold=2.0)
+    assert s.force_direction == pytest.approx((0.0, 0.6, 0.8))
+    assert s.force_measure(np.array([0.0, 3.0, 4.0])) == pytest.approx(5.0)
+    assert s.force_condition(np.array([0.0, 3.0, 4.0, 0.0, 0.0, 0.0])) == "force_along"
+    assert s.force_condition(np.array([10.0, 0.0, 0.0])) is None  # across the direction: not a push
+    assert s.force_condition(np.array([0.0, -3.0, -4.0])) is None
+    pull = StopCondition(force_direction=(0.0, 0.0, 1.0), force_threshold=2.0, force_sign=-1)
+    assert pull.force_condition(np.array([0.0, 0.0, -2.5])) == "force_along"
+    assert SlowDown(threshold=1.0, speed=0.01).condition_for(s).force_direction == s.force_direction
+    with pytest.raises(ValueError, match="no force condition"):
+        StopCondition(effort=("lift_effort", 5.0)).force_measure(np.zeros(3))
+
+
+def test_the_force_filter_stage_is_what_the_stop_judges() -> None:
+    """A move lowered onto the bed with a slow low-pass trips later than on raw estimates, and
+    reports the filtered force it tripped on; the filter keeps its state after the move."""
+    from controllers.low_pass import LowPass
+
+    def lower(force_filter):
+        robot = MockStretch(seed=4, sensor=NOISELESS)
+        seen: list[float] = []
+        res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.03,
+                           stop=StopCondition(force_axis="z", force_threshold=3.0), max_travel=0.4, timeout=30.0,
+                           tare=True, force_filter=force_filter, on_cycle=lambda status, est: seen.append(status.time))
+        return res, seen
+
+    raw, seen = lower(None)
+    lp = LowPass(0.3)
+    slow, _ = lower(lp)
+    assert raw.contact and slow.contact
+    assert len(seen) == len(raw.trace)  # one on_cycle call per control cycle of the motion
+    assert slow.travel_at_trip > raw.travel_at_trip + 0.003  # the lag: 0.3 s at 3 cm/s is 9 mm
+    assert slow.trip_force[2] > 3.0 and raw.trip_force[2] > 3.0
+    assert raw.trip_force == pytest.approx(raw.trip_wrench[:3])  # no filter: the estimate's force
+    assert lp.state is not None and lp.state[2] >= slow.trip_force[2] - 1e-9  # braking stepped it on
+    with pytest.raises(ValueError, match="force condition"):
+        robot = MockStretch(seed=4)
+        guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.03, stop=StopCondition(effort=("lift_effort", 5.0)),
+                     max_travel=0.1, timeout=5.0, force_filter=LowPass(0.1))

@@ -610,4 +610,40 @@ def test_a_base_frame_source_is_tared_in_the_base_frame() -> None:
     assert np.linalg.norm(src.read().force) > 4.0  # the gripper's pitched weight before the tare
     res = wipe(robot, src, (-1.0, 0.0, 0.0), WipingConfig(passes=1), truth=robot.true_contact_wrench)
     assert res.success and min(res.contact_fraction) > 0.9
-    assert res.true_force_error < 0.3
+    # as well as the sensor-frame source tared by the wiper (0.39 N both), far under the 4 N weight
+    ref_robot = forearm_robot(sensor=NOISELESS)
+    ref = wipe(ref_robot, ref_robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(passes=1),
+               truth=ref_robot.true_contact_wrench)
+    assert res.true_force_error < 0.5 and res.true_force_error == pytest.approx(ref.true_force_error, abs=0.02)
+
+
+def test_the_approach_stop_is_the_configs_pressing_measure() -> None:
+    """The approach is a guarded_move whose stop condition is the config's: ||F|| for the
+    paper's law, the upward force for a limb, the force along the expected normal with one."""
+    from controllers.wiping import approach_condition
+
+    paper = approach_condition(WipingConfig())
+    assert paper.magnitude_threshold == 5.0 and paper.force_threshold is None and paper.debounce == 3
+    limb = approach_condition(WipingConfig(**LIMB_SETTINGS))
+    assert (limb.force_axis, limb.force_threshold) == ("z", 5.0)
+    prior = approach_condition(WipingConfig(**LIMB_SETTINGS, normal_prior=(0.0, 0.6, 0.8), approach_force=4.0))
+    assert prior.force_direction == pytest.approx((0.0, 0.6, 0.8)) and prior.force_threshold == 4.0
+    f = np.array([3.0, 0.0, 5.0])
+    assert paper.force_measure(f) == pytest.approx(math.hypot(3.0, 5.0))
+    assert limb.force_measure(f) == 5.0 and prior.force_measure(f) == pytest.approx(4.0)
+
+
+def test_the_low_pass_steps_over_capture_times() -> None:
+    from controllers.low_pass import LowPass
+
+    lp = LowPass(0.1)
+    def est(t: float, fz: float) -> WrenchEstimate:
+        return WrenchEstimate(t, np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]), np.eye(6), "base", seq=int(t * 100))
+
+    assert lp(est(0.0, 10.0))[2] == 10.0  # the first passes through
+    got = lp(est(0.1, 0.0))[2]
+    assert got == pytest.approx(10.0 * math.exp(-1.0))  # one time constant later
+    assert lp(est(0.1, 0.0))[2] == pytest.approx(got)  # no time passed: no step
+    assert LowPass(0.0)(est(0.0, 3.0))[2] == 3.0
+    with pytest.raises(ValueError, match="LowPass.tau"):
+        LowPass(-0.1)
