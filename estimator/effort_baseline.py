@@ -116,9 +116,10 @@ def save_effort_checkpoint(path: str | os.PathLike[str], model: EffortMLP, meta:
 def load_effort_checkpoint(path: str | os.PathLike[str]) -> tuple[EffortMLP, dict[str, object]]:
     """``(model in eval mode, meta)`` from a file of :func:`save_effort_checkpoint` or an authors' state_dict.
 
-    Loads with ``weights_only=True``; raises FileNotFoundError / ValueError naming the file.
+    Loads with ``weights_only=True``; raises FileNotFoundError / ValueError naming the file (and
+    the tensor, for NaN or inf weights).
     """
-    from .resnet import read_weights_file
+    from .resnet import check_finite, read_weights_file
 
     blob = read_weights_file(path, "effort baseline checkpoint")
     if isinstance(blob, Mapping) and blob.get("format") == EFFORT_CHECKPOINT_FORMAT:
@@ -127,6 +128,9 @@ def load_effort_checkpoint(path: str | os.PathLike[str]) -> tuple[EffortMLP, dic
         state, meta = blob, {"source": "authors"}
     else:
         raise ValueError(f"{str(path)!r} is not an effort-baseline checkpoint (no fc_layers.0.weight)")
+    if not isinstance(state, Mapping):
+        raise ValueError(f"{str(path)!r} does not hold a state_dict (got {type(state).__name__})")
+    check_finite(state, str(path))
     model = EffortMLP()
     try:
         model.load_state_dict(dict(state), strict=True)

@@ -21,7 +21,7 @@ from collections.abc import Mapping
 import torch
 from torch import nn
 
-from .resnet import FEATURE_DIM, check_state_dict, read_weights_file, resnet18
+from .resnet import FEATURE_DIM, check_finite, check_state_dict, read_weights_file, resnet18
 
 #: Number of outputs: ``[Fx, Fy, Fz, Tx, Ty, Tz]``.
 NUM_OUTPUTS = 6
@@ -90,11 +90,13 @@ class VFTSNet(nn.Module):
 
         Raises:
             FileNotFoundError: the file does not exist.
-            ValueError: it is unreadable or is not a torchvision ResNet-18 (names the file).
+            ValueError: it is unreadable, is not a torchvision ResNet-18, or a tensor holds NaN or
+                inf (names the file and the tensor).
         """
         state = read_weights_file(path, "torchvision resnet18 weights file")
         if not isinstance(state, Mapping):
             raise ValueError(f"torchvision resnet18 weights file {str(path)!r} does not hold a state_dict")
+        check_finite(state, str(path))  # named by the file's own keys
         model = cls(dropout=dropout)
         mapped: dict[str, torch.Tensor] = {}
         unexpected: list[str] = []
@@ -143,9 +145,5 @@ def load_state_dict_compat(model: VFTSNet, state_dict: Mapping[str, torch.Tensor
             "not a VFTS-Net checkpoint; use VFTSNet.from_torchvision_backbone() for an ImageNet initialization"
         )
     check_state_dict(model, mapped, source)
-    for k, value in mapped.items():  # NaN or inf weights would predict NaN on every frame
-        if isinstance(value, torch.Tensor) and value.is_floating_point() and not bool(torch.isfinite(value).all()):
-            bad = int((~torch.isfinite(value)).sum())
-            raise ValueError(f"{source!r}: tensor {k!r} holds {bad} non-finite value(s) (NaN or inf); "
-                             "the checkpoint is corrupt or its training diverged")
+    check_finite(mapped, source)  # NaN or inf weights would predict NaN on every frame
     model.load_state_dict(mapped, strict=True)

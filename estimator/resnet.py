@@ -152,6 +152,7 @@ def load_torchvision_resnet18(path: str | os.PathLike[str]) -> ResNet:
     num_classes = int(fc_w.shape[0]) if isinstance(fc_w, torch.Tensor) and fc_w.ndim == 2 else 1000
     model = resnet18(num_classes=num_classes)
     check_state_dict(model, state, str(path))
+    check_finite(state, str(path))
     model.load_state_dict(state, strict=True)
     return model
 
@@ -180,6 +181,18 @@ def check_state_dict(model: nn.Module, state: Mapping[str, torch.Tensor], source
                 f"{source!r}: shape mismatch for {k!r}: file has {tuple(got.shape)}, "
                 f"{type(model).__name__} expects {tuple(v.shape)}"
             )
+
+
+def check_finite(state: Mapping[str, object], source: str) -> None:
+    """Raise a ValueError naming ``source`` and the first floating-point tensor of ``state`` that
+    holds NaN or inf, with how many of its values are non-finite: such weights predict NaN on
+    every input (a corrupt file, or a training run that diverged)."""
+    for key, value in state.items():
+        if isinstance(value, torch.Tensor) and value.is_floating_point():
+            bad = int((~torch.isfinite(value)).sum())
+            if bad:
+                raise ValueError(f"{source!r}: tensor {str(key)!r} holds {bad} non-finite value(s) (NaN or inf) "
+                                 f"of {value.numel()}; the checkpoint is corrupt or its training diverged")
 
 
 def _preview(keys: list[str], n: int = 10) -> str:

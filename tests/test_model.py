@@ -308,3 +308,25 @@ def test_a_checkpoint_with_non_finite_weights_is_refused_at_load_naming_the_tens
         load_checkpoint(ours)
     with pytest.raises(ValueError, match=r"model_7\.pth.*non-finite value\(s\) \(NaN or inf\)"):
         load_checkpoint(theirs)
+
+
+def test_non_finite_weights_are_refused_in_the_imagenet_file_and_the_effort_baseline(tmp_path: Path) -> None:
+    """The same check guards every file of weights: the ImageNet backbone file (``pretrained``)
+    and the Effort Baseline's checkpoint, each naming the tensor and the count."""
+    from estimator.effort_baseline import EffortMLP, load_effort_checkpoint, save_effort_checkpoint
+
+    tv = resnet18().state_dict()
+    tv["layer2.0.bn1.weight"] = tv["layer2.0.bn1.weight"].clone()
+    tv["layer2.0.bn1.weight"][:2] = float("nan")
+    f = tmp_path / "resnet18.pth"
+    torch.save(tv, f)
+    with pytest.raises(ValueError, match=r"resnet18\.pth.*tensor 'layer2\.0\.bn1\.weight' holds 2 non-finite value\(s\)"):
+        VFTSNet.from_torchvision_backbone(f)
+    with pytest.raises(ValueError, match=r"tensor 'layer2\.0\.bn1\.weight' holds 2 non-finite value\(s\) \(NaN or inf\) of 128"):
+        load_torchvision_resnet18(f)
+    e = EffortMLP()
+    with torch.no_grad():
+        e.fc_layers[0].bias[1] = float("inf")
+    p = save_effort_checkpoint(tmp_path / "effort.pt", e)
+    with pytest.raises(ValueError, match=r"effort\.pt.*tensor 'fc_layers\.0\.bias' holds 1 non-finite value\(s\)"):
+        load_effort_checkpoint(p)
