@@ -14,12 +14,16 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
+import sys
 import warnings
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 import torch
+
+from robot_io.validation import check_output_file, check_seed
 
 from .checkpoint import load_checkpoint
 from .model import VFTSNet
@@ -130,10 +134,34 @@ class _FramePipeline(torch.nn.Module):
         return self.model(preprocess_tensor(x, self.cfg))
 
 
+#: The opset :func:`export_onnx` writes unless told otherwise (ONNX Runtime 1.17+ loads it).
+DEFAULT_OPSET = 17
+
+
+def supported_opsets() -> range:
+    """The opsets the installed torch's ONNX exporter writes (7 to 23 for torch 2.9+). Outside
+    them the exporter either fails after dumping its graph or writes a graph no runtime loads."""
+    try:
+        from torch.onnx import _constants
+
+        return range(int(_constants.ONNX_MIN_OPSET), int(_constants.ONNX_MAX_OPSET) + 1)
+    except (ImportError, AttributeError):  # a torch that moved its constants: the range torch 2.0 wrote
+        return range(7, 18)
+
+
+def check_opset(opset: object) -> int:
+    """``opset`` as an int the exporter writes (:func:`supported_opsets`), or ValueError naming it."""
+    ops = supported_opsets()
+    if isinstance(opset, bool) or not isinstance(opset, (int, np.integer)) or int(opset) not in ops:
+        raise ValueError(f"opset {opset!r} is not one the ONNX exporter writes: give {ops.start} to {ops.stop - 1} "
+                         f"(default {DEFAULT_OPSET})")
+    return int(opset)
+
+
 def export_onnx(
     checkpoint: str | os.PathLike[str],
     out: str | os.PathLike[str],
-    opset: int = 17,
+    opset: int = DEFAULT_OPSET,
     dynamic_batch: bool = False,
     frame_size: tuple[int, int] | None = None,
 ) -> Path:
@@ -149,11 +177,21 @@ def export_onnx(
     The live sensor runs either graph (the plain one after OpenCV preprocessing,
     :func:`~estimator.preprocess.preprocess_array`); ``benchmarks/bench_live.py`` times both.
     ``dynamic_batch`` frees the batch size (offline evaluation); live use runs a batch of one.
+
+    The graph is written next to ``out`` and loaded with ONNX Runtime (:func:`check_onnx_model`)
+    before it replaces anything at ``out``; a graph that does not load is removed.
+
+    Raises:
+        FileNotFoundError: no checkpoint file.
+        ValueError: an unreadable checkpoint or one with NaN/inf weights, an opset outside
+            :func:`supported_opsets`, a non-positive ``frame_size``, an ``out`` that is a folder or
+            whose folder cannot be made, or a graph ONNX Runtime does not load (the message names
+            the opset and ONNX Runtime's reason).
     """
+    opset = check_opset(opset)
     model, meta = load_checkpoint(checkpoint)
     model.eval()
-    final = Path(out)
-    final.parent.mkdir(parents=True, exist_ok=True)
+    final = check_output_file(out, "ONNX output")
     out = final.with_name(final.name + ".partial")  # checked before it replaces anything at ``final``
     crop_first = False
     c = meta.preprocess.crop_size  # the network input is the crop: 224 px for the released models
@@ -168,36 +206,56 @@ def export_onnx(
             module, dummy, name = model, torch.zeros(1, 3, c, c), "image"
         else:  # geometry the crop-first nodes do not cover (upscaling at a border): trace it
             module, dummy, name = _FramePipeline(model, meta.preprocess).eval(), torch.zeros(1, h, w, 3, dtype=torch.uint8), "frame"
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the TorchScript exporter is deprecated in 2.9+; shape checks trace as constants
-        torch.onnx.export(
-            module,
-            (dummy,),
-            str(out),
-            dynamo=False,
-            input_names=[name],
-            output_names=["wrench"],
-            dynamic_axes={name: {0: "batch"}, "wrench": {0: "batch"}} if dynamic_batch else None,
-            opset_version=opset,
-        )
-    if crop_first:
-        import onnx
-
-        onnx.save(prepend_preprocessing(onnx.load(str(out)), meta.preprocess, h, w), str(out))
     try:
-        check_onnx_model(out)
-    except ValueError:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the TorchScript exporter is deprecated in 2.9+; shape checks trace as constants
+            torch.onnx.export(
+                module,
+                (dummy,),
+                str(out),
+                dynamo=False,
+                input_names=[name],
+                output_names=["wrench"],
+                dynamic_axes={name: {0: "batch"}, "wrench": {0: "batch"}} if dynamic_batch else None,
+                opset_version=opset,
+            )
+        if crop_first:
+            import onnx
+
+            onnx.save(prepend_preprocessing(onnx.load(str(out)), meta.preprocess, h, w), str(out))
+        check_onnx_model(out, "the exported graph")
+    except ValueError as exc:
+        out.unlink(missing_ok=True)
+        raise graph_refused(opset, exc) from exc
+    except BaseException:
         out.unlink(missing_ok=True)
         raise
     os.replace(out, final)
     return final
 
 
-def check_onnx_model(path: str | os.PathLike[str]) -> None:
-    """Raise ValueError naming ``path`` unless ONNX Runtime (or, without it, ``onnx.checker``)
-    accepts the model: an exporter can write a graph that no runtime loads (e.g. an opset too old
-    for an operator's attributes)."""
+def graph_refused(opset: int, exc: BaseException) -> ValueError:
+    """The error for a written graph that does not load: the opset, the reason, and that the
+    output was left as it was (with the default opset as a hint when another was asked for)."""
+    hint = f" (the default opset, {DEFAULT_OPSET}, loads)" if opset != DEFAULT_OPSET else ""
+    return ValueError(f"opset {opset}: {exc}; nothing was written{hint}")
+
+
+def _runtime_reason(exc: BaseException) -> str:
+    """The first line of an ONNX Runtime or onnx error, without its error-code prefix and the
+    temporary path it names, at most 300 characters."""
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    text = re.sub(r"^\[ONNXRuntimeError\] : \d+ : ", "", text)
+    text = re.sub(r"Load model from \S+ failed:\s*", "", text)
+    return text[:300]
+
+
+def check_onnx_model(path: str | os.PathLike[str], what: str | None = None) -> None:
+    """Raise ValueError naming ``what`` (default: ``path``) and the reason unless ONNX Runtime
+    (or, without it, ``onnx.checker``) loads the model: an exporter can write a graph that no
+    runtime loads (e.g. an opset too old for an operator's attributes)."""
     p = Path(path)
+    what = what or str(p)
     try:
         import onnxruntime as ort
     except ImportError:
@@ -206,13 +264,12 @@ def check_onnx_model(path: str | os.PathLike[str]) -> None:
         try:
             onnx.checker.check_model(str(p))
         except Exception as exc:  # noqa: BLE001 - onnx raises several types; the message says which check
-            raise ValueError(f"the exported model is not a valid ONNX graph: {str(exc).splitlines()[0]}") from exc
+            raise ValueError(f"{what} is not a valid ONNX graph ({_runtime_reason(exc)})") from exc
         return
     try:
         ort.InferenceSession(str(p), providers=["CPUExecutionProvider"])
     except Exception as exc:  # noqa: BLE001 - ONNX Runtime raises its own classes
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ValueError(f"ONNX Runtime refuses the exported model (the default opset, 17, loads): {first[:300]}") from exc
+        raise ValueError(f"ONNX Runtime cannot load {what} ({_runtime_reason(exc)})") from exc
 
 
 def make_backend(kind: str, checkpoint: str | os.PathLike[str] | None = None, model: VFTSNet | None = None,
@@ -237,7 +294,8 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vfts-export", description="Export a VFTS-Net checkpoint to ONNX (fp32, or int8 with --int8).")
     parser.add_argument("checkpoint", type=Path)
     parser.add_argument("out", type=Path)
-    parser.add_argument("--opset", type=int, default=17)
+    parser.add_argument("--opset", type=int, default=DEFAULT_OPSET,
+                        help=f"ONNX opset (default {DEFAULT_OPSET}; the file is loaded with ONNX Runtime before it is kept)")
     parser.add_argument("--dynamic-batch", action="store_true", help="free batch size (slower for one frame)")
     parser.add_argument("--frame-size", type=int, nargs=2, metavar=("H", "W"), default=None,
                         help="put the preprocessing in the graph for camera frames of this size (e.g. 480 640)")
@@ -255,37 +313,44 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _fail(message: str) -> int:
+    """One line ``vfts-export: message`` on stderr; status 2."""
+    print(f"vfts-export: {message}", file=sys.stderr)
+    return 2
+
+
 def main(argv: list[str] | None = None) -> int:
     """``vfts-export CHECKPOINT OUT.onnx [--frame-size H W] [--int8 --calibration DATA_ROOT]``:
-    export a checkpoint for ONNX Runtime, in fp32 or int8 (:func:`estimator.quantize.export_onnx_int8`)."""
-    parser = _parser()
-    args = parser.parse_args(argv)
+    export a checkpoint for ONNX Runtime, in fp32 or int8 (:func:`estimator.quantize.export_onnx_int8`).
+
+    A mistake (a missing or corrupt checkpoint, an output that is a folder or cannot be made, an
+    opset whose graph ONNX Runtime refuses, unusable calibration data) is one line on stderr and
+    status 2."""
+    args = _parser().parse_args(argv)
     int8_only = [flag for flag, given in (("--calibration", args.calibration is not None),
                                           ("--reduce-range", args.reduce_range)) if given]
     if not args.int8 and int8_only:
-        parser.error(f"{', '.join(int8_only)} only applies with --int8")
+        return _fail(f"{', '.join(int8_only)} only applies with --int8")
     if args.int8 and args.calibration is None:
-        parser.error("--int8 needs --calibration DATA_ROOT (a dataset folder in the authors' layout whose "
+        return _fail("--int8 needs --calibration DATA_ROOT (a dataset folder in the authors' layout whose "
                      f"{args.calibration_split!r} frames calibrate the int8 ranges)")
-    if not args.int8:
-        try:
-            path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch, args.frame_size)
-        except (FileNotFoundError, ValueError) as exc:
-            parser.error(str(exc))
-        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
-        return 0
-    from .quantize import export_onnx_int8, load_calibration_frames
-
     try:
+        check_opset(args.opset)
+        if not args.int8:
+            path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch, args.frame_size)
+            print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+            return 0
+        from .quantize import export_onnx_int8, load_calibration_frames
+
+        check_seed("--calibration-seed", args.calibration_seed)
+        load_checkpoint(args.checkpoint)  # a bad checkpoint or output is named before the frames are read
+        check_output_file(args.out, "ONNX output")
         frames = load_calibration_frames(args.calibration, args.calibration_split, args.calibration_frames,
                                          args.calibration_seed)
-    except (FileNotFoundError, ValueError) as exc:
-        parser.error(str(exc))
-    try:
         path = export_onnx_int8(args.checkpoint, args.out, frames, args.opset, args.dynamic_batch, args.frame_size,
                                 method=args.calibration_method, reduce_range=args.reduce_range)
-    except (FileNotFoundError, ValueError) as exc:
-        parser.error(str(exc))
+    except (ImportError, OSError, ValueError) as exc:  # FileNotFoundError, PermissionError; onnx missing
+        return _fail(str(exc))
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, int8, calibrated on {len(frames)} frames of "
           f"{args.calibration / args.calibration_split})")
     return 0

@@ -311,7 +311,8 @@ def export_onnx_int8(
 
     Args:
         checkpoint: a checkpoint :func:`~estimator.checkpoint.load_checkpoint` reads.
-        out: the int8 ``.onnx`` file to write (its folder is created).
+        out: the int8 ``.onnx`` file to write (its folder is created); it is loaded with ONNX
+            Runtime before it replaces anything there.
         calibration_frames: BGR uint8 camera frames (H, W, 3) from the training split (e.g.
             :func:`load_calibration_frames`), at least :data:`MIN_CALIBRATION_FRAMES`; they are
             preprocessed with the checkpoint's preprocessing (:func:`calibration_inputs`).
@@ -320,18 +321,36 @@ def export_onnx_int8(
 
     Returns:
         ``out``.
-    """
-    from .backends import check_onnx_model, export_onnx
 
+    Raises:
+        As :func:`~estimator.backends.export_onnx` (a missing or bad checkpoint, an output that
+        is a folder or cannot be made, an opset whose graph ONNX Runtime refuses: nothing is
+        left at ``out`` then) and :func:`calibration_inputs`.
+    """
+    from robot_io.validation import check_output_file
+
+    from .backends import check_onnx_model, check_opset, export_onnx, graph_refused
+
+    opset = check_opset(opset)
     if frame_size is not None and (len(frame_size) != 2 or min(int(v) for v in frame_size) < 1):
         raise ValueError(f"frame_size must be positive (H, W), got {frame_size}")
     _, meta = load_checkpoint(checkpoint)
+    final = check_output_file(out, "ONNX output")
     inputs = calibration_inputs(calibration_frames, meta.preprocess)
-    with tempfile.TemporaryDirectory() as tmp:
-        fp32 = export_onnx(checkpoint, Path(tmp) / "fp32.onnx", opset=opset, dynamic_batch=dynamic_batch)
-        out = quantize_onnx(fp32, out, inputs, method=method, reduce_range=reduce_range)
-    if frame_size is not None:
-        h, w = (int(v) for v in frame_size)
-        _with_preprocessing(out, meta.preprocess, h, w, opset, dynamic_batch)
-    check_onnx_model(out)
-    return out
+    partial = final.with_name(final.name + ".partial")  # checked before it replaces anything at ``final``
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            fp32 = export_onnx(checkpoint, Path(tmp) / "fp32.onnx", opset=opset, dynamic_batch=dynamic_batch)
+            quantize_onnx(fp32, partial, inputs, method=method, reduce_range=reduce_range)
+        if frame_size is not None:
+            h, w = (int(v) for v in frame_size)
+            _with_preprocessing(partial, meta.preprocess, h, w, opset, dynamic_batch)
+        try:
+            check_onnx_model(partial, "the int8 graph")
+        except ValueError as exc:
+            raise graph_refused(opset, exc) from exc
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
+    os.replace(partial, final)
+    return final

@@ -90,3 +90,21 @@ def check_output_dir(path: str | os.PathLike[str], what: str = "output folder") 
     if not os.access(out, os.W_OK):
         raise ValueError(f"{what} {out} is not writable")
     return out
+
+
+def check_output_file(path: str | os.PathLike[str], what: str = "output file") -> Path:
+    """Check that a file can be written at ``path``: not a folder, its folder made (with its
+    parents) if needed and writable (:func:`check_output_dir`). An existing file there is
+    allowed (it will be replaced).
+
+    Raises:
+        ValueError: naming ``what`` and the path, when it is a folder or its folder cannot be
+            created or written.
+    """
+    out = Path(path)
+    if out.is_dir():
+        raise ValueError(f"{what} {out} is a folder, not a file")
+    check_output_dir(out.parent, f"the folder of {what}")
+    if out.exists() and not os.access(out, os.W_OK):
+        raise ValueError(f"{what} {out} is not writable")
+    return out

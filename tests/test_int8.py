@@ -12,6 +12,7 @@ then be small against nothing.
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 from pathlib import Path
 
@@ -250,15 +251,16 @@ def test_the_calibration_draw_is_seeded_and_spans_the_sessions(dataset) -> None:
      "too few calibration frames: {data}/train has 36 frames, fewer than the 1000 asked for"),
     (["--int8", "--calibration", "{data}", "--calibration-frames", "2"],
      f"too few calibration frames asked for: 2 (at least {MIN_CALIBRATION_FRAMES})"),
+    (["--int8", "--calibration", "{data}", "--calibration-seed", "-1"], "--calibration-seed must be a non-negative int, got -1"),
+    (["--int8", "--calibration", "{data}", "--opset", "5"], "opset 5 is not one the ONNX exporter writes: give 7 to"),
 ])
-def test_cli_errors_name_the_problem(extra, message, dataset, tmp_path, capsys) -> None:
+def test_cli_errors_name_the_problem(extra, message, checkpoint, dataset, tmp_path, capsys) -> None:
     (tmp_path / "empty" / "train" / "session" / "cam").mkdir(parents=True)
     paths = {"data": str(dataset), "missing": str(tmp_path / "missing"), "empty": str(tmp_path / "empty")}
-    argv = [str(tmp_path / "never_read.pt"), str(tmp_path / "out.onnx")] + [a.format(**paths) for a in extra]
-    with pytest.raises(SystemExit) as exc:
-        export_main(argv)
-    assert exc.value.code == 2
-    assert message.format(**paths) in capsys.readouterr().err
+    argv = [str(checkpoint), str(tmp_path / "out.onnx")] + [a.format(**paths) for a in extra]
+    assert export_main(argv) == 2
+    err = capsys.readouterr().err
+    assert message.format(**paths) in err and err.startswith("vfts-export: ") and err.count("\n") == 1
     assert not (tmp_path / "out.onnx").exists()
 
 
@@ -300,20 +302,49 @@ def test_bench_live_quick_prints_the_goals_and_where_the_sensor_time_goes(capsys
         assert sensor > 0 and network > 0 and check > 0 and kf > 0
 
 
-def test_export_refuses_a_graph_onnx_runtime_cannot_load_and_keeps_the_old_file(checkpoint, tmp_path, capsys) -> None:
-    """vfts-export --opset 5 used to say it wrote a model that ONNX Runtime then refused. Now it
-    checks the file before it replaces anything: one line, status 2, and an existing model at
-    the output path is left as it was."""
+def test_export_refuses_a_graph_onnx_runtime_cannot_load_and_keeps_the_old_file(checkpoint, dataset, tmp_path, capsys,
+                                                                                  monkeypatch) -> None:
+    """vfts-export --opset 5 used to say it wrote a model that ONNX Runtime then refused. Now an
+    opset the exporter does not write is refused first, and every written graph is loaded with
+    ONNX Runtime before it replaces anything: one line, status 2, the old file left as it was."""
+    import estimator.backends as backends
+
     out = tmp_path / "model.onnx"
-    export_main([str(checkpoint), str(out)])
+    assert export_main([str(checkpoint), str(out)]) == 0
     before = out.read_bytes()
     capsys.readouterr()
-    with pytest.raises(SystemExit) as exc:
-        export_main([str(checkpoint), str(out), "--opset", "5"])
-    assert exc.value.code == 2
-    err = capsys.readouterr().err
-    assert "ONNX Runtime refuses the exported model" in err and "Traceback" not in err
-    assert out.read_bytes() == before and not list(tmp_path.glob("*.partial"))
-    with pytest.raises(SystemExit) as exc:
-        export_main([str(tmp_path / "no_such.pt"), str(tmp_path / "x.onnx")])
-    assert exc.value.code == 2 and "no_such.pt" in capsys.readouterr().err
+    assert export_main([str(checkpoint), str(out), "--opset", "5"]) == 2
+    ops = backends.supported_opsets()
+    assert capsys.readouterr().err == (f"vfts-export: opset 5 is not one the ONNX exporter writes: give {ops.start} "
+                                       f"to {ops.stop - 1} (default 17)\n")
+    # opset 6: the exporter writes it, ONNX Runtime has no BatchNormalization of that version
+    monkeypatch.setattr(backends, "supported_opsets", lambda: range(6, 24))
+    for argv in ([], ["--int8", "--calibration", str(dataset), "--calibration-frames", "8"]):
+        assert export_main([str(checkpoint), str(out), "--opset", "6"] + argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("vfts-export: opset 6: ONNX Runtime cannot load the exported graph (")
+        assert "BatchNormalization" in err and err.endswith("; nothing was written (the default opset, 17, loads)\n")
+        assert err.count("\n") == 1 and ".partial" not in err
+        assert out.read_bytes() == before and not list(tmp_path.glob("*.partial"))
+    with pytest.raises(ValueError, match=r"^opset 6: ONNX Runtime cannot load the exported graph \(.*BatchNormalization"):
+        export_onnx(checkpoint, tmp_path / "lib.onnx", opset=6)
+    assert not (tmp_path / "lib.onnx").exists()
+    assert export_main([str(tmp_path / "no_such.pt"), str(tmp_path / "x.onnx")]) == 2
+    assert capsys.readouterr().err == f"vfts-export: checkpoint not found: {str(tmp_path / 'no_such.pt')!r}\n"
+
+
+def test_export_names_an_output_it_cannot_write(checkpoint, dataset, tmp_path, capsys) -> None:
+    """OUT.onnx that is a folder, or whose folder is a file: one line naming it, status 2, for
+    the fp32 and the int8 path; the library raises ValueError with the same text."""
+    (tmp_path / "a_folder").mkdir()
+    (tmp_path / "a_file").write_text("x")
+    cases = [(tmp_path / "a_folder", f"ONNX output {tmp_path / 'a_folder'} is a folder, not a file"),
+             (tmp_path / "a_file" / "m.onnx", f"the folder of ONNX output {tmp_path / 'a_file'} is a file, not a folder")]
+    int8 = ["--int8", "--calibration", str(dataset), "--calibration-frames", "8"]
+    for out, message in cases:
+        for extra in ([], int8):
+            assert export_main([str(checkpoint), str(out)] + extra) == 2
+            assert capsys.readouterr().err == f"vfts-export: {message}\n"
+        with pytest.raises(ValueError, match=re.escape(message)):
+            export_onnx(checkpoint, out)
+    assert list((tmp_path / "a_folder").iterdir()) == []
