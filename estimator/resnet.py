@@ -40,9 +40,10 @@ def read_weights_file(path: str | os.PathLike[str], what: str = "weights file") 
     try:
         return torch.load(p, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises RuntimeError, EOFError, UnpicklingError, ... here
-        raise ValueError(
+        reason = next((line.strip() for line in str(exc).splitlines() if line.strip()), "")[:200]
+        raise ValueError(  # one line: torch's own messages run to several paragraphs
             f"{what} {str(p)!r} is not a readable checkpoint (truncated, corrupt, not a torch file, "
-            f"or it holds objects other than tensors and plain containers): {type(exc).__name__}: {exc}"
+            f"or it holds objects other than tensors and plain containers): {type(exc).__name__}: {reason}"
         ) from exc
 
 

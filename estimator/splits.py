@@ -6,6 +6,7 @@ split (a ``val/`` folder, or held-out training sessions) and the test split is o
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +20,14 @@ from .pairing import Sample
 if TYPE_CHECKING:
     from .config import TrainConfig
 
-__all__ = ["MAX_VAL_SHARE", "Splits", "split_by_folder", "split_by_session", "split_for_training"]
+__all__ = ["MAX_VAL_SHARE", "Splits", "session_order", "split_by_folder", "split_by_session", "split_for_training"]
+
+
+def session_order(names: Sequence[str], seed: int = 0) -> list[str]:
+    """The order in which :func:`split_by_session` moves sessions to validation: ``sorted(names)``
+    shuffled with ``numpy.random.default_rng(seed)``."""
+    names = sorted(names)
+    return [names[k] for k in np.random.default_rng(seed).permutation(len(names))]
 
 
 def split_by_session(
@@ -48,7 +56,7 @@ def split_by_session(
     if len(names) < 2:
         raise ValueError(f"cannot split one session ({names[0]!r}) into train and val by session; "
                          "record more sessions, add a 'val' folder, or use val_fraction=0")
-    order = [names[k] for k in np.random.default_rng(seed).permutation(len(names))]
+    order = session_order(names, seed)
     target = val_fraction * len(samples)
     val_names: set[str] = set()
     n_val = 0
@@ -135,7 +143,10 @@ MAX_VAL_SHARE = 0.5
 
 def split_for_training(cfg: TrainConfig) -> tuple[list[Sample], list[Sample], str]:
     """``(train, val, how)``: the samples ``cfg`` trains and validates on, and a line saying what
-    validation holds (a split folder, or which training sessions were held out).
+    validation holds: a split folder and its sample count, or how many training sessions and
+    samples were held out, e.g. ``"1 of 2 'train' sessions held out (412 of 830 samples, 49.6 %)
+    for val_fraction 0.15 (seed 0)"`` (whole sessions: the share can be far from
+    ``val_fraction``).
 
     ``val_split: null`` holds out whole sessions of ``train_split`` (:func:`split_by_session`,
     at most :data:`MAX_VAL_SHARE` of its samples); otherwise ``val_split`` is scanned. Raises
@@ -152,16 +163,21 @@ def split_for_training(cfg: TrainConfig) -> tuple[list[Sample], list[Sample], st
         except ValueError as exc:
             raise ValueError(f"cannot hold out validation sessions from split {cfg.train_split!r}: "
                              f"{str(exc).split(';')[0]}; {hint}") from exc
-        n_sessions = len({s.session for s in train_index.samples})
+        n_all = len(train_index.samples)
+        counts = Counter(s.session for s in train_index.samples)
         n_val_sessions = len({s.session for s in val_samples})
-        share = len(val_samples) / max(1, len(train_index.samples))
+        share = len(val_samples) / max(1, n_all)
+        held = (f"{n_val_sessions} of {len(counts)} '{cfg.train_split}' sessions held out ({len(val_samples)} of "
+                f"{n_all} samples, {100 * share:.1f} %)")
         if share > MAX_VAL_SHARE:
+            first = counts[session_order(list(counts), cfg.seed)[0]] / n_all
+            fraction = math.floor(first * 1000) / 1000  # at most the first session's share: one session
+            lower = (f"set val_fraction to {fraction:g} or less to hold out one session ({100 * first:.1f} % of the "
+                     "samples), or " if n_val_sessions > 1 and first <= MAX_VAL_SHARE and fraction > 0 else "")
             raise ValueError(
-                f"holding out whole sessions for validation would leave too little to train on: {n_val_sessions} "
-                f"of {n_sessions} '{cfg.train_split}' sessions, {share:.0%} of the samples (val_fraction "
-                f"{cfg.val_fraction:g} asks for {cfg.val_fraction:.0%}); {hint}")
-        how = (f"{n_val_sessions} of {n_sessions} '{cfg.train_split}' sessions, {share:.0%} of its samples, held out "
-               f"for val_fraction {cfg.val_fraction:g} (seed {cfg.seed})")
+                f"holding out whole sessions for validation would leave too little to train on: {held} for "
+                f"val_fraction {cfg.val_fraction:g}, more than {MAX_VAL_SHARE:.0%}; {lower}{hint}")
+        how = f"{held} for val_fraction {cfg.val_fraction:g} (seed {cfg.seed})"
     else:
         try:
             val_index = scan_dataset(cfg.data_roots, cfg.val_split, tolerance=cfg.pair_tolerance)
@@ -171,7 +187,7 @@ def split_for_training(cfg: TrainConfig) -> tuple[list[Sample], list[Sample], st
                 f"val_fraction of the training sessions instead"
             ) from exc
         train_samples, val_samples = list(train_index.samples), list(val_index.samples)
-        how = f"split '{cfg.val_split}'"
+        how = f"split '{cfg.val_split}' ({len(val_samples)} samples)"
     if not train_samples:
         raise ValueError(f"no training samples in split {cfg.train_split!r} under {cfg.data_roots}")
     if not val_samples:

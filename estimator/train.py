@@ -27,9 +27,15 @@ def _parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(
         prog="vfts-train",
         description="Train VFTS-Net or the Effort Baseline (model selection on a validation split).",
-        epilog=f"shipped configs, usable by name from any folder: {', '.join(shipped_config_names())}. "
-               "A short run to try the pipeline: vfts-train --config vfts_synthetic "
-               "--set data_roots='[data/synth_tendon]' --set iterations=50 --set output_dir=runs/try",
+        epilog=f"Shipped configs, usable by name from any folder: {', '.join(shipped_config_names())}. "
+               "A short run to try the pipeline (a few minutes on a CPU): vfts-synth --out data/synth_try "
+               "--sessions 2 --seconds 5; then vfts-train --config vfts_synthetic "
+               "--set data_roots='[data/synth_try]' --set iterations=50 --set val_every=50 "
+               "--set output_dir=runs/try. The shipped configs say pretrained: null, so the backbone "
+               "starts from random weights (the log says so); the paper fine-tuned from ImageNet: "
+               "--set pretrained=resnet18-f37072fd.pth, a torchvision weights file on this machine "
+               "(nothing is downloaded). The run's messages go to stderr and to train.log in output_dir; "
+               "a mistake is one line and status 2.",
     )
     ap.add_argument("--config", required=True,
                     help="a shipped config's name (e.g. vfts_tendon) or a YAML file path")
@@ -45,10 +51,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         overrides = dict(parse_override(s) for s in args.overrides)
         cfg = load_config(resolve_config(args.config), overrides)
         check_inputs(cfg)
-    except (ValueError, FileNotFoundError) as exc:
+        result = train(cfg)
+    # a mistake in the config, the data or a file (PermissionError, a corrupt pretrained file,
+    # no readable sample, device: cuda without CUDA, a diverging loss): one line, no traceback
+    except (OSError, ValueError, RuntimeError, FloatingPointError) as exc:
         print(f"vfts-train: {exc}", file=sys.stderr)
         return 2
-    result = train(cfg)
     if dist_env()[1] == 0:
         print(f"best validation loss {result.best_val_loss:.6g} at iteration {result.best_step}; "
               f"checkpoints in {result.output_dir}")

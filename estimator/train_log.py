@@ -1,4 +1,5 @@
-"""What a training run reports: a progress bar on stderr, and ``metrics.csv`` (plus TensorBoard).
+"""What a training run reports: a progress bar and its messages on stderr, the messages in
+``train.log``, and ``metrics.csv`` (plus TensorBoard).
 
 Only rank 0 reports; the rows are also kept in memory for :class:`~estimator.trainer.TrainResult`.
 """
@@ -12,7 +13,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["METRICS_COLUMNS", "MetricsLog", "Progress"]
+__all__ = ["METRICS_COLUMNS", "MetricsLog", "Progress", "unreadable_line"]
 
 #: Columns of ``metrics.csv``. ``f_mse``/``t_mse``/``val_rmse_*`` are validation values (empty on
 #: rows written only for the training loss); ``time`` is wall seconds since the run (re)started.
@@ -22,10 +23,13 @@ METRICS_COLUMNS: tuple[str, ...] = (
 
 
 class Progress:
-    """A small text progress bar on stderr (a line per ``log_every`` when stderr is not a tty)."""
+    """A small text progress bar on stderr (a line per ``log_every`` when stderr is not a tty),
+    and the run's messages, also appended to ``log_path`` (``train.log``) when one is given,
+    with or without the bar."""
 
-    def __init__(self, total: int, start: int, enabled: bool, log_every: int) -> None:
+    def __init__(self, total: int, start: int, enabled: bool, log_every: int, log_path: Path | None = None) -> None:
         self.total, self.start, self.enabled, self.log_every = total, start, enabled, log_every
+        self.log_path = log_path
         self.t0 = time.perf_counter()
         self.last_draw = 0.0
         self.tty = sys.stderr.isatty()
@@ -51,7 +55,10 @@ class Progress:
             sys.stderr.flush()
 
     def message(self, text: str) -> None:
-        """Write one line of ``text`` (on its own line, below the bar)."""
+        """Write one line of ``text`` (on its own line, below the bar) and append it to the log file."""
+        if self.log_path is not None:
+            with open(self.log_path, "a", encoding="utf-8") as fh:
+                fh.write(text + "\n")
         if self.enabled:
             sys.stderr.write(("\n" if self.tty else "") + text + "\n")
             sys.stderr.flush()
@@ -61,6 +68,15 @@ class Progress:
         if self.enabled and self.tty:
             sys.stderr.write("\n")
             sys.stderr.flush()
+
+
+def unreadable_line(what: str, paths: list[str] | set[str], shown: int = 5) -> str:
+    """One log line naming unreadable files, e.g. ``"epoch 0: 2 unreadable training sample(s)
+    skipped: a.jpg (image unreadable); b.jpg (image missing)"``: the first ``shown`` paths, sorted,
+    then how many more."""
+    items = sorted(paths)
+    more = f"; and {len(items) - shown} more" if len(items) > shown else ""
+    return f"{what}: " + "; ".join(items[:shown]) + more
 
 
 def _fmt_time(s: float) -> str:

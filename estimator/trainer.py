@@ -30,7 +30,7 @@ from .metrics import evaluate_arrays, residual_covariance
 from .model_kinds import ModelKind, model_kind
 from .splits import split_for_training
 from .torch_dataset import FTDataset, first_of_each
-from .train_log import MetricsLog, Progress
+from .train_log import MetricsLog, Progress, unreadable_line
 
 __all__ = ["TrainResult", "check_inputs", "dist_env", "predict_loader", "train", "weights_digest"]
 
@@ -105,14 +105,18 @@ def dist_env() -> tuple[int, int, int]:
 
 @torch.no_grad()
 def predict_loader(model: nn.Module, loader: Any, kind: ModelKind, device: torch.device,
-                   amp: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                   amp: bool = False, unreadable: set[str] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``(pred, true)`` (N, 6) float64 of ``model`` (put in eval mode) over ``loader``, each
     sample once: an unreadable sample (which the dataset replaced by its neighbour) is left out,
     so it never counts twice in the validation loss or the residual covariance. ``kind`` says
-    which batch entry the model reads."""
+    which batch entry the model reads; the unreadable files found (path and reason) are added to
+    ``unreadable`` when it is given."""
     model.eval()
     preds, trues, used = [], [], []
     for batch in loader:
+        if unreadable is not None:
+            for entry in batch.get("skipped", ()):
+                unreadable.update(p for p in entry.split(";") if p)
         x = kind.batch_input(batch, device)
         with torch.autocast(device.type, dtype=torch.float16, enabled=amp and device.type == "cuda"):
             out = model(x)
@@ -137,10 +141,14 @@ def _load_resume(kind: ModelKind, path: str, cfg: TrainConfig,
 
 
 def check_inputs(cfg: TrainConfig) -> None:
-    """What ``vfts-train`` checks before it starts: the data roots and splits hold samples and
-    the output folder is writable. Raises FileNotFoundError or ValueError naming the problem
+    """What ``vfts-train`` checks before it starts: the data roots and splits hold samples, the
+    ``pretrained`` and ``resume`` files exist and the output folder is writable. Raises FileNotFoundError or ValueError naming the problem
     (the same errors :func:`train` raises later)."""
     split_for_training(cfg)
+    for key in ("pretrained", "resume"):
+        path = getattr(cfg, key)
+        if path and not Path(path).is_file():
+            raise FileNotFoundError(f"{key}: {path} is not a file" if Path(path).exists() else f"{key}: {path} not found")
     if dist_env()[1] == 0:
         check_output_dir(cfg.output_dir, "output_dir")
 
@@ -172,7 +180,10 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
     if is_main:
         check_output_dir(out, "output_dir")
         (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
-    progress = Progress(cfg.iterations, 0, bool(cfg.progress) and is_main, cfg.log_every)
+    progress = Progress(cfg.iterations, 0, bool(cfg.progress) and is_main, cfg.log_every,
+                        log_path=out / "train.log" if is_main else None)
+    if is_main and not cfg.resume:
+        (out / "train.log").write_text("", encoding="utf-8")  # a fresh run starts a fresh log
     if cfg.amp and not use_amp:
         progress.message("amp: true is ignored on the CPU (mixed precision runs on CUDA only)")
 
@@ -191,9 +202,10 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
     val_ds = FTDataset(val_samples, transform=transform, augment=None, seed=cfg.seed, with_efforts=kind.with_efforts,
                        with_images=kind.with_images)
     progress.message(
-        f"training {cfg.model} ({cfg.gripper}) on {len(train_samples)} samples, validating on "
-        f"{len(val_samples)} ({val_how}); c = {c:.6g}; device {device}" + (f"; {world} processes" if distributed else "")
+        f"training {cfg.model} ({cfg.gripper}) on {len(train_samples)} samples; c = {c:.6g}; device {device}"
+        + (f"; {world} processes" if distributed else "")
     )
+    progress.message(f"validation: {val_how}")
     image_stats: dict[str, Any] | None = None
     if kind.with_images and is_main:
         image_stats, n_stats = image_stats_of(train_samples, cfg.seed, hflip=bool(cfg.hflip))
@@ -236,6 +248,7 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
     val_loader = make_val_loader(val_ds, batch_size=cfg.val_batch_size, workers=cfg.workers, pin_memory=pin)
     best_path, last_path = out / "best.pt", out / "last.pt"
     t_start = time.perf_counter()
+    val_reported: set[str] = set()  # unreadable validation files already in the log
 
     def run_validation(step: int, train_loss: float | None) -> None:
         nonlocal best_val, best_step
@@ -247,7 +260,12 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
             for buf in model.buffers():
                 dist.broadcast(buf, 0)
         if is_main:
-            pred, true = predict_loader(model, val_loader, kind, device, use_amp)
+            found: set[str] = set()
+            pred, true = predict_loader(model, val_loader, kind, device, use_amp, unreadable=found)
+            if found - val_reported:
+                progress.message(unreadable_line(f"validation at iteration {step}: {len(found - val_reported)} "
+                                                 "unreadable validation sample(s) left out", found - val_reported))
+                val_reported.update(found)
             m = evaluate_arrays(pred, true)
             val_loss = m["f_mse"] + c * m["t_mse"]
             cov = residual_covariance(pred, true)
@@ -322,9 +340,8 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
                 if step >= cfg.iterations:
                     break
             if epoch_skipped - reported:
-                new = sorted(epoch_skipped - reported)
-                progress.message(f"epoch {epoch}: {len(new)} unreadable training sample(s) skipped: "
-                                 + "; ".join(new[:5]) + (f"; and {len(new) - 5} more" if len(new) > 5 else ""))
+                new = epoch_skipped - reported
+                progress.message(unreadable_line(f"epoch {epoch}: {len(new)} unreadable training sample(s) skipped", new))
                 reported |= epoch_skipped
             epoch += 1
             start_batch = 0

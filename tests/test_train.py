@@ -215,13 +215,60 @@ def test_cli_answers_bad_inputs_in_one_line_before_training(dataset, tmp_path, c
         ([f"data_roots=[{tmp_path / 'missing'}]", f"output_dir={tmp_path / 'o1'}"], f"dataset root {tmp_path / 'missing'} does not exist"),
         ([f"data_roots=[{tmp_path / 'empty'}]", f"output_dir={tmp_path / 'o2'}"], f"split folder {tmp_path / 'empty' / 'train'} does not exist"),
         ([f"data_roots=[{dataset}]", f"output_dir={tmp_path / 'a_file'}"], f"output_dir {tmp_path / 'a_file'} is a file, not a folder"),
+        ([f"data_roots=[{dataset}]", f"output_dir={tmp_path / 'a_file' / 'run'}"],
+         f"output_dir {tmp_path / 'a_file' / 'run'} cannot be created: Not a directory"),
+        ([f"data_roots=[{dataset}]", f"output_dir={tmp_path / 'o3'}", f"pretrained={tmp_path / 'resnet18.pth'}"],
+         f"pretrained: {tmp_path / 'resnet18.pth'} not found"),
+        ([f"data_roots=[{dataset}]", f"output_dir={tmp_path / 'o4'}", f"resume={tmp_path / 'empty'}"],
+         f"resume: {tmp_path / 'empty'} is not a file"),
+        ([f"data_roots=[{dataset}]", f"output_dir={tmp_path / 'o5'}", "seed=-1"],
+         f"invalid config in {str(cfg)!r}: seed: value -1 must be >= 0"),
     ]
     for sets, message in cases:
         argv = ["--config", str(cfg)] + [a for s in sets for a in ("--set", s)]
         assert train_main(argv) == 2
         err = capsys.readouterr().err
         assert err.strip() == f"vfts-train: {message}"
-    assert not (tmp_path / "o1").exists() and not (tmp_path / "o2").exists()
+    assert not any((tmp_path / f"o{k}").exists() for k in range(1, 6))
+
+
+def test_cli_answers_a_mistake_found_once_training_has_started_in_one_line(dataset, tmp_path, capsys):
+    """A pretrained file that is there but is not a ResNet-18 is found when the model is built:
+    still one line and status 2."""
+    (tmp_path / "resnet18.pth").write_bytes(b"not a torch file")
+    argv = ["--config", "vfts_tendon", "--set", f"data_roots=[{dataset}]", "--set", "val_split=null",
+            "--set", f"output_dir={tmp_path / 'run'}", "--set", f"pretrained={tmp_path / 'resnet18.pth'}",
+            "--set", "progress=false", "--set", "device=cpu", "--set", "workers=0"]
+    assert train_main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"vfts-train: torchvision resnet18 weights file {str(tmp_path / 'resnet18.pth')!r} is not "
+                          "a readable checkpoint") and err.count("\n") == 1
+
+
+def test_a_shipped_config_is_found_by_name_from_any_folder_and_the_help_lists_them(dataset, tmp_path, monkeypatch,
+                                                                                  capsys):
+    from estimator.config import shipped_config_names
+
+    monkeypatch.chdir(tmp_path)  # not the repository: the name is resolved in the package
+    assert train_main(["--config", "vfts_tendon", "--set", "data_roots=[nowhere]"]) == 2
+    assert capsys.readouterr().err == "vfts-train: dataset root nowhere does not exist\n"  # the config was read
+    with pytest.raises(SystemExit) as exc:
+        train_main(["--help"])
+    assert exc.value.code == 0
+    help_text = " ".join(capsys.readouterr().out.split())
+    assert all(name in help_text for name in shipped_config_names()) and len(shipped_config_names()) == 4
+    assert "vfts-synth --out data/synth_try" in help_text and "--config vfts_synthetic" in help_text
+    assert "pretrained: null, so the backbone starts from random weights" in help_text
+
+
+def test_the_training_log_says_the_backbone_is_random_and_what_validation_holds(trained):
+    """train.log holds the run's messages even without the progress bar (progress: false)."""
+    result, out = trained
+    log = (out / "train.log").read_text().splitlines()
+    assert log[0] == f"training vfts (tendon) on 16 samples; c = {result.loss_weight_c:.6g}; device cpu"
+    assert log[1] == "validation: 1 of 3 'train' sessions held out (8 of 24 samples, 33.3 %) for val_fraction 0.3 (seed 0)"
+    assert any(line.startswith("backbone: random initialization (pretrained: null)") for line in log)
+    assert any(line.startswith("iteration 20: val loss") for line in log)
 
 
 def test_the_validation_report_says_what_was_held_out_and_a_greedy_split_is_refused(dataset, tmp_path, capsys):
@@ -230,10 +277,19 @@ def test_the_validation_report_says_what_was_held_out_and_a_greedy_split_is_refu
     # three sessions of 8: val_fraction 0.3 holds out one whole session, a third of the samples
     train_s, val_s, how = split_for_training(_config(dataset, tmp_path / "o", val_fraction=0.3))
     assert (len(train_s), len(val_s)) == (16, 8)
-    assert how.startswith("1 of 3 'train' sessions, 33% of its samples, held out for val_fraction 0.3")
-    # 0.34 needs a second session (one is 33 %): two thirds would go to validation
-    with pytest.raises(ValueError, match=r"too little to train on: 2 of 3 'train' sessions, 67% of the samples"):
+    assert how == "1 of 3 'train' sessions held out (8 of 24 samples, 33.3 %) for val_fraction 0.3 (seed 0)"
+    # 0.34 needs a second session (one is 33 %): two thirds would go to validation. The hint is a
+    # val_fraction the config accepts and that holds out one session
+    with pytest.raises(ValueError, match=r"too little to train on: 2 of 3 'train' sessions held out \(16 of 24 "
+                                         r"samples, 66\.7 %\) for val_fraction 0\.34, more than 50%; set val_fraction "
+                                         r"to 0\.333 or less to hold out one session \(33\.3 % of the samples\)"):
         split_for_training(_config(dataset, tmp_path / "o", val_fraction=0.34))
+    _, val_s, how = split_for_training(_config(dataset, tmp_path / "o", val_fraction=0.333))
+    assert len(val_s) == 8 and how.startswith("1 of 3 'train' sessions held out (8 of 24 samples")
+    # a val folder: its count is given
+    both = tmp_path / "both"
+    make_dataset(both, {"train": 1, "val": 1}, n=3)
+    assert split_for_training(_config(both, tmp_path / "o", val_split="val"))[2] == "split 'val' (3 samples)"
     # one session cannot be split; the hint is one the config accepts (val_fraction=0 is not)
     one = tmp_path / "one"
     make_dataset(one, {"train": 1}, n=4)
@@ -280,3 +336,33 @@ def test_cosine_schedule_decays_the_learning_rate_and_is_logged(dataset, tmp_pat
     assert lrs == sorted(lrs, reverse=True) and lrs[-1] < 0.2 * 1e-3, lrs
     with pytest.raises(ValueError, match="lr_schedule"):
         _config(dataset, tmp_path, lr_schedule="step")
+
+
+def test_an_unreadable_validation_image_is_left_out_of_the_validation_loss_and_logged(dataset, tmp_path):
+    """The saved validation loss and residual covariance are those of the validation set without
+    the corrupt sample (its neighbour is not counted twice), and train.log names it."""
+    import functools
+    import shutil
+
+    from estimator.evaluate import predict_samples
+    from estimator.metrics import evaluate_arrays, residual_covariance
+    from estimator.preprocess import preprocess
+    from estimator.splits import split_for_training
+
+    copy = tmp_path / "data"
+    shutil.copytree(dataset / "train", copy / "train")
+    cfg = _config(copy, tmp_path / "run", iterations=4, val_every=4, log_every=4)
+    _, val_samples, _ = split_for_training(cfg)
+    bad = val_samples[2].image_path
+    bad.write_bytes(b"not a jpeg")
+    res = train(cfg)
+    model, meta = load_checkpoint(res.last_path)
+    kept = [s for s in val_samples if s.image_path != bad]
+    pred, true, used = predict_samples(model, kept, transform=functools.partial(preprocess, cfg=meta.preprocess))
+    assert len(used) == len(val_samples) - 1
+    m = evaluate_arrays(pred, true)
+    assert meta.val_loss == pytest.approx(m["f_mse"] + res.loss_weight_c * m["t_mse"], rel=1e-5)
+    np.testing.assert_allclose(meta.residual_cov, residual_covariance(pred, true), rtol=1e-4, atol=1e-9)
+    log = (tmp_path / "run" / "train.log").read_text()
+    assert (f"validation at iteration 4: 1 unreadable validation sample(s) left out: {bad} (image unreadable)"
+            in log)
