@@ -54,7 +54,7 @@ from robot_io import JOINTS, MockConfig, MockStretch, SceneConfig
 from robot_io.sim.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY
 from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
 from robot_io.typed_config import ConfigBase, check_fields
-from robot_io.validation import check_known_keys, check_number
+from robot_io.validation import check_known_keys, check_number, check_output_dir
 
 from .dataset_layout import write_sample
 
@@ -696,11 +696,13 @@ def generate_dataset(root: str | Path, config: SynthConfig = SynthConfig(),
 
     Raises:
         FileExistsError: ``root`` already holds a ``train/`` or ``test/`` folder (nothing is overwritten).
+        ValueError: ``root`` is a file, or cannot be created or written (named).
     """
     root = Path(root)
     for split in ("train", "test"):
         if (root / split).exists():
             raise FileExistsError(f"{root / split} exists already; choose a new root (nothing is overwritten)")
+    check_output_dir(root, "dataset root")
     jobs = session_jobs(config)
     expected = int(len(jobs) * config.session_seconds * 30)
     reports = {"train": SplitReport("train"), "test": SplitReport("test")}

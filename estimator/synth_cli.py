@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-import yaml
+from robot_io.typed_config import read_yaml
 
 from .synth import SynthConfig, generate_dataset
 
@@ -33,7 +33,15 @@ def _progress(done: int, total: int, label: str, started: float) -> None:
     sys.stderr.flush()
 
 
+def _fail(message: str) -> SystemExit:
+    """One line ``vfts-synth: message`` on stderr, then status 2 (raise the result)."""
+    sys.stderr.write(f"vfts-synth: {message}\n")
+    return SystemExit(2)
+
+
 def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
+    """The dataset root and the :class:`SynthConfig` of the command line; a bad value or config
+    file is one line on stderr and ``SystemExit(2)``."""
     ap = argparse.ArgumentParser(prog="vfts-synth", description="Write a synthetic VFTS dataset in the authors' layout.")
     ap.add_argument("--out", type=Path, required=True, help="dataset root (must not hold train/ or test/ yet)")
     ap.add_argument("--config", type=Path, default=None, help="YAML of SynthConfig fields (flags below override it)")
@@ -47,35 +55,32 @@ def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
     ap.add_argument("--seed", type=int, default=None)
     args = ap.parse_args(argv)
     data: dict[str, object] = {}
-    if args.config is not None:
-        if not args.config.is_file():
-            ap.error(f"config file not found: {args.config}")
-        loaded = yaml.safe_load(args.config.read_text(encoding="utf-8")) or {}
-        if not isinstance(loaded, dict):
-            ap.error(f"{args.config} must hold a mapping of SynthConfig fields")
-        data.update(loaded)
-    for key, value in (("gripper", args.gripper), ("sessions_per_environment", args.sessions),
-                       ("session_seconds", args.seconds), ("rooms_per_session", args.rooms_per_session),
-                       ("seed", args.seed)):
-        if value is not None:
-            data[key] = value
-    if args.test_environments is not None:
-        data["test_environments"] = [e for e in args.test_environments.split(",") if e]
-    if args.train_environments is not None:
-        data["train_environments"] = [e for e in args.train_environments.split(",") if e]
     try:
+        if args.config is not None:
+            data.update(read_yaml(args.config, "SynthConfig"))
+        for key, value in (("gripper", args.gripper), ("sessions_per_environment", args.sessions),
+                           ("session_seconds", args.seconds), ("rooms_per_session", args.rooms_per_session),
+                           ("seed", args.seed)):
+            if value is not None:
+                data[key] = value
+        if args.test_environments is not None:
+            data["test_environments"] = [e for e in args.test_environments.split(",") if e]
+        if args.train_environments is not None:
+            data["train_environments"] = [e for e in args.train_environments.split(",") if e]
         config = SynthConfig.from_dict(data)
-    except (TypeError, ValueError) as exc:
-        ap.error(str(exc))
+    except (OSError, TypeError, ValueError) as exc:
+        raise _fail(str(exc)) from None
     return args.out, config
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Console entry point ``vfts-synth``: status 0, or 2 with one line on stderr for a mistake
+    (a bad value, a root that already holds a dataset, is a file or cannot be written)."""
     out, config = parse_args(argv)
     started = time.perf_counter()
     try:
         reports = generate_dataset(out, config, lambda d, t, label: _progress(d, t, label, started))
-    except FileExistsError as exc:
+    except (OSError, ValueError) as exc:  # FileExistsError: a dataset is there already
         sys.stderr.write(f"vfts-synth: {exc}\n")
         return 2
     wall = time.perf_counter() - started

@@ -111,6 +111,31 @@ def test_the_cli_writes_a_report(tmp_path, capsys) -> None:
     assert main(["--out", str(out), "--seconds", "2"]) == 2  # exists: refused, nothing overwritten
 
 
+def test_the_cli_answers_a_mistake_in_one_line_before_writing_anything(tmp_path, capsys) -> None:
+    """A root that is a file or cannot be made, a negative seed, a missing or bad config file:
+    one line ``vfts-synth: ...`` on stderr, status 2, no traceback and no sample written."""
+    (tmp_path / "a_file").write_text("x")
+    (tmp_path / "list.yaml").write_text("- 1\n")
+    quick = ["--seconds", "1", "--sessions", "1", "--train-environments", TRAIN, "--test-environments", TEST]
+    cases = [
+        (["--out", str(tmp_path / "a_file")], f"dataset root {tmp_path / 'a_file'} is a file, not a folder"),
+        (["--out", str(tmp_path / "a_file" / "d")], f"dataset root {tmp_path / 'a_file' / 'd'} cannot be created: "
+                                                    "Not a directory"),
+        (["--out", str(tmp_path / "d"), "--seed", "-1"], "SynthConfig.seed must be an int >= 0, got -1"),
+        (["--out", str(tmp_path / "d"), "--config", str(tmp_path / "none.yaml")],
+         f"SynthConfig file not found: {str(tmp_path / 'none.yaml')!r}"),
+        (["--out", str(tmp_path / "d"), "--config", str(tmp_path / "list.yaml")],
+         f"SynthConfig file {str(tmp_path / 'list.yaml')!r} must hold a mapping"),
+    ]
+    for argv, message in cases:
+        with pytest.raises(SystemExit) as exc:
+            raise SystemExit(main(argv + quick))
+        assert exc.value.code == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"vfts-synth: {message}") and err.count("\n") == 1, err
+    assert not (tmp_path / "d").exists()
+
+
 def test_a_press_past_the_guard_backs_off_and_abandons_the_episode(tmp_path) -> None:
     from estimator.synth import SplitReport, _Session, _TooHard
     from robot_io import MockStretch
