@@ -380,7 +380,8 @@ def _jsonable(x: Any) -> Any:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point ``vfts-eval``."""
+    """Console entry point ``vfts-eval``: prints the report (with the samples left out as
+    unreadable); a mistake is one line on stderr and status 2."""
     ap = argparse.ArgumentParser(prog="vfts-eval", description="Evaluate a VFTS-Net checkpoint (Table I, figures).")
     ap.add_argument("--checkpoint", required=True, help="best.pt of a training run, or an authors' .pth")
     ap.add_argument("--data", required=True, action="append", help="dataset root (repeatable)")
@@ -395,13 +396,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     out = args.out if args.out is not None else str(Path(args.checkpoint).parent / f"eval_{args.split}")
     try:
+        if Path(args.checkpoint).is_dir():
+            raise ValueError(f"checkpoint {args.checkpoint} is a folder, not a file (give its best.pt)")
         if not Path(args.checkpoint).is_file():
             raise FileNotFoundError(f"checkpoint not found: {args.checkpoint}")
         check_output_dir(out, "--out")
         evaluate_checkpoint(args.checkpoint, args.data, args.split, out, effort_checkpoint=args.effort_checkpoint,
                             train_split=args.train_split, batch_size=args.batch_size, workers=args.workers,
                             device=args.device, figures=not args.no_figures)
-    except (FileNotFoundError, ValueError) as exc:
+    # a missing or bad file or folder (PermissionError included), NaN weights, no readable
+    # sample in the split, --device cuda without CUDA: one line, no traceback
+    except (OSError, ValueError, RuntimeError) as exc:
         print(f"vfts-eval: {exc}", file=sys.stderr)
         return 2
     print(Path(out, "report.md").read_text(encoding="utf-8"))

@@ -308,6 +308,37 @@ def test_eval_cli_answers_bad_inputs_in_one_line(dataset, tmp_path, capsys):
     ckpt.write_bytes(b"")
     assert eval_main(["--checkpoint", str(ckpt), "--data", str(dataset), "--out", str(tmp_path / "a_file")]) == 2
     assert capsys.readouterr().err.strip() == f"vfts-eval: --out {tmp_path / 'a_file'} is a file, not a folder"
+    assert eval_main(["--checkpoint", str(tmp_path), "--data", str(dataset)]) == 2
+    assert capsys.readouterr().err == f"vfts-eval: checkpoint {tmp_path} is a folder, not a file (give its best.pt)\n"
+    assert eval_main(["--checkpoint", str(ckpt), "--data", str(dataset), "--out", str(tmp_path / "a_file" / "e")]) == 2
+    assert capsys.readouterr().err == f"vfts-eval: --out {tmp_path / 'a_file' / 'e'} cannot be created: Not a directory\n"
+    from estimator import CheckpointMeta, VFTSNet, save_checkpoint
+
+    net = VFTSNet()
+    save_checkpoint(ckpt, net, CheckpointMeta.authors_defaults("tendon"))
+    assert eval_main(["--checkpoint", str(ckpt), "--data", str(tmp_path / "nowhere")]) == 2
+    assert capsys.readouterr().err == f"vfts-eval: dataset root {tmp_path / 'nowhere'} does not exist\n"
+    with torch.no_grad():
+        net.fc_layers[1].bias[4] = float("inf")
+    save_checkpoint(ckpt, net, CheckpointMeta.authors_defaults("tendon"))
+    assert eval_main(["--checkpoint", str(ckpt), "--data", str(dataset), "--out", str(tmp_path / "e")]) == 2
+    assert capsys.readouterr().err == (f"vfts-eval: {str(ckpt)!r}: tensor 'fc_layers.1.bias' holds 1 non-finite "
+                                       "value(s) (NaN or inf) of 6; the checkpoint is corrupt or its training diverged\n")
+
+
+def test_eval_cli_names_a_split_with_no_readable_image_in_one_line(trained, dataset, tmp_path, capsys):
+    import shutil
+
+    from estimator.evaluate import main as eval_main
+
+    result, _ = trained
+    shutil.copytree(dataset / "test", tmp_path / "data" / "test")
+    for p in (tmp_path / "data" / "test").rglob("*.jpg"):
+        p.write_bytes(b"")
+    assert eval_main(["--checkpoint", str(result.best_path), "--data", str(tmp_path / "data"), "--no-figures",
+                      "--out", str(tmp_path / "e")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("vfts-eval: none of the 8 samples is readable") and err.count("\n") == 1
 
 
 def test_force_arrows_follow_the_authors_convention():
