@@ -7,6 +7,15 @@ load only from local paths, with ``torch.load(..., weights_only=True)``. Without
 installed only the torch-free modules import (``estimator.dataset_layout``, for recorders).
 """
 
+import warnings as _warnings
+
+# `python -m estimator.train` (and torchrun -m, vfts-eval's `python -m estimator.evaluate`, ...)
+# imports this package first, which imports those modules for the names below; runpy then warns
+# that the module is already imported, a RuntimeWarning on every run that is no mistake of the
+# user's. Only that warning, only for this package's modules, is silenced.
+_warnings.filterwarnings("ignore", message=r"'estimator\.[a-z_]+' found in sys\.modules after import of package "
+                         r"'estimator'", category=RuntimeWarning)
+
 try:
     import torch as _torch  # noqa: F401
 except ModuleNotFoundError as _exc:  # a recorder without torch: only the torch-free modules

@@ -397,3 +397,18 @@ def test_an_unreadable_validation_image_is_left_out_of_the_validation_loss_and_l
     log = (tmp_path / "run" / "train.log").read_text()
     assert (f"validation at iteration 4: 1 unreadable validation sample(s) left out: {bad} (image unreadable)"
             in log)
+
+
+def test_python_dash_m_answers_in_one_line_as_the_console_script_does(tmp_path):
+    """``python -m estimator.train`` (docs/training.md's command) from another folder: the
+    answer to a mistake is the one line, without runpy's "found in sys.modules" warning before it."""
+    import os
+    import subprocess
+    import sys
+
+    repo = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": str(repo) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.run([sys.executable, "-m", "estimator.train", "--config", "vfts_tendon", "--set",
+                           "data_roots=[nowhere]"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2
+    assert proc.stderr == "vfts-train: dataset root nowhere does not exist\n"
