@@ -23,6 +23,7 @@ from typing import Protocol
 import numpy as np
 import torch
 
+from robot_io.cli import OneLineParser
 from robot_io.validation import check_output_file, check_seed
 
 from .checkpoint import load_checkpoint
@@ -291,7 +292,7 @@ def make_backend(kind: str, checkpoint: str | os.PathLike[str] | None = None, mo
 def _parser() -> argparse.ArgumentParser:
     from .quantize import CALIBRATION_METHODS, DEFAULT_CALIBRATION_FRAMES
 
-    parser = argparse.ArgumentParser(prog="vfts-export", description="Export a VFTS-Net checkpoint to ONNX (fp32, or int8 with --int8).")
+    parser = OneLineParser(prog="vfts-export", description="Export a VFTS-Net checkpoint to ONNX (fp32, or int8 with --int8).")
     parser.add_argument("checkpoint", type=Path)
     parser.add_argument("out", type=Path)
     parser.add_argument("--opset", type=int, default=DEFAULT_OPSET,

@@ -290,7 +290,8 @@ def load_config(path: str | os.PathLike[str] | None, overrides: dict[str, Any] |
         return config_from_dict(apply_overrides(data, overrides))
     except ValueError as exc:
         where = f" in {str(path)!r}" if path is not None else ""
-        raise ValueError(f"invalid config{where}: {exc}") from exc
+        given = f" with overrides of {', '.join(overrides)}" if overrides else ""
+        raise ValueError(f"invalid config{where}{given}: {exc}") from exc
 
 
 def shipped_config_names() -> list[str]:

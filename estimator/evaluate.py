@@ -26,7 +26,6 @@ Fy, Tx and Ty for display (a 180° rotation about z), which is not done here.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -39,6 +38,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
+from robot_io.cli import OneLineParser
 from robot_io.validation import check_output_dir
 from robot_io.wrench import WRENCH_AXES
 
@@ -382,7 +382,7 @@ def _jsonable(x: Any) -> Any:
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point ``vfts-eval``: prints the report (with the samples left out as
     unreadable); a mistake is one line on stderr and status 2."""
-    ap = argparse.ArgumentParser(prog="vfts-eval", description="Evaluate a VFTS-Net checkpoint (Table I, figures).")
+    ap = OneLineParser(prog="vfts-eval", description="Evaluate a VFTS-Net checkpoint (Table I, figures).")
     ap.add_argument("--checkpoint", required=True, help="best.pt of a training run, or an authors' .pth")
     ap.add_argument("--data", required=True, action="append", help="dataset root (repeatable)")
     ap.add_argument("--split", default="test", help="split folder to evaluate on (default: test)")

@@ -10,12 +10,12 @@ Prints a progress bar on stderr, then the wrench distribution of each split, and
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from pathlib import Path
 
+from robot_io.cli import OneLineParser
 from robot_io.typed_config import read_yaml
 
 from .synth import SynthConfig, generate_dataset
@@ -42,7 +42,7 @@ def _fail(message: str) -> SystemExit:
 def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
     """The dataset root and the :class:`SynthConfig` of the command line; a bad value or config
     file is one line on stderr and ``SystemExit(2)``."""
-    ap = argparse.ArgumentParser(prog="vfts-synth", description="Write a synthetic VFTS dataset in the authors' layout.")
+    ap = OneLineParser(prog="vfts-synth", description="Write a synthetic VFTS dataset in the authors' layout.")
     ap.add_argument("--out", type=Path, required=True, help="dataset root (must not hold train/ or test/ yet)")
     ap.add_argument("--config", type=Path, default=None, help="YAML of SynthConfig fields (flags below override it)")
     ap.add_argument("--gripper", default=None, help="tendon or pneumatic")

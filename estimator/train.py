@@ -15,6 +15,8 @@ import argparse
 import sys
 from typing import Sequence
 
+from robot_io.cli import OneLineParser
+
 from .config import load_config, parse_override, resolve_config
 from .trainer import TrainResult, check_inputs, dist_env, train
 
@@ -24,7 +26,7 @@ __all__ = ["TrainResult", "main", "train"]
 def _parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     from .config import shipped_config_names
 
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog="vfts-train",
         description="Train VFTS-Net or the Effort Baseline (model selection on a validation split).",
         epilog=f"Shipped configs, usable by name from any folder: {', '.join(shipped_config_names())}. "

@@ -80,13 +80,12 @@ from skills.trial_log import (
 )
 from skills.trials import TASKS, TrialsConfig, TrialSettings, format_summary, noise_range, run_trial, summarize
 
+from robot_io.cli import EXIT_USAGE, OneLineParser, fail
 from robot_io.sim.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
 from robot_io.validation import check_output_dir
 
 #: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
 EXIT_INTERRUPTED = 130
-#: Exit status of a mistake in the options or the files they name (argparse's).
-EXIT_USAGE = 2
 
 Job = tuple[str, int]
 
@@ -107,15 +106,7 @@ def _warn(message: str) -> None:
 
 def _fail(message: str) -> NoReturn:
     """Say ``message`` on one line of stderr (``run_tasks: ...``) and exit with :data:`EXIT_USAGE`."""
-    _warn("; ".join(line.strip() for line in str(message).splitlines() if line.strip()))
-    raise SystemExit(EXIT_USAGE)
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse, with every mistake (its own and the run's checks) answered by :func:`_fail`."""
-
-    def error(self, message: str) -> NoReturn:
-        _fail(message)
+    fail("run_tasks", message)
 
 
 def _as_options(message: str) -> str:
@@ -133,7 +124,7 @@ def _about(option: str, path: Path, exc: BaseException) -> str:
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = _Parser(description="Scripted VFTS task trials on the simulated Stretch.")
+    parser = OneLineParser(prog="run_tasks", description="Scripted VFTS task trials on the simulated Stretch.")
     parser.add_argument("--config", type=Path, default=None,
                         help="a trials config (YAML; keys as these options, with underscores: trials, tasks, seed, "
                              "noise_scale, ...); options given here override it. Each log record holds the run's "

@@ -222,7 +222,7 @@ def test_cli_answers_bad_inputs_in_one_line_before_training(dataset, tmp_path, c
         ([f"data_roots=[{dataset}]", f"output_dir={tmp_path / 'o4'}", f"resume={tmp_path / 'empty'}"],
          f"resume: {tmp_path / 'empty'} is not a file"),
         ([f"data_roots=[{dataset}]", f"output_dir={tmp_path / 'o5'}", "seed=-1"],
-         f"invalid config in {str(cfg)!r}: seed: value -1 must be >= 0"),
+         f"invalid config in {str(cfg)!r} with overrides of data_roots, output_dir, seed: seed: value -1 must be >= 0"),
     ]
     for sets, message in cases:
         argv = ["--config", str(cfg)] + [a for s in sets for a in ("--set", s)]
