@@ -6,8 +6,10 @@ described in ``docs/training.md``.
 
 from __future__ import annotations
 
+import io
 import json
 import math
+import os
 import re
 import warnings
 from pathlib import Path
@@ -17,7 +19,8 @@ from typing import Mapping
 import cv2
 import numpy as np
 
-from robot_io import EFFORT_NAMES, as_wrench
+from robot_io import EFFORT_NAMES, RobotStatus, as_wrench
+from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
 
 __all__ = [
     "EFFORT_NAMES",
@@ -28,6 +31,7 @@ __all__ = [
     "load_wrench",
     "parse_stem",
     "read_robot_state",
+    "state_record",
     "write_sample",
 ]
 
@@ -199,10 +203,48 @@ def write_sample(
             raise FileExistsError(f"{p} exists already")
     for p in paths:
         p.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(paths[0]), img):
-        raise OSError(f"cv2.imwrite could not write {paths[0]}")
-    np.save(paths[1], w)
+    ok, jpeg = cv2.imencode(".jpg", img)
+    if not ok:
+        raise OSError(f"cv2.imencode could not encode the image for {paths[0]}")
+    # each file appears whole or not at all (written beside, then renamed), the image last: a
+    # recording killed at any moment leaves no torn file, and an F/T file without its image is
+    # a sample the reader never pairs
+    buf = io.BytesIO()
+    np.save(buf, w)
     if write_state:
-        paths[2].write_text(line, encoding="utf-8")  # type: ignore[operator]
-        return paths[0], paths[1], paths[2]
-    return paths[0], paths[1], None
+        _write_atomic(paths[2], line.encode("utf-8"))  # type: ignore[union-attr]
+    _write_atomic(paths[1], buf.getvalue())
+    _write_atomic(paths[0], jpeg.tobytes())
+    return paths[0], paths[1], (paths[2] if write_state else None)
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file beside it and a rename."""
+    tmp = path.with_name(f".{path.name}.partial")  # hidden: the dataset reader skips dot files
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def state_record(status: RobotStatus) -> dict[str, float]:
+    """The robot-state dict the authors' recorder writes for one status, keys in its order: the
+    efforts (lift and arm as the load in N, from the motor current; the wrist and gripper in %),
+    then odometry ``x`` (m), ``theta`` (rad), lift ``z`` (m), arm ``y`` (m), wrist ``roll``,
+    ``pitch``, ``yaw`` (rad) and ``gripper``."""
+    e = status.efforts
+    out = {
+        "lift_effort": effort_to_joint_force("lift", e["lift_effort"]),
+        "arm_effort": effort_to_joint_force("arm", e["arm_effort"]),
+        "roll_effort": e[EFFORT_OF_JOINT["wrist_roll"]],
+        "pitch_effort": e[EFFORT_OF_JOINT["wrist_pitch"]],
+        "yaw_effort": e[EFFORT_OF_JOINT["wrist_yaw"]],
+        "gripper_effort": e["gripper_effort"],
+        "x": float(status.extra.get("odom_x", status.position("base_x"))),  # type: ignore[arg-type]
+        "theta": status.position("base_theta"),
+        "z": status.position("lift"),
+        "y": status.position("arm"),
+        "roll": status.position("wrist_roll"),
+        "pitch": status.position("wrist_pitch"),
+        "yaw": status.position("wrist_yaw"),
+        "gripper": status.position("gripper"),
+    }
+    return {k: float(v) for k, v in out.items()}

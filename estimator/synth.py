@@ -52,11 +52,10 @@ import numpy as np
 
 from robot_io import JOINTS, MockConfig, MockStretch, SceneConfig
 from robot_io.sim.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY
-from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
 from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_known_keys, check_number, check_output_dir
 
-from .dataset_layout import write_sample
+from .dataset_layout import state_record, write_sample
 
 #: Episodes of the protocol.
 EPISODES: tuple[str, ...] = ("press_bed", "press_limb", "pull_blanket", "wipe_limb", "cover_pull")
@@ -264,7 +263,7 @@ class _Session:
             ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg])
             image = cv2.imdecode(buf, cv2.IMREAD_COLOR) if ok else image
         t_img = self.t0 + frame.t
-        write_sample(self.out, t_img, image, t_img + 0.002, wrench, _robot_state(robot))
+        write_sample(self.out, t_img, image, t_img + 0.002, wrench, state_record(robot.get_status()))
         self.samples += 1
         self.report.samples += 1
         self.report.wrenches.append(np.asarray(wrench, float))
@@ -358,30 +357,6 @@ class _Session:
         spec = self.robot.spec("lift")
         self.robot.move_to("lift", min(max(height, spec.lower), spec.upper), speed=0.1)
         self.until_still(8.0)
-
-
-def _robot_state(robot: MockStretch) -> dict[str, float]:
-    """The robot-state dict the authors' recorder writes: efforts (lift and arm as the load in N,
-    the wrist and gripper in %), then odometry x, theta, lift z, arm y, wrist roll, pitch, yaw, gripper."""
-    status = robot.get_status()
-    e = status.efforts
-    out = {
-        "lift_effort": effort_to_joint_force("lift", e["lift_effort"]),
-        "arm_effort": effort_to_joint_force("arm", e["arm_effort"]),
-        "roll_effort": e[EFFORT_OF_JOINT["wrist_roll"]],
-        "pitch_effort": e[EFFORT_OF_JOINT["wrist_pitch"]],
-        "yaw_effort": e[EFFORT_OF_JOINT["wrist_yaw"]],
-        "gripper_effort": e["gripper_effort"],
-        "x": float(status.extra.get("odom_x", status.position("base_x"))),
-        "theta": status.position("base_theta"),
-        "z": status.position("lift"),
-        "y": status.position("arm"),
-        "roll": status.position("wrist_roll"),
-        "pitch": status.position("wrist_pitch"),
-        "yaw": status.position("wrist_yaw"),
-        "gripper": status.position("gripper"),
-    }
-    return {k: float(v) for k, v in out.items()}
 
 
 # --------------------------------------------------------------------------------------- episodes

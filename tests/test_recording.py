@@ -1,0 +1,185 @@
+"""Recording sessions in the authors' layout (estimator.recording, vfts-record) on the simulated
+Stretch: the layout the dataset reader pairs, crash safety, skipped readings, errors, and a
+recorded session training through vfts-train unchanged."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from estimator.dataset_layout import parse_stem, read_robot_state
+from estimator.index import scan_dataset, wrench_array
+from estimator.record_cli import main as record_main
+from estimator.recording import LEVEL_POSE, RecorderConfig, RecordingError, SessionRecorder, next_session_dir
+from robot_io import MockStretch, WrenchEstimate
+from robot_io.sim.ft_sensor import SimForceTorqueSensor
+from robot_io.sim.operator import PressCycle
+
+AUTHORS_KEYS = ["lift_effort", "arm_effort", "roll_effort", "pitch_effort", "yaw_effort", "gripper_effort",
+                "x", "theta", "z", "y", "roll", "pitch", "yaw", "gripper"]
+
+
+def _recorder(root: Path, samples: int = 40, **kw):
+    robot = MockStretch(seed=3)
+    labels = SimForceTorqueSensor(robot)
+    return robot, labels, SessionRecorder(robot, robot, labels, root, RecorderConfig(samples=samples, **kw))
+
+
+def test_a_mock_session_is_the_authors_layout_and_pairs_completely(tmp_path) -> None:
+    robot, labels, rec = _recorder(tmp_path, samples=120)
+    operator = PressCycle(robot)
+    summary = rec.record_session(step=operator.step)
+    assert summary.path == tmp_path / "train" / "session_0" and summary.samples == 120 and summary.complete
+    # levelled for the bias (pitch 0), then back to the operator's pose (the start's -45 deg)
+    assert LEVEL_POSE["wrist_pitch"] == 0.0 and operator.pose["wrist_pitch"] == pytest.approx(-np.pi / 4)
+    assert robot.get_status().position("wrist_pitch") == pytest.approx(-np.pi / 4, abs=2e-3)
+    assert operator.presses >= 1
+    assert summary.bias == pytest.approx([0.0] * 6, abs=1e-9)  # the reading at the level pose, biased
+    cams = sorted((summary.path / "cam").iterdir())
+    fts = sorted((summary.path / "ft").iterdir())
+    states = sorted((summary.path / "robot_state").iterdir())
+    assert len(cams) == len(fts) == len(states) == 120
+    assert [p.stem for p in fts] == [p.stem for p in states]  # the state shares the F/T's stem
+    gaps = [parse_stem(f.stem) - parse_stem(c.stem) for c, f in zip(cams, fts)]
+    assert max(abs(g) for g in gaps) <= 0.05 + 1e-3  # every reading within max_label_gap_s of its frame
+    state = json.loads(states[0].read_text())
+    assert list(state) == AUTHORS_KEYS and read_robot_state(states[0]) is not None
+    assert cv2.imread(str(cams[0])).shape == (480, 640, 3)
+    index = scan_dataset([tmp_path], "train")
+    assert len(index.samples) == 120 and not index.unpaired
+    force = np.linalg.norm(wrench_array(index)[:, :3], axis=1)
+    assert force.max() > 3.0  # the wrist pitched away from its biased pose (and pressed): labels vary
+    meta = json.loads((summary.path / "session.json").read_text())
+    assert meta["complete"] and meta["samples"] == 120 and meta["recorder"]["samples"] == 120
+    assert set(meta["label_minus_frame_s"]) == {"mean", "std", "min", "max"}
+    assert abs(meta["label_minus_frame_s"]["mean"]) < 0.05
+
+
+def test_sessions_are_numbered_as_the_authors_did(tmp_path) -> None:
+    assert next_session_dir(tmp_path, "train", "press") == tmp_path / "train" / "press_0"
+    (tmp_path / "train" / "press_0").mkdir(parents=True)
+    (tmp_path / "train" / "other_0").mkdir()
+    assert next_session_dir(tmp_path, "train", "press") == tmp_path / "train" / "press_1"
+
+
+def test_a_recording_killed_mid_session_keeps_every_completed_sample(tmp_path, monkeypatch) -> None:
+    """A kill between samples keeps them all; a crash while a sample's files are written leaves
+    no torn file: that sample's image (written last) is missing, the others pair."""
+    robot, labels, rec = _recorder(tmp_path, samples=100, level=False)
+    count = [0]
+
+    def killed(status, label) -> None:
+        count[0] += 1
+        if count[0] > 12:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        rec.record_session(step=killed)
+    session = tmp_path / "train" / "session_0"
+    assert len(scan_dataset([tmp_path], "train").samples) == 12
+    assert json.loads((session / "session.json").read_text())["complete"] is False
+
+    import estimator.dataset_layout as layout
+
+    real_replace, calls = layout.os.replace, [0]
+
+    def crash_on_the_seventh_image(src, dst) -> None:
+        if str(dst).endswith(".jpg"):
+            calls[0] += 1
+            if calls[0] == 7:
+                raise OSError("power lost")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(layout.os, "replace", crash_on_the_seventh_image)
+    _, _, rec2 = _recorder(tmp_path / "b", samples=100, level=False)
+    with pytest.raises(OSError, match="power lost"):
+        rec2.record_session()
+    index = scan_dataset([tmp_path / "b"], "train")
+    assert len(index.samples) == 6
+    assert all(cv2.imread(str(s.image_path)) is not None for s in index.samples)  # none torn
+    assert sorted(why for _, why in index.unpaired) == ["F/T without image", "robot state without paired F/T"]
+
+
+def test_stale_and_invalid_readings_are_skipped_and_counted(tmp_path) -> None:
+    robot, labels, _ = _recorder(tmp_path)
+
+    class Flaky:
+        def __init__(self) -> None:
+            self.n = 0
+
+        def read(self) -> WrenchEstimate:
+            est = labels.read()
+            self.n += 1
+            return replace(est, invalid="status_0x2") if self.n % 4 == 0 else est
+
+        def bias(self) -> None:
+            labels.bias()
+
+    rec = SessionRecorder(robot, robot, Flaky(), tmp_path, RecorderConfig(samples=30))
+    summary = rec.record_session()
+    assert summary.samples == 30 and summary.skipped.get("invalid_label:status_0x2", 0) > 0
+    assert len(scan_dataset([tmp_path], "train").samples) == 30
+
+
+def test_a_frozen_camera_ends_the_session_with_a_clear_error_and_keeps_the_samples(tmp_path) -> None:
+    robot, labels, _ = _recorder(tmp_path)
+
+    class Frozen:
+        def __init__(self) -> None:
+            self.frames = 0
+
+        def get_frame(self):
+            if self.frames < 5:
+                self.frames += 1
+                self.last = robot.get_frame()
+            return self.last
+
+    rec = SessionRecorder(robot, Frozen(), labels, tmp_path, RecorderConfig(samples=30, wait_s=0.5))
+    with pytest.raises(RecordingError, match="no new camera frame within 0.5 s"):
+        rec.record_session()
+    assert len(scan_dataset([tmp_path], "train").samples) == 5
+
+
+def test_bad_settings_are_refused_by_name(tmp_path) -> None:
+    for kw, match in (({"split": "val"}, "split"), ({"samples": 0}, "samples"), ({"prefix": "../x"}, "prefix"),
+                      ({"rate_hz": 0.0}, "rate_hz"), ({"stem_style": "iso"}, "stem_style")):
+        with pytest.raises(ValueError, match=match):
+            RecorderConfig(**kw)
+    (tmp_path / "file").write_text("")
+    robot = MockStretch(seed=0)
+    with pytest.raises(ValueError, match="is a file"):
+        SessionRecorder(robot, robot, SimForceTorqueSensor(robot), tmp_path / "file")
+
+
+def test_vfts_record_writes_sessions_and_answers_mistakes_in_one_line(tmp_path, capsys) -> None:
+    assert record_main(["--root", str(tmp_path), "--sessions", "2", "--samples", "20", "--prefix", "press"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 2 and out[1].startswith(f"recorded 20 samples to {tmp_path / 'train' / 'press_1'}")
+    assert len(scan_dataset([tmp_path], "train").samples) == 40
+    (tmp_path / "a_file").write_text("")
+    for argv, says in ((["--root", str(tmp_path), "--sessions", "0"], "--sessions must be at least 1, got 0"),
+                       (["--root", str(tmp_path / "a_file")], "is a file"),
+                       (["--root", str(tmp_path), "--seed", "-1"], "--seed must be"),
+                       (["--root", str(tmp_path), "--split", "val"], "argument --split: invalid choice")):
+        with pytest.raises(SystemExit) as exit_:
+            record_main(argv)
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and err.startswith("vfts-record: ") and says in err and err.count("\n") == 1
+
+
+def test_a_recorded_mock_session_trains_through_vfts_train_unchanged(tmp_path, capsys) -> None:
+    from estimator.train import main as train_main
+
+    root = tmp_path / "data"
+    assert record_main(["--root", str(root), "--sessions", "2", "--samples", "12"]) == 0
+    out = tmp_path / "run"
+    argv = ["--config", "vfts_synthetic", "--set", f"data_roots=[{root}]", "--set", "iterations=2",
+            "--set", "val_every=2", "--set", "batch_size=4", "--set", "val_batch_size=4", "--set", "progress=false",
+            "--set", f"output_dir={out}", "--set", "pretrained=null", "--set", "val_fraction=0.5"]
+    assert train_main(argv) == 0, capsys.readouterr().err
+    assert (out / "best.pt").is_file()
