@@ -21,6 +21,7 @@ from .types import (
     JointLimitError,
     JointSpec,
     JointState,
+    RobotConnectionError,
     RobotStatus,
     RunstopError,
     UnknownJointError,
@@ -46,6 +47,7 @@ __all__ = [
     "MockConfig",
     "MockStretch",
     "Pose",
+    "RobotConnectionError",
     "RobotStatus",
     "RunstopError",
     "SceneConfig",
@@ -63,5 +65,15 @@ __all__ = [
     "WrenchSource",
     "as_wrench",
     "stretch_joint_specs",
+    "open_stretch",
     "urdf_path",
 ]
+
+
+def open_stretch(**kwargs: object) -> "StretchDriver":
+    """Open the real Stretch through stretch_body (the ``stretch`` extra): see
+    :meth:`robot_io.stretch.StretchBodyDriver.open` for the arguments and errors. stretch_body is
+    imported only here, never by ``import robot_io``."""
+    from .stretch import StretchBodyDriver
+
+    return StretchBodyDriver.open(**kwargs)  # type: ignore[arg-type]

@@ -60,6 +60,11 @@ class RunstopError(DriverError):
     """A motion command while the robot is run-stopped."""
 
 
+class RobotConnectionError(DriverError):
+    """No usable connection to a real robot: it could not be opened (configuration missing,
+    startup failed) or it was lost (status stopped arriving). The message says which."""
+
+
 @dataclass(frozen=True)
 class JointSpec:
     """Limits of one joint.
