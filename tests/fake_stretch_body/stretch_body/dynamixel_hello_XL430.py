@@ -1,0 +1,89 @@
+"""One Dynamixel joint of the end of arm: commands go to the servo at once (no push_command)."""
+
+from . import _fake
+from .device import Device
+
+#: The library's joint for each stretch_body servo name.
+_LIBRARY_JOINT = {'wrist_yaw': 'wrist_yaw', 'wrist_pitch': 'wrist_pitch', 'wrist_roll': 'wrist_roll',
+                  'stretch_gripper': 'gripper'}
+
+
+class DynamixelHelloXL430(Device):
+    #: present-load ticks per % (XL430); WristPitch reads current at 20.47 ticks per %
+    ticks_per_pct = 10.24
+
+    def __init__(self, name, chain=None, usb=None):
+        Device.__init__(self, name)
+        self._backend = _fake.current()
+        self.chain = chain
+        self.usb = usb
+        self.hw_valid = True
+        self.was_runstopped = False
+        self.status = {'timestamp_pc': 0, 'comm_errors': 0, 'pos': 0.0, 'vel': 0.0, 'effort': 0.0, 'temp': 30.0,
+                       'shutdown': 0, 'hardware_error': 0, 'input_voltage_error': False,
+                       'overheating_error': False, 'motor_encoder_error': False, 'electrical_shock_error': False,
+                       'overload_error': False, 'stalled': False, 'stall_overload': False, 'pos_ticks': 0,
+                       'vel_ticks': 0, 'effort_ticks': 0, 'watchdog_errors': 0}
+
+    @property
+    def _joint(self):
+        return _LIBRARY_JOINT[self.name]
+
+    def _effort_name(self):
+        return {'wrist_yaw': 'yaw_effort', 'wrist_pitch': 'pitch_effort', 'wrist_roll': 'roll_effort',
+                'stretch_gripper': 'gripper_effort'}[self.name]
+
+    def pull_status(self):
+        self._fake_pull(self._backend.sim.get_status())
+
+    def _fake_pull(self, st):
+        j = st.joints[self._joint]
+        effort = st.efforts[self._effort_name()]
+        pos, vel = self._to_servo(j.position), self._to_servo(j.velocity, rate=True)
+        self.status.update(timestamp_pc=self._backend.timestamp(), pos=pos, vel=vel, effort=effort,
+                           effort_ticks=int(round(effort * self.ticks_per_pct)), pos_ticks=int(pos * 651.9),
+                           vel_ticks=int(vel / 0.024))
+
+    def _to_servo(self, value, rate=False):
+        return value
+
+    def _from_servo(self, value, rate=False):
+        return value
+
+    def _blocked(self):
+        """stretch_body returns silently while run-stopped or without hardware."""
+        return self._backend.runstop or not self.hw_valid
+
+    def _speeds(self, v, a):
+        spec = self._backend.sim.spec(self._joint)
+        v = spec.default_speed if v is None else min(abs(self._from_servo(v, rate=True)), spec.max_speed)
+        a = spec.default_accel if a is None else min(abs(self._from_servo(a, rate=True)), spec.max_accel)
+        return v, a
+
+    def move_to(self, x_des, v_des=None, a_des=None):
+        if self._blocked():
+            return
+        sim = self._backend.sim
+        spec = sim.spec(self._joint)
+        target = min(max(spec.lower, self._from_servo(x_des)), spec.upper)
+        sim.move_to(self._joint, target, *self._speeds(v_des, a_des))
+
+    def move_by(self, x_des, v_des=None, a_des=None):
+        if self._blocked():
+            return
+        sim = self._backend.sim
+        if x_des == 0.0:  # a zero step: hold where it is now
+            sim._joints[self._joint].brake()
+            return
+        self.move_to(self.status['pos'] + x_des, v_des, a_des)
+
+    def set_velocity(self, v_des, a_des=None):
+        if self._blocked():
+            return
+        sim = self._backend.sim
+        spec = sim.spec(self._joint)
+        sim.set_velocity(self._joint, max(-spec.max_speed, min(spec.max_speed, v_des)), self._speeds(None, a_des)[1])
+
+    def get_soft_motion_limits(self):
+        spec = self._backend.sim.spec(self._joint)
+        return [spec.lower, spec.upper]

@@ -1,0 +1,6 @@
+from .dynamixel_hello_XL430 import DynamixelHelloXL430
+
+
+class WristYaw(DynamixelHelloXL430):
+    def __init__(self, chain=None, usb=None, name='wrist_yaw'):
+        DynamixelHelloXL430.__init__(self, name, chain, usb)
