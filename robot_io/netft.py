@@ -1,0 +1,599 @@
+"""A client for the ATI Net F/T box: its RDT protocol over UDP, as a wrench source.
+
+The ATI Mini45 on the wrist of the authors' Stretch is read through a Net F/T box, which
+streams force/torque records over UDP (ATI's Raw Data Transfer, RDT). :class:`NetFTClient`
+speaks it: start and stop streaming, set the software bias, and a background thread that keeps
+the newest record. Its :meth:`~NetFTClient.read` has the wrench source contract of
+:mod:`robot_io.wrench`, so the sensor can drive a skill (ground truth on the bench) or feed a
+recorder exactly as the simulated sensor and the visual estimator do.
+
+Network setup (what the authors used):
+
+- The Net F/T answers at **192.168.1.1** (its factory address; change it on its web page).
+  Give the computer a static address on that subnet, e.g. ``192.168.1.100/24``
+  (``sudo ip addr add 192.168.1.100/24 dev eth0``, or a NetworkManager profile), and check that
+  ``http://192.168.1.1`` opens the sensor's web page.
+- RDT is UDP to port **49152** on the sensor; the records come back to the port the request was
+  sent from. A firewall on the computer must let those UDP datagrams in.
+- On the web page's configuration (Settings) page, read the **counts per force** and **counts
+  per torque** the box reports with (the authors assume 1,000,000 per N and per N·m); set
+  :attr:`NetFTConfig.counts_per_force` / ``counts_per_torque`` to them. A wrong pair scales
+  every reading, silently.
+- Bias (zero) the sensor with the gripper at rest, out of contact, wrist level
+  (``robot/level_robot.py`` in the authors' code): :meth:`NetFTClient.bias` sends RDT's software
+  bias command; the web page's "bias" button does the same.
+
+Use::
+
+    from robot_io.netft import NetFTClient, NetFTConfig
+
+    with NetFTClient(NetFTConfig(host="192.168.1.1")) as ft:   # opens, starts streaming
+        ft.wait_first()                                        # TimeoutError if nothing comes
+        ft.bias()
+        est = ft.read()              # WrenchEstimate, frame "sensor", N and N·m
+        print(est.wrench, est.age, est.stale, est.invalid, ft.stats)
+
+Protocol (big-endian). Request, 8 bytes: ``uint16 0x1234`` (header), ``uint16 command``,
+``uint32 sample count`` (0: stream until stopped). Commands: ``0x0000`` stop streaming,
+``0x0002`` start high-speed real-time streaming, ``0x0042`` set the software bias. Record,
+36 bytes: ``uint32 rdt_sequence`` (1 for the first record after a start, +1 per record sent),
+``uint32 ft_sequence`` (the box's internal sample number), ``uint32 status`` (0 when healthy;
+any set bit is an error the box reports), then ``int32 Fx, Fy, Fz, Tx, Ty, Tz`` in counts. A
+datagram may hold several records back to back (the box's buffered mode); anything that is not
+a whole number of records is rejected.
+
+Checks, each counted in :class:`NetFTStats`: a datagram that is not whole records is rejected
+(``malformed``); a record whose ``rdt_sequence`` repeats or goes back is dropped
+(``out_of_order``); missing ``rdt_sequence`` numbers are counted as ``lost``; a record with a
+non-zero status word is kept as the newest but its estimate is marked ``invalid`` with the
+status bits named (``status_errors``), so a safety monitor stops on it and it is never used
+as a good reading.
+"""
+
+from __future__ import annotations
+
+import socket
+import struct
+import threading
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+
+from .typed_config import ConfigBase, check_fields
+from .validation import check_number
+from .wrench import WrenchEstimate, estimate_unchecked
+
+__all__ = [
+    "CMD_BIAS",
+    "CMD_START",
+    "CMD_STOP",
+    "RDT_HEADER",
+    "RDT_PORT",
+    "RECORD_SIZE",
+    "NetFTClient",
+    "NetFTConfig",
+    "NetFTError",
+    "NetFTPacketError",
+    "NetFTRecord",
+    "NetFTStats",
+    "parse_packet",
+    "parse_record",
+    "request",
+    "status_bits",
+    "status_reason",
+]
+
+#: The UDP port the Net F/T listens on for RDT requests.
+RDT_PORT = 49152
+#: The first field of every RDT request.
+RDT_HEADER = 0x1234
+#: RDT commands.
+CMD_STOP = 0x0000
+CMD_START = 0x0002
+CMD_BIAS = 0x0042
+#: Bytes in one RDT record (three uint32 and six int32, big-endian).
+RECORD_SIZE = 36
+
+_REQUEST = struct.Struct(">HHI")
+_RECORD = struct.Struct(">III6i")
+_U32 = 0xFFFFFFFF
+_HALF = 1 << 31
+#: How often the receive thread looks up from a silent socket (s): the longest wait of close().
+_POLL = 0.05
+#: Added to the covariance diagonal so that it is never singular (N², N²m²).
+_COV_FLOOR = 1e-9
+
+
+class NetFTError(RuntimeError):
+    """The Net F/T could not be reached (bad host name, socket failure, closed client)."""
+
+
+class NetFTPacketError(ValueError):
+    """A datagram that is not a whole number of 36-byte RDT records."""
+
+
+# ----------------------------------------------------------------------------------- config
+@dataclass(frozen=True)
+class NetFTConfig(ConfigBase):
+    """Where the Net F/T is and how to read it.
+
+    Attributes:
+        host: the sensor's address (factory default 192.168.1.1) or host name.
+        port: its RDT port (49152).
+        counts_per_force: counts per N the box reports with (its web page's "counts per
+            force"); the authors assume 1,000,000.
+        counts_per_torque: counts per N·m ("counts per torque"); the authors assume 1,000,000.
+        timeout: receive timeout (s): how long :meth:`NetFTClient.wait_first` and
+            :meth:`~NetFTClient.wait_new` wait by default, and how long a started stream may
+            stay silent before each ``timeouts`` tick in :class:`NetFTStats`.
+        stale_after: an estimate older than this (s, from the record's arrival) reads
+            ``stale``; so does every estimate while the stream is stopped.
+        sample_count: records the box sends per start (0: stream until stopped).
+        force_std: per-axis noise std of Fx, Fy, Fz at rest (N), reported in the covariance.
+            The default is a rough figure for a Mini45; measure yours (the std of a few seconds
+            of readings at rest).
+        torque_std: the same for Tx, Ty, Tz (N·m).
+        local_port: the UDP port the client binds (0: any free port).
+    """
+
+    host: str = "192.168.1.1"
+    port: int = RDT_PORT
+    counts_per_force: float = 1_000_000.0
+    counts_per_torque: float = 1_000_000.0
+    timeout: float = field(default=1.0, metadata={"unit": "s"})
+    stale_after: float = field(default=0.1, metadata={"unit": "s"})
+    sample_count: int = 0
+    force_std: float = field(default=0.05, metadata={"unit": "N"})
+    torque_std: float = field(default=0.002, metadata={"unit": "N·m"})
+    local_port: int = 0
+
+    def __post_init__(self) -> None:
+        """Check every field; raise ValueError naming the bad one."""
+        check_fields(self)
+        if not self.host.strip():
+            raise ValueError("NetFTConfig.host must name the sensor (e.g. '192.168.1.1'), got an empty string")
+        if not 1 <= self.port <= 65535:
+            raise ValueError(f"NetFTConfig.port must be a UDP port in 1..65535, got {self.port}")
+        if not 0 <= self.local_port <= 65535:
+            raise ValueError(f"NetFTConfig.local_port must be 0 (any) or a UDP port in 1..65535, got {self.local_port}")
+        if not 0 <= self.sample_count <= _U32:
+            raise ValueError(f"NetFTConfig.sample_count must be in 0..{_U32} (0: until stopped), got {self.sample_count}")
+        for name in ("counts_per_force", "counts_per_torque", "timeout", "stale_after"):
+            check_number(f"NetFTConfig.{name}", getattr(self, name), positive=True)
+        for name in ("force_std", "torque_std"):
+            check_number(f"NetFTConfig.{name}", getattr(self, name), nonneg=True)
+
+    @property
+    def address(self) -> str:
+        """``host:port``, for messages."""
+        return f"{self.host}:{self.port}"
+
+    def covariance(self) -> np.ndarray:
+        """The 6x6 diagonal covariance of a reading (N², N·m²) from :attr:`force_std` and
+        :attr:`torque_std`, floored at 1e-9."""
+        std = np.array([self.force_std] * 3 + [self.torque_std] * 3, dtype=np.float64)
+        return np.diag(std**2 + _COV_FLOOR)
+
+
+# ----------------------------------------------------------------------------------- protocol
+@dataclass(frozen=True)
+class NetFTRecord:
+    """One RDT record.
+
+    Attributes:
+        rdt_sequence: the record's number in its stream (1 after a start).
+        ft_sequence: the box's internal sample number.
+        status: the status word (0: healthy).
+        counts: ``(Fx, Fy, Fz, Tx, Ty, Tz)`` as sent (counts).
+        wrench: the same in N and N·m (counts / counts per unit), float64 (6,).
+    """
+
+    rdt_sequence: int
+    ft_sequence: int
+    status: int
+    counts: tuple[int, int, int, int, int, int]
+    wrench: np.ndarray = field(compare=False)
+
+    @property
+    def ok(self) -> bool:
+        """True when the status word is 0."""
+        return self.status == 0
+
+
+def request(command: int, sample_count: int = 0) -> bytes:
+    """The 8-byte RDT request for ``command`` (e.g. :data:`CMD_START`) and ``sample_count``
+    records (0: until stopped); raises ValueError for values that do not fit their fields."""
+    if not 0 <= command <= 0xFFFF:
+        raise ValueError(f"RDT command must fit a uint16, got {command!r}")
+    if not 0 <= sample_count <= _U32:
+        raise ValueError(f"RDT sample count must fit a uint32, got {sample_count!r}")
+    return _REQUEST.pack(RDT_HEADER, command, sample_count)
+
+
+def _scales(config: NetFTConfig) -> np.ndarray:
+    return np.array([1.0 / config.counts_per_force] * 3 + [1.0 / config.counts_per_torque] * 3)
+
+
+def _record(fields_: tuple[int, ...], scale: np.ndarray) -> NetFTRecord:
+    counts = fields_[3:]
+    wrench = np.array(counts, dtype=np.float64) * scale
+    return NetFTRecord(fields_[0], fields_[1], fields_[2], counts, wrench)  # type: ignore[arg-type]
+
+
+def parse_record(data: bytes, config: NetFTConfig = NetFTConfig()) -> NetFTRecord:
+    """One 36-byte RDT record, scaled with ``config``'s counts per N and per N·m (forces by
+    ``counts_per_force``, torques by ``counts_per_torque``).
+
+    Raises:
+        NetFTPacketError: ``data`` is not exactly :data:`RECORD_SIZE` bytes (its length named).
+    """
+    if len(data) != RECORD_SIZE:
+        raise NetFTPacketError(f"an RDT record is {RECORD_SIZE} bytes, got {len(data)}")
+    return _record(_RECORD.unpack(data), _scales(config))
+
+
+def parse_packet(data: bytes, config: NetFTConfig = NetFTConfig()) -> list[NetFTRecord]:
+    """The records of one datagram, in the order sent (one in real-time streaming, several
+    in the box's buffered mode).
+
+    Raises:
+        NetFTPacketError: the datagram is empty or not a whole number of 36-byte records.
+    """
+    n, rest = divmod(len(data), RECORD_SIZE)
+    if n == 0 or rest:
+        raise NetFTPacketError(f"an RDT datagram holds whole {RECORD_SIZE}-byte records, got {len(data)} bytes")
+    scale = _scales(config)
+    return [_record(f, scale) for f in _RECORD.iter_unpack(data)]
+
+
+def status_bits(status: int) -> tuple[int, ...]:
+    """The numbers (0 = least significant) of the bits set in a status word."""
+    return tuple(i for i in range(32) if status >> i & 1)
+
+
+def status_reason(status: int) -> str | None:
+    """None for a healthy status word (0); else the ``invalid`` reason an estimate carries,
+    naming the word and its set bits, e.g. ``"netft_status 0x80000002 (bits 1, 31)"``."""
+    if status == 0:
+        return None
+    return f"netft_status 0x{status:08x} (bits {', '.join(map(str, status_bits(status)))})"
+
+
+# ----------------------------------------------------------------------------------- client
+@dataclass
+class NetFTStats:
+    """Counts since the client was made (a snapshot; :attr:`NetFTClient.stats`).
+
+    Attributes:
+        packets: datagrams received.
+        records: records accepted (the newest of them is what :meth:`NetFTClient.read` gives).
+        malformed: datagrams rejected: not a whole number of 36-byte records.
+        out_of_order: records dropped because their ``rdt_sequence`` repeated or went back.
+        lost: ``rdt_sequence`` numbers skipped (records the box sent that never arrived).
+        ft_gaps: accepted records whose ``ft_sequence`` did not follow the previous record's by
+            one. The box numbers its internal samples; when it sends fewer records per second
+            than it samples, every record skips some by design, so judge this against the ratio
+            of the two rates.
+        status_errors: accepted records with a non-zero status word (marked ``invalid``).
+        last_status: the status word of the newest accepted record.
+        restarts: streams begun (a record with ``rdt_sequence`` 1, as after each start).
+        timeouts: times a started stream stayed silent for ``timeout`` s.
+        socket_errors: receive errors (e.g. "connection refused": nothing listens at the
+            address); the last one is :attr:`NetFTClient.last_error`.
+    """
+
+    packets: int = 0
+    records: int = 0
+    malformed: int = 0
+    out_of_order: int = 0
+    lost: int = 0
+    ft_gaps: int = 0
+    status_errors: int = 0
+    last_status: int = 0
+    restarts: int = 0
+    timeouts: int = 0
+    socket_errors: int = 0
+
+
+class NetFTClient:
+    """The Net F/T as a wrench source (``read() -> WrenchEstimate | None``).
+
+    :meth:`start` opens a UDP socket to the sensor, starts a background thread that receives
+    and checks records, and asks the box to stream; :meth:`stop` asks it to stop (estimates
+    read ``stale`` until the next start); :meth:`close` stops, ends the thread and closes the
+    socket. As a context manager it starts on entry and closes on exit.
+
+    Estimates: ``t`` is the arrival time of the record on ``clock`` (s; default
+    :func:`time.monotonic`, injectable: a simulated robot's ``now`` in tests), ``age =
+    clock() - t``, ``stale`` when ``age > stale_after`` or the stream is stopped or the client
+    closed, ``seq`` numbers the accepted records 1, 2, 3, ... (over restarts; the box's
+    ``rdt_sequence`` restarts at 1 on each start and is in :attr:`latest_record`), frame
+    ``"sensor"``, ``wrench`` and ``raw`` the reading (N, N·m), ``covariance`` from the config's
+    noise figures, ``invalid`` the status bits when the status word is non-zero.
+    """
+
+    def __init__(self, config: NetFTConfig = NetFTConfig(), clock: Callable[[], float] = time.monotonic) -> None:
+        """Make the client; nothing is opened until :meth:`start` (or :meth:`open`)."""
+        if not isinstance(config, NetFTConfig):
+            raise TypeError(f"config must be a NetFTConfig, got {type(config).__name__}")
+        if not callable(clock):
+            raise TypeError(f"clock must be a callable returning the time in s, got {clock!r}")
+        self._cfg = config
+        self._clock = clock
+        self._scale = _scales(config)
+        self._cov = config.covariance()
+        self._cov.setflags(write=False)
+        self._cond = threading.Condition()
+        self._stats = NetFTStats()
+        self._sock: socket.socket | None = None
+        self._thread: threading.Thread | None = None
+        self._closing = threading.Event()
+        self._streaming = False
+        self._closed = False
+        self._latest: tuple[float, NetFTRecord, int] | None = None  # (arrival t, record, seq)
+        self._last_rdt: int | None = None
+        self._last_ft: int | None = None
+        self._silent_since = time.monotonic()  # when the last datagram arrived (or the stream started)
+        #: the last receive error (an OSError), or None
+        self.last_error: OSError | None = None
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def config(self) -> NetFTConfig:
+        """The client's configuration (immutable)."""
+        return self._cfg
+
+    @property
+    def streaming(self) -> bool:
+        """True between :meth:`start` and :meth:`stop`."""
+        return self._streaming
+
+    @property
+    def stats(self) -> NetFTStats:
+        """A snapshot of the counters."""
+        with self._cond:
+            return replace(self._stats)
+
+    @property
+    def latest_record(self) -> NetFTRecord | None:
+        """The newest accepted record as received (sequence numbers, status, counts), or None."""
+        with self._cond:
+            return None if self._latest is None else self._latest[1]
+
+    @property
+    def local_address(self) -> tuple[str, int] | None:
+        """The (address, port) the socket is bound to, or None before :meth:`open`."""
+        return None if self._sock is None else self._sock.getsockname()
+
+    # ------------------------------------------------------------------ life cycle
+    def open(self) -> None:
+        """Open the UDP socket to the sensor and start the receive thread (idempotent).
+
+        Raises:
+            NetFTError: the client was closed, or the socket cannot be made or connected
+                (e.g. a host name that does not resolve), naming ``host:port``.
+        """
+        if self._closed:
+            raise NetFTError(f"the Net F/T client for {self._cfg.address} is closed; make a new one")
+        if self._sock is not None:
+            return
+        cfg = self._cfg
+        try:
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        except OSError as exc:
+            raise NetFTError(f"cannot make a UDP socket for the Net F/T at {cfg.address}: {exc}") from exc
+        try:
+            sock.bind(("", cfg.local_port))
+            sock.connect((cfg.host, cfg.port))  # and receive only what the sensor sends
+            sock.settimeout(min(_POLL, cfg.timeout))
+        except OSError as exc:
+            sock.close()
+            raise NetFTError(f"cannot reach the Net F/T at {cfg.address}: {exc}") from exc
+        self._sock = sock
+        self._closing.clear()
+        self._thread = threading.Thread(target=self._receive_loop, name=f"netft-{cfg.address}", daemon=True)
+        self._thread.start()
+
+    def start(self) -> NetFTClient:
+        """Open if needed and ask the box to stream (``sample_count`` records, 0: until
+        stopped). Returns the client. Raises NetFTError as :meth:`open` does or when the
+        request cannot be sent."""
+        self.open()
+        with self._cond:
+            self._last_rdt = None  # the box numbers a new stream from 1
+            self._streaming = True
+            self._silent_since = time.monotonic()
+        self._send(CMD_START, self._cfg.sample_count)
+        return self
+
+    def stop(self) -> None:
+        """Ask the box to stop streaming; estimates read ``stale`` from now on until the next
+        :meth:`start`. Does nothing when not streaming."""
+        if not self._streaming or self._sock is None:
+            return
+        with self._cond:
+            self._streaming = False
+        try:
+            self._send(CMD_STOP, 0)
+        except NetFTError:
+            pass  # the box may be gone; a stopped client is what the caller wants either way
+
+    def bias(self) -> None:
+        """Send the software bias command: the box subtracts its present reading from every
+        record that follows. Do it at rest, out of contact; records already on the way still
+        carry the old offset (wait for new ones with :meth:`wait_new`).
+
+        Raises:
+            NetFTError: the client is not open, or the request cannot be sent.
+        """
+        self._send(CMD_BIAS, 0)
+
+    def close(self) -> None:
+        """Stop streaming, end the receive thread and close the socket (idempotent)."""
+        if self._closed:
+            return
+        self.stop()
+        self._closed = True
+        self._closing.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None
+        with self._cond:
+            self._cond.notify_all()
+
+    def __enter__(self) -> NetFTClient:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        s = self._stats
+        return (f"NetFTClient({self._cfg.address}, streaming={self._streaming}, records={s.records}, "
+                f"malformed={s.malformed}, out_of_order={s.out_of_order}, lost={s.lost}, "
+                f"status_errors={s.status_errors})")
+
+    # ------------------------------------------------------------------ reading
+    def read(self) -> WrenchEstimate | None:
+        """The newest estimate with its age (s) now, or None before the first record.
+
+        ``stale`` when older than ``stale_after``, or the stream is stopped or the client
+        closed; ``invalid`` names the status bits of a record with a non-zero status word.
+        Reading twice without a new record gives the same ``t`` and ``seq``, a larger ``age``.
+        """
+        with self._cond:
+            latest = self._latest
+            live = self._streaming and not self._closed
+        if latest is None:
+            return None
+        t, rec, seq = latest
+        age = float(self._clock()) - t
+        return estimate_unchecked(
+            t=t,
+            wrench=rec.wrench.copy(),
+            covariance=self._cov.copy(),
+            frame="sensor",
+            seq=seq,
+            age=age,
+            stale=not live or age > self._cfg.stale_after,
+            raw=rec.wrench.copy(),
+            invalid=status_reason(rec.status),
+        )
+
+    def wait_new(self, after_seq: int = 0, timeout: float | None = None) -> WrenchEstimate:
+        """Wait (real time) for an estimate with ``seq > after_seq`` and return it.
+
+        Args:
+            after_seq: the ``seq`` of the last estimate seen (0: any).
+            timeout: longest wait (s); default the config's ``timeout``.
+
+        Raises:
+            TimeoutError: none arrived in time; the message names ``host:port`` and the counters.
+            NetFTError: the client is closed or was never started.
+        """
+        limit = self._cfg.timeout if timeout is None else check_number("timeout", timeout, positive=True)
+        if self._sock is None:
+            raise NetFTError(f"the Net F/T client for {self._cfg.address} is not open; call start() first")
+        deadline = time.monotonic() + limit
+        with self._cond:
+            while self._latest is None or self._latest[2] <= after_seq:
+                left = deadline - time.monotonic()
+                if self._closed:
+                    raise NetFTError(f"the Net F/T client for {self._cfg.address} was closed while waiting")
+                if left <= 0:
+                    break
+                self._cond.wait(left)
+            got = self._latest is not None and self._latest[2] > after_seq
+        if not got:
+            s = self.stats
+            what = "no record" if s.records == 0 else f"no new record after seq {after_seq}"
+            hint = (f"; last receive error: {self.last_error}" if self.last_error is not None else
+                    " (is the sensor powered and on this subnet, is streaming started?)")
+            raise TimeoutError(f"{what} from the Net F/T at {self._cfg.address} within {limit:g} s "
+                               f"(received {s.packets} datagrams, {s.malformed} malformed, "
+                               f"{s.out_of_order} out of order){hint}")
+        est = self.read()
+        assert est is not None
+        return est
+
+    def wait_first(self, timeout: float | None = None) -> WrenchEstimate:
+        """Wait (real time) for the first record and return its estimate; TimeoutError naming
+        ``host:port`` when none arrives within ``timeout`` s (default the config's)."""
+        return self.wait_new(0, timeout)
+
+    # ------------------------------------------------------------------ internals
+    def _send(self, command: int, count: int) -> None:
+        sock = self._sock
+        if sock is None:
+            raise NetFTError(f"the Net F/T client for {self._cfg.address} is not open; call start() first")
+        try:
+            sock.send(request(command, count))
+        except OSError as exc:
+            raise NetFTError(f"cannot send RDT command 0x{command:04x} to the Net F/T at {self._cfg.address}: {exc}") from exc
+
+    def _receive_loop(self) -> None:
+        sock = self._sock
+        assert sock is not None
+        buf = bytearray(RECORD_SIZE * 64 + 1)  # one more byte than any whole-record datagram we accept
+        view = memoryview(buf)
+        while not self._closing.is_set():
+            try:
+                n = sock.recv_into(buf)
+            except TimeoutError:
+                self._on_silence()
+                continue
+            except OSError as exc:  # e.g. ECONNREFUSED: an ICMP "port unreachable" came back
+                if self._closing.is_set():
+                    return
+                with self._cond:
+                    self._stats.socket_errors += 1
+                    self.last_error = exc
+                self._closing.wait(_POLL)
+                continue
+            self._on_datagram(bytes(view[:n]))
+
+    def _on_silence(self) -> None:
+        with self._cond:
+            if self._streaming and time.monotonic() - self._silent_since >= self._cfg.timeout:
+                self._stats.timeouts += 1
+                self._silent_since = time.monotonic()
+
+    def _on_datagram(self, data: bytes) -> None:
+        """Check one datagram's records and keep the newest good one (receive thread)."""
+        now = float(self._clock())
+        n, rest = divmod(len(data), RECORD_SIZE)
+        with self._cond:
+            st = self._stats
+            st.packets += 1
+            self._silent_since = time.monotonic()
+            if n == 0 or rest:
+                st.malformed += 1
+                return
+            newest = None
+            for f in _RECORD.iter_unpack(data):
+                rdt, ft, status = f[0], f[1], f[2]
+                if rdt == 1:  # a new stream: the box numbers each from 1
+                    st.restarts += 1
+                    self._last_rdt = None
+                if self._last_rdt is not None:
+                    d = (rdt - self._last_rdt) & _U32
+                    if d == 0 or d >= _HALF:
+                        st.out_of_order += 1
+                        continue
+                    st.lost += d - 1
+                if self._last_ft is not None and (ft - self._last_ft) & _U32 != 1:
+                    st.ft_gaps += 1
+                self._last_rdt, self._last_ft = rdt, ft
+                st.records += 1
+                st.last_status = status
+                if status:
+                    st.status_errors += 1
+                newest = f
+            if newest is not None:
+                self._latest = (now, _record(newest, self._scale), st.records)
+                self._cond.notify_all()
