@@ -398,8 +398,11 @@ class NetFTClient:
 
     def start(self) -> NetFTClient:
         """Open if needed and ask the box to stream (``sample_count`` records, 0: until
-        stopped). Returns the client. Raises NetFTError as :meth:`open` does or when the
-        request cannot be sent."""
+        stopped). Returns the client. Does nothing while already streaming (so ``with
+        client.start():`` asks once); :meth:`stop` first to restart a stream. Raises NetFTError
+        as :meth:`open` does or when the request cannot be sent."""
+        if self._streaming:
+            return self
         self.open()
         with self._cond:
             self._last_rdt = None  # the box numbers a new stream from 1
