@@ -1,4 +1,5 @@
-"""Robots and devices: the Stretch driver interface, its kinematics, and a simulated Stretch.
+"""Robots and devices: the Stretch driver interface, its kinematics, a simulated Stretch, and
+the ATI Net F/T client (:mod:`robot_io.netft`).
 
 Knows nothing of skills. ``docs/conventions.md`` states the conventions (SI units, wrench order
 ``[Fx, Fy, Fz, Tx, Ty, Tz]``, frames ``sensor`` and ``base``, the driver's clock).
@@ -8,6 +9,7 @@ from .driver import CameraFrame, StretchDriver
 from .error_figures import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
 from .forwarding import ForwardingDriver
 from .kinematics import GripperLoad, KinematicsError, Pose, StretchKinematics, urdf_path
+from .netft import NetFTClient, NetFTConfig, NetFTError, NetFTStats
 from .sim.camera import SimCameraConfig
 from .sim.mock import DEFAULT_START, MockConfig, MockStretch
 from .sim.sensor import SimSensorConfig, SimulatedWrenchSensor
@@ -45,6 +47,10 @@ __all__ = [
     "KinematicsError",
     "MockConfig",
     "MockStretch",
+    "NetFTClient",
+    "NetFTConfig",
+    "NetFTError",
+    "NetFTStats",
     "Pose",
     "RobotStatus",
     "RunstopError",

@@ -24,6 +24,7 @@ from estimator.live import LiveConfig
 from estimator.preprocess import PreprocessConfig
 from estimator.synth import SynthConfig
 from robot_io import typed_config
+from robot_io.netft import NetFTConfig
 from robot_io.sim.mock import MockConfig
 from robot_io.sim.camera import SimCameraConfig
 from robot_io.sim.sensor import SimSensorConfig
@@ -53,6 +54,7 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
     "ImageCheckConfig": ImageCheckConfig,
     "SynthConfig": SynthConfig,
     "TrialSettings": TrialSettings,
+    "NetFTConfig": NetFTConfig,
 }
 
 
