@@ -15,10 +15,10 @@ Network setup (what the authors used):
   ``http://192.168.1.1`` opens the sensor's web page.
 - RDT is UDP to port **49152** on the sensor; the records come back to the port the request was
   sent from. A firewall on the computer must let those UDP datagrams in.
-- On the web page's configuration (Settings) page, read the **counts per force** and **counts
-  per torque** the box reports with (the authors assume 1,000,000 per N and per N·m); set
-  :attr:`NetFTConfig.counts_per_force` / ``counts_per_torque`` to them. A wrong pair scales
-  every reading, silently.
+- The sensor's web page shows the **counts per force** and **counts per torque** of its active
+  configuration: the scaling of the integers it streams (the authors assume 1,000,000 per N
+  and per N·m). Set :attr:`NetFTConfig.counts_per_force` / ``counts_per_torque`` to them; a
+  wrong pair scales every reading, silently.
 - Bias (zero) the sensor with the gripper at rest, out of contact, wrist level
   (``robot/level_robot.py`` in the authors' code): :meth:`NetFTClient.bias` sends RDT's software
   bias command; the web page's "bias" button does the same.
@@ -547,7 +547,7 @@ class NetFTClient:
         while not self._closing.is_set():
             try:
                 n = sock.recv_into(buf)
-            except TimeoutError:
+            except socket.timeout:  # TimeoutError since Python 3.10
                 self._on_silence()
                 continue
             except OSError as exc:  # e.g. ECONNREFUSED: an ICMP "port unreachable" came back

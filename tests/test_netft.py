@@ -251,14 +251,18 @@ def test_a_sample_count_streams_that_many_records() -> None:
 
 # ------------------------------------------------------------------------- 3. faults
 def test_no_record_gives_a_timeout_error_naming_the_address(server) -> None:
-    with started(server, client_for(server, timeout=0.2)) as ft:  # the fake stays silent
+    with started(server, client_for(server, timeout=0.2, stale_after=0.1)) as ft:  # the fake stays silent
         with pytest.raises(TimeoutError, match=f"no record from the Net F/T at 127.0.0.1:{server.port} within 0.2 s"):
             ft.wait_first()
         assert ft.read() is None
+        est = push_and_wait(server, ft)  # one record, then silence again
+        before = ft.stats.timeouts
         deadline = time.monotonic() + WAIT
-        while ft.stats.timeouts == 0 and time.monotonic() < deadline:
+        while ft.stats.timeouts == before and time.monotonic() < deadline:
             threading.Event().wait(0.02)
-        assert ft.stats.timeouts >= 1
+        assert ft.stats.timeouts >= before + 1  # a silent stream is counted (once per timeout) ...
+        old = ft.read()
+        assert old.seq == est.seq and old.stale and old.age >= 0.2  # ... and its last estimate is stale
 
 
 def test_nothing_listening_is_a_timeout_with_the_socket_error() -> None:
