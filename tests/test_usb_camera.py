@@ -1,14 +1,16 @@
 """The USB camera on a fake capture device: newest frame only, BGR kept, capture times on the
 given clock, a clear error after repeated failed reads, reconnect, the frame size required,
-nothing left running after close; the live sensor on it."""
+nothing left running after close; the live sensor on it; examples/camera_check.py."""
 
 from __future__ import annotations
 
 import itertools
+import runpy
 import threading
 import time
 from collections import deque
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Iterator
 
 import cv2
@@ -20,6 +22,7 @@ from robot_io import CameraFrame
 from robot_io.typed_config import ConfigError
 from robot_io.usb_camera import CameraError, UsbCamera, UsbCameraConfig
 
+ROOT = Path(__file__).resolve().parents[1]
 H, W = 480, 640
 
 
@@ -390,3 +393,55 @@ def test_the_live_sensor_runs_on_the_usb_camera() -> None:
         late = sensor.read()  # the camera's error: the old estimate, stale
         assert late.seq == 2 and late.stale and isinstance(sensor.error, CameraError)
         assert "3 reads in a row failed" in str(sensor.error)
+
+
+# ---------------------------------------------------------------------------------- camera_check
+def _camera_check():
+    return runpy.run_path(str(ROOT / "examples" / "camera_check.py"))["main"]
+
+
+def test_camera_check_reports_size_rate_latency_and_saves_a_jpeg(tmp_path, capsys) -> None:
+    fake = FakeCapture()
+    fake.run_free()
+    out = tmp_path / "frame.jpg"
+    main = _camera_check()
+    assert main(["--device", "3", "--frames", "5", "--out", str(out)], capture_factory=Factory(fake)) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("camera 3: 640x480, MJPG")
+    assert lines[1].startswith("measured ") and "frames/s over 5 frames" in lines[1]
+    assert lines[2].startswith("capture-to-read latency: median ")
+    assert lines[3] == f"saved {out}"
+    assert cv2.imread(str(out)).shape == (H, W, 3)
+    assert fake.released.is_set()
+
+
+@pytest.mark.parametrize("argv, factory, says", [
+    (["--device", "9"], lambda: Factory(FakeCapture(opened=False)), "camera_check: camera 9: could not be opened"),
+    ([], lambda: Factory(FakeCapture(size=(320, 240))),
+     "camera_check: camera 0: gives 320x240 frames, not the 640x480"),
+    (["--frames", "1"], lambda: Factory(), "camera_check: --frames must be at least 2, got 1"),
+    (["--fourcc", "MJPEG"], lambda: Factory(), "camera_check: UsbCameraConfig.fourcc must be four characters"),
+    (["--fps", "x"], lambda: Factory(), "camera_check: argument --fps: invalid float value: 'x'"),
+])
+def test_camera_check_answers_a_mistake_in_one_line(argv, factory, says, capsys) -> None:
+    main = _camera_check()
+    with pytest.raises(SystemExit) as exit_:
+        main(argv, capture_factory=factory())
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.startswith(says) and err.count("\n") == 1
+
+
+def test_camera_check_help_is_the_usage(capsys) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        _camera_check()(["--help"])
+    assert exit_.value.code == 0 and "--device" in capsys.readouterr().out
+
+
+def test_camera_check_without_a_device_is_one_line_from_opencv_itself(tmp_path, capfd) -> None:
+    """The real cv2.VideoCapture on a path that is no device: one line, OpenCV's warnings silenced."""
+    missing = str(tmp_path / "video99")
+    with pytest.raises(SystemExit) as exit_:
+        _camera_check()(["--device", missing, "--api", "v4l2"])
+    err = capfd.readouterr().err
+    assert exit_.value.code == 2 and err == f"camera_check: camera {missing}: could not be opened " \
+        "(no such device, in use by another program, or no permission)\n"

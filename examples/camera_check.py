@@ -1,0 +1,107 @@
+"""Check the eye-in-hand USB camera before running the live sensor on it.
+
+    python examples/camera_check.py [--device 3] [--frames 90] [--out camera_check.jpg]
+                                    [--width 640] [--height 480] [--fps 30] [--fourcc MJPG]
+                                    [--api v4l2]
+
+Opens the camera with :class:`robot_io.usb_camera.UsbCamera` (the settings the live sensor
+uses), prints the frame size, the frame rate measured over ``--frames`` new frames (from their
+capture times) and the capture-to-read latency (from the grab thread's capture time to this
+script holding the frame, median and max), and saves the last frame as a JPEG (as the camera
+gives it: BGR, what ``cv2.imwrite`` expects). ``--device`` is an index (``3`` for
+``/dev/video3``) or a path (``/dev/v4l/by-id/...``).
+
+Any error (no such device, another frame size, failing reads, a JPEG that cannot be written)
+is one line on stderr, ``camera_check: ...``, and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from typing import Callable, Sequence
+
+from robot_io.cli import OneLineParser, fail
+from robot_io.usb_camera import CameraError, CaptureDevice, UsbCamera, UsbCameraConfig, open_capture
+
+PROG = "camera_check"
+
+
+def _device(text: str) -> int | str:
+    """An index when ``text`` is a whole number, else a path."""
+    return int(text) if text.isdigit() else text
+
+
+def _parser() -> OneLineParser:
+    p = OneLineParser(prog=PROG, description="Check the eye-in-hand USB camera: size, frame rate, latency, one JPEG.")
+    p.add_argument("--device", type=_device, default=0, help="index (3 = /dev/video3) or device path (default 0)")
+    p.add_argument("--width", type=int, default=640, help="frame width asked for and required, px (default 640)")
+    p.add_argument("--height", type=int, default=480, help="frame height asked for and required, px (default 480)")
+    p.add_argument("--fps", type=float, default=30.0, help="frame rate asked for, frames/s (default 30)")
+    p.add_argument("--fourcc", default="MJPG", help="pixel format, four characters, or 'none' (default MJPG)")
+    p.add_argument("--api", default="any", help="OpenCV capture API: any, v4l2, gstreamer, ... (default any)")
+    p.add_argument("--frames", type=int, default=90, help="new frames to measure the rate over (default 90, >= 2)")
+    p.add_argument("--timeout", type=float, default=2.0, help="longest wait for one new frame, s (default 2)")
+    p.add_argument("--out", default="camera_check.jpg", help="where to save the last frame (JPEG)")
+    return p
+
+
+def main(argv: Sequence[str] | None = None,
+         capture_factory: Callable[[UsbCameraConfig], CaptureDevice] = open_capture) -> int:
+    """Run the check (``capture_factory``: what opens the device; tests pass a fake)."""
+    args = _parser().parse_args(argv)
+    if args.frames < 2:
+        fail(PROG, f"--frames must be at least 2, got {args.frames}")
+    try:
+        config = UsbCameraConfig(device=args.device, width=args.width, height=args.height, fps=args.fps,
+                                 fourcc=None if args.fourcc.lower() == "none" else args.fourcc, api=args.api)
+    except (TypeError, ValueError) as exc:
+        fail(PROG, exc)
+    import cv2
+
+    log_level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # OpenCV's warnings: the one line says it
+    try:
+        return _check(args, config, capture_factory)
+    finally:
+        cv2.utils.logging.setLogLevel(log_level)
+
+
+def _check(args: argparse.Namespace, config: UsbCameraConfig,
+           capture_factory: Callable[[UsbCameraConfig], CaptureDevice]) -> int:
+    """Open the camera, measure it and save one frame; any CameraError is the one line."""
+    import cv2
+
+    try:
+        with UsbCamera(config, clock=time.monotonic, capture_factory=capture_factory) as camera:
+            frame = camera.get_frame()
+            h, w = frame.image.shape[:2]
+            print(f"{camera.name}: {w}x{h}, {config.fourcc or 'default format'}, "
+                  f"device reports {camera.reported_fps:g} frames/s")
+            times, latencies = [], []
+            for _ in range(args.frames):
+                frame = camera.wait_frame(frame.seq, timeout=args.timeout)
+                latencies.append(time.monotonic() - frame.t)
+                times.append(frame.t)
+            span = times[-1] - times[0]
+            rate = (len(times) - 1) / span if span > 0 else float("inf")
+            print(f"measured {rate:.1f} frames/s over {len(times)} frames "
+                  f"({camera.frames_read} read, {camera.read_failures} failed reads)")
+            print(f"capture-to-read latency: median {statistics.median(latencies) * 1e3:.1f} ms, "
+                  f"max {max(latencies) * 1e3:.1f} ms")
+    except CameraError as exc:
+        fail(PROG, exc)
+    try:
+        written = cv2.imwrite(args.out, frame.image)
+    except cv2.error as exc:
+        fail(PROG, f"could not write the JPEG {args.out}: {exc}")
+    if not written:
+        fail(PROG, f"could not write the JPEG {args.out}")
+    print(f"saved {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
