@@ -1,11 +1,16 @@
 """``vfts-record``: record sessions in the authors' dataset layout (:mod:`estimator.recording`).
 
-    vfts-record --root data/mine --robot mock [--sessions 2] [--samples 300] [--split train]
-                [--prefix session] [--rate 15] [--no-level] [--seed 0] [--config recorder.yaml]
+    vfts-record --root data/mine [--robot mock|stretch] [--sessions 2] [--samples 300]
+                [--split train] [--prefix session] [--rate 15] [--no-level] [--operator press|none]
+                [--seed 0] [--camera DEVICE] [--netft-host 192.168.1.1] [--config recorder.yaml]
 
-``--robot mock`` records from the simulated Stretch: its camera's frames, its reference F/T
-sensor as the labels, a scripted operator pressing the gripper onto the bed and lifting it off
-(:class:`robot_io.sim.operator.PressCycle`). ``--config`` reads a
+``--robot mock`` (default) records from the simulated Stretch: its camera's frames, its
+reference F/T sensor as the labels. ``--robot stretch`` records from a real Stretch through
+stretch_body, the gripper's USB camera (``--camera``, an index or a /dev path) and the ATI Net F/T
+(``--netft-host``). ``--operator press`` (the default with ``mock``) presses the gripper onto
+the surface below it and lifts it off (:class:`controllers.press_cycle.PressCycle`, watching the
+F/T reading); ``none`` (the default with ``stretch``) records while a person drives the robot.
+``--config`` reads a
 :class:`~estimator.recording.RecorderConfig` from YAML (the options override it). Prints one line
 per session; a mistake is one line on stderr and exit status 2; Ctrl-C stops the robot, keeps
 every sample written and exits with 130.
@@ -32,7 +37,13 @@ def _parser() -> OneLineParser:
     ap = OneLineParser(prog=PROG, description="Record camera frames, F/T readings and robot states in the "
                                               "authors' dataset layout.")
     ap.add_argument("--root", type=Path, required=True, help="data root; sessions go to ROOT/SPLIT/PREFIX_k")
-    ap.add_argument("--robot", choices=["mock"], default="mock", help="the simulated Stretch (default)")
+    ap.add_argument("--robot", choices=["mock", "stretch"], default="mock",
+                    help="the simulated Stretch (default) or a real one through stretch_body")
+    ap.add_argument("--operator", choices=["press", "none"], default=None,
+                    help="press: scripted presses onto the surface below; none: a person drives (defaults: "
+                         "press with mock, none with stretch)")
+    ap.add_argument("--camera", default="0", help="the gripper camera with --robot stretch: an index or a device path")
+    ap.add_argument("--netft-host", default="192.168.1.1", help="the ATI Net F/T's address with --robot stretch")
     ap.add_argument("--sessions", type=int, default=1, help="sessions to record (default 1)")
     ap.add_argument("--samples", type=int, default=None, help="samples per session (default 300)")
     ap.add_argument("--split", choices=SPLITS, default=None, help="top folder under the root (default train)")
@@ -71,20 +82,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_output_dir(args.root, "--root")
     except (ValueError, FileNotFoundError, OSError) as exc:
         fail(PROG, exc)
-    from robot_io import MockStretch
-    from robot_io.sim.ft_sensor import SimForceTorqueSensor
-    from robot_io.sim.operator import PressCycle
+    try:
+        robot, camera, labels, clock, closers = _open(args)
+    except (ValueError, OSError, RuntimeError) as exc:
+        fail(PROG, exc)
+    operator_kind = args.operator or ("press" if args.robot == "mock" else "none")
+    operator = None
+    if operator_kind == "press":
+        from controllers.press_cycle import PressCycle
 
-    robot = MockStretch(seed=args.seed)
-    labels = SimForceTorqueSensor(robot)
-    recorder = SessionRecorder(robot, robot, labels, args.root, cfg)
-    operator = PressCycle(robot)
+        operator = PressCycle(robot)
+    recorder = SessionRecorder(robot, camera, labels, args.root, cfg, clock=clock)
     done = 0
     try:
         for i in range(args.sessions):
-            if i:
+            if i and operator is not None:
                 operator.lift_off()  # out of contact for the next session's bias
-            summary = recorder.record_session(step=operator.step)
+            summary = recorder.record_session(step=operator.step if operator is not None else None)
             done += 1
             print(_say(summary), flush=True)
     except RecordingError as exc:
@@ -98,7 +112,48 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"{PROG}: interrupted; the robot is stopped and every sample written is kept "
                          f"({done} session(s) complete)\n")
         return EXIT_INTERRUPTED
+    finally:
+        robot.stop()
+        for close in reversed(closers):
+            close()
     return 0
+
+
+def _open(args):  # type: ignore[no-untyped-def]
+    """The robot, camera, reference F/T sensor, clock and what to close at the end."""
+    if args.robot == "mock":
+        from robot_io import MockStretch
+        from robot_io.sim.ft_sensor import SimForceTorqueSensor
+
+        robot = MockStretch(seed=args.seed)
+        return robot, robot, SimForceTorqueSensor(robot), robot.now, []
+    import time
+
+    from robot_io import NetFTClient, NetFTConfig, open_stretch
+    from robot_io.usb_camera import UsbCamera, UsbCameraConfig
+
+    import cv2
+
+    closers = []
+    log_level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # OpenCV's warnings: our one line says it
+    closers.append(lambda: cv2.utils.logging.setLogLevel(log_level))
+    try:
+        device = int(args.camera) if args.camera.isdigit() else args.camera
+        camera = UsbCamera(UsbCameraConfig(device=device))
+        camera.start()
+        closers.append(camera.close)
+        ft = NetFTClient(NetFTConfig(host=args.netft_host))
+        ft.start()
+        closers.append(ft.close)
+        ft.wait_first(2.0)
+        robot = open_stretch(camera=camera.get_frame)
+        closers.append(robot.close)
+    except BaseException:
+        for close in reversed(closers):
+            close()
+        raise
+    return robot, camera, ft, time.monotonic, closers
 
 
 if __name__ == "__main__":

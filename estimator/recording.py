@@ -74,7 +74,8 @@ class RecorderConfig(ConfigBase):
         wait_s: longest wait for a new frame or a fresh reading (s); then :class:`RecordingError`.
         level: level the wrist (:data:`LEVEL_POSE`) and bias the F/T sensor before the session.
         level_timeout_s: longest wait for the wrist to reach the level pose (s).
-        settle_s: time at rest after levelling, before the bias (s).
+        settle_s: time at rest after levelling, before the bias, and after it, before the first
+            reading counts (s).
         stem_style: ``"new"`` (``1663012345_123``) or ``"old"`` (``repr`` of the time).
     """
 
@@ -149,7 +150,7 @@ def next_session_dir(root: str | os.PathLike[str], split: str, prefix: str) -> P
 
 def level_and_bias(robot: StretchDriver, labels: LabelSource, config: RecorderConfig) -> np.ndarray:
     """Stop the robot, level the wrist (:data:`LEVEL_POSE`, slowly), wait until the robot is
-    still, let it settle, bias the F/T sensor; the reading after the bias (N, N·m). The gripper
+    still, let it settle, bias the F/T sensor; the reading ``settle_s`` after the bias (N, N·m). The gripper
     must be out of contact (the operator's job, as with the authors' bias by hand).
 
     Raises:
@@ -165,6 +166,7 @@ def level_and_bias(robot: StretchDriver, labels: LabelSource, config: RecorderCo
         raise RecordingError(f"the wrist did not reach the level pose within {config.level_timeout_s} s")
     robot.sleep(config.settle_s)
     labels.bias()
+    robot.sleep(config.settle_s)  # readings already on their way still carry the old offset
     after = labels.read()
     if after is None:
         raise RecordingError("the F/T sensor gave no reading after its bias")
@@ -204,8 +206,8 @@ class SessionRecorder:
         """Record one session of ``config.samples`` samples and return its summary.
 
         ``step(status, reading)``, if given, is called once per loop before the sample is
-        taken (a scripted operator, e.g. :class:`robot_io.sim.operator.PressCycle`; on a real
-        robot the operator teleoperates and ``step`` is None). ``on_sample(n)`` is called after
+        taken (a scripted operator, e.g. :class:`controllers.press_cycle.PressCycle`; None
+        while a person drives the robot). ``on_sample(n)`` is called after
         each written sample (progress).
 
         Raises:

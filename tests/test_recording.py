@@ -18,7 +18,7 @@ from estimator.record_cli import main as record_main
 from estimator.recording import LEVEL_POSE, RecorderConfig, RecordingError, SessionRecorder, next_session_dir
 from robot_io import MockStretch, WrenchEstimate
 from robot_io.sim.ft_sensor import SimForceTorqueSensor
-from robot_io.sim.operator import PressCycle
+from controllers.press_cycle import PressCycle
 
 AUTHORS_KEYS = ["lift_effort", "arm_effort", "roll_effort", "pitch_effort", "yaw_effort", "gripper_effort",
                 "x", "theta", "z", "y", "roll", "pitch", "yaw", "gripper"]
@@ -183,3 +183,11 @@ def test_a_recorded_mock_session_trains_through_vfts_train_unchanged(tmp_path, c
             "--set", f"output_dir={out}", "--set", "pretrained=null", "--set", "val_fraction=0.5"]
     assert train_main(argv) == 0, capsys.readouterr().err
     assert (out / "best.pt").is_file()
+
+
+def test_recording_from_a_real_robot_without_its_camera_is_one_line(tmp_path, capsys) -> None:
+    """--robot stretch opens the camera first; on a machine without one (CI) that is the one line."""
+    with pytest.raises(SystemExit) as exit_:
+        record_main(["--root", str(tmp_path), "--robot", "stretch", "--camera", "/dev/no-such-camera"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.startswith("vfts-record: camera /dev/no-such-camera") and err.count("\n") == 1

@@ -1,6 +1,8 @@
-"""A scripted operator for recording on the simulated Stretch: presses the gripper onto the bed
-and lifts it off again, watching the reference sensor the way an operator watches the ATI's
-reading, so a recorded session holds contact and free-air samples."""
+"""A scripted operator for recording (``vfts-record --operator press``): presses the gripper onto
+the surface below it and lifts it off again, watching the reference F/T sensor the way an
+operator watches the ATI's reading, so a session holds contact and free-air samples. It uses the
+driver interface only, so it runs on the simulated and the real Stretch; it lifts off on a
+missing, stale or invalid reading and after ``max_press`` of travel below the presses' height."""
 
 from __future__ import annotations
 
@@ -11,9 +13,7 @@ import numpy as np
 from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_number
 
-from ..driver import StretchDriver
-from ..types import RobotStatus
-from ..wrench import WrenchEstimate
+from robot_io import RobotStatus, StretchDriver, WrenchEstimate
 
 
 @dataclass(frozen=True)
@@ -27,12 +27,15 @@ class PressConfig(ConfigBase):
             simulated Stretch's default start the fingertips hang about 12 cm over the blanket,
             so the default 0.10 m starts each press about 2 cm above it.
         hold: time the press is held before lifting off (s, >= 0).
+        max_press: the deepest a press goes below the presses' height (m, > 0): a surface farther
+            down, or a sensor that reads nothing, ends the press there.
     """
 
     press_force: float = 8.0
     down_speed: float = 0.02
     drop: float = 0.10
     hold: float = 1.0
+    max_press: float = 0.05
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -40,6 +43,7 @@ class PressConfig(ConfigBase):
         check_number("PressConfig.down_speed", self.down_speed, positive=True)
         check_number("PressConfig.drop", self.drop, nonneg=True)
         check_number("PressConfig.hold", self.hold, nonneg=True)
+        check_number("PressConfig.max_press", self.max_press, positive=True)
 
 
 class PressCycle:
@@ -68,16 +72,21 @@ class PressCycle:
     def step(self, status: RobotStatus, label: WrenchEstimate | None) -> None:
         """Command the next motion from the status and the newest reference reading."""
         cfg, robot = self.config, self.robot
-        force = float(np.linalg.norm(label.force)) if label is not None else 0.0
+        usable = label is not None and not label.stale and label.invalid is None
+        force = float(np.linalg.norm(label.force)) if usable else 0.0  # type: ignore[union-attr]
         now = robot.now()
-        if self.down and self.held_since is None and force > cfg.press_force:
+        too_deep = status.position("lift") < self.top - cfg.max_press
+        if self.down and (not usable or too_deep):  # fail safe: no trusted reading, or nothing there
+            self.down, self.held_since = False, None
+            robot.move_to("lift", self.top, speed=2 * cfg.down_speed)
+        elif self.down and self.held_since is None and force > cfg.press_force:
             robot.set_velocity("lift", 0.0)
             self.held_since = now
         elif self.down and self.held_since is not None and now - self.held_since >= cfg.hold:
             self.down, self.held_since = False, None
             self.presses += 1
             robot.move_to("lift", self.top, speed=2 * cfg.down_speed)
-        elif not self.down and not status.is_moving():
+        elif not self.down and not status.is_moving() and usable:
             off_pose = [j for j, v in self.pose.items() if abs(status.position(j) - v) > 1e-3]
             if off_pose or abs(status.position("lift") - self.top) > 1e-3:
                 for j in off_pose:
