@@ -227,17 +227,34 @@ def _write_atomic(path: Path, data: bytes) -> None:
 
 def state_record(status: RobotStatus) -> dict[str, float]:
     """The robot-state dict the authors' recorder writes for one status, keys in its order: the
-    efforts (lift and arm as the load in N, from the motor current; the wrist and gripper in %),
-    then odometry ``x`` (m), ``theta`` (rad), lift ``z`` (m), arm ``y`` (m), wrist ``roll``,
-    ``pitch``, ``yaw`` (rad) and ``gripper``."""
+    six efforts, then odometry ``x`` (m), ``theta`` (rad), lift ``z`` (m), arm ``y`` (m), wrist
+    ``roll``, ``pitch``, ``yaw`` (rad) and ``gripper``.
+
+    The efforts are the driver's ``status.extra["authors_efforts"]`` when it gives them (the
+    stretch_body driver: lift and arm in N the way stretch_body up to 0.3.4 computed them, the
+    wrist and gripper in % at the authors' scale), else computed from ``status.efforts``: lift
+    and arm as the load on the joint in N (the simulated Stretch; its sign is the opposite of
+    stretch_body's motor force), the wrist and gripper in %."""
     e = status.efforts
+    authors = status.extra.get("authors_efforts")
+    if isinstance(authors, Mapping):
+        efforts = {k: float(authors[k]) for k in EFFORT_NAMES}
+    else:
+        efforts = {
+            "lift_effort": effort_to_joint_force("lift", e["lift_effort"]),
+            "arm_effort": effort_to_joint_force("arm", e["arm_effort"]),
+            "roll_effort": e[EFFORT_OF_JOINT["wrist_roll"]],
+            "pitch_effort": e[EFFORT_OF_JOINT["wrist_pitch"]],
+            "yaw_effort": e[EFFORT_OF_JOINT["wrist_yaw"]],
+            "gripper_effort": e["gripper_effort"],
+        }
     out = {
-        "lift_effort": effort_to_joint_force("lift", e["lift_effort"]),
-        "arm_effort": effort_to_joint_force("arm", e["arm_effort"]),
-        "roll_effort": e[EFFORT_OF_JOINT["wrist_roll"]],
-        "pitch_effort": e[EFFORT_OF_JOINT["wrist_pitch"]],
-        "yaw_effort": e[EFFORT_OF_JOINT["wrist_yaw"]],
-        "gripper_effort": e["gripper_effort"],
+        "lift_effort": efforts["lift_effort"],
+        "arm_effort": efforts["arm_effort"],
+        "roll_effort": efforts["roll_effort"],
+        "pitch_effort": efforts["pitch_effort"],
+        "yaw_effort": efforts["yaw_effort"],
+        "gripper_effort": efforts["gripper_effort"],
         "x": float(status.extra.get("odom_x", status.position("base_x"))),  # type: ignore[arg-type]
         "theta": status.position("base_theta"),
         "z": status.position("lift"),

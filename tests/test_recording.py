@@ -191,3 +191,18 @@ def test_recording_from_a_real_robot_without_its_camera_is_one_line(tmp_path, ca
         record_main(["--root", str(tmp_path), "--robot", "stretch", "--camera", "/dev/no-such-camera"])
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and err.startswith("vfts-record: camera /dev/no-such-camera") and err.count("\n") == 1
+
+
+def test_the_robot_state_takes_the_drivers_authors_efforts_when_it_gives_them() -> None:
+    """A real Stretch's driver gives the six efforts as the authors recorded them (lift and arm in
+    N the stretch_body <= 0.3.4 way); the recorder writes those, not its own model's."""
+    from estimator.dataset_layout import state_record
+
+    status = MockStretch(seed=0).get_status()
+    own = state_record(status)
+    authors = {"lift_effort": 12.3, "arm_effort": -3.1, "roll_effort": 0.4, "pitch_effort": -5.2,
+               "yaw_effort": 0.1, "gripper_effort": -2.0}
+    given = state_record(replace(status, extra={**status.extra, "authors_efforts": authors}))
+    assert list(given) == AUTHORS_KEYS
+    assert {k: given[k] for k in authors} == authors
+    assert {k: v for k, v in given.items() if k not in authors} == {k: v for k, v in own.items() if k not in authors}
