@@ -170,7 +170,8 @@ class VisualWrenchSensor:
         self._seq = 0
         self._thread: threading.Thread | None = None
         self._stop_event = threading.Event()
-        self.error: BaseException | None = None
+        self._fatal: BaseException | None = None  # a model failure: every later estimate is stale
+        self._camera_error: BaseException | None = None  # until the camera gives a frame again
         self.frames_processed = 0
         self.frames_flagged = 0
 
@@ -204,9 +205,25 @@ class VisualWrenchSensor:
         job = self._prepare(frame)
         return self._finish(job, self._network(job.input))
 
+    @property
+    def error(self) -> BaseException | None:
+        """Why the estimates read as stale: a model failure (for good), else the camera's last
+        failure while it gives no frame (it clears when the camera gives frames again, e.g.
+        :class:`robot_io.usb_camera.UsbCamera` after it reconnects); None while all is well."""
+        return self._fatal if self._fatal is not None else self._camera_error
+
     def _grab(self) -> CameraFrame | None:
-        """The camera's newest frame if it is new, else None."""
-        frame = self.camera.get_frame()
+        """The camera's newest frame if it is new, else None; a camera failure is kept in
+        :attr:`error` (the estimates read as stale) and the next call tries again."""
+        try:
+            frame = self.camera.get_frame()
+        except Exception as exc:  # noqa: BLE001 - the camera may come back (a reconnect)
+            with self._lock:
+                self._camera_error = exc
+            return None
+        if self._camera_error is not None:
+            with self._lock:
+                self._camera_error = None
         if frame.seq == self._last_frame_seq:
             return None
         self._last_frame_seq = frame.seq
@@ -271,19 +288,20 @@ class VisualWrenchSensor:
         """The newest estimate with its age (s) at this moment and whether it is stale.
 
         Without a background thread, ``read`` first processes the camera's newest frame if it
-        is new (synchronous use: a controller's loop drives the sensor). A camera or model
-        failure there is kept in :attr:`error`, and every later estimate reads as stale.
+        is new (synchronous use: a controller's loop drives the sensor). A camera failure is kept
+        in :attr:`error` and the estimates read as stale until the camera gives frames again; a
+        model failure makes every later estimate stale.
         """
-        if self._thread is None and self.error is None:
+        if self._thread is None and self._fatal is None:
             try:
                 self.step()
             except Exception as exc:  # noqa: BLE001 - the failure shows up as stale estimates
                 with self._lock:
-                    self.error = exc
+                    self._fatal = exc
         with self._lock:
             self._deliver()
             est = self._latest
-            failed = self.error is not None
+            failed = self._fatal is not None or self._camera_error is not None
         if est is None:
             return None
         age = self.clock() - est.t
@@ -317,6 +335,8 @@ class VisualWrenchSensor:
         except TimeoutError as exc:
             self.tare_state = old
             why = f" ({sum(flagged.values())} frames flagged: {flagged})" if flagged else ""
+            if self.error is not None:
+                why += f" (the camera or model failed: {type(self.error).__name__}: {self.error})"
             raise TimeoutError(f"{exc}{why}") from None
         except BaseException:
             self.tare_state = old
@@ -358,9 +378,9 @@ class VisualWrenchSensor:
             try:
                 if self.step() is None:
                     self._stop_event.wait(self.config.poll_period)
-            except Exception as exc:  # noqa: BLE001 - a camera or model failure makes read() stale
+            except Exception as exc:  # noqa: BLE001 - a model failure makes read() stale for good
                 with self._lock:
-                    self.error = exc
+                    self._fatal = exc
                 return
 
     def _run_pipelined(self) -> None:
@@ -411,7 +431,7 @@ class VisualWrenchSensor:
                 except Exception:  # noqa: BLE001 - the first failure is the one to report
                     pass
             with self._lock:
-                self.error = exc
+                self._fatal = exc
         finally:
             jobs.put(None)
             worker.join(timeout=2.0)

@@ -71,6 +71,25 @@ def test_a_stopped_camera_reads_stale_never_fresh() -> None:
     assert isinstance(sensor.error, OSError)
 
 
+def test_the_sensor_goes_on_when_its_camera_comes_back() -> None:
+    """A camera that fails for a while (unplugged, reconnecting) makes the estimates stale with
+    the failure in ``error``; once it gives frames again they are fresh and ``error`` clears."""
+    clock = _Clock()
+    camera = _Camera(clock)
+    sensor = VisualWrenchSensor(camera, TorchBackend(_net()), clock=clock)
+    clock.t = 0.05
+    assert not sensor.read().stale
+    real = camera.get_frame
+    camera.get_frame = lambda: (_ for _ in ()).throw(OSError("camera unplugged"))  # type: ignore[method-assign]
+    clock.t = 0.1
+    down = sensor.read()
+    assert down.stale and isinstance(sensor.error, OSError)
+    camera.get_frame = real  # type: ignore[method-assign]
+    clock.t = 0.15
+    back = sensor.read()
+    assert not back.stale and back.seq == down.seq + 1 and sensor.error is None
+
+
 def test_tare_zeroes_a_static_scene() -> None:
     clock = _Clock()
     camera = _Camera(clock)
@@ -162,10 +181,12 @@ def test_a_camera_failure_on_the_pipelined_threads_reads_stale() -> None:
                                 config=LiveConfig(stale_after=1e9, pipelined=True))
     with sensor:
         deadline = time.monotonic() + 10.0
-        while sensor.error is None and time.monotonic() < deadline:
+        # the threads go on after the camera failed (it may come back): the frame on the network
+        # then is finished too
+        while (sensor.error is None or sensor.frames_processed < 3) and time.monotonic() < deadline:
             time.sleep(0.005)
-    assert isinstance(sensor.error, OSError)
-    est = sensor.read()
+        assert isinstance(sensor.error, OSError)
+        est = sensor.read()
     assert est is not None and est.stale and est.seq == 3  # the frames before the failure were finished
     with pytest.raises(ValueError, match="pipelined"):
         LiveConfig(pipelined="yes")
