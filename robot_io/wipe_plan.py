@@ -2,15 +2,29 @@
 builds them from its scene (:func:`robot_io.sim.plan_wipe`).
 
 A plan is plain data in the odometry frame (world-fixed: the base moves while wiping), so it
-holds whatever the base does between planning and wiping.
+holds whatever the base does between planning and wiping. On a real robot the user writes it
+in a YAML file (:meth:`WipePlan.from_yaml`; ``examples/run_tasks.py --plan``), either line by
+line or as parallel lines across the limb from one measured start point::
+
+    limb: forearm
+    lines:                      # odometry frame, m
+      - {start: [0.10, -0.62, 0.74], direction: [1, 0, 0], length: 0.20}
+      - {start: [0.30, -0.60, 0.74], direction: [-1, 0, 0], length: 0.20, normal: [0, 0, 1]}
+
+    limb: thigh
+    across: {start: [0.05, -0.60, 0.78], direction: [1, 0, 0], lateral_offsets: [-0.03, 0.0, 0.03], length: 0.25}
 """
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from .typed_config import ConfigBase, ConfigError, from_dict, read_yaml, unknown_keys_message
 from .validation import check_number, check_vector
 
 #: How far the wiping cloth reaches below the grasp centre (m): the simulated cloth is a sphere
@@ -30,7 +44,7 @@ def _vector(name: str, value: object, unit: bool = False) -> tuple[float, float,
 
 
 @dataclass(frozen=True)
-class WipeLine:
+class WipeLine(ConfigBase):
     """One line to wipe.
 
     Attributes:
@@ -57,7 +71,7 @@ class WipeLine:
 
 
 @dataclass(frozen=True)
-class WipePlan:
+class WipePlan(ConfigBase):
     """The lines to wipe on one limb, in order (consecutive lines usually alternate direction).
 
     Attributes:
@@ -93,3 +107,73 @@ class WipePlan:
             raise ValueError("lateral_offsets must hold at least one offset (m)")
         return cls(tuple(WipeLine(tuple(s + o * lateral), tuple(d if i % 2 == 0 else -d), length)  # type: ignore[arg-type]
                          for i, o in enumerate(offsets)), limb)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, where: str = "") -> "WipePlan":
+        """A plan from plain data: ``limb`` (optional) and either ``lines`` (a list of
+        :class:`WipeLine` mappings: ``start``, ``direction``, optional ``length`` and ``normal``)
+        or ``across`` (the arguments of :meth:`across`: ``start``, ``direction``, optional
+        ``lateral_offsets`` and ``length``). Odometry frame, m.
+
+        Raises:
+            ConfigError: not a mapping, unknown keys (named), neither or both of ``lines`` and
+                ``across``, a value of the wrong type.
+            ValueError: a value out of range (e.g. a zero direction), named with ``where``.
+        """
+        prefix = f"{where}: " if where else ""
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"{prefix}a WipePlan needs a mapping (limb, lines or across), got {type(data).__name__}")
+        known = {"limb", "lines", "across"}
+        unknown = sorted(str(k) for k in data if k not in known)
+        if unknown:
+            raise ConfigError(prefix + unknown_keys_message("WipePlan", unknown, known))
+        if ("lines" in data) == ("across" in data):
+            raise ConfigError(f"{prefix}a WipePlan needs either 'lines' (each line's start and direction) "
+                              "or 'across' (one start point, a direction and lateral_offsets), not "
+                              f"{'both' if 'lines' in data else 'neither'}")
+        limb = data.get("limb", "limb")
+        try:
+            if "across" in data:
+                args = data["across"]
+                if not isinstance(args, Mapping):
+                    raise ConfigError(f"'across' needs a mapping (start, direction, lateral_offsets, length), "
+                                      f"got {type(args).__name__}")
+                known_across = {"start", "direction", "lateral_offsets", "length"}
+                bad = sorted(str(k) for k in args if k not in known_across)
+                if bad:
+                    raise ConfigError(unknown_keys_message("WipePlan.across", bad, known_across))
+                missing = [k for k in ("start", "direction") if k not in args]
+                if missing:
+                    raise ConfigError(f"'across' needs {' and '.join(missing)}")
+                return cls.across(args["start"], args["direction"], args.get("lateral_offsets", (0.0,)),
+                                  length=args.get("length"), limb=limb)
+            raw = data["lines"]
+            if not isinstance(raw, (list, tuple)):
+                raise ConfigError(f"'lines' needs a list of lines, got {type(raw).__name__}")
+            lines = []
+            for i, line in enumerate(raw):
+                for key in ("start", "direction"):
+                    if isinstance(line, Mapping) and key not in line:
+                        raise ConfigError(f"lines[{i}] needs {key!r}")
+                try:
+                    lines.append(from_dict(WipeLine, line, where=f"lines[{i}]"))
+                except ConfigError:
+                    raise
+                except ValueError as exc:  # a range check of WipeLine: say which line
+                    raise ValueError(f"lines[{i}]: {exc}") from None
+            return cls(tuple(lines), limb)
+        except (ValueError, TypeError) as exc:
+            if not where:
+                raise
+            kind = ConfigError if isinstance(exc, ConfigError) else type(exc)
+            raise kind(f"{prefix}{exc}") from None
+
+    @classmethod
+    def from_yaml(cls, path: str | os.PathLike[str]) -> "WipePlan":
+        """A plan from a YAML file (:meth:`from_dict`'s keys; messages name the file).
+
+        Raises:
+            FileNotFoundError: no file at ``path``.
+            ConfigError, ValueError: as :func:`robot_io.typed_config.read_yaml` and :meth:`from_dict`.
+        """
+        return cls.from_dict(read_yaml(path, "WipePlan"), where=str(path))
