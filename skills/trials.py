@@ -27,6 +27,12 @@ from .result import SkillResult
 #: Task names, in the order the summary prints them.
 TASKS: tuple[str, ...] = ("grasp", "cover", "forearm", "thigh")
 
+#: A record's ``verdict``: whose verdict is the trial's success. ``"world"``: the simulation's
+#: judge (``judged``, ground truth); ``"skill"``: the skill's own (``result``; a real robot has
+#: no judge, and its records log ``judged`` null).
+VERDICT_WORLD = "world"
+VERDICT_SKILL = "skill"
+
 
 @dataclass(frozen=True)
 class TrialSettings(ConfigBase):
@@ -73,13 +79,20 @@ class TrialsConfig(ConfigBase):
             with ``estimator: vfts``: an estimate follows its frame).
         noise_scale: as :class:`TrialSettings`; None where it does not apply: a VFTS-Net run
             logs null (the simulated sensor's error is not its error), read back as 1.
-        estimator: ``"sim"`` (the simulated VFTS-like sensor) or ``"vfts"`` (VFTS-Net on the
-            simulated camera, with ``checkpoint``).
+        estimator: ``"sim"`` (the simulated VFTS-like sensor), ``"vfts"`` (VFTS-Net on the
+            simulated camera, or with ``robot: stretch`` on the gripper's USB camera, with
+            ``checkpoint``) or ``"netft"`` (the ATI Net F/T on the real robot's wrist).
         checkpoint: a VFTS-Net checkpoint (``estimator: vfts``).
         backend: ``"torch"`` or ``"onnx"`` (with ``onnx``, a model from ``vfts-export``).
         onnx: the ONNX model (``backend: onnx``).
         log: the JSON-lines log, appended to.
-        robot: ``"mock"``, the simulated Stretch.
+        robot: ``"mock"``, the simulated Stretch, or ``"stretch"``, the real one over
+            stretch_body (no judge: a trial's success is the skill's own verdict).
+        plan: a wipe plan file (YAML, :meth:`robot_io.wipe_plan.WipePlan.from_yaml`) for a
+            cleaning task on the real robot (one limb per run).
+        camera: the gripper camera's device (an index or a path; ``estimator: vfts`` on the
+            real robot; default 0).
+        netft_host: the Net F/T's address (``estimator: netft``; default 192.168.1.1).
     """
 
     trials: int = 10
@@ -88,12 +101,15 @@ class TrialsConfig(ConfigBase):
     noise_scale: float | None = 1.0
     latency_frames: int | None = None
     gripper: Literal["tendon", "pneumatic"] | None = None
-    estimator: Literal["sim", "vfts"] = "sim"
+    estimator: Literal["sim", "vfts", "netft"] = "sim"
     checkpoint: str | None = None
     backend: Literal["torch", "onnx"] = "torch"
     onnx: str | None = None
     log: str = "logs/tasks.jsonl"
-    robot: Literal["mock"] = "mock"
+    robot: Literal["mock", "stretch"] = "mock"
+    plan: str | None = None
+    camera: int | str | None = None
+    netft_host: str | None = None
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -132,6 +148,45 @@ class TrialsConfig(ConfigBase):
         if vfts and self.latency_frames is not None and self.latency_frames < 1:
             raise ValueError(f"TrialsConfig.latency_frames must be >= 1 with TrialsConfig.estimator vfts (an estimate "
                              f"follows its frame), got {self.latency_frames}")
+        if self.netft_host is not None and self.estimator != "netft":
+            raise ValueError("TrialsConfig.netft_host is read only by TrialsConfig.estimator netft")
+        if self.robot == "stretch":
+            self._check_real_robot()
+        else:
+            if self.estimator == "netft":
+                raise ValueError("TrialsConfig.estimator netft reads the ATI Net F/T on the real robot; "
+                                 "give TrialsConfig.robot stretch (the simulated robot has its own sensor)")
+            for name in ("plan", "camera"):
+                if getattr(self, name) is not None:
+                    raise ValueError(f"TrialsConfig.{name} is read only with TrialsConfig.robot stretch (the simulation "
+                                     f"{'plans the wipe from its scene' if name == 'plan' else 'renders its own camera'})")
+
+    def _check_real_robot(self) -> None:
+        """The checks of a run on the real robot (``robot: stretch``)."""
+        if self.estimator == "sim":
+            raise ValueError("TrialsConfig.estimator sim is the simulated sensor, which TrialsConfig.robot stretch does "
+                             "not have; give TrialsConfig.estimator vfts with TrialsConfig.checkpoint (the visual sensor "
+                             "on the gripper camera) or TrialsConfig.estimator netft (the ATI Net F/T)")
+        if self.noise_scale not in (None, 1.0):
+            raise ValueError("TrialsConfig.noise_scale scales the simulated sensor's error; TrialsConfig.robot stretch "
+                             "has none to scale")
+        if self.latency_frames is not None:
+            raise ValueError("TrialsConfig.latency_frames delays estimates on the simulated clock; on "
+                             "TrialsConfig.robot stretch real time passes by itself")
+        if self.gripper is not None:
+            raise ValueError("TrialsConfig.gripper picks the simulated gripper; TrialsConfig.robot stretch has the one "
+                             "it has (VFTS-Net reads the gripper its checkpoint was trained on)")
+        if self.camera is not None and self.estimator != "vfts":
+            raise ValueError("TrialsConfig.camera is read only by TrialsConfig.estimator vfts (the visual sensor)")
+        cleaning = [t for t in self.tasks if t in ("forearm", "thigh")]
+        if len(cleaning) > 1:
+            raise ValueError("TrialsConfig.plan holds one limb's lines; run forearm and thigh separately on "
+                             "TrialsConfig.robot stretch, each with its own TrialsConfig.plan")
+        if cleaning and self.plan is None:
+            raise ValueError(f"TrialsConfig.tasks {cleaning[0]} on TrialsConfig.robot stretch needs TrialsConfig.plan "
+                             "(a YAML wipe plan: limb, and lines or across, odometry frame, m)")
+        if self.plan is not None and not cleaning:
+            raise ValueError("TrialsConfig.plan is read only by the cleaning tasks (forearm, thigh)")
 
 
 def trial_seed(base: int, task: str, index: int) -> int:
@@ -218,12 +273,20 @@ def run_trial(
         },
         "result": result.to_dict(with_trace=False),
         "judged": verdict.to_dict(),
+        "verdict": VERDICT_WORLD,
     }
 
 
+def verdict_of(record: Mapping[str, object]) -> str:
+    """Whose verdict is the trial's success (:data:`VERDICT_WORLD` or :data:`VERDICT_SKILL`);
+    records logged before the field were all simulated: the world's."""
+    return str(record.get("verdict", VERDICT_WORLD))
+
+
 def judged_success(record: Mapping[str, object]) -> bool:
-    """The trial's ground truth: the judge's verdict, or for records logged before judges the
-    skill's own (which then read the simulated world)."""
+    """The trial's success: the judge's verdict, or the skill's own where there is no judge (a
+    real robot's records; records logged before judges, whose skills read the simulated
+    world)."""
     judged = record.get("judged")
     source = judged if isinstance(judged, Mapping) else record["result"]
     return bool(source["success"])  # type: ignore[index]
@@ -241,17 +304,19 @@ def cleaned_of(record: Mapping[str, object]) -> float | None:
 
 
 def summarize(records: Iterable[dict[str, object]]) -> dict[str, dict[str, float]]:
-    """Per task: trials, true successes (the judge's), the skill's own successes, false
-    successes (the skill said done, the judge not) and false failures (the reverse), and for
-    cleaning tasks the mean cleaned fraction."""
+    """Per task: trials, successes (the judge's; the skill's own in real-robot records, whose
+    verdict is the skill's), the skill's own successes, false successes (the skill said done,
+    the judge not) and false failures (the reverse) over the judged trials, ``skill_verdicts``
+    (trials with no judge but the skill), and for cleaning tasks the mean cleaned fraction."""
     out: dict[str, dict[str, float]] = {}
     for rec in records:
         task = str(rec["task"])
         own = bool(rec["result"]["success"])  # type: ignore[index]
         true = judged_success(rec)
         s = out.setdefault(task, {"trials": 0, "successes": 0, "own_successes": 0, "false_successes": 0,
-                                  "false_failures": 0, "cleaned_sum": 0.0, "cleaned_n": 0})
+                                  "false_failures": 0, "skill_verdicts": 0, "cleaned_sum": 0.0, "cleaned_n": 0})
         s["trials"] += 1
+        s["skill_verdicts"] += int(verdict_of(rec) == VERDICT_SKILL)
         s["successes"] += int(true)
         s["own_successes"] += int(own)
         s["false_successes"] += int(own and not true)
@@ -277,7 +342,11 @@ def noise_range(records: Iterable[dict[str, object]]) -> tuple[float, float] | N
 
 def format_summary(summary: dict[str, dict[str, float]]) -> str:
     """The summary as the paper's tables: true successes/trials and mean cleaned area per limb,
-    beside how often the skill's own verdict was wrong (false successes, false failures)."""
+    beside how often the skill's own verdict was wrong (false successes, false failures).
+
+    A task whose trials have only the skill's verdict (a real robot) prints ``n/a`` for the
+    false successes and failures (they need a world to judge), and a line under the table says
+    whose verdict the successes are."""
     lines = ["Task            | Success/Trials | Mean cleaned area | False success | False failure",
              "----------------|----------------|-------------------|---------------|--------------"]
     names = {"grasp": "Grasp Blanket", "cover": "Cover Manikin", "forearm": "Clean Forearm", "thigh": "Clean Thigh"}
@@ -286,6 +355,11 @@ def format_summary(summary: dict[str, dict[str, float]]) -> str:
             continue
         s = summary[task]
         cleaned = "" if math.isnan(s["mean_cleaned"]) else f"{100 * s['mean_cleaned']:.1f} %"
+        unjudged = s.get("skill_verdicts", 0) == s["trials"]
+        wrong = ("n/a", "n/a") if unjudged else (s["false_successes"], s["false_failures"])
         lines.append(f"{names[task]:<16}| {s['successes']:>6}/{s['trials']:<7} | {cleaned:<17} | "
-                     f"{s['false_successes']:>13} | {s['false_failures']:>13}")
+                     f"{wrong[0]:>13} | {wrong[1]:>13}")
+    if any(s.get("skill_verdicts", 0) for s in summary.values()):
+        lines.append("Success on the real robot is the skill's own verdict (no world to judge it: false "
+                     "success/failure n/a)")
     return "\n".join(lines)
