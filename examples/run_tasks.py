@@ -9,6 +9,8 @@ forearm and the thigh.
                                  [--seed 0] [--noise-scale 1.0] [--latency-frames 2]
                                  [--log logs/tasks.jsonl] [--resume]
                                  [--estimator sim] [--robot mock]
+    python examples/run_tasks.py --robot stretch --estimator netft|vfts [--checkpoint PATH] [--camera DEVICE]
+                                 [--netft-host 192.168.1.1] [--tasks grasp] [--plan plan.yaml] [--yes]
 
 ``--estimator sim`` (default) reads the simulated VFTS-like sensor; ``--estimator vfts
 --checkpoint PATH`` runs VFTS-Net on the simulated camera's frames (``--backend torch|onnx``,
@@ -18,7 +20,19 @@ The simulated clock stands still while the network runs, so each estimate is hel
 inference time measured on this machine at start-up, rounded up to whole frames (at least one),
 and the run says what it measured. ``--beside-sim`` then also runs the same trials on the
 simulated sensor (or takes them from the log) and prints both tables side by side.
-``--robot`` takes only ``mock`` until the stretch_body adapter lands.
+
+``--robot stretch`` runs the skills on the real Stretch over stretch_body
+(:class:`robot_io.stretch.StretchBodyDriver`; ``HELLO_FLEET_PATH``/``HELLO_FLEET_ID`` and the
+fleet directory are checked first, then stretch_body is imported) with the wrench source of
+``--estimator vfts --checkpoint PATH`` (VFTS-Net on the gripper's USB camera, ``--camera
+DEVICE``, default 0) or ``--estimator netft`` (the ATI Net F/T at ``--netft-host``, default
+192.168.1.1); ``--estimator sim`` is refused there. A cleaning task needs ``--plan FILE`` (a
+YAML wipe plan, :meth:`robot_io.wipe_plan.WipePlan.from_yaml`; one limb per run). Before each
+trial the operator sets the scene up and presses Enter (``--yes`` skips the wait). There is no
+judge: each record logs ``judged`` null and ``verdict`` ``"skill"`` (the skill's own verdict
+is the trial's success; simulated records say ``"world"``), the robot's ``model`` and the
+``wrench_source``, and the summary says so. The robot is stopped on any error and on Ctrl-C.
+See docs/hardware.md.
 
 ``--config FILE`` reads a trials config (:class:`skills.trials.TrialsConfig`, YAML, keys as
 the options with underscores; unknown keys and wrong types are refused by name); options on
@@ -65,7 +79,7 @@ import signal
 import sys
 import threading
 import time
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import replace
 from pathlib import Path
 from typing import Iterator, NoReturn
@@ -79,6 +93,7 @@ from skills.trial_log import (
     settings_match,
 )
 from skills.trials import TASKS, TrialsConfig, TrialSettings, format_summary, noise_range, run_trial, summarize
+from skills.robot_trials import CLEANING_TASKS, default_prompt, run_robot_trial
 
 from robot_io.cli import EXIT_USAGE, OneLineParser, fail
 from robot_io.sim.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
@@ -139,14 +154,26 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--log", type=Path, default=Path("logs/tasks.jsonl"), help="JSON-lines log, one line per trial (appended to)")
     parser.add_argument("--resume", action="store_true",
                         help="run only the trials the log lacks for these settings; summarize all of them")
-    parser.add_argument("--estimator", choices=["sim", "vfts"], default="sim",
-                        help="wrench source: the simulated VFTS-like sensor, or VFTS-Net on the simulated camera")
+    parser.add_argument("--estimator", choices=["sim", "vfts", "netft"], default="sim",
+                        help="wrench source: the simulated VFTS-like sensor, VFTS-Net on the (simulated or, with "
+                             "--robot stretch, the gripper's) camera, or the ATI Net F/T (--robot stretch)")
     parser.add_argument("--checkpoint", type=Path, default=None, help="VFTS-Net checkpoint (with --estimator vfts)")
     parser.add_argument("--backend", choices=["torch", "onnx"], default="torch", help="inference backend (--estimator vfts)")
     parser.add_argument("--onnx", type=Path, default=None, help="ONNX model from vfts-export (--backend onnx)")
     parser.add_argument("--beside-sim", action="store_true",
                         help="with --estimator vfts: also run (or resume) the same trials on the simulated sensor and print both")
-    parser.add_argument("--robot", choices=["mock"], default="mock", help="robot: the simulated Stretch")
+    parser.add_argument("--robot", choices=["mock", "stretch"], default="mock",
+                        help="robot: the simulated Stretch, or the real one over stretch_body (the skill's own verdict "
+                             "is the trial's; see docs/hardware.md)")
+    parser.add_argument("--plan", type=Path, default=None,
+                        help="with --robot stretch and a cleaning task: the wipe plan (YAML: limb, and lines or across; "
+                             "odometry frame, m)")
+    parser.add_argument("--camera", type=_device, default=None,
+                        help="with --robot stretch --estimator vfts: the gripper camera (index or /dev path; default 0)")
+    parser.add_argument("--netft-host", default=None,
+                        help="with --estimator netft: the Net F/T's address (default 192.168.1.1)")
+    parser.add_argument("--yes", action="store_true",
+                        help="with --robot stretch: do not wait for Enter before each trial (the scene is set up already)")
     parser.add_argument("--gripper", choices=["tendon", "pneumatic"], default=None,
                         help="the simulated gripper: its camera look and its error figures on the simulated sensor "
                              "(default tendon; with --estimator vfts, the checkpoint's)")
@@ -170,6 +197,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         _fail(f"ONNX model not found: {args.onnx}")
     if args.checkpoint is not None and not args.checkpoint.is_file():
         _fail(f"checkpoint not found: {args.checkpoint}")
+    if args.robot == "stretch":
+        _check_real_robot(args)
+    elif args.yes:
+        _fail("--yes skips the operator's wait before each trial of --robot stretch; the simulated robot has none")
     if args.beside_sim and args.estimator != "vfts":
         _fail("--beside-sim compares VFTS-Net with the simulated sensor; give --estimator vfts")
     args.requested_gripper = args.gripper
@@ -186,6 +217,41 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+def _device(text: str) -> int | str:
+    """A camera device as ``--camera`` takes it: an index (``3``) or a path."""
+    return int(text) if text.isdigit() else text
+
+
+def _check_real_robot(args: argparse.Namespace) -> None:
+    """What ``--robot stretch`` needs before anything opens: the plan file readable and valid,
+    the fleet setup and stretch_body importable (one line, exit 2, naming what is missing)."""
+    import importlib.util
+
+    from robot_io.stretch import fleet_directory
+    from robot_io.types import RobotConnectionError
+    from robot_io.wipe_plan import WipePlan
+
+    if args.beside_sim:
+        _fail("--beside-sim runs the simulated sensor beside VFTS-Net on the simulated robot; not with --robot stretch")
+    args.wipe_plan = None
+    if args.plan is not None:
+        try:
+            args.wipe_plan = WipePlan.from_yaml(args.plan)
+        except (OSError, ValueError, TypeError) as exc:
+            _fail(_about("--plan", args.plan, exc))
+    try:
+        fleet_directory()
+    except RobotConnectionError as exc:
+        _fail(f"--robot stretch: {exc}")
+    try:
+        found = importlib.util.find_spec("stretch_body") is not None
+    except (ImportError, ValueError):
+        found = False
+    if not found:
+        _fail("--robot stretch: stretch_body is not installed in this Python (pip install 'vfts-skills[stretch]'; "
+              "it needs libusb and portaudio from the OS)")
+
+
 def _defaults_from(cfg: TrialsConfig) -> dict[str, object]:
     """A trials config as the parser's defaults (the options' own types)."""
     values = cfg.to_dict()
@@ -193,7 +259,7 @@ def _defaults_from(cfg: TrialsConfig) -> dict[str, object]:
     if values["noise_scale"] is None:  # what a VFTS-Net run logs: the simulated sensor's default
         values["noise_scale"] = 1.0
     values["log"] = Path(cfg.log)
-    for key in ("checkpoint", "onnx"):
+    for key in ("checkpoint", "onnx", "plan"):
         values[key] = Path(values[key]) if values[key] is not None else None
     return values
 
@@ -204,7 +270,8 @@ def config_of(args: argparse.Namespace) -> TrialsConfig:
         trials=args.trials, tasks=tuple(args.tasks), seed=args.seed, noise_scale=args.noise_scale,
         latency_frames=args.latency_frames, gripper=getattr(args, "requested_gripper", None),
         estimator=args.estimator, checkpoint=_path_field(args.checkpoint), backend=args.backend,
-        onnx=_path_field(args.onnx), log=str(args.log), robot=args.robot,
+        onnx=_path_field(args.onnx), log=str(args.log), robot=args.robot, plan=_path_field(args.plan),
+        camera=args.camera, netft_host=args.netft_host,
     )
 
 
@@ -214,7 +281,7 @@ def logged_config(args: argparse.Namespace) -> dict[str, object]:
     scale null, as the record's own ``noise_scale`` (the simulated sensor's error does not apply;
     the latency is the one VFTS-Net's estimates were delivered with, measured or given)."""
     cfg = config_of(args)
-    if args.estimator == "vfts":
+    if args.estimator != "sim":
         cfg = replace(cfg, noise_scale=None)
     return {k: v for k, v in cfg.to_dict().items() if k != "log"}
 
@@ -284,6 +351,18 @@ def run_fields(args: argparse.Namespace) -> dict[str, object]:
     with ``--latency-frames 2`` matches one without the option. Paths are absolute.
     """
     vfts = args.estimator == "vfts"
+    if args.robot == "stretch":
+        return {
+            "estimator": args.estimator,
+            "checkpoint": _path_field(args.checkpoint) if vfts else None,
+            "backend": args.backend if vfts else None,
+            "onnx": _path_field(args.onnx) if vfts and args.backend == "onnx" else None,
+            "camera": _camera_of(args) if vfts else None,
+            "netft_host": _netft_host(args) if args.estimator == "netft" else None,
+            "plan_file": _path_field(args.plan),
+            "noise_scale": None,
+            "robot": args.robot,
+        }
     return {
         "base_seed": args.seed,
         "noise_scale": None if vfts else args.noise_scale,  # the simulated sensor's; VFTS-Net has its own error
@@ -374,13 +453,102 @@ def _run_jobs(args: argparse.Namespace, todo: list[Job], records: dict[Job, dict
         sys.stderr.write("\n")
 
 
+#: The Net F/T's factory address (``--netft-host``'s default).
+NETFT_HOST = "192.168.1.1"
+
+
+def _camera_of(args: argparse.Namespace) -> int | str:
+    return 0 if args.camera is None else args.camera
+
+
+def _netft_host(args: argparse.Namespace) -> str:
+    return NETFT_HOST if args.netft_host is None else args.netft_host
+
+
+def _open_wrench_source(args: argparse.Namespace, stack: ExitStack) -> tuple[object, object, str]:
+    """The real robot's wrench source, started, its closing on ``stack``: (source, camera or
+    None, label for the log). A source that cannot start is one line, exit 2 (``stack``
+    closes what was opened)."""
+    if args.estimator == "netft":
+        from robot_io.netft import NetFTClient, NetFTConfig, NetFTError
+
+        try:
+            client = NetFTClient(NetFTConfig(host=_netft_host(args)))
+            stack.callback(client.close)
+            client.start()
+            client.wait_first()
+        except (NetFTError, TimeoutError, ValueError) as exc:
+            _fail(f"--estimator netft: {exc}")
+        return client, None, f"netft {client.config.address}"
+    from estimator.live import LiveConfig, VisualWrenchSensor
+    from robot_io.usb_camera import CameraError, UsbCamera, UsbCameraConfig
+
+    try:
+        camera = UsbCamera(UsbCameraConfig(device=_camera_of(args)))
+        stack.callback(camera.close)
+        camera.start()
+    except (CameraError, ImportError, ValueError) as exc:
+        _fail(f"--camera {_camera_of(args)}: {exc}")
+    config = LiveConfig(backend=args.backend, onnx_path=str(args.onnx) if args.onnx else None)
+    try:
+        sensor = VisualWrenchSensor.from_checkpoint(camera, args.checkpoint, config, clock=camera.clock)
+    except (OSError, ValueError, ImportError) as exc:
+        _fail(_about("--checkpoint", args.checkpoint, exc))
+    stack.callback(sensor.stop)
+    sensor.start()
+    return sensor, camera, f"vfts {args.backend} on {camera.name}"
+
+
+def _open_driver(camera: object, sensor: object, stack: ExitStack):
+    """The real Stretch over stretch_body, entered on ``stack`` (its exit stops the robot and
+    ends the session); a robot that cannot be opened is one line, exit 2."""
+    from robot_io.stretch import StretchBodyDriver
+    from robot_io.types import DriverError, RobotConnectionError
+
+    try:
+        driver = StretchBodyDriver.open(camera=getattr(camera, "get_frame", None), wrench_sensor=sensor)
+    except (RobotConnectionError, DriverError) as exc:
+        _fail(f"--robot stretch: {exc}")
+    return stack.enter_context(driver)
+
+
+def _run_robot_jobs(args: argparse.Namespace, todo: list[Job], records: dict[Job, dict[str, object]]) -> None:
+    """Run ``todo`` on the real Stretch, one record per trial appended to the log (durably) and
+    to ``records``; the robot is stopped on any error and on Ctrl-C (the driver's exit)."""
+    fields = {**run_fields(args), "config": logged_config(args)}
+    prompt = None if args.yes else default_prompt
+    try:
+        fd = open_for_append(args.log)
+    except OSError as exc:
+        _fail(_about("--log", args.log, exc))
+    try:
+        with ExitStack() as stack:
+            sensor, camera, label = _open_wrench_source(args, stack)
+            driver = _open_driver(camera, sensor, stack)
+            args.robot_label = f"the {driver.model_name} over stretch_body with {label}"
+            print(f"robot: {args.robot_label}", flush=True)
+            for task, i in todo:
+                plan = args.wipe_plan if task in CLEANING_TASKS else None
+                rec = {**run_robot_trial(task, i, driver, sensor, plan=plan, prompt=prompt, wrench_source=label),
+                       **fields}
+                with _sigint_deferred():
+                    append_record(fd, rec)
+                    records[(task, i)] = rec
+                result = rec["result"]
+                print(f"{task} trial {i}: {'success' if result['success'] else 'failure'} ({result['reason']}), "
+                      "the skill's own verdict", flush=True)
+    finally:
+        os.close(fd)
+
+
 def _interrupted_message(args: argparse.Namespace, ran: int, done: int, requested: int) -> str:
     """What Ctrl-C left: the trials this run logged, and how to continue."""
     text = f"interrupted: {ran} trial(s) of this run logged to {args.log}"
     if args.resume:
         text += f" ({done} of the {requested} requested are done)"
-    return text + ("; the trial in progress was abandoned. "
-                   "Run again with the same options and --resume to continue.")
+    abandoned = ("the trial in progress was abandoned and the robot stopped" if args.robot == "stretch"
+                 else "the trial in progress was abandoned")
+    return text + (f"; {abandoned}. Run again with the same options and --resume to continue.")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -390,7 +558,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     args = parse_args(argv)
     jobs = _requested_jobs(args)
-    if args.estimator == "vfts":
+    if args.estimator == "vfts" and args.robot == "mock":
         _prepare_vfts(args)
         print(vfts_line(args), flush=True)
     runs = [args]
@@ -411,7 +579,7 @@ def main(argv: list[str] | None = None) -> int:
                 _fail(_about("--log", run.log, exc))
             resumed = len(records)
             todo = [job for job in jobs if job not in records]
-            _run_jobs(run, todo, records)
+            (_run_robot_jobs if run.robot == "stretch" else _run_jobs)(run, todo, records)
         except KeyboardInterrupt:
             _warn(_interrupted_message(run, len(records) - resumed, len(records), len(jobs)))
             return EXIT_INTERRUPTED
@@ -422,7 +590,8 @@ def main(argv: list[str] | None = None) -> int:
         tables.append((label, table, wall))
         if not args.beside_sim:
             print(table)
-            print(f"\n{len(jobs)} trials {ran_on(run)} (seed {run.seed}) in {wall:.1f} s wall; log: {run.log}")
+            seed = "" if run.robot == "stretch" else f" (seed {run.seed})"
+            print(f"\n{len(jobs)} trials {ran_on(run)}{seed} in {wall:.1f} s wall; log: {run.log}")
             noise = noise_range(records[job] for job in jobs)
             if noise is not None:
                 print(f"force noise at rest, as the skills' tares measured it: {noise[0]:.2f}-{noise[1]:.2f} N")
@@ -446,7 +615,9 @@ def vfts_line(args: argparse.Namespace) -> str:
 
 def ran_on(run: argparse.Namespace) -> str:
     """What the summary's last line says the trials ran on: the simulated sensor at its noise
-    scale, or VFTS-Net with its latency (its error is its own: no noise scale)."""
+    scale, or VFTS-Net with its latency (its error is its own: no noise scale), or the real robot."""
+    if run.robot == "stretch":
+        return f"on {getattr(run, 'robot_label', 'the real Stretch')}"
     if run.estimator == "vfts":
         return f"on VFTS-Net ({run.latency_frames} camera frame(s) latency)"
     return f"at noise scale {run.noise_scale:g}"
