@@ -139,7 +139,7 @@ def _about(option: str, path: Path, exc: BaseException) -> str:
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = OneLineParser(prog="run_tasks", description="Scripted VFTS task trials on the simulated Stretch.")
+    parser = OneLineParser(prog="run_tasks", description="Scripted VFTS task trials on the simulated Stretch (or a real one: --robot stretch).")
     parser.add_argument("--config", type=Path, default=None,
                         help="a trials config (YAML; keys as these options, with underscores: trials, tasks, seed, "
                              "noise_scale, ...); options given here override it. Each log record holds the run's "
