@@ -32,6 +32,7 @@ __all__ = [
     "parse_stem",
     "read_robot_state",
     "state_record",
+    "write_atomic",
     "write_sample",
 ]
 
@@ -212,13 +213,13 @@ def write_sample(
     buf = io.BytesIO()
     np.save(buf, w)
     if write_state:
-        _write_atomic(paths[2], line.encode("utf-8"))  # type: ignore[union-attr]
-    _write_atomic(paths[1], buf.getvalue())
-    _write_atomic(paths[0], jpeg.tobytes())
+        write_atomic(paths[2], line.encode("utf-8"))  # type: ignore[union-attr]
+    write_atomic(paths[1], buf.getvalue())
+    write_atomic(paths[0], jpeg.tobytes())
     return paths[0], paths[1], (paths[2] if write_state else None)
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
+def write_atomic(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file beside it and a rename."""
     tmp = path.with_name(f".{path.name}.partial")  # hidden: the dataset reader skips dot files
     tmp.write_bytes(data)

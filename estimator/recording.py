@@ -27,10 +27,11 @@ from typing import Callable, Protocol
 import numpy as np
 
 from robot_io import CameraFrame, RobotStatus, StretchDriver, WrenchEstimate
+from robot_io.polling import poll_estimate
 from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_number
 
-from .dataset_layout import state_record, write_sample
+from .dataset_layout import state_record, write_atomic, write_sample
 
 #: The authors' level pose of the wrist (rad), set before the F/T bias (their ``level_robot.py``).
 LEVEL_POSE: dict[str, float] = {"wrist_yaw": 0.0, "wrist_pitch": 0.0, "wrist_roll": 0.0}
@@ -274,16 +275,13 @@ class SessionRecorder:
     def _fresh_label(self, frame: CameraFrame) -> WrenchEstimate | None:
         """The newest reading, waited for (up to ``wait_s``) until it is not older than the frame
         by more than ``max_label_gap_s``; the last one read (possibly stale) otherwise."""
-        deadline = self.clock() + self.config.wait_s
-        while True:
-            label = self.labels.read()
-            if label is not None and not label.stale and label.t >= frame.t - self.config.max_label_gap_s:
-                return label
-            if self.clock() >= deadline:
-                if label is None:
-                    raise RecordingError(f"the F/T sensor gave no reading within {self.config.wait_s} s")
-                return label
-            self.robot.sleep(0.002)
+        earliest = frame.t - self.config.max_label_gap_s
+        got = poll_estimate(self.labels.read, now=self.clock, sleep=self.robot.sleep, poll=0.002,
+                            deadline=self.clock() + self.config.wait_s,
+                            accept=lambda est: not est.stale and est.t >= earliest)
+        if got.estimate is None and got.last is None:
+            raise RecordingError(f"the F/T sensor gave no reading within {self.config.wait_s} s")
+        return got.estimate if got.estimate is not None else got.last
 
     def _refusal(self, label: WrenchEstimate | None, frame: CameraFrame) -> str | None:
         """Why ``label`` may not label ``frame``, or None."""
@@ -297,9 +295,7 @@ class SessionRecorder:
 
     def _write_summary(self, summary: SessionSummary) -> None:
         data = {"recorder": asdict(self.config), **summary.to_dict()}
-        tmp = summary.path / ".session.json.partial"
-        tmp.write_text(json.dumps(data, indent=1), encoding="utf-8")
-        os.replace(tmp, summary.path / "session.json")
+        write_atomic(summary.path / "session.json", json.dumps(data, indent=1).encode("utf-8"))
 
 
 __all__ = [
