@@ -127,8 +127,6 @@ def _open(args):  # type: ignore[no-untyped-def]
 
         robot = MockStretch(seed=args.seed)
         return robot, robot, SimForceTorqueSensor(robot), robot.now, []
-    import time
-
     from robot_io import NetFTClient, NetFTConfig, open_stretch
     from robot_io.usb_camera import UsbCamera, UsbCameraConfig
 
@@ -153,7 +151,9 @@ def _open(args):  # type: ignore[no-untyped-def]
         for close in reversed(closers):
             close()
         raise
-    return robot, camera, ft, time.monotonic, closers
+    # the driver's clock (time.monotonic on the real robot, as the camera's and the Net F/T's): the
+    # one the frames', readings' and states' times are compared on
+    return robot, camera, ft, robot.now, closers
 
 
 if __name__ == "__main__":
