@@ -19,6 +19,7 @@ from estimator.recording import LEVEL_POSE, RecorderConfig, RecordingError, Sess
 from robot_io import MockStretch, WrenchEstimate
 from robot_io.sim.ft_sensor import SimForceTorqueSensor
 from controllers.press_cycle import PressCycle
+from fake_stretch import fake  # noqa: F401 - a fixture
 
 AUTHORS_KEYS = ["lift_effort", "arm_effort", "roll_effort", "pitch_effort", "yaw_effort", "gripper_effort",
                 "x", "theta", "z", "y", "roll", "pitch", "yaw", "gripper"]
@@ -206,3 +207,83 @@ def test_the_robot_state_takes_the_drivers_authors_efforts_when_it_gives_them() 
     assert list(given) == AUTHORS_KEYS
     assert {k: given[k] for k in authors} == authors
     assert {k: v for k, v in given.items() if k not in authors} == {k: v for k, v in own.items() if k not in authors}
+
+
+def test_vfts_record_on_the_fake_stretch_with_the_netft_and_the_usb_camera(fake, monkeypatch, tmp_path,
+                                                                            capsys) -> None:
+    """``vfts-record --robot stretch`` end to end: the stretch_body driver over the fake stretch_body,
+    the USB camera on a fake device showing the simulated gripper, the Net F/T a fake box streaming
+    the simulation's wrench, all in lockstep with the simulated clock (tests/lockstep.py)."""
+    import estimator.recording
+    from fake_netft import FakeNetFT
+    from lockstep import Lockstep
+    from estimator.dataset_layout import load_wrench
+    from robot_io.specs import effort_to_joint_force
+    from robot_io.stretch import LegacyForceModel, legacy_force_n
+
+    sim = MockStretch(seed=0, lift=0.95)
+    fake.configure(mock=sim)
+    felt: list[tuple[float, np.ndarray]] = []  # (sim time, wrench) of every record the box made
+
+    def wrench() -> np.ndarray:
+        felt.append((sim.now(), sim.true_wrench("sensor").copy()))
+        return felt[-1][1]
+
+    states: list[tuple[object, dict]] = []  # (status, state record) of every sample written
+    real_state_record = estimator.recording.state_record
+
+    def spy(status):  # type: ignore[no-untyped-def]
+        states.append((status, real_state_record(status)))
+        return states[-1][1]
+
+    monkeypatch.setattr(estimator.recording, "state_record", spy)
+    root = tmp_path / "data"
+    with FakeNetFT(wrench=wrench, rate_hz=None, seed=0) as srv:
+        lock = Lockstep(sim, srv)
+        lock.patch(monkeypatch)
+        code = record_main(["--root", str(root), "--robot", "stretch", "--sessions", "1", "--samples", "20",
+                            "--operator", "press"])
+        bias = srv._bias / 1e6  # what the box subtracts since the recorder's bias (N, N·m)
+    out = capsys.readouterr().out
+    assert code == 0
+    session = root / "train" / "session_0"
+    assert out.startswith(f"recorded 20 samples to {session} (skipped: ") and out.count("\n") == 1, out
+    assert lock.client is not None and lock.client.stats.malformed == lock.client.stats.lost == 0
+    assert lock.camera is not None and not lock.camera.running  # closed at the end
+    assert not fake.current().started  # the driver's close ended the stretch_body session
+    sim.sleep(1.0)
+    assert not sim.get_status().is_moving()  # stopped at the end (it decelerates)
+
+    index = scan_dataset([root], "train")
+    assert len(index.samples) == 20 and not index.unpaired
+    meta = json.loads((session / "session.json").read_text())
+    assert meta["complete"] and meta["samples"] == 20 and meta["recorder"]["samples"] == 20
+    assert meta["bias"] == pytest.approx([0.0] * 6, abs=1e-5)  # the box's reading after its bias
+    assert abs(meta["label_minus_frame_s"]["mean"]) < 0.05
+    assert np.linalg.norm(wrench_array(index)[:, :3], axis=1).max() > 1.0  # the press: labels vary
+
+    # each label is the record the fake box sent at its time, less the bias
+    times = np.array([t for t, _ in felt])
+    for ft in sorted((session / "ft").iterdir()):
+        t = parse_stem(ft.stem) - meta["epoch_offset_s"]
+        k = int(np.argmin(np.abs(times - t)))
+        assert abs(times[k] - t) < 1e-3
+        assert load_wrench(ft) == pytest.approx(felt[k][1] - bias, abs=1e-4)
+    cams = sorted((session / "cam").iterdir())
+    assert cv2.imread(str(cams[0])).shape == (480, 640, 3)
+
+    # the robot states carry the stretch_body driver's authors_efforts: lift and arm in N from
+    # the motor currents the legacy way (SE3: lift 75.0 N/A less 1.2 A feed-forward, arm 55.9 N/A)
+    files = sorted((session / "robot_state").iterdir())
+    assert len(files) == len(states) == 20
+    for path, (status, record) in zip(files, states):
+        state = read_robot_state(path)
+        assert state is not None and list(json.loads(path.read_text())) == AUTHORS_KEYS
+        assert state == pytest.approx(record)
+        lift_n = legacy_force_n(status.extra["lift_current_A"], LegacyForceModel(75.0, 1.2))
+        assert state["lift_effort"] == pytest.approx(lift_n, abs=1e-9)
+        assert state["arm_effort"] == pytest.approx(legacy_force_n(status.extra["arm_current_A"],
+                                                                   LegacyForceModel(55.9, 0.0)), abs=1e-9)
+    status, _ = states[-1]
+    sim_model = effort_to_joint_force("lift", status.efforts["lift_effort"])
+    assert abs(read_robot_state(files[-1])["lift_effort"] - sim_model) > 1.0  # not the simulated model's
