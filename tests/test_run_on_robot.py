@@ -1,7 +1,8 @@
 """Trials on a real robot: the skills on StretchBodyDriver over the fake stretch_body, the
 skill's own verdict in the record and the summary, the wipe plan file, and
-``run_tasks.py --robot stretch``: its refusals and a run end to end with the Net F/T (a fake
-box on 127.0.0.1 fed in lockstep with the simulated clock) as the wrench source.
+``run_tasks.py --robot stretch``: its refusals and runs end to end with the Net F/T (a fake
+box on 127.0.0.1) and with the live visual sensor (an untrained VFTS-Net on the USB camera's
+fake device) as the wrench source, in lockstep with the simulated clock (tests/lockstep.py).
 """
 
 from __future__ import annotations
@@ -9,8 +10,6 @@ from __future__ import annotations
 import json
 import runpy
 import sys
-import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,9 +17,8 @@ import pytest
 import yaml
 from fake_netft import FakeNetFT
 from fake_stretch import driver_around, fake, started_robot  # noqa: F401 - fake is a fixture
+from lockstep import Lockstep
 
-import robot_io.netft
-import robot_io.stretch.driver
 from robot_io.sim import judge, plan_wipe
 from robot_io.wipe_plan import WipePlan
 from skills.result import SkillResult
@@ -29,7 +27,6 @@ from skills.trials import VERDICT_SKILL, TrialSettings, format_summary, make_rob
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "examples" / "run_tasks.py"
-WAIT = 5.0  # s: the longest one lockstep record may take to arrive (it takes well under 1 ms)
 
 
 def _record_line(rec: dict) -> dict:
@@ -199,61 +196,12 @@ def test_a_missing_or_invalid_plan_is_one_line(fake, monkeypatch, capsys, tmp_pa
     assert message in _refused(argv, monkeypatch, capsys)
 
 
-class _Lockstep:
-    """The fake Net F/T fed in lockstep with the simulated robot: the driver's clock is the
-    simulation's, and each sleep of it sends one record (what the box would read now) and
-    returns once the client has it."""
-
-    def __init__(self, sim, server: FakeNetFT) -> None:
-        self.sim, self.server = sim, server
-        self.client: robot_io.netft.NetFTClient | None = None
-
-    def publish(self) -> None:
-        assert self.client is not None
-        before = self.client.stats.packets
-        self.server.push(1)
-        deadline = time.monotonic() + WAIT
-        while self.client.stats.packets <= before:
-            assert time.monotonic() < deadline, "the Net F/T record did not arrive"
-            try:
-                self.client.wait_new(0, timeout=0.01)
-            except TimeoutError:
-                pass
-
-    def patch(self, monkeypatch) -> None:
-        """The CLI's clock and Net F/T client, pointed at the simulation and the fake box."""
-        lock = self
-        real = robot_io.netft.NetFTClient
-
-        class Clock:
-            def now(self) -> float:
-                return lock.sim.now()
-
-            def sleep(self, seconds: float) -> None:
-                lock.sim.sleep(seconds)
-                lock.publish()
-
-        class Client(real):  # type: ignore[misc, valid-type]
-            def __init__(self, config, clock=time.monotonic) -> None:
-                super().__init__(replace(config, host="127.0.0.1", port=lock.server.port), clock=lock.sim.now)
-                lock.client = self
-
-            def start(self):
-                super().start()
-                lock.server.wait_command(1, WAIT)
-                lock.publish()
-                return self
-
-        monkeypatch.setattr(robot_io.stretch.driver, "MonotonicClock", Clock)
-        monkeypatch.setattr(robot_io.netft, "NetFTClient", Client)
-
-
 def test_run_tasks_on_the_fake_stretch_with_the_netft(fake, monkeypatch, capsys, tmp_path) -> None:
     sim = make_robot("grasp", 0, TrialSettings())
     fake.configure(mock=sim)
     log = tmp_path / "tasks.jsonl"
     with FakeNetFT(wrench=lambda: sim.true_wrench("sensor"), rate_hz=None, noise_std=(0.02, 0.001), seed=0) as srv:
-        lock, port = _Lockstep(sim, srv), srv.port
+        lock, port = Lockstep(sim, srv), srv.port
         lock.patch(monkeypatch)
         assert _cli([*STRETCH, "--log", str(log)], monkeypatch) == 0
         assert lock.client is not None and lock.client.stats.records > 30
@@ -270,3 +218,39 @@ def test_run_tasks_on_the_fake_stretch_with_the_netft(fake, monkeypatch, capsys,
     assert "|      1/1       |" in out and "n/a" in out and "skill's own verdict (no world to judge it" in out
     assert np.isfinite(rec["result"]["metrics"]["noise_at_rest_n"])
     assert not fake.current().started  # the driver's exit ended the stretch_body session
+
+
+def test_run_tasks_on_the_fake_stretch_with_the_live_visual_sensor(fake, monkeypatch, capsys, tmp_path) -> None:
+    """``--estimator vfts`` end to end: VFTS-Net (untrained, small input) on the USB camera, the
+    camera on a fake device showing the simulated gripper in lockstep with the simulated clock
+    (tests/lockstep.py); the untrained network's trial may fail: the run still ends, logged."""
+    import torch
+
+    from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
+    from estimator.checkpoint import library_version
+
+    torch.manual_seed(0)
+    ckpt = tmp_path / "tiny.pt"
+    meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(resize_short=128, crop_size=112, crop_top=16),
+                          dropout=0.0, loss_weight_c=None, target_mean=None, residual_cov=None,
+                          library_version=library_version())
+    save_checkpoint(ckpt, VFTSNet().eval(), meta)
+    sim = make_robot("grasp", 0, TrialSettings())
+    fake.configure(mock=sim)
+    log = tmp_path / "tasks.jsonl"
+    lock = Lockstep(sim)
+    lock.patch(monkeypatch)
+    argv = ["--robot", "stretch", "--estimator", "vfts", "--checkpoint", str(ckpt), "--tasks", "grasp",
+            "--trials", "1", "--yes", "--log", str(log)]
+    assert _cli(argv, monkeypatch) == 0
+    assert lock.sensor is not None and lock.sensor.error is None and lock.sensor.frames_processed > 10
+    assert lock.camera is not None and not lock.camera.running  # closed at the end
+    assert not fake.current().started  # the driver's exit ended the stretch_body session
+    out = capsys.readouterr().out
+    [rec] = [json.loads(line) for line in log.read_text().splitlines()]
+    assert rec["robot"] == "stretch" and rec["verdict"] == "skill" and rec["judged"] is None
+    assert rec["wrench_source"] == "vfts torch on camera 0" and rec["estimator"] == "vfts"
+    assert rec["checkpoint"] == str(ckpt) and rec["config"]["robot"] == "stretch"
+    assert "robot: the SE3 over stretch_body with vfts torch on camera 0" in out
+    verdict = "success" if rec["result"]["success"] else "failure"
+    assert f"grasp trial 0: {verdict} ({rec['result']['reason']}), the skill's own verdict" in out
