@@ -22,7 +22,8 @@ over the seeds:
 - ``contact est`` / ``contact true``: fraction of control cycles in contact (>= 0.5 k_F), by
   the estimate and by the truth, averaged over passes; ``worst pass``: the lowest true
   per-pass fraction over all seeds;
-- ``cleaned``: fraction of the forearm's marker cleaned (mean, and the lowest seed);
+- ``cleaned``: fraction of the forearm's marker cleaned (mean ± its standard error over the
+  seeds, and the lowest seed);
 - ``ok``: runs that ended normally (``success``), of the seeds run.
 
 Run: python benchmarks/bench_wiping.py [--seeds 5]
@@ -68,7 +69,7 @@ def wiping_figures(noise_scale: float, seeds: Iterable[int] = range(5), config: 
     :func:`run_once`), the means ``true_force_error`` and ``force_error`` (N, | ||F|| - k_F |
     while in contact; NaN-skipping, NaN if never in contact), ``contact_fraction`` and
     ``true_contact_fraction``, ``worst_pass_true_contact`` (minimum), ``cleaned_fraction``
-    (mean) and ``cleaned_min``, ``successes`` (count) and ``duration`` (mean s, driver time).
+    (mean), ``cleaned_se`` (its standard error) and ``cleaned_min``, ``successes`` (count) and ``duration`` (mean s, driver time).
     """
     seeds = list(seeds)
     runs = [run_once(noise_scale, s, config) for s in seeds]
@@ -87,6 +88,8 @@ def wiping_figures(noise_scale: float, seeds: Iterable[int] = range(5), config: 
         "true_contact_fraction": mean("true_contact_fraction"),
         "worst_pass_true_contact": float(min(r["worst_pass_true_contact"] for r in runs)),
         "cleaned_fraction": mean("cleaned_fraction"),
+        "cleaned_se": float(np.std([r["cleaned_fraction"] for r in runs], ddof=1) / np.sqrt(len(runs)))
+        if len(runs) > 1 else float("nan"),
         "cleaned_min": float(min(r["cleaned_fraction"] for r in runs)),
         "successes": int(sum(bool(r["success"]) for r in runs)),
         "duration": mean("duration"),
@@ -107,14 +110,14 @@ def main(argv: list[str] | None = None) -> None:
     seeds = range(args.seeds)
     print(f"wiping the simulated forearm, seeds 0-{args.seeds - 1}, means over seeds")
     header = (f"{'law':>8} | {'noise':>5} | {'|F|-kF true':>11} | {'|F|-kF est':>10} | {'contact est':>11} | "
-              f"{'contact true':>12} | {'worst pass':>10} | {'cleaned':>15} | {'ok':>5} | {'sim s':>5}")
+              f"{'contact true':>12} | {'worst pass':>10} | {'cleaned':>22} | {'ok':>5} | {'sim s':>5}")
     print(header)
     print("-" * len(header))
     for (law, config), scale in ((item, scale) for item in LAWS.items() for scale in SCALES):
         f = wiping_figures(scale, seeds, config)
         print(f"{law:>8} | {scale:5.2f} | {f['true_force_error']:9.2f} N | {f['force_error']:8.2f} N | "
               f"{f['contact_fraction']:11.2f} | {f['true_contact_fraction']:12.2f} | "
-              f"{f['worst_pass_true_contact']:10.2f} | {f['cleaned_fraction']:5.2f} (min {f['cleaned_min']:.2f}) | "
+              f"{f['worst_pass_true_contact']:10.2f} | {f['cleaned_fraction']:5.2f} ± {f['cleaned_se']:.2f} (min {f['cleaned_min']:.2f}) | "
               f"{f['successes']:>2}/{len(f['seeds']):<2} | {f['duration']:5.0f}")
 
 
