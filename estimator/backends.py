@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import sys
 import warnings
 from pathlib import Path
 from typing import Protocol
@@ -23,7 +22,7 @@ from typing import Protocol
 import numpy as np
 import torch
 
-from robot_io.cli import OneLineParser
+from robot_io.cli import OneLineParser, usage_error
 from robot_io.validation import check_output_file, check_seed
 
 from .checkpoint import load_checkpoint
@@ -316,8 +315,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _fail(message: str) -> int:
     """One line ``vfts-export: message`` on stderr; status 2."""
-    print(f"vfts-export: {message}", file=sys.stderr)
-    return 2
+    return usage_error("vfts-export", message)
 
 
 def main(argv: list[str] | None = None) -> int:

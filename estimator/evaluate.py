@@ -30,7 +30,6 @@ import csv
 import json
 import math
 import os
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -38,7 +37,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
-from robot_io.cli import OneLineParser
+from robot_io.cli import OneLineParser, usage_error
 from robot_io.validation import check_output_dir
 from robot_io.wrench import WRENCH_AXES
 
@@ -407,8 +406,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     # a missing or bad file or folder (PermissionError included), NaN weights, no readable
     # sample in the split, --device cuda without CUDA: one line, no traceback
     except (OSError, ValueError, RuntimeError) as exc:
-        print(f"vfts-eval: {exc}", file=sys.stderr)
-        return 2
+        return usage_error("vfts-eval", exc)
     print(Path(out, "report.md").read_text(encoding="utf-8"))
     print(f"written to {out}")
     return 0

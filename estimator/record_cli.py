@@ -18,12 +18,11 @@ every sample written and exits with 130.
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
 from pathlib import Path
 from typing import Sequence
 
-from robot_io.cli import OneLineParser, fail
+from robot_io.cli import OneLineParser, fail, say
 from robot_io.validation import check_output_dir, check_seed
 
 from .recording import SPLITS, RecorderConfig, RecordingError, SessionRecorder, SessionSummary
@@ -109,8 +108,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         fail(PROG, f"cannot write under {args.root}: {exc}")
     except KeyboardInterrupt:
         robot.stop()
-        sys.stderr.write(f"{PROG}: interrupted; the robot is stopped and every sample written is kept "
-                         f"({done} session(s) complete)\n")
+        say(PROG, f"interrupted; the robot is stopped and every sample written is kept ({done} session(s) complete)")
         return EXIT_INTERRUPTED
     finally:
         robot.stop()

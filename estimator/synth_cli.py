@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from robot_io.cli import OneLineParser
+from robot_io.cli import OneLineParser, usage_error
 from robot_io.typed_config import read_yaml
 
 from .synth import SynthConfig, generate_dataset
@@ -35,8 +35,7 @@ def _progress(done: int, total: int, label: str, started: float) -> None:
 
 def _fail(message: str) -> SystemExit:
     """One line ``vfts-synth: message`` on stderr, then status 2 (raise the result)."""
-    sys.stderr.write(f"vfts-synth: {message}\n")
-    return SystemExit(2)
+    return SystemExit(usage_error("vfts-synth", message))
 
 
 def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
@@ -81,8 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         reports = generate_dataset(out, config, lambda d, t, label: _progress(d, t, label, started))
     except (OSError, ValueError) as exc:  # FileExistsError: a dataset is there already
-        sys.stderr.write(f"vfts-synth: {exc}\n")
-        return 2
+        return usage_error("vfts-synth", exc)
     wall = time.perf_counter() - started
     sys.stderr.write("\n")
     total = sum(r.samples for r in reports.values())

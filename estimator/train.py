@@ -12,10 +12,9 @@ From Python, use :func:`estimator.trainer.train` (also importable from here and 
 from __future__ import annotations
 
 import argparse
-import sys
 from typing import Sequence
 
-from robot_io.cli import OneLineParser
+from robot_io.cli import OneLineParser, usage_error
 
 from .config import load_config, parse_override, resolve_config
 from .trainer import TrainResult, check_inputs, dist_env, train
@@ -57,8 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     # a mistake in the config, the data or a file (PermissionError, a corrupt pretrained file,
     # no readable sample, device: cuda without CUDA, a diverging loss): one line, no traceback
     except (OSError, ValueError, RuntimeError, FloatingPointError) as exc:
-        print(f"vfts-train: {exc}", file=sys.stderr)
-        return 2
+        return usage_error("vfts-train", exc)
     if dist_env()[1] == 0:
         print(f"best validation loss {result.best_val_loss:.6g} at iteration {result.best_step}; "
               f"checkpoints in {result.output_dir}")

@@ -95,7 +95,7 @@ from skills.trial_log import (
 from skills.trials import TASKS, TrialsConfig, TrialSettings, format_summary, noise_range, run_trial, summarize
 from skills.robot_trials import CLEANING_TASKS, default_prompt, run_robot_trial
 
-from robot_io.cli import EXIT_USAGE, OneLineParser, fail
+from robot_io.cli import EXIT_USAGE, OneLineParser, fail, say
 from robot_io.sim.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
 from robot_io.validation import check_output_dir
 
@@ -115,8 +115,7 @@ def _progress(done: int, total: int, started: float, label: str) -> None:
 
 
 def _warn(message: str) -> None:
-    sys.stderr.write(f"run_tasks: {message}\n")
-    sys.stderr.flush()
+    say("run_tasks", message)
 
 
 def _fail(message: str) -> NoReturn:

@@ -16,11 +16,22 @@ def one_line(message: object) -> str:
     return "; ".join(line.strip() for line in str(message).splitlines() if line.strip())
 
 
+def say(prog: str, message: object) -> None:
+    """Write ``prog: message`` to stderr (a note or a warning; the message as it is)."""
+    sys.stderr.write(f"{prog}: {message}\n")
+    sys.stderr.flush()
+
+
+def usage_error(prog: str, message: object) -> int:
+    """Say ``prog: message`` on one line of stderr (:func:`one_line`); :data:`EXIT_USAGE`, for a
+    ``main`` to return."""
+    say(prog, one_line(message))
+    return EXIT_USAGE
+
+
 def fail(prog: str, message: object) -> NoReturn:
     """Say ``prog: message`` on one line of stderr and exit with :data:`EXIT_USAGE`."""
-    sys.stderr.write(f"{prog}: {one_line(message)}\n")
-    sys.stderr.flush()
-    raise SystemExit(EXIT_USAGE)
+    raise SystemExit(usage_error(prog, message))
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -32,4 +43,4 @@ class OneLineParser(argparse.ArgumentParser):
         fail(self.prog, message)
 
 
-__all__ = ["EXIT_USAGE", "OneLineParser", "fail", "one_line"]
+__all__ = ["EXIT_USAGE", "OneLineParser", "fail", "one_line", "say", "usage_error"]
