@@ -97,7 +97,7 @@ from skills.robot_trials import CLEANING_TASKS, default_prompt, run_robot_trial
 
 from robot_io.cli import EXIT_USAGE, OneLineParser, fail, say
 from robot_io.sim.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
-from robot_io.validation import check_output_dir
+from robot_io.validation import check_output_file
 
 #: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
 EXIT_INTERRUPTED = 130
@@ -205,14 +205,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args.requested_gripper = args.gripper
     args.gripper = args.gripper or "tendon"
     args.inference_ms = None
-    if args.log.is_dir():
-        _fail(f"--log {args.log} is a directory; give a file path")
     try:
-        check_output_dir(args.log.parent, "--log folder")
+        check_output_file(args.log, "--log", "--log folder")
     except ValueError as exc:
         _fail(str(exc))
-    if args.log.exists() and not os.access(args.log, os.W_OK):
-        _fail(f"--log {args.log} is not writable")
     return args
 
 

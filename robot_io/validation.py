@@ -92,19 +92,20 @@ def check_output_dir(path: str | os.PathLike[str], what: str = "output folder") 
     return out
 
 
-def check_output_file(path: str | os.PathLike[str], what: str = "output file") -> Path:
+def check_output_file(path: str | os.PathLike[str], what: str = "output file", folder_what: str | None = None) -> Path:
     """Check that a file can be written at ``path``: not a folder, its folder made (with its
-    parents) if needed and writable (:func:`check_output_dir`). An existing file there is
-    allowed (it will be replaced).
+    parents) if needed and writable (:func:`check_output_dir`; the folder named ``folder_what``,
+    default "the folder of ``what``"). An existing file there must be writable (it will be
+    replaced or appended to).
 
     Raises:
-        ValueError: naming ``what`` and the path, when it is a folder or its folder cannot be
-            created or written.
+        ValueError: naming ``what`` and the path, when it is a folder, it or its folder cannot be
+            written, or its folder cannot be created.
     """
     out = Path(path)
     if out.is_dir():
         raise ValueError(f"{what} {out} is a folder, not a file")
-    check_output_dir(out.parent, f"the folder of {what}")
+    check_output_dir(out.parent, folder_what or f"the folder of {what}")
     if out.exists() and not os.access(out, os.W_OK):
         raise ValueError(f"{what} {out} is not writable")
     return out

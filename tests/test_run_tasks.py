@@ -170,7 +170,7 @@ def test_a_log_path_that_cannot_be_created_is_one_line(tmp_path, capsys) -> None
     err = _refused(["--log", str(tmp_path / "a_file" / "tasks.jsonl")], capsys)
     assert f"--log folder {tmp_path / 'a_file'} is a file, not a folder" in err
     err = _refused(["--log", str(tmp_path)], capsys)
-    assert f"--log {tmp_path} is a directory; give a file path" in err
+    assert f"--log {tmp_path} is a folder, not a file" in err
 
 
 def test_a_log_in_an_unwritable_folder_or_an_unwritable_log_is_one_line(tmp_path, monkeypatch, capsys) -> None:
