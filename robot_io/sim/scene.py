@@ -26,6 +26,15 @@ def _check(owner: str, name: str, value: float, *, positive: bool = False, nonne
     check_number(f"{owner}.{name}", value, positive=positive, nonneg=nonneg)
 
 
+def _check_range(owner: str, name: str, value: float, bounds: tuple[float, float, str]) -> None:
+    """Raise ValueError naming ``owner.name``, its value, the range and why, unless ``value``
+    lies in ``bounds`` = (low, high, why): what the simulator represents."""
+    lo, hi, why = bounds
+    if not lo <= value <= hi:
+        raise ValueError(f"{owner}.{name} = {value:g} is outside what the simulator represents: "
+                         f"[{lo:g}, {hi:g}] ({why})")
+
+
 @dataclass(frozen=True)
 class LimbConfig(ConfigBase):
     """One manikin limb: a truncated cone whose lowest line rests on the mattress.
@@ -55,11 +64,8 @@ class LimbConfig(ConfigBase):
             object.__setattr__(self, attr, (float(xy[0]), float(xy[1])))
         for attr in ("radius_start", "radius_end", "marker_phi_max", "marker_s_max"):
             _check(o, attr, getattr(self, attr), positive=True)
-        lo, hi, why = LIMB_RADIUS_RANGE
         for attr in ("radius_start", "radius_end"):
-            v = getattr(self, attr)
-            if not lo <= v <= hi:
-                raise ValueError(f"{o}.{attr} = {v:g} is outside what the simulator represents: [{lo:g}, {hi:g}] ({why})")
+            _check_range(o, attr, getattr(self, attr), LIMB_RADIUS_RANGE)
         _check(o, "marker_s_min", self.marker_s_min, nonneg=True)
         if self.length <= 1e-6:
             raise ValueError(f"{o}: start and end must differ (length {self.length:.3g} m)")
@@ -112,6 +118,21 @@ STIFFNESS_MIN = BOUNDS_CONTACT_N / 0.03
 #: Most damping (N·s/m): at the approach speed the damping alone is the contact threshold.
 DAMPING_MAX = BOUNDS_CONTACT_N / BOUNDS_APPROACH_M_S
 
+
+
+def _contact_stiffness(inside: str) -> tuple[float, float, str]:
+    """The bounds of a contact's stiffness (N/m per contact sphere) and why, for the ``inside`` of
+    a surface or a limb."""
+    return (STIFFNESS_MIN, STIFFNESS_MAX,
+            f"N/m per contact sphere: stiffer, one {BOUNDS_STEP_S * 1000:g} ms physics step at "
+            f"{BOUNDS_APPROACH_M_S * 100:g} cm/s jumps the force past the {BOUNDS_CONTACT_N:g} N contact "
+            f"threshold; softer, that threshold lies 3 cm inside the {inside}")
+
+
+#: The bounds of a contact's damping (N·s/m) and why.
+_CONTACT_DAMPING = (0.0, DAMPING_MAX, f"N·s/m: more, the damping alone at {BOUNDS_APPROACH_M_S * 100:g} cm/s "
+                                      f"exceeds the {BOUNDS_CONTACT_N:g} N contact threshold")
+
 #: What the simulator represents, per parameter: (low, high, why). Outside, a scene starts the
 #: gripper inside the mattress or gives forces no gripper could survive, so it is refused with
 #: the name, the value, the range and the reason (docs/simulation.md, "Bounds").
@@ -119,18 +140,10 @@ _RANGES: dict[str, tuple[float, float, str]] = {
     "bed_height": (0.2, LIFT_MAX_M - START_LIFT_OVER_BED_M,
                    f"m: the default start holds the lift {START_LIFT_OVER_BED_M:g} m above the bed, and the lift "
                    f"reaches {LIFT_MAX_M:g} m; below 0.2 m the mattress is under the arm's lowest height (0.195 m)"),
-    "mattress_stiffness": (STIFFNESS_MIN, STIFFNESS_MAX,
-                           f"N/m per contact sphere: stiffer, one {BOUNDS_STEP_S * 1000:g} ms physics step at "
-                           f"{BOUNDS_APPROACH_M_S * 100:g} cm/s jumps the force past the {BOUNDS_CONTACT_N:g} N contact "
-                           f"threshold; softer, that threshold lies 3 cm inside the surface"),
-    "skin_stiffness": (STIFFNESS_MIN, STIFFNESS_MAX,
-                       f"N/m per contact sphere: stiffer, one {BOUNDS_STEP_S * 1000:g} ms physics step at "
-                       f"{BOUNDS_APPROACH_M_S * 100:g} cm/s jumps the force past the {BOUNDS_CONTACT_N:g} N contact "
-                       f"threshold; softer, that threshold lies 3 cm inside the limb"),
-    "mattress_damping": (0.0, DAMPING_MAX, f"N·s/m: more, the damping alone at {BOUNDS_APPROACH_M_S * 100:g} cm/s "
-                                           f"exceeds the {BOUNDS_CONTACT_N:g} N contact threshold"),
-    "skin_damping": (0.0, DAMPING_MAX, f"N·s/m: more, the damping alone at {BOUNDS_APPROACH_M_S * 100:g} cm/s "
-                                       f"exceeds the {BOUNDS_CONTACT_N:g} N contact threshold"),
+    "mattress_stiffness": _contact_stiffness("surface"),
+    "skin_stiffness": _contact_stiffness("limb"),
+    "mattress_damping": _CONTACT_DAMPING,
+    "skin_damping": _CONTACT_DAMPING,
     "mattress_friction": (0.0, 2.0, "a friction coefficient: cloth and rubber on a sheet slide at 0.4-0.6"),
     "skin_friction": (0.0, 2.0, "a friction coefficient: cloth and rubber on vinyl slide at 0.3-0.6"),
     "blanket_friction": (0.0, 2.0, "a friction coefficient: a blanket on a sheet slides at 0.2-0.5"),
@@ -222,10 +235,7 @@ class SceneConfig(ConfigBase):
                 continue
             _check(o, f.name, v, positive=f.name in _POSITIVE, nonneg=f.name not in _SIGNED)
             if f.name in _RANGES:
-                lo, hi, why = _RANGES[f.name]
-                if not lo <= v <= hi:
-                    raise ValueError(f"{o}.{f.name} = {v:g} is outside what the simulator represents: "
-                                     f"[{lo:g}, {hi:g}] ({why})")
+                _check_range(o, f.name, v, _RANGES[f.name])
         if self.blanket_length is not None:
             _check(o, "blanket_length", self.blanket_length, positive=True)
         for ok, name, rule in (
