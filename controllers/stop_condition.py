@@ -105,8 +105,7 @@ class StopCondition(ConfigBase):
         if self.force_axis is not None and self.force_sign * f[_AXES[self.force_axis]] > self.force_threshold:
             return f"force_{self.force_axis}"
         if self.force_direction is not None:
-            n = self.force_direction
-            if self.force_sign * (f[0] * n[0] + f[1] * n[1] + f[2] * n[2]) > self.force_threshold:
+            if self._along(f) > self.force_threshold:
                 return "force_along"
         if self.magnitude_threshold is not None and float(np.linalg.norm(f)) > self.magnitude_threshold:
             return "magnitude"
@@ -123,11 +122,15 @@ class StopCondition(ConfigBase):
         if self.force_axis is not None:
             return float(self.force_sign * f[_AXES[self.force_axis]])
         if self.force_direction is not None:
-            n = self.force_direction
-            return float(self.force_sign * (f[0] * n[0] + f[1] * n[1] + f[2] * n[2]))
+            return float(self._along(f))
         if self.magnitude_threshold is not None:
             return float(np.linalg.norm(f))
         raise ValueError("StopCondition.force_measure: no force condition is set")
+
+    def _along(self, f: np.ndarray) -> float:
+        """``force_sign * F . force_direction`` (N; exact float code: it runs on every estimate)."""
+        n = self.force_direction
+        return self.force_sign * (f[0] * n[0] + f[1] * n[1] + f[2] * n[2])  # type: ignore[index]
 
     def effort_condition(self, efforts: dict[str, float] | None, reference: float | None) -> bool:
         """Whether the effort condition holds for ``efforts`` against the start ``reference`` (%)."""
