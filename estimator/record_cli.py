@@ -88,9 +88,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     operator_kind = args.operator or ("press" if args.robot == "mock" else "none")
     operator = None
     if operator_kind == "press":
-        from controllers.press_cycle import PressCycle
+        from controllers.press_cycle import PressConfig, PressCycle
 
-        operator = PressCycle(robot)
+        # the simulated start hangs the fingertips 12 cm over the blanket (PressConfig's drop);
+        # on a real robot the presses start where the operator left the gripper
+        operator = PressCycle(robot, PressConfig() if args.robot == "mock" else PressConfig(drop=0.0))
     recorder = SessionRecorder(robot, camera, labels, args.root, cfg, clock=clock)
     done = 0
     try:
