@@ -25,6 +25,8 @@ from robot_io.kinematics import GripperLoad, gravity_wrench_from_rotation
 from robot_io.polling import collect_estimates
 from robot_io.wrench import replace_unchecked
 
+from .status_history import StatusHistory
+
 Joints = Mapping[str, float] | RobotStatus
 
 
@@ -154,13 +156,20 @@ class CompensatedWrench:
         self.frame = frame
         self.gravity = gravity
         self.tare_state = tare or Tare()
+        #: the statuses read, to meet each estimate with the state it was captured in
+        self.history = StatusHistory()
 
     def read(self) -> WrenchEstimate | None:
-        """The newest estimate, compensated, in :attr:`frame`; None before the first."""
+        """The newest estimate, compensated, in :attr:`frame`; None before the first. The
+        weight change and the frame transform use the joint state at the estimate's capture
+        time (:class:`~controllers.status_history.StatusHistory` of the statuses read here),
+        not the newer one of its arrival."""
         est = self.source.read()
+        status = self.robot.get_status()
+        self.history.add(status)
         if est is None:
             return None
-        status = self.robot.get_status()
+        status = self.history.at(est.t) or status
         est = self.tare_state.apply(est)
         if self.gravity is not None:
             est = self.gravity.apply(est, status)

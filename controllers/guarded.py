@@ -44,12 +44,20 @@ from .motion_axis import MotionAxis
 from .motion_profile import VelocityProfile, braking_distance
 from .retreat import DEFAULT_BACKOFF_M, BackOffResult, back_off
 from .runtime import base_frame_source, wait_for_estimate, wait_until_still
-from .safety import BACKOFF_REASONS, EXCEPTION, SafetyMonitor, SafetyTrip, exception_reason
+from .delay import delay_limited_speed
+from .safety import BACKOFF_REASONS, EXCEPTION, SafetyConfig, SafetyMonitor, SafetyTrip, exception_reason
 from .stop_condition import DEFAULT_DEBOUNCE, SlowDown, StopCondition
 
-#: Default delay (s) between a capture and the moment its estimate is readable: two frames at
-#: 30 Hz, the simulated sensor's default (the paper's network ran at 25 fps on the robot's CPU).
+#: The delay (s) between a capture and the moment its estimate is readable that the skills'
+#: speeds were chosen and measured at: two frames at 30 Hz (the paper's network ran at 25 fps
+#: on the robot's CPU, one frame of inference after one of capture). A longer delay slows a
+#: guarded move so that it travels no farther before it can react (:func:`guarded_move`).
 DEFAULT_SENSOR_LATENCY = 0.067
+
+#: Share of the room between a stop's threshold and the force limit that the travel after a
+#: touch may fill on the stiffest contact allowed for (``SafetyConfig.contact_stiffness``);
+#: the rest is for the estimate's noise.
+STIFFNESS_BUDGET = 0.8
 
 _EFFORT_REFERENCE_SAMPLES = 5
 _REST_TIMEOUT = 3.0  # s of driver time allowed for the robot to come to rest after a stop
@@ -123,6 +131,19 @@ def guarded_move(
     of frames), and a driver that cannot brake at ``max_accel`` through ``set_velocity`` brakes
     longer: the figure is a nominal bound, not a guarantee.
 
+    Delay: every stop decision acts on an estimate one delay old. The move takes the delay the
+    monitor measured at its tare (95th percentile, :meth:`SafetyMonitor.set_delay`), else the
+    first estimate's own (``arrived - t``), where it is longer than ``sensor_latency``, and
+    bounds its speed by it
+    before it starts (``moved_speed`` in the result): (1) the travel during the reaction time
+    (delay, debounce and a control period) is held to what it is at
+    :data:`DEFAULT_SENSOR_LATENCY`, where the skills' speeds were measured (the speed is scaled
+    by the ratio of the reaction times), and (2) with ``SafetyConfig.contact_stiffness`` set,
+    the travel from the touch to rest on a contact that stiff adds at most
+    :data:`STIFFNESS_BUDGET` of the room between the threshold and the force limit
+    (:func:`controllers.delay.delay_limited_speed`). A slow-down at or above the bounded speed
+    is dropped. So the force after a touch stays bounded at any latency.
+
     Bounds: the motion brakes so as to come to rest within ``max_travel`` (> 0; the look-ahead
     assumes braking at the slower ramp-up acceleration, so it holds also for a driver whose
     ``set_velocity`` cannot brake at ``max_accel``), and stops when
@@ -163,7 +184,9 @@ def guarded_move(
         gravity: gravity compensation for a sensor-frame source.
         period: control period (s, > 0); 1/30 matches a 30 Hz camera.
         max_jerk: jerk limit (units/s³); default ``max_accel / 0.1``.
-        sensor_latency: capture-to-readable delay for ``expected_stopping_distance`` (s, >= 0).
+        sensor_latency: the least capture-to-readable delay (s, >= 0) to allow for; a longer
+            one measured at the tare or given by the first estimate replaces it (see Delay). It
+            gives ``expected_stopping_distance``.
         backoff: distance to back off after a failure (m, > 0), None for none.
         slow_down: slow to a lower speed once the force starts to rise (:class:`SlowDown`;
             decelerating at ``max_accel``). ``expected_stopping_distance`` stays the full
@@ -250,11 +273,11 @@ def guarded_move(
         if slow_down.speed >= speed_abs:
             raise ValueError(f"SlowDown.speed ({slow_down.speed:g}) must be below the move's speed ({speed_abs:g})")
     jerk = max_jerk if max_jerk is not None else accel_max / 0.1
-    expected = speed_abs * (sensor_latency + stop.debounce * period + period) + braking_distance(speed_abs, accel_max, jerk)
 
     run = _Run(robot, sensor, axis, stop, monitor, gravity, tare, retract,
                period, speed_abs, accel_up, accel_max, jerk, max_travel, timeout, slow_down, force_filter, on_cycle,
                reset_monitor)
+    run.delay = sensor_latency
     try:
         with run.monitor.guard():
             run.execute()
@@ -265,7 +288,29 @@ def guarded_move(
     backed: BackOffResult | None = None
     if backoff is not None and run.start_time is not None and run.stop_reason in BACKOFF_REASONS:
         backed = back_off(robot, axis.rates, backoff, period=period)
+    reaction = run.delay + stop.debounce * period + period
+    expected = run.speed * reaction + braking_distance(run.speed, accel_max, jerk)
     return run.result(expected, joint, d_unit, v, backed)
+
+
+def bounded_speed(speed: float, delay: float, stop: StopCondition, period: float, config: SafetyConfig,
+                  accel: float, jerk: float) -> float:
+    """The speed (units/s, at most ``speed``) a guarded move runs at with estimates ``delay`` s
+    late: scaled so the travel during the reaction time (delay, ``stop.debounce`` periods and
+    one more) is what it is at :data:`DEFAULT_SENSOR_LATENCY`, and with
+    ``config.contact_stiffness`` no faster than :func:`~controllers.delay.delay_limited_speed`
+    allows for :data:`STIFFNESS_BUDGET` of the room between the stop's force threshold and
+    ``config.force_limit`` (N). ``accel`` and ``jerk`` (units/s², units/s³) are the braking's."""
+    detect = (stop.debounce + 1) * period
+    reaction = delay + detect
+    v = speed
+    if delay > DEFAULT_SENSOR_LATENCY:
+        v = speed * (DEFAULT_SENSOR_LATENCY + detect) / reaction
+    threshold = stop.force_threshold if stop.force_threshold is not None else stop.magnitude_threshold
+    if config.contact_stiffness is not None and threshold is not None:
+        budget = STIFFNESS_BUDGET * (config.force_limit - float(threshold))
+        v = delay_limited_speed(v, reaction, config.contact_stiffness, budget, accel, jerk)
+    return v
 
 
 
@@ -315,6 +360,7 @@ class _Run:
         self.trace: list[TracePoint] = []
         self.source: WrenchSource = sensor
         self.last: WrenchEstimate | None = None
+        self.delay = 0.0  # s: the estimate's delay the move allows for (set before it runs)
 
     # ---------------------------------------------------------------- phases
     def execute(self) -> None:
@@ -336,9 +382,23 @@ class _Run:
         effort_ref = self._effort_reference()
         if self.stop_reason is not None:
             return
+        self._bound_speed(first)
         self._approach(effort_ref)
         if self.contact and self.retract is not None and self.stop_reason == CONTACT:
             self._retract()
+
+    def _bound_speed(self, first: WrenchEstimate) -> None:
+        """Bound the speed by the delay (:func:`bounded_speed`): the monitor's measured one (95th
+        percentile), else the first estimate's, when longer than the given ``sensor_latency``."""
+        measured = self.monitor.delay
+        if measured is not None:
+            self.delay = max(self.delay, measured.p95)
+        elif first.delay is not None:
+            self.delay = max(self.delay, first.delay)
+        self.speed = bounded_speed(self.speed, self.delay, self.stop, self.period, self.monitor.config,
+                                   self.accel_max, self.jerk)
+        if self.slow_down is not None and self.slow_down.speed >= self.speed:
+            self.slow_down = None  # already as slow as the slow-down would make it
 
     def _first_estimate(self) -> WrenchEstimate | None:
         """Wait (monitored, at rest) for the source's first estimate; None after a safety trip."""
@@ -542,6 +602,8 @@ class _Run:
             speed=speed,
             backed_off=backed.distance if backed is not None else 0.0,
             backoff_detail=backed.detail if backed is not None else "",
+            delay=self.delay if self.start_time is not None else None,
+            moved_speed=self.speed,
         )
 
 
@@ -549,6 +611,8 @@ __all__ = [
     "CONTACT",
     "DEFAULT_DEBOUNCE",
     "DEFAULT_SENSOR_LATENCY",
+    "STIFFNESS_BUDGET",
+    "bounded_speed",
     "GuardedMoveResult",
     "MAX_TRAVEL",
     "MoveEnd",

@@ -89,6 +89,11 @@ class GuardedMoveResult:
         trip_force: the force the stop condition judged when a force condition tripped (N, base
             frame, list of 3): the ``force_filter``'s output, else the estimate's force. None
             for other stops.
+        delay: the estimate's delay (s, capture to arrival) the move allowed for: the one
+            measured at the tare (95th percentile), else the first estimate's, where longer
+            than ``sensor_latency``; None if the move never began.
+        moved_speed: the speed the move ran at (m/s or rad/s, > 0): ``|speed|``, or less when
+            the delay bounds it (see :func:`~controllers.guarded.guarded_move`).
     """
 
     contact: bool
@@ -115,6 +120,8 @@ class GuardedMoveResult:
     speed: float = 0.0
     slowed_at: float | None = None
     trip_force: list[float] | None = None
+    delay: float | None = None
+    moved_speed: float | None = None
 
     def to_dict(self) -> dict[str, object]:
         """A JSON-serializable dict (the trace as a list of dicts)."""

@@ -17,11 +17,11 @@ from __future__ import annotations
 import math
 from typing import Callable, Sequence, TypeVar
 
-from robot_io import StretchDriver, WrenchEstimate, WrenchSource
+from robot_io import DelayStats, StretchDriver, WrenchEstimate, WrenchSource
 from robot_io.polling import EstimateWait, poll_estimate
 
 from .frames import CompensatedWrench, GravityCompensation
-from .safety import NO_ESTIMATE, STALE_ESTIMATE, SafetyMonitor
+from .safety import ESTIMATE_TOO_LATE, NO_ESTIMATE, STALE_ESTIMATE, SafetyMonitor
 
 T = TypeVar("T")
 
@@ -102,13 +102,26 @@ def run_tare(robot: StretchDriver, monitor: SafetyMonitor, tare: Callable[[], T]
     """Run ``tare()`` (a tare that raises TimeoutError when its estimates do not arrive) and
     return what it returns; on a time-out stop the robot and raise :class:`ControlAbort`:
     ``stale_estimate`` when estimates came before (the monitor received one, or the ``raw``
-    source gives one now), else ``no_estimate``, with ``prefix`` and the time-out's text."""
+    source gives one now), else ``no_estimate``, with ``prefix`` and the time-out's text.
+
+    The delay the tare measured (its ``delay``, a :class:`~robot_io.DelayStats`, when it
+    returns a :class:`~robot_io.Tare`) becomes the monitor's reference
+    (:meth:`~controllers.safety.SafetyMonitor.set_delay`); a delay beyond what the controllers
+    are built for stops the robot and raises :class:`ControlAbort` with ``estimate_too_late``."""
     try:
-        return tare()
+        result = tare()
     except TimeoutError as exc:
         robot.stop()
         seen = monitor.received or raw is not None and raw.read() is not None
         raise ControlAbort(STALE_ESTIMATE if seen else NO_ESTIMATE, f"{prefix}{exc}") from exc
+    delay = getattr(result, "delay", False)
+    if isinstance(delay, DelayStats) or delay is None:  # a Tare, whose source may not say
+        try:
+            monitor.set_delay(delay)
+        except ValueError as exc:
+            robot.stop()
+            raise ControlAbort(ESTIMATE_TOO_LATE, f"{prefix}{exc}; the robot did not move") from exc
+    return result
 
 
 def wait_for_estimate(

@@ -3,10 +3,15 @@
 It stops the robot and says why (a :class:`StopReason`, a string enum a log can count) when:
 
 - the run-stop is engaged (``runstop``);
-- no estimate has ever arrived within ``stale_timeout`` of the start (``no_estimate``), or a
-  source that delivered estimates returns None again (``stream_lost``);
-- the newest estimate is older than ``stale_timeout`` (``stale_estimate``: a latency spike, a
-  burst of dropped frames, a camera that stopped);
+- no estimate has ever arrived within ``first_estimate_timeout`` of the start
+  (``no_estimate``), or a source that delivered estimates returns None again (``stream_lost``);
+- no new estimate has arrived for ``stale_timeout``, or the source flags its estimate stale
+  (``stale_estimate``: a burst of dropped frames, a camera that stopped, a network that fell
+  behind). A steady delay between capture and arrival is not staleness: the gap between
+  arrivals is judged, not the age of the newest capture;
+- the newest estimate's delay (capture to arrival) exceeds the one measured at the tare by
+  more than the margin, or ``max_delay`` before a tare (``late_estimate``: the pipeline
+  slowed down, so every decision would act on older news than the controller allows for);
 - an estimate is not a finite 6-vector (``invalid_estimate``) or its source marked it unusable
   (``invalid_image`` for an image the model was not trained for, else ``invalid_estimate``);
 - the force magnitude exceeds a limit (default 25 N, as in the authors' demos: ``force_limit``),
@@ -47,6 +52,8 @@ from robot_io import numeric
 from robot_io.reasons import Reason
 from robot_io.typed_config import ConfigBase, check_fields
 
+from .delay import DelayStats
+from .status_history import StatusHistory
 from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector, sensor_frame_vectors
 
 
@@ -58,6 +65,7 @@ class StopReason(Reason):
     NO_ESTIMATE = "no_estimate"
     STREAM_LOST = "stream_lost"
     STALE_ESTIMATE = "stale_estimate"
+    LATE_ESTIMATE = "late_estimate"
     INVALID_ESTIMATE = "invalid_estimate"
     INVALID_IMAGE = "invalid_image"
     FROZEN_ESTIMATE = "frozen_estimate"
@@ -66,6 +74,9 @@ class StopReason(Reason):
     RUNSTOP = "runstop"
     DRIVER_ERROR = "driver_error"
     EXCEPTION = "exception"
+    #: Not a trip: a tare measured a delay beyond ``SafetyConfig.max_delay``, so the
+    #: controller refuses to move (:meth:`SafetyMonitor.set_delay`).
+    ESTIMATE_TOO_LATE = "estimate_too_late"
 
 
 #: The reasons as module constants (the same enum members).
@@ -73,6 +84,7 @@ FORCE_LIMIT = StopReason.FORCE_LIMIT
 NO_ESTIMATE = StopReason.NO_ESTIMATE
 STREAM_LOST = StopReason.STREAM_LOST
 STALE_ESTIMATE = StopReason.STALE_ESTIMATE
+LATE_ESTIMATE = StopReason.LATE_ESTIMATE
 INVALID_ESTIMATE = StopReason.INVALID_ESTIMATE
 INVALID_IMAGE = StopReason.INVALID_IMAGE
 FROZEN_ESTIMATE = StopReason.FROZEN_ESTIMATE
@@ -81,9 +93,10 @@ JOINT_LIMIT = StopReason.JOINT_LIMIT
 RUNSTOP = StopReason.RUNSTOP
 DRIVER_ERROR = StopReason.DRIVER_ERROR
 EXCEPTION = StopReason.EXCEPTION
+ESTIMATE_TOO_LATE = StopReason.ESTIMATE_TOO_LATE
 
 #: Reasons that say the estimate cannot be trusted (a skill then backs off blind).
-SENSOR_FAULTS = frozenset({NO_ESTIMATE, STREAM_LOST, STALE_ESTIMATE, INVALID_ESTIMATE, INVALID_IMAGE,
+SENSOR_FAULTS = frozenset({NO_ESTIMATE, STREAM_LOST, STALE_ESTIMATE, LATE_ESTIMATE, INVALID_ESTIMATE, INVALID_IMAGE,
                            FROZEN_ESTIMATE, EFFORT_MISMATCH})
 
 
@@ -114,10 +127,35 @@ class SafetyConfig(ConfigBase):
             the paper's error (``docs/controllers.md``, ``examples/run_tasks.py --noise-scale 2``).
         spike_factor: one estimate over ``spike_factor`` times ``force_limit`` (37.5 N) stops
             at once, without waiting for the window.
-        stale_timeout: longest allowed age of the newest estimate (s, from its capture time),
-            and the longest wait for the first one. Why 0.19 s: two dropped frames in a row
-            (about once a minute) make an estimate up to 0.18 s old; three are a fault
-            (``docs/controllers.md``).
+        stale_timeout: longest allowed gap (s) since the newest estimate arrived (its
+            ``arrived`` time; a source that does not give it is judged by the age of its
+            newest capture). Why 0.19 s: two dropped frames in a row at 30 Hz
+            (about once a minute at 2 % dropped) leave a gap of 0.1 s, with room for a real
+            camera's and network's jitter; six in a row (0.2 s) are a fault, and a stream that
+            stops still has the robot at rest within the fault table's 0.3 s
+            (``benchmarks/bench_faults.py``). It does not depend on the delay.
+        first_estimate_timeout: how long (s) after the start (or a :meth:`SafetyMonitor.reset`)
+            a motion may run before any estimate has ever arrived. Why 0.19 s: a motion must not
+            run blind for long; a wait at rest for the first estimate of a stream that has just
+            started waits longer (:attr:`SafetyMonitor.first_estimate_wait`), since its first
+            estimate comes one delay after the first capture.
+        max_delay: the longest delay (s, capture to arrival) the controllers are built for:
+            a tare that measures more refuses to move (``estimate_too_late``), and before a
+            tare an estimate later than this stops the robot (``late_estimate``). Why 0.3 s:
+            the skills meet their goals up to 8 frames (0.267 s) at 30 Hz
+            (``examples/robustness.py``, ``docs/controllers.md``).
+        delay_margin: how much (s) the delay may grow over the one measured at the tare
+            (:meth:`SafetyMonitor.set_delay`) before it stops the robot (``late_estimate``);
+            the margin is at least four times the measured spread. Why 0.067 s: two frames,
+            above a real camera's frame-to-frame jitter, and half of the smallest delay a
+            doubling would add at 4 frames.
+        contact_stiffness: the stiffest contact (N/m: the surface in series with the soft
+            gripper) a guarded move under this monitor is to stop on without the force after
+            the touch passing the force limit, whatever the delay: its speed is bounded so that
+            the travel from the touch to rest adds at most 80 % of the room between its
+            threshold and the limit (:func:`controllers.delay.delay_limited_speed`). None
+            (default): the speed is only scaled so that the travel during the reaction stays
+            what it is at the delay the skills were tuned at (2 frames).
         joint_limits: tighter (lower, upper) limits per joint for the task (joint units); the
             driver's soft limits always apply too.
         limit_tolerance: slack on the soft limits (joint units) for sensor rounding.
@@ -129,6 +167,10 @@ class SafetyConfig(ConfigBase):
     force_window: int = 3
     spike_factor: float = 1.5
     stale_timeout: float = field(default=0.19, metadata={"unit": "s"})
+    first_estimate_timeout: float = field(default=0.19, metadata={"unit": "s"})
+    max_delay: float = field(default=0.3, metadata={"unit": "s"})
+    delay_margin: float = field(default=0.067, metadata={"unit": "s"})
+    contact_stiffness: float | None = field(default=None, metadata={"unit": "N/m"})
     joint_limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     limit_tolerance: float = 1e-4
     frozen: FrozenConfig | None = field(default_factory=FrozenConfig)
@@ -140,10 +182,13 @@ class SafetyConfig(ConfigBase):
             raise ValueError(f"SafetyConfig.force_window must be a positive integer, got {self.force_window!r}")
         if self.spike_factor < 1:
             raise ValueError(f"SafetyConfig.spike_factor must be a number >= 1, got {self.spike_factor!r}")
-        for name in ("force_limit", "stale_timeout"):
+        for name in ("force_limit", "stale_timeout", "first_estimate_timeout", "max_delay", "delay_margin"):
             v = getattr(self, name)
             if v <= 0:
                 raise ValueError(f"SafetyConfig.{name} must be a positive number, got {v!r}")
+        if self.contact_stiffness is not None and not self.contact_stiffness > 0:
+            raise ValueError(f"SafetyConfig.contact_stiffness must be a positive number (N/m) or None, "
+                             f"got {self.contact_stiffness!r}")
         for joint, lim in self.joint_limits.items():
             if joint not in JOINTS:
                 raise ValueError(f"SafetyConfig.joint_limits: unknown joint {joint!r}")
@@ -180,7 +225,8 @@ class SafetyMonitor:
 
     The first trip is kept in :attr:`trip`; later checks return it again without re-stopping.
     Whether the source has ever delivered an estimate is remembered across :meth:`reset`, so a
-    source that goes quiet mid-skill reads ``stream_lost``, not ``no_estimate``.
+    source that goes quiet mid-skill reads ``stream_lost``, not ``no_estimate``; so is the delay
+    measured at a tare (:meth:`set_delay`).
     """
 
     def __init__(self, robot: StretchDriver, config: SafetyConfig | None = None) -> None:
@@ -194,12 +240,42 @@ class SafetyMonitor:
                          if self.config.effort_check is not None else None)
         self._forces: deque[tuple[float, np.ndarray]] = deque(maxlen=self.config.force_window)
         self._bounds: list[tuple[str, float, float, float, float]] | None = None
+        #: the delay measured at the tare (:meth:`set_delay`), None before one
+        self.delay: DelayStats | None = None
+        # the newest capture seen: its time, when it arrived, its delay (s)
+        self._newest: tuple[float, float, float] | None = None
+        self._history = StatusHistory()
+
+    @property
+    def first_estimate_wait(self) -> float:
+        """How long (s) a wait at rest for a stream's first estimate may take: the longest
+        delay the controllers allow plus the longest gap between arrivals."""
+        return self.config.max_delay + self.config.stale_timeout
+
+    def delay_limit(self) -> float:
+        """The largest delay (s) an estimate may have now: the tare's median plus the margin
+        (at least four times its spread), or ``max_delay`` before a tare."""
+        cfg = self.config
+        if self.delay is None:
+            return cfg.max_delay
+        return self.delay.median + max(cfg.delay_margin, 4.0 * self.delay.spread)
+
+    def set_delay(self, stats: DelayStats | None) -> None:
+        """Take the delay measured at a tare (``None``: the source does not say, and the
+        monitor keeps judging by ``max_delay``). Raises :class:`ValueError` naming it when it
+        is beyond ``max_delay``: the caller refuses to move (nothing is stopped here)."""
+        if stats is not None and stats.p95 > self.config.max_delay:
+            raise ValueError(f"the estimates arrive {stats.describe()} after their capture, beyond the "
+                             f"{1000 * self.config.max_delay:.0f} ms the controllers are built for "
+                             "(SafetyConfig.max_delay; docs/hardware.md says how to shorten it)")
+        self.delay = stats
 
     def reset(self) -> None:
         """Forget a trip, restart the freshness clock and re-reference the plausibility checks
         (before the next motion, with the robot at rest)."""
         self.trip = None
         self._started = self.robot.now()
+        self._newest = None
         self._forces.clear()
         if self._frozen is not None:
             self._frozen.reset()
@@ -214,14 +290,15 @@ class SafetyMonitor:
         cfg = self.config
         if status is None:
             status = self.robot.get_status()
+        self._history.add(status)
         if status.runstop:
             return self._stop(RUNSTOP, "the run-stop is engaged", now)
         if estimate is None:
             if self.received:
                 return self._stop(STREAM_LOST, "the wrench source returned no estimate after delivering some", now)
-            if now - self._started > cfg.stale_timeout:
+            if now - self._started > cfg.first_estimate_timeout:
                 return self._stop(NO_ESTIMATE, f"no estimate has ever arrived (waited {now - self._started:.3f} s, "
-                                               f"limit {cfg.stale_timeout} s)", now)
+                                               f"limit {cfg.first_estimate_timeout:g} s)", now)
         else:
             self.received = True
             w = np.asarray(getattr(estimate, "wrench", None), dtype=float)
@@ -231,14 +308,17 @@ class SafetyMonitor:
             if flag is not None:
                 reason = INVALID_IMAGE if str(flag).startswith("image") else INVALID_ESTIMATE
                 return self._stop(reason, f"the source marked the estimate invalid: {flag}", now)
-            age = now - estimate.t
-            if estimate.stale or age > cfg.stale_timeout:
-                return self._stop(STALE_ESTIMATE, f"newest estimate is {age:.3f} s old (limit {cfg.stale_timeout} s)", now)
+            detail, reason = self._freshness(estimate, now)
+            if detail is not None:
+                return self._stop(reason, detail, now)
             detail = self._force_check(estimate.t, w[:3])
             if detail is not None:
                 return self._stop(FORCE_LIMIT, detail, now)
             if self._frozen is not None or self._efforts is not None:
-                vectors = sensor_frame_vectors(estimate, self.robot.kinematics, status)
+                # back into the sensor frame with the state it was captured in, as
+                # CompensatedWrench expressed it
+                vectors = sensor_frame_vectors(estimate, self.robot.kinematics,
+                                               self._history.at(estimate.t) or status)
                 if vectors is not None:
                     w_s, v_s, cov_s = vectors
                     if self._frozen is not None:
@@ -258,6 +338,33 @@ class SafetyMonitor:
             if not lo_tol <= p <= hi_tol:
                 return self._stop(JOINT_LIMIT, f"{joint} at {p:.4f} is outside [{lo:.4f}, {hi:.4f}]", now)
         return None
+
+    def _freshness(self, estimate: WrenchEstimate, now: float) -> tuple[str | None, StopReason]:
+        """Whether the stream is alive (new estimates keep arriving) and on time (their delay
+        within :meth:`delay_limit`): a detail to stop on and its reason, or (None, ...)."""
+        cfg = self.config
+        t = float(estimate.t)
+        newest = self._newest
+        if newest is None or t > newest[0]:
+            # a source that does not say when it arrived is taken to have arrived at capture:
+            # its age is judged, as a delay cannot be told apart from staleness without it
+            arrived = getattr(estimate, "arrived", None)
+            arrival = t if arrived is None else float(arrived)
+            newest = self._newest = (t, arrival, max(0.0, arrival - t))
+        _, arrival, delay = newest
+        gap = now - arrival
+        if estimate.stale or gap > cfg.stale_timeout:
+            why = "the source marks it stale" if estimate.stale and gap <= cfg.stale_timeout else \
+                f"limit {cfg.stale_timeout:g} s"
+            return (f"no new estimate for {gap:.3f} s ({why}; the newest was captured "
+                    f"{now - t:.3f} s ago)", STALE_ESTIMATE)
+        limit = self.delay_limit()
+        if delay > limit + 1e-9:
+            measured = f"measured {1000 * self.delay.median:.0f} ms at the tare" if self.delay is not None \
+                else "no tare measured it"
+            return (f"the newest estimate arrived {1000 * delay:.0f} ms after its capture, over the "
+                    f"{1000 * limit:.0f} ms allowed ({measured})", LATE_ESTIMATE)
+        return None, STALE_ESTIMATE
 
     def _joint_bounds(self) -> list[tuple[str, float, float, float, float]]:
         """Per joint: the limits the monitor holds it to (the task's within the driver's soft

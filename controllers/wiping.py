@@ -302,9 +302,10 @@ class _Wiper:
         if tare and isinstance(src, CompensatedWrench):
             self.tare(lambda n: src.tare(n, timeout=tare_timeout(n, cfg.period)))
         elif tare:
-            samples: list[WrenchEstimate] = []
-            self.tare(lambda n: samples.extend(collect_fresh(sensor, robot, n, tare_timeout(n, cfg.period))))
-            src = _BaseTared(sensor, Tare.from_estimates(samples))
+            tares: list[Tare] = []
+            self.tare(lambda n: tares.append(Tare.from_estimates(collect_fresh(sensor, robot, n, tare_timeout(n, cfg.period))))
+                      or tares[-1])
+            src = _BaseTared(sensor, tares[-1])
         self.source = src
 
     def wait_still(self, sensor: WrenchSource, timeout: float) -> None:
@@ -319,16 +320,18 @@ class _Wiper:
             raise ControlAbort(EXCEPTION, f"the robot did not come to rest within {timeout} s")
 
     def wait_first(self, sensor: WrenchSource) -> WrenchEstimate:
-        """The source's first estimate, waited for up to the monitor's ``stale_timeout`` (s)."""
+        """The source's first estimate, waited for at rest up to the monitor's
+        ``first_estimate_wait`` (s: the longest delay allowed and the longest gap)."""
         got = wait_for_estimate(self.robot, sensor.read, poll=self.cfg.period / 4,
-                                timeout=self.monitor.config.stale_timeout)
+                                timeout=self.monitor.first_estimate_wait)
         if got.estimate is None:
             raise ControlAbort(NO_ESTIMATE, "no estimate arrived before the start")
         return got.estimate
 
     def tare(self, fn: Callable[[int], object]) -> None:
-        """Run the tare ``fn(tare_samples)`` (:func:`~controllers.runtime.run_tare`), then restart
-        the monitor's clock and the control ticks."""
+        """Run the tare ``fn(tare_samples)`` (:func:`~controllers.runtime.run_tare`, which also
+        takes the delay it measured as the monitor's reference), then restart the monitor's
+        clock and the control ticks."""
         run_tare(self.robot, self.monitor, lambda: fn(self.cfg.tare_samples), self._sensor, "tare: ")
         self.monitor.reset()
         self.next_tick = self.robot.now()

@@ -582,8 +582,8 @@ class FilteredSource:
 
     Each :meth:`read` reads ``source``; an estimate with a new ``seq`` goes through
     ``filter.update`` once; an estimate already seen returns the stored filtered value again
-    (same ``t`` and ``seq``), so an old value is never passed off as new. ``age`` and ``stale``
-    are always those of the newest raw estimate as just read. A ``seq`` lower than the last one
+    (same ``t`` and ``seq``), so an old value is never passed off as new. ``age``, ``stale`` and
+    ``arrived`` are always those of the newest raw estimate as just read. A ``seq`` lower than the last one
     (the source was reset) resets the filter first.
     """
 
@@ -612,4 +612,4 @@ class FilteredSource:
                 self.filter.reset()
             self._last = self.filter.update(raw)
             self._last_seq = raw.seq
-        return replace(self._last, age=raw.age, stale=raw.stale)
+        return replace(self._last, age=raw.age, stale=raw.stale, arrived=raw.arrived)

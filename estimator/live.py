@@ -60,7 +60,9 @@ class LiveConfig(ConfigBase):
             posterior, which would be overconfident: the network's errors are correlated).
         bandwidth_hz: the Kalman filter's bandwidth (Hz; of the switching model's move mode,
             :class:`~estimator.filtering.KalmanConfig`).
-        stale_after: an estimate older than this (s, from its frame's capture time) is stale.
+        stale_after: the newest estimate reads stale once no new one has arrived for this long
+            (s since its arrival: the camera stopped, or the network fell behind); a steady
+            delay from capture to estimate is not staleness.
         poll_period: how often the background thread looks for a new frame (s).
         residual_cov: 6x6 covariance reported with the estimates (default: the
             checkpoint's validation residual covariance, else the paper-level diagonal).
@@ -261,10 +263,13 @@ class VisualWrenchSensor:
             # from frame to frame, but VFTS-Net's are correlated over seconds (a bias per scene
             # and pose), which no smoothing removes; the plausibility checks need the real one.
             est = replace(self.filter.update(est), covariance=self._cov)
-        untared, est = est, self.tare_state.apply(est)
+        delay = self.config.delivery_delay
+        # it arrives now, or after the simulated delay; ``arrived - t`` is its delay
+        untared = replace(est, arrived=frame.t + delay if delay > 0.0 else max(frame.t, self.clock()))
+        est = self.tare_state.apply(untared)
         with self._lock:
             self._seq += 1
-            if self.config.delivery_delay > 0.0:
+            if delay > 0.0:
                 self._pending.append(untared)  # tared when delivered, with the tare of that moment
             else:
                 self._latest = est
@@ -304,8 +309,9 @@ class VisualWrenchSensor:
             failed = self._fatal is not None or self._camera_error is not None
         if est is None:
             return None
-        age = self.clock() - est.t
-        return replace(est, age=age, stale=failed or age > self.config.stale_after)
+        now = self.clock()
+        since = now - (est.arrived if est.arrived is not None else est.t)
+        return replace(est, age=now - est.t, stale=failed or since > self.config.stale_after)
 
     def tare(self, n: int = 15, timeout: float = 2.0, sleep: Callable[[float], None] | None = None) -> Tare:
         """Zero the estimate like the ATI bias: average ``n`` new estimates and subtract them.

@@ -30,7 +30,7 @@ from .types import (
 )
 from .sim.scene import SceneConfig
 from .sim.world import World
-from .wrench import WRENCH_AXES, InvalidWrenchError, Tare, WrenchEstimate, WrenchSource, as_wrench
+from .wrench import WRENCH_AXES, DelayStats, InvalidWrenchError, Tare, WrenchEstimate, WrenchSource, as_wrench
 
 __all__ = [
     "CameraFrame",
@@ -60,6 +60,7 @@ __all__ = [
     "SimCameraConfig",
     "SimSensorConfig",
     "SimulatedWrenchSensor",
+    "DelayStats",
     "Tare",
     "StretchDriver",
     "StretchKinematics",

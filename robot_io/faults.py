@@ -58,7 +58,8 @@ class FaultySource:
       estimator never delivered.
     - ``"stream_lost"``: ``read()`` returns None from ``at`` on (a crashed estimator).
     - ``"latency_spike"``: for ``duration`` s, each read returns the newest estimate
-      captured at least ``delay`` s earlier (its true capture time, so its age shows it).
+      captured at least ``delay`` s earlier, with its true capture time and arriving ``delay``
+      after it (so its delay shows it; the source does not flag it stale: new ones keep coming).
     - ``"dropped_burst"``: for ``duration`` s, no new estimate: the last one before the
       burst is returned with its growing age.
 
@@ -170,7 +171,10 @@ class FaultySource:
         if kind == "latency_spike":
             late = [e for e in self._history if e.t <= now - self.delay]
             old = late[-1] if late else (self._before or est)
-            return replace(old, age=now - old.t, stale=True if now - old.t > self.delay * 0.5 else old.stale)
+            # each delayed estimate reaches the reader ``delay`` after its capture, as new ones
+            # keep coming: not stale by its source's own flag, only late
+            arrived = max(old.arrived if old.arrived is not None else old.t, old.t + self.delay)
+            return replace(old, age=now - old.t, arrived=min(arrived, now), stale=est.stale)
         # dropped_burst: nothing new since the burst began
         old = self._before or est
         return replace(old, age=now - old.t)

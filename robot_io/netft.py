@@ -486,6 +486,7 @@ class NetFTClient:
             stale=not live or age > self._cfg.stale_after,
             raw=rec.wrench.copy(),
             invalid=status_reason(rec.status),
+            arrived=t,  # stamped on arrival: the box's own delay is under a millisecond
         )
 
     def wait_new(self, after_seq: int = 0, timeout: float | None = None) -> WrenchEstimate:

@@ -178,8 +178,9 @@ class SkillContext:
         self.phase = "wait for estimate"
         stale_timeout = self.monitor.config.stale_timeout
 
-        def fresh(est: WrenchEstimate) -> bool:
-            return not est.stale and est.invalid is None and self.robot.now() - est.t <= stale_timeout
+        def fresh(est: WrenchEstimate) -> bool:  # arrived lately (its delay is the tare's to judge)
+            arrived = est.arrived if est.arrived is not None else est.t
+            return not est.stale and est.invalid is None and self.robot.now() - arrived <= stale_timeout
 
         got = wait_for_estimate(self.robot, self.source.source.read, poll=PERIOD / 4, timeout=timeout, accept=fresh)
         if got.estimate is not None:
@@ -336,10 +337,14 @@ class SkillContext:
 
     def result(self, skill: str, ok: bool, reason: str, metrics: dict[str, object], error: str | None = None) -> SkillResult:
         """The skill's record: ``metrics`` plus ``backed_off_m``, ``noise_at_rest_n`` (the force
-        noise its tare measured, N; once tared) and ``error`` when given."""
+        noise its tare measured, N; once tared), ``estimate_delay`` (the delay from capture to
+        arrival its tare measured: median, 95th percentile and spread in s) and ``error`` when
+        given."""
         metrics = {**metrics, "backed_off_m": self.backed_off}
         if self.noise is not None:
             metrics["noise_at_rest_n"] = self.noise
+        if self.monitor.delay is not None:
+            metrics["estimate_delay"] = self.monitor.delay.to_dict()
         if self.backoff_detail:
             metrics["backoff_detail"] = self.backoff_detail
         if error:

@@ -85,14 +85,38 @@ def test_a_new_tare_applies_to_estimates_not_yet_delivered() -> None:
     assert est is not None and est.t == 0.0 and est.wrench[0] == pytest.approx(0.0)  # tared on delivery
 
 
-def test_stale_when_the_delay_outgrows_the_stale_limit() -> None:
+def test_a_steady_delay_longer_than_the_stale_limit_is_not_stale() -> None:
     clock = _Clock()
     sensor = VisualWrenchSensor(_Camera(clock), _CountingBackend(), clock=clock,
                                 config=LiveConfig(kalman=False, image_check=False, delivery_delay=0.3, stale_after=0.2))
-    assert sensor.read() is None  # frame 0 computed at t = 0, delivered from t = 0.3 on
+    for k in range(9):  # frames 0-8 computed as they come, none delivered before t = 0.3
+        clock.t = k / 30
+        assert sensor.read() is None
     clock.t = 0.31
     est = sensor.read()
-    assert est is not None and est.stale  # an estimate 0.3 s old is stale however it got there
+    # 0.31 s old, but it arrived 0.01 s ago and new ones keep coming: late, not stale
+    assert est is not None and not est.stale and est.arrived == pytest.approx(0.3)
+    assert est.delay == pytest.approx(0.3) and est.age == pytest.approx(0.31)
+    for k in range(10, 40):  # every frame arrives 0.3 s after its capture
+        clock.t = k / 30 + 1e-6
+        est = sensor.read()
+        assert not est.stale and est.delay == pytest.approx(0.3) and est.age == pytest.approx(0.3, abs=1e-3)
+
+
+def test_stale_when_no_new_estimate_arrives_for_the_stale_limit() -> None:
+    clock = _Clock()
+    camera = _Camera(clock)
+    sensor = VisualWrenchSensor(camera, _CountingBackend(), clock=clock,
+                                config=LiveConfig(kalman=False, image_check=False, delivery_delay=0.3, stale_after=0.2))
+    for k in range(20):
+        clock.t = k / 30
+        sensor.read()
+    camera.get_frame = lambda: CameraFrame(camera.image, 19 / 30, 19)  # the camera stops at frame 19
+    clock.t = 19 / 30 + 0.3 + 0.19  # the last frame arrived 0.19 s ago
+    assert not sensor.read().stale
+    clock.t = 19 / 30 + 0.3 + 0.21  # 0.21 s since the last arrival
+    est = sensor.read()
+    assert est.stale and est.t == pytest.approx(19 / 30)
 
 
 def test_measured_inference_time_becomes_whole_camera_frames() -> None:

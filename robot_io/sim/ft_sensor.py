@@ -32,7 +32,7 @@ class SimForceTorqueSensor:
         if t != self._t:
             self._seq += 1
             self._t = t
-        return WrenchEstimate(t, self.robot.true_wrench("sensor") - self._bias, _EXACT, "sensor", seq=self._seq)
+        return WrenchEstimate(t, self.robot.true_wrench("sensor") - self._bias, _EXACT, "sensor", seq=self._seq, arrived=t)
 
     def bias(self) -> None:
         """Zero the present reading (the Net F/T's bias command), with the gripper at rest."""

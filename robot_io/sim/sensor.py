@@ -86,7 +86,8 @@ class SimSensorConfig(ConfigBase):
             capture; an int >= 0.
         bias_drift: random-walk std per sqrt(s) of the bias: (force N/√s, torque N·m/√s), >= 0.
         drop_probability: probability that a captured frame never arrives, in [0, 1].
-        stale_after: an estimate older than this (s) is reported ``stale``, > 0.
+        stale_after: the newest estimate is reported ``stale`` once nothing new has arrived for
+            this long (s since its arrival; a steady latency is not staleness), > 0.
     """
 
     rate_hz: float = 30.0
@@ -298,8 +299,8 @@ class SimulatedWrenchSensor:
         """Simulate a camera failure: no new captures until :meth:`recover`.
 
         Frames captured before the failure still arrive after their latency; :meth:`read` then
-        keeps returning the last estimate with a growing ``age``, and ``stale`` once
-        ``age > stale_after``.
+        keeps returning the last estimate with a growing ``age``, and ``stale`` once it arrived
+        more than ``stale_after`` s ago.
         """
         self._failed = True
 
@@ -370,7 +371,9 @@ class SimulatedWrenchSensor:
 
         Returns:
             A :class:`WrenchEstimate` in frame ``"sensor"``: ``t`` is the capture time (s),
-            ``age = clock() - t`` (s), ``stale = age > stale_after``, ``seq`` the delivered
+            ``age = clock() - t`` (s), ``arrived`` the time it became readable (``t`` plus the
+            latency), ``stale`` when nothing new has arrived for ``stale_after`` s
+            (``clock() - arrived > stale_after``), ``seq`` the delivered
             measurement's number, ``wrench`` and ``raw`` the noisy value (N, N·m),
             ``covariance`` 6x6 (N², N·m²). Reading twice without a new arrival gives the same
             ``t`` and ``seq`` with a larger ``age``.
@@ -382,8 +385,7 @@ class SimulatedWrenchSensor:
         latest = self._latest
         if latest is None:
             return None
-        _, t, noisy, seq = latest
-        age = now - t
+        arrived, t, noisy, seq = latest
         # noisy was checked at its capture, the covariance at construction
         return estimate_unchecked(
             t=t,
@@ -391,9 +393,10 @@ class SimulatedWrenchSensor:
             covariance=self._cov.copy(),
             frame="sensor",
             seq=seq,
-            age=age,
-            stale=age > self._cfg.stale_after,
+            age=now - t,
+            stale=now - arrived > self._cfg.stale_after,
             raw=noisy.copy(),
+            arrived=arrived,
         )
 
     def __repr__(self) -> str:
