@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 
+from dataclasses import dataclass
+
 from .types import JointSpec
 
 _INF = math.inf
@@ -69,6 +71,45 @@ LIFT_I_FEEDFORWARD_A = 1.2
 #: stretch_body's legacy force constants (N per A) for lift and arm.
 LIFT_FORCE_N_PER_A = 75.0
 ARM_FORCE_N_PER_A = 55.9
+
+
+@dataclass(frozen=True)
+class EffortConstants:
+    """The motor constants behind a stepper effort (stretch_body's per-model parameters).
+
+    Attributes:
+        lift_i_max_a: the lift stepper's ``gains.iMax_pos`` (A): 100 % effort.
+        arm_i_max_a: the arm stepper's ``gains.iMax_pos`` (A).
+        lift_i_feedforward_a: the lift's gravity feed-forward current ``i_feedforward`` (A).
+        lift_force_n_per_a: the lift's ``force_N_per_A`` (N per A).
+        arm_force_n_per_a: the arm's ``force_N_per_A`` (N per A).
+    """
+
+    lift_i_max_a: float = STEPPER_I_MAX_A
+    arm_i_max_a: float = STEPPER_I_MAX_A
+    lift_i_feedforward_a: float = LIFT_I_FEEDFORWARD_A
+    lift_force_n_per_a: float = LIFT_FORCE_N_PER_A
+    arm_force_n_per_a: float = ARM_FORCE_N_PER_A
+
+    def __post_init__(self) -> None:
+        for name in ("lift_i_max_a", "arm_i_max_a", "lift_force_n_per_a", "arm_force_n_per_a"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        if not (isinstance(self.lift_i_feedforward_a, (int, float)) and math.isfinite(self.lift_i_feedforward_a)):
+            raise ValueError(f"lift_i_feedforward_a must be a finite number, got {self.lift_i_feedforward_a!r}")
+
+
+#: Each model's constants as stretch_body 0.7.31's nominal parameters give them
+#: (``robot_params_SE3/RE2V0/RE1V0``: ``hello-motor-lift``/``-arm`` ``gains.iMax_pos``, ``lift.i_feedforward``,
+#: ``force_N_per_A``). A robot's own values (its calibrated YAML) come from
+#: :func:`robot_io.stretch.effort_constants` instead.
+EFFORT_CONSTANTS: dict[str, EffortConstants] = {
+    "SE3": EffortConstants(4.4, 4.4, 1.2, 75.0, 55.9),
+    "RE2": EffortConstants(4.35, 4.35, 1.2, 75.0, 55.9),
+    "RE1": EffortConstants(3.2, 3.2, 0.54, 75.0, 55.9),
+}
+_SE3 = EFFORT_CONSTANTS["SE3"]
 #: Dynamixel torque (N·m) that reads 100 % effort: XL430 stall torque (yaw, roll, gripper)
 #: and XM430 (pitch). Approximate datasheet stall torques at 12 V.
 DYNAMIXEL_FULL_TORQUE_NM = {"wrist_yaw": 1.4, "wrist_pitch": 4.1, "wrist_roll": 1.4, "gripper": 1.4}
@@ -83,30 +124,33 @@ EFFORT_OF_JOINT: dict[str, str] = {
 }
 
 
-def joint_force_to_effort(joint: str, load: float) -> float:
+def joint_force_to_effort(joint: str, load: float, constants: EffortConstants | None = None) -> float:
     """The effort (stretch_body %) a motor reads while it holds ``load`` still.
 
     ``load`` is the generalized force the world puts on ``joint`` (N for ``lift`` and ``arm``,
     N·m for the wrist joints; the Jᵀ w convention of
     :meth:`~robot_io.StretchKinematics.joint_efforts`): the motor supplies the opposite. The lift
     adds its gravity feed-forward current. Unsaturated (the caller clips to ±100 %).
+    ``constants``: the robot's motor constants (default the SE3's, :data:`EFFORT_CONSTANTS`).
     """
+    c = _SE3 if constants is None else constants
     if joint == "lift":
-        return 100.0 * (LIFT_I_FEEDFORWARD_A - load / LIFT_FORCE_N_PER_A) / STEPPER_I_MAX_A
+        return 100.0 * (c.lift_i_feedforward_a - load / c.lift_force_n_per_a) / c.lift_i_max_a
     if joint == "arm":
-        return -100.0 * load / ARM_FORCE_N_PER_A / STEPPER_I_MAX_A
+        return -100.0 * load / c.arm_force_n_per_a / c.arm_i_max_a
     if joint in DYNAMIXEL_FULL_TORQUE_NM and joint != "gripper":
         return -100.0 * load / DYNAMIXEL_FULL_TORQUE_NM[joint]
     raise ValueError(f"no effort model for joint {joint!r}; expected one of {', '.join(EFFORT_OF_JOINT)}")
 
 
-def effort_to_joint_force(joint: str, effort_pct: float) -> float:
+def effort_to_joint_force(joint: str, effort_pct: float, constants: EffortConstants | None = None) -> float:
     """Inverse of :func:`joint_force_to_effort`: the load (N or N·m) on ``joint`` that an effort
-    (stretch_body %) means."""
+    (stretch_body %) means, with the robot's motor ``constants`` (default the SE3's)."""
+    c = _SE3 if constants is None else constants
     if joint == "lift":
-        return LIFT_FORCE_N_PER_A * (LIFT_I_FEEDFORWARD_A - effort_pct * STEPPER_I_MAX_A / 100.0)
+        return c.lift_force_n_per_a * (c.lift_i_feedforward_a - effort_pct * c.lift_i_max_a / 100.0)
     if joint == "arm":
-        return -effort_pct * ARM_FORCE_N_PER_A * STEPPER_I_MAX_A / 100.0
+        return -effort_pct * c.arm_force_n_per_a * c.arm_i_max_a / 100.0
     if joint in DYNAMIXEL_FULL_TORQUE_NM and joint != "gripper":
         return -effort_pct * DYNAMIXEL_FULL_TORQUE_NM[joint] / 100.0
     raise ValueError(f"no effort model for joint {joint!r}; expected one of {', '.join(EFFORT_OF_JOINT)}")

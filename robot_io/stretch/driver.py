@@ -7,9 +7,28 @@ fake and a user can share one robot object with other code.
 
 Commands: lift and arm ``move_to``/``move_by``/``set_velocity`` then ``robot.push_command()``;
 the base ``translate_by``/``rotate_by``/``set_translate_velocity``/``set_rotational_velocity``
-then ``push_command()``; wrist and gripper ``robot.end_of_arm.move_to``/``move_by``/
-``set_velocity`` (written to the servos at once). ``stop()`` sends every joint a zero increment
-(stretch_body's way of halting a motion where it is). Run-stop through ``robot.pimu``.
+(both velocities at once: ``set_velocity``) then ``push_command()``; wrist and gripper
+``robot.end_of_arm.move_to``/``move_by``/``set_velocity`` (written to the servos at once).
+Run-stop through ``robot.pimu``.
+
+What the real stretch_body does and the driver therefore does:
+
+* ``stop()``: lift, arm and base get a zero increment (``move_by(0)``/``translate_by(0)``: the
+  stepper's motion generator brakes where it is); the gripper ``move_by(0)`` (StretchGripper
+  re-reads its position and moves there); the wrist servos ``quick_stop()`` (torque off and on:
+  the servo holds where it is; DynamixelHelloXL430.move_by ignores steps of 2e-5 rad or less), and
+  a servo left in velocity mode also gets its last position as target (``move_to``, which puts
+  it back in position mode).
+* ``base_theta``: ``status['base']['theta']`` is wrapped to [0, 2π); the driver unwraps it
+  (continuous from the first status, which it maps into (-π, π]).
+* The base's two wheels take one command: a translation and a rotation replace each other. Two
+  base velocities are composed (``base.set_velocity(v, w)``); any other base command while the
+  other base joint still moves under its own command raises :class:`~robot_io.DriverError`.
+* ``reset_runstop()`` waits until the pimu, every stepper (``runstop_on``) and every servo
+  (``was_runstopped``, cleared by stretch_body's sentry) accept commands again.
+* A joint that is not homed (stepper ``pos_calibrated``, servo ``is_calibrated``) refuses commands
+  (stretch_body would drop them silently).
+* Ranges, effort constants and the gripper's range come from the robot's own parameters.
 """
 
 from __future__ import annotations
@@ -32,10 +51,25 @@ from .status import (
     END_OF_ARM_JOINTS,
     STEPPER_DEVICES,
     check_end_of_arm,
+    effort_constants,
     joint_specs,
     model_from_params,
+    servo_ranges,
     stepper_moving,
 )
+
+_TWO_PI = 2.0 * math.pi
+#: The steppers whose ``runstop_on`` must clear after a run-stop reset (robot attribute paths).
+_STEPPERS: tuple[tuple[str, ...], ...] = (("lift", "motor"), ("arm", "motor"), ("base", "left_wheel"),
+                                          ("base", "right_wheel"))
+
+
+def wrap_to_pi(angle: float) -> float:
+    """``angle`` (rad) mapped into (-π, π]."""
+    a = math.fmod(float(angle) + math.pi, _TWO_PI)
+    if a <= 0.0:
+        a += _TWO_PI
+    return a - math.pi
 
 
 class Clock(Protocol):
@@ -138,7 +172,10 @@ class StretchBodyDriver(StretchDriver):
         if not call_stretch_body("Robot.is_homed", robot.is_homed):  # type: ignore[attr-defined]
             raise DriverError("the robot is not homed: run stretch_robot_home.py (or robot.home()) first; "
                               "stretch_body ignores motion commands to joints that are not homed")
-        self.joint_specs = joint_specs(self.model_name, robot.lift.params, robot.arm.params)  # type: ignore[attr-defined]
+        self.joint_specs = joint_specs(self.model_name, robot.lift.params, robot.arm.params,  # type: ignore[attr-defined]
+                                       servo_ranges(robot.end_of_arm))  # type: ignore[attr-defined]
+        #: the robot's own stepper constants (:class:`~robot_io.specs.EffortConstants`)
+        self.effort_constants = effort_constants(robot.lift, robot.arm)  # type: ignore[attr-defined]
         self._legacy = {
             "lift": LegacyForceModel.from_params(robot.lift.params, LIFT_FORCE_N_PER_A),  # type: ignore[attr-defined]
             "arm": LegacyForceModel.from_params(robot.arm.params, ARM_FORCE_N_PER_A),  # type: ignore[attr-defined]
@@ -150,7 +187,13 @@ class StretchBodyDriver(StretchDriver):
         base = raw["base"]
         self._odom = (float(base["x"]), float(base["y"]))
         self._travel = float(base["x"])  # base_x: distance driven along the heading
+        self._theta_raw = float(base["theta"])  # stretch_body's heading, wrapped to [0, 2π)
+        self._theta = wrap_to_pi(self._theta_raw)  # the driver's continuous base_theta
         self._pending: dict[str, tuple[float | None, float]] = {}
+        # The base's wheels run one command: which base joint holds it, and the velocities in
+        # effect when it is a velocity command (base_x m/s, base_theta rad/s).
+        self._base_owner: str | None = None
+        self._base_velocity: dict[str, float] | None = None
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -235,6 +278,10 @@ class StretchBodyDriver(StretchDriver):
             elif now - seen[1] > self.config.stale_after_s:
                 raise self._lost(f"the {name} status has not changed for {now - seen[1]:.2f} s "
                                  f"(limit {self.config.stale_after_s} s)")
+        theta = float(raw["base"]["theta"])
+        if hasattr(self, "_theta"):  # unwrap: stretch_body's heading is wrapped to [0, 2π)
+            self._theta += wrap_to_pi(theta - self._theta_raw)
+        self._theta_raw = theta
         return raw
 
     def _get_status(self) -> RobotStatus:
@@ -247,7 +294,7 @@ class StretchBodyDriver(StretchDriver):
         wheels_moving = stepper_moving(base["left_wheel"]) or stepper_moving(base["right_wheel"])
         values = {
             "base_x": (self._travel, float(base["x_vel"]), wheels_moving),
-            "base_theta": (theta, float(base["theta_vel"]), wheels_moving),
+            "base_theta": (self._theta, float(base["theta_vel"]), wheels_moving),
             "lift": (float(raw["lift"]["pos"]), float(raw["lift"]["vel"]), stepper_moving(raw["lift"]["motor"])),
             "arm": (float(raw["arm"]["pos"]), float(raw["arm"]["vel"]), stepper_moving(raw["arm"]["motor"])),
         }
@@ -263,7 +310,8 @@ class StretchBodyDriver(StretchDriver):
             pos, vel, moving = values[joint]
             joints[joint] = JointState(pos, vel, moving or self._settling(joint, pos, now, raw))
         conversion = grip.get("gripper_conversion") or {}
-        aperture = float(conversion.get("aperture_m", gripper_aperture_m(float(grip["pos_pct"]))))
+        # GripperConversion.robotis_to_aperture is linear in pct and goes negative when squeezed
+        aperture = max(0.0, float(conversion.get("aperture_m", gripper_aperture_m(float(grip["pos_pct"])))))
         forces = legacy_forces(raw, self._legacy)
         return RobotStatus(
             time=now,
@@ -310,6 +358,23 @@ class StretchBodyDriver(StretchDriver):
                 pass
             raise
 
+    def _refuse_if_runstopped(self, joint: str) -> None:
+        """Refuse a command while run-stopped (the base class) or to a joint that is not homed:
+        stretch_body drops a stepper command without ``pos_calibrated`` (PrismaticJoint.move_to/
+        move_by/set_velocity) and a servo command without ``is_calibrated`` (DynamixelHelloXL430,
+        when its ``req_calibration`` is set), silently, so the driver raises instead."""
+        super()._refuse_if_runstopped(joint)
+        if joint in ("lift", "arm"):
+            homed = bool(self._read_status()[joint]["motor"].get("pos_calibrated"))
+        elif joint in END_OF_ARM_JOINTS:
+            servo = self.robot.end_of_arm.get_joint(END_OF_ARM_JOINTS[joint])  # type: ignore[attr-defined]
+            homed = not (servo.params.get("req_calibration", 1) and not servo.is_calibrated)
+        else:
+            homed = True  # the base needs no homing
+        if not homed:
+            raise DriverError(f"{joint} is not homed (stretch_body would ignore the command): run "
+                              "stretch_robot_home.py (or robot.home()) first")
+
     def _move_to(self, joint: str, position: float, speed: float, accel: float) -> None:
         r = self.robot
         if joint in ("lift", "arm"):
@@ -342,13 +407,56 @@ class StretchBodyDriver(StretchDriver):
             self._eoa("move_by", joint, d, v, a)
         self._pending[joint] = (target, self.now())
 
+    # ------------------------------------------------------------------ the base's one command
+    def _base_busy(self, joint: str) -> bool:
+        """Whether the other base joint than ``joint`` still moves under its own command."""
+        other = "base_theta" if joint == "base_x" else "base_x"
+        if self._base_velocity is not None and self._base_velocity[other] != 0.0:
+            return True
+        if self._base_owner != other:
+            return False
+        pending = self._pending.get(other)
+        if pending is not None and self.now() - pending[1] <= self.config.settle_s:
+            return True
+        base = self._read_status()["base"]
+        return stepper_moving(base["left_wheel"]) or stepper_moving(base["right_wheel"])
+
+    def _refuse_base_mix(self, joint: str) -> None:
+        other = "base_theta" if joint == "base_x" else "base_x"
+        if self._base_busy(joint):
+            raise DriverError(
+                f"{joint}: {other} is still moving under its own command, and stretch_body drives both wheels "
+                f"with one command (a {joint} command would replace the {other} one); wait_until_stopped() or "
+                "stop() first (two base velocities are composed: set_velocity on both)")
+
     def _move_base_by(self, joint: str, delta: float, speed: float, accel: float) -> None:
+        self._refuse_base_mix(joint)
         base = self.robot.base  # type: ignore[attr-defined]
         if joint == "base_x":
             self._command("base.translate_by", base.translate_by, x_m=delta, v_m=speed, a_m=accel)
         else:
             self._command("base.rotate_by", base.rotate_by, x_r=delta, v_r=speed, a_r=accel)
         self._push()
+        self._base_owner, self._base_velocity = joint, None
+
+    def _set_base_velocity(self, joint: str, velocity: float, accel: float) -> None:
+        base = self.robot.base  # type: ignore[attr-defined]
+        other = "base_theta" if joint == "base_x" else "base_x"
+        if self._base_velocity is not None and self._base_busy(joint):
+            # both base joints under velocity: Base.set_velocity turns (v, w) into the wheel speeds
+            velocities = {**self._base_velocity, joint: velocity}
+            self._command("base.set_velocity", base.set_velocity, velocities["base_x"], velocities["base_theta"],
+                          a=accel)
+            self._push()
+            self._base_owner, self._base_velocity = joint, velocities
+            return
+        self._refuse_base_mix(joint)
+        if joint == "base_x":
+            self._command("base.set_translate_velocity", base.set_translate_velocity, v_m=velocity, a_m=accel)
+        else:
+            self._command("base.set_rotational_velocity", base.set_rotational_velocity, v_r=velocity, a_r=accel)
+        self._push()
+        self._base_owner, self._base_velocity = joint, {joint: velocity, other: 0.0}
 
     def _eoa(self, method: str, joint: str, value: float, speed: float, accel: float) -> None:
         """An end-of-arm command; the gripper's speeds go from pct/s to the servo's rad/s."""
@@ -364,27 +472,38 @@ class StretchBodyDriver(StretchDriver):
             dev = getattr(r, joint)
             self._command(f"{joint}.set_velocity", dev.set_velocity, v_m=velocity, a_m=accel)
             self._push()
-        elif joint == "base_x":
-            self._command("base.set_translate_velocity", r.base.set_translate_velocity, v_m=velocity, a_m=accel)  # type: ignore[attr-defined]
-            self._push()
-        elif joint == "base_theta":
-            self._command("base.set_rotational_velocity", r.base.set_rotational_velocity, v_r=velocity, a_r=accel)  # type: ignore[attr-defined]
-            self._push()
-        else:
+        elif joint in ("base_x", "base_theta"):
+            self._set_base_velocity(joint, velocity, accel)
+        else:  # the wrist (the library gives the gripper no velocity command)
             name = END_OF_ARM_JOINTS[joint]
             self._command(f"end_of_arm.set_velocity({name!r})", r.end_of_arm.set_velocity, name, velocity, a_r=accel)  # type: ignore[attr-defined]
         self._pending[joint] = (None, self.now())
 
     def _send_stop(self) -> None:
-        """A zero increment to every joint: each motion generator brakes where it is."""
+        """Halt every joint where it is, each the way its stretch_body class really halts."""
         self._pending.clear()
+        self._base_owner, self._base_velocity = None, None
         r = self.robot
+        # PrismaticJoint.move_by / Base.translate_by: MODE_POS_TRAJ_INCR with a zero increment; the
+        # stepper firmware brakes where it is (one command drives both wheels)
         call_stretch_body("lift.move_by", r.lift.move_by, x_m=0.0)  # type: ignore[attr-defined]
         call_stretch_body("arm.move_by", r.arm.move_by, x_m=0.0)  # type: ignore[attr-defined]
         call_stretch_body("base.translate_by", r.base.translate_by, x_m=0.0)  # type: ignore[attr-defined]
         self._push()
-        for name in END_OF_ARM_JOINTS.values():
-            call_stretch_body(f"end_of_arm.move_by({name!r})", r.end_of_arm.move_by, name, 0.0)  # type: ignore[attr-defined]
+        eoa = r.end_of_arm  # type: ignore[attr-defined]
+        for joint, name in END_OF_ARM_JOINTS.items():
+            if joint == "gripper":
+                # StretchGripper.move_by pulls its status and moves to pos_pct + 0: where it is
+                call_stretch_body("end_of_arm.move_by('stretch_gripper')", eoa.move_by, name, 0.0)
+                continue
+            servo = eoa.get_joint(name)
+            # DynamixelHelloXL430.move_by ignores |step| <= 2e-5 rad; quick_stop (torque off, on) is
+            # what stretch_body's own collision stop uses: the servo holds where it is
+            call_stretch_body(f"{name}.quick_stop", servo.quick_stop)
+            if getattr(servo, "in_vel_mode", False):
+                # velocity mode keeps its goal velocity: move_to goes back to position mode
+                # (enable_pos) and holds the last read position
+                call_stretch_body(f"end_of_arm.move_to({name!r})", eoa.move_to, name, float(servo.status["pos"]))
 
     def _stop(self) -> None:
         self._send_stop()
@@ -408,14 +527,42 @@ class StretchBodyDriver(StretchDriver):
         call_stretch_body("pimu.runstop_event_trigger", pimu.runstop_event_trigger)
         self._push()
         self._pending.clear()
+        self._base_owner, self._base_velocity = None, None
         self._await_runstop(True, "runstop()")
 
+    def _still_runstopped(self) -> list[str]:
+        """The devices that do not accept commands yet after a run-stop reset: a stepper whose
+        status still reads ``runstop_on`` (its firmware follows the pimu's line) and a servo
+        whose ``was_runstopped`` stretch_body's sentry has not cleared yet (until then
+        DynamixelHelloXL430.move_to/move_by/set_velocity return without a word)."""
+        raw = self._read_status()
+        waiting = []
+        for device, motor in _STEPPERS:
+            if raw[device][motor].get("runstop_on"):
+                waiting.append(f"{device}.{motor}" if device == "base" else device)
+        eoa = self.robot.end_of_arm  # type: ignore[attr-defined]
+        for name in END_OF_ARM_JOINTS.values():
+            if getattr(eoa.get_joint(name), "was_runstopped", False):
+                waiting.append(name)
+        return waiting
+
     def reset_runstop(self) -> None:
-        """Release the run-stop (``pimu.runstop_event_reset()``) and wait for the pimu's status."""
+        """Release the run-stop (``pimu.runstop_event_reset()``) and wait, up to
+        ``runstop_confirm_s``, until the pimu, every stepper and every servo accept commands."""
         pimu = self.robot.pimu  # type: ignore[attr-defined]
         call_stretch_body("pimu.runstop_event_reset", pimu.runstop_event_reset)
         self._push()
         self._await_runstop(False, "reset_runstop()")
+        deadline = self.now() + self.config.runstop_confirm_s
+        while True:
+            waiting = self._still_runstopped()
+            if not waiting:
+                return
+            if self.now() >= deadline:
+                raise RobotConnectionError(
+                    f"reset_runstop(): {', '.join(waiting)} still run-stopped {self.config.runstop_confirm_s} s after "
+                    "the pimu released (stretch_body's sentry thread re-enables the servos: is use_sentry on?)")
+            self._clock.sleep(0.02)
 
     # ------------------------------------------------------------------ time, camera, sensor
     def now(self) -> float:

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Mapping
 
-from ..specs import stretch_joint_specs
+from ..specs import EffortConstants, stretch_joint_specs
 from ..types import DriverError, JointSpec
 
 #: stretch_body's ``robot.params['model_name']`` for each model the library knows.
@@ -66,13 +66,58 @@ def _narrowed(spec: JointSpec, params: Mapping[str, object]) -> JointSpec:
                    default_speed=min(spec.default_speed, max_v), default_accel=min(spec.default_accel, max_a))
 
 
-def joint_specs(model: str, lift_params: Mapping[str, object], arm_params: Mapping[str, object]) -> dict[str, JointSpec]:
+def _within(spec: JointSpec, lo: float, hi: float) -> JointSpec:
+    """``spec`` with its range narrowed to ``[lo, hi]`` (the robot's own soft limits)."""
+    lower, upper = max(spec.lower, min(lo, hi)), min(spec.upper, max(lo, hi))
+    if not lower < upper:
+        raise DriverError(f"the robot's {spec.name} range [{lo:g}, {hi:g}] does not overlap the library's "
+                          f"[{spec.lower:g}, {spec.upper:g}] {spec.unit}")
+    return replace(spec, lower=lower, upper=upper)
+
+
+def joint_specs(model: str, lift_params: Mapping[str, object], arm_params: Mapping[str, object],
+                ranges: Mapping[str, tuple[float, float]] | None = None) -> dict[str, JointSpec]:
     """The library's limits for ``model``, the lift's and arm's narrowed to the robot's params
-    (``range_m``, ``motion.max.vel_m``/``accel_m``) where those are tighter."""
+    (``range_m``, ``motion.max.vel_m``/``accel_m``) where those are tighter, and each joint named in
+    ``ranges`` (library joint name -> (low, high) in its unit: rad for the wrist, pct for the
+    gripper) narrowed to that range: the robot's own soft motion limits for its model."""
     specs = stretch_joint_specs(model)
     specs["lift"] = _narrowed(specs["lift"], lift_params)
     specs["arm"] = _narrowed(specs["arm"], arm_params)
+    for joint, (lo, hi) in (ranges or {}).items():
+        specs[joint] = _within(specs[joint], float(lo), float(hi))
     return specs
+
+
+def servo_ranges(end_of_arm: object) -> dict[str, tuple[float, float]]:
+    """The wrist's and gripper's ranges from their own servos' soft motion limits
+    (``DynamixelHelloXL430.get_soft_motion_limits()``, world rad from the model's ``range_t``,
+    ``zero_t``, ``gr`` and polarity); the gripper's turned into pct with its
+    ``world_rad_to_pct`` (SE3 -100..about 178 pct, RE1/RE2 -100..about 54 pct)."""
+    out: dict[str, tuple[float, float]] = {}
+    for joint, name in END_OF_ARM_JOINTS.items():
+        servo = end_of_arm.get_joint(name)  # type: ignore[attr-defined]
+        lo, hi = (float(v) for v in servo.get_soft_motion_limits())
+        if joint == "gripper":
+            lo, hi = float(servo.world_rad_to_pct(lo)), float(servo.world_rad_to_pct(hi))
+        out[joint] = (min(lo, hi), max(lo, hi))
+    return out
+
+
+def effort_constants(lift: object, arm: object) -> EffortConstants:
+    """The robot's own stepper constants from its lift and arm devices: ``motor.gains['iMax_pos']``
+    (A, what ``Stepper.current_to_effort_pct`` divides by), ``params['i_feedforward']`` (A) and
+    ``params['force_N_per_A']`` (N per A)."""
+    try:
+        return EffortConstants(
+            lift_i_max_a=float(lift.motor.gains["iMax_pos"]),  # type: ignore[attr-defined]
+            arm_i_max_a=float(arm.motor.gains["iMax_pos"]),  # type: ignore[attr-defined]
+            lift_i_feedforward_a=float(lift.params.get("i_feedforward", 0.0)),  # type: ignore[attr-defined]
+            lift_force_n_per_a=float(lift.params["force_N_per_A"]),  # type: ignore[attr-defined]
+            arm_force_n_per_a=float(arm.params["force_N_per_A"]),  # type: ignore[attr-defined]
+        )
+    except (KeyError, AttributeError, ValueError) as exc:
+        raise DriverError(f"the robot's lift/arm parameters give no effort constants ({type(exc).__name__}: {exc})") from None
 
 
 def stepper_moving(motor: Mapping[str, object]) -> bool:

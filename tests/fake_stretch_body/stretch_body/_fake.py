@@ -14,12 +14,21 @@ from typing import Any
 
 from robot_io import MockConfig, MockStretch
 
-#: Per model: stretch_body's model name, default tool, stepper iMax (A) and lift feed-forward (A).
+#: Per model (stretch_body 0.7.31's robot_params_SE3/RE2V0/RE1V0): model name, default tool, the
+#: steppers' ``gains.iMax_pos`` (A; ``iMax_neg`` is its negative), the lift's ``i_feedforward`` (A)
+#: and the gripper servo's ``range_t``/``zero_t`` (ticks; its pct range follows from them).
 MODELS: dict[str, dict[str, Any]] = {
-    "SE3": {"model_name": "SE3", "tool": "eoa_wrist_dw3_tool_sg3", "i_max": 4.4, "lift_i_ff": 1.2},
-    "RE2": {"model_name": "RE2V0", "tool": "tool_stretch_dex_wrist", "i_max": 4.35, "lift_i_ff": 1.2},
-    "RE1": {"model_name": "RE1V0", "tool": "tool_stretch_dex_wrist", "i_max": 3.2, "lift_i_ff": 0.54},
+    "SE3": {"model_name": "SE3", "tool": "eoa_wrist_dw3_tool_sg3", "lift_i_ff": 1.2,
+            "i_max": {"lift": 4.4, "arm": 4.4, "wheel": 4.4}, "gripper_range_t": (0, 9102), "gripper_zero_t": 3279},
+    "RE2": {"model_name": "RE2V0", "tool": "tool_stretch_dex_wrist", "lift_i_ff": 1.2,
+            "i_max": {"lift": 4.35, "arm": 4.35, "wheel": 4.35}, "gripper_range_t": (0, 8022), "gripper_zero_t": 5212},
+    "RE1": {"model_name": "RE1V0", "tool": "tool_stretch_dex_wrist", "lift_i_ff": 0.54,
+            "i_max": {"lift": 3.2, "arm": 3.2, "wheel": 2.8}, "gripper_range_t": (0, 8022), "gripper_zero_t": 5212},
 }
+#: After a run-stop reset: the steppers' status clears ``runstop_on`` at their next pull (25 Hz
+#: thread), the servos' ``was_runstopped`` at the next sentry step (SystemMonitorThread, downrated).
+STEPPER_RELEASE_S = 0.04
+SENTRY_RELEASE_S = 0.2
 #: Tools and the end-of-arm joints each one has (stretch_body's ``supported_eoa``).
 TOOL_JOINTS: dict[str, list[str]] = {
     "tool_stretch_gripper": ["stretch_gripper", "wrist_yaw"],
@@ -93,6 +102,7 @@ class Backend:
             kwargs.setdefault("config", MockConfig(model=s.model))
             self.sim = MockStretch(**kwargs)
         self.runstop = False
+        self.reset_at = -1.0  # sim time of the last run-stop reset
         self.stalled = False  # the status thread stopped: timestamps freeze
         self.disconnected: BaseException | None = None  # get_status raises this
         self.stamp = 0.0
@@ -103,6 +113,14 @@ class Backend:
         if not self.stalled:
             self.stamp = self.sim.now()
         return self.stamp
+
+    def stepper_runstopped(self) -> bool:
+        """A stepper's ``runstop_on``: the pimu's line, held until the next status after a reset."""
+        return self.runstop or self.sim.now() < self.reset_at + STEPPER_RELEASE_S
+
+    def servo_runstopped(self) -> bool:
+        """A servo's ``was_runstopped`` (DynamixelHelloXL430.step_sentry follows the pimu late)."""
+        return self.runstop or self.sim.now() < self.reset_at + SENTRY_RELEASE_S
 
     # test hooks
     def stall_status(self) -> None:

@@ -18,12 +18,19 @@ class DynamixelHelloXL430(Device):
         self.chain = chain
         self.usb = usb
         self.hw_valid = True
-        self.was_runstopped = False
+        self.is_calibrated = _fake.settings().homed  # startup(): motor.is_calibrated()
+        self.in_vel_mode = False
+        self.params = {'req_calibration': 1, 'enable_runstop': 1}
         self.status = {'timestamp_pc': 0, 'comm_errors': 0, 'pos': 0.0, 'vel': 0.0, 'effort': 0.0, 'temp': 30.0,
                        'shutdown': 0, 'hardware_error': 0, 'input_voltage_error': False,
                        'overheating_error': False, 'motor_encoder_error': False, 'electrical_shock_error': False,
                        'overload_error': False, 'stalled': False, 'stall_overload': False, 'pos_ticks': 0,
                        'vel_ticks': 0, 'effort_ticks': 0, 'watchdog_errors': 0}
+
+    @property
+    def was_runstopped(self):
+        """step_sentry sets it from the pimu's runstop_event, a sentry step late after a reset."""
+        return self._backend.servo_runstopped()
 
     @property
     def _joint(self):
@@ -51,8 +58,12 @@ class DynamixelHelloXL430(Device):
         return value
 
     def _blocked(self):
-        """stretch_body returns silently while run-stopped or without hardware."""
-        return self._backend.runstop or not self.hw_valid
+        """stretch_body returns silently while run-stopped (was_runstopped), without hardware, or
+        (move_to, set_velocity) before homing when req_calibration is set."""
+        return self.was_runstopped or not self.hw_valid
+
+    def _uncalibrated(self):
+        return self.params['req_calibration'] and not self.is_calibrated
 
     def _speeds(self, v, a):
         spec = self._backend.sim.spec(self._joint)
@@ -61,28 +72,42 @@ class DynamixelHelloXL430(Device):
         return v, a
 
     def move_to(self, x_des, v_des=None, a_des=None):
-        if self._blocked():
+        # DynamixelHelloXL430.move_to: dropped while run-stopped or not calibrated; leaves
+        # velocity mode (enable_pos); clipped to the soft limits; the goal position is written
+        if self._blocked() or self._uncalibrated():
             return
+        self.in_vel_mode = False
         sim = self._backend.sim
         spec = sim.spec(self._joint)
-        target = min(max(spec.lower, self._from_servo(x_des)), spec.upper)
+        lo, hi = self.get_soft_motion_limits()
+        target = min(max(spec.lower, self._from_servo(min(max(lo, x_des), hi))), spec.upper)
         sim.move_to(self._joint, target, *self._speeds(v_des, a_des))
 
     def move_by(self, x_des, v_des=None, a_des=None):
+        # DynamixelHelloXL430.move_by: a step of 2e-5 rad or less does nothing at all ("avoid
+        # drift"); otherwise move_to(present position + step)
         if self._blocked():
             return
-        sim = self._backend.sim
-        if x_des == 0.0:  # a zero step: hold where it is now
-            sim._joints[self._joint].brake()
-            return
-        self.move_to(self.status['pos'] + x_des, v_des, a_des)
+        if abs(x_des) > 0.00002:
+            self.move_to(self.status['pos'] + x_des, v_des, a_des)
 
     def set_velocity(self, v_des, a_des=None):
-        if self._blocked():
+        # DynamixelHelloXL430.set_velocity: velocity mode (enable_velocity_ctrl), clipped to the max
+        if self._blocked() or self._uncalibrated():
             return
+        self.in_vel_mode = True
         sim = self._backend.sim
         spec = sim.spec(self._joint)
-        sim.set_velocity(self._joint, max(-spec.max_speed, min(spec.max_speed, v_des)), self._speeds(None, a_des)[1])
+        v = self._from_servo(v_des, rate=True)
+        sim.set_velocity(self._joint, max(-spec.max_speed, min(spec.max_speed, v)), self._speeds(None, a_des)[1])
+
+    def quick_stop(self):
+        # DynamixelHelloXL430.quick_stop: torque off and on; the servo holds where it is (a servo
+        # in velocity mode keeps its goal velocity, so this fake brakes only in position mode)
+        if not self.hw_valid:
+            return
+        if not self.in_vel_mode:
+            self._backend.sim._joints[self._joint].brake()
 
     def get_soft_motion_limits(self):
         spec = self._backend.sim.spec(self._joint)

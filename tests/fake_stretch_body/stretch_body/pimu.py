@@ -33,6 +33,8 @@ class Pimu(Device):
             return
         b = self._backend
         b.runstop = trigger
+        if not trigger:
+            b.reset_at = b.sim.now()
         if trigger:
             b.sim.runstop()
         else:

@@ -16,7 +16,8 @@ class PrismaticJoint(Device):
         self._backend = _fake.current()
         model = self._backend.model
         self.motor = Stepper(usb=usb or '/dev/hello-motor-' + name, name='hello-motor-' + name)
-        self.motor.params = {'i_max': model['i_max']}
+        self.motor._fake_set_i_max(model['i_max'][name])
+        self.motor.status['pos_calibrated'] = _fake.settings().homed
         self.status = {'timestamp_pc': 0, 'pos': 0.0, 'vel': 0.0, 'force': 0.0, 'motor': self.motor.status}
         spec = self._backend.sim.spec(name)
         self.params = {
@@ -40,7 +41,7 @@ class PrismaticJoint(Device):
         j = st.joints[self.name]
         k = _M_PER_MOTOR_RAD[self.name]
         self.motor._fake_update(j.position / k, j.velocity / k, st.efforts[self.name + '_effort'], j.moving,
-                                self._backend.runstop, sim.now())
+                                self._backend.stepper_runstopped(), sim.now())
         self.status['timestamp_pc'] = self._backend.timestamp()
         self.status['pos'] = j.position
         self.status['vel'] = j.velocity
@@ -51,6 +52,11 @@ class PrismaticJoint(Device):
         if contact_thresh_pos_N is not None or contact_thresh_neg_N is not None:
             _fake.deprecated_contact_exit(self.name)
 
+    def _calibrated(self, req_calibration):
+        """PrismaticJoint.move_to/move_by/set_velocity: without pos_calibrated a command is logged
+        ('Lift not calibrated') and dropped."""
+        return not req_calibration or self.motor.status['pos_calibrated']
+
     def _speeds(self, v_m, a_m):
         m = self.params['motion']
         v = m['default']['vel_m'] if v_m is None else min(abs(v_m), m['max']['vel_m'])
@@ -60,23 +66,29 @@ class PrismaticJoint(Device):
     def move_to(self, x_m, v_m=None, a_m=None, stiffness=None, contact_thresh_pos_N=None, contact_thresh_neg_N=None,
                 req_calibration=True, contact_thresh_pos=None, contact_thresh_neg=None):
         self._check(contact_thresh_pos_N, contact_thresh_neg_N)
+        if not self._calibrated(req_calibration):
+            return
         lo, hi = self.params['range_m']
         self._queued = ('pos', min(max(lo, x_m), hi)) + self._speeds(v_m, a_m)
 
     def move_by(self, x_m, v_m=None, a_m=None, stiffness=None, contact_thresh_pos_N=None, contact_thresh_neg_N=None,
                 req_calibration=True, contact_thresh_pos=None, contact_thresh_neg=None):
         self._check(contact_thresh_pos_N, contact_thresh_neg_N)
+        if not self._calibrated(req_calibration):
+            return
         self._queued = ('incr', x_m) + self._speeds(v_m, a_m)
 
     def set_velocity(self, v_m, a_m=None, stiffness=None, contact_thresh_pos_N=None, contact_thresh_neg_N=None,
                      req_calibration=True, contact_thresh_pos=None, contact_thresh_neg=None):
         self._check(contact_thresh_pos_N, contact_thresh_neg_N)
+        if not self._calibrated(req_calibration):
+            return
         top = self.params['motion']['max']['vel_m']
         self._queued = ('vel', max(-top, min(top, v_m)), self._speeds(None, a_m)[1])
 
     def push_command(self):
         cmd, self._queued = self._queued, None
-        if cmd is None or self._backend.runstop:  # the firmware ignores motion while run-stopped
+        if cmd is None or self._backend.stepper_runstopped():  # the firmware ignores motion while run-stopped
             return
         apply_stepper_command(self._backend.sim, self.name, cmd)
 

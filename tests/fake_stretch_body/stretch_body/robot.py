@@ -76,7 +76,12 @@ class Robot(Device):
             self.devices[name].push_command()
 
     def is_homed(self):
-        return _fake.settings().homed
+        # Robot.is_homed: lift and arm pos_calibrated, and every servo with req_calibration calibrated
+        ready = self.lift.motor.status['pos_calibrated'] and self.arm.motor.status['pos_calibrated']
+        for j in self.end_of_arm.joints:
+            m = self.end_of_arm.motors[j]
+            ready = ready and not (m.params['req_calibration'] and not m.is_calibrated)
+        return ready
 
     def is_calibrated(self):
         return self.is_homed()

@@ -19,6 +19,7 @@ class Stepper(Device):
         Device.__init__(self, name)
         self.usb = usb
         self.hw_valid = True
+        self.gains = {'iMax_pos': 4.4, 'iMax_neg': -4.4}
         self.status = {
             'mode': 0, 'effort_ticks': 0, 'effort_pct': 0.0, 'current': 0.0, 'pos': 0.0, 'vel': 0.0,
             'err': 0.0, 'diag': 0, 'timestamp': 0.0, 'debug': 0, 'guarded_event': 0, 'transport': {},
@@ -30,12 +31,20 @@ class Stepper(Device):
             'waypoint_traj': {'state': 'idle', 'setpoint': None, 'segment_id': 0}, 'voltage': 12.0,
         }
 
+    def _fake_set_i_max(self, i_max):
+        """Fake only: the stepper's ``gains`` (stretch_body copies them from its params)."""
+        self.gains = {'iMax_pos': i_max, 'iMax_neg': -i_max}
+
+    # mirrors Stepper.current_to_effort_pct / effort_pct_to_current: iMax_pos and iMax_neg
     def current_to_effort_pct(self, i_A):
-        i_max = self.params['i_max']
-        return 100.0 * max(-1.0, min(1.0, i_A / i_max))
+        if i_A > 0:
+            return 100 * max(0.0, min(1.0, i_A / self.gains['iMax_pos']))
+        return 100 * min(0.0, max(-1.0, i_A / abs(self.gains['iMax_neg'])))
 
     def effort_pct_to_current(self, e_pct):
-        return e_pct / 100.0 * self.params['i_max']
+        if e_pct > 0:
+            return min(1.0, e_pct / 100.0) * self.gains['iMax_pos']
+        return max(-1.0, e_pct / 100.0) * abs(self.gains['iMax_neg'])
 
     def _fake_update(self, pos_rad, vel_rad, effort_pct, moving, runstop, t):
         """Fill the status from the simulation (fake only)."""

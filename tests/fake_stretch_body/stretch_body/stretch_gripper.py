@@ -1,7 +1,6 @@
 """The gripper: positions in pct (-100 squeezed, 0 fingertips touching), speeds in the servo's rad/s."""
 
-from robot_io.specs import gripper_aperture_m
-
+from . import _fake
 from .dynamixel_hello_XL430 import DynamixelHelloXL430
 
 #: servo rad per gripper pct (linear, as stretch_body's pct_to_world_rad is)
@@ -14,7 +13,14 @@ class StretchGripper(DynamixelHelloXL430):
         self.status['pos_pct'] = 0.0
         self.status['gripper_conversion'] = {'aperture_m': 0.0, 'finger_rad': 0.0, 'finger_effort': 0.0,
                                              'finger_vel': 0.0}
-        self.poses = {'zero': 0, 'open': 100.0, 'close': -100}
+        model = _fake.current().model
+        r0, r1 = model['gripper_range_t']
+        # StretchGripper.pct_max_open: world_rad_to_pct of range_t[1] (SE3 ~178, RE1/RE2 ~54 pct)
+        self.pct_max_open = r1 * 100.0 / (model['gripper_zero_t'] - r0) - 100.0
+        self.poses = {'zero': 0, 'open': self.pct_max_open, 'close': -100}
+        # GripperConversion params (the same on SE3, RE2 and RE1)
+        self._conversion = {'open_aperture_m': 0.09, 'closed_aperture_m': 0.0, 'open_robotis': 70.0,
+                            'closed_robotis': 0.0, 'finger_length_m': 0.171}
 
     def pct_to_world_rad(self, pct):
         return (pct + 100.0) * _RAD_PER_PCT
@@ -32,19 +38,23 @@ class StretchGripper(DynamixelHelloXL430):
         DynamixelHelloXL430._fake_pull(self, st)
         pct = st.position('gripper')
         self.status['pos_pct'] = pct
-        self.status['gripper_conversion'] = {'aperture_m': gripper_aperture_m(pct), 'finger_rad': self.status['pos'],
-                                             'finger_effort': self.status['effort'], 'finger_vel': self.status['vel']}
+        # GripperConversion.get_status: linear in pct, negative when squeezed (no clipping)
+        c = self._conversion
+        slope = (c['open_aperture_m'] - c['closed_aperture_m']) / (c['open_robotis'] - c['closed_robotis'])
+        aperture = slope * (pct - c['closed_robotis']) + c['closed_aperture_m']
+        self.status['gripper_conversion'] = {'aperture_m': aperture,
+                                             'finger_rad': aperture / 2.0 / c['finger_length_m'],
+                                             'finger_effort': self.status['effort'],
+                                             'finger_vel': slope * self.status['vel'] / 2.0}
+
+    def get_soft_motion_limits(self):
+        # the hard limits from range_t, in world rad
+        return [self.pct_to_world_rad(-100.0), self.pct_to_world_rad(self.pct_max_open)]
 
     def move_to(self, pct, v_r=None, a_r=None):
         DynamixelHelloXL430.move_to(self, self.pct_to_world_rad(pct), v_r, a_r)
 
     def move_by(self, delta_pct, v_r=None, a_r=None):
-        if self._blocked():
-            return
-        if delta_pct == 0.0:
-            self._backend.sim._joints['gripper'].brake()
-            return
+        # StretchGripper.move_by: pull_status, then move_to(pos_pct + delta) for any delta, 0 included
+        self.pull_status()
         self.move_to(self.status['pos_pct'] + delta_pct, v_r, a_r)
-
-    def set_velocity(self, v_des, a_des=None):
-        raise NotImplementedError('the gripper takes position commands only in this fake')
