@@ -35,7 +35,10 @@ CLASSES: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("stretch_gripper", "StretchGripper", ("__init__", "move_to", "move_by", "set_velocity", "pct_to_world_rad",
                                           "world_rad_to_pct")),
     ("pimu", "Pimu", ("__init__", "runstop_event_trigger", "runstop_event_reset")),
+    ("device", "Device", ("__init__",)),
 )
+#: Methods the driver calls that its list above names on a base class only.
+DRIVER_CALLS: tuple[str, ...] = ("dynamixel_hello_XL430.DynamixelHelloXL430.quick_stop",)
 STEPPER_MODES = ("MODE_SAFETY", "MODE_FREEWHEEL", "MODE_HOLD", "MODE_POS_PID", "MODE_VEL_PID", "MODE_POS_TRAJ",
                  "MODE_VEL_TRAJ", "MODE_CURRENT", "MODE_POS_TRAJ_INCR", "MODE_POS_TRAJ_WAYPOINT")
 #: Imports of stretch_body that need hardware libraries or are not its dependencies here.
@@ -94,12 +97,30 @@ def _fleet(directory: str, real: bool) -> None:
             open(os.path.join(directory, fleet_id, name), "w").close()
 
 
+def _public_methods() -> dict[str, str]:
+    """Every public method (and ``__init__``) of each class in :data:`CLASSES`, inherited ones
+    included: ``module.Class.method`` -> its signature."""
+    out = {}
+    for module, cls, _ in CLASSES:
+        c = getattr(importlib.import_module(f"stretch_body.{module}"), cls)
+        for name, member in inspect.getmembers(c, callable):
+            if (name == "__init__" or not name.startswith("_")) and not inspect.isclass(member):
+                try:
+                    out[f"{module}.{cls}.{name}"] = str(inspect.signature(member))
+                except (TypeError, ValueError):
+                    out[f"{module}.{cls}.{name}"] = "<no signature>"
+    return out
+
+
 def _signatures() -> dict[str, str]:
     out = {}
     for module, cls, methods in CLASSES:
         c = getattr(importlib.import_module(f"stretch_body.{module}"), cls)
         for m in methods:
             out[f"{module}.{cls}.{m}"] = str(inspect.signature(getattr(c, m)))
+    for path in DRIVER_CALLS:
+        module, cls, m = path.split(".")
+        out[path] = str(inspect.signature(getattr(getattr(importlib.import_module(f"stretch_body.{module}"), cls), m)))
     stepper = importlib.import_module("stretch_body.stepper").Stepper
     for mode in STEPPER_MODES:
         out[f"stepper.Stepper.{mode}"] = repr(getattr(stepper, mode))
@@ -142,7 +163,8 @@ def main(argv: list[str]) -> int:
         sys.meta_path.insert(0, _StubFinder())
     _fleet(directory, real)
     origin = importlib.util.find_spec("stretch_body").origin
-    print(json.dumps({"origin": origin, "signatures": _signatures(), "status_keys": _status_keys(real)}))
+    print(json.dumps({"origin": origin, "signatures": _signatures(), "public_methods": _public_methods(),
+                      "status_keys": _status_keys(real)}))
     return 0
 
 

@@ -312,3 +312,10 @@ def test_the_fakes_signatures_and_status_layout_match_the_real_wheel(tmp_path) -
     assert f["origin"].startswith(str(FAKE)) and not r["origin"].startswith(str(FAKE))
     assert f["signatures"] == r["signatures"]
     assert f["status_keys"] == r["status_keys"]
+    # every public method the fake gives a class the driver touches exists in the real wheel with
+    # the same signature (the fake invents no API and no argument)
+    fake_methods, real_methods = f["public_methods"], r["public_methods"]
+    invented = sorted(set(fake_methods) - set(real_methods))
+    assert not invented, f"the fake has methods the real stretch_body lacks: {invented}"
+    differ = {k: (fake_methods[k], real_methods[k]) for k in fake_methods if fake_methods[k] != real_methods[k]}
+    assert not differ, f"fake vs real signatures: {differ}"

@@ -29,6 +29,9 @@ class Base(Device):
                        'translation_force': 0, 'rotation_torque': 0}
         self._queued = None  # the wheels' one pending command
 
+    def startup(self, threaded: bool = True) -> bool:
+        return True
+
     def pull_status(self):
         self._fake_pull(self._backend.sim.get_status())
 

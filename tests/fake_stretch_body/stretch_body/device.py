@@ -9,7 +9,7 @@ class Device:
         self.params = {}
         self.status = {}
 
-    def startup(self, threaded=True):
+    def startup(self, threaded=False):
         return True
 
     def stop(self):

@@ -13,7 +13,7 @@ class DynamixelXChain(Device):
     def add_motor(self, m):
         self.motors[m.name] = m
 
-    def startup(self, threaded=True):
+    def startup(self, threaded=False):
         for name, m in self.motors.items():  # the status fills in at startup (empty before)
             self.status[name] = m.status
         return True

@@ -40,7 +40,13 @@ class DynamixelHelloXL430(Device):
         return {'wrist_yaw': 'yaw_effort', 'wrist_pitch': 'pitch_effort', 'wrist_roll': 'roll_effort',
                 'stretch_gripper': 'gripper_effort'}[self.name]
 
-    def pull_status(self):
+    def startup(self, threaded=False):
+        return True
+
+    def stop(self, close_port=True):
+        pass
+
+    def pull_status(self, data=None):
         self._fake_pull(self._backend.sim.get_status())
 
     def _fake_pull(self, st):

@@ -19,6 +19,9 @@ class EndOfArm(DynamixelXChain):
         for j in self.joints:
             self.add_motor(_CLASSES[j](chain=self, usb=self.usb))
 
+    def startup(self, threaded=True):
+        return DynamixelXChain.startup(self, threaded=threaded)
+
     def get_joint(self, joint_name):
         return self.motors.get(joint_name)
 

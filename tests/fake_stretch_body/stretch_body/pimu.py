@@ -27,7 +27,10 @@ class Pimu(Device):
     def runstop_event_reset(self):
         self._trigger = False
 
-    def push_command(self):
+    def startup(self, threaded=False):
+        return True
+
+    def push_command(self, exiting=False):
         trigger, self._trigger = self._trigger, None
         if trigger is None:
             return
@@ -40,7 +43,7 @@ class Pimu(Device):
         else:
             b.sim.reset_runstop()
 
-    def pull_status(self):
+    def pull_status(self, exiting=False):
         self._fake_pull(None)
 
     def _fake_pull(self, st):

@@ -32,6 +32,9 @@ class PrismaticJoint(Device):
         self.i_feedforward = self.params['i_feedforward']
         self._queued = None
 
+    def startup(self, threaded=True):
+        return True
+
     # --- status
     def pull_status(self):
         self._fake_pull(self._backend.sim.get_status())

@@ -36,6 +36,15 @@ class Stepper(Device):
         self.gains = {'iMax_pos': i_max, 'iMax_neg': -i_max}
 
     # mirrors Stepper.current_to_effort_pct / effort_pct_to_current: iMax_pos and iMax_neg
+    def startup(self, threaded=False):
+        return True
+
+    def push_command(self, exiting=False):
+        pass
+
+    def pull_status(self, exiting=False):
+        pass
+
     def current_to_effort_pct(self, i_A):
         if i_A > 0:
             return 100 * max(0.0, min(1.0, i_A / self.gains['iMax_pos']))

@@ -22,6 +22,12 @@ class StretchGripper(DynamixelHelloXL430):
         self._conversion = {'open_aperture_m': 0.09, 'closed_aperture_m': 0.0, 'open_robotis': 70.0,
                             'closed_robotis': 0.0, 'finger_length_m': 0.171}
 
+    def startup(self, threaded=True):
+        return DynamixelHelloXL430.startup(self, threaded=threaded)
+
+    def pull_status(self, data=None):
+        self._fake_pull(self._backend.sim.get_status())
+
     def pct_to_world_rad(self, pct):
         return (pct + 100.0) * _RAD_PER_PCT
 
