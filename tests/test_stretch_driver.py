@@ -319,3 +319,158 @@ def test_the_fakes_signatures_and_status_layout_match_the_real_wheel(tmp_path) -
     assert not invented, f"the fake has methods the real stretch_body lacks: {invented}"
     differ = {k: (fake_methods[k], real_methods[k]) for k in fake_methods if fake_methods[k] != real_methods[k]}
     assert not differ, f"fake vs real signatures: {differ}"
+
+
+# ------------------------------------------------------------------------------ the real wheel's behaviour
+def test_stop_halts_a_moving_wrist_joint_which_a_zero_step_does_not(fake) -> None:
+    robot = started_robot(fake)
+    driver = driver_around(robot)
+    sim = robot._fake.sim
+    # the fake mirrors DynamixelHelloXL430.move_by: a zero step leaves a yaw move running
+    driver.move_to("wrist_yaw", 3.5, speed=1.0)
+    driver.sleep(0.3)
+    robot.end_of_arm.move_by("wrist_yaw", 0.0)
+    driver.sleep(0.3)
+    assert sim.get_status().is_moving("wrist_yaw")
+    driver.stop()  # quick_stop
+    at_stop = sim.get_status().position("wrist_yaw")
+    driver.sleep(1.0)
+    assert sim.get_status().position("wrist_yaw") == pytest.approx(at_stop, abs=0.15)
+    assert sim.get_status().position("wrist_yaw") < 3.0
+    assert not driver.get_status().is_moving("wrist_yaw")
+    # a servo in velocity mode: quick_stop keeps its goal velocity, the driver's move_to holds it
+    driver.set_velocity("wrist_roll", 0.5)
+    driver.sleep(0.3)
+    driver.stop()
+    driver.sleep(0.3)
+    held = sim.get_status().position("wrist_roll")
+    driver.sleep(1.0)
+    assert sim.get_status().position("wrist_roll") == pytest.approx(held, abs=1e-3)
+    assert not robot.end_of_arm.get_joint("wrist_roll").in_vel_mode
+
+
+def test_base_theta_is_unwrapped_and_turns_the_short_way(fake) -> None:
+    robot = started_robot(fake, mock_kwargs={"seed": 0, "lift": 0.95, "base_theta": 6.2 - 2 * 3.141592653589793})
+    driver = driver_around(robot)
+    assert robot.get_status()["base"]["theta"] == pytest.approx(6.2)  # stretch_body wraps to [0, 2π)
+    assert driver.get_status().position("base_theta") == pytest.approx(6.2 - 2 * 3.141592653589793)
+    driver.move_to("base_theta", 0.1)
+    assert driver.wait_until_stopped(timeout=10.0)
+    sim_theta = robot._fake.sim.get_status().position("base_theta")
+    assert sim_theta == pytest.approx(0.1, abs=0.01)  # +0.18 rad, not -6.1
+    assert robot.get_status()["base"]["theta"] == pytest.approx(0.1, abs=0.01)
+    driver.set_velocity("base_theta", 1.0)
+    driver.sleep(7.0)  # more than a turn
+    driver.stop()
+    driver.wait_until_stopped(timeout=5.0)
+    theta = driver.get_status().position("base_theta")
+    assert theta > 6.5 and theta == pytest.approx(robot._fake.sim.get_status().position("base_theta"), abs=1e-6)
+    assert 0.0 <= robot.get_status()["base"]["theta"] < 6.3
+
+
+def test_base_translation_and_rotation_never_replace_each_other(fake) -> None:
+    robot = started_robot(fake)
+    driver = driver_around(robot)
+    sim = robot._fake.sim
+    # the fake mirrors Base: both wheels take one command, the later replaces the earlier
+    robot.base.set_translate_velocity(0.05)
+    robot.push_command()
+    robot.base.set_rotational_velocity(0.2)
+    robot.push_command()
+    driver.sleep(0.5)
+    assert sim.get_status().velocity("base_x") == pytest.approx(0.0) and sim.get_status().is_moving("base_theta")
+    driver.stop()
+    driver.wait_until_stopped(timeout=5.0)
+    # position commands: refused while the other base joint moves
+    driver.move_by("base_x", 0.1)
+    with pytest.raises(DriverError, match="base_x is still moving.*one command"):
+        driver.move_by("base_theta", 0.2)
+    assert driver.wait_until_stopped(timeout=5.0)
+    driver.move_by("base_theta", 0.2)  # once it stopped, fine
+    assert driver.wait_until_stopped(timeout=5.0)
+    # velocities: composed with Base.set_velocity
+    driver.set_velocity("base_x", 0.05)
+    driver.set_velocity("base_theta", 0.2)
+    driver.sleep(1.0)
+    s = sim.get_status()
+    assert s.velocity("base_x") == pytest.approx(0.05, abs=1e-3) and s.velocity("base_theta") == pytest.approx(0.2, abs=1e-3)
+    with pytest.raises(DriverError, match="base_theta is still moving"):
+        driver.move_by("base_x", 0.1)
+    driver.stop()
+    assert driver.wait_until_stopped(timeout=5.0)
+
+
+def test_reset_runstop_waits_until_every_joint_accepts_commands(fake) -> None:
+    robot = started_robot(fake)
+    sim = robot._fake.sim
+    # the fake mirrors the sentry: right after the pimu's reset a servo command is dropped
+    robot.pimu.runstop_event_trigger()
+    robot.push_command()
+    robot.pimu.runstop_event_reset()
+    robot.push_command()
+    yaw = sim.get_status().position("wrist_yaw")
+    robot.end_of_arm.move_to("wrist_yaw", yaw + 0.5)
+    sim.sleep(0.5)
+    assert sim.get_status().position("wrist_yaw") == pytest.approx(yaw)
+    driver = driver_around(robot)
+    driver.runstop()
+    t0 = driver.now()
+    driver.reset_runstop()
+    assert driver.now() - t0 >= fake.SENTRY_RELEASE_S - 1e-9
+    driver.move_by("wrist_yaw", 0.3)
+    driver.move_by("lift", -0.05)
+    assert driver.wait_until_stopped(timeout=5.0)
+    assert sim.get_status().position("wrist_yaw") == pytest.approx(yaw + 0.3, abs=0.02)
+    assert sim.get_status().position("lift") == pytest.approx(0.9, abs=0.01)
+
+
+def test_a_joint_that_lost_its_homing_refuses_commands(fake) -> None:
+    robot = started_robot(fake)
+    driver = driver_around(robot)
+    robot.lift.motor.status["pos_calibrated"] = False  # e.g. the lift's board rebooted
+    robot.lift.move_to(0.5)  # the fake mirrors PrismaticJoint.move_to: dropped
+    robot.push_command()
+    driver.sleep(0.3)
+    assert not driver.get_status().is_moving("lift")
+    with pytest.raises(DriverError, match="lift is not homed"):
+        driver.move_to("lift", 0.5)
+    robot.end_of_arm.get_joint("wrist_pitch").is_calibrated = False
+    with pytest.raises(DriverError, match="wrist_pitch is not homed"):
+        driver.move_by("wrist_pitch", 0.1)
+    assert not robot.is_homed()
+    driver.move_by("arm", 0.02)  # the others still move
+    assert driver.wait_until_stopped(timeout=5.0)
+
+
+@pytest.mark.parametrize("model, upper", [("SE3", 100.0), ("RE2", 53.91), ("RE1", 53.91)])
+def test_ranges_and_effort_constants_come_from_the_models_params(fake, model, upper) -> None:
+    from robot_io.specs import EFFORT_CONSTANTS
+
+    robot = started_robot(fake, model=model, mock_kwargs={"seed": 0, "lift": 0.95, "config": MockConfig(model=model)})
+    driver = driver_around(robot)
+    assert driver.spec("gripper").upper == pytest.approx(upper, abs=0.01)  # StretchGripper's range_t
+    assert driver.effort_constants == EFFORT_CONSTANTS[model]
+    driver.open_gripper()
+    assert driver.wait_until_stopped(timeout=5.0)
+    assert driver.get_status().position("gripper") == pytest.approx(upper, abs=0.5)
+
+
+def test_effort_to_joint_force_takes_the_models_constants() -> None:
+    from robot_io.specs import EFFORT_CONSTANTS, effort_to_joint_force, joint_force_to_effort
+
+    re1 = EFFORT_CONSTANTS["RE1"]
+    assert (re1.lift_i_max_a, re1.lift_i_feedforward_a) == (3.2, 0.54)
+    assert effort_to_joint_force("lift", 20.0, re1) == pytest.approx(75.0 * (0.54 - 0.2 * 3.2))
+    assert effort_to_joint_force("arm", -10.0, re1) == pytest.approx(55.9 * 0.1 * 3.2)
+    assert effort_to_joint_force("lift", 20.0) == pytest.approx(75.0 * (1.2 - 0.2 * 4.4))  # SE3 by default
+    assert joint_force_to_effort("lift", effort_to_joint_force("lift", 20.0, re1), re1) == pytest.approx(20.0)
+
+
+def test_a_squeezing_gripper_reports_no_negative_aperture(fake) -> None:
+    robot = started_robot(fake)
+    driver = driver_around(robot)
+    driver.move_to("gripper", -50.0)
+    driver.wait_until_stopped(timeout=5.0)
+    raw = robot.get_status()["end_of_arm"]["stretch_gripper"]["gripper_conversion"]["aperture_m"]
+    assert raw < 0.0  # GripperConversion is linear in pct
+    assert driver.get_status().gripper_aperture_m == 0.0

@@ -278,11 +278,21 @@ class StretchBodyDriver(StretchDriver):
             elif now - seen[1] > self.config.stale_after_s:
                 raise self._lost(f"the {name} status has not changed for {now - seen[1]:.2f} s "
                                  f"(limit {self.config.stale_after_s} s)")
-        theta = float(raw["base"]["theta"])
-        if hasattr(self, "_theta"):  # unwrap: stretch_body's heading is wrapped to [0, 2π)
-            self._theta += wrap_to_pi(theta - self._theta_raw)
-        self._theta_raw = theta
+        self._unwrap_theta(raw["base"])
         return raw
+
+    def _unwrap_theta(self, base: Mapping) -> None:
+        """Follow stretch_body's wrapped heading continuously: the turns come from the wheels'
+        encoders (continuous motor rad; heading change = ``motor_rad_to_rotate(dr - dl) / 2``, as
+        Base computes its odometry), the angle within the turn from ``theta`` itself."""
+        theta = float(base["theta"])
+        wheels = (float(base["left_wheel"]["pos"]), float(base["right_wheel"]["pos"]))
+        if hasattr(self, "_theta"):
+            turned = float(self.robot.base.motor_rad_to_rotate(  # type: ignore[attr-defined]
+                (wheels[1] - self._wheels[1]) - (wheels[0] - self._wheels[0]))) / 2.0
+            estimate = self._theta + turned
+            self._theta = theta + _TWO_PI * round((estimate - theta) / _TWO_PI)
+        self._theta_raw, self._wheels = theta, wheels
 
     def _get_status(self) -> RobotStatus:
         raw = self._read_status()
@@ -503,7 +513,11 @@ class StretchBodyDriver(StretchDriver):
             if getattr(servo, "in_vel_mode", False):
                 # velocity mode keeps its goal velocity: move_to goes back to position mode
                 # (enable_pos) and holds the last read position
-                call_stretch_body(f"end_of_arm.move_to({name!r})", eoa.move_to, name, float(servo.status["pos"]))
+                try:  # the status thread's newest position (the servo's own dict if that fails)
+                    pos = float(r.get_status()["end_of_arm"][name]["pos"])  # type: ignore[attr-defined]
+                except (Exception, SystemExit):  # noqa: BLE001 - stopping matters more
+                    pos = float(servo.status["pos"])
+                call_stretch_body(f"end_of_arm.move_to({name!r})", eoa.move_to, name, pos)
 
     def _stop(self) -> None:
         self._send_stop()

@@ -42,8 +42,11 @@ class Base(Device):
         half = 0.5 * self.params['wheel_separation_m']
         v_left = (bx.velocity - half * bt.velocity) * _WHEEL_RAD_PER_M
         v_right = (bx.velocity + half * bt.velocity) * _WHEEL_RAD_PER_M
-        for w, v in ((self.left_wheel, v_left), (self.right_wheel, v_right)):
-            w._fake_update(w.status['pos'], v, 0.0, moving, self._backend.stepper_runstopped(), sim.now())
+        # the wheels' encoders are continuous (motor rad); the heading below is wrapped
+        p_left = (bx.position - half * bt.position) * _WHEEL_RAD_PER_M
+        p_right = (bx.position + half * bt.position) * _WHEEL_RAD_PER_M
+        for w, p, v in ((self.left_wheel, p_left, v_left), (self.right_wheel, p_right, v_right)):
+            w._fake_update(p, v, 0.0, moving, self._backend.stepper_runstopped(), sim.now())
         self.status.update(timestamp_pc=self._backend.timestamp(), x=float(st.extra['odom_x']),
                            # Base.__update_status: theta = (prev_theta + delta_theta) % (2 pi)
                            y=float(st.extra['odom_y']), theta=bt.position % (2.0 * math.pi), x_vel=bx.velocity, y_vel=0.0,
@@ -70,6 +73,10 @@ class Base(Device):
         self._check(contact_thresh_N)
         self._queued = [('base_x', ('vel', v_m, self._speeds('base_x', None, a)[1])),
                         ('base_theta', ('vel', w_r, self._speeds('base_theta', None, a)[1]))]
+
+    def motor_rad_to_rotate(self, x_r):
+        # Base.motor_rad_to_rotate: wheel travel over half the wheel separation
+        return (x_r / _WHEEL_RAD_PER_M) / (self.params['wheel_separation_m'] / 2.0)
 
     def reset_odometry(self):
         raise NotImplementedError('the fake base keeps its odometry')
