@@ -87,6 +87,9 @@ class DynamixelHelloXL430(Device):
         spec = sim.spec(self._joint)
         lo, hi = self.get_soft_motion_limits()
         target = min(max(spec.lower, self._from_servo(min(max(lo, x_des), hi))), spec.upper)
+        if abs(target - sim.get_status().position(self._joint)) < 1e-9:  # already there (a servo
+            sim._joints[self._joint].brake()  # holds its goal; the sim would wait on a rounding error)
+            return
         sim.move_to(self._joint, target, *self._speeds(v_des, a_des))
 
     def move_by(self, x_des, v_des=None, a_des=None):
