@@ -15,13 +15,20 @@ Network setup (what the authors used):
   ``http://192.168.1.1`` opens the sensor's web page.
 - RDT is UDP to port **49152** on the sensor; the records come back to the port the request was
   sent from. A firewall on the computer must let those UDP datagrams in.
-- The sensor's web page shows the **counts per force** and **counts per torque** of its active
-  configuration: the scaling of the integers it streams (the authors assume 1,000,000 per N
-  and per N·m). Set :attr:`NetFTConfig.counts_per_force` / ``counts_per_torque`` to them; a
-  wrong pair scales every reading, silently.
+- The box publishes the **counts per force** and **counts per torque** of its active
+  configuration, with their units, at ``http://192.168.1.1/netftapi2.xml``
+  (:mod:`robot_io.netft_scaling`). :meth:`NetFTClient.start` reads them there (HTTP, once per
+  client; nothing is read when the client is made) and turns every record into N and N·m, so a
+  box set to N·mm or to lbf and lbf-in reads right; a unit it does not convert is refused with
+  its name. :attr:`NetFTConfig.counts_per_force` / ``counts_per_torque`` (counts per N and per
+  N·m) set by hand override the box's figures, and then nothing is fetched.
 - Bias (zero) the sensor with the gripper at rest, out of contact, wrist level
   (``robot/level_robot.py`` in the authors' code): :meth:`NetFTClient.bias` sends RDT's software
-  bias command; the web page's "bias" button does the same.
+  bias command; the web page's "bias" button does the same. A box may stop streaming on a
+  bias command (pynetft, a client of ATI's boxes, re-sends start after each bias for that
+  reason): when a stream started until stopped goes silent for
+  :attr:`NetFTConfig.restart_after_bias` s after a bias, the client sends start again
+  (``bias_restarts`` in :class:`NetFTStats`).
 
 Use::
 
@@ -44,7 +51,8 @@ a whole number of records is rejected.
 
 Checks, each counted in :class:`NetFTStats`: a datagram that is not whole records is rejected
 (``malformed``); a record whose ``rdt_sequence`` repeats or goes back is dropped
-(``out_of_order``); missing ``rdt_sequence`` numbers are counted as ``lost``; a record with a
+(``out_of_order``), also one with ``rdt_sequence`` 1 arriving mid-stream (late from an earlier
+stream: only the stream asked for by the client's own start begins again at 1); missing ``rdt_sequence`` numbers are counted as ``lost``; a record with a
 non-zero status word is kept as the newest but its estimate is marked ``invalid`` with the
 status bits named (``status_errors``), so a safety monitor stops on it and it is never used
 as a good reading.
@@ -61,6 +69,7 @@ from typing import Callable
 
 import numpy as np
 
+from .netft_scaling import HTTP_PORT, NetFTError, NetFTScaling, NetFTUnitError, fetch_scaling
 from .typed_config import ConfigBase, check_fields
 from .validation import check_number
 from .wrench import WrenchEstimate, estimate_unchecked
@@ -69,6 +78,7 @@ __all__ = [
     "CMD_BIAS",
     "CMD_START",
     "CMD_STOP",
+    "AUTHORS_SCALING",
     "RDT_HEADER",
     "RDT_PORT",
     "RECORD_SIZE",
@@ -77,7 +87,9 @@ __all__ = [
     "NetFTError",
     "NetFTPacketError",
     "NetFTRecord",
+    "NetFTScaling",
     "NetFTStats",
+    "NetFTUnitError",
     "parse_packet",
     "parse_record",
     "request",
@@ -105,9 +117,9 @@ _POLL = 0.05
 #: Added to the covariance diagonal so that it is never singular (N², N²m²).
 _COV_FLOOR = 1e-9
 
-
-class NetFTError(RuntimeError):
-    """The Net F/T could not be reached (bad host name, socket failure, closed client)."""
+#: The authors' assumption (1,000,000 counts per N and per N·m): the default of the pure parsers
+#: :func:`parse_record` / :func:`parse_packet`; a client reads its box's own figures instead.
+AUTHORS_SCALING = NetFTScaling(1_000_000.0, 1_000_000.0, "N", "N-m", source="config")
 
 
 class NetFTPacketError(ValueError):
@@ -122,9 +134,10 @@ class NetFTConfig(ConfigBase):
     Attributes:
         host: the sensor's address (factory default 192.168.1.1) or host name.
         port: its RDT port (49152).
-        counts_per_force: counts per N the box reports with (its web page's "counts per
-            force"); the authors assume 1,000,000.
-        counts_per_torque: counts per N·m ("counts per torque"); the authors assume 1,000,000.
+        counts_per_force: counts per N set by hand, or None (default): read the box's counts
+            per force unit and its force unit from its ``netftapi2.xml`` when the client starts.
+            Give both counts or neither; given, nothing is fetched.
+        counts_per_torque: counts per N·m set by hand, or None (read from the box).
         timeout: receive timeout (s): how long :meth:`NetFTClient.wait_first` and
             :meth:`~NetFTClient.wait_new` wait by default, and how long a started stream may
             stay silent before each ``timeouts`` tick in :class:`NetFTStats`.
@@ -136,18 +149,26 @@ class NetFTConfig(ConfigBase):
             of readings at rest).
         torque_std: the same for Tx, Ty, Tz (N·m).
         local_port: the UDP port the client binds (0: any free port).
+        http_port: the port of the box's web server (80), where ``netftapi2.xml`` is read.
+        http_timeout: the longest wait (s) for that read's connection and for each of its reads.
+        restart_after_bias: after :meth:`NetFTClient.bias` on a stream started until stopped,
+            silence this long (s) means the box stopped streaming on the bias, and the client
+            sends start again. Keep it above the box's record interval (1 / its RDT rate).
     """
 
     host: str = "192.168.1.1"
     port: int = RDT_PORT
-    counts_per_force: float = 1_000_000.0
-    counts_per_torque: float = 1_000_000.0
+    counts_per_force: float | None = field(default=None, metadata={"unit": "counts/N"})
+    counts_per_torque: float | None = field(default=None, metadata={"unit": "counts/N·m"})
     timeout: float = field(default=1.0, metadata={"unit": "s"})
     stale_after: float = field(default=0.1, metadata={"unit": "s"})
     sample_count: int = 0
     force_std: float = field(default=0.05, metadata={"unit": "N"})
     torque_std: float = field(default=0.002, metadata={"unit": "N·m"})
     local_port: int = 0
+    http_port: int = HTTP_PORT
+    http_timeout: float = field(default=2.0, metadata={"unit": "s"})
+    restart_after_bias: float = field(default=0.1, metadata={"unit": "s"})
 
     def __post_init__(self) -> None:
         """Check every field; raise ValueError naming the bad one."""
@@ -156,12 +177,21 @@ class NetFTConfig(ConfigBase):
             raise ValueError("NetFTConfig.host must name the sensor (e.g. '192.168.1.1'), got an empty string")
         if not 1 <= self.port <= 65535:
             raise ValueError(f"NetFTConfig.port must be a UDP port in 1..65535, got {self.port}")
+        if not 1 <= self.http_port <= 65535:
+            raise ValueError(f"NetFTConfig.http_port must be a TCP port in 1..65535, got {self.http_port}")
         if not 0 <= self.local_port <= 65535:
             raise ValueError(f"NetFTConfig.local_port must be 0 (any) or a UDP port in 1..65535, got {self.local_port}")
         if not 0 <= self.sample_count <= _U32:
             raise ValueError(f"NetFTConfig.sample_count must be in 0..{_U32} (0: until stopped), got {self.sample_count}")
-        for name in ("counts_per_force", "counts_per_torque", "timeout", "stale_after"):
-            check_number(f"NetFTConfig.{name}", getattr(self, name), positive=True)
+        for name in ("counts_per_force", "counts_per_torque", "timeout", "stale_after", "http_timeout",
+                     "restart_after_bias"):
+            if getattr(self, name) is not None:
+                check_number(f"NetFTConfig.{name}", getattr(self, name), positive=True)
+        if (self.counts_per_force is None) != (self.counts_per_torque is None):
+            given, missing = (("counts_per_force", "counts_per_torque") if self.counts_per_torque is None
+                              else ("counts_per_torque", "counts_per_force"))
+            raise ValueError(f"NetFTConfig.{given} is set but {missing} is not: set both (counts per N and per "
+                             "N·m) to override the box's figures, or neither to read them from the box")
         for name in ("force_std", "torque_std"):
             check_number(f"NetFTConfig.{name}", getattr(self, name), nonneg=True)
 
@@ -169,6 +199,12 @@ class NetFTConfig(ConfigBase):
     def address(self) -> str:
         """``host:port``, for messages."""
         return f"{self.host}:{self.port}"
+
+    def hand_scaling(self) -> NetFTScaling | None:
+        """The scaling set by hand (counts per N and per N·m), or None: read from the box."""
+        if self.counts_per_force is None or self.counts_per_torque is None:
+            return None
+        return NetFTScaling(self.counts_per_force, self.counts_per_torque, "N", "N-m", source="config")
 
     def covariance(self) -> np.ndarray:
         """The 6x6 diagonal covariance of a reading (N², N·m²) from :attr:`force_std` and
@@ -212,8 +248,16 @@ def request(command: int, sample_count: int = 0) -> bytes:
     return _REQUEST.pack(RDT_HEADER, command, sample_count)
 
 
-def _scales(config: NetFTConfig) -> np.ndarray:
-    return np.array([1.0 / config.counts_per_force] * 3 + [1.0 / config.counts_per_torque] * 3)
+def _scales(scaling: NetFTScaling | NetFTConfig) -> np.ndarray:
+    if isinstance(scaling, NetFTConfig):
+        hand = scaling.hand_scaling()
+        if hand is None:
+            raise ValueError("this NetFTConfig has no counts per N and per N·m (a client reads them from the box "
+                             "when it starts); pass a NetFTScaling, or a NetFTConfig with both counts set")
+        scaling = hand
+    if not isinstance(scaling, NetFTScaling):
+        raise TypeError(f"scaling must be a NetFTScaling or a NetFTConfig, got {type(scaling).__name__}")
+    return scaling.scales()
 
 
 def _record(fields_: tuple[int, ...], scale: np.ndarray) -> NetFTRecord:
@@ -222,29 +266,32 @@ def _record(fields_: tuple[int, ...], scale: np.ndarray) -> NetFTRecord:
     return NetFTRecord(fields_[0], fields_[1], fields_[2], counts, wrench)  # type: ignore[arg-type]
 
 
-def parse_record(data: bytes, config: NetFTConfig = NetFTConfig()) -> NetFTRecord:
-    """One 36-byte RDT record, scaled with ``config``'s counts per N and per N·m (forces by
-    ``counts_per_force``, torques by ``counts_per_torque``).
+def parse_record(data: bytes, scaling: NetFTScaling | NetFTConfig = AUTHORS_SCALING) -> NetFTRecord:
+    """One 36-byte RDT record, its forces and torques turned into N and N·m with ``scaling``
+    (a :class:`NetFTScaling`, e.g. the box's, or a :class:`NetFTConfig` with both counts set by
+    hand; default the authors' 1,000,000 counts per N and per N·m).
 
     Raises:
         NetFTPacketError: ``data`` is not exactly :data:`RECORD_SIZE` bytes (its length named).
+        ValueError: a NetFTConfig without counts.
     """
     if len(data) != RECORD_SIZE:
         raise NetFTPacketError(f"an RDT record is {RECORD_SIZE} bytes, got {len(data)}")
-    return _record(_RECORD.unpack(data), _scales(config))
+    return _record(_RECORD.unpack(data), _scales(scaling))
 
 
-def parse_packet(data: bytes, config: NetFTConfig = NetFTConfig()) -> list[NetFTRecord]:
+def parse_packet(data: bytes, scaling: NetFTScaling | NetFTConfig = AUTHORS_SCALING) -> list[NetFTRecord]:
     """The records of one datagram, in the order sent (one in real-time streaming, several
-    in the box's buffered mode).
+    in the box's buffered mode), scaled as :func:`parse_record` does.
 
     Raises:
         NetFTPacketError: the datagram is empty or not a whole number of 36-byte records.
+        ValueError: a NetFTConfig without counts.
     """
     n, rest = divmod(len(data), RECORD_SIZE)
     if n == 0 or rest:
         raise NetFTPacketError(f"an RDT datagram holds whole {RECORD_SIZE}-byte records, got {len(data)} bytes")
-    scale = _scales(config)
+    scale = _scales(scaling)
     return [_record(f, scale) for f in _RECORD.iter_unpack(data)]
 
 
@@ -278,7 +325,9 @@ class NetFTStats:
             of the two rates.
         status_errors: accepted records with a non-zero status word (marked ``invalid``).
         last_status: the status word of the newest accepted record.
-        restarts: streams begun (a record with ``rdt_sequence`` 1, as after each start).
+        restarts: streams begun (after each start the client sends: its first record, which
+            the box numbers 1).
+        bias_restarts: starts the client sent again because the stream went silent after a bias.
         timeouts: times a started stream stayed silent for ``timeout`` s.
         socket_errors: receive errors (e.g. "connection refused": nothing listens at the
             address); the last one is :attr:`NetFTClient.last_error`.
@@ -293,6 +342,7 @@ class NetFTStats:
     status_errors: int = 0
     last_status: int = 0
     restarts: int = 0
+    bias_restarts: int = 0
     timeouts: int = 0
     socket_errors: int = 0
 
@@ -300,8 +350,9 @@ class NetFTStats:
 class NetFTClient:
     """The Net F/T as a wrench source (``read() -> WrenchEstimate | None``).
 
-    :meth:`start` opens a UDP socket to the sensor, starts a background thread that receives
-    and checks records, and asks the box to stream; :meth:`stop` asks it to stop (estimates
+    :meth:`start` reads the box's counts and units over HTTP (unless the config sets the counts
+    by hand; once per client, see :attr:`scaling`), opens a UDP socket to the sensor, starts a
+    background thread that receives and checks records, and asks the box to stream; :meth:`stop` asks it to stop (estimates
     read ``stale`` until the next start); :meth:`close` stops, ends the thread and closes the
     socket. As a context manager it starts on entry and closes on exit.
 
@@ -315,14 +366,15 @@ class NetFTClient:
     """
 
     def __init__(self, config: NetFTConfig = NetFTConfig(), clock: Callable[[], float] = time.monotonic) -> None:
-        """Make the client; nothing is opened until :meth:`start` (or :meth:`open`)."""
+        """Make the client; nothing is opened or fetched until :meth:`start` (or :meth:`open`)."""
         if not isinstance(config, NetFTConfig):
             raise TypeError(f"config must be a NetFTConfig, got {type(config).__name__}")
         if not callable(clock):
             raise TypeError(f"clock must be a callable returning the time in s, got {clock!r}")
         self._cfg = config
         self._clock = clock
-        self._scale = _scales(config)
+        self._scaling = config.hand_scaling()  # None: read from the box on open()
+        self._scale = None if self._scaling is None else self._scaling.scales()
         self._cov = config.covariance()
         self._cov.setflags(write=False)
         self._cond = threading.Condition()
@@ -335,6 +387,9 @@ class NetFTClient:
         self._latest: tuple[float, NetFTRecord, int] | None = None  # (arrival t, record, seq)
         self._last_rdt: int | None = None
         self._last_ft: int | None = None
+        self._expect_new = False  # a start was sent: the stream it asked for begins at rdt_sequence 1
+        self._bias_at: float | None = None  # when a bias was sent on a continuous stream (time.monotonic)
+        self._last_datagram_at = time.monotonic()
         self._silent_since = time.monotonic()  # when the last datagram arrived (or the stream started)
         #: the last receive error (an OSError), or None
         self.last_error: OSError | None = None
@@ -363,6 +418,12 @@ class NetFTClient:
             return None if self._latest is None else self._latest[1]
 
     @property
+    def scaling(self) -> NetFTScaling | None:
+        """How counts become N and N·m: the config's hand-set counts, or the box's figures once
+        :meth:`open` has read them (None before)."""
+        return self._scaling
+
+    @property
     def local_address(self) -> tuple[str, int] | None:
         """The (address, port) the socket is bound to, or None before :meth:`open`."""
         return None if self._sock is None else self._sock.getsockname()
@@ -371,15 +432,26 @@ class NetFTClient:
     def open(self) -> None:
         """Open the UDP socket to the sensor and start the receive thread (idempotent).
 
+        First, unless the config sets the counts by hand, reads the box's counts per unit and
+        units from ``http://host/netftapi2.xml`` (:func:`robot_io.netft_scaling.fetch_scaling`;
+        once per client).
+
         Raises:
-            NetFTError: the client was closed, or the socket cannot be made or connected
-                (e.g. a host name that does not resolve), naming ``host:port``.
+            NetFTError: the client was closed, the box's XML cannot be read (no answer within
+                ``http_timeout`` s, an HTTP error, missing fields: the message names the URL), or
+                the socket cannot be made or connected (e.g. a host name that does not resolve),
+                naming ``host:port``.
+            NetFTUnitError: the box reports a force or torque unit this client does not
+                convert (the message names it); nothing is streamed.
         """
         if self._closed:
             raise NetFTError(f"the Net F/T client for {self._cfg.address} is closed; make a new one")
         if self._sock is not None:
             return
         cfg = self._cfg
+        if self._scaling is None:
+            scaling = fetch_scaling(cfg.host, cfg.http_port, cfg.http_timeout)
+            self._scaling, self._scale = scaling, scaling.scales()
         try:
             sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         except OSError as exc:
@@ -405,11 +477,17 @@ class NetFTClient:
             return self
         self.open()
         with self._cond:
-            self._last_rdt = None  # the box numbers a new stream from 1
             self._streaming = True
             self._silent_since = time.monotonic()
-        self._send(CMD_START, self._cfg.sample_count)
+        self._request_stream()
         return self
+
+    def _request_stream(self) -> None:
+        """Send start; the stream it asks for is numbered from 1 (see :meth:`_on_datagram`)."""
+        with self._cond:
+            self._expect_new = True
+            self._bias_at = None
+        self._send(CMD_START, self._cfg.sample_count)
 
     def stop(self) -> None:
         """Ask the box to stop streaming; estimates read ``stale`` from now on until the next
@@ -418,6 +496,7 @@ class NetFTClient:
             return
         with self._cond:
             self._streaming = False
+            self._bias_at = None
         try:
             self._send(CMD_STOP, 0)
         except NetFTError:
@@ -428,10 +507,18 @@ class NetFTClient:
         record that follows. Do it at rest, out of contact; records already on the way still
         carry the old offset (wait for new ones with :meth:`wait_new`).
 
+        On a stream started until stopped (``sample_count`` 0), the receive thread then watches
+        it: silent for ``restart_after_bias`` s after the bias (the box stopped streaming on it),
+        the client sends start again, once (``bias_restarts``); records that still arrive later
+        than ``restart_after_bias`` s after the bias end the watch.
+
         Raises:
             NetFTError: the client is not open, or the request cannot be sent.
         """
         self._send(CMD_BIAS, 0)
+        with self._cond:
+            if self._streaming and self._cfg.sample_count == 0:
+                self._bias_at = time.monotonic()
 
     def close(self) -> None:
         """Stop streaming, end the receive thread and close the socket (idempotent)."""
@@ -561,10 +648,24 @@ class NetFTClient:
             self._on_datagram(bytes(view[:n]))
 
     def _on_silence(self) -> None:
+        restart = False
         with self._cond:
-            if self._streaming and time.monotonic() - self._silent_since >= self._cfg.timeout:
+            now = time.monotonic()
+            if self._streaming and now - self._silent_since >= self._cfg.timeout:
                 self._stats.timeouts += 1
-                self._silent_since = time.monotonic()
+                self._silent_since = now
+            if (self._bias_at is not None and self._streaming
+                    and now - max(self._bias_at, self._last_datagram_at) >= self._cfg.restart_after_bias):
+                self._bias_at = None
+                self._stats.bias_restarts += 1
+                restart = True
+        if restart:
+            try:
+                self._request_stream()
+            except NetFTError as exc:  # counted; the silence goes on and ages the estimates (stale)
+                with self._cond:
+                    self._stats.socket_errors += 1
+                    self.last_error = exc.__cause__ if isinstance(exc.__cause__, OSError) else OSError(str(exc))
 
     def _on_datagram(self, data: bytes) -> None:
         """Check one datagram's records and keep the newest good one (receive thread)."""
@@ -573,22 +674,32 @@ class NetFTClient:
         with self._cond:
             st = self._stats
             st.packets += 1
-            self._silent_since = time.monotonic()
+            mono = time.monotonic()
+            self._silent_since = self._last_datagram_at = mono
+            if self._bias_at is not None and mono - self._bias_at > self._cfg.restart_after_bias:
+                self._bias_at = None  # the stream went on after the bias
             if n == 0 or rest:
                 st.malformed += 1
                 return
             newest = None
             for f in _RECORD.iter_unpack(data):
                 rdt, ft, status = f[0], f[1], f[2]
-                if rdt == 1:  # a new stream: the box numbers each from 1
+                first_seen = self._last_rdt is None
+                d = 1 if first_seen else (rdt - self._last_rdt) & _U32  # type: ignore[operator]
+                behind = d == 0 or d >= _HALF
+                if self._expect_new and (rdt == 1 or behind):
+                    # the stream our start asked for: the box numbers it from 1 (a smaller number
+                    # than the last one seen: its first records were lost)
                     st.restarts += 1
-                    self._last_rdt = None
-                if self._last_rdt is not None:
-                    d = (rdt - self._last_rdt) & _U32
-                    if d == 0 or d >= _HALF:
-                        st.out_of_order += 1
-                        continue
+                    st.lost += rdt - 1 if rdt >= 1 else 0
+                    self._expect_new = False
+                elif behind:  # a repeat, an older record, or a late rdt 1 of an earlier stream
+                    st.out_of_order += 1
+                    continue
+                else:
                     st.lost += d - 1
+                    if first_seen:
+                        self._expect_new = False  # nothing before it: it is this stream's
                 if self._last_ft is not None and (ft - self._last_ft) & _U32 != 1:
                     st.ft_gaps += 1
                 self._last_rdt, self._last_ft = rdt, ft

@@ -3,7 +3,14 @@
 It answers RDT requests on an ephemeral UDP port like the device: ``0x0002`` starts streaming
 records to the sender (``sample count`` records, 0: until stopped), numbered from
 ``rdt_sequence`` 1 on each start; ``0x0000`` stops; ``0x0042`` biases (subtracts the present
-reading from every later record). ``ft_sequence`` counts the records it has ever made.
+reading from every later record; with ``stop_on_bias`` it also stops streaming, as pynetft's
+fake box models the device). ``ft_sequence`` counts the records it has ever made.
+
+Its web server (``http_port``, 127.0.0.1) serves ``/netftapi2.xml`` with ``cfgcpf``, ``cfgcpt``,
+``scfgfu`` and ``scfgtu`` (the counts per force and torque unit and the units it streams in; a
+unit it does not know streams as if it were N or N·m). ``http_mode``: ``"ok"``, ``"404"``
+(not found) or ``"silent"`` (accepts the connection and never answers, until closed);
+``http_requests`` lists the paths asked for.
 
 Timing: ``rate_hz`` records per second on a thread, ``math.inf`` as fast as it can, or None
 for none on its own: then the test sends each record with :meth:`FakeNetFT.push` (lockstep
@@ -12,7 +19,8 @@ with a simulated clock, no timing involved).
 Faults, for the next records (:meth:`FakeNetFT.inject`): ``"short"`` (a 20-byte datagram),
 ``"long"`` (40 bytes), ``"status"`` (the status word ``status``), ``"repeat"`` (the previous
 ``rdt_sequence`` again), ``"backwards"`` (``rdt_sequence`` 5 back), ``"skip"`` (one
-``rdt_sequence`` left out, as a lost datagram), ``"silent"`` (nothing sent, time passes).
+``rdt_sequence`` left out, as a lost datagram), ``"silent"`` (nothing sent, time passes),
+``"first"`` (``rdt_sequence`` 1, as a late record of an earlier stream; the stream goes on).
 """
 
 from __future__ import annotations
@@ -24,12 +32,19 @@ import struct
 import threading
 import time
 from collections import deque
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
 import numpy as np
 
 HEADER = 0x1234
 _REQ = struct.Struct(">HHI")
 _REC = struct.Struct(">III6i")
-FAULTS = ("short", "long", "status", "repeat", "backwards", "skip", "silent")
+FAULTS = ("short", "long", "status", "repeat", "backwards", "skip", "silent", "first")
+#: N, and N·m, in one of the box's units (written here apart from the client's own table)
+_LBF_N = 4.4482216152605
+UNIT_SIZE = {"N": 1.0, "lbf": _LBF_N, "kN": 1000.0, "N-m": 1.0, "Nm": 1.0, "N-mm": 0.001, "Nmm": 0.001,
+             "lbf-in": _LBF_N * 0.0254, "lbf-ft": _LBF_N * 0.3048}
+HTTP_MODES = ("ok", "404", "silent")
 
 
 class FakeNetFT:
@@ -40,9 +55,13 @@ class FakeNetFT:
             returning one each time a record is made.
         rate_hz: records per second while streaming (``math.inf``: as fast as it can; None:
             only :meth:`push`).
-        counts_per_force / counts_per_torque: the box's scaling (counts per N, per N·m).
+        counts_per_force / counts_per_torque: the box's scaling (counts per force unit and per
+            torque unit), as its netftapi2.xml says.
         noise_std: (force N, torque N·m) std of seeded Gaussian noise added to every record.
         seed: seed of that noise.
+        force_unit / torque_unit: the units it streams in (``scfgfu``, ``scfgtu``).
+        stop_on_bias: stop streaming on a bias command.
+        http_mode: how its web server answers (see the module docstring).
     """
 
     def __init__(
@@ -53,10 +72,21 @@ class FakeNetFT:
         counts_per_torque: float = 1e6,
         noise_std: tuple[float, float] = (0.0, 0.0),
         seed: int = 0,
+        force_unit: str = "N",
+        torque_unit: str = "N-m",
+        stop_on_bias: bool = False,
+        http_mode: str = "ok",
     ) -> None:
+        if http_mode not in HTTP_MODES:
+            raise ValueError(f"unknown http_mode {http_mode!r}; known: {HTTP_MODES}")
         self._wrench = wrench
         self.rate_hz = rate_hz
-        self._scale = np.array([counts_per_force] * 3 + [counts_per_torque] * 3, dtype=np.float64)
+        self.counts_per_force, self.counts_per_torque = counts_per_force, counts_per_torque
+        self.force_unit, self.torque_unit = force_unit, torque_unit
+        self.stop_on_bias, self.http_mode = stop_on_bias, http_mode
+        # counts per N and per N·m of what it streams
+        self._scale = np.array([counts_per_force / UNIT_SIZE.get(force_unit, 1.0)] * 3
+                               + [counts_per_torque / UNIT_SIZE.get(torque_unit, 1.0)] * 3, dtype=np.float64)
         self._noise = np.repeat(np.asarray(noise_std, dtype=np.float64), 3)
         self._rng = np.random.default_rng(seed)
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -78,6 +108,10 @@ class FakeNetFT:
         self.streaming = threading.Event()
         self.stopped = threading.Event()
         self._commanded = threading.Condition(self._lock)
+        #: the paths its web server was asked for
+        self.http_requests: list[str] = []
+        self._http = ThreadingHTTPServer(("127.0.0.1", 0), self._handler())
+        self._http_thread: threading.Thread | None = None
 
     # ------------------------------------------------------------------ life cycle
     @property
@@ -85,17 +119,62 @@ class FakeNetFT:
         """The UDP port it answers on."""
         return self._sock.getsockname()[1]
 
+    @property
+    def http_port(self) -> int:
+        """The TCP port its web server answers on."""
+        return self._http.server_address[1]
+
+    def netftapi2_xml(self) -> str:
+        """What it serves at /netftapi2.xml (the fields a client reads, and a few others)."""
+        return ("<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<netft>\n<prodname>Fake Net F/T</prodname>\n"
+                f"<cfgcpf>{self.counts_per_force:g}</cfgcpf>\n<cfgcpt>{self.counts_per_torque:g}</cfgcpt>\n"
+                f"<scfgfu>{self.force_unit}</scfgfu>\n<scfgtu>{self.torque_unit}</scfgtu>\n"
+                "<comrdte>Enabled</comrdte>\n<runstat>0x00000000</runstat>\n</netft>\n")
+
     def start(self) -> FakeNetFT:
         self._thread = threading.Thread(target=self._loop, name="fake-netft", daemon=True)
         self._thread.start()
+        self._http_thread = threading.Thread(target=self._http.serve_forever, kwargs={"poll_interval": 0.05},
+                                             name="fake-netft-http", daemon=True)
+        self._http_thread.start()
         return self
 
     def close(self) -> None:
-        self._stop.set()
+        self._stop.set()  # also ends a "silent" answer
         if self._thread is not None:
             self._thread.join(timeout=5.0)
             self._thread = None
+        if self._http_thread is not None:
+            self._http.shutdown()
+            self._http_thread.join(timeout=5.0)
+            self._http_thread = None
+        self._http.server_close()
         self._sock.close()
+
+    def _handler(self) -> type[BaseHTTPRequestHandler]:
+        box = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def do_GET(self) -> None:  # noqa: N802 (the http.server name)
+                box.http_requests.append(self.path)
+                if box.http_mode == "silent":
+                    box._stop.wait(5.0)  # bounded: close() sets it
+                    self.close_connection = True
+                    return
+                if box.http_mode == "404" or self.path.split("?")[0] != "/netftapi2.xml":
+                    self.send_error(404, "Not Found")
+                    return
+                body = box.netftapi2_xml().encode()
+                self.send_response(200)
+                self.send_header("Content-Type", "text/xml")
+                self.send_header("Content-Length", str(len(body)))
+                self.end_headers()
+                self.wfile.write(body)
+
+            def log_message(self, format: str, *args: object) -> None:  # noqa: A002 (the base's name)
+                pass
+
+        return Handler
 
     def __enter__(self) -> FakeNetFT:
         return self.start()
@@ -163,6 +242,9 @@ class FakeNetFT:
                 self.stopped.set()
             elif command == 0x0042:
                 self._bias = self._bias + self._reading()
+                if self.stop_on_bias:
+                    self._remaining = 0
+                    self.streaming.clear()
             self._commanded.notify_all()
 
     def _send_one(self) -> None:
@@ -175,8 +257,8 @@ class FakeNetFT:
         if fault == "skip":
             self._rdt += 1
         self._rdt += 1
-        rdt = {"repeat": self._rdt - 1, "backwards": self._rdt - 5}.get(fault or "", self._rdt)  # type: ignore[arg-type]
-        if fault in ("repeat", "backwards"):
+        rdt = {"repeat": self._rdt - 1, "backwards": self._rdt - 5, "first": 1}.get(fault or "", self._rdt)  # type: ignore[arg-type]
+        if fault in ("repeat", "backwards", "first"):
             self._rdt -= 1  # the stream goes on where it was
         counts = self._reading() - self._bias
         counts = np.clip(counts, -(2**31), 2**31 - 1)

@@ -148,7 +148,8 @@ class Lockstep:
 
         class Client(real_client):  # type: ignore[misc, valid-type]
             def __init__(self, config, clock=time.monotonic) -> None:
-                super().__init__(replace(config, host="127.0.0.1", port=lock.server.port), clock=lock.sim.now)
+                super().__init__(replace(config, host="127.0.0.1", port=lock.server.port,
+                                         http_port=lock.server.http_port), clock=lock.sim.now)
                 lock.client = self
 
             def start(self):

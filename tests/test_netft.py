@@ -67,7 +67,8 @@ def server():
 
 
 def client_for(srv: FakeNetFT, clock=time.monotonic, **kw) -> NetFTClient:
-    return NetFTClient(NetFTConfig(host="127.0.0.1", port=srv.port, **kw), clock=clock)
+    """A client of the fake box, which reads the box's counts and units from its web server."""
+    return NetFTClient(NetFTConfig(host="127.0.0.1", port=srv.port, http_port=srv.http_port, **kw), clock=clock)
 
 
 def push_and_wait(srv: FakeNetFT, client: NetFTClient, n: int = 1, datagrams: int | None = None):
@@ -269,7 +270,9 @@ def test_nothing_listening_is_a_timeout_with_the_socket_error() -> None:
     srv = FakeNetFT(rate_hz=None)
     port = srv.port
     srv.close()  # the port is free: loopback answers "port unreachable"
-    with NetFTClient(NetFTConfig(host="127.0.0.1", port=port, timeout=0.3)) as ft:
+    # counts by hand: no web server to read them from either
+    with NetFTClient(NetFTConfig(host="127.0.0.1", port=port, timeout=0.3, counts_per_force=1e6,
+                                 counts_per_torque=1e6)) as ft:
         with pytest.raises(TimeoutError, match=f"127.0.0.1:{port}"):
             ft.wait_first()
         assert ft.stats.socket_errors >= 1 and isinstance(ft.last_error, ConnectionRefusedError)
