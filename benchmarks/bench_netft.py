@@ -13,6 +13,8 @@ Prints the CPU, then:
   fake Net F/T of ``tests/fake_netft.py`` on 127.0.0.1 streaming as fast as it can (one record
   per datagram, both ends in this Python process), with the datagrams the fake sent and the
   client's counters (``lost``: records sent but never received, e.g. a full receive buffer).
+  The client reads the fake's counts and units from its ``netftapi2.xml`` first, as on a real
+  box; the time that took is printed too.
 
 A real Net F/T streams at most about 7,000 records per second; the loopback figure says
 whether the client keeps up with that on this machine.
@@ -33,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from _common import cpu_model  # noqa: E402
 from fake_netft import FakeNetFT  # noqa: E402
 
-from robot_io.netft import NetFTClient, NetFTConfig, parse_packet, parse_record  # noqa: E402
+from robot_io.netft import AUTHORS_SCALING, NetFTClient, NetFTConfig, parse_packet, parse_record  # noqa: E402
 from robot_io.cli import OneLineParser  # noqa: E402
 
 
@@ -58,14 +60,17 @@ def main(argv: list[str] | None = None) -> None:
     seconds = args.seconds
 
     print(f"CPU: {cpu_model()}")
-    cfg = NetFTConfig()
+    cfg = AUTHORS_SCALING  # 1,000,000 counts per N and per N·m
     one = struct.pack(">III6i", 1, 1, 0, 1_500_000, -2_250_000, 10_000_000, 125_000, -500_000, 30_000)
     print(f"parse_record: {rate_of(lambda: parse_record(one, cfg), 1, seconds):,.0f} records/s")
     forty = one * 40
     print(f"parse_packet: {rate_of(lambda: parse_packet(forty, cfg), 40, seconds):,.0f} records/s (40 per datagram)")
 
     with FakeNetFT(wrench=(1.5, -2.25, 10.0, 0.125, -0.5, 0.03), rate_hz=math.inf) as srv:
-        with NetFTClient(NetFTConfig(host="127.0.0.1", port=srv.port)) as ft:
+        ft = NetFTClient(NetFTConfig(host="127.0.0.1", port=srv.port, http_port=srv.http_port))
+        t_open = time.perf_counter()
+        with ft:
+            http_ms = 1000.0 * (time.perf_counter() - t_open)
             ft.wait_first(5.0)
             s0, sent0, t0 = ft.stats, srv.sent, time.perf_counter()
             time.sleep(seconds)
@@ -75,6 +80,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"loopback: {got / dt:,.0f} records/s accepted (fake sent {(sent1 - sent0) / dt:,.0f}/s; "
           f"lost {s1.lost - s0.lost}, malformed {s1.malformed}, out of order {s1.out_of_order}, "
           f"over {dt:.2f} s)")
+    print(f"netftapi2.xml read and stream started in {http_ms:.1f} ms ({ft.scaling.describe()})")
 
 
 if __name__ == "__main__":

@@ -29,12 +29,15 @@ from robot_io.netft import (
     NetFTConfig,
     NetFTError,
     NetFTPacketError,
+    NetFTScaling,
+    NetFTUnitError,
     parse_packet,
     parse_record,
     request,
     status_bits,
     status_reason,
 )
+from robot_io.netft_scaling import FORCE_UNITS, TORQUE_UNITS, parse_netftapi2
 from robot_io.typed_config import ConfigError
 
 WAIT = 5.0  # s: the longest any event wait here may take (they take milliseconds)
@@ -152,6 +155,11 @@ def test_the_status_word_names_its_bits() -> None:
         ({"force_std": -0.1}, "force_std"),
         ({"sample_count": -1}, "sample_count"),
         ({"local_port": 65536}, "local_port"),
+        ({"counts_per_force": 1e6}, "counts_per_force"),  # one of the pair: both or neither
+        ({"counts_per_torque": 1e3}, "counts_per_torque"),
+        ({"http_port": 0}, "http_port"),
+        ({"http_timeout": 0.0}, "http_timeout"),
+        ({"restart_after_bias": -0.1}, "restart_after_bias"),
     ],
 )
 def test_a_bad_config_names_its_field(changes, field) -> None:
@@ -430,3 +438,171 @@ def test_a_status_error_mid_move_stops_the_robot(server) -> None:
     assert "netft_status 0x80000001 (bits 0, 31)" in monitor.trip.detail
     assert ft.stats.status_errors == 1
     assert not robot.get_status().is_moving()
+
+
+# ------------------------------------------------------------------------- 6. the box's own scaling
+XML = ("<netft><prodname>Net F/T</prodname><cfgcpf>{cpf}</cfgcpf><cfgcpt>{cpt}</cfgcpt>"
+       "<scfgfu>{fu}</scfgfu><scfgtu>{tu}</scfgtu></netft>")
+
+
+def test_the_xml_gives_counts_per_n_and_per_n_m_for_each_unit() -> None:
+    s = parse_netftapi2(XML.format(cpf=1000000, cpt=1000, fu="N", tu="N-mm"))
+    assert (s.counts_per_force, s.counts_per_torque, s.force_unit, s.torque_unit) == (1e6, 1e3, "N", "N-mm")
+    assert s.counts_per_newton == 1e6 and s.counts_per_newton_metre == pytest.approx(1e6)
+    # 1,000,000 torque counts of a box in N·mm with 1,000 counts per N·mm: 1000 N·mm = 1 N·m
+    rec = parse_record(record_bytes(1, 1, 0, [0, 0, 0, 1_000_000, 0, 0]), s)
+    assert rec.wrench[3] == pytest.approx(1.0)
+    assert parse_netftapi2(XML.format(cpf=1, cpt=1, fu="N", tu="Nmm")).torque_unit == "N-mm"
+    assert parse_netftapi2(XML.format(cpf=1, cpt=1, fu="N", tu="Nm")).torque_unit == "N-m"
+    # the imperial box: 1 lbf = 4.4482216152605 N, 1 lbf-in = 0.1129848290276167 N·m
+    imp = parse_netftapi2(XML.format(cpf=2000, cpt=3000, fu="lbf", tu="lbf-in"))
+    assert imp.counts_per_newton == pytest.approx(2000 / 4.4482216152605, rel=1e-12)
+    assert imp.counts_per_newton_metre == pytest.approx(3000 / 0.1129848290276167, rel=1e-12)
+    assert TORQUE_UNITS["lbf-ft"] == pytest.approx(1.3558179483314004, rel=1e-12)
+    assert FORCE_UNITS["kgf"] == 9.80665 and TORQUE_UNITS["kgf-cm"] == pytest.approx(0.0980665)
+
+
+@pytest.mark.parametrize("xml, match", [
+    (XML.format(cpf=1e6, cpt=1e6, fu="N", tu="ozf-in"), r"torques in 'ozf-in' \(scfgtu in box.xml\).*N-m, N-mm"),
+    (XML.format(cpf=1e6, cpt=1e6, fu="pdl", tu="N-m"), r"forces in 'pdl' \(scfgfu in box.xml\)"),
+])
+def test_an_unknown_unit_in_the_xml_is_refused_by_name(xml, match) -> None:
+    with pytest.raises(NetFTUnitError, match=match):
+        parse_netftapi2(xml, source="box.xml")
+
+
+@pytest.mark.parametrize("xml, match", [
+    ("<netft><cfgcpf>1000000</cfgcpf></netft>", "box.xml has no cfgcpt"),
+    (XML.format(cpf=0, cpt=1e6, fu="N", tu="N-m"), "cfgcpf must be a number > 0, got '0'"),
+    (XML.format(cpf="lots", cpt=1e6, fu="N", tu="N-m"), "cfgcpf must be a number > 0, got 'lots'"),
+    (XML.format(cpf=1, cpt=1, fu="N", tu=""), "box.xml has no scfgtu"),
+    ("<html>404</htm>", "box.xml is not XML"),
+])
+def test_an_unusable_xml_is_a_clear_error(xml, match) -> None:
+    with pytest.raises(NetFTError, match=match):
+        parse_netftapi2(xml, source="box.xml")
+
+
+def test_a_scaling_or_a_config_without_counts_is_refused_by_the_parsers() -> None:
+    with pytest.raises(ValueError, match="no counts per N and per N·m"):
+        parse_record(record_bytes(1, 1, 0, [0] * 6), NetFTConfig())
+    with pytest.raises(ValueError, match="counts_per_torque must be a finite number > 0"):
+        NetFTScaling(1e6, 0.0)
+    with pytest.raises(NetFTUnitError, match="unknown torque unit 'N-cm'"):
+        NetFTScaling(1e6, 1e6, "N", "N-cm")
+
+
+@pytest.mark.parametrize("force_unit, torque_unit, cpf, cpt", [
+    ("N", "N-m", 1e6, 1e6),       # the authors' box
+    ("N", "N-mm", 1e6, 1e3),      # torques read 1000 times too large with counts set as per N·m
+    ("lbf", "lbf-in", 1e5, 1e5),
+    ("kN", "Nm", 1e8, 1e6),
+])
+def test_the_client_reads_the_box_scaling_at_start_not_before(force_unit, torque_unit, cpf, cpt) -> None:
+    with FakeNetFT(wrench=W, rate_hz=None, counts_per_force=cpf, counts_per_torque=cpt,
+                   force_unit=force_unit, torque_unit=torque_unit) as srv:
+        ft = client_for(srv)
+        assert ft.scaling is None and srv.http_requests == []  # nothing fetched when made
+        ft = started(srv, ft)
+        with ft:
+            assert srv.http_requests == ["/netftapi2.xml"]
+            assert ft.scaling.source == f"http://127.0.0.1:{srv.http_port}/netftapi2.xml"
+            assert (ft.scaling.counts_per_force, ft.scaling.counts_per_torque) == (cpf, cpt)
+            est = push_and_wait(srv, ft)
+            np.testing.assert_allclose(est.wrench, W, atol=1e-4)  # N and N·m, whatever the box's units
+            ft.stop()
+            ft.start()  # once per client
+            assert srv.http_requests == ["/netftapi2.xml"]
+    if torque_unit == "N-mm":  # the box streams 1000 counts per N·mm: 0.125 N·m = 125 N·mm = 125,000 counts
+        assert ft.latest_record.counts[3:] == (125_000, -500_000, 30_000)
+        # its web page's 1000 "counts per torque" taken as counts per N·m (the old docs): 1000 times too large
+        wrong = parse_record(record_bytes(1, 1, 0, ft.latest_record.counts), NetFTConfig(counts_per_force=cpf,
+                                                                                          counts_per_torque=cpt))
+        np.testing.assert_allclose(wrong.wrench[3:], W[3:] * 1000)
+
+
+def test_an_unknown_torque_unit_on_the_box_is_refused_before_streaming() -> None:
+    with FakeNetFT(wrench=W, rate_hz=None, torque_unit="ozf-in") as srv:
+        ft = client_for(srv)
+        with pytest.raises(NetFTUnitError, match=r"torques in 'ozf-in' \(scfgtu in http://127.0.0.1:\d+/netftapi2.xml\)"):
+            ft.start()
+        assert srv.commands == [] and not ft.streaming and ft.local_address is None and netft_threads() == []
+        ft.close()
+
+
+def test_hand_set_counts_override_the_box_and_nothing_is_fetched() -> None:
+    with FakeNetFT(wrench=W, rate_hz=None, counts_per_force=1e4, counts_per_torque=1e5, http_mode="404") as srv:
+        ft = client_for(srv, counts_per_force=1e4, counts_per_torque=1e5)
+        assert ft.scaling == NetFTScaling(1e4, 1e5, "N", "N-m", source="config")
+        with started(srv, ft):
+            np.testing.assert_allclose(push_and_wait(srv, ft).wrench, W, atol=1e-4)
+        assert srv.http_requests == []
+
+
+@pytest.mark.parametrize("mode, what", [("silent", "no answer within 0.2 s"), ("404", "HTTP 404 Not Found")])
+def test_an_unreadable_xml_is_one_error_naming_the_host(mode, what) -> None:
+    with FakeNetFT(wrench=W, rate_hz=None, http_mode=mode) as srv:
+        ft = client_for(srv, http_timeout=0.2)
+        t0 = time.monotonic()
+        with pytest.raises(NetFTError, match=f"from http://127.0.0.1:{srv.http_port}/netftapi2.xml: {what}"):
+            ft.start()
+        assert time.monotonic() - t0 < 2.0 and srv.commands == [] and ft.local_address is None
+        ft.close()
+
+
+# ------------------------------------------------------------------------- 7. bias and sequence numbers
+def wait_until(cond, what: str) -> None:
+    deadline = time.monotonic() + WAIT
+    while not cond():
+        assert time.monotonic() < deadline, what
+        threading.Event().wait(0.005)
+
+
+def test_bias_restarts_a_stream_the_box_stopped_on_it() -> None:
+    with FakeNetFT(wrench=W, rate_hz=500.0, stop_on_bias=True) as srv, client_for(srv, restart_after_bias=0.1) as ft:
+        ft.wait_first(WAIT)
+        ft.bias()
+        srv.wait_command(3, WAIT)  # the client saw the stream stop, and started it again
+        assert srv.commands == [(CMD_START, 0), (CMD_BIAS, 0), (CMD_START, 0)]
+        wait_until(lambda: ft.stats.restarts == 2, "no record of the restarted stream")
+        est = ft.wait_new(ft.read().seq, WAIT)
+        np.testing.assert_allclose(est.wrench, 0.0, atol=1e-9)  # biased, and streaming again
+        s = ft.stats
+        assert s.bias_restarts == 1 and s.out_of_order == 0 and not est.stale
+
+
+def test_bias_on_a_stream_that_goes_on_sends_no_start() -> None:
+    with FakeNetFT(wrench=W, rate_hz=500.0) as srv, client_for(srv, restart_after_bias=0.5) as ft:
+        ft.wait_first(WAIT)
+        ft.bias()
+        t_bias = time.monotonic()
+        wait_until(lambda: time.monotonic() > t_bias + 0.8, "")  # past the watch, records flowing
+        est = ft.wait_new(ft.read().seq, WAIT)
+        np.testing.assert_allclose(est.wrench, 0.0, atol=1e-9)
+        assert srv.commands == [(CMD_START, 0), (CMD_BIAS, 0)] and ft.stats.bias_restarts == 0
+
+
+def test_a_late_first_record_mid_stream_is_dropped_as_out_of_order(server) -> None:
+    with started(server, client_for(server)) as ft:
+        push_and_wait(server, ft, 3)  # rdt 1, 2, 3
+        server.set_wrench(W * 2)
+        server.inject("first")  # rdt 1 again, late from an earlier stream; then rdt 4
+        est = push_and_wait(server, ft, 2)
+        s = ft.stats
+        assert (s.records, s.out_of_order, s.restarts, s.lost) == (4, 1, 1, 0)
+        assert ft.latest_record.rdt_sequence == 4 and est.seq == 4
+        np.testing.assert_allclose(est.wrench, W * 2, atol=1e-6)
+
+
+def test_a_restarted_stream_whose_first_record_was_lost_is_taken(server) -> None:
+    with started(server, client_for(server)) as ft:
+        push_and_wait(server, ft, 3)  # rdt 1, 2, 3
+        ft.stop()
+        server.stopped.wait(WAIT)
+        ft.start()
+        server.streaming.wait(WAIT)
+        server.inject("skip")  # the new stream's rdt 1 never arrives: rdt 2 first, behind the old 3
+        est = push_and_wait(server, ft, 2)
+        s = ft.stats
+        assert (s.records, s.restarts, s.lost, s.out_of_order) == (5, 2, 1, 0) and est.seq == 5
+        assert ft.latest_record.rdt_sequence == 3
