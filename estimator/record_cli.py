@@ -7,7 +7,8 @@
 ``--robot mock`` (default) records from the simulated Stretch: its camera's frames, its
 reference F/T sensor as the labels. ``--robot stretch`` records from a real Stretch through
 stretch_body, the gripper's USB camera (``--camera``, an index or a /dev path) and the ATI Net F/T
-(``--netft-host``). ``--operator press`` (the default with ``mock``) presses the gripper onto
+(``--netft-host``; its counts per unit and units are read from the box's ``netftapi2.xml`` when it
+starts, and ``session.json`` keeps them as ``label_scaling``). ``--operator press`` (the default with ``mock``) presses the gripper onto
 the surface below it and lifts it off (:class:`controllers.press_cycle.PressCycle`, watching the
 F/T reading); ``none`` (the default with ``stretch``) records while a person drives the robot.
 ``--config`` reads a
@@ -142,7 +143,7 @@ def _open(args):  # type: ignore[no-untyped-def]
         camera.start()
         closers.append(camera.close)
         ft = NetFTClient(NetFTConfig(host=args.netft_host))
-        ft.start()
+        ft.start()  # reads the box's counts per unit and units (netftapi2.xml), then streams
         closers.append(ft.close)
         ft.wait_first(2.0)
         robot = open_stretch(camera=camera.get_frame)

@@ -10,7 +10,8 @@ Before each session the wrist is levelled and the F/T sensor biased, as the auth
 ``level_robot.py``, then the Net F/T's bias). Each sample is written as it is taken, each file
 whole or not at all (:func:`~estimator.dataset_layout.write_sample`), so a recording killed at
 any moment keeps every completed sample readable; ``session.json`` beside the three folders says
-how the session was recorded (clock offset, the F/T-minus-frame time offsets, what was skipped).
+how the session was recorded (clock offset, the F/T-minus-frame time offsets, what was skipped,
+and with the Net F/T the counts per N and per N·m its labels were scaled with: ``label_scaling``).
 """
 
 from __future__ import annotations
@@ -295,6 +296,10 @@ class SessionRecorder:
 
     def _write_summary(self, summary: SessionSummary) -> None:
         data = {"recorder": asdict(self.config), **summary.to_dict()}
+        scaling = getattr(self.labels, "scaling", None)  # the Net F/T's (robot_io.netft.NetFTClient.scaling)
+        if scaling is not None:
+            data["label_scaling"] = {**asdict(scaling), "counts_per_newton": scaling.counts_per_newton,
+                                     "counts_per_newton_metre": scaling.counts_per_newton_metre}
         write_atomic(summary.path / "session.json", json.dumps(data, indent=1).encode("utf-8"))
 
 

@@ -470,10 +470,11 @@ def _open_wrench_source(args: argparse.Namespace, stack: ExitStack) -> tuple[obj
         try:
             client = NetFTClient(NetFTConfig(host=_netft_host(args)))
             stack.callback(client.close)
-            client.start()
+            client.start()  # reads the box's counts per unit and units (netftapi2.xml), then streams
             client.wait_first()
         except (NetFTError, TimeoutError, ValueError) as exc:
             _fail(f"--estimator netft: {exc}")
+        print(f"netft: {client.scaling.describe()}", flush=True)
         return client, None, f"netft {client.config.address}"
     from estimator.live import LiveConfig, VisualWrenchSensor
     from robot_io.usb_camera import CameraError, UsbCamera, UsbCameraConfig

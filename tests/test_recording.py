@@ -259,6 +259,10 @@ def test_vfts_record_on_the_fake_stretch_with_the_netft_and_the_usb_camera(fake,
     meta = json.loads((session / "session.json").read_text())
     assert meta["complete"] and meta["samples"] == 20 and meta["recorder"]["samples"] == 20
     assert meta["bias"] == pytest.approx([0.0] * 6, abs=1e-5)  # the box's reading after its bias
+    assert meta["label_scaling"] == {  # read from the fake box's netftapi2.xml
+        "counts_per_force": 1e6, "counts_per_torque": 1e6, "force_unit": "N", "torque_unit": "N-m",
+        "source": f"http://127.0.0.1:{srv.http_port}/netftapi2.xml", "counts_per_newton": 1e6,
+        "counts_per_newton_metre": 1e6}
     assert abs(meta["label_minus_frame_s"]["mean"]) < 0.05
     assert np.linalg.norm(wrench_array(index)[:, :3], axis=1).max() > 1.0  # the press: labels vary
 

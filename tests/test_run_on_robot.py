@@ -196,6 +196,22 @@ def test_a_missing_or_invalid_plan_is_one_line(fake, monkeypatch, capsys, tmp_pa
     assert message in _refused(argv, monkeypatch, capsys)
 
 
+@pytest.mark.parametrize("box, message", [
+    ({"torque_unit": "ozf-in"}, "--estimator netft: the Net F/T reports its torques in 'ozf-in' (scfgtu in "
+                                "http://127.0.0.1:{port}/netftapi2.xml), a unit this client does not convert"),
+    ({"http_mode": "404"}, "--estimator netft: cannot read the Net F/T's counts and units from "
+                           "http://127.0.0.1:{port}/netftapi2.xml: HTTP 404 Not Found"),
+])
+def test_a_netft_box_whose_scaling_cannot_be_used_is_one_line(fake, monkeypatch, capsys, tmp_path, box,
+                                                              message) -> None:
+    sim = make_robot("grasp", 0, TrialSettings())
+    fake.configure(mock=sim)
+    with FakeNetFT(rate_hz=None, **box) as srv:
+        Lockstep(sim, srv).patch(monkeypatch)
+        err = _refused([*STRETCH, "--log", str(tmp_path / "l.jsonl")], monkeypatch, capsys)
+        assert message.format(port=srv.http_port) in err and srv.commands == []  # nothing streamed
+
+
 def test_run_tasks_on_the_fake_stretch_with_the_netft(fake, monkeypatch, capsys, tmp_path) -> None:
     sim = make_robot("grasp", 0, TrialSettings())
     fake.configure(mock=sim)
@@ -214,6 +230,7 @@ def test_run_tasks_on_the_fake_stretch_with_the_netft(fake, monkeypatch, capsys,
     assert rec["wrench_source"] == f"netft 127.0.0.1:{port}" and rec["estimator"] == "netft"
     assert rec["netft_host"] == "192.168.1.1" and rec["noise_scale"] is None and rec["config"]["robot"] == "stretch"
     assert "robot: the SE3 over stretch_body with netft 127.0.0.1" in out
+    assert f"netft: 1e+06 counts/N, 1e+06 counts/N-m, from http://127.0.0.1:{srv.http_port}/netftapi2.xml\n" in out
     assert "grasp trial 0: success (done), the skill's own verdict" in out
     assert "|      1/1       |" in out and "n/a" in out and "skill's own verdict (no world to judge it" in out
     assert np.isfinite(rec["result"]["metrics"]["noise_at_rest_n"])
