@@ -26,7 +26,8 @@ simulated sensor (or takes them from the log) and prints both tables side by sid
 fleet directory are checked first, then stretch_body is imported) with the wrench source of
 ``--estimator vfts --checkpoint PATH`` (VFTS-Net on the gripper's USB camera, ``--camera
 DEVICE``, default 0) or ``--estimator netft`` (the ATI Net F/T at ``--netft-host``, default
-192.168.1.1); ``--estimator sim`` is refused there. A cleaning task needs ``--plan FILE`` (a
+192.168.1.1, its counts per unit and units read from the box's netftapi2.xml and printed);
+``--estimator sim`` is refused there. A cleaning task needs ``--plan FILE`` (a
 YAML wipe plan, :meth:`robot_io.wipe_plan.WipePlan.from_yaml`; one limb per run). Before each
 trial the operator sets the scene up and presses Enter (``--yes`` skips the wait). There is no
 judge: each record logs ``judged`` null and ``verdict`` ``"skill"`` (the skill's own verdict

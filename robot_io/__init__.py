@@ -9,7 +9,7 @@ from .driver import CameraFrame, StretchDriver
 from .error_figures import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
 from .forwarding import ForwardingDriver
 from .kinematics import GripperLoad, KinematicsError, Pose, StretchKinematics, urdf_path
-from .netft import NetFTClient, NetFTConfig, NetFTError, NetFTStats
+from .netft import NetFTClient, NetFTConfig, NetFTError, NetFTScaling, NetFTStats, NetFTUnitError
 from .sim.camera import SimCameraConfig
 from .sim.mock import DEFAULT_START, MockConfig, MockStretch
 from .sim.sensor import SimSensorConfig, SimulatedWrenchSensor
@@ -51,7 +51,9 @@ __all__ = [
     "NetFTClient",
     "NetFTConfig",
     "NetFTError",
+    "NetFTScaling",
     "NetFTStats",
+    "NetFTUnitError",
     "Pose",
     "RobotConnectionError",
     "RobotStatus",
