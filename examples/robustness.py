@@ -1,12 +1,15 @@
 """How good must the estimator be for each task? Sweep the simulated sensor's error and latency.
 
 For each noise scale (0, 1, 2, 3 times the paper's VFTS-Net test-set error) at the default
-latency, and for each latency (0, 2, 4, 8 frames at 30 Hz) at the paper's error, it runs the
-scripted trials of ``examples/run_tasks.py`` (default 5 per task) and prints the success rate
-of each task and the mean cleaned area of each limb.
+latency, and for each latency (default 0-8 frames at 30 Hz: 0-267 ms from capture to estimate)
+at the paper's error, it runs the scripted trials of ``examples/run_tasks.py`` (default 5 per
+task) and prints the success rate of each task and the mean cleaned area of each limb. The
+latency sweep also prints, per latency and task, the largest true contact force of any trial
+(N; the safety limit is 25 N), the false successes and the mean duration (s of simulated time).
 
     python examples/robustness.py [--trials 5] [--tasks grasp,cover,forearm,thigh] [--seed 0]
-                                  [--svg docs/robustness.svg] [--kalman]
+                                  [--latencies 0,1,2,3,4,5,6,7,8] [--gripper tendon]
+                                  [--no-noise-sweep] [--svg docs/robustness.svg] [--kalman]
 
 ``--kalman`` also runs the error sweep (1-3x) with the Kalman filter in front of the simulated sensor
 (``estimator.filtering.FilteredSource`` over ``WrenchKalmanFilter(KalmanConfig())``, the live
@@ -37,7 +40,23 @@ def sweep(settings_list: list[TrialSettings], tasks: list[str], trials: int,
           sensor: SensorFactory | None = None) -> list[tuple[TrialSettings, dict]]:
     """Run ``trials`` trials of each task for each settings (each skill reading ``sensor`` of
     its robot, default the robot's own); return their summaries."""
-    return [(s, summarize(run_trial(t, i, s, sensor) for t in tasks for i in range(trials))) for s in settings_list]
+    return [(s, summarize(records)) for s, records in sweep_records(settings_list, tasks, trials, sensor)]
+
+
+def sweep_records(settings_list: list[TrialSettings], tasks: list[str], trials: int,
+                  sensor: SensorFactory | None = None) -> list[tuple[TrialSettings, list[dict]]]:
+    """As :func:`sweep`, the trial records themselves."""
+    return [(s, [run_trial(t, i, s, sensor) for t in tasks for i in range(trials)]) for s in settings_list]
+
+
+def latency_figures(records: list[dict], task: str) -> tuple[float, int, float]:
+    """For ``task``'s records: the largest true contact force of any trial (N), the false
+    successes, and the mean duration of the skill (s of simulated time)."""
+    recs = [r for r in records if r["task"] == task]
+    peak = max(float(r["judged"]["metrics"].get("peak_true_force_n", math.nan)) for r in recs)
+    false_ok = sum(bool(r["result"]["success"]) and not bool(r["judged"]["success"]) for r in recs)
+    duration = sum(float(r["result"]["duration"]) for r in recs) / len(recs)
+    return peak, false_ok, duration
 
 
 def kalman_in_front(robot: MockStretch) -> FilteredSource:
@@ -98,26 +117,46 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--svg", type=Path, default=None, help="also write the error sweep as an SVG plot here")
     parser.add_argument("--kalman", action="store_true", help="also run the error sweep with the Kalman filter in front")
+    parser.add_argument("--latencies", default="0,1,2,3,4,5,6,7,8",
+                        help="comma-separated latencies (camera frames at 30 Hz, 0-12) of the latency sweep")
+    parser.add_argument("--gripper", choices=("tendon", "pneumatic"), default="tendon",
+                        help="the simulated gripper (its camera look and its error figures)")
+    parser.add_argument("--no-noise-sweep", action="store_true", help="run the latency sweep only")
     args = parser.parse_args()
     tasks = [t for t in args.tasks.split(",") if t]
     for t in tasks:
         if t not in TASKS:
             parser.error(f"unknown task {t!r}; choose from {', '.join(TASKS)}")
+    try:
+        latencies = [int(x) for x in args.latencies.split(",") if x.strip()]
+    except ValueError:
+        parser.error(f"--latencies must be comma-separated whole numbers of frames, got {args.latencies!r}")
+    if not latencies or any(not 0 <= k <= 12 for k in latencies):
+        parser.error(f"--latencies must name 0-12 frames each, got {args.latencies!r}")
     t0 = time.perf_counter()
     header = f"{'setting':<22}| " + " | ".join(f"{t:>14}" for t in tasks)
-    print("success/trials (and mean cleaned area) per task\n" + header + "\n" + "-" * len(header))
-    noise = [TrialSettings(noise_scale=k, seed=args.seed) for k in (0.0, 1.0, 2.0, 3.0)]
+    print(f"seed {args.seed}, {args.gripper} gripper; success/trials (and mean cleaned area) per task\n"
+          + header + "\n" + "-" * len(header))
+    noise = [TrialSettings(noise_scale=k, seed=args.seed, gripper=args.gripper) for k in (0.0, 1.0, 2.0, 3.0)]
     points = []
-    for s, summary in sweep(noise, tasks, args.trials):
-        print(_row(f"noise x{s.noise_scale:g}, 2 frames", summary, tasks), flush=True)
-        points.append((s.noise_scale, summary))
-    if args.svg is not None:
+    if not args.no_noise_sweep:
+        for s, summary in sweep(noise, tasks, args.trials):
+            print(_row(f"noise x{s.noise_scale:g}, 2 frames", summary, tasks), flush=True)
+            points.append((s.noise_scale, summary))
+    if args.svg is not None and points:
         args.svg.parent.mkdir(parents=True, exist_ok=True)
         args.svg.write_text(svg_plot(points, tasks, args.trials))
         print(f"plot: {args.svg}")
-    latency = [TrialSettings(noise_scale=1.0, latency_frames=k, seed=args.seed) for k in (0, 4, 8)]
-    for s, summary in sweep(latency, tasks, args.trials):
-        print(_row(f"noise x1, {s.latency_frames} frames", summary, tasks), flush=True)
+    latency = [TrialSettings(noise_scale=1.0, latency_frames=k, seed=args.seed, gripper=args.gripper) for k in latencies]
+    figures = []
+    for s, records in sweep_records(latency, tasks, args.trials):
+        print(_row(f"noise x1, {s.latency_frames} frames", summarize(records), tasks), flush=True)
+        figures.append((s.latency_frames, [latency_figures(records, t) for t in tasks]))
+    print("\nlatency sweep: peak true force of any trial (N) / false successes / mean duration (s)")
+    print(f"{'latency':<22}| " + " | ".join(f"{t:>18}" for t in tasks))
+    for frames, per_task in figures:
+        cells = [f"{peak:5.1f} / {fs} / {dur:5.1f}" for peak, fs, dur in per_task]
+        print(f"{frames} frames ({1000 * frames / 30:3.0f} ms)".ljust(22) + "| " + " | ".join(f"{c:>18}" for c in cells))
     if args.kalman:
         # not at 0: a filter fed exact values outputs a constant at rest, and the frozen-estimate
         # check stops every skill on it, as it should on a real source that never changes
