@@ -17,17 +17,18 @@ filter and never used for a tare.
 from __future__ import annotations
 
 import math
+import os
 import queue
 import threading
 import time
-import os
+import warnings
 from collections import deque
 from dataclasses import dataclass, replace
 from typing import Callable, Mapping, Protocol
 
 import numpy as np
 
-from robot_io import CameraFrame, Tare, WrenchEstimate, default_error_std
+from robot_io import CameraFrame, DelayStats, Tare, WrenchEstimate, default_error_std
 from robot_io.polling import collect_estimates
 
 from robot_io.typed_config import ConfigBase, check_fields
@@ -74,6 +75,10 @@ class LiveConfig(ConfigBase):
             without a delay an estimate would reach the controller at the instant its frame was
             taken; :func:`simulated_delay` gives the honest value (the measured inference time
             rounded up to whole camera frames). Leave 0 on a robot, where real time passes.
+        max_delay: the longest delay (s) from capture to estimate the skills control
+            (``controllers.SafetyConfig.max_delay``, 0.3 s): when the 95th percentile of the
+            last ``DELAY_WINDOW`` estimates' delays passes it, the sensor warns once (and again
+            after it came back under). :meth:`VisualWrenchSensor.delay_stats` reports it.
         pipelined: on the background thread (:meth:`VisualWrenchSensor.start`), overlap the
             network on one frame with the checks and preprocessing of the next and the filter
             of the last, on a second thread; False (default): one thread does each frame in
@@ -93,6 +98,7 @@ class LiveConfig(ConfigBase):
     residual_cov: np.ndarray | None = None
     image_check: bool = True
     delivery_delay: float = 0.0
+    max_delay: float = 0.3
     pipelined: bool = False
 
     def __post_init__(self) -> None:
@@ -101,9 +107,13 @@ class LiveConfig(ConfigBase):
             raise ValueError(f"LiveConfig.backend must be 'torch' or 'onnx', got {self.backend!r}")
         if self.backend == "onnx" and not self.onnx_path:
             raise ValueError("LiveConfig.onnx_path is required with backend 'onnx' (write one with vfts-export)")
-        for name in ("bandwidth_hz", "stale_after", "poll_period"):
+        for name in ("bandwidth_hz", "stale_after", "poll_period", "max_delay"):
             check_number(f"LiveConfig.{name}", getattr(self, name), positive=True)
         check_number("LiveConfig.delivery_delay", self.delivery_delay, nonneg=True)
+
+
+#: How many of the newest estimates' delays the live sensor keeps for its report (3 s at 30 Hz).
+DELAY_WINDOW = 90
 
 
 #: The error as a diagonal covariance (N², N·m²), when a checkpoint has none: the simulated
@@ -176,6 +186,31 @@ class VisualWrenchSensor:
         self._camera_error: BaseException | None = None  # until the camera gives a frame again
         self.frames_processed = 0
         self.frames_flagged = 0
+        self._delays: deque[float] = deque(maxlen=DELAY_WINDOW)  # s, capture to estimate
+        self._delay_warned = False
+
+    def delay_stats(self) -> DelayStats | None:
+        """The delay from capture to estimate (s, the sensor's clock) of the last
+        :data:`DELAY_WINDOW` estimates: median, 95th percentile, spread; None before one."""
+        with self._lock:
+            delays = list(self._delays)
+        return DelayStats.from_delays(delays)
+
+    def _note_delay(self, delay: float) -> None:
+        """Keep ``delay`` (s); warn once when the window's 95th percentile passes ``max_delay``
+        (the skills would refuse to run, or stop on ``late_estimate``)."""
+        self._delays.append(delay)
+        if len(self._delays) < DELAY_WINDOW // 3:
+            return
+        p95 = float(np.percentile(self._delays, 95))
+        if p95 > self.config.max_delay and not self._delay_warned:
+            self._delay_warned = True
+            warnings.warn(f"VFTS live sensor: estimates arrive {1000 * p95:.0f} ms after their frame's capture "
+                          f"(95th percentile of {len(self._delays)}), beyond the {1000 * self.config.max_delay:.0f} ms "
+                          "the skills control; fewer buffered camera frames, int8 or fewer threads elsewhere "
+                          "shorten it (docs/hardware.md)", RuntimeWarning, stacklevel=2)
+        elif p95 <= self.config.max_delay:
+            self._delay_warned = False
 
     @classmethod
     def from_checkpoint(
@@ -268,6 +303,7 @@ class VisualWrenchSensor:
         untared = replace(est, arrived=frame.t + delay if delay > 0.0 else max(frame.t, self.clock()))
         est = self.tare_state.apply(untared)
         with self._lock:
+            self._note_delay(float(untared.arrived) - frame.t)  # type: ignore[arg-type]
             self._seq += 1
             if delay > 0.0:
                 self._pending.append(untared)  # tared when delivered, with the tare of that moment

@@ -2,7 +2,7 @@
 
     python examples/camera_check.py [--device 3] [--frames 90] [--out camera_check.jpg]
                                     [--width 640] [--height 480] [--fps 30] [--fourcc MJPG]
-                                    [--api v4l2]
+                                    [--api v4l2] [--checkpoint best.pt [--onnx model.onnx]]
 
 Opens the camera with :class:`robot_io.usb_camera.UsbCamera` (the settings the live sensor
 uses), prints the frame size, the frame rate measured over ``--frames`` new frames (from their
@@ -10,6 +10,12 @@ capture times) and the capture-to-read latency (from the grab thread's capture t
 script holding the frame, median and max), and saves the last frame as a JPEG (as the camera
 gives it: BGR, what ``cv2.imwrite`` expects). ``--device`` is an index (``3`` for
 ``/dev/video3``) or a path (``/dev/v4l/by-id/...``).
+
+With ``--checkpoint`` (and ``--onnx`` for ONNX Runtime) it also runs the live sensor on the
+camera for ``--frames`` estimates and prints the delay the skills see, from each frame's
+capture to its estimate (median and 95th percentile), with a warning when the 95th percentile
+is beyond the 300 ms the skills control (``SafetyConfig.max_delay``; what to do then:
+docs/hardware.md).
 
 Any error (no such device, another frame size, failing reads, a JPEG that cannot be written)
 is one line on stderr, ``camera_check: ...``, and exit status 2.
@@ -45,6 +51,9 @@ def _parser() -> OneLineParser:
     p.add_argument("--frames", type=int, default=90, help="new frames to measure the rate over (default 90, >= 2)")
     p.add_argument("--timeout", type=float, default=2.0, help="longest wait for one new frame, s (default 2)")
     p.add_argument("--out", default="camera_check.jpg", help="where to save the last frame (JPEG)")
+    p.add_argument("--checkpoint", default=None,
+                   help="also run VFTS-Net on the camera and print the capture-to-estimate delay")
+    p.add_argument("--onnx", default=None, help="with --checkpoint: run this vfts-export model on ONNX Runtime")
     return p
 
 
@@ -54,6 +63,8 @@ def main(argv: Sequence[str] | None = None,
     args = _parser().parse_args(argv)
     if args.frames < 2:
         fail(PROG, f"--frames must be at least 2, got {args.frames}")
+    if args.onnx is not None and args.checkpoint is None:
+        fail(PROG, "--onnx needs --checkpoint (the checkpoint gives the model's settings)")
     try:
         config = UsbCameraConfig(device=args.device, width=args.width, height=args.height, fps=args.fps,
                                  fourcc=None if args.fourcc.lower() == "none" else args.fourcc, api=args.api)
@@ -91,6 +102,8 @@ def _check(args: argparse.Namespace, config: UsbCameraConfig,
                   f"({camera.frames_read} read, {camera.read_failures} failed reads)")
             print(f"capture-to-read latency: median {statistics.median(latencies) * 1e3:.1f} ms, "
                   f"max {max(latencies) * 1e3:.1f} ms")
+            if args.checkpoint is not None:
+                _estimate_delay(args, camera)
     except CameraError as exc:
         fail(PROG, exc)
     try:
@@ -101,6 +114,44 @@ def _check(args: argparse.Namespace, config: UsbCameraConfig,
         fail(PROG, f"could not write the JPEG {args.out}")
     print(f"saved {args.out}")
     return 0
+
+
+def _estimate_delay(args: argparse.Namespace, camera: UsbCamera) -> None:
+    """Run the live sensor on ``camera`` for ``args.frames`` estimates and print their delay
+    from capture to estimate (median, 95th percentile), warning beyond what the skills control."""
+    from controllers import SafetyConfig
+    from estimator.live import LiveConfig, VisualWrenchSensor
+
+    limit = SafetyConfig().max_delay
+    config = LiveConfig(backend="onnx" if args.onnx else "torch", onnx_path=args.onnx, max_delay=limit)
+    try:
+        sensor = VisualWrenchSensor.from_checkpoint(camera, args.checkpoint, config=config, clock=time.monotonic)
+    except (OSError, ValueError, RuntimeError) as exc:
+        fail(PROG, f"could not load {args.checkpoint}: {exc}")
+    delays: list[float] = []
+    seen = None
+    sensor.start()
+    try:
+        deadline = time.monotonic() + args.frames * args.timeout
+        while len(delays) < args.frames and time.monotonic() < deadline:
+            est = sensor.read()
+            if est is not None and est.seq != seen and est.delay is not None:
+                seen = est.seq
+                delays.append(est.delay)
+            time.sleep(0.002)
+    finally:
+        sensor.stop()
+    if len(delays) < 2:
+        fail(PROG, f"the live sensor gave {len(delays)} estimates in {args.frames * args.timeout:g} s"
+                   f"{': ' + str(sensor.error) if sensor.error else ''}")
+    delays.sort()
+    p95 = delays[min(len(delays) - 1, int(round(0.95 * (len(delays) - 1))))]
+    print(f"capture-to-estimate delay ({getattr(sensor.backend, 'name', config.backend)}): median {statistics.median(delays) * 1e3:.1f} ms, "
+          f"95th percentile {p95 * 1e3:.1f} ms over {len(delays)} estimates "
+          f"({p95 * 30:.1f} frames at 30 Hz)")
+    if p95 > limit:
+        print(f"warning: beyond the {limit * 1e3:.0f} ms the skills control: they will refuse to run "
+              "(estimate_too_late); see docs/hardware.md, 'The estimate's delay'")
 
 
 if __name__ == "__main__":

@@ -299,3 +299,47 @@ def test_the_visual_sensor_on_a_frozen_camera_stops_the_skill() -> None:
     robot.sleep(0.3)
     assert not robot.get_status().is_moving()
     assert float(np.linalg.norm(robot.contact_wrench()[:3])) < 1.0
+
+
+def test_the_live_sensor_reports_its_delay_and_warns_beyond_what_the_skills_control() -> None:
+    """Each estimate says when it arrived; the sensor's report is their delay from capture; a
+    95th percentile beyond ``max_delay`` warns once."""
+    from robot_io import CameraFrame
+
+    class Clock:
+        t = 0.0
+
+        def __call__(self) -> float:
+            return self.t
+
+    class Camera:
+        def __init__(self, clock) -> None:
+            self.clock, self.image = clock, np.full((480, 640, 3), 120, np.uint8)
+
+        def get_frame(self) -> CameraFrame:
+            k = int(self.clock() * 30 + 1e-9)
+            return CameraFrame(self.image, k / 30, k)
+
+    class Const:
+        name = "const"
+
+        def __call__(self, batch):
+            return np.zeros((1, 6))
+
+    for delay, warns in ((0.2, False), (0.35, True)):
+        clock = Clock()
+        sensor = VisualWrenchSensor(Camera(clock), Const(), clock=clock,
+                                    config=LiveConfig(kalman=False, image_check=False, delivery_delay=delay))
+        assert sensor.delay_stats() is None
+        import warnings as _w
+        with _w.catch_warnings(record=True) as caught:
+            _w.simplefilter("always")
+            for k in range(60):
+                clock.t = k / 30
+                sensor.read()
+        stats = sensor.delay_stats()
+        assert stats.median == pytest.approx(delay) and stats.n == 60
+        said = [str(w.message) for w in caught if "after their frame's capture" in str(w.message)]
+        assert len(said) == (1 if warns else 0), said
+        if warns:
+            assert "350 ms" in said[0] and "beyond the 300 ms the skills control" in said[0]

@@ -445,3 +445,29 @@ def test_camera_check_without_a_device_is_one_line_from_opencv_itself(tmp_path, 
     err = capfd.readouterr().err
     assert exit_.value.code == 2 and err == f"camera_check: camera {missing}: could not be opened " \
         "(no such device, in use by another program, or no permission)\n"
+
+
+def test_camera_check_with_a_checkpoint_prints_the_capture_to_estimate_delay(tmp_path, capsys) -> None:
+    from estimator import VFTSNet
+    from estimator.checkpoint import CheckpointMeta, library_version, save_checkpoint
+    from estimator.preprocess import PreprocessConfig
+
+    torch.manual_seed(0)
+    ckpt = tmp_path / "net.pt"
+    meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
+                          target_mean=None, residual_cov=None, library_version=library_version())
+    save_checkpoint(ckpt, VFTSNet().eval(), meta)
+    fake = FakeCapture()
+    fake.run_free()
+    main = _camera_check()
+    assert main(["--frames", "4", "--out", str(tmp_path / "f.jpg"), "--checkpoint", str(ckpt)],
+                capture_factory=Factory(fake)) == 0
+    lines = capsys.readouterr().out.splitlines()
+    delay = [ln for ln in lines if ln.startswith("capture-to-estimate delay (torch): median ")]
+    assert len(delay) == 1 and "95th percentile" in delay[0] and "over 4 estimates" in delay[0], lines
+
+
+def test_camera_check_onnx_needs_a_checkpoint(capsys) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        _camera_check()(["--onnx", "m.onnx"], capture_factory=Factory())
+    assert exit_.value.code == 2 and "--onnx needs --checkpoint" in capsys.readouterr().err
