@@ -1,7 +1,7 @@
 """The fault table: every fault injected into every skill on the simulated Stretch, and how it stops.
 
 Run: python benchmarks/bench_faults.py [--seed 0] [--skills grasp,cover,clean] [--faults ...]
-                                       [--noise-scale 1.0] [--json out.json]
+                                       [--noise-scale 1.0] [--latency-frames 2] [--json out.json]
 
 Each fault of :data:`skills.fault_trials.FAULTS` is injected at a seeded random moment while the
 gripper approaches a contact (``approach``) and while it is in force-guarded contact (``contact``), into
@@ -73,6 +73,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skills", default=",".join(SKILLS))
     ap.add_argument("--faults", default=",".join(FAULTS))
     ap.add_argument("--noise-scale", type=float, default=1.0, help="simulated sensor error, times the default")
+    ap.add_argument("--latency-frames", type=int, default=None,
+                    help="estimate latency in camera frames at 30 Hz (0-12; default the simulated sensor's 2)")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
     args = ap.parse_args(argv)
     skills = [s for s in args.skills.split(",") if s]
@@ -81,9 +83,12 @@ def main(argv: list[str] | None = None) -> int:
         bad = [n for n in name if n not in known]
         if bad:
             ap.error(f"unknown {what}(s) {', '.join(bad)}; choose from {', '.join(known)}")
-    settings = replace(TrialSettings(seed=args.seed), noise_scale=args.noise_scale)
+    if args.latency_frames is not None and not 0 <= args.latency_frames <= 12:
+        ap.error(f"--latency-frames must be 0-12, got {args.latency_frames}")
+    settings = replace(TrialSettings(seed=args.seed, latency_frames=args.latency_frames), noise_scale=args.noise_scale)
     print(f"CPU: {cpu_model()} (figures are simulated time; the host does not change them)")
-    print(f"seed {args.seed}, sensor noise scale {args.noise_scale:g}\n")
+    latency = settings.sensor().latency_frames
+    print(f"seed {args.seed}, sensor noise scale {args.noise_scale:g}, latency {latency} frames ({1000 * latency / 30:.0f} ms)\n")
     header = (f"{'skill':<6} {'fault':<14} {'phase':<8} {'detected':<8} {'reason':<16} {'stop s':>6} "
               f"{'motion mm':>9} {'peak N':>6} {'left N':>6} {'back mm':>7}")
     print(header)
