@@ -72,11 +72,17 @@ class OnnxBackend:
     torch's OpenMP threads keep spinning for a while after each torch call and would compete
     with ONNX Runtime's own threads on a small CPU, should anything else in the process run
     torch (the live sensor's own path does not). Pass None to leave torch's setting alone.
+
+    An int8 graph from ``vfts-export --int8`` records the CPU it was checked on; with
+    ``warn_cpu`` (default) a graph run on a CPU whose VNNI differs from that one's, or one never
+    checked, gets a one-line RuntimeWarning (:func:`~estimator.int8_check.cpu_mismatch`; its
+    text is in :attr:`cpu_warning`).
     """
 
     name = "onnx"
 
-    def __init__(self, path: str | os.PathLike[str], threads: int | None = None, torch_threads: int | None = 1) -> None:
+    def __init__(self, path: str | os.PathLike[str], threads: int | None = None, torch_threads: int | None = 1,
+                 warn_cpu: bool = True) -> None:
         try:
             import onnxruntime as ort
         except ImportError as exc:
@@ -98,6 +104,15 @@ class OnnxBackend:
         #: True for a model exported with the preprocessing inside (input: BGR uint8 frames).
         self.takes_frames = inp.type == "tensor(uint8)"
         self.frame_shape = tuple(inp.shape[1:]) if self.takes_frames else None
+        #: The int8 graph's record of the CPU it was checked on ({} for an fp32 graph).
+        self.int8_metadata = {k: v for k, v in self.session.get_modelmeta().custom_metadata_map.items()
+                              if k.startswith(("vfts_int8_", "int8_"))}
+        #: The warning issued for this CPU (None: none was due, or ``warn_cpu`` was off).
+        self.cpu_warning: str | None = None
+        if warn_cpu and self.int8_metadata:
+            from .int8_check import cpu_mismatch
+
+            self.cpu_warning = cpu_mismatch(self.int8_metadata, p)
         if torch_threads is not None:
             torch.set_num_threads(int(torch_threads))
 
@@ -289,7 +304,8 @@ def make_backend(kind: str, checkpoint: str | os.PathLike[str] | None = None, mo
 
 
 def _parser() -> argparse.ArgumentParser:
-    from .quantize import CALIBRATION_METHODS, DEFAULT_CALIBRATION_FRAMES
+    from .int8_check import DEFAULT_CHECK_FRAMES, DEFAULT_MAX_RMSE_F_INCREASE
+    from .quantize import CALIBRATION_METHODS, DEFAULT_CALIBRATION_FRAMES, WEIGHT_MODES
 
     parser = OneLineParser(prog="vfts-export", description="Export a VFTS-Net checkpoint to ONNX (fp32, or int8 with --int8).")
     parser.add_argument("checkpoint", type=Path)
@@ -308,8 +324,18 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"frames to calibrate on, drawn across all sessions (default {DEFAULT_CALIBRATION_FRAMES})")
     q.add_argument("--calibration-seed", type=int, default=0, metavar="SEED", help="seed of the frame draw (default 0)")
     q.add_argument("--calibration-method", choices=CALIBRATION_METHODS, default="minmax", help="default minmax")
-    q.add_argument("--reduce-range", action="store_true",
-                   help="7-bit weights, against 16-bit saturation on x86 CPUs without VNNI (costs weight resolution)")
+    q.add_argument("--weights", choices=WEIGHT_MODES, default=None,
+                   help="weight precision: auto (default: 7bit-first, or 7bit if the check needs it), 7bit-first "
+                        "(the first convolution 7-bit, against 16-bit saturation on x86 CPUs without VNNI), 7bit, 8bit")
+    q.add_argument("--reduce-range", action="store_true", help="the same as --weights 7bit")
+    q.add_argument("--check-split", default=None, metavar="NAME",
+                   help="split of DATA_ROOT whose frames check int8 against fp32 (default: the calibration split's "
+                        "frames that were not calibrated on)")
+    q.add_argument("--check-frames", type=int, default=DEFAULT_CHECK_FRAMES, metavar="N",
+                   help=f"held-out frames to check on (default {DEFAULT_CHECK_FRAMES}, or as many as there are)")
+    q.add_argument("--max-rmse-increase", type=float, default=100 * DEFAULT_MAX_RMSE_F_INCREASE, metavar="PCT",
+                   help=f"refuse an int8 graph whose RMSE_F exceeds fp32's by more than PCT %% here or emulated on "
+                        f"the other kind of x86 CPU (default {100 * DEFAULT_MAX_RMSE_F_INCREASE:g})")
     return parser
 
 
@@ -327,7 +353,9 @@ def main(argv: list[str] | None = None) -> int:
     status 2."""
     args = _parser().parse_args(argv)
     int8_only = [flag for flag, given in (("--calibration", args.calibration is not None),
-                                          ("--reduce-range", args.reduce_range)) if given]
+                                          ("--weights", args.weights is not None),
+                                          ("--reduce-range", args.reduce_range),
+                                          ("--check-split", args.check_split is not None)) if given]
     if not args.int8 and int8_only:
         return _fail(f"{', '.join(int8_only)} only applies with --int8")
     if args.int8 and args.calibration is None:
@@ -339,19 +367,36 @@ def main(argv: list[str] | None = None) -> int:
             path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch, args.frame_size)
             print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
             return 0
-        from .quantize import export_onnx_int8, load_calibration_frames
+        from .int8_check import read_check_metadata
+        from .int8_cpu import cpu_features
+        from .quantize import export_onnx_int8, load_samples, select_calibration_samples, select_check_samples
 
+        if args.reduce_range and args.weights not in (None, "7bit"):
+            return _fail(f"--reduce-range is --weights 7bit; it contradicts --weights {args.weights}")
+        weights = "7bit" if args.reduce_range else (args.weights or "auto")
+        if args.check_frames < 2:
+            return _fail(f"--check-frames must be at least 2, got {args.check_frames}")
+        if not 0 <= args.max_rmse_increase < 1000:
+            return _fail(f"--max-rmse-increase must be a percentage in [0, 1000), got {args.max_rmse_increase:g}")
         check_seed("--calibration-seed", args.calibration_seed)
         load_checkpoint(args.checkpoint)  # a bad checkpoint or output is named before the frames are read
         check_output_file(args.out, "ONNX output")
-        frames = load_calibration_frames(args.calibration, args.calibration_split, args.calibration_frames,
-                                         args.calibration_seed)
+        calibration = select_calibration_samples(args.calibration, args.calibration_split, args.calibration_frames,
+                                                 args.calibration_seed)
+        frames, _ = load_samples(calibration)
+        check_split = args.check_split or args.calibration_split
+        held_out = select_check_samples(args.calibration, check_split, args.check_frames, args.calibration_seed + 1,
+                                        exclude=calibration if check_split == args.calibration_split else ())
+        cpu = cpu_features()
+        print(f"CPU: {cpu.summary()}")
         path = export_onnx_int8(args.checkpoint, args.out, frames, args.opset, args.dynamic_batch, args.frame_size,
-                                method=args.calibration_method, reduce_range=args.reduce_range)
+                                method=args.calibration_method, weights=weights, check=load_samples(held_out),
+                                max_rmse_f_increase=args.max_rmse_increase / 100)
     except (ImportError, OSError, ValueError) as exc:  # FileNotFoundError, PermissionError; onnx missing
         return _fail(str(exc))
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, int8, calibrated on {len(frames)} frames of "
           f"{args.calibration / args.calibration_split})")
+    print(f"checked on {args.calibration / check_split}: {read_check_metadata(path)['int8_check_summary']}")
     return 0
 
 

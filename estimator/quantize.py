@@ -32,10 +32,19 @@ authors' layout, :func:`load_calibration_frames`, chosen with a seed across all 
 are preprocessed with the checkpoint's own preprocessing (:func:`calibration_inputs`), which
 is what the network part of either graph receives.
 
-``reduce_range`` quantizes the weights to 7 bits: on x86 CPUs without VNNI the U8S8 kernels
-add pairs of byte products in 16-bit integers, which can saturate (255 * 127 * 2 > 32767);
-7-bit weights rule that out at the cost of one bit of weight resolution. It is off by default
-(``benchmarks/bench_live.py --checkpoint`` measures the accuracy either way).
+Weights: 8 or 7 bits (``weights``, :data:`WEIGHT_MODES`). On x86 CPUs without VNNI (AVX2, and
+AVX-512 without VNNI) ONNX Runtime's U8S8 kernels add pairs of byte products in 16-bit integers
+with saturation (:mod:`estimator.int8_cpu` says where in ONNX Runtime, and emulates it); with
+VNNI or AMX they do not. 7-bit weights (``reduce_range``, |w| <= 64) can never saturate
+(255 * 64 * 2 < 32767) and cost one bit of weight resolution. Where it matters is the first
+convolution: its inputs are camera pixels, which reach 255 together in bright areas, while the
+later convolutions read ReLU outputs that seldom sit at the top of their calibrated range. On
+the tests' small model (``tests/test_int8.py``) the first convolution held 99.9 % of the
+saturated pair sums of an all-8-bit graph, whose emulated AVX2 outputs moved by 0.26-0.28 of
+their spread; hence the default ``"7bit-first"``: the first convolution (the one that reads the
+graph input) in 7 bits, the rest in 8. ``"7bit"`` makes every layer 7-bit, ``"8bit"`` none;
+``"auto"`` is ``"7bit-first"``, and :func:`export_onnx_int8` moves to ``"7bit"`` when the check
+on held-out frames (:mod:`estimator.int8_check`) says the first is too costly on a CPU without VNNI.
 
 ONNX Runtime (the ``onnx`` extra) is imported only inside the functions that need it.
 """
@@ -44,6 +53,7 @@ from __future__ import annotations
 
 import logging
 import os
+import shutil
 import tempfile
 import warnings
 from collections.abc import Sequence
@@ -56,6 +66,7 @@ import numpy as np
 import torch
 
 from .checkpoint import load_checkpoint
+from .int8_check import DEFAULT_MAX_RMSE_F_INCREASE
 from .index import scan_dataset
 from .pairing import Sample
 from .preprocess import PreprocessConfig, preprocess_array, preprocess_tensor
@@ -64,12 +75,15 @@ __all__ = [
     "CALIBRATION_METHODS",
     "DEFAULT_CALIBRATION_FRAMES",
     "FLOAT_OPS",
+    "WEIGHT_MODES",
     "MIN_CALIBRATION_FRAMES",
     "calibration_inputs",
     "export_onnx_int8",
     "load_calibration_frames",
     "quantize_onnx",
+    "load_samples",
     "select_calibration_samples",
+    "select_check_samples",
 ]
 
 #: Frames ``vfts-export --int8`` calibrates on unless told otherwise.
@@ -81,6 +95,8 @@ MIN_CALIBRATION_FRAMES = 8
 #: Percentile nor Entropy was closer to fp32. Those two keep every calibration frame's
 #: activations in memory until the end (of the order of 10 MB per 224-px frame): give them fewer frames.
 CALIBRATION_METHODS: tuple[str, ...] = ("minmax", "percentile", "entropy")
+#: Weight precisions by their CLI names (see the module docstring).
+WEIGHT_MODES: tuple[str, ...] = ("auto", "7bit-first", "7bit", "8bit")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -137,6 +153,47 @@ def load_calibration_frames(
     return frames
 
 
+def select_check_samples(
+    root: str | os.PathLike[str], split: str, n: int, seed: int = 0, exclude: Sequence[Sample] = ()
+) -> list[Sample]:
+    """Up to ``n`` samples of ``<root>/<split>/`` that are not in ``exclude`` (the calibration
+    frames), drawn without replacement with ``numpy.random.default_rng(seed)``, in dataset order:
+    the held-out frames the int8 export is checked on (:func:`export_onnx_int8`).
+
+    Raises:
+        FileNotFoundError, ValueError: as :func:`select_calibration_samples`; ValueError when
+            fewer than :data:`MIN_CALIBRATION_FRAMES` frames are left outside ``exclude``.
+    """
+    root = Path(root)
+    if not (root / split).is_dir():
+        raise FileNotFoundError(f"check folder {root} has no {split!r} split folder ({root / split} does not exist)")
+    used = {(s.session, s.t_image) for s in exclude}
+    left = [s for s in scan_dataset(root, split).samples if (s.session, s.t_image) not in used]
+    if len(left) < MIN_CALIBRATION_FRAMES:
+        raise ValueError(f"too few check frames: {root / split} has {len(left)} frames that were not calibrated on "
+                         f"(at least {MIN_CALIBRATION_FRAMES}; lower --calibration-frames or give --check-split)")
+    n = min(int(n), len(left))
+    pick = np.sort(np.random.default_rng(int(seed)).choice(len(left), size=n, replace=False))
+    return [left[int(i)] for i in pick]
+
+
+def load_samples(samples: Sequence[Sample]) -> tuple[list[np.ndarray], np.ndarray]:
+    """The BGR uint8 frames of ``samples`` and their wrenches (N, 6), N and N·m.
+
+    Raises:
+        ValueError: an unreadable image (named).
+    """
+    from .index import wrench_array
+
+    frames = []
+    for s in samples:
+        image = cv2.imread(str(s.image_path), cv2.IMREAD_COLOR)
+        if image is None:
+            raise ValueError(f"image {s.image_path} is unreadable")
+        frames.append(image)
+    return frames, wrench_array(list(samples))
+
+
 def calibration_inputs(frames: Sequence[np.ndarray] | np.ndarray, cfg: PreprocessConfig) -> list[np.ndarray]:
     """Camera frames (BGR uint8, (H, W, 3) each) -> the network inputs the int8 graph is
     calibrated on: one (1, 3, crop, crop) float32 array per frame, preprocessed with ``cfg``
@@ -177,12 +234,26 @@ def _float_nodes(model) -> list[str]:
     return [node.name for node in model.graph.node if node.op_type in FLOAT_OPS]
 
 
+def _first_conv_weights(model) -> list[str]:
+    """The weight initializers of the Conv nodes that read the graph input of ``model`` directly."""
+    name = model.graph.input[0].name
+    inits = {t.name for t in model.graph.initializer}
+    return [n.input[1] for n in model.graph.node if n.op_type == "Conv" and n.input[0] == name and n.input[1] in inits]
+
+
+def check_weights(weights: str) -> str:
+    """``weights`` if it is one of :data:`WEIGHT_MODES`, else ValueError naming them."""
+    if weights not in WEIGHT_MODES:
+        raise ValueError(f"unknown weights {weights!r}; expected one of {WEIGHT_MODES}")
+    return weights
+
+
 def quantize_onnx(
     fp32_path: str | os.PathLike[str],
     out: str | os.PathLike[str],
     inputs: Sequence[np.ndarray],
     method: str = "minmax",
-    reduce_range: bool = False,
+    weights: str = "auto",
 ) -> Path:
     """Quantize an fp32 network graph (input: the preprocessed float tensor) to int8, QDQ format.
 
@@ -193,15 +264,16 @@ def quantize_onnx(
             :func:`calibration_inputs`); at least :data:`MIN_CALIBRATION_FRAMES` frames in all.
         method: ``"minmax"`` (each activation's range over the frames), ``"percentile"``
             (99.999th percentile of the absolute values) or ``"entropy"``; see :data:`CALIBRATION_METHODS`.
-        reduce_range: 7-bit weights (see the module docstring; for x86 CPUs without VNNI that show saturation).
+        weights: ``"7bit-first"`` (``"auto"`` here: the first convolution's weights in 7 bits, the
+            others in 8), ``"7bit"`` (all 7-bit, ``reduce_range``) or ``"8bit"``; see the module docstring.
 
     Returns:
         ``out``. Weights int8 per channel, activations uint8 (the module docstring says why),
         the pooling and the linear head in float.
 
     Raises:
-        ImportError: onnx or onnxruntime is missing. ValueError: an unknown method, too few frames,
-        or inputs that do not fit the graph's input.
+        ImportError: onnx or onnxruntime is missing. ValueError: an unknown method or weights, too
+        few frames, or inputs that do not fit the graph's input.
     """
     try:
         import onnx
@@ -214,6 +286,7 @@ def quantize_onnx(
                "entropy": CalibrationMethod.Entropy}
     if method not in methods:
         raise ValueError(f"unknown calibration method {method!r}; expected one of {CALIBRATION_METHODS}")
+    check_weights(weights)
     batches = [np.ascontiguousarray(x, dtype=np.float32) for x in inputs]
     if sum(int(x.shape[0]) for x in batches) < MIN_CALIBRATION_FRAMES:
         raise ValueError(f"too few calibration frames: {sum(int(x.shape[0]) for x in batches)} "
@@ -238,10 +311,14 @@ def quantize_onnx(
     with tempfile.TemporaryDirectory() as tmp, _quiet_quantizer():
         pre = Path(tmp) / "pre.onnx"
         quant_pre_process(str(fp32_path), str(pre))
+        pre_model = onnx.load(str(pre))
+        overrides = ({w: [{"reduce_range": True}] for w in _first_conv_weights(pre_model)}
+                     if weights in ("auto", "7bit-first") else {})
         quantize_static(
             str(pre), str(out), _Reader(), quant_format=QuantFormat.QDQ, per_channel=True,
-            reduce_range=bool(reduce_range), activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8,
-            nodes_to_exclude=_float_nodes(onnx.load(str(pre))), calibrate_method=methods[method],
+            reduce_range=weights == "7bit", activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8,
+            nodes_to_exclude=_float_nodes(pre_model), calibrate_method=methods[method],
+            extra_options={"TensorQuantOverrides": overrides} if overrides else None,
         )
     return out
 
@@ -300,7 +377,9 @@ def export_onnx_int8(
     dynamic_batch: bool = False,
     frame_size: tuple[int, int] | None = None,
     method: str = "minmax",
-    reduce_range: bool = False,
+    weights: str = "auto",
+    check: tuple[Sequence[np.ndarray], np.ndarray] | None = None,
+    max_rmse_f_increase: float = DEFAULT_MAX_RMSE_F_INCREASE,
 ) -> Path:
     """Export a checkpoint's VFTS-Net to an int8 ONNX graph, output ``wrench`` (B, 6) in N and N·m.
 
@@ -317,31 +396,45 @@ def export_onnx_int8(
             :func:`load_calibration_frames`), at least :data:`MIN_CALIBRATION_FRAMES`; they are
             preprocessed with the checkpoint's preprocessing (:func:`calibration_inputs`).
         opset, dynamic_batch, frame_size: as :func:`~estimator.backends.export_onnx`.
-        method, reduce_range: as :func:`quantize_onnx`.
+        method, weights: as :func:`quantize_onnx`; with ``check``, ``"auto"`` moves from
+            ``"7bit-first"`` to ``"7bit"`` when the first misses the limit.
+        check: held-out BGR uint8 frames (never calibrated on) and their true wrenches (N, 6):
+            the int8 network is compared with fp32 on them (:func:`~estimator.int8_check.check_int8`,
+            here and emulated on the other kind of x86 CPU) and refused above the limit.
+        max_rmse_f_increase: the largest RMSE_F of int8 / RMSE_F of fp32 - 1 kept (0.02: 2 %).
 
     Returns:
-        ``out``.
+        ``out``. Its ONNX metadata records the weights' precision and, with ``check``, the
+        checking CPU's features and both RMSE_F increases (:func:`~estimator.int8_check.read_check_metadata`).
 
     Raises:
         As :func:`~estimator.backends.export_onnx` (a missing or bad checkpoint, an output that
         is a folder or cannot be made, an opset whose graph ONNX Runtime refuses: nothing is
-        left at ``out`` then) and :func:`calibration_inputs`.
+        left at ``out`` then) and :func:`calibration_inputs`;
+        :class:`~estimator.int8_check.Int8CheckError` (a ValueError, one line, nothing left at
+        ``out``) when the check misses the limit.
     """
     from robot_io.validation import check_output_file
 
     from .backends import check_onnx_model, check_opset, export_onnx, graph_refused
+    from .int8_check import Int8CheckError, check_int8, write_check_metadata
 
     opset = check_opset(opset)
+    check_weights(weights)
     if frame_size is not None and (len(frame_size) != 2 or min(int(v) for v in frame_size) < 1):
         raise ValueError(f"frame_size must be positive (H, W), got {frame_size}")
+    if not 0 <= float(max_rmse_f_increase) < 10:
+        raise ValueError(f"max_rmse_f_increase must be in [0, 10) (a fraction: 0.02 is 2 %), got {max_rmse_f_increase}")
     _, meta = load_checkpoint(checkpoint)
     final = check_output_file(out, "ONNX output")
     inputs = calibration_inputs(calibration_frames, meta.preprocess)
+    if check is not None:
+        check_x = np.concatenate(calibration_inputs(check[0], meta.preprocess))
+        check_w = np.asarray(check[1], np.float64)
     partial = final.with_name(final.name + ".partial")  # checked before it replaces anything at ``final``
-    try:
-        with tempfile.TemporaryDirectory() as tmp:
-            fp32 = export_onnx(checkpoint, Path(tmp) / "fp32.onnx", opset=opset, dynamic_batch=dynamic_batch)
-            quantize_onnx(fp32, partial, inputs, method=method, reduce_range=reduce_range)
+
+    def assemble(net: Path) -> None:  # the network graph, with its preprocessing in front, at ``partial``
+        shutil.copyfile(net, partial)
         if frame_size is not None:
             h, w = (int(v) for v in frame_size)
             _with_preprocessing(partial, meta.preprocess, h, w, opset, dynamic_batch)
@@ -349,6 +442,28 @@ def export_onnx_int8(
             check_onnx_model(partial, "the int8 graph")
         except ValueError as exc:
             raise graph_refused(opset, exc) from exc
+
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            fp32 = export_onnx(checkpoint, Path(tmp) / "fp32.onnx", opset=opset, dynamic_batch=dynamic_batch)
+            net = Path(tmp) / "int8_net.onnx"
+            modes = ["7bit-first", "7bit"] if weights == "auto" and check is not None else [weights]
+            results = []
+            for mode in modes:
+                quantize_onnx(fp32, net, inputs, method=method, weights=mode)
+                assemble(net)  # an opset ONNX Runtime refuses is named before any check
+                if check is None:
+                    break
+                results.append(check_int8(fp32, net, check_x, check_w, mode))
+                if results[-1].worst <= max_rmse_f_increase:
+                    break
+            else:
+                raise Int8CheckError(
+                    f"int8 misses the {100 * max_rmse_f_increase:g} % RMSE_F limit: "
+                    + "; ".join(r.summary() for r in results)
+                    + "; nothing was written (on frames the model was trained on fp32's own error is small and the ratio "
+                      "large: check on a held-out split with --check-split)")
+            write_check_metadata(partial, "7bit-first" if mode == "auto" else mode, results[-1] if results else None)
     except BaseException:
         partial.unlink(missing_ok=True)
         raise
