@@ -255,10 +255,15 @@ class Int8Emulator:
         pair_sums: dict[str, int] = {}
         # the uint8 tensors behind DequantizeLinear outputs, for the integer convolutions
         raw: dict[str, tuple[np.ndarray, float, int]] = {}
+        # int32 sums of the integer convolutions and the two uint8 inputs of each Add, for the
+        # QuantizeLinear after them: ONNX Runtime's QLinearConv and QLinearAdd requantize from those
+        fused: dict[str, tuple] = {}
         for node in self.nodes:
             op, ins = node.op_type, [env[i] if i else None for i in node.input]
             a = _attrs(node)
-            if op == "QuantizeLinear":
+            if op == "QuantizeLinear" and node.input[0] in fused:
+                out = _requantize(fused[node.input[0]], ins[1], ins[2])
+            elif op == "QuantizeLinear":
                 out = _quantize(ins[0], ins[1], ins[2] if len(ins) > 2 else None, int(a.get("axis", 1)))
             elif op == "DequantizeLinear":
                 out = _dequantize(ins[0], ins[1], ins[2] if len(ins) > 2 else None, int(a.get("axis", 1)))
@@ -266,12 +271,15 @@ class Int8Emulator:
                     zp = int(np.asarray(ins[2]).reshape(-1)[0]) if len(ins) > 2 else 0
                     raw[node.output[0]] = (ins[0], float(np.asarray(ins[1]).reshape(-1)[0]), zp)
             elif op == "Conv" and node.name in self.qconvs and node.input[0] in raw:
-                out, n_sat, n_pairs = self._qconv(self.qconvs[node.name], *raw[node.input[0]], saturate)
+                out, acc, n_sat, n_pairs = self._qconv(self.qconvs[node.name], *raw[node.input[0]], saturate)
                 saturated[node.name], pair_sums[node.name] = n_sat, n_pairs
+                fused[node.output[0]] = ("conv", acc, np.float32(raw[node.input[0]][1]) * self.qconvs[node.name].w_scale)
             elif op == "Conv":
                 out = _float_conv(ins[0], ins[1], ins[2] if len(ins) > 2 else None, a)
             elif op == "Add":
                 out = (ins[0] + ins[1]).astype(np.float32)
+                if node.input[0] in raw and node.input[1] in raw:
+                    fused[node.output[0]] = ("add", raw[node.input[0]], raw[node.input[1]])
             elif op == "Relu":
                 out = np.maximum(ins[0], 0)
             elif op == "MaxPool":
@@ -288,8 +296,10 @@ class Int8Emulator:
                                pair_sums=pair_sums)
 
     @staticmethod
-    def _qconv(c: _QConv, xq: np.ndarray, x_scale: float, x_zp: int, saturate: bool) -> tuple[np.ndarray, int, int]:
-        """One quantized Conv as ONNX Runtime's integer kernels compute it; float32 output (B, N, Ho, Wo)."""
+    def _qconv(c: _QConv, xq: np.ndarray, x_scale: float, x_zp: int,
+               saturate: bool) -> tuple[np.ndarray, np.ndarray, int, int]:
+        """One quantized Conv as ONNX Runtime's integer kernels compute it: the float32 output and
+        the int32 sums (B, N, Ho, Wo), the saturated pair sums and all pair sums."""
         b = xq.shape[0]
         cols, ho, wo = _im2col(xq, c.kernel, c.stride, c.pads, x_zp)  # (B * Ho * Wo, K) uint8, K (kh, kw, cin)
         k, n = c.w.shape
@@ -304,7 +314,8 @@ class Int8Emulator:
             acc += c.bias[None, :]
         out = acc.astype(np.float32) * (np.float32(x_scale) * c.w_scale)[None, :]
         out = out.reshape(b, ho, wo, n).transpose(0, 3, 1, 2)
-        return np.ascontiguousarray(out), n_sat, cols.shape[0] * ((k + 1) // 2) * n
+        acc = acc.reshape(b, ho, wo, n).transpose(0, 3, 1, 2)
+        return np.ascontiguousarray(out), acc, n_sat, cols.shape[0] * ((k + 1) // 2) * n
 
 
 def _pair_abs_sums(w: np.ndarray) -> np.ndarray:
@@ -377,6 +388,21 @@ def _quantize(x: np.ndarray, scale: np.ndarray, zp: np.ndarray | None, axis: int
     z = 0 if zp is None else _axis_shape(np.asarray(zp).astype(np.int32), x, axis)
     q = np.rint(x.astype(np.float32) / s) + z
     return np.clip(q, info.min, info.max).astype(dtype)
+
+
+def _requantize(fused: tuple, y_scale: np.ndarray, y_zp: np.ndarray | None) -> np.ndarray:
+    """uint8 output of a fused QLinearConv (int32 sums times x_scale * w_scale / y_scale, per
+    channel) or QLinearAdd ((a - za) * sa / sy + (b - zb) * sb / sy), in float32 as ONNX Runtime."""
+    sy = np.float32(np.asarray(y_scale).reshape(-1)[0])
+    zy = 0 if y_zp is None else int(np.asarray(y_zp).reshape(-1)[0])
+    if fused[0] == "conv":
+        _, acc, scale = fused
+        v = acc.astype(np.float32) * (scale / sy).astype(np.float32)[None, :, None, None]
+    else:
+        _, (qa, sa, za), (qb, sb, zb) = fused
+        v = ((qa.astype(np.int32) - za).astype(np.float32) * np.float32(np.float32(sa) / sy)
+             + (qb.astype(np.int32) - zb).astype(np.float32) * np.float32(np.float32(sb) / sy))
+    return np.clip(np.rint(v) + zy, 0, 255).astype(np.uint8)
 
 
 def _dequantize(x: np.ndarray, scale: np.ndarray, zp: np.ndarray | None, axis: int) -> np.ndarray:

@@ -26,6 +26,8 @@ from estimator.backends import OnnxBackend, export_onnx, main as export_main
 from estimator.checkpoint import library_version
 from estimator.dataset_layout import write_sample
 from estimator.index import scan_dataset, wrench_array
+from estimator.int8_check import cpu_mismatch, read_check_metadata, write_check_metadata
+from estimator.int8_cpu import MIN_SATURATING_PAIR, Int8Emulator, cpu_features
 from estimator.live import LiveConfig, VisualWrenchSensor
 from estimator.metrics import rmse_force, rmse_torque
 from estimator.preprocess import preprocess_array
@@ -222,11 +224,25 @@ def test_a_geometry_the_crop_first_nodes_do_not_cover(checkpoint, calibration, h
 
 
 def test_the_cli_writes_an_int8_file_the_backend_runs(checkpoint, dataset, held_out, tmp_path, capsys) -> None:
+    """The export checks int8 against fp32 on held-out frames (here the test split, at the
+    10 % RMSE_F limit the small model's int8 is held to above; the default 2 % refuses it, see
+    test_the_export_refuses_an_int8_graph_over_the_limit), prints the CPU's features and the
+    check, and records them in the graph."""
     out = tmp_path / "cli" / "vfts_int8.onnx"
     assert export_main([str(checkpoint), str(out), "--int8", "--calibration", str(dataset),
-                        "--calibration-frames", "16", "--frame-size", "480", "640"]) == 0
-    assert "int8, calibrated on 16 frames" in capsys.readouterr().out
+                        "--calibration-frames", "16", "--frame-size", "480", "640", "--check-split", "test",
+                        "--check-frames", "8", "--max-rmse-increase", "10"]) == 0
+    printed = capsys.readouterr().out
+    assert "int8, calibrated on 16 frames" in printed
+    assert printed.startswith(f"CPU: {cpu_features().summary()}\n")
+    assert f"checked on {dataset / 'test'}: weights 7bit-first: RMSE_F int8 " in printed
+    assert "on 8 held-out frames" in printed and "emulated on an x86 CPU with" in printed
+    meta = read_check_metadata(out)
+    assert meta["vfts_int8_weights"] == "7bit-first" and meta["int8_check_frames"] == "8"
+    assert meta["int8_checked_vnni"] == ("1" if cpu_features().vnni else "0")
+    assert abs(float(meta["int8_rmse_f_increase"])) <= 0.1 and abs(float(meta["int8_rmse_f_increase_other_emulated"])) <= 0.1
     backend = OnnxBackend(out, threads=1)
+    assert backend.cpu_warning is None  # checked on this very CPU
     assert backend.takes_frames and _op_counts(out)["QuantizeLinear"] >= 20
     got = backend.run_frames(held_out[0][0][None])
     assert got.shape == (1, 6) and np.all(np.isfinite(got))
@@ -348,3 +364,144 @@ def test_export_names_an_output_it_cannot_write(checkpoint, dataset, tmp_path, c
         with pytest.raises(ValueError, match=re.escape(message)):
             export_onnx(checkpoint, out)
     assert list((tmp_path / "a_folder").iterdir()) == []
+
+
+# ----------------------------------------------------------------------------------------------
+# The CPU: ONNX Runtime's U8S8 kernels on x86 without VNNI add byte-product pairs in 16 bits
+
+
+@pytest.fixture(scope="module")
+def weight_variants(plain_pair, calibration, tmp_path_factory) -> dict[str, Path]:
+    """The plain network quantized with each weight precision (``7bit-first`` is plain_pair's default)."""
+    out = tmp_path_factory.mktemp("int8_weights")
+    x = [preprocess_array(f, SMALL) for f in calibration]
+    graphs = {"7bit-first": plain_pair[1]}
+    for mode in ("8bit", "7bit"):
+        graphs[mode] = quantize_onnx(plain_pair[0], out / f"{mode}.onnx", x, weights=mode)
+    return graphs
+
+
+@pytest.fixture(scope="module")
+def emulated(weight_variants, held_out) -> dict[tuple[str, bool], object]:
+    """Emulated outputs per precision, with (True) and without (False) 16-bit saturation: of the
+    first 8 held-out frames, and of all 24 for the default on a CPU without VNNI (where the
+    tolerances of test_int8_outputs_stay_close_to_fp32_on_a_trained_model are asserted)."""
+    x = np.concatenate([preprocess_array(f, SMALL) for f in held_out[0]])
+    out = {(mode, sat): Int8Emulator(weight_variants[mode]).run(x[:8], saturate=sat)
+           for mode in ("7bit-first", "8bit") for sat in (False, True)}
+    out[("7bit-first", True)] = Int8Emulator(weight_variants["7bit-first"]).run(x, saturate=True)
+    return out
+
+
+def _rms_over_spread(b: np.ndarray, a: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.mean((b - a) ** 2, axis=0)) / a.std(axis=0)
+
+
+def test_the_emulator_computes_what_onnx_runtime_computes_on_this_cpu(weight_variants, emulated, held_out) -> None:
+    """The emulation that matches this CPU (saturating where it lacks VNNI) agrees with ONNX
+    Runtime here to a small part of int8's own difference from fp32, for 8-bit weights as for
+    the default: the numbers the other tests take from the emulator are ONNX Runtime's."""
+    saturates = cpu_features().u8s8_saturates
+    x = [preprocess_array(f, SMALL) for f in held_out[0][:8]]
+    fp32 = OnnxBackend(weight_variants["7bit-first"].with_name("fp32.onnx"), threads=1)
+    a = np.concatenate([fp32(v) for v in x])
+    for mode in ("7bit-first", "8bit"):
+        ort_out = np.concatenate([OnnxBackend(weight_variants[mode], threads=1)(v) for v in x])
+        emu = emulated[(mode, saturates)].outputs[:8]
+        # measured: 0.001-0.003, against 0.03-0.14 between ONNX Runtime's int8 and fp32
+        assert np.all(_rms_over_spread(emu, ort_out) < 0.01), (mode, _rms_over_spread(emu, ort_out))
+        assert np.all(_rms_over_spread(emu, ort_out) < 0.5 * _rms_over_spread(ort_out, a))
+
+
+def test_full_8_bit_weights_saturate_the_first_convolution_on_a_cpu_without_vnni(plain_pair, weight_variants,
+                                                                                 emulated, held_out) -> None:
+    """Why the small model's int8 went wrong on AVX2: with 8-bit weights the first convolution
+    (camera pixels in, up to 255) has weight pairs of one sign that sum past 128, the bright
+    square drives them past 32767, and the saturated sums move the outputs by a quarter of their
+    spread. The default (first convolution in 7 bits) cannot saturate there and stays within
+    the tolerances on such a CPU; all-7-bit weights cannot saturate anywhere."""
+    stem = next(iter(Int8Emulator(weight_variants["8bit"]).qconvs))
+    bounds = {mode: Int8Emulator(path).bound() for mode, path in weight_variants.items()}
+    assert bounds["8bit"].pairs[stem] > 0 and bounds["7bit-first"].pairs[stem] == 0
+    assert bounds["7bit"].worst_pair < MIN_SATURATING_PAIR and not bounds["7bit"].can_saturate
+    sat8 = emulated[("8bit", True)]
+    assert sat8.saturated[stem] > 0.9 * sat8.total_saturated  # measured: 99.9 %
+    assert emulated[("8bit", False)].total_saturated == 0
+    truth = held_out[1][:8]
+    x = [preprocess_array(f, SMALL) for f in held_out[0][:8]]
+    fp32 = OnnxBackend(plain_pair[0], threads=1)
+    a = np.concatenate([fp32(v) for v in x])
+    assert np.max(_rms_over_spread(sat8.outputs, a)) > 2 * RMS_TOLERANCE  # measured: 0.26-0.28 (24 frames)
+    default = emulated[("7bit-first", True)]  # all 24 held-out frames, as the test of ONNX Runtime here
+    assert default.saturated.get(stem, 0) == 0
+    truth = held_out[1]
+    a = np.concatenate([fp32(preprocess_array(f, SMALL)) for f in held_out[0]])
+    _assert_close(default.outputs, a, truth)
+    assert rmse_force(default.outputs, truth) <= 1.1 * rmse_force(a, truth)
+    assert rmse_torque(default.outputs, truth) <= 1.1 * rmse_torque(a, truth)
+
+
+def test_cpu_features_read_the_flags(tmp_path) -> None:
+    """The Stretch RE1's i5-8259U (AVX2, no VNNI) saturates; a VNNI or AMX CPU does not; a
+    machine without /proc/cpuinfo says it does not know."""
+    def info(flags: str) -> Path:
+        path = tmp_path / f"cpuinfo_{len(flags)}"
+        path.write_text(f"processor\t: 0\nmodel name\t: Test CPU\nflags\t\t: fpu sse4_1 {flags}\n\nprocessor\t: 1\n")
+        return path
+
+    re1 = cpu_features(info("avx avx2 fma"), machine="x86_64")
+    assert re1.avx2 and not re1.vnni and re1.u8s8_saturates and re1.model == "Test CPU"
+    assert "avx2 yes, avx512f no, avx512_vnni no" in re1.summary() and "saturate" in re1.summary()
+    skylake = cpu_features(info("avx2 avx512f avx512bw"), machine="x86_64")
+    assert skylake.avx512f and skylake.u8s8_saturates
+    for flags in ("avx2 avx512f avx512_vnni", "avx2 avx_vnni", "avx2 avx512f amx_int8 amx_tile"):
+        assert not cpu_features(info(flags), machine="x86_64").u8s8_saturates
+    assert not cpu_features(info("neon asimd"), machine="aarch64").u8s8_saturates
+    unknown = cpu_features(tmp_path / "none", machine="x86_64")
+    assert not unknown.known and "unknown" in unknown.summary()
+    assert re1.as_metadata()["int8_checked_vnni"] == "0" and re1.as_metadata()["int8_checked_avx2"] == "1"
+
+
+def test_the_backend_warns_on_a_cpu_whose_vnni_differs_from_the_checking_one(weight_variants, tmp_path) -> None:
+    import shutil
+    import warnings
+
+    from estimator.int8_check import Int8Check
+
+    here = cpu_features()
+    other = type(here)(model="Other CPU", machine=here.machine, known=True, avx2=True, avx512_vnni=not here.vnni)
+    for cpu, warns in ((here, False), (other, here.known)):
+        path = shutil.copyfile(weight_variants["7bit-first"], tmp_path / f"{cpu.model[:5]}.onnx")
+        check = Int8Check(weights="7bit-first", frames=8, cpu=cpu, rmse_f_fp32=1.0, rmse_f_int8=1.01,
+                          rmse_f_int8_other=1.015, other_vnni=not cpu.vnni, saturated=0)
+        write_check_metadata(path, "7bit-first", check)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            backend = OnnxBackend(path, threads=1)
+        ours = [w for w in caught if "was checked on a CPU" in str(w.message)]
+        assert len(ours) == int(warns) and (backend.cpu_warning is not None) == warns
+        if warns:
+            message = str(ours[0].message)
+            assert "\n" not in message and "Other CPU" in message and "+1.50 %" in message
+    assert cpu_mismatch({"vfts_int8_weights": "8bit"}, "x.onnx", warn=False) is None  # exported without a check
+    assert cpu_mismatch({}, "fp32.onnx", warn=False) is None
+
+
+def test_the_export_refuses_an_int8_graph_over_the_limit(checkpoint, dataset, tmp_path, capsys) -> None:
+    """The small model's int8 costs more than 2 % RMSE_F (it is held to 10 % above): at the
+    default limit the export says so in one line, status 2, and leaves nothing behind."""
+    out = tmp_path / "refused.onnx"
+    argv = [str(checkpoint), str(out), "--int8", "--calibration", str(dataset), "--calibration-frames", "16",
+            "--check-split", "test", "--check-frames", "8", "--weights", "8bit"]
+    assert export_main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("vfts-export: int8 misses the 2 % RMSE_F limit: weights 8bit: RMSE_F int8 ") and err.count("\n") == 1
+    assert "emulated on an x86 CPU with" in err and "nothing was written" in err
+    assert not out.exists() and not list(tmp_path.glob("*.partial"))
+    for extra, message in ((["--weights", "8bit", "--reduce-range"], "--reduce-range is --weights 7bit"),
+                           (["--check-frames", "1"], "--check-frames must be at least 2, got 1"),
+                           (["--max-rmse-increase", "-1"], "--max-rmse-increase must be a percentage")):
+        assert export_main(argv[:-2] + extra) == 2
+        assert message in capsys.readouterr().err
+    assert export_main([str(checkpoint), str(out), "--weights", "7bit"]) == 2
+    assert "--weights only applies with --int8" in capsys.readouterr().err
