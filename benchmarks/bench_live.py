@@ -65,12 +65,12 @@ import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import cpu_model  # noqa: E402
 
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, load_checkpoint, save_checkpoint  # noqa: E402
 from estimator.backends import OnnxBackend, TorchBackend, export_onnx  # noqa: E402
 from estimator.checkpoint import library_version  # noqa: E402
 from estimator.filtering import WrenchKalmanFilter  # noqa: E402
+from estimator.int8_cpu import Int8Emulator, cpu_features  # noqa: E402
 from estimator.live import LiveConfig, VisualWrenchSensor  # noqa: E402
 from estimator.preprocess import preprocess, preprocess_array  # noqa: E402
 from robot_io import CameraFrame, WrenchEstimate  # noqa: E402
@@ -90,13 +90,27 @@ INT8_FLAGS = ("avx2", "avx512f", "avx512_vnni", "avx_vnni", "amx_int8")
 
 
 def cpu_flags(names: tuple[str, ...] = INT8_FLAGS) -> dict[str, bool]:
-    """Which of ``names`` the first CPU's ``flags`` line in /proc/cpuinfo lists (all False elsewhere)."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            flags = next((line.split(":", 1)[1].split() for line in f if line.startswith("flags")), [])
-    except OSError:
-        flags = []
-    return {n: n in flags for n in names}
+    """Which of ``names`` this CPU has (:func:`estimator.int8_cpu.cpu_features`; all False where unknown)."""
+    features = cpu_features()
+    return {n: bool(getattr(features, n)) for n in names}
+
+
+def int8_agreement(fp32: OnnxBackend, int8_path: Path, inputs: list[np.ndarray]) -> dict[str, float]:
+    """The int8 plain graph against fp32 on preprocessed frames: the largest RMS of int8 - fp32
+    over the six components as a fraction of that component's fp32 standard deviation, with
+    ONNX Runtime here and emulated on the other kind of x86 CPU (:mod:`estimator.int8_cpu`)."""
+    x = np.concatenate(inputs)
+    a = np.concatenate([fp32(v) for v in inputs])
+    here = np.concatenate([OnnxBackend(int8_path, threads=1, torch_threads=None)(v) for v in inputs])
+    saturate = not cpu_features().u8s8_saturates
+    emulated = Int8Emulator(int8_path).run(x, saturate=saturate)
+    spread = np.maximum(a.std(axis=0), 1e-12)
+
+    def worst(b: np.ndarray) -> float:
+        return float(np.max(np.sqrt(np.mean((b - a) ** 2, axis=0)) / spread))
+
+    return {"n": len(inputs), "here": worst(here), "other": worst(emulated.outputs), "other_vnni": not saturate,
+            "saturated": emulated.total_saturated}
 
 
 class _Frames:
@@ -365,6 +379,8 @@ def _parser() -> argparse.ArgumentParser:
                         help="dataset root (authors' layout): calibrate on its train split, report RMSE on --split")
     parser.add_argument("--split", default="test", help="split of --data to evaluate on (default test)")
     parser.add_argument("--eval-frames", type=int, default=None, help="evaluate on this many frames of --split (seeded)")
+    parser.add_argument("--agreement-frames", type=int, default=32,
+                        help="calibration frames int8 is compared with fp32 on, here and emulated (default 32)")
     return parser
 
 
@@ -375,6 +391,7 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("--checkpoint and --data go together (the accuracy needs both)")
     if args.quick:
         args.frames, args.rounds, args.calibration_frames = 20, 2, 16
+        args.agreement_frames = min(args.agreement_frames, 4)
         args.eval_frames = min(args.eval_frames or 64, 64)
     try:
         import onnxruntime  # noqa: F401
@@ -384,7 +401,7 @@ def main(argv: list[str] | None = None) -> None:
 
     flags = cpu_flags()
     pipe_threads = max(1, args.threads - 1)
-    print(f"CPU: {cpu_model()}; int8 instructions: " + ", ".join(f"{k} {'yes' if v else 'no'}" for k, v in flags.items()))
+    print(f"CPU: {cpu_features().summary()}")
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         net, meta, ckpt = _model(args, tmp)
@@ -407,6 +424,8 @@ def main(argv: list[str] | None = None) -> None:
         acc = None
         if args.data is not None:
             acc = accuracy(backend["fp32"], backend["int8"], meta, args.data, args.split, args.eval_frames)
+        agreement = int8_agreement(backend["fp32"], int8_plain,
+                                   [preprocess_array(f, meta.preprocess) for f in calibration[:args.agreement_frames]])
         x = preprocess_array(_Frames(1).images[0], meta.preprocess)
         image = _Frames(1).images[0]
         rows: dict[str, Callable[[], object]] = {
@@ -436,6 +455,10 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{args.rounds} rounds x {args.frames} frames per row, {args.threads} inference threads")
     _print_rows(results)
     _print_goals(results, flags, acc, args.threads, pipe_threads)
+    other = "with" if agreement["other_vnni"] else "without"
+    print(f"\nint8 against fp32 on {agreement['n']} calibration frames (weights 7bit-first): largest RMS difference "
+          f"{agreement['here']:.3f} of the fp32 spread on this CPU, {agreement['other']:.3f} emulated on an x86 CPU "
+          f"{other} VNNI" + ("" if agreement["other_vnni"] else f" ({agreement['saturated']} saturated pair sums)"))
 
 
 if __name__ == "__main__":

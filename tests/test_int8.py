@@ -301,7 +301,10 @@ def test_bench_live_quick_prints_the_goals_and_where_the_sensor_time_goes(capsys
     ns = runpy.run_path(str(Path(__file__).resolve().parents[1] / "benchmarks" / "bench_live.py"))
     ns["main"](["--quick"])
     out = capsys.readouterr().out
-    assert out.startswith("CPU: ")
+    assert out.startswith(f"CPU: {cpu_features().summary()}\n")  # the int8 flags, and whether pairs saturate
+    agreement = next(ln for ln in out.splitlines() if ln.startswith("int8 against fp32 on 4 calibration frames"))
+    here, other = (float(v) for v in re.findall(r"difference (\S+) of the fp32 spread on this CPU, (\S+) emulated", agreement)[0])
+    assert np.isfinite(here) and np.isfinite(other) and here >= 0 and other >= 0
     for row in ("onnxruntime int8 inference alone", "sensor, onnxruntime int8", "image check alone",
                 "Kalman filter alone", "int8 graph with preprocessing, frame in", "peer: authors' path",
                 "sensor, pipelined, onnxruntime int8", "onnxruntime int8 inference alone, 1 thread"):
