@@ -429,7 +429,10 @@ def export_onnx_int8(
     final = check_output_file(out, "ONNX output")
     inputs = calibration_inputs(calibration_frames, meta.preprocess)
     if check is not None:
-        check_x = np.concatenate(calibration_inputs(check[0], meta.preprocess))
+        if len(check[0]) != len(check[1]) or len(check[0]) < 2:
+            raise ValueError(f"check frames: {len(check[0])} frames and {len(check[1])} wrenches "
+                             "(need the same number, at least 2)")
+        check_x = np.concatenate([preprocess_array(np.asarray(f), meta.preprocess) for f in check[0]])
         check_w = np.asarray(check[1], np.float64)
     partial = final.with_name(final.name + ".partial")  # checked before it replaces anything at ``final``
 

@@ -283,6 +283,10 @@ def test_cli_errors_name_the_problem(extra, message, checkpoint, dataset, tmp_pa
 def test_library_errors_name_the_problem(checkpoint, calibration, tmp_path) -> None:
     with pytest.raises(ValueError, match=f"too few calibration frames: 3 \\(at least {MIN_CALIBRATION_FRAMES}\\)"):
         export_onnx_int8(checkpoint, tmp_path / "x.onnx", calibration[:3])
+    with pytest.raises(ValueError, match=r"check frames: 1 frames and 2 wrenches \(need the same number, at least 2\)"):
+        export_onnx_int8(checkpoint, tmp_path / "x.onnx", calibration, check=(calibration[:1], np.zeros((2, 6))))
+    with pytest.raises(ValueError, match="unknown weights '6bit'"):
+        export_onnx_int8(checkpoint, tmp_path / "x.onnx", calibration, weights="6bit")
     fp32 = export_onnx(checkpoint, tmp_path / "fp32.onnx")
     x = [preprocess_array(f, SMALL) for f in calibration]
     with pytest.raises(ValueError, match="unknown calibration method 'kl'"):
