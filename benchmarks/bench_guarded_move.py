@@ -29,7 +29,11 @@ that the grasp keeps whatever the surface.
 which a tared sensor at rest in the air reads more than 3 N vertically on at least k
 consecutive new estimates within 5 s. No timing is measured.
 
-Run: python benchmarks/bench_guarded_move.py [--runs 20] [--stiffness] [--study] [--study-seeds 2000]
+``--latencies 2,4,6,8`` runs that study at each latency (frames at 30 Hz), to show the bound
+the delay-scaled speed keeps (:func:`controllers.guarded.bounded_speed`).
+
+Run: python benchmarks/bench_guarded_move.py [--runs 20] [--stiffness [--latencies 2,4,6,8]] [--study]
+                                           [--study-seeds 2000]
 """
 
 from __future__ import annotations
@@ -154,17 +158,21 @@ def free_air_runs(seeds: int = 2000, seconds: float = 5.0, noise_scale: float = 
 STIFFNESSES = (200.0, 800.0, 2000.0, 4000.0)  # N/m per contact sphere, a topper to a table
 
 
-def grasp_peak_forces(stiffness: float, noise_scale: float, runs: int) -> dict[str, float | int]:
+def grasp_peak_forces(stiffness: float, noise_scale: float, runs: int,
+                      latency_frames: int = 2) -> dict[str, float | int]:
     """``skills.grasp_blanket`` on the default scene with a mattress of ``stiffness`` (N/m per
-    contact sphere), seeds 0..runs-1: peak true contact force (N, ``||F||`` of the whole skill)
-    max, 90th percentile and mean; successes; force-limit endings."""
+    contact sphere), the sensor ``latency_frames`` late (at 30 Hz), seeds 0..runs-1: peak true
+    contact force (N, ``||F||`` of the whole skill) max, 90th percentile and mean; successes;
+    force-limit endings."""
+    from dataclasses import replace
+
     import skills
     from robot_io import SceneConfig
 
     peaks, ok, limit = [], 0, 0
     for seed in range(runs):
-        robot = MockStretch(seed=seed, scene=SceneConfig(mattress_stiffness=stiffness),
-                            sensor=SimSensorConfig().scaled(noise_scale))
+        sensor = replace(SimSensorConfig().scaled(noise_scale), latency_frames=latency_frames)
+        robot = MockStretch(seed=seed, scene=SceneConfig(mattress_stiffness=stiffness), sensor=sensor)
         watch = ForceWatch().attach(robot)  # the largest true contact force (N)
         res = skills.grasp_blanket(robot)
         peaks.append(watch.peak_n)
@@ -181,7 +189,15 @@ def main() -> None:
     parser.add_argument("--stiffness", action="store_true",
                         help="also print grasp_blanket's peak true force per mattress stiffness")
     parser.add_argument("--study-seeds", type=int, default=2000)
+    parser.add_argument("--latencies", default="2",
+                        help="with --stiffness: comma-separated latencies in frames at 30 Hz (e.g. 2,4,6,8)")
     args = parser.parse_args()
+    try:
+        latencies = [int(x) for x in args.latencies.split(",") if x.strip()]
+    except ValueError:
+        parser.error(f"--latencies must be comma-separated whole numbers, got {args.latencies!r}")
+    if not latencies or any(not 0 <= k <= 12 for k in latencies):
+        parser.error(f"--latencies must name 0-12 frames each, got {args.latencies!r}")
     print(f"guarded lift descent at {SPEED * 100:.0f} cm/s, vertical force > {THRESHOLD} N, "
           f"debounce {DEFAULT_DEBOUNCE}, {args.runs} seeds per row")
     print(f"{'noise':>5} | {'overshoot mean/max (mm)':>23} | {'past 3 N mean/max (mm)':>22} | {'expected (mm)':>13} | "
@@ -194,12 +210,13 @@ def main() -> None:
               f"{f['false_trips']:11d} | {f['no_contact']:10d}")
     if args.stiffness:
         print(f"\ngrasp_blanket's peak true contact force (N) per mattress stiffness, {args.runs} seeds per row")
-        print(f"{'N/m':>5} | {'noise':>5} | {'max':>5} | {'p90':>5} | {'mean':>5} | {'success':>7} | force_limit")
-        for k in STIFFNESSES:
-            for scale in (0.0, 1.0, 2.0):
-                g = grasp_peak_forces(k, scale, args.runs)
-                print(f"{k:5.0f} | {scale:5.1f} | {g['max']:5.1f} | {g['p90']:5.1f} | {g['mean']:5.1f} | "
-                      f"{g['successes']:>3}/{args.runs:<3} | {g['force_limit']}")
+        print(f"{'frames':>6} | {'N/m':>5} | {'noise':>5} | {'max':>5} | {'p90':>5} | {'mean':>5} | {'success':>7} | force_limit")
+        for frames in latencies:
+            for k in STIFFNESSES:
+                for scale in (0.0, 1.0, 2.0):
+                    g = grasp_peak_forces(k, scale, args.runs, frames)
+                    print(f"{frames:6d} | {k:5.0f} | {scale:5.1f} | {g['max']:5.1f} | {g['p90']:5.1f} | {g['mean']:5.1f} | "
+                          f"{g['successes']:>3}/{args.runs:<3} | {g['force_limit']}", flush=True)
     if args.study:
         shares = free_air_runs(args.study_seeds)
         print(f"\nfree air, tared, 5 s at rest, {args.study_seeds} seeds: share with Fz > {THRESHOLD} N on >= k "

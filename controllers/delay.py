@@ -10,9 +10,13 @@ what was measured (:class:`~controllers.safety.SafetyMonitor` judges both).
   95th percentile, spread), measured at every tare from each estimate's ``arrived - t``.
 - :func:`delay_limited_speed`: the fastest approach whose travel during the delay, at a
   contact stiffness, stays within a force budget; the guarded moves slow down to it.
+- :func:`delay_gain_scale`: how much a force loop's gain must shrink at a longer delay to stay
+  as far from oscillating as where it was tuned; the wiping law scales its gains by it.
 """
 
 from __future__ import annotations
+
+import math
 
 from robot_io.validation import check_number
 from robot_io.wrench import DelayStats
@@ -66,4 +70,35 @@ def delay_limited_speed(speed: float, reaction: float, stiffness: float, force_b
     return lo
 
 
-__all__ = ["DelayStats", "delay_limited_speed", "stopping_travel"]
+def delay_gain_scale(delay: float, lag: float, period: float, tuned_delay: float) -> float:
+    """How much to scale a force loop's gain (<= 1) so that it keeps the stability margin it has
+    at ``tuned_delay`` when the estimate arrives ``delay`` s late.
+
+    Why: a law that steps each control period by ``gain * (F - F_target)`` on a force measured
+    ``D`` periods ago (the delay plus a filter's ``lag``, s) against a contact of stiffness
+    ``k`` is stable while ``gain * k < 2 sin(pi / (2 (2 D + 1)))``; the bound falls about as
+    ``1 / (2 D + 1)``. Scaling the gain by the ratio of the bounds at ``tuned_delay`` and at
+    ``delay`` keeps a law tuned at the one as far from oscillating at the other. 1 at or below
+    ``tuned_delay``.
+
+    Args:
+        delay: the estimate's delay (s, >= 0).
+        lag: the filter's lag (s, >= 0: a first-order low-pass lags by its time constant).
+        period: the control period (s, > 0).
+        tuned_delay: the delay the gain was tuned at (s, >= 0).
+    """
+    delay = check_number("delay", delay, nonneg=True)
+    lag = check_number("lag", lag, nonneg=True)
+    period = check_number("period", period, positive=True)
+    tuned_delay = check_number("tuned_delay", tuned_delay, nonneg=True)
+    if delay <= tuned_delay:
+        return 1.0
+
+    def bound(d: float) -> float:
+        cycles = (d + lag) / period
+        return math.sin(math.pi / (2.0 * (2.0 * cycles + 1.0)))
+
+    return bound(delay) / bound(tuned_delay)
+
+
+__all__ = ["DelayStats", "delay_gain_scale", "delay_limited_speed", "stopping_travel"]

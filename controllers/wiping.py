@@ -29,7 +29,8 @@ from robot_io.reasons import Reason
 
 from .cartesian import CARTESIAN_JOINTS, cartesian_to_joints
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh
-from .guarded import guarded_move
+from .delay import delay_gain_scale
+from .guarded import DEFAULT_SENSOR_LATENCY, guarded_move
 from .guarded_result import MoveEnd
 from .low_pass import LowPass
 from .reversal import ReversalPolicy
@@ -198,6 +199,7 @@ class _Wiper:
         self.simulated = truth is not None  # a ground truth to score against
         self.last_seq: int | None = None
         self.f_lp = LowPass(cfg.force_filter)
+        self._gain_scale: float | None = None  # set once the tare has measured the delay
         self.n_lp = LowPass(cfg.normal_filter) if cfg.normal_filter is not None else None
         self.approach_stop = approach_condition(cfg)
         self.next_tick = self.t0
@@ -430,6 +432,18 @@ class _Wiper:
             n = n - float(n @ self.direction) * self.direction
         return n if numeric.norm(n) > 1e-6 else None
 
+    def gain_scale(self) -> float:
+        """The factor on the law's gains for the delay the tare measured (95th percentile;
+        ``delay_scaled_gain``): :func:`~controllers.delay.delay_gain_scale` against the delay
+        the gains were tuned at, the force low-pass's time constant as the filter's lag."""
+        if self._gain_scale is None:
+            measured = self.monitor.delay
+            self._gain_scale = 1.0
+            if self.cfg.delay_scaled_gain and measured is not None:
+                self._gain_scale = delay_gain_scale(measured.p95, float(self.cfg.force_filter), float(self.cfg.period),
+                                                    DEFAULT_SENSOR_LATENCY)
+        return self._gain_scale
+
     def law(self, force: np.ndarray, last_normal: np.ndarray, integral: float) -> WipingStep:
         """:func:`wiping_step` on the filtered force (finite: the monitor passed its estimate),
         with the config's numbers checked on the first call only."""
@@ -440,7 +454,8 @@ class _Wiper:
             wiping_step(probe, cfg.contact_force, probe, gain=cfg.gain, step=cfg.step, min_force=cfg.min_force_n,
                         max_normal_step=cfg.max_normal_step, search_step=cfg.search_step, max_force=cfg.max_force_n)
             cap = float(cfg.max_normal_step)
-            self.law_numbers = (float(cfg.contact_force), float(cfg.gain), float(cfg.step), float(cfg.min_force_n), cap,
+            self.law_numbers = (float(cfg.contact_force), float(cfg.gain) * self.gain_scale(), float(cfg.step),
+                                float(cfg.min_force_n), cap,
                                 cap if cfg.search_step is None else float(cfg.search_step),
                                 None if cfg.max_force_n is None else float(cfg.max_force_n))
         k, g, s, fmin, cap, search, cap_f = self.law_numbers
@@ -543,7 +558,8 @@ class _Wiper:
             if step.in_contact:
                 last_normal = step.normal
                 # integral term: frozen out of contact, bounded by the tangential step (anti-windup)
-                integral = float(np.clip(integral + cfg.integral_gain * (mag - cfg.contact_force), -cfg.step, cfg.step))
+                integral = float(np.clip(integral + cfg.integral_gain * self.gain_scale() * (mag - cfg.contact_force),
+                                         -cfg.step, cfg.step))
             self.command(status, self.clamp_to_margin(status, dq), cfg.period)
 
     def near_limit(self, status: RobotStatus, dq: Mapping[str, float]) -> bool:

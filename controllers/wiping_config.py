@@ -44,6 +44,10 @@ class WipingConfig(ConfigBase):
       with 2 frames of latency; the cap bounds what one noisy estimate can do.
     - ``integral_gain`` 0.01 mm/N per estimate: removes the proportional law's steady deficit
       from the friction tilt (~1.5 N); bounded by ``step``, frozen out of contact; 0: the paper's law.
+    - ``delay_scaled_gain`` True: with estimates later than the 2 frames the gains were tuned
+      at (the delay the tare measured), both gains shrink by
+      :func:`~controllers.delay.delay_gain_scale` so the force loop stays as far from
+      oscillating (``docs/controllers.md``); False: the gains as given at any delay.
     - ``force_filter`` 0.05 s: first-order low-pass of the force before the law (0: none);
       longer lags, none lets noise read as contact.
     - ``normal_filter`` (None: the force's own direction, the paper's law), ``normal_across_path``,
@@ -88,6 +92,7 @@ class WipingConfig(ConfigBase):
     step: float = 0.00075
     max_normal_step: float = 0.001
     integral_gain: float = 0.00001
+    delay_scaled_gain: bool = True
     force_filter: float = 0.05
     normal_filter: float | None = None
     normal_across_path: bool = False

@@ -232,3 +232,21 @@ def test_status_history_gives_the_state_at_a_capture_time() -> None:
     assert len(hist) <= 17
     with pytest.raises(ValueError, match="horizon"):
         StatusHistory(horizon=0.0)
+
+
+def test_the_wiping_gains_shrink_with_the_delay_as_the_stability_bound() -> None:
+    from controllers.delay import delay_gain_scale
+
+    period, lag, tuned = 1 / RATE, 0.1, DEFAULT_SENSOR_LATENCY
+    assert delay_gain_scale(2 / RATE, lag, period, tuned) == 1.0  # at or below the tuned delay
+    scales = [delay_gain_scale(k / RATE, lag, period, tuned) for k in (4, 6, 8)]
+    assert scales == sorted(scales, reverse=True) and all(0 < s < 1 for s in scales)
+    # the discrete loop x[n+1] = x[n] - a x[n-D] is stable for a < 2 sin(pi / (2 (2D + 1))):
+    # a loop at that margin at the tuned delay is at the same margin at 8 frames once scaled
+    def margin(d: float) -> float:
+        cycles = (d + lag) / period
+        return 2 * np.sin(np.pi / (2 * (2 * cycles + 1)))
+
+    assert scales[-1] == pytest.approx(margin(8 / RATE) / margin(tuned))
+    with pytest.raises(ValueError, match="period"):
+        delay_gain_scale(0.1, lag, 0.0, tuned)
