@@ -80,3 +80,20 @@ def test_robustness_plot_is_an_svg_with_one_line_per_task() -> None:
     assert len(lines) == 2
     ys = [[float(p.split(",")[1]) for p in line.get("points").split()] for line in lines]
     assert len(ys[0]) == 3 and ys[0][0] > ys[1][0]  # 75 % is drawn lower (larger y) than 90 %
+
+
+def test_robustness_latency_figures_are_the_peak_force_false_successes_and_mean_duration() -> None:
+    sys.path.insert(0, str(ROOT / "examples"))
+    try:
+        from robustness import latency_figures
+    finally:
+        sys.path.pop(0)
+
+    def rec(task: str, own: bool, judged: bool, peak: float, duration: float) -> dict:
+        return {"task": task, "result": {"success": own, "duration": duration},
+                "judged": {"success": judged, "metrics": {"peak_true_force_n": peak}}}
+
+    records = [rec("grasp", True, True, 6.0, 20.0), rec("grasp", True, False, 9.5, 30.0),
+               rec("grasp", False, False, 3.0, 10.0), rec("cover", True, True, 30.0, 99.0)]
+    peak, false_ok, duration = latency_figures(records, "grasp")
+    assert peak == 9.5 and false_ok == 1 and duration == pytest.approx(20.0)
