@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from robot_io.cli import OneLineParser, usage_error
-from robot_io.validation import check_output_file, check_seed
+from robot_io.validation import check_not_an_input, check_output_file, check_seed
 
 from .checkpoint import load_checkpoint
 from .model import VFTSNet
@@ -288,12 +288,26 @@ def make_backend(kind: str, checkpoint: str | os.PathLike[str] | None = None, mo
     raise ValueError(f"unknown backend {kind!r}; expected 'torch' or 'onnx'")
 
 
+def looks_like_onnx(path: str | os.PathLike[str]) -> bool:
+    """Whether the file at ``path`` starts as a serialized ONNX model does (its first field,
+    ``ir_version``: the protobuf tag byte 0x08, then a small version number): what vfts-export
+    writes, so replacing it loses nothing else."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(2)
+    except OSError:
+        return False
+    return len(head) == 2 and head[0] == 0x08 and 1 <= head[1] <= 64
+
+
 def _parser() -> argparse.ArgumentParser:
     from .quantize import CALIBRATION_METHODS, DEFAULT_CALIBRATION_FRAMES
 
     parser = OneLineParser(prog="vfts-export", description="Export a VFTS-Net checkpoint to ONNX (fp32, or int8 with --int8).")
     parser.add_argument("checkpoint", type=Path)
     parser.add_argument("out", type=Path)
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing OUT that is not an ONNX model (an ONNX model is replaced without it)")
     parser.add_argument("--opset", type=int, default=DEFAULT_OPSET,
                         help=f"ONNX opset (default {DEFAULT_OPSET}; the file is loaded with ONNX Runtime before it is kept)")
     parser.add_argument("--dynamic-batch", action="store_true", help="free batch size (slower for one frame)")
@@ -335,6 +349,10 @@ def main(argv: list[str] | None = None) -> int:
                      f"{args.calibration_split!r} frames calibrate the int8 ranges)")
     try:
         check_opset(args.opset)
+        check_not_an_input(args.out, "ONNX output", {"checkpoint": args.checkpoint, "calibration folder": args.calibration})
+        if args.out.is_file() and not args.overwrite and not looks_like_onnx(args.out):
+            return _fail(f"ONNX output {args.out} exists and is not an ONNX model; give another path, or --overwrite "
+                         "to replace it")
         if not args.int8:
             path = export_onnx(args.checkpoint, args.out, args.opset, args.dynamic_batch, args.frame_size)
             print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")

@@ -309,6 +309,8 @@ def resolve_config(name_or_path: str | os.PathLike[str]) -> Path:
     p = Path(name_or_path)
     if p.is_file():
         return p
+    if p.is_dir():
+        raise FileNotFoundError(f"config file {str(p)!r} is a folder, not a file")
     shipped = CONFIG_DIR / f"{p.name.removesuffix('.yaml')}.yaml"
     if p.parent == Path(".") and shipped.is_file():
         return shipped

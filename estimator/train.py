@@ -42,6 +42,8 @@ def _parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                     help="a shipped config's name (e.g. vfts_tendon) or a YAML file path")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config key; VALUE is parsed as YAML (repeatable; dotted keys for jitter.*)")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace an earlier run's files in output_dir (refused without it, unless resume is set)")
     return ap.parse_args(argv)
 
 
@@ -51,8 +53,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         overrides = dict(parse_override(s) for s in args.overrides)
         cfg = load_config(resolve_config(args.config), overrides)
-        check_inputs(cfg)
-        result = train(cfg)
+        check_inputs(cfg, overwrite=args.overwrite)
+        result = train(cfg, overwrite=args.overwrite)
     # a mistake in the config, the data or a file (PermissionError, a corrupt pretrained file,
     # no readable sample, device: cuda without CUDA, a diverging loss): one line, no traceback
     except (OSError, ValueError, RuntimeError, FloatingPointError) as exc:

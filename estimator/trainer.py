@@ -19,7 +19,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from robot_io.validation import check_output_dir
+from robot_io.validation import check_fresh_output_dir
 
 from .config import TrainConfig, learning_rate_at, load_config
 from .image_check import image_stats_of
@@ -140,24 +140,39 @@ def _load_resume(kind: ModelKind, path: str, cfg: TrainConfig,
     return point.step, point.config, point.optimizer_state
 
 
-def check_inputs(cfg: TrainConfig) -> None:
+#: The files a training run writes in its ``output_dir``: a folder holding any of them holds
+#: an earlier run, which a new run (not ``resume``) replaces only when asked (``overwrite``).
+RUN_OUTPUTS = ("best.pt", "last.pt", "metrics.csv", "config.yaml", "train.log")
+
+
+def _check_output(cfg: TrainConfig, overwrite: bool) -> None:
+    """The output folder writable, and not an earlier run's unless ``overwrite`` or ``resume``."""
+    check_fresh_output_dir(cfg.output_dir, RUN_OUTPUTS, "output_dir", overwrite=overwrite or bool(cfg.resume),
+                           how="--overwrite (train(..., overwrite=True)) or resume=<its last.pt>")
+
+
+def check_inputs(cfg: TrainConfig, overwrite: bool = False) -> None:
     """What ``vfts-train`` checks before it starts: the data roots and splits hold samples, the
-    ``pretrained`` and ``resume`` files exist and the output folder is writable. Raises FileNotFoundError or ValueError naming the problem
-    (the same errors :func:`train` raises later)."""
+    ``pretrained`` and ``resume`` files exist and the output folder is writable and holds no
+    earlier run (:data:`RUN_OUTPUTS`) unless ``overwrite`` or ``resume``. Raises
+    FileNotFoundError or ValueError naming the problem (the same errors :func:`train` raises later)."""
     split_for_training(cfg)
     for key in ("pretrained", "resume"):
         path = getattr(cfg, key)
         if path and not Path(path).is_file():
             raise FileNotFoundError(f"{key}: {path} is not a file" if Path(path).exists() else f"{key}: {path} not found")
     if dist_env()[1] == 0:
-        check_output_dir(cfg.output_dir, "output_dir")
+        _check_output(cfg, overwrite)
 
 
-def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any] | None = None) -> TrainResult:
+def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any] | None = None,
+          *, overwrite: bool = False) -> TrainResult:
     """Train a model as ``config`` says and return a :class:`TrainResult`.
 
     ``config`` is a :class:`~estimator.config.TrainConfig` or a YAML path (with ``overrides``).
-    Under ``torchrun`` every rank calls this; rank 0 validates and writes the files.
+    Under ``torchrun`` every rank calls this; rank 0 validates and writes the files. An
+    ``output_dir`` that holds an earlier run's files (:data:`RUN_OUTPUTS`) is refused
+    (ValueError) unless ``overwrite`` or the config's ``resume``.
     """
     cfg = config if isinstance(config, TrainConfig) else load_config(config, overrides)
     if isinstance(config, TrainConfig) and overrides:
@@ -178,7 +193,7 @@ def train(config: TrainConfig | str | os.PathLike[str], overrides: dict[str, Any
 
     out = Path(cfg.output_dir)
     if is_main:
-        check_output_dir(out, "output_dir")
+        _check_output(cfg, overwrite)
         (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
     progress = Progress(cfg.iterations, 0, bool(cfg.progress) and is_main, cfg.log_every,
                         log_path=out / "train.log" if is_main else None)

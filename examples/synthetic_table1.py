@@ -92,7 +92,7 @@ def _train(config_file: Path, overrides: dict[str, object], out: Path) -> Path:
         return best
     cfg = load_config(config_file, {**overrides, "output_dir": str(out)})
     started = time.perf_counter()
-    result = train(cfg)
+    result = train(cfg, overwrite=True)  # its own folder: a run cut short is redone
     (out / "done").write_text(f"{result.step} iterations in {time.perf_counter() - started:.0f} s\n")
     _log(f"trained {config_file.name}: {result.step} iterations in {time.perf_counter() - started:.0f} s, "
          f"best val loss {result.best_val_loss:.4g} at {result.best_step}")

@@ -48,8 +48,10 @@ from typing import Any, Callable, Literal, TypeVar, Union, get_args, get_origin,
 import numpy as np
 import yaml
 
+from .validation import short_repr
+
 __all__ = ["ConfigBase", "ConfigError", "check_fields", "from_dict", "load_yaml", "read_yaml", "to_dict", "unknown_keys_message",
-           "yaml_load"]
+           "YAML_MAX_DEPTH", "YAML_MAX_NODES", "YamlLimitError", "yaml_load"]
 
 T = TypeVar("T")
 
@@ -77,7 +79,7 @@ class _Mismatch(Exception):
         if self.detail is not None:
             return f"{name}{self.where}: {self.detail}"
         v = self.value
-        return f"{name}{self.where}: expected {_a(self.noun)}, got {v!r} ({type(v).__name__})"
+        return f"{name}{self.where}: expected {_a(self.noun)}, got {short_repr(v)} ({type(v).__name__})"
 
 
 def _a(noun: str) -> str:
@@ -452,12 +454,12 @@ def check_fields(obj: Any) -> None:
 def unknown_keys_message(what: str, unknown: list[str], known: frozenset[str] | set[str]) -> str:
     """``unknown <what> keys: ['x'] (did you mean 'y' for 'x'?); valid keys: a, b``."""
     hints = []
-    for k in unknown:
+    for k in unknown[:8]:  # hints for the first few (a config of a million stray keys stays quick)
         close = difflib.get_close_matches(k, sorted(known), n=1)
         if close:
             hints.append(f"{close[0]!r} for {k!r}")
     hint = f" (did you mean {', '.join(hints)}?)" if hints else ""
-    return f"unknown {what} keys: {unknown!r}{hint}; valid keys: {', '.join(sorted(known))}"
+    return f"unknown {what} keys: {short_repr(unknown)}{hint}; valid keys: {', '.join(sorted(known))}"
 
 
 def from_dict(cls: type[T], data: Mapping[str, Any], *, where: str = "") -> T:
@@ -526,9 +528,83 @@ def _exponent_floats(value: Any) -> Any:
     return value
 
 
+#: The deepest nesting of mappings and lists a YAML config may have (levels).
+YAML_MAX_DEPTH = 64
+#: The most values (scalars, lists and mappings) a YAML config may hold with every alias
+#: expanded where it is used: an "alias bomb" of a few lines can stand for billions.
+YAML_MAX_NODES = 100_000
+
+
+class YamlLimitError(yaml.YAMLError):
+    """A YAML document nested too deeply, or too large once its aliases are expanded."""
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses nesting deeper than :data:`YAML_MAX_DEPTH` while it
+    composes (before Python's recursion limit is reached)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self._depth += 1
+        try:
+            if self._depth > YAML_MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise YamlLimitError(f"nested more than {YAML_MAX_DEPTH} levels deep (at line {mark.line + 1})")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def _expanded_size(root: yaml.Node) -> int:
+    """How many values the node graph ``root`` stands for with every alias expanded (each
+    shared node counted once per use, its size computed once), or :class:`YamlLimitError`
+    when that is over :data:`YAML_MAX_NODES` or an alias refers to a node it is inside."""
+    sizes: dict[int, int] = {}
+    open_nodes: set[int] = set()
+
+    def size(node: yaml.Node) -> int:
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        if key in open_nodes:
+            raise YamlLimitError(f"an alias refers to a node it is inside (line {node.start_mark.line + 1})")
+        open_nodes.add(key)
+        total = 1
+        if isinstance(node, yaml.SequenceNode):
+            children: list[yaml.Node] = list(node.value)
+        elif isinstance(node, yaml.MappingNode):
+            children = [n for pair in node.value for n in pair]
+        else:
+            children = []
+        for child in children:
+            total += size(child)
+            if total > YAML_MAX_NODES:
+                raise YamlLimitError(f"more than {YAML_MAX_NODES} values once its aliases are expanded")
+        open_nodes.discard(key)
+        sizes[key] = total
+        return total
+
+    size(root)
+    return sizes[id(root)]
+
+
 def yaml_load(text: str) -> Any:
-    """``yaml.safe_load(text)``, with strings such as ``"1e-4"`` read as floats."""
-    return _exponent_floats(yaml.safe_load(text))
+    """``yaml.safe_load(text)``, with strings such as ``"1e-4"`` read as floats, bounded: a
+    document nested more than :data:`YAML_MAX_DEPTH` levels, holding more than
+    :data:`YAML_MAX_NODES` values once its aliases are expanded, or with an alias inside the
+    node it names raises :class:`YamlLimitError` (a ``yaml.YAMLError``) before anything is built."""
+    loader = _BoundedLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _expanded_size(node)
+        return _exponent_floats(loader.construct_document(node))
+    finally:
+        loader.dispose()
 
 
 def read_yaml(path: str | os.PathLike[str], what: str = "config") -> dict[str, Any]:
@@ -551,6 +627,8 @@ def read_yaml(path: str | os.PathLike[str], what: str = "config") -> dict[str, A
         raise ConfigError(f"{what} file {str(p)!r} cannot be read: {exc}") from exc
     try:
         data = yaml_load(text)
+    except YamlLimitError as exc:
+        raise ConfigError(f"{what} file {str(p)!r}: refused, {exc}") from exc
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f", line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
