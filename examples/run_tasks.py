@@ -85,6 +85,7 @@ from pathlib import Path
 from typing import Iterator, NoReturn
 
 from skills.trial_log import (
+    NotATrialLog,
     append_record,
     completed_trials,
     open_for_append,
@@ -570,7 +571,7 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 _open_log(run.log)
                 records = _resumed(run, jobs) if run.resume else {}
-            except OSError as exc:  # e.g. a log that cannot be read
+            except (OSError, NotATrialLog) as exc:  # a log that cannot be read, or a file that is no trial log
                 _fail(_about("--log", run.log, exc))
             resumed = len(records)
             todo = [job for job in jobs if job not in records]

@@ -34,10 +34,57 @@ def fail(prog: str, message: object) -> NoReturn:
     raise SystemExit(usage_error(prog, message))
 
 
+class _Once(argparse.Action):
+    """Wraps an option's own action (store, store_true, ...): a second use of the option in one
+    command line is refused (argparse would keep only the last value, dropping the first)."""
+
+    def __init__(self, inner: argparse.Action, parser: OneLineParser) -> None:
+        super().__init__(option_strings=inner.option_strings, dest=inner.dest, nargs=inner.nargs,
+                         const=inner.const, default=inner.default, type=inner.type, choices=inner.choices,
+                         required=inner.required, help=inner.help, metavar=inner.metavar)
+        self.inner, self.parser = inner, parser
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: object,
+                 option_string: str | None = None) -> None:
+        given = self.parser.given
+        name = "/".join(self.option_strings)
+        if self.dest in given and given[self.dest] != values:
+            fail(self.parser.prog, f"{name} given twice ({_shown(given[self.dest])}, then {_shown(values)}): only the "
+                                   "last would be used; give it once")
+        given[self.dest] = values
+        self.inner(parser, namespace, values, option_string)
+
+
+def _shown(values: object) -> str:
+    if isinstance(values, (list, tuple)):
+        return " ".join(map(str, values))
+    return str(values)
+
+
+#: The action that keeps only the last value of an option given several times (flags,
+#: ``append`` and ``count`` lose nothing when repeated).
+_LAST_WINS = (argparse._StoreAction,)
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse whose mistakes (a missing or unknown option, a value of the wrong type) are
     one line, ``prog: message``, with exit status 2, instead of a usage block; ``--help`` is
-    unchanged."""
+    unchanged. An option that takes one value (argparse's ``store``), given twice with
+    different values, is refused the same way (``--tasks grasp --tasks cover`` would run cover
+    only). :attr:`given` maps the ``dest`` of each such option the last parse saw to its value."""
+
+    def __init__(self, *args: object, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+        self.given: dict[str, object] = {}
+
+    def _add_action(self, action: argparse.Action) -> argparse.Action:
+        if action.option_strings and isinstance(action, _LAST_WINS):
+            action = _Once(action, self)
+        return super()._add_action(action)
+
+    def parse_known_args(self, args=None, namespace=None):  # type: ignore[no-untyped-def, override]
+        self.given = {}
+        return super().parse_known_args(args, namespace)
 
     def error(self, message: str) -> NoReturn:
         fail(self.prog, message)

@@ -11,6 +11,10 @@ happens to the writer:
   cuts such a partial tail off (it is not a finished trial), or, in the one case where the
   unterminated text is a whole record and only the newline is missing, adds the newline.
   Complete (newline-terminated) lines are never rewritten.
+* A file is repaired or appended to only when it is a trial log (:func:`check_trial_log`):
+  a file of other content (notes, another program's JSON lines) is refused with
+  :class:`NotATrialLog`, never cut; a partial tail is cut only when every complete line is a
+  trial record and the tail begins as a record's line does (``{"task": ``).
 * :func:`read_log` returns the readable records with their line numbers and reports, rather
   than raising on, complete lines that are not valid JSON records.
 * :func:`settings_match` tells whether a record was run with given settings, for resuming.
@@ -90,6 +94,53 @@ def _tail_start(fd: int, size: int) -> int:
     return 0
 
 
+#: How every record line this module writes begins (a record's first key is its task), so
+#: the only unterminated tail a kill during :func:`append_record` can leave is a prefix of a
+#: line that begins so.
+RECORD_START = b'{"task": '
+
+
+class NotATrialLog(ValueError):
+    """A file given as a trial log that holds something else: it is neither cut nor appended to."""
+
+
+def _starts_like_a_record(tail: bytes) -> bool:
+    head = tail[:len(RECORD_START)]
+    return RECORD_START.startswith(head) if len(head) < len(RECORD_START) else head == RECORD_START
+
+
+def check_trial_log(path: Path) -> None:
+    """Refuse a file at ``path`` that is not a trial log; a missing or empty file is fine.
+
+    It is one when at least one complete line is a trial record, or when it holds only the
+    partial first line a kill during the first write leaves (it begins as a record does).
+
+    Raises:
+        NotATrialLog: naming the file and its first line that is not a trial record.
+    """
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        return
+    if not data.strip():
+        return
+    lines = data.split(b"\n")
+    tail = lines.pop()  # b"" when the file ends in a newline
+    first_bad = None
+    for n, raw in enumerate(lines, start=1):
+        if not raw.strip():
+            continue
+        if _parse_line(raw) is not None:
+            return
+        if first_bad is None:
+            first_bad = n
+    if first_bad is None and _starts_like_a_record(tail):
+        return
+    line = first_bad if first_bad is not None else len(lines) + 1
+    raise NotATrialLog(f"{path} is not a trial log (line {line} is not a trial record; none is); it is left as it "
+                       "is: give a new log path")
+
+
 def repair_tail(path: Path) -> str | None:
     """Make ``path`` end in a complete line; return what was done, or None if nothing was.
 
@@ -97,7 +148,13 @@ def repair_tail(path: Path) -> str | None:
     trial record it is cut off (``os.truncate`` at the last newline); if it is one (only the
     newline is missing) the newline is appended instead, so no finished trial is dropped.
     The file is fsynced after a change. A missing file is left alone.
+
+    Raises:
+        NotATrialLog: the file is not a trial log (:func:`check_trial_log`), or it would need a
+            repair while one of its complete lines is not a trial record or its tail does not
+            begin as a record does: nothing is changed.
     """
+    check_trial_log(path)
     try:
         fd = os.open(path, os.O_RDWR)
     except FileNotFoundError:
@@ -109,6 +166,12 @@ def repair_tail(path: Path) -> str | None:
             return None
         tail = os.pread(fd, size - start, start)
         line_no = 1 + _count_newlines(fd, start)
+        bad = _first_non_record(os.pread(fd, start, 0))
+        if bad is not None or not _starts_like_a_record(tail):
+            why = (f"line {bad} is not a trial record" if bad is not None
+                   else "that line does not begin as a trial record")
+            raise NotATrialLog(f"{path}: its last line (line {line_no}) is unterminated but {why}, so it is not "
+                               "cut: repair it by hand, or give a new log path")
         if _parse_line(tail) is not None:
             os.pwrite(fd, b"\n", size)
             os.fsync(fd)
@@ -119,6 +182,14 @@ def repair_tail(path: Path) -> str | None:
                 f"a write interrupted by a kill, not a finished trial)")
     finally:
         os.close(fd)
+
+
+def _first_non_record(data: bytes) -> int | None:
+    """The number of the first non-blank line of ``data`` (complete lines) that is not a trial record."""
+    for n, raw in enumerate(data.split(b"\n")[:-1], start=1):
+        if raw.strip() and _parse_line(raw) is None:
+            return n
+    return None
 
 
 def _count_newlines(fd: int, end: int) -> int:

@@ -57,6 +57,7 @@ class TrialSettings(ConfigBase):
 
     def __post_init__(self) -> None:
         check_fields(self)
+        check_trial_ranges("TrialSettings", self.noise_scale, self.latency_frames)
 
     def sensor(self) -> SimSensorConfig:
         """The simulated sensor's config for these settings."""
@@ -64,6 +65,27 @@ class TrialSettings(ConfigBase):
         if self.latency_frames is not None:
             cfg = replace(cfg, latency_frames=int(self.latency_frames))
         return cfg
+
+
+#: The largest simulated-sensor error scale a trial runs (times the paper's per-axis error:
+#: 100x is about 170 N RMS, far past where every skill already fails; beyond, the noise
+#: overflows the simulation's arithmetic).
+MAX_NOISE_SCALE = 100.0
+#: The most camera frames (30 Hz) of estimate latency a trial runs: 30 frames is 1 s, past
+#: which a skill only waits for estimates that arrive after its own time limits.
+MAX_LATENCY_FRAMES = 30
+
+
+def check_trial_ranges(owner: str, noise_scale: float | None, latency_frames: int | None) -> None:
+    """Raise ValueError naming ``owner``'s field when ``noise_scale`` is outside
+    [0, :data:`MAX_NOISE_SCALE`] or ``latency_frames`` (camera frames) outside
+    [0, :data:`MAX_LATENCY_FRAMES`] (None: not given, passes)."""
+    if noise_scale is not None and not 0 <= noise_scale <= MAX_NOISE_SCALE:
+        raise ValueError(f"{owner}.noise_scale must be in [0, {MAX_NOISE_SCALE:g}] (times the paper's error), "
+                         f"got {noise_scale:g}")
+    if latency_frames is not None and not 0 <= latency_frames <= MAX_LATENCY_FRAMES:
+        raise ValueError(f"{owner}.latency_frames must be in [0, {MAX_LATENCY_FRAMES}] (camera frames at 30 Hz), "
+                         f"got {latency_frames}")
 
 
 @dataclass(frozen=True)
@@ -129,6 +151,7 @@ class TrialsConfig(ConfigBase):
             raise ValueError(f"TrialsConfig.noise_scale must be >= 0, got {self.noise_scale}")
         if self.latency_frames is not None and self.latency_frames < 0:
             raise ValueError(f"TrialsConfig.latency_frames must be >= 0, got {self.latency_frames}")
+        check_trial_ranges("TrialsConfig", self.noise_scale, self.latency_frames)
 
     def check_run(self) -> None:
         """Raise ValueError naming the fields when they do not make a run together.
@@ -148,6 +171,11 @@ class TrialsConfig(ConfigBase):
         if vfts and self.latency_frames is not None and self.latency_frames < 1:
             raise ValueError(f"TrialsConfig.latency_frames must be >= 1 with TrialsConfig.estimator vfts (an estimate "
                              f"follows its frame), got {self.latency_frames}")
+        if self.checkpoint is not None and not vfts:
+            raise ValueError("TrialsConfig.checkpoint is read only by TrialsConfig.estimator vfts; add "
+                             "TrialsConfig.estimator vfts (or drop TrialsConfig.checkpoint)")
+        if self.backend != "torch" and not vfts:
+            raise ValueError(f"TrialsConfig.backend {self.backend} is read only by TrialsConfig.estimator vfts")
         if self.netft_host is not None and self.estimator != "netft":
             raise ValueError("TrialsConfig.netft_host is read only by TrialsConfig.estimator netft")
         if self.robot == "stretch":
