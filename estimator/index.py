@@ -100,6 +100,19 @@ def _find_sessions(split_dir: Path) -> list[Path]:
     return found
 
 
+def check_distinct_roots(roots: Sequence[str | Path]) -> None:
+    """Raise ValueError naming a dataset root given twice (the same folder after resolving
+    links and ``..``), whose samples would otherwise be counted twice."""
+    seen: dict[Path, Path] = {}
+    for root in map(Path, roots):
+        key = root.resolve()
+        if key in seen:
+            same = "" if str(seen[key]) == str(root) else f" (as {seen[key]})"
+            raise ValueError(f"dataset root {root} is given twice{same}: its samples would count twice; give each "
+                             "root once")
+        seen[key] = root
+
+
 def scan_dataset(
     roots: str | Path | Sequence[str | Path],
     split: str,
@@ -117,9 +130,11 @@ def scan_dataset(
 
     Raises:
         FileNotFoundError: a root or its split folder does not exist (named in the message).
-        ValueError: no sample at all was paired (the split folders are named).
+        ValueError: no sample at all was paired (the split folders are named), or a root is
+            given twice (after resolving links and ``..``: its samples would count twice).
     """
     root_paths = as_roots(roots)
+    check_distinct_roots(root_paths)
     found: list[tuple[Path, Path, str]] = []  # (root, session dir, relative name)
     for root in root_paths:
         if not root.is_dir():

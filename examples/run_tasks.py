@@ -197,6 +197,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         _fail(f"ONNX model not found: {args.onnx}")
     if args.checkpoint is not None and not args.checkpoint.is_file():
         _fail(f"checkpoint not found: {args.checkpoint}")
+    if args.backend != "torch" and args.estimator != "vfts":
+        _fail(f"--backend {args.backend} is read only by --estimator vfts (the simulated sensor and the Net F/T "
+              "run no network)")
     if args.robot == "stretch":
         _check_real_robot(args)
     elif args.yes:

@@ -174,8 +174,6 @@ class TrialsConfig(ConfigBase):
         if self.checkpoint is not None and not vfts:
             raise ValueError("TrialsConfig.checkpoint is read only by TrialsConfig.estimator vfts; add "
                              "TrialsConfig.estimator vfts (or drop TrialsConfig.checkpoint)")
-        if self.backend != "torch" and not vfts:
-            raise ValueError(f"TrialsConfig.backend {self.backend} is read only by TrialsConfig.estimator vfts")
         if self.netft_host is not None and self.estimator != "netft":
             raise ValueError("TrialsConfig.netft_host is read only by TrialsConfig.estimator netft")
         if self.robot == "stretch":
