@@ -18,6 +18,7 @@ from .types import (
     EFFORT_NAMES,
     JOINTS,
     VELOCITY_JOINTS,
+    DriverClosedError,
     DriverError,
     InvalidCommandError,
     JointLimitError,
@@ -35,6 +36,7 @@ from .wrench import WRENCH_AXES, InvalidWrenchError, Tare, WrenchEstimate, Wrenc
 __all__ = [
     "CameraFrame",
     "DEFAULT_START",
+    "DriverClosedError",
     "DriverError",
     "EFFORT_NAMES",
     "ForwardingDriver",

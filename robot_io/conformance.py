@@ -22,6 +22,7 @@ from .driver import CameraFrame, StretchDriver
 from .types import (
     EFFORT_NAMES,
     JOINTS,
+    DriverClosedError,
     InvalidCommandError,
     JointLimitError,
     RobotStatus,
@@ -166,6 +167,9 @@ def check_limits_and_bad_input(robot: StretchDriver) -> None:
     _raises(InvalidCommandError, lambda: robot.set_velocity("lift", 0.01, accel=0.0), "set_velocity(lift, accel 0)")
     _raises(UnknownJointError, lambda: robot.set_velocity("gripper", 1.0), "set_velocity(gripper)")
     _raises(JointLimitError, lambda: robot.set_velocity("arm", 10.0), "set_velocity(arm, 10)", ("arm",))
+    for poll in (0.0, -0.01, float("nan")):  # a poll of 0 would never let the clock advance
+        _raises(InvalidCommandError, lambda: robot.wait_until_stopped(timeout=0.1, poll=poll),
+                f"wait_until_stopped(poll={poll})", ("poll",))
     robot.sleep(0.1)
     after = robot.get_status()
     for joint, p in before.items():
@@ -222,9 +226,13 @@ def check_runstop(robot: StretchDriver) -> None:
 
 
 def check_context_manager_stops(robot: StretchDriver) -> None:
-    """Leaving a with-block stops the robot, also when the block raised."""
+    """Leaving a with-block stops the robot, also when the block raised. (The block is entered
+    on a :class:`~robot_io.forwarding.ForwardingDriver` around ``robot``: its end stops
+    ``robot`` and closes only the wrapper, so that ``robot`` can then be watched.)"""
+    from .forwarding import ForwardingDriver
+
     try:
-        with robot:
+        with ForwardingDriver(robot):
             robot.set_velocity("arm", 0.05 if robot.get_status().position("arm") < 0.3 else -0.05)
             robot.sleep(0.1)
             raise KeyboardInterrupt("operator abort")
@@ -260,7 +268,33 @@ def check_camera_frame(robot: StretchDriver) -> None:
     _expect(f.t <= robot.now() + 1e-9 and robot.now() - f.t < 1.0, f"frame time {f.t} vs now {robot.now()}")
 
 
-#: Every check, in a safe order for a real robot.
+def check_closed_refuses_every_command(robot: StretchDriver) -> None:
+    """After close() every command raises DriverClosedError naming it; close() again and the
+    end of a with-block on the closed driver raise nothing. (Closes ``robot``: run it last.)"""
+    robot.close()
+    _expect(robot.closed, "closed is False after close()")
+    commands: dict[str, Callable[[], object]] = {
+        "get_status": robot.get_status,
+        "move_to": lambda: robot.move_to("lift", robot.spec("lift").lower),
+        "move_by": lambda: robot.move_by("lift", 0.01),
+        "set_velocity": lambda: robot.set_velocity("arm", 0.01),
+        "open_gripper": robot.open_gripper,
+        "close_gripper": robot.close_gripper,
+        "stop": robot.stop,
+        "sleep": lambda: robot.sleep(0.01),
+        "wait_until_stopped": lambda: robot.wait_until_stopped(timeout=0.1),
+        "get_frame": robot.get_frame,
+        "runstop": robot.runstop,
+        "reset_runstop": robot.reset_runstop,
+    }
+    for name, command in commands.items():
+        _raises(DriverClosedError, command, f"{name} after close()", (name, "closed"))
+    robot.close()
+    with robot:
+        pass
+
+
+#: Every check, in a safe order for a real robot (the last one closes the driver).
 CHECKS: tuple[Callable[[StretchDriver], None], ...] = (
     check_status_record,
     check_clock,
@@ -274,6 +308,7 @@ CHECKS: tuple[Callable[[StretchDriver], None], ...] = (
     check_runstop,
     check_gripper,
     check_context_manager_stops,
+    check_closed_refuses_every_command,
 )
 
 
@@ -297,6 +332,7 @@ def run_conformance(make_driver: Callable[[], StretchDriver]) -> list[Conformanc
         except ConformanceError as e:
             results.append(ConformanceResult(check.__name__, False, str(e)))
         finally:
-            robot.stop()
+            if not robot.closed:
+                robot.stop()
             robot.close()
     return results

@@ -60,6 +60,10 @@ class RunstopError(DriverError):
     """A motion command while the robot is run-stopped."""
 
 
+class DriverClosedError(DriverError):
+    """A command to a driver after its ``close()`` (or after its ``with`` block)."""
+
+
 class RobotConnectionError(DriverError):
     """No usable connection to a real robot: it could not be opened (configuration missing,
     startup failed) or it was lost (status stopped arriving). The message says which."""
