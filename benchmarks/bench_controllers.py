@@ -23,14 +23,16 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from robot_io.cli import OneLineParser, positive_int, run_script  # noqa: E402
+
 from bench_guarded_move import guarded_figures  # noqa: E402
 from bench_wiping import wiping_figures  # noqa: E402
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=20, help="guarded descents per noise scale")
-    parser.add_argument("--seeds", type=int, default=5, help="wiping runs per noise scale")
+    parser = OneLineParser(prog="bench_controllers", description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=positive_int, default=20, help="guarded descents per noise scale")
+    parser.add_argument("--seeds", type=positive_int, default=5, help="wiping runs per noise scale")
     args = parser.parse_args()
     print("noise | overshoot mean/max (mm) | past 3 N mean/max (mm) | expected (mm) | false trips "
           "| wiping |F|-kF (N) | in contact")
@@ -46,4 +48,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_controllers", main))

@@ -29,6 +29,7 @@ from estimator.loss import wrench_loss
 from estimator.model import VFTSNet
 from estimator.preprocess import PreprocessConfig, preprocess
 from estimator.torch_dataset import FTDataset
+from robot_io.cli import OneLineParser, positive_int, run_script
 
 
 def _camera_like(rng: np.random.Generator) -> np.ndarray:
@@ -81,10 +82,10 @@ def bench_training(iterations: int, batch: int = 4) -> list[float]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--images", type=int, default=200)
-    ap.add_argument("--iterations", type=int, default=20)
-    ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
+    ap = OneLineParser(prog="bench_estimator", description=__doc__.splitlines()[0])
+    ap.add_argument("--images", type=positive_int, default=200)
+    ap.add_argument("--iterations", type=positive_int, default=20)
+    ap.add_argument("--threads", type=positive_int, default=None, help="torch threads (default: torch's choice)")
     args = ap.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -104,4 +105,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_estimator", main))

@@ -26,6 +26,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from robot_io.cli import OneLineParser, noise_scale, nonneg_int, run_script  # noqa: E402
+
 from _common import cpu_model  # noqa: E402
 from estimator.image_check import ImageChecker, ImageStats  # noqa: E402
 from robot_io import MockStretch, SimSensorConfig  # noqa: E402
@@ -68,11 +70,11 @@ def _fmt(v: float | None, spec: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=0)
+    ap = OneLineParser(prog="bench_faults", description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=nonneg_int, default=0)
     ap.add_argument("--skills", default=",".join(SKILLS))
     ap.add_argument("--faults", default=",".join(FAULTS))
-    ap.add_argument("--noise-scale", type=float, default=1.0, help="simulated sensor error, times the default")
+    ap.add_argument("--noise-scale", type=noise_scale, default=1.0, help="simulated sensor error, times the default")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
     args = ap.parse_args(argv)
     skills = [s for s in args.skills.split(",") if s]
@@ -122,4 +124,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_script("bench_faults", main))

@@ -53,6 +53,7 @@ import scipy.signal
 from estimator.filtering import ButterworthFilter, ExponentialSmoother, KalmanConfig, WrenchKalmanFilter
 from robot_io import MockStretch
 from robot_io.wrench import WrenchEstimate
+from robot_io.cli import OneLineParser, nonneg_int, positive_int, run_script
 
 FRAME_S = 1.0 / 30.0
 #: (speed m/s, depth past the touch m, hold s): the presses of one run, in order.
@@ -213,9 +214,9 @@ def match_lag(make_with, lo: float, hi: float, target: float, runs, increasing: 
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--first-seed", type=int, default=0,
+    ap = OneLineParser(prog="bench_filter", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", type=positive_int, default=5)
+    ap.add_argument("--first-seed", type=nonneg_int, default=0,
                     help="seed of the first run; the defaults were chosen on seeds 0-4, so e.g. 100 gives held-out runs")
     args = ap.parse_args()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
@@ -311,4 +312,4 @@ def replace_gate(cfg: KalmanConfig) -> KalmanConfig:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_filter", main))

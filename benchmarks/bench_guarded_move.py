@@ -42,6 +42,7 @@ from controllers.frames import CompensatedWrench
 from controllers.guarded import DEFAULT_DEBOUNCE, StopCondition, guarded_move
 from robot_io import MockStretch, SimSensorConfig
 from robot_io.sim import ForceWatch
+from robot_io.cli import OneLineParser, positive_int, run_script
 
 SPEED = 0.03  # m/s
 THRESHOLD = 3.0  # N, vertical, up
@@ -175,12 +176,12 @@ def grasp_peak_forces(stiffness: float, noise_scale: float, runs: int) -> dict[s
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=20, help="seeded descents per noise scale")
+    parser = OneLineParser(prog="bench_guarded_move", description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=positive_int, default=20, help="seeded descents per noise scale")
     parser.add_argument("--study", action="store_true", help="also run the free-air debounce study")
     parser.add_argument("--stiffness", action="store_true",
                         help="also print grasp_blanket's peak true force per mattress stiffness")
-    parser.add_argument("--study-seeds", type=int, default=2000)
+    parser.add_argument("--study-seeds", type=positive_int, default=2000)
     args = parser.parse_args()
     print(f"guarded lift descent at {SPEED * 100:.0f} cm/s, vertical force > {THRESHOLD} N, "
           f"debounce {DEFAULT_DEBOUNCE}, {args.runs} seeds per row")
@@ -208,4 +209,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_guarded_move", main))

@@ -24,6 +24,7 @@ from estimator.preprocess import resized_size
 from robot_io.sim.camera import render_gripper_image
 
 from _common import cpu_model
+from robot_io.cli import OneLineParser, positive_int, run_script
 
 
 def _time_batch(fn: Callable[[], object], calls: int) -> float:
@@ -34,9 +35,9 @@ def _time_batch(fn: Callable[[], object], calls: int) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--calls", type=int, default=5000, help="calls per row and round")
-    parser.add_argument("--rounds", type=int, default=5)
+    parser = OneLineParser(prog="bench_image_check", description=__doc__.splitlines()[0])
+    parser.add_argument("--calls", type=positive_int, default=5000, help="calls per row and round")
+    parser.add_argument("--rounds", type=positive_int, default=5)
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     train = [render_gripper_image(np.concatenate([rng.uniform(-8, 8, 3), rng.uniform(-0.5, 0.5, 3)]),
@@ -68,4 +69,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_image_check", main))

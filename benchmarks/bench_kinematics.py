@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from robot_io import StretchKinematics
+from robot_io.cli import OneLineParser, positive_int, run_script
 
 
 def _time_per_call(fn, calls: int, batches: int = 20) -> tuple[float, float]:
@@ -27,9 +28,9 @@ def _time_per_call(fn, calls: int, batches: int = 20) -> tuple[float, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="bench_kinematics", description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="SE3")
-    parser.add_argument("--calls", type=int, default=20000)
+    parser.add_argument("--calls", type=positive_int, default=20000)
     args = parser.parse_args()
     kin = StretchKinematics(args.model)
     joints = {"base_x": 0.1, "base_theta": 0.05, "lift": 0.7, "arm": 0.3, "wrist_yaw": 0.1,
@@ -44,4 +45,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_kinematics", main))

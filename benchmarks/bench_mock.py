@@ -15,6 +15,7 @@ import argparse
 import time
 
 from robot_io import MockConfig, MockStretch
+from robot_io.cli import OneLineParser, positive_float, run_script
 
 
 def _back_and_forth(robot: MockStretch, joint: str, a: float, b: float, sim_seconds: float, speed: float) -> None:
@@ -61,9 +62,9 @@ def run(name: str, sim_seconds: float, physics_dt: float = MockConfig().physics_
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sim-seconds", type=float, default=60.0)
-    parser.add_argument("--physics-dt", type=float, default=MockConfig().physics_dt, help="physics step (s)")
+    parser = OneLineParser(prog="bench_mock", description=__doc__.splitlines()[0])
+    parser.add_argument("--sim-seconds", type=positive_float, default=60.0)
+    parser.add_argument("--physics-dt", type=positive_float, default=MockConfig().physics_dt, help="physics step (s)")
     args = parser.parse_args()
     for name in ("free", "press", "wipe"):
         speedup, per_step = run(name, args.sim_seconds, args.physics_dt)
@@ -71,4 +72,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_mock", main))

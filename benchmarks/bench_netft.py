@@ -34,7 +34,7 @@ from _common import cpu_model  # noqa: E402
 from fake_netft import FakeNetFT  # noqa: E402
 
 from robot_io.netft import NetFTClient, NetFTConfig, parse_packet, parse_record  # noqa: E402
-from robot_io.cli import OneLineParser  # noqa: E402
+from robot_io.cli import OneLineParser, positive_float, run_script# noqa: E402
 
 
 def rate_of(fn, records_per_call: int, seconds: float) -> float:
@@ -52,8 +52,8 @@ def rate_of(fn, records_per_call: int, seconds: float) -> float:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = OneLineParser(description=__doc__.split("\n", 1)[0])
-    parser.add_argument("--seconds", type=float, default=2.0, help="duration of each measurement (s)")
+    parser = OneLineParser(prog="bench_netft", description=__doc__.split("\n", 1)[0])
+    parser.add_argument("--seconds", type=positive_float, default=2.0, help="duration of each measurement (s)")
     args = parser.parse_args(argv)
     seconds = args.seconds
 
@@ -78,4 +78,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_netft", main))

@@ -26,6 +26,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from robot_io.cli import OneLineParser, positive_int, run_script  # noqa: E402
+
 from _common import cpu_model  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -72,10 +74,10 @@ def time_inference(n: int, threads: int, warmup: int = 5) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=300, help="rendered frames per setting")
-    ap.add_argument("--inferences", type=int, default=20, help="timed forward passes")
-    ap.add_argument("--threads", type=int, default=2, help="torch threads")
+    ap = OneLineParser(prog="bench_render", description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=positive_int, default=300, help="rendered frames per setting")
+    ap.add_argument("--inferences", type=positive_int, default=20, help="timed forward passes")
+    ap.add_argument("--threads", type=positive_int, default=2, help="torch threads")
     ap.add_argument("--gripper", default="tendon", choices=CAMERA_GRIPPERS)
     ap.add_argument("--environment", default="bed_sheets", choices=ENVIRONMENTS)
     args = ap.parse_args(argv)
@@ -104,4 +106,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(run_script("bench_render", main))

@@ -37,6 +37,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from robot_io.cli import OneLineParser, noise_scale, nonneg_int, positive_int, run_script  # noqa: E402
 from _common import cpu_model  # noqa: E402
 
 from robot_io import MockConfig, MockStretch, SceneConfig, SimCameraConfig  # noqa: E402
@@ -145,11 +147,11 @@ def _by_range(records: list[dict[str, object]], tasks: list[str]) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=int, default=12, help="trials (scenes) per task")
+    parser = OneLineParser(prog="bench_scenes", description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=positive_int, default=12, help="trials (scenes) per task")
     parser.add_argument("--tasks", default=",".join(TASKS))
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--noise-scale", type=float, default=1.0,
+    parser.add_argument("--seed", type=nonneg_int, default=0)
+    parser.add_argument("--noise-scale", type=noise_scale, default=1.0,
                         help="the simulated sensor's error, times its default (1: the paper's per-axis error)")
     parser.add_argument("--log", type=Path, default=None, help="write one JSON line per trial here")
     args = parser.parse_args(argv)
@@ -174,4 +176,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_scenes", main))

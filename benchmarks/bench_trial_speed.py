@@ -27,6 +27,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from robot_io.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
+
 from _common import cpu_model  # noqa: E402
 from bench_mock import run as physics_run  # noqa: E402
 from skills.trials import TASKS, TrialSettings, run_trial  # noqa: E402
@@ -66,12 +68,12 @@ def _row(name: str, sim: float, wall: float) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=int, default=2, help="trials per task")
+    parser = OneLineParser(prog="bench_trial_speed", description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=positive_int, default=2, help="trials per task")
     parser.add_argument("--tasks", default=",".join(TASKS), help=f"comma-separated subset of {','.join(TASKS)}")
-    parser.add_argument("--seed", type=int, default=0, help="base seed of the trials")
-    parser.add_argument("--sim-seconds", type=float, default=60.0, help="simulated s of each physics-only run")
-    parser.add_argument("--repeat", type=int, default=1,
+    parser.add_argument("--seed", type=nonneg_int, default=0, help="base seed of the trials")
+    parser.add_argument("--sim-seconds", type=positive_float, default=60.0, help="simulated s of each physics-only run")
+    parser.add_argument("--repeat", type=positive_int, default=1,
                         help="run each measurement this many times and keep the fastest (a shared, busy host)")
     args = parser.parse_args()
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
@@ -102,4 +104,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_trial_speed", main))

@@ -38,6 +38,7 @@ import numpy as np
 
 from controllers.wiping import LIMB_SETTINGS, WipingConfig, wipe
 from robot_io import MockConfig, MockStretch, SimSensorConfig
+from robot_io.cli import OneLineParser, positive_int, run_script
 
 #: The wiping start over the simulated forearm (limb axis along world x, y = -0.50).
 START = {"base_x": 0.45, "lift": 0.9, "arm": 0.33, "wrist_pitch": -1.4}
@@ -104,8 +105,8 @@ SCALES = (0.0, 0.577, 1.0, 2.0)  # times the simulated sensor's default error, t
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=5, help="number of seeds (0..n-1) per noise scale")
+    parser = OneLineParser(prog="bench_wiping", description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=positive_int, default=5, help="number of seeds (0..n-1) per noise scale")
     args = parser.parse_args(argv)
     seeds = range(args.seeds)
     print(f"wiping the simulated forearm, seeds 0-{args.seeds - 1}, means over seeds")
@@ -122,4 +123,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("bench_wiping", main))

@@ -26,6 +26,8 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from robot_io.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
+
 from benchmarks._common import cpu_model  # noqa: E402
 from estimator.index import effort_array, scan_dataset, wrench_array  # noqa: E402
 from estimator.effort_baseline import EffortMLP  # noqa: E402
@@ -80,12 +82,12 @@ def measure(scale: float, seconds: float, steps: int, seed: int, gripper: str) -
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="effort_realism", description=__doc__.splitlines()[0])
     ap.add_argument("--scales", type=float, nargs="+", default=[1.0, 2.0, 3.0])
-    ap.add_argument("--seconds", type=float, default=40.0, help="simulated seconds per session")
-    ap.add_argument("--steps", type=int, default=3000)
+    ap.add_argument("--seconds", type=positive_float, default=40.0, help="simulated seconds per session")
+    ap.add_argument("--steps", type=positive_int, default=3000)
     ap.add_argument("--gripper", default="tendon")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=nonneg_int, default=0)
     args = ap.parse_args(argv)
     print(f"CPU: {cpu_model()}")
     print(f"paper (real Stretch): Effort Baseline / Mean-Guesser = {PAPER_RATIO_F:.2f} (F), {PAPER_RATIO_T:.2f} (T)")
@@ -103,4 +105,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(run_script("effort_realism", main))

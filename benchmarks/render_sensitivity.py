@@ -28,6 +28,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from robot_io.cli import OneLineParser, positive_int, run_script  # noqa: E402
+
 from estimator.preprocess import PreprocessConfig, preprocess_array  # noqa: E402
 from robot_io.kinematics import StretchKinematics  # noqa: E402
 from robot_io.sim.camera import CAMERA_GRIPPERS, HOLDING_KINDS, SimCameraConfig, render_gripper_image  # noqa: E402
@@ -56,10 +58,10 @@ def crop_change(reference: np.ndarray, delta: np.ndarray, config: SimCameraConfi
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="render_sensitivity", description=__doc__.splitlines()[0])
     ap.add_argument("--gripper", choices=CAMERA_GRIPPERS, default="tendon")
     ap.add_argument("--holding", choices=(*HOLDING_KINDS, "none"), default="cloth")
-    ap.add_argument("--crop", type=int, default=128, help="network input (px): 128 (vfts_synthetic.yaml) or 224")
+    ap.add_argument("--crop", type=positive_int, default=128, help="network input (px): 128 (vfts_synthetic.yaml) or 224")
     ap.add_argument("--force", type=float, default=4.0, help="contact force of the contact rows (N)")
     ap.add_argument("--reference", type=float, nargs=6, default=[-4.0, 0.0, -4.0, 0.0, -0.3, 0.0],
                     help="reference wrench (N, N·m): the default is about the cloth pressed on a limb")
@@ -99,4 +101,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(run_script("render_sensitivity", main))

@@ -23,7 +23,7 @@ import sys
 import time
 from typing import Callable, Sequence
 
-from robot_io.cli import OneLineParser, fail
+from robot_io.cli import OneLineParser, fail, positive_float, positive_int, run_script
 from robot_io.usb_camera import CameraError, CaptureDevice, UsbCamera, UsbCameraConfig, open_capture
 
 PROG = "camera_check"
@@ -37,13 +37,13 @@ def _device(text: str) -> int | str:
 def _parser() -> OneLineParser:
     p = OneLineParser(prog=PROG, description="Check the eye-in-hand USB camera: size, frame rate, latency, one JPEG.")
     p.add_argument("--device", type=_device, default=0, help="index (3 = /dev/video3) or device path (default 0)")
-    p.add_argument("--width", type=int, default=640, help="frame width asked for and required, px (default 640)")
-    p.add_argument("--height", type=int, default=480, help="frame height asked for and required, px (default 480)")
-    p.add_argument("--fps", type=float, default=30.0, help="frame rate asked for, frames/s (default 30)")
+    p.add_argument("--width", type=positive_int, default=640, help="frame width asked for and required, px (default 640)")
+    p.add_argument("--height", type=positive_int, default=480, help="frame height asked for and required, px (default 480)")
+    p.add_argument("--fps", type=positive_float, default=30.0, help="frame rate asked for, frames/s (default 30)")
     p.add_argument("--fourcc", default="MJPG", help="pixel format, four characters, or 'none' (default MJPG)")
     p.add_argument("--api", default="any", help="OpenCV capture API: any, v4l2, gstreamer, ... (default any)")
-    p.add_argument("--frames", type=int, default=90, help="new frames to measure the rate over (default 90, >= 2)")
-    p.add_argument("--timeout", type=float, default=2.0, help="longest wait for one new frame, s (default 2)")
+    p.add_argument("--frames", type=positive_int, default=90, help="new frames to measure the rate over (default 90, >= 2)")
+    p.add_argument("--timeout", type=positive_float, default=2.0, help="longest wait for one new frame, s (default 2)")
     p.add_argument("--out", default="camera_check.jpg", help="where to save the last frame (JPEG)")
     return p
 
@@ -104,4 +104,4 @@ def _check(args: argparse.Namespace, config: UsbCameraConfig,
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(run_script("camera_check", main))

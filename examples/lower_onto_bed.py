@@ -19,6 +19,7 @@ import numpy as np
 
 from controllers import StopCondition, guarded_move
 from robot_io import MockStretch, SimSensorConfig
+from robot_io.cli import OneLineParser, noise_scale, nonneg_int, run_script
 
 
 def _fmt(w: np.ndarray) -> str:
@@ -59,9 +60,9 @@ def lower_onto_bed(seed: int = 0, noise_scale: float = 1.0, threshold: float = 3
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description="Lower the simulated gripper onto the bed and print the wrench.")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--noise-scale", type=float, default=1.0, help="scale of the paper's test-set error (0 = exact)")
+    parser = OneLineParser(prog="lower_onto_bed", description="Lower the simulated gripper onto the bed and print the wrench.")
+    parser.add_argument("--seed", type=nonneg_int, default=0)
+    parser.add_argument("--noise-scale", type=noise_scale, default=1.0, help="scale of the paper's test-set error (0 = exact)")
     parser.add_argument("--threshold", type=float, default=3.0, help="vertical force that stops the descent (N)")
     args = parser.parse_args()
     t0 = time.perf_counter()
@@ -79,4 +80,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("lower_onto_bed", main))

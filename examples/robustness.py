@@ -27,6 +27,7 @@ from pathlib import Path
 from estimator.filtering import FilteredSource, KalmanConfig, WrenchKalmanFilter
 from robot_io import MockStretch
 from skills.trials import TASKS, SensorFactory, TrialSettings, run_trial, summarize
+from robot_io.cli import OneLineParser, nonneg_int, positive_int, run_script
 
 _COLOURS = {"grasp": "#1f77b4", "cover": "#ff7f0e", "forearm": "#2ca02c", "thigh": "#d62728"}
 _LABELS = {"grasp": "grasp: success", "cover": "cover: success", "forearm": "forearm: cleaned area",
@@ -92,10 +93,10 @@ def svg_plot(points: list[tuple[float, dict]], tasks: list[str], trials: int) ->
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=int, default=5)
+    parser = OneLineParser(prog="robustness", description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=positive_int, default=5)
     parser.add_argument("--tasks", default=",".join(TASKS))
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=nonneg_int, default=0)
     parser.add_argument("--svg", type=Path, default=None, help="also write the error sweep as an SVG plot here")
     parser.add_argument("--kalman", action="store_true", help="also run the error sweep with the Kalman filter in front")
     args = parser.parse_args()
@@ -127,4 +128,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script("robustness", main))

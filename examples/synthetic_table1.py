@@ -34,6 +34,7 @@ from estimator.metrics import rmse_force, rmse_force_axes, rmse_torque, rmse_tor
 from estimator.synth import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
 from estimator.trainer import train
 from robot_io.sim.camera import ALL_ENVIRONMENTS
+from robot_io.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "estimator" / "configs"
@@ -133,24 +134,24 @@ def added_environments(text: str) -> tuple[str, ...]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="synthetic_table1", description=__doc__.splitlines()[0])
     ap.add_argument("--gripper", choices=["tendon", "pneumatic"], default="tendon")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/synth_<gripper>)")
-    ap.add_argument("--sessions", type=int, default=10, help="sessions (rooms) per training environment")
-    ap.add_argument("--test-sessions", type=int, default=10, help="sessions of the held-out environment")
-    ap.add_argument("--seconds", type=float, default=18.0, help="simulated seconds per session")
-    ap.add_argument("--rooms-per-session", type=int, default=6,
+    ap.add_argument("--sessions", type=positive_int, default=10, help="sessions (rooms) per training environment")
+    ap.add_argument("--test-sessions", type=positive_int, default=10, help="sessions of the held-out environment")
+    ap.add_argument("--seconds", type=positive_float, default=18.0, help="simulated seconds per session")
+    ap.add_argument("--rooms-per-session", type=positive_int, default=6,
                     help="instances of its environment a session cycles through, each for an equal span of it (default 6)")
     ap.add_argument("--add-environments", default="patterned",
                     help="comma-separated backgrounds to train on beside the default rooms (default: patterned, "
                          "the randomized backgrounds; 'none' for the rooms alone)")
-    ap.add_argument("--iterations", type=int, default=None, help="VFTS-Net iterations (default: the config's)")
-    ap.add_argument("--batch", type=int, default=None, help="VFTS-Net batch size (default: the config's)")
-    ap.add_argument("--effort-iterations", type=int, default=4000)
+    ap.add_argument("--iterations", type=positive_int, default=None, help="VFTS-Net iterations (default: the config's)")
+    ap.add_argument("--batch", type=positive_int, default=None, help="VFTS-Net batch size (default: the config's)")
+    ap.add_argument("--effort-iterations", type=positive_int, default=4000)
     ap.add_argument("--device", default="cpu", help="cpu, or cuda with a GPU")
     ap.add_argument("--schedule", choices=sorted(SCHEDULES), default="cpu",
                     help="cpu: the synthetic config's 2,500 steps at 128 px; paper: 300k steps at 224 px, batch 4")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=nonneg_int, default=0)
     args = ap.parse_args(argv)
     out = args.out or Path("runs") / f"synth_{args.gripper}"
     data = out / "data"
@@ -192,4 +193,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(run_script("synthetic_table1", main))

@@ -21,6 +21,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from robot_io.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
+
 from estimator.checkpoint import load_checkpoint  # noqa: E402
 from estimator.live import LiveConfig, VisualWrenchSensor  # noqa: E402
 from skills.trials import TASKS, TrialSettings, make_robot, run_skill  # noqa: E402
@@ -29,14 +31,14 @@ AXES = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="trace_trial", description=__doc__.splitlines()[0])
     ap.add_argument("--checkpoint", type=Path, required=True)
     ap.add_argument("--onnx", type=Path, default=None, help="ONNX model from vfts-export (else torch)")
     ap.add_argument("--task", choices=TASKS, default="forearm")
-    ap.add_argument("--trial", type=int, default=0)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--seconds", type=float, default=1.5, help="how much of the trace's end to print (s)")
-    ap.add_argument("--every", type=int, default=3, help="print every n-th physics step")
+    ap.add_argument("--trial", type=nonneg_int, default=0)
+    ap.add_argument("--seed", type=nonneg_int, default=0)
+    ap.add_argument("--seconds", type=positive_float, default=1.5, help="how much of the trace's end to print (s)")
+    ap.add_argument("--every", type=positive_int, default=3, help="print every n-th physics step")
     args = ap.parse_args(argv)
     if not args.checkpoint.is_file():
         ap.error(f"no checkpoint at {args.checkpoint}")
@@ -73,4 +75,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(run_script("trace_trial", main))

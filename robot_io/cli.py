@@ -4,8 +4,9 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
-from typing import NoReturn
+from typing import Callable, NoReturn
 
 #: Exit status of a command-line tool for a mistake in its arguments or inputs (as argparse's).
 EXIT_USAGE = 2
@@ -90,4 +91,76 @@ class OneLineParser(argparse.ArgumentParser):
         fail(self.prog, message)
 
 
-__all__ = ["EXIT_USAGE", "OneLineParser", "fail", "one_line", "say", "usage_error"]
+#: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
+EXIT_INTERRUPTED = 130
+
+#: What a script's ``main`` raises for a mistake in its inputs (a value the library's checks
+#: refuse, a file that is missing or unreadable, an optional dependency not installed).
+INPUT_ERRORS: tuple[type[BaseException], ...] = (ValueError, OSError, ImportError)
+
+
+def run_script(prog: str, main: Callable[..., object], *args: object) -> int:
+    """Call ``main(*args)`` as a script's entry point: its return value (None: 0) as the exit
+    status; one of :data:`INPUT_ERRORS` is one line ``prog: message`` and :data:`EXIT_USAGE`,
+    Ctrl-C one line and :data:`EXIT_INTERRUPTED` (no traceback for either).
+
+    For ``if __name__ == "__main__": raise SystemExit(run_script("name", main))``."""
+    try:
+        status = main(*args)
+    except INPUT_ERRORS as exc:
+        return usage_error(prog, exc)
+    except KeyboardInterrupt:
+        say(prog, "interrupted")
+        return EXIT_INTERRUPTED
+    return 0 if status is None else int(status)  # type: ignore[call-overload]
+
+
+def positive_int(text: str) -> int:
+    """An argparse ``type``: an int >= 1 (a count: trials, frames, iterations)."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def nonneg_int(text: str) -> int:
+    """An argparse ``type``: an int >= 0 (a seed, an index)."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An argparse ``type``: a finite float > 0 (a duration, a speed)."""
+    value = float(text)
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def nonneg_float(text: str) -> float:
+    """An argparse ``type``: a finite float >= 0 (a noise scale)."""
+    value = float(text)
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
+    return value
+
+
+def noise_scale(text: str) -> float:
+    """An argparse ``type``: a scale of the simulated sensor's error, in [0,
+    :data:`~robot_io.error_figures.MAX_NOISE_SCALE`] (times the paper's per-axis error)."""
+    from .error_figures import MAX_NOISE_SCALE
+
+    value = float(text)
+    if not 0 <= value <= MAX_NOISE_SCALE:  # NaN fails too
+        raise argparse.ArgumentTypeError(f"must be in [0, {MAX_NOISE_SCALE:g}] (times the paper's error), got {text}")
+    return value
+
+
+# argparse names the type in "invalid <name> value: 'abc'"
+positive_int.__name__ = nonneg_int.__name__ = "int"
+positive_float.__name__ = nonneg_float.__name__ = noise_scale.__name__ = "float"
+
+__all__ = ["EXIT_INTERRUPTED", "EXIT_USAGE", "INPUT_ERRORS", "OneLineParser", "fail", "noise_scale", "nonneg_float", "nonneg_int", "one_line",
+           "positive_float", "positive_int", "run_script", "say", "usage_error"]

@@ -7,7 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["DEFAULT_ERROR_FRACTION", "PAPER_AXIS_RMSE", "default_error_std", "paper_error_std"]
+__all__ = ["DEFAULT_ERROR_FRACTION", "MAX_NOISE_SCALE", "PAPER_AXIS_RMSE", "default_error_std", "paper_error_std"]
+
+#: The largest scale of the simulated sensor's error (times the paper's per-axis error) that a
+#: trial, a benchmark or an example runs: 100x is about 170 N RMS, far past where every skill
+#: already fails; beyond it the noise overflows the simulation's arithmetic (1e308 does).
+MAX_NOISE_SCALE = 100.0
 
 #: VFTS-Net's per-axis RMSE on the paper's test set, ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m), per
 #: gripper: the paper's axis-wise table. Its Table I headline is the RMS over the three axes of

@@ -18,6 +18,7 @@ import numpy as np
 
 from robot_io import MockConfig, MockStretch, SceneConfig, SimCameraConfig, SimSensorConfig, StretchDriver, WrenchSource
 from robot_io.sim import ForceWatch, Verdict, judge, plan_wipe
+from robot_io.error_figures import MAX_NOISE_SCALE
 from robot_io.typed_config import ConfigBase, check_fields
 
 from .blanket import cover_manikin, grasp_blanket
@@ -67,10 +68,6 @@ class TrialSettings(ConfigBase):
         return cfg
 
 
-#: The largest simulated-sensor error scale a trial runs (times the paper's per-axis error:
-#: 100x is about 170 N RMS, far past where every skill already fails; beyond, the noise
-#: overflows the simulation's arithmetic).
-MAX_NOISE_SCALE = 100.0
 #: The most camera frames (30 Hz) of estimate latency a trial runs: 30 frames is 1 s, past
 #: which a skill only waits for estimates that arrive after its own time limits.
 MAX_LATENCY_FRAMES = 30
