@@ -76,6 +76,11 @@ class EvalResult:
         files: paths written (report, CSV, JSON, figures), empty without ``out_dir``.
         left_out: image paths of the split's samples left out as unreadable (never replaced by
             a neighbour); the report lists them.
+        left_out_reasons: for each of ``left_out``, the file that could not be used (the image,
+            or its F/T or robot-state file) and why (e.g. an F/T file of the wrong shape or with NaN).
+        odd_frames: ``"path: HxW"`` of each evaluated image far from the camera's frame size
+            (:data:`CAMERA_FRAME_HW`: a side under half or over twice it); the report counts and
+            lists them.
     """
 
     rows: list[dict[str, Any]]
@@ -85,6 +90,22 @@ class EvalResult:
     samples: list[Any] = field(default_factory=list)
     files: list[Path] = field(default_factory=list)
     left_out: list[str] = field(default_factory=list)
+    left_out_reasons: dict[str, str] = field(default_factory=dict)
+    odd_frames: list[str] = field(default_factory=list)
+
+
+#: The gripper camera's frame size (H, W; px): the frames the network is trained and run on.
+CAMERA_FRAME_HW = (480, 640)
+#: A frame whose height or width is more than this factor from :data:`CAMERA_FRAME_HW`
+#: is far from the camera's size (the report notes it: a thumbnail, a stitched or a foreign image).
+FRAME_SIZE_FACTOR = 2.0
+
+
+def far_from_camera(height: int, width: int) -> bool:
+    """Whether a ``height`` x ``width`` (px) frame is far from the camera's
+    (:data:`CAMERA_FRAME_HW`, by more than :data:`FRAME_SIZE_FACTOR` on a side)."""
+    return any(not (ref / FRAME_SIZE_FACTOR <= v <= ref * FRAME_SIZE_FACTOR)
+               for v, ref in zip((height, width), CAMERA_FRAME_HW))
 
 
 def _device(name: str) -> torch.device:
@@ -95,12 +116,15 @@ def _device(name: str) -> torch.device:
 
 @torch.no_grad()
 def predict_samples(model: torch.nn.Module, samples: Sequence[Any], *, transform: Any = None, efforts: bool = False,
-                    batch_size: int = 16, workers: int = 0, device: str = "cpu") -> tuple[np.ndarray, np.ndarray, list[Any]]:
+                    batch_size: int = 16, workers: int = 0, device: str = "cpu",
+                    notes: dict[str, Any] | None = None) -> tuple[np.ndarray, np.ndarray, list[Any]]:
     """Run ``model`` over ``samples`` -> ``(pred (N, 6), true (N, 6), samples used)``.
 
     ``efforts=True`` feeds the six efforts (Effort Baseline) instead of the image (no image file
     is read). Unreadable
-    samples are left out (the returned samples say which ones were used).
+    samples are left out (the returned samples say which ones were used). A ``notes`` dict gets
+    ``"skipped"`` (``"path (reason)"`` of each file found unusable) and ``"frame_sizes"`` (the
+    (H, W) in px of each used sample's image as read, in the order of the samples used).
     """
     from torch.utils.data import DataLoader
 
@@ -113,16 +137,32 @@ def predict_samples(model: torch.nn.Module, samples: Sequence[Any], *, transform
     ds = FTDataset(list(samples), transform=transform, augment=None, with_efforts=efforts, with_images=not efforts)
     loader = DataLoader(ds, batch_size=batch_size, shuffle=False, num_workers=workers)
     model = model.to(dev).eval()
-    preds, trues, used = [], [], []
+    preds, trues, used, sizes, skipped = [], [], [], [], []
     for batch in loader:
         x = (batch["efforts"] if efforts else batch["image"]).to(dev).float()
         preds.append(model(x).float().cpu().numpy().astype(np.float64))
         trues.append(batch["wrench"].numpy().astype(np.float64))
         used.extend(batch["sample_index"].tolist())
+        sizes.extend(tuple(map(int, hw)) for hw in batch["frame_size"].tolist())
+        skipped.extend(part for text in batch["skipped"] for part in text.split(";") if part)
     pred, true = np.concatenate(preds), np.concatenate(trues)
     # A skipped (unreadable) sample was replaced by a later one: keep each sample once.
     first = first_of_each(used)
+    if notes is not None:
+        notes["skipped"] = skipped
+        notes["frame_sizes"] = [sizes[k] for k in first]
     return pred[first], true[first], [ds.samples[used[k]] for k in first]
+
+
+def _why_left_out(sample: Any, skipped: Sequence[str]) -> str:
+    """What made ``sample`` unusable: the ``"path (reason)"`` of its image, F/T or state file."""
+    for path in (sample.image_path, sample.ft_path, getattr(sample, "state_path", None)):
+        if path is None:
+            continue
+        for entry in skipped:
+            if entry.startswith(f"{path} ("):
+                return entry
+    return "unreadable"
 
 
 #: The report's error columns: the paper's form (RMS over axes), then the Euclidean form.
@@ -140,11 +180,12 @@ def _row(method: str, gripper: str, m: dict[str, Any]) -> dict[str, Any]:
 
 
 def write_report(rows: Sequence[dict[str, Any]], out_dir: str | os.PathLike[str], title: str = "",
-                 left_out: Sequence[str] = ()) -> list[Path]:
+                 left_out: Sequence[str] = (), odd_frames: Sequence[str] = ()) -> list[Path]:
     """``report.md`` (Table I style: method, gripper, RMSE_F and RMSE_T as the paper's table
     computed them (RMS over samples and axes), the same in the Euclidean form, then per axis)
     and ``report.csv`` (the same columns: ``rmse_f_axes``, ``rmse_t_axes``, ``rmse_f``,
-    ``rmse_t`` (Euclidean), ``rmse_<axis>``, ``n``)."""
+    ``rmse_t`` (Euclidean), ``rmse_<axis>``, ``n``). ``left_out`` (samples left out, with
+    their reasons) and ``odd_frames`` (evaluated frames far from the camera's size) are listed."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cols = ["method", "gripper"] + list(RMSE_KEYS) + [f"rmse_{a}" for a in WRENCH_AXES] + ["n"]
@@ -167,6 +208,11 @@ def write_report(rows: Sequence[dict[str, Any]], out_dir: str | os.PathLike[str]
     if left_out:
         lines += [f"Left out as unreadable ({len(left_out)} sample(s); not replaced by a neighbour):", ""]
         lines += [f"- {p}" for p in left_out[:50]] + ([f"- and {len(left_out) - 50} more"] if len(left_out) > 50 else [])
+        lines.append("")
+    if odd_frames:
+        hw = "x".join(map(str, CAMERA_FRAME_HW))
+        lines += [f"Evaluated, but far from the camera's {hw} (H x W) frame size ({len(odd_frames)} sample(s)):", ""]
+        lines += [f"- {p}" for p in odd_frames[:50]] + ([f"- and {len(odd_frames) - 50} more"] if len(odd_frames) > 50 else [])
         lines.append("")
     (out / "report.md").write_text("\n".join(lines), encoding="utf-8")
     return [out / "report.md", out / "report.csv"]
@@ -294,8 +340,9 @@ def evaluate_checkpoint(
     import functools
 
     transform = functools.partial(preprocess, cfg=meta.preprocess)
+    notes: dict[str, Any] = {}
     pred, true, used = predict_samples(model, samples, transform=transform, batch_size=batch_size,
-                                       workers=workers, device=device)
+                                       workers=workers, device=device, notes=notes)
     gripper = meta.gripper
     metrics: dict[str, dict[str, Any]] = {}
     rows: list[dict[str, Any]] = []
@@ -326,14 +373,17 @@ def evaluate_checkpoint(
     rows.append(_row("VFTS-Net", gripper, m))
     kept = {s.image_path for s in used}
     left_out = [str(s.image_path) for s in samples if s.image_path not in kept]
-    result = EvalResult(rows=rows, metrics=metrics, pred=pred, true=true, samples=used, left_out=left_out)
+    reasons = {str(s.image_path): _why_left_out(s, notes["skipped"]) for s in samples if s.image_path not in kept}
+    odd = [f"{s.image_path}: {h}x{w}" for s, (h, w) in zip(used, notes["frame_sizes"]) if far_from_camera(h, w)]
+    result = EvalResult(rows=rows, metrics=metrics, pred=pred, true=true, samples=used, left_out=left_out,
+                        left_out_reasons=reasons, odd_frames=odd)
     if out_dir is None:
         return result
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     title = f"Force and torque error on split '{split}' ({len(true)} samples, {GRIPPER_LABEL.get(gripper, gripper)})"
-    result.files += write_report(rows, out, title, left_out=left_out)
+    result.files += write_report(rows, out, title, left_out=[f"{p}: {reasons[p]}" for p in left_out], odd_frames=odd)
     info = {"checkpoint": str(checkpoint), "data": [str(r) for r in roots], "split": split, "gripper": gripper,
             "n": int(len(true)), "n_skipped": len(samples) - len(used), "mean_guesser_source": guess_src,
             "mean_guess": np.asarray(guess).tolist(), "checkpoint_step": meta.step,

@@ -71,7 +71,16 @@ def _say(summary: SessionSummary) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point ``vfts-record``."""
+    """Console entry point ``vfts-record``: :data:`EXIT_INTERRUPTED` after Ctrl-C at any point
+    (one line, no traceback; what was written is kept), 2 for a mistake."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # before the robot opened (reading the options, the config)
+        say(PROG, "interrupted during start-up; nothing was recorded")
+        return EXIT_INTERRUPTED
+
+
+def _main(argv: Sequence[str] | None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.sessions < 1:
@@ -85,15 +94,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         robot, camera, labels, clock, closers = _open(args)
     except (ValueError, OSError, RuntimeError) as exc:
         fail(PROG, exc)
-    operator_kind = args.operator or ("press" if args.robot == "mock" else "none")
-    operator = None
-    if operator_kind == "press":
-        from controllers.press_cycle import PressConfig, PressCycle
-
-        # the simulated start hangs the fingertips 12 cm over the blanket (PressConfig's drop);
-        # on a real robot the presses start where the operator left the gripper
-        operator = PressCycle(robot, PressConfig() if args.robot == "mock" else PressConfig(drop=0.0))
-    recorder = SessionRecorder(robot, camera, labels, args.root, cfg, clock=clock)
+    except KeyboardInterrupt:  # Ctrl-C while the robot, camera or sensor opens: nothing recorded yet
+        say(PROG, "interrupted during start-up; nothing was recorded")
+        return EXIT_INTERRUPTED
+    try:
+        operator, recorder = _start(args, robot, camera, labels, clock, cfg)
+    except KeyboardInterrupt:
+        robot.stop()
+        for close in reversed(closers):
+            close()
+        say(PROG, "interrupted during start-up; the robot is stopped and nothing was recorded")
+        return EXIT_INTERRUPTED
     done = 0
     try:
         for i in range(args.sessions):
@@ -117,6 +128,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         for close in reversed(closers):
             close()
     return 0
+
+
+def _start(args, robot, camera, labels, clock, cfg):  # type: ignore[no-untyped-def]
+    """The operator (None, or the simulated presses) and the session recorder."""
+    operator_kind = args.operator or ("press" if args.robot == "mock" else "none")
+    operator = None
+    if operator_kind == "press":
+        from controllers.press_cycle import PressConfig, PressCycle
+
+        # the simulated start hangs the fingertips 12 cm over the blanket (PressConfig's drop);
+        # on a real robot the presses start where the operator left the gripper
+        operator = PressCycle(robot, PressConfig() if args.robot == "mock" else PressConfig(drop=0.0))
+    return operator, SessionRecorder(robot, camera, labels, args.root, cfg, clock=clock)
 
 
 def _open(args):  # type: ignore[no-untyped-def]

@@ -169,8 +169,9 @@ class FTDataset(Dataset):
             wrench = torch.as_tensor(wrench, dtype=torch.float32)
             if wrench.shape != (6,):
                 raise ValueError(f"augment must return a (6,) wrench, got shape {tuple(wrench.shape)}")
+        frame_size = torch.tensor(loaded["image"].shape[:2], dtype=torch.int64)  # (H, W) as read, px
         item: dict[str, Any] = {"image": image, "wrench": wrench, "index": i, "sample_index": j,
-                                "skipped": ";".join(newly)}
+                                "skipped": ";".join(newly), "frame_size": frame_size}
         if self.with_efforts:
             item["efforts"] = torch.from_numpy(loaded["efforts"].astype(np.float32))
         return item

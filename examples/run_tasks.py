@@ -96,7 +96,7 @@ from skills.trial_log import (
 from skills.trials import TASKS, TrialsConfig, TrialSettings, format_summary, noise_range, run_trial, summarize
 from skills.robot_trials import CLEANING_TASKS, default_prompt, run_robot_trial
 
-from robot_io.cli import EXIT_USAGE, OneLineParser, fail, say
+from robot_io.cli import EXIT_USAGE, OneLineParser, fail, run_script, say
 from robot_io.sim.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
 from robot_io.validation import check_output_file
 
@@ -632,4 +632,4 @@ def _side_by_side(tables: list[tuple[str, str, float]]) -> str:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_script("run_tasks", main))

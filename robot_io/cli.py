@@ -162,5 +162,6 @@ def noise_scale(text: str) -> float:
 positive_int.__name__ = nonneg_int.__name__ = "int"
 positive_float.__name__ = nonneg_float.__name__ = noise_scale.__name__ = "float"
 
-__all__ = ["EXIT_INTERRUPTED", "EXIT_USAGE", "INPUT_ERRORS", "OneLineParser", "fail", "noise_scale", "nonneg_float", "nonneg_int", "one_line",
-           "positive_float", "positive_int", "run_script", "say", "usage_error"]
+__all__ = ["EXIT_INTERRUPTED", "EXIT_USAGE", "INPUT_ERRORS", "OneLineParser", "fail", "noise_scale",
+           "nonneg_float", "nonneg_int", "one_line", "positive_float", "positive_int", "run_script", "say",
+           "usage_error"]
