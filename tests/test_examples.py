@@ -47,7 +47,9 @@ def test_lower_onto_bed_stops_on_contact() -> None:
 
 def test_main_job_script_prints_the_wrench(capsys, monkeypatch) -> None:
     monkeypatch.setattr(sys, "argv", ["lower_onto_bed.py", "--seed", "1"])
-    runpy.run_path(str(ROOT / "examples" / "lower_onto_bed.py"), run_name="__main__")
+    with pytest.raises(SystemExit) as done:  # the script exits with its status, as the console scripts do
+        runpy.run_path(str(ROOT / "examples" / "lower_onto_bed.py"), run_name="__main__")
+    assert done.value.code == 0
     out = capsys.readouterr().out
     assert "stopped:" in out and "estimated wrench, base" in out
 
