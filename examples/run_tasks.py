@@ -56,7 +56,13 @@ seed) each record says the run's settings: ``base_seed``, ``estimator``, ``check
 ``backend`` and ``onnx`` (the last three null with ``--estimator sim``) and ``robot``. When
 the log exists, a partial last line left by a kill during a write is cut off first (reported
 on stderr; if only its newline is missing, the newline is added instead); complete lines are
-never rewritten.
+never rewritten. A file that is no trial log (notes, another program's JSON lines), or one that
+would need its tail cut while a complete line in it is not a trial record, is refused in one
+line and left as it is (:func:`skills.trial_log.check_trial_log`).
+
+``--noise-scale`` is accepted in [0, 100] and ``--latency-frames`` in [0, 30]; an option given
+twice with different values, and ``--checkpoint`` or ``--backend onnx`` without ``--estimator
+vfts``, are refused (docs/errors.md).
 
 Ctrl-C abandons the trial in progress (its robot is simulated), says on stderr how many
 trials this run logged and that ``--resume`` continues, and exits with code 130.
