@@ -57,7 +57,13 @@ seed) each record says the run's settings: ``base_seed``, ``estimator``, ``check
 ``backend`` and ``onnx`` (the last three null with ``--estimator sim``) and ``robot``. When
 the log exists, a partial last line left by a kill during a write is cut off first (reported
 on stderr; if only its newline is missing, the newline is added instead); complete lines are
-never rewritten.
+never rewritten. A file that is no trial log (notes, another program's JSON lines), or one that
+would need its tail cut while a complete line in it is not a trial record, is refused in one
+line and left as it is (:func:`skills.trial_log.check_trial_log`).
+
+``--noise-scale`` is accepted in [0, 100] and ``--latency-frames`` in [0, 30]; an option given
+twice with different values, and ``--checkpoint`` or ``--backend onnx`` without ``--estimator
+vfts``, are refused (docs/errors.md).
 
 Ctrl-C abandons the trial in progress (its robot is simulated), says on stderr how many
 trials this run logged and that ``--resume`` continues, and exits with code 130.
@@ -86,6 +92,7 @@ from pathlib import Path
 from typing import Iterator, NoReturn
 
 from skills.trial_log import (
+    NotATrialLog,
     append_record,
     completed_trials,
     open_for_append,
@@ -96,7 +103,7 @@ from skills.trial_log import (
 from skills.trials import TASKS, TrialsConfig, TrialSettings, format_summary, noise_range, run_trial, summarize
 from skills.robot_trials import CLEANING_TASKS, default_prompt, run_robot_trial
 
-from robot_io.cli import EXIT_USAGE, OneLineParser, fail, say
+from robot_io.cli import EXIT_USAGE, OneLineParser, fail, run_script, say
 from robot_io.sim.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
 from robot_io.validation import check_output_file
 
@@ -197,6 +204,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         _fail(f"ONNX model not found: {args.onnx}")
     if args.checkpoint is not None and not args.checkpoint.is_file():
         _fail(f"checkpoint not found: {args.checkpoint}")
+    if args.backend != "torch" and args.estimator != "vfts":
+        _fail(f"--backend {args.backend} is read only by --estimator vfts (the simulated sensor and the Net F/T "
+              "run no network)")
     if args.robot == "stretch":
         _check_real_robot(args)
     elif args.yes:
@@ -572,7 +582,7 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 _open_log(run.log)
                 records = _resumed(run, jobs) if run.resume else {}
-            except OSError as exc:  # e.g. a log that cannot be read
+            except (OSError, NotATrialLog) as exc:  # a log that cannot be read, or a file that is no trial log
                 _fail(_about("--log", run.log, exc))
             resumed = len(records)
             todo = [job for job in jobs if job not in records]
@@ -630,4 +640,4 @@ def _side_by_side(tables: list[tuple[str, str, float]]) -> str:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_script("run_tasks", main))
