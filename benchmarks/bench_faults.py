@@ -26,7 +26,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from robot_io.cli import OneLineParser, noise_scale, nonneg_int, run_script  # noqa: E402
+from robot_io.cli import MAX_SWEEP_FRAMES, OneLineParser, noise_scale, nonneg_int, run_script  # noqa: E402
 
 from _common import cpu_model  # noqa: E402
 from estimator.image_check import ImageChecker, ImageStats  # noqa: E402
@@ -85,8 +85,8 @@ def main(argv: list[str] | None = None) -> int:
         bad = [n for n in name if n not in known]
         if bad:
             ap.error(f"unknown {what}(s) {', '.join(bad)}; choose from {', '.join(known)}")
-    if args.latency_frames is not None and not 0 <= args.latency_frames <= 12:
-        ap.error(f"--latency-frames must be 0-12, got {args.latency_frames}")
+    if args.latency_frames is not None and not 0 <= args.latency_frames <= MAX_SWEEP_FRAMES:
+        ap.error(f"--latency-frames must be 0-{MAX_SWEEP_FRAMES}, got {args.latency_frames}")
     settings = replace(TrialSettings(seed=args.seed, latency_frames=args.latency_frames), noise_scale=args.noise_scale)
     print(f"CPU: {cpu_model()} (figures are simulated time; the host does not change them)")
     latency = settings.sensor().latency_frames

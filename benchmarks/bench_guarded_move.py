@@ -46,7 +46,7 @@ from controllers.frames import CompensatedWrench
 from controllers.guarded import DEFAULT_DEBOUNCE, StopCondition, guarded_move
 from robot_io import MockStretch, SimSensorConfig
 from robot_io.sim import ForceWatch
-from robot_io.cli import OneLineParser, positive_int, run_script
+from robot_io.cli import OneLineParser, latency_list, positive_int, run_script
 
 SPEED = 0.03  # m/s
 THRESHOLD = 3.0  # N, vertical, up
@@ -190,15 +190,10 @@ def main() -> None:
     parser.add_argument("--stiffness", action="store_true",
                         help="also print grasp_blanket's peak true force per mattress stiffness")
     parser.add_argument("--study-seeds", type=positive_int, default=2000)
-    parser.add_argument("--latencies", default="2",
+    parser.add_argument("--latencies", type=latency_list, default=[2],
                         help="with --stiffness: comma-separated latencies in frames at 30 Hz (e.g. 2,4,6,8)")
     args = parser.parse_args()
-    try:
-        latencies = [int(x) for x in args.latencies.split(",") if x.strip()]
-    except ValueError:
-        parser.error(f"--latencies must be comma-separated whole numbers, got {args.latencies!r}")
-    if not latencies or any(not 0 <= k <= 12 for k in latencies):
-        parser.error(f"--latencies must name 0-12 frames each, got {args.latencies!r}")
+    latencies = args.latencies
     print(f"guarded lift descent at {SPEED * 100:.0f} cm/s, vertical force > {THRESHOLD} N, "
           f"debounce {DEFAULT_DEBOUNCE}, {args.runs} seeds per row")
     print(f"{'noise':>5} | {'overshoot mean/max (mm)':>23} | {'past 3 N mean/max (mm)':>22} | {'expected (mm)':>13} | "

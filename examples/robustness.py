@@ -30,7 +30,7 @@ from pathlib import Path
 from estimator.filtering import FilteredSource, KalmanConfig, WrenchKalmanFilter
 from robot_io import MockStretch
 from skills.trials import TASKS, SensorFactory, TrialSettings, run_trial, summarize
-from robot_io.cli import OneLineParser, nonneg_int, positive_int, run_script
+from robot_io.cli import OneLineParser, latency_list, nonneg_int, positive_int, run_script
 
 _COLOURS = {"grasp": "#1f77b4", "cover": "#ff7f0e", "forearm": "#2ca02c", "thigh": "#d62728"}
 _LABELS = {"grasp": "grasp: success", "cover": "cover: success", "forearm": "forearm: cleaned area",
@@ -118,7 +118,7 @@ def main() -> None:
     parser.add_argument("--seed", type=nonneg_int, default=0)
     parser.add_argument("--svg", type=Path, default=None, help="also write the error sweep as an SVG plot here")
     parser.add_argument("--kalman", action="store_true", help="also run the error sweep with the Kalman filter in front")
-    parser.add_argument("--latencies", default="0,1,2,3,4,5,6,7,8",
+    parser.add_argument("--latencies", type=latency_list, default=list(range(9)),
                         help="comma-separated latencies (camera frames at 30 Hz, 0-12) of the latency sweep")
     parser.add_argument("--gripper", choices=("tendon", "pneumatic"), default="tendon",
                         help="the simulated gripper (its camera look and its error figures)")
@@ -128,12 +128,7 @@ def main() -> None:
     for t in tasks:
         if t not in TASKS:
             parser.error(f"unknown task {t!r}; choose from {', '.join(TASKS)}")
-    try:
-        latencies = [int(x) for x in args.latencies.split(",") if x.strip()]
-    except ValueError:
-        parser.error(f"--latencies must be comma-separated whole numbers of frames, got {args.latencies!r}")
-    if not latencies or any(not 0 <= k <= 12 for k in latencies):
-        parser.error(f"--latencies must name 0-12 frames each, got {args.latencies!r}")
+    latencies = args.latencies
     t0 = time.perf_counter()
     header = f"{'setting':<22}| " + " | ".join(f"{t:>14}" for t in tasks)
     print(f"seed {args.seed}, {args.gripper} gripper; success/trials (and mean cleaned area) per task\n"

@@ -158,10 +158,29 @@ def noise_scale(text: str) -> float:
     return value
 
 
+#: The longest latency (camera frames) the sweeps and benchmarks take: past the 9 frames
+#: (0.3 s) the skills control, so a sweep can show where they refuse.
+MAX_SWEEP_FRAMES = 12
+
+
+def latency_list(text: str) -> list[int]:
+    """An argparse ``type``: comma-separated latencies in camera frames, each 0 to
+    :data:`MAX_SWEEP_FRAMES` (``"0,2,4,8"``)."""
+    try:
+        values = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be comma-separated whole numbers of frames, got {text!r}") from None
+    if not values or any(not 0 <= k <= MAX_SWEEP_FRAMES for k in values):
+        raise argparse.ArgumentTypeError(f"must name 0-{MAX_SWEEP_FRAMES} frames each, got {text!r}")
+    return values
+
+
 # argparse names the type in "invalid <name> value: 'abc'"
 positive_int.__name__ = nonneg_int.__name__ = "int"
 positive_float.__name__ = nonneg_float.__name__ = noise_scale.__name__ = "float"
+latency_list.__name__ = "latency list"
 
-__all__ = ["EXIT_INTERRUPTED", "EXIT_USAGE", "INPUT_ERRORS", "OneLineParser", "fail", "noise_scale",
+__all__ = ["EXIT_INTERRUPTED", "EXIT_USAGE", "INPUT_ERRORS", "MAX_SWEEP_FRAMES", "OneLineParser", "fail", "latency_list",
+           "noise_scale",
            "nonneg_float", "nonneg_int", "one_line", "positive_float", "positive_int", "run_script", "say",
            "usage_error"]
