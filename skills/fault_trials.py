@@ -9,7 +9,8 @@ cannot see: the contact force, the gripper's path, when the robot stopped. The r
 
 Measured per trial:
 
-- ``detected``: the skill ended with the reason that names this fault (:data:`EXPECTED`).
+- ``detected``: the skill ended with the reason that names this fault (:data:`EXPECTED`, or
+  one of :data:`ALSO_NAMES`).
 - ``stop_s``: simulated time from the fault's onset to rest (all joints still) after the first
   stop command at or after it; 0 when the robot did not move after the onset, or was at rest
   at the onset and needed no stop (the grasp standing still to confirm its contact; a back-off
@@ -63,6 +64,18 @@ EXPECTED: dict[str, str] = {
     "driver_error": "driver_error",
     "runstop": "runstop",
 }
+#: Other reasons that name the same fault: a latency spike is a delay that jumps; whether the
+#: gap it leaves (``stale_estimate``) or the late estimates after it (``late_estimate``) stop the
+#: robot first depends on the delay measured at the tare (at 2 frames the gap, at 8 the delay).
+ALSO_NAMES: dict[str, frozenset[str]] = {"latency_spike": frozenset({"late_estimate"})}
+
+
+def names_fault(fault: str, reason: str) -> bool:
+    """Whether a skill that ended with ``reason`` detected ``fault`` (:data:`EXPECTED`, or one
+    of :data:`ALSO_NAMES`)."""
+    return reason == EXPECTED[fault] or reason in ALSO_NAMES.get(fault, frozenset())
+
+
 #: True force change (N) that counts as contact when finding the phases.
 CONTACT_N = 1.0
 
@@ -228,11 +241,11 @@ def _row(skill: str, fault: str, phase: str, at: float, result: SkillResult, rec
                 motion_mm = 1000.0 * max(float(np.linalg.norm(p - p0)) for p in rec.pos[i0:rest + 1])
     return FaultRow(
         skill=skill, fault=fault, phase=phase, at=at, onset=onset,
-        detected=result.reason == EXPECTED[fault], reason=result.reason,
+        detected=names_fault(fault, str(result.reason)), reason=result.reason,
         stop_s=stop_s, motion_mm=motion_mm, peak_n=rec.peak, left_n=float(force[-1]) if len(force) else math.nan,
         backed_off_mm=1000.0 * float(result.metrics.get("backed_off_m", 0.0) or 0.0),
         detail=str(result.metrics.get("error", "")),
     )
 
 
-__all__ = ["EXPECTED", "FAULTS", "FaultRow", "PHASES", "SKILLS", "phase_windows", "run_fault_trial"]
+__all__ = ["ALSO_NAMES", "EXPECTED", "FAULTS", "FaultRow", "PHASES", "SKILLS", "phase_windows", "run_fault_trial"]
