@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from typing import Iterator
 
 from pathlib import Path
 
@@ -45,9 +46,10 @@ def sweep(settings_list: list[TrialSettings], tasks: list[str], trials: int,
 
 
 def sweep_records(settings_list: list[TrialSettings], tasks: list[str], trials: int,
-                  sensor: SensorFactory | None = None) -> list[tuple[TrialSettings, list[dict]]]:
-    """As :func:`sweep`, the trial records themselves."""
-    return [(s, [run_trial(t, i, s, sensor) for t in tasks for i in range(trials)]) for s in settings_list]
+                  sensor: SensorFactory | None = None) -> Iterator[tuple[TrialSettings, list[dict]]]:
+    """As :func:`sweep`, the trial records themselves, one settings at a time as they are run."""
+    for s in settings_list:
+        yield s, [run_trial(t, i, s, sensor) for t in tasks for i in range(trials)]
 
 
 def latency_figures(records: list[dict], task: str) -> tuple[float, int, float]:
