@@ -30,7 +30,7 @@ import numpy as np
 
 from robot_io import RobotStatus, StretchKinematics, WrenchEstimate
 from robot_io import numeric
-from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
+from robot_io.specs import EFFORT_OF_JOINT, EffortConstants, effort_to_joint_force, robot_effort_constants
 from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_number
 
@@ -256,16 +256,31 @@ class EffortCrossCheck:
     The test is one-sided: it fires when the effort reports a load the estimate does not
     account for (the estimate stays near zero while a joint presses), not when the estimate
     reads more than the effort (that is the force limit's business).
+
+    Efforts are read in stretch_body's signs and units (docs/conventions.md) and turned into loads
+    with the robot's motor ``constants`` (default the SE3's); :meth:`for_robot` takes them from a
+    driver's ``effort_constants`` when it has them.
     """
 
     _HISTORY_S = 0.6  # s of efforts kept for matching capture times
 
-    def __init__(self, kinematics: StretchKinematics, config: EffortCheckConfig | None = None) -> None:
+    def __init__(self, kinematics: StretchKinematics, config: EffortCheckConfig | None = None,
+                 constants: EffortConstants | None = None) -> None:
         self.kinematics = kinematics
         self.config = config or EffortCheckConfig()
+        if constants is not None and not isinstance(constants, EffortConstants):
+            raise TypeError(f"EffortCrossCheck: constants must be an EffortConstants, got {type(constants).__name__}")
+        #: the motor constants the lift's and arm's efforts are converted with (None: the SE3's)
+        self.constants = constants
         self._joints = tuple(self.config.thresholds)
         self._idx = {j: i for i, j in enumerate(("base_x", "base_theta", "lift", "arm", *_WRIST))}
         self.reset()
+
+    @classmethod
+    def for_robot(cls, robot: object, config: EffortCheckConfig | None = None) -> "EffortCrossCheck":
+        """The check for a driver: its ``kinematics`` and its ``effort_constants`` when it has them
+        (:func:`robot_io.specs.robot_effort_constants`; the SE3's otherwise)."""
+        return cls(robot.kinematics, config, robot_effort_constants(robot))  # type: ignore[attr-defined]
 
     def reset(self) -> None:
         """Forget the reference and the history (e.g. before a new motion, at rest)."""
@@ -284,7 +299,7 @@ class EffortCrossCheck:
         for j in self._joints:
             e = status.efforts.get(EFFORT_OF_JOINT[j])
             if e is not None and math.isfinite(float(e)):
-                out[j] = effort_to_joint_force(j, float(e))
+                out[j] = effort_to_joint_force(j, float(e), self.constants)
         return out
 
     def estimate_loads(self, status: RobotStatus, wrench_sensor: np.ndarray,

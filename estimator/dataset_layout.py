@@ -20,7 +20,8 @@ import cv2
 import numpy as np
 
 from robot_io import EFFORT_NAMES, RobotStatus, as_wrench
-from robot_io.specs import EFFORT_OF_JOINT, effort_to_joint_force
+from robot_io.specs import (EFFORT_OF_JOINT, PITCH_TICKS_PER_PCT, XL430_TICKS_PER_PCT, EffortConstants,
+                            effort_to_motor_force)
 
 __all__ = [
     "EFFORT_NAMES",
@@ -226,26 +227,29 @@ def write_atomic(path: Path, data: bytes) -> None:
     os.replace(tmp, path)
 
 
-def state_record(status: RobotStatus) -> dict[str, float]:
+def state_record(status: RobotStatus, constants: EffortConstants | None = None) -> dict[str, float]:
     """The robot-state dict the authors' recorder writes for one status, keys in its order: the
     six efforts, then odometry ``x`` (m), ``theta`` (rad), lift ``z`` (m), arm ``y`` (m), wrist
     ``roll``, ``pitch``, ``yaw`` (rad) and ``gripper``.
 
     The efforts are the driver's ``status.extra["authors_efforts"]`` when it gives them (the
-    stretch_body driver: lift and arm in N the way stretch_body up to 0.3.4 computed them, the
-    wrist and gripper in % at the authors' scale), else computed from ``status.efforts``: lift
-    and arm as the load on the joint in N (the simulated Stretch; its sign is the opposite of
-    stretch_body's motor force), the wrist and gripper in %."""
+    stretch_body driver, from the motor currents and raw ticks), else computed from
+    ``status.efforts`` (the simulated Stretch) the same way: lift and arm in N as stretch_body up
+    to 0.3.4 reported them (:func:`robot_io.specs.effort_to_motor_force` with the robot's
+    ``constants``, default the SE3's: negative on the lift while the gripper presses down, positive
+    on the arm while it is pushed in), the wrist pitch at the 2022 scale (the servo's ticks at
+    10.24 per %, twice today's current-based %), roll, yaw and gripper in % as reported. Both
+    recorders thus write the same numbers for the same motor state (docs/conventions.md)."""
     e = status.efforts
     authors = status.extra.get("authors_efforts")
     if isinstance(authors, Mapping):
         efforts = {k: float(authors[k]) for k in EFFORT_NAMES}
     else:
         efforts = {
-            "lift_effort": effort_to_joint_force("lift", e["lift_effort"]),
-            "arm_effort": effort_to_joint_force("arm", e["arm_effort"]),
+            "lift_effort": effort_to_motor_force("lift", e["lift_effort"], constants),
+            "arm_effort": effort_to_motor_force("arm", e["arm_effort"], constants),
             "roll_effort": e[EFFORT_OF_JOINT["wrist_roll"]],
-            "pitch_effort": e[EFFORT_OF_JOINT["wrist_pitch"]],
+            "pitch_effort": e[EFFORT_OF_JOINT["wrist_pitch"]] * PITCH_TICKS_PER_PCT / XL430_TICKS_PER_PCT,
             "yaw_effort": e[EFFORT_OF_JOINT["wrist_yaw"]],
             "gripper_effort": e["gripper_effort"],
         }

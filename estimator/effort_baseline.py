@@ -4,7 +4,11 @@
 ``fc_layers`` with the authors' keys (``fc_layers.0``, ``fc_layers.2``, ``fc_layers.4``), so the
 authors' effort-baseline state_dict loads into it unchanged. The input is the six efforts in the
 authors' loader order :data:`EFFORT_KEYS` (``lift_effort, arm_effort, roll_effort, pitch_effort,
-yaw_effort, gripper_effort``; N for lift and arm, Dynamixel % for the rest); the output is
+yaw_effort, gripper_effort``) as a robot state holds them, in stretch_body's signs: lift and arm
+in N as stretch_body up to 0.3.4 reported them (the motor's force beyond the lift's gravity
+feed-forward: negative on the lift while the gripper presses down, positive on the arm while it
+is pushed in), the wrist pitch at the 2022 scale, the rest in Dynamixel % (docs/conventions.md;
+the simulated Stretch's datasets and real recordings agree). The output is
 ``[Fx, Fy, Fz, Tx, Ty, Tz]`` in N and N·m, sensor frame.
 
 Input standardization: the module holds two buffers, ``input_mean`` and ``input_std`` (shape

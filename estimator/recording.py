@@ -29,6 +29,7 @@ import numpy as np
 
 from robot_io import CameraFrame, RobotStatus, StretchDriver, WrenchEstimate
 from robot_io.polling import poll_estimate
+from robot_io.specs import robot_effort_constants
 from robot_io.typed_config import ConfigBase, check_fields
 from robot_io.validation import check_number
 
@@ -218,6 +219,7 @@ class SessionRecorder:
                 ``"complete": false``.
         """
         cfg = self.config
+        constants = robot_effort_constants(self.robot)  # the units of a robot state's lift and arm N
         out = next_session_dir(self.root, cfg.split, cfg.prefix)
         out.mkdir(parents=True)
         summary = SessionSummary(out, epoch_offset_s=self.wall() - self.clock())
@@ -243,7 +245,7 @@ class SessionRecorder:
                 assert label is not None
                 off = summary.epoch_offset_s
                 write_sample(out, frame.t + off, frame.image, label.t + off, label.wrench,
-                             state_record(self.robot.get_status()), cfg.stem_style)
+                             state_record(self.robot.get_status(), constants), cfg.stem_style)
                 summary.samples += 1
                 gaps.append(label.t - frame.t)
                 if on_sample is not None:

@@ -263,7 +263,8 @@ class _Session:
             ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg])
             image = cv2.imdecode(buf, cv2.IMREAD_COLOR) if ok else image
         t_img = self.t0 + frame.t
-        write_sample(self.out, t_img, image, t_img + 0.002, wrench, state_record(robot.get_status()))
+        write_sample(self.out, t_img, image, t_img + 0.002, wrench,
+                     state_record(robot.get_status(), robot.effort_constants))
         self.samples += 1
         self.report.samples += 1
         self.report.wrenches.append(np.asarray(wrench, float))

@@ -110,9 +110,47 @@ EFFORT_CONSTANTS: dict[str, EffortConstants] = {
     "RE1": EffortConstants(3.2, 3.2, 0.54, 75.0, 55.9),
 }
 _SE3 = EFFORT_CONSTANTS["SE3"]
+
+
+def model_effort_constants(model: str) -> EffortConstants:
+    """The nominal :data:`EFFORT_CONSTANTS` of a Stretch model (``SE3``, ``RE2``/``RE2V0``,
+    ``RE1``/``RE1V0``); ValueError naming the model otherwise."""
+    key = model[:-2] if isinstance(model, str) and model.endswith("V0") else model
+    if key not in EFFORT_CONSTANTS:
+        raise ValueError(f"no effort constants for Stretch model {model!r}; expected SE3, RE2(V0) or RE1(V0)")
+    return EFFORT_CONSTANTS[key]
+
+
+def robot_effort_constants(robot: object) -> EffortConstants:
+    """The constants a driver's efforts are computed with: its ``effort_constants`` attribute (the
+    stretch_body driver reads them from the robot's own parameters, the simulated Stretch from its
+    model) when it has one, else the SE3's."""
+    c = getattr(robot, "effort_constants", None)
+    if c is None:
+        return _SE3
+    if not isinstance(c, EffortConstants):
+        raise TypeError(f"robot.effort_constants must be an EffortConstants, got {type(c).__name__}")
+    return c
+
+
 #: Dynamixel torque (N·m) that reads 100 % effort: XL430 stall torque (yaw, roll, gripper)
 #: and XM430 (pitch). Approximate datasheet stall torques at 12 V.
 DYNAMIXEL_FULL_TORQUE_NM = {"wrist_yaw": 1.4, "wrist_pitch": 4.1, "wrist_roll": 1.4, "gripper": 1.4}
+#: Ticks per % of load of the XL430 present-load register (``ticks_to_pct_load``), the scale the
+#: authors' 2022 dex wrist used for every servo, pitch included.
+XL430_TICKS_PER_PCT = 10.24
+#: Ticks per % of current stretch_body's wrist pitch (``WristPitch.ticks_to_pct_load``: the XM430's
+#: current at 2.69 mA per tick, 100 % at 2047 ticks): half the 2022 % for the same ticks.
+PITCH_TICKS_PER_PCT = 20.47
+#: The sign of a Dynamixel effort relative to the motor's torque along its joint's positive
+#: direction. stretch_body reports each servo's own load register (``effort = ticks / 10.24``,
+#: pitch its current) in the servo's direction, while it flips the *position* of the servos with
+#: ``flip_encoder_polarity: 1``: the wrist yaw and pitch on SE3, RE2 and RE1 alike (roll and gripper
+#: 0). So a yaw or pitch effort is negative while its motor turns the joint toward positive
+#: positions (the pitch's ``current_float_A`` of -0.13 A holds the gripper up when straight out);
+#: a roll or gripper effort is positive then (the gripper reads negative while it squeezes). See
+#: docs/conventions.md.
+DYNAMIXEL_EFFORT_SIGN: dict[str, float] = {"wrist_yaw": -1.0, "wrist_pitch": -1.0, "wrist_roll": 1.0, "gripper": 1.0}
 
 #: Joints whose effort :func:`effort_to_joint_force` converts, with the effort name stretch_body uses.
 EFFORT_OF_JOINT: dict[str, str] = {
@@ -124,33 +162,59 @@ EFFORT_OF_JOINT: dict[str, str] = {
 }
 
 
+def _no_model(joint: str) -> ValueError:
+    return ValueError(f"no effort model for joint {joint!r}; expected one of {', '.join(EFFORT_OF_JOINT)}")
+
+
 def joint_force_to_effort(joint: str, load: float, constants: EffortConstants | None = None) -> float:
     """The effort (stretch_body %) a motor reads while it holds ``load`` still.
 
     ``load`` is the generalized force the world puts on ``joint`` (N for ``lift`` and ``arm``,
     N·m for the wrist joints; the Jᵀ w convention of
-    :meth:`~robot_io.StretchKinematics.joint_efforts`): the motor supplies the opposite. The lift
-    adds its gravity feed-forward current. Unsaturated (the caller clips to ±100 %).
-    ``constants``: the robot's motor constants (default the SE3's, :data:`EFFORT_CONSTANTS`).
+    :meth:`~robot_io.StretchKinematics.joint_efforts`): the motor supplies the opposite, and
+    stretch_body's effort has the sign of the motor's force along the joint's positive direction
+    for the lift (up), the arm (out) and the wrist roll, the opposite sign for the wrist yaw and
+    pitch (:data:`DYNAMIXEL_EFFORT_SIGN`). The lift adds its gravity feed-forward current. So the
+    gripper pressing down on a bed lowers the lift's effort, and the arm pushed in raises its effort.
+    Unsaturated (the caller clips to ±100 %). ``constants``: the robot's motor constants (default
+    the SE3's, :data:`EFFORT_CONSTANTS`).
     """
     c = _SE3 if constants is None else constants
     if joint == "lift":
         return 100.0 * (c.lift_i_feedforward_a - load / c.lift_force_n_per_a) / c.lift_i_max_a
     if joint == "arm":
         return -100.0 * load / c.arm_force_n_per_a / c.arm_i_max_a
-    if joint in DYNAMIXEL_FULL_TORQUE_NM and joint != "gripper":
-        return -100.0 * load / DYNAMIXEL_FULL_TORQUE_NM[joint]
-    raise ValueError(f"no effort model for joint {joint!r}; expected one of {', '.join(EFFORT_OF_JOINT)}")
+    if joint in EFFORT_OF_JOINT:
+        return -DYNAMIXEL_EFFORT_SIGN[joint] * 100.0 * load / DYNAMIXEL_FULL_TORQUE_NM[joint]
+    raise _no_model(joint)
 
 
 def effort_to_joint_force(joint: str, effort_pct: float, constants: EffortConstants | None = None) -> float:
-    """Inverse of :func:`joint_force_to_effort`: the load (N or N·m) on ``joint`` that an effort
-    (stretch_body %) means, with the robot's motor ``constants`` (default the SE3's)."""
+    """Inverse of :func:`joint_force_to_effort`: the load (N or N·m) the world puts on ``joint``
+    that an effort (stretch_body %) means, with the robot's motor ``constants`` (default the SE3's).
+    The opposite of the motor's force (:func:`effort_to_motor_force`) for the lift and arm."""
     c = _SE3 if constants is None else constants
     if joint == "lift":
         return c.lift_force_n_per_a * (c.lift_i_feedforward_a - effort_pct * c.lift_i_max_a / 100.0)
     if joint == "arm":
         return -effort_pct * c.arm_force_n_per_a * c.arm_i_max_a / 100.0
-    if joint in DYNAMIXEL_FULL_TORQUE_NM and joint != "gripper":
-        return -effort_pct * DYNAMIXEL_FULL_TORQUE_NM[joint] / 100.0
-    raise ValueError(f"no effort model for joint {joint!r}; expected one of {', '.join(EFFORT_OF_JOINT)}")
+    if joint in EFFORT_OF_JOINT:
+        return -DYNAMIXEL_EFFORT_SIGN[joint] * effort_pct * DYNAMIXEL_FULL_TORQUE_NM[joint] / 100.0
+    raise _no_model(joint)
+
+
+def effort_to_motor_force(joint: str, effort_pct: float, constants: EffortConstants | None = None) -> float:
+    """The lift's or arm's force (N) as stretch_body up to 0.3.4 reported it (``status['force']``,
+    the authors' ``lift_effort``/``arm_effort``): ``force_N_per_A * (current - i_feedforward)`` with
+    the motor current ``effort_pct / 100 * iMax`` (A) of the robot's ``constants`` (default SE3).
+
+    Positive when the motor pushes the carriage up or the arm out beyond the lift's gravity
+    feed-forward: the gripper pressing down on a bed gives a negative lift force, the arm pushed
+    in a positive arm force. It is minus :func:`effort_to_joint_force`. ValueError for another joint.
+    """
+    c = _SE3 if constants is None else constants
+    if joint == "lift":
+        return c.lift_force_n_per_a * (effort_pct * c.lift_i_max_a / 100.0 - c.lift_i_feedforward_a)
+    if joint == "arm":
+        return c.arm_force_n_per_a * effort_pct * c.arm_i_max_a / 100.0
+    raise ValueError(f"no motor force for joint {joint!r}; expected 'lift' or 'arm'")

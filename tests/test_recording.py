@@ -61,6 +61,34 @@ def test_a_mock_session_is_the_authors_layout_and_pairs_completely(tmp_path) -> 
     assert abs(meta["label_minus_frame_s"]["mean"]) < 0.05
 
 
+def test_a_mock_sessions_robot_state_has_stretch_bodys_signs(tmp_path, monkeypatch) -> None:
+    """The recorded lift and arm efforts are stretch_body's motor force in N (up to 0.3.4): the
+    gripper pressing down on the bed gives a negative lift effort, about minus the contact's
+    vertical force (the feed-forward carries the arm's weight), as a real Stretch's recording does."""
+    import estimator.recording
+
+    robot, labels, rec = _recorder(tmp_path, samples=120)
+    contact_z: list[float] = []  # base-frame vertical contact force at each written sample (N)
+    real_state_record = estimator.recording.state_record
+
+    def spy(status, constants=None):  # type: ignore[no-untyped-def]
+        r = robot.kinematics.sensor_to_base(status)
+        contact_z.append(float((r @ robot.true_contact_wrench()[:3])[2]))
+        return real_state_record(status, constants)
+
+    monkeypatch.setattr(estimator.recording, "state_record", spy)
+    summary = rec.record_session(step=PressCycle(robot).step)
+    lift = np.array([read_robot_state(p)["lift_effort"] for p in sorted((summary.path / "robot_state").iterdir())])
+    fz = np.array(contact_z)
+    assert len(lift) == len(fz) == 120 and fz.max() > 3.0  # it pressed: the bed pushes up
+    pressed = fz > 3.0
+    assert np.all(lift[pressed] < 0.0)  # the motor pushes down beyond its feed-forward
+    # minus the contact force, to the effort noise (0.5 % of 4.4 A at 75 N/A: 1.65 N) and the
+    # lift axis' tilt from vertical (none)
+    assert np.abs(lift + fz).max() < 4 * 1.65
+    assert np.corrcoef(lift, fz)[0, 1] < -0.9  # they move together, opposite in sign
+
+
 def test_sessions_are_numbered_as_the_authors_did(tmp_path) -> None:
     assert next_session_dir(tmp_path, "train", "press") == tmp_path / "train" / "press_0"
     (tmp_path / "train" / "press_0").mkdir(parents=True)
@@ -232,8 +260,8 @@ def test_vfts_record_on_the_fake_stretch_with_the_netft_and_the_usb_camera(fake,
     states: list[tuple[object, dict]] = []  # (status, state record) of every sample written
     real_state_record = estimator.recording.state_record
 
-    def spy(status):  # type: ignore[no-untyped-def]
-        states.append((status, real_state_record(status)))
+    def spy(status, constants=None):  # type: ignore[no-untyped-def]
+        states.append((status, real_state_record(status, constants)))
         return states[-1][1]
 
     monkeypatch.setattr(estimator.recording, "state_record", spy)
@@ -291,3 +319,13 @@ def test_vfts_record_on_the_fake_stretch_with_the_netft_and_the_usb_camera(fake,
     status, _ = states[-1]
     sim_model = effort_to_joint_force("lift", status.efforts["lift_effort"])
     assert abs(read_robot_state(files[-1])["lift_effort"] - sim_model) > 1.0  # not the simulated model's
+    # one convention: the record the simulated Stretch's own efforts give (no authors_efforts) is
+    # the driver's, lift and arm to rounding, pitch to the fake's whole ticks (0.5 / 10.24 %)
+    pressed = 0
+    for status, record in states:
+        own = real_state_record(replace(status, extra={}))
+        assert own["lift_effort"] == pytest.approx(record["lift_effort"], abs=1e-9)
+        assert own["arm_effort"] == pytest.approx(record["arm_effort"], abs=1e-9)
+        assert own["pitch_effort"] == pytest.approx(record["pitch_effort"], abs=0.05)
+        pressed += record["lift_effort"] < -1.0  # the press: the motor pushes down past its feed-forward
+    assert pressed > 0

@@ -22,7 +22,8 @@ import pinocchio as pin
 
 from ..driver import CameraFrame, StretchDriver
 from ..kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
-from ..specs import gripper_aperture_m, gripper_pct_for_aperture, joint_force_to_effort, stretch_joint_specs
+from ..specs import (EffortConstants, gripper_aperture_m, gripper_pct_for_aperture, joint_force_to_effort,
+                     model_effort_constants, stretch_joint_specs)
 from ..typed_config import ConfigBase, check_fields
 from ..types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
 from ..validation import check_seed
@@ -168,6 +169,9 @@ class MockStretch(StretchDriver):
         self.model_name = self.config.model
         self._kinematics = StretchKinematics(self.config.model)
         self.joint_specs = stretch_joint_specs(self.config.model)
+        #: the simulated model's stepper constants (stretch_body's nominal ones), as the real
+        #: driver's ``effort_constants``: the efforts are computed with them
+        self.effort_constants: EffortConstants = model_effort_constants(self.config.model)
         self._load = self.config.gripper_load or self.kinematics.gripper_load
         self._rng = np.random.default_rng([self.seed, 1])
         self._play: dict[str, float] = {}  # the efforts' lagging loads (effort_play)
@@ -412,7 +416,8 @@ class MockStretch(StretchDriver):
         self._static = at_rest and not any(j.moving for j in self._joints.values())
 
     def _efforts(self) -> dict[str, float]:
-        """The six efforts in stretch_body units, from the contact wrench and gravity, with noise."""
+        """The six efforts in stretch_body's units and signs (docs/conventions.md), from the contact
+        wrench and gravity, with noise."""
         # what the contact wrench, and the contact plus the gripper's weight, exert on each joint
         # (N, N·m); each motor supplies the opposite to hold still. The lift's feed-forward current
         # carries the arm's weight, so the steppers see the contact alone; the wrist servos also
@@ -437,9 +442,10 @@ class MockStretch(StretchDriver):
         for name, sd in self.config.effort_drift.items():
             const, amp, freq, phase = self._drift[name]
             load[name] += float(sd) * (const + float(np.sum(amp * np.sin(2 * math.pi * freq * t + phase))) / math.sqrt(2.0))
+        c = self.effort_constants
         e = np.array([
-            joint_force_to_effort("lift", load["lift"]),
-            joint_force_to_effort("arm", load["arm"]),
+            joint_force_to_effort("lift", load["lift"], c),
+            joint_force_to_effort("arm", load["arm"], c),
             joint_force_to_effort("wrist_roll", load["wrist_roll"]),
             joint_force_to_effort("wrist_pitch", load["wrist_pitch"]),
             joint_force_to_effort("wrist_yaw", load["wrist_yaw"]),

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Mapping
 
-from ..specs import ARM_FORCE_N_PER_A, LIFT_FORCE_N_PER_A
+from ..specs import ARM_FORCE_N_PER_A, LIFT_FORCE_N_PER_A, XL430_TICKS_PER_PCT
 from ..types import EFFORT_NAMES
 
 #: stretch_body's end-of-arm joint name behind each effort of :data:`~robot_io.EFFORT_NAMES`.
@@ -23,10 +23,6 @@ DYNAMIXEL_EFFORTS: dict[str, str] = {
     "yaw_effort": "wrist_yaw",
     "gripper_effort": "stretch_gripper",
 }
-#: Ticks per % of load of the XL430 present-load register (``ticks_to_pct_load``), the scale the
-#: authors' 2022 dex wrist used for every servo, pitch included (current stretch_body reads the
-#: pitch servo's current at 20.47 ticks per %, half the % for the same ticks).
-XL430_TICKS_PER_PCT = 10.24
 
 
 @dataclass(frozen=True)
