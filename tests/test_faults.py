@@ -175,6 +175,64 @@ def test_effort_check_fires_on_an_unexplained_load_only() -> None:
         EffortCheckConfig(explained=1.5)
 
 
+def _stretch_body_efforts(loads: np.ndarray, i_max: float, i_ff: float) -> dict[str, float]:
+    """What a real Stretch reports (its ``effort_pct`` and servo ``effort``) while it holds the
+    joint loads ``loads`` (Jᵀ w: N, N·m along each joint's positive direction), written from
+    stretch_body's own rules, not the library's model: each stepper's current is its feed-forward
+    (lift) plus what pushes back along the joint (``force_N_per_A`` 75 lift, 55.9 arm), read as
+    ``100 * current / iMax``; each servo reports its own torque in its own direction, which for
+    the wrist yaw and pitch (``flip_encoder_polarity: 1``) is opposite to the joint's."""
+    lift, arm, yaw, pitch, roll = loads[2], loads[3], loads[4], loads[5], loads[6]
+    return {"lift_effort": 100.0 * (i_ff - lift / 75.0) / i_max, "arm_effort": 100.0 * (-arm / 55.9) / i_max,
+            "roll_effort": 100.0 * -roll / 1.4, "pitch_effort": 100.0 * pitch / 4.1, "yaw_effort": 100.0 * yaw / 1.4,
+            "gripper_effort": 0.0}
+
+
+@pytest.mark.parametrize("model", ["SE3", "RE1"])
+def test_effort_check_sees_no_mismatch_on_a_real_stretch_and_the_wrong_sign_at_once(model: str) -> None:
+    """Efforts as a real Stretch reports them for a press of the fingertips down on a bed (15 N)
+    with friction pushing the gripper in along the arm (5 N) agree with an estimate of that
+    wrench, with the robot's own constants (``for_robot``); the same efforts with the lift's or the
+    pitch's sign flipped do not."""
+    from robot_io.specs import EFFORT_CONSTANTS
+
+    constants = EFFORT_CONSTANTS[model]
+    robot = MockStretch(seed=0, config=replace(MockStretch(seed=0).config, model=model, effort_noise_pct=0.0))
+    assert robot.effort_constants == constants
+    status = robot.get_status()
+    r = robot.kinematics.sensor_to_base(status)
+    # in the base frame: the bed pushes up (+z), the friction pushes the gripper in (+y: the arm
+    # extends along -y), both at the grasp centre's lever from the sensor
+    base_force = np.array([0.0, 5.0, 15.0])
+    f_sensor = r.T @ base_force
+    arm_m = np.array([0.0, 0.0, 0.23])  # sensor origin to the fingertips (docs/conventions.md)
+    wrench = np.r_[f_sensor, np.cross(arm_m, f_sensor)]
+    loads = robot.kinematics.sensor_jacobian(status).T @ wrench
+    assert loads[2] > 10.0 and loads[3] < -3.0  # the bed lifts the lift, the friction pushes the arm in
+    at_rest = _stretch_body_efforts(np.zeros_like(loads), constants.lift_i_max_a, constants.lift_i_feedforward_a)
+    real = _stretch_body_efforts(loads, constants.lift_i_max_a, constants.lift_i_feedforward_a)
+    assert real["lift_effort"] < at_rest["lift_effort"] and real["arm_effort"] > 0.0  # stretch_body's signs
+
+    def run(efforts: dict[str, float], check: EffortCrossCheck) -> str | None:
+        out = None
+        for k in range(8):  # the reference, at rest in free air
+            assert check.update(replace(status, time=k / 30, efforts=at_rest), np.zeros(6), k / 30, k) is None
+        for k in range(8, 16):  # pressed, and the estimate reads the press
+            out = out or check.update(replace(status, time=k / 30, efforts=efforts), wrench, k / 30, k)
+        return out
+
+    assert run(real, EffortCrossCheck.for_robot(robot)) is None
+    flipped_lift = {**real, "lift_effort": 2 * at_rest["lift_effort"] - real["lift_effort"]}
+    assert "lift" in (run(flipped_lift, EffortCrossCheck.for_robot(robot)) or "")
+    flipped_pitch = {**real, "pitch_effort": -real["pitch_effort"]}
+    assert "wrist_pitch" in (run(flipped_pitch, EffortCrossCheck.for_robot(robot)) or "")
+    check = EffortCrossCheck.for_robot(robot)
+    assert check.constants == constants
+    assert EffortCrossCheck.for_robot(type("Bare", (), {"kinematics": robot.kinematics})()).constants == EFFORT_CONSTANTS["SE3"]
+    with pytest.raises(TypeError, match="EffortConstants"):
+        EffortCrossCheck(robot.kinematics, constants={"lift_i_max_a": 4.4})  # type: ignore[arg-type]
+
+
 def test_no_false_trip_in_normal_skill_runs() -> None:
     """The plausibility checks must not stop healthy runs (the default sensor error)."""
     for seed in range(3):

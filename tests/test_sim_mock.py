@@ -17,7 +17,7 @@ from robot_io import (
     UnknownJointError,
 )
 from robot_io.sim.mock import FINGERTIP_RADIUS_M
-from robot_io.specs import LIFT_I_FEEDFORWARD_A, STEPPER_I_MAX_A
+from robot_io.specs import EFFORT_CONSTANTS, LIFT_I_FEEDFORWARD_A, STEPPER_I_MAX_A
 
 NOISELESS = SimSensorConfig.noiseless()
 
@@ -316,3 +316,37 @@ def test_effort_drift_is_a_slow_seeded_offset_of_the_reported_load() -> None:
     assert not np.allclose(drifting, lift_trace(1, {"lift": 4.0}))
     with pytest.raises(ValueError, match="effort_drift"):
         MockConfig(effort_drift={"gripper": 1.0})
+
+
+def test_efforts_have_stretch_bodys_signs() -> None:
+    """The simulated efforts read as stretch_body's would (docs/conventions.md), from the motor
+    state alone: the lift's current drops below its gravity feed-forward (1.2 A of 4.4 A) while
+    the gripper presses down on the bed; the arm's goes positive while the bed's friction pushes
+    the gripper in (the arm extending) and negative while it pulls it out (retracting); the pitch
+    servo reads negative while it holds the gripper's weight up straight out (the motor turns the
+    joint toward positive pitch, the servo's direction is flipped, as stretch_body's
+    ``current_float_A`` of -0.13 A for that pose says)."""
+    quiet = MockConfig(effort_noise_pct=0.0)
+    feed_forward = 100.0 * LIFT_I_FEEDFORWARD_A / STEPPER_I_MAX_A  # 27.3 %
+    free = MockStretch(seed=0, sensor=NOISELESS, base_x=1.2, lift=0.9, arm=0.3, wrist_pitch=-1.57, gripper=0.0,
+                       config=quiet)
+    assert free.get_status().efforts["lift_effort"] == pytest.approx(feed_forward, abs=1e-6)
+    robot = _pressed_robot(0.005)
+    robot.config = quiet
+    up = robot.kinematics.sensor_to_base(robot.get_status()) @ robot.true_contact_wrench()[:3]
+    assert up[2] > 2.0  # the bed pushes the gripper up
+    lift = robot.get_status().efforts["lift_effort"]
+    assert lift < feed_forward - 0.5  # the motor pushes down: less current than the feed-forward
+    assert (lift - feed_forward) / 100.0 * STEPPER_I_MAX_A * 75.0 == pytest.approx(-up[2], rel=0.02)
+    arm0 = robot.get_status().position("arm")
+    robot.move_to("arm", arm0 + 0.05, speed=0.02)
+    robot.sleep(0.5)
+    assert robot.get_status().efforts["arm_effort"] > 0.5  # pushed in while extending: the motor pushes out
+    robot.sleep(3.0)
+    robot.move_to("arm", arm0 - 0.05, speed=0.02)
+    robot.sleep(1.0)
+    assert robot.get_status().efforts["arm_effort"] < -0.5  # pulled out while retracting
+    level = MockStretch(seed=0, sensor=NOISELESS, lift=0.9, wrist_pitch=0.0, config=quiet)
+    assert level.get_status().efforts["pitch_effort"] < -1.0
+    assert robot.effort_constants == level.effort_constants == EFFORT_CONSTANTS["SE3"]
+    assert MockStretch(seed=0, config=MockConfig(model="RE1")).effort_constants == EFFORT_CONSTANTS["RE1"]
