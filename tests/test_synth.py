@@ -223,3 +223,34 @@ def test_the_cover_pull_episode_pulls_taut_presses_and_lets_go_as_the_cover_skil
         assert np.linalg.norm(w[:, :3], axis=1).max() <= 25.0
     assert max(pulls) > 5.0, f"a held blanket pulled taut: {pulls} N"
     assert max(twists) > 0.1, f"fingers opening on the mattress twist the wrist: {twists} N·m"
+
+
+def test_the_robot_states_lift_effort_has_stretch_bodys_sign(tmp_path) -> None:
+    """A synthetic robot state holds the lift's motor force in N as a real Stretch's recording
+    does (docs/conventions.md): negative while the gripper presses down on the bed, minus the
+    bed's upward push (the feed-forward carries the arm; effort noise 0.5 %: 1.65 N)."""
+    from estimator.synth import SplitReport, _Session
+    from robot_io import MockStretch
+    from robot_io.sim.mock import FINGERTIP_RADIUS_M
+
+    # over the bare mattress (tests/test_sim_mock.py's press pose), fingertips 1 cm above it
+    robot = MockStretch(seed=0, base_x=1.2, lift=0.9, arm=0.3, wrist_pitch=-1.57, gripper=0.0)
+    q = robot.kinematics.configuration(robot.get_status().positions())
+    tip = min(robot.kinematics.fk(q, f, "odom").translation[2] for f in ("fingertip_left", "fingertip_right"))
+    robot.move_to("lift", 0.9 - (tip - robot.scene.bed_height - FINGERTIP_RADIUS_M) + 0.01)
+    assert robot.wait_until_stopped(timeout=20)
+    session = _Session(tmp_path / "s", robot, robot.now(), 30.0, 25.0, 95, SplitReport("train"), None)
+    robot.set_velocity("lift", -0.02)  # down onto the bed
+    up: list[float] = []  # the bed's vertical push on the gripper at each written sample (N)
+    while not up or up[-1] < 8.0:
+        n = session.samples
+        session.step()
+        if session.samples > n:
+            r = robot.kinematics.sensor_to_base(robot.get_status())
+            up.append(float((r @ robot.true_contact_wrench()[:3])[2]))
+        assert len(up) < 120, "never reached the bed"
+    robot.stop()
+    lift = np.array([read_robot_state(p)["lift_effort"] for p in sorted((tmp_path / "s" / "robot_state").glob("*.txt"))])
+    fz = np.array(up)
+    assert len(lift) == len(fz)
+    assert np.all(lift[fz > 6.0] < 0.0) and np.abs(lift + fz).max() < 4 * 1.65
