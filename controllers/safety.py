@@ -236,7 +236,7 @@ class SafetyMonitor:
         self._started = robot.now()
         self.received = False
         self._frozen = FrozenDetector(self.config.frozen) if self.config.frozen is not None else None
-        self._efforts = (EffortCrossCheck(robot.kinematics, self.config.effort_check)
+        self._efforts = (EffortCrossCheck.for_robot(robot, self.config.effort_check)
                          if self.config.effort_check is not None else None)
         self._forces: deque[tuple[float, np.ndarray]] = deque(maxlen=self.config.force_window)
         self._bounds: list[tuple[str, float, float, float, float]] | None = None
