@@ -264,7 +264,7 @@ class SafetyMonitor:
         """Take the delay measured at a tare (``None``: the source does not say, and the
         monitor keeps judging by ``max_delay``). Raises :class:`ValueError` naming it when it
         is beyond ``max_delay``: the caller refuses to move (nothing is stopped here)."""
-        if stats is not None and stats.p95 > self.config.max_delay:
+        if stats is not None and stats.p95 > self.config.max_delay + 1e-9:
             raise ValueError(f"the estimates arrive {stats.describe()} after their capture, beyond the "
                              f"{1000 * self.config.max_delay:.0f} ms the controllers are built for "
                              "(SafetyConfig.max_delay; docs/hardware.md says how to shorten it)")

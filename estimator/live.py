@@ -203,13 +203,13 @@ class VisualWrenchSensor:
         if len(self._delays) < DELAY_WINDOW // 3:
             return
         p95 = float(np.percentile(self._delays, 95))
-        if p95 > self.config.max_delay and not self._delay_warned:
+        if p95 > self.config.max_delay + 1e-9 and not self._delay_warned:
             self._delay_warned = True
             warnings.warn(f"VFTS live sensor: estimates arrive {1000 * p95:.0f} ms after their frame's capture "
                           f"(95th percentile of {len(self._delays)}), beyond the {1000 * self.config.max_delay:.0f} ms "
                           "the skills control; fewer buffered camera frames, int8 or fewer threads elsewhere "
                           "shorten it (docs/hardware.md)", RuntimeWarning, stacklevel=2)
-        elif p95 <= self.config.max_delay:
+        elif p95 <= self.config.max_delay + 1e-9:
             self._delay_warned = False
 
     @classmethod
