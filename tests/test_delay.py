@@ -198,20 +198,31 @@ def test_delay_limited_speed_checks_its_arguments() -> None:
             delay_limited_speed(**args)
 
 
-def test_a_guarded_move_at_eight_frames_into_the_stiffest_mattress_stays_under_the_force_limit() -> None:
+def _stiff_descent(contact_stiffness: float | None):
+    """A guarded descent at 2 cm/s onto the stiffest mattress the scene allows (no damping),
+    the estimates exact but 8 frames late; the result and the peak true contact force (N)."""
     scene = SceneConfig(mattress_stiffness=STIFFNESS_MAX, mattress_damping=0.0)
-    robot = MockStretch(seed=6, scene=scene, sensor=_sensor(8), lift=0.74)  # about 2.5 cm above the blanket
+    sensor = replace(SimSensorConfig.noiseless(), latency_frames=8)
+    robot = MockStretch(seed=6, scene=scene, sensor=sensor, lift=0.70)  # about 2 cm above the blanket
     watch = ForceWatch().attach(robot)
-    # two fingertips press on the mattress: the contact is twice as stiff as one sphere
-    monitor = SafetyMonitor(robot, SafetyConfig(contact_stiffness=2 * STIFFNESS_MAX))
+    monitor = SafetyMonitor(robot, SafetyConfig(contact_stiffness=contact_stiffness))
     robot.sleep(0.5)
     res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.02, monitor=monitor,
                        stop=StopCondition(force_axis="z", force_threshold=3.0, debounce=3),
                        max_travel=0.1, timeout=60.0, tare=True)
+    return res, watch.peak_n
+
+
+def test_a_guarded_move_at_eight_frames_into_the_stiffest_mattress_stays_under_the_force_limit() -> None:
+    # two fingertips press on the mattress: the contact is twice as stiff as one sphere
+    res, peak = _stiff_descent(2 * STIFFNESS_MAX)
     assert res.contact and res.stop_reason == "contact", (res.stop_reason, res.error)
     assert res.delay == pytest.approx(8 / RATE, abs=1e-6)
     assert res.moved_speed < 0.002  # bounded far below the 2 cm/s asked
-    assert watch.peak_n < 25.0, watch.peak_n
+    assert 3.0 < peak < 25.0, peak  # it touched, and stayed under the limit
+    # the delay's scaling alone, for the surfaces the skills were tuned on, is not enough here
+    res, peak = _stiff_descent(None)
+    assert res.moved_speed > 0.005 and peak > 25.0, (res.moved_speed, peak)
 
 
 # ----------------------------------------------------------------------- status history
