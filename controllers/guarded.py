@@ -31,6 +31,7 @@ code runs faster than real time on :class:`robot_io.MockStretch` and is reproduc
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Callable, Sequence
 
 import numpy as np
@@ -142,7 +143,8 @@ def guarded_move(
     the travel from the touch to rest on a contact that stiff adds at most
     :data:`STIFFNESS_BUDGET` of the room between the threshold and the force limit
     (:func:`controllers.delay.delay_limited_speed`). A slow-down at or above the bounded speed
-    is dropped. So the force after a touch stays bounded at any latency.
+    is dropped, and a slower one is bounded the same way (the stop usually trips at the slow
+    speed). So the force after a touch stays bounded at any latency.
 
     Bounds: the motion brakes so as to come to rest within ``max_travel`` (> 0; the look-ahead
     assumes braking at the slower ramp-up acceleration, so it holds also for a driver whose
@@ -397,8 +399,14 @@ class _Run:
             self.delay = max(self.delay, first.delay)
         self.speed = bounded_speed(self.speed, self.delay, self.stop, self.period, self.monitor.config,
                                    self.accel_max, self.jerk)
-        if self.slow_down is not None and self.slow_down.speed >= self.speed:
-            self.slow_down = None  # already as slow as the slow-down would make it
+        if self.slow_down is not None:
+            # the stop usually trips at the slow speed: it is bounded the same way
+            slow = bounded_speed(self.slow_down.speed, self.delay, self.stop, self.period, self.monitor.config,
+                                 self.accel_max, self.jerk)
+            if slow >= self.speed:
+                self.slow_down = None  # already as slow as the slow-down would make it
+            elif slow < self.slow_down.speed:
+                self.slow_down = replace(self.slow_down, speed=slow)
 
     def _first_estimate(self) -> WrenchEstimate | None:
         """Wait (monitored, at rest) for the source's first estimate; None after a safety trip."""
