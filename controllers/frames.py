@@ -165,10 +165,10 @@ class CompensatedWrench:
         time (:class:`~controllers.status_history.StatusHistory` of the statuses read here),
         not the newer one of its arrival."""
         est = self.source.read()
-        status = self.robot.get_status()
-        self.history.add(status)
         if est is None:
             return None
+        status = self.robot.get_status()
+        self.history.add(status)
         status = self.history.at(est.t) or status
         est = self.tare_state.apply(est)
         if self.gravity is not None:

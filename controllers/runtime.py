@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from typing import Callable, Sequence, TypeVar
 
-from robot_io import DelayStats, StretchDriver, WrenchEstimate, WrenchSource
+from robot_io import StretchDriver, Tare, WrenchEstimate, WrenchSource
 from robot_io.polling import EstimateWait, poll_estimate
 
 from .frames import CompensatedWrench, GravityCompensation
@@ -114,10 +114,9 @@ def run_tare(robot: StretchDriver, monitor: SafetyMonitor, tare: Callable[[], T]
         robot.stop()
         seen = monitor.received or raw is not None and raw.read() is not None
         raise ControlAbort(STALE_ESTIMATE if seen else NO_ESTIMATE, f"{prefix}{exc}") from exc
-    delay = getattr(result, "delay", False)
-    if isinstance(delay, DelayStats) or delay is None:  # a Tare, whose source may not say
+    if isinstance(result, Tare):
         try:
-            monitor.set_delay(delay)
+            monitor.set_delay(result.delay)  # None when its source does not say
         except ValueError as exc:
             robot.stop()
             raise ControlAbort(ESTIMATE_TOO_LATE, f"{prefix}{exc}; the robot did not move") from exc

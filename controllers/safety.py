@@ -308,9 +308,9 @@ class SafetyMonitor:
             if flag is not None:
                 reason = INVALID_IMAGE if str(flag).startswith("image") else INVALID_ESTIMATE
                 return self._stop(reason, f"the source marked the estimate invalid: {flag}", now)
-            detail, reason = self._freshness(estimate, now)
-            if detail is not None:
-                return self._stop(reason, detail, now)
+            late = self._freshness(estimate, now)
+            if late is not None:
+                return self._stop(*late, now)
             detail = self._force_check(estimate.t, w[:3])
             if detail is not None:
                 return self._stop(FORCE_LIMIT, detail, now)
@@ -339,9 +339,9 @@ class SafetyMonitor:
                 return self._stop(JOINT_LIMIT, f"{joint} at {p:.4f} is outside [{lo:.4f}, {hi:.4f}]", now)
         return None
 
-    def _freshness(self, estimate: WrenchEstimate, now: float) -> tuple[str | None, StopReason]:
+    def _freshness(self, estimate: WrenchEstimate, now: float) -> tuple[StopReason, str] | None:
         """Whether the stream is alive (new estimates keep arriving) and on time (their delay
-        within :meth:`delay_limit`): a detail to stop on and its reason, or (None, ...)."""
+        within :meth:`delay_limit`): None when it is, else the reason and detail to stop on."""
         cfg = self.config
         t = float(estimate.t)
         newest = self._newest
@@ -356,15 +356,15 @@ class SafetyMonitor:
         if estimate.stale or gap > cfg.stale_timeout:
             why = "the source marks it stale" if estimate.stale and gap <= cfg.stale_timeout else \
                 f"limit {cfg.stale_timeout:g} s"
-            return (f"no new estimate for {gap:.3f} s ({why}; the newest was captured "
-                    f"{now - t:.3f} s ago)", STALE_ESTIMATE)
+            return STALE_ESTIMATE, (f"no new estimate for {gap:.3f} s ({why}; the newest was captured "
+                                    f"{now - t:.3f} s ago)")
         limit = self.delay_limit()
         if delay > limit + 1e-9:
             measured = f"measured {1000 * self.delay.median:.0f} ms at the tare" if self.delay is not None \
                 else "no tare measured it"
-            return (f"the newest estimate arrived {1000 * delay:.0f} ms after its capture, over the "
-                    f"{1000 * limit:.0f} ms allowed ({measured})", LATE_ESTIMATE)
-        return None, STALE_ESTIMATE
+            return LATE_ESTIMATE, (f"the newest estimate arrived {1000 * delay:.0f} ms after its capture, over the "
+                                   f"{1000 * limit:.0f} ms allowed ({measured})")
+        return None
 
     def _joint_bounds(self) -> list[tuple[str, float, float, float, float]]:
         """Per joint: the limits the monitor holds it to (the task's within the driver's soft

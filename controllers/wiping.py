@@ -304,10 +304,14 @@ class _Wiper:
         if tare and isinstance(src, CompensatedWrench):
             self.tare(lambda n: src.tare(n, timeout=tare_timeout(n, cfg.period)))
         elif tare:
-            tares: list[Tare] = []
-            self.tare(lambda n: tares.append(Tare.from_estimates(collect_fresh(sensor, robot, n, tare_timeout(n, cfg.period))))
-                      or tares[-1])
-            src = _BaseTared(sensor, tares[-1])
+            base = _BaseTared(sensor, Tare())
+
+            def base_tare(n: int) -> Tare:
+                base.tare_state = Tare.from_estimates(collect_fresh(sensor, robot, n, tare_timeout(n, cfg.period)))
+                return base.tare_state
+
+            self.tare(base_tare)
+            src = base
         self.source = src
 
     def wait_still(self, sensor: WrenchSource, timeout: float) -> None:

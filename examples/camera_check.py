@@ -121,6 +121,7 @@ def _estimate_delay(args: argparse.Namespace, camera: UsbCamera) -> None:
     from capture to estimate (median, 95th percentile), warning beyond what the skills control."""
     from controllers import SafetyConfig
     from estimator.live import LiveConfig, VisualWrenchSensor
+    from robot_io import DelayStats
 
     limit = SafetyConfig().max_delay
     config = LiveConfig(backend="onnx" if args.onnx else "torch", onnx_path=args.onnx, max_delay=limit)
@@ -144,12 +145,11 @@ def _estimate_delay(args: argparse.Namespace, camera: UsbCamera) -> None:
     if len(delays) < 2:
         fail(PROG, f"the live sensor gave {len(delays)} estimates in {args.frames * args.timeout:g} s"
                    f"{': ' + str(sensor.error) if sensor.error else ''}")
-    delays.sort()
-    p95 = delays[min(len(delays) - 1, int(round(0.95 * (len(delays) - 1))))]
-    print(f"capture-to-estimate delay ({getattr(sensor.backend, 'name', config.backend)}): median {statistics.median(delays) * 1e3:.1f} ms, "
-          f"95th percentile {p95 * 1e3:.1f} ms over {len(delays)} estimates "
-          f"({p95 * 30:.1f} frames at 30 Hz)")
-    if p95 > limit:
+    stats = DelayStats.from_delays(delays)
+    print(f"capture-to-estimate delay ({getattr(sensor.backend, 'name', config.backend)}): "
+          f"median {stats.median * 1e3:.1f} ms, 95th percentile {stats.p95 * 1e3:.1f} ms over {stats.n} "
+          f"estimates ({stats.p95 * 30:.1f} frames at 30 Hz)")
+    if stats.p95 > limit:
         print(f"warning: beyond the {limit * 1e3:.0f} ms the skills control: they will refuse to run "
               "(estimate_too_late); see docs/hardware.md, 'The estimate's delay'")
 
