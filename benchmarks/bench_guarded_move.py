@@ -32,7 +32,12 @@ consecutive new estimates within 5 s. No timing is measured.
 ``--latencies 2,4,6,8`` runs that study at each latency (frames at 30 Hz), to show the bound
 the delay-scaled speed keeps (:func:`controllers.guarded.bounded_speed`).
 
-Run: python benchmarks/bench_guarded_move.py [--runs 20] [--stiffness [--latencies 2,4,6,8]] [--study]
+``--stiffest`` descends at 2 cm/s onto the stiffest mattress the scene allows (20,000 N/m per
+fingertip), exact estimates at each of ``--latencies``, once with ``SafetyConfig.contact_stiffness``
+set to it (two fingertips: 40,000 N/m) and once without, and prints the speed each ran at, the
+peak true force and how it ended.
+
+Run: python benchmarks/bench_guarded_move.py [--runs 20] [--stiffness] [--stiffest] [--latencies 2,4,6,8] [--study]
                                            [--study-seeds 2000]
 """
 
@@ -156,6 +161,29 @@ def free_air_runs(seeds: int = 2000, seconds: float = 5.0, noise_scale: float = 
     return (counts / seeds).tolist()
 
 
+def stiffest_descent(latency_frames: int, contact_stiffness: float | None):  # type: ignore[no-untyped-def]
+    """A guarded lift descent at 2 cm/s onto the stiffest mattress the scene allows
+    (``STIFFNESS_MAX`` per contact sphere, no damping), exact estimates ``latency_frames``
+    late, under a monitor with ``SafetyConfig.contact_stiffness``: the
+    :class:`~controllers.GuardedMoveResult` and the peak true contact force (N)."""
+    from dataclasses import replace
+
+    from controllers import SafetyConfig, SafetyMonitor
+    from robot_io import SceneConfig
+    from robot_io.sim.scene import STIFFNESS_MAX
+
+    scene = SceneConfig(mattress_stiffness=STIFFNESS_MAX, mattress_damping=0.0)
+    sensor = replace(SimSensorConfig.noiseless(), latency_frames=latency_frames)
+    robot = MockStretch(seed=6, scene=scene, sensor=sensor, lift=0.70)  # about 2 cm above the blanket
+    watch = ForceWatch().attach(robot)
+    monitor = SafetyMonitor(robot, SafetyConfig(contact_stiffness=contact_stiffness))
+    robot.sleep(0.5)
+    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.02, monitor=monitor,
+                       stop=StopCondition(force_axis="z", force_threshold=THRESHOLD, debounce=3),
+                       max_travel=0.1, timeout=60.0, tare=True)
+    return res, watch.peak_n
+
+
 STIFFNESSES = (200.0, 800.0, 2000.0, 4000.0)  # N/m per contact sphere, a topper to a table
 
 
@@ -191,7 +219,10 @@ def main() -> None:
                         help="also print grasp_blanket's peak true force per mattress stiffness")
     parser.add_argument("--study-seeds", type=positive_int, default=2000)
     parser.add_argument("--latencies", type=latency_list, default=[2],
-                        help="with --stiffness: comma-separated latencies in frames at 30 Hz (e.g. 2,4,6,8)")
+                        help="with --stiffness or --stiffest: comma-separated latencies in frames at 30 Hz (e.g. 2,4,6,8)")
+    parser.add_argument("--stiffest", action="store_true",
+                        help="also descend onto the stiffest mattress the scene allows, with and without "
+                             "SafetyConfig.contact_stiffness, at each of --latencies")
     args = parser.parse_args()
     latencies = args.latencies
     print(f"guarded lift descent at {SPEED * 100:.0f} cm/s, vertical force > {THRESHOLD} N, "
@@ -213,6 +244,17 @@ def main() -> None:
                     g = grasp_peak_forces(k, scale, args.runs, frames)
                     print(f"{frames:6d} | {k:5.0f} | {scale:5.1f} | {g['max']:5.1f} | {g['p90']:5.1f} | {g['mean']:5.1f} | "
                           f"{g['successes']:>3}/{args.runs:<3} | {g['force_limit']}", flush=True)
+    if args.stiffest:
+        from robot_io.sim.scene import STIFFNESS_MAX
+
+        print(f"\n2 cm/s descent onto {STIFFNESS_MAX:g} N/m per fingertip (no damping), exact estimates")
+        print(f"{'frames':>6} | {'contact_stiffness':>17} | {'speed (mm/s)':>12} | {'peak N':>6} | ending")
+        for frames in latencies:
+            for k in (2 * STIFFNESS_MAX, None):
+                res, peak = stiffest_descent(frames, k)
+                label = "none" if k is None else f"{k:g} N/m"
+                print(f"{frames:6d} | {label:>17} | {1000 * res.moved_speed:12.2f} | {peak:6.1f} | {res.stop_reason}",
+                      flush=True)
     if args.study:
         shares = free_air_runs(args.study_seeds)
         print(f"\nfree air, tared, 5 s at rest, {args.study_seeds} seeds: share with Fz > {THRESHOLD} N on >= k "

@@ -4,18 +4,19 @@ measures the delay at its tare, logs it and refuses one it cannot control."""
 
 from __future__ import annotations
 
+import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from controllers import SafetyConfig, SafetyMonitor, StopCondition, guarded_move
+from controllers import SafetyConfig, SafetyMonitor, StopCondition
 from controllers.delay import delay_limited_speed, stopping_travel
 from controllers.guarded import DEFAULT_SENSOR_LATENCY, bounded_speed
 from controllers.safety import LATE_ESTIMATE, STALE_ESTIMATE
 from controllers.status_history import StatusHistory
-from robot_io import DelayStats, MockStretch, SceneConfig, SimSensorConfig, WrenchEstimate
-from robot_io.sim import ForceWatch
+from robot_io import DelayStats, MockStretch, SimSensorConfig, WrenchEstimate
 from robot_io.sim.scene import STIFFNESS_MAX
 from skills import grasp_blanket
 
@@ -199,18 +200,13 @@ def test_delay_limited_speed_checks_its_arguments() -> None:
 
 
 def _stiff_descent(contact_stiffness: float | None):
-    """A guarded descent at 2 cm/s onto the stiffest mattress the scene allows (no damping),
-    the estimates exact but 8 frames late; the result and the peak true contact force (N)."""
-    scene = SceneConfig(mattress_stiffness=STIFFNESS_MAX, mattress_damping=0.0)
-    sensor = replace(SimSensorConfig.noiseless(), latency_frames=8)
-    robot = MockStretch(seed=6, scene=scene, sensor=sensor, lift=0.70)  # about 2 cm above the blanket
-    watch = ForceWatch().attach(robot)
-    monitor = SafetyMonitor(robot, SafetyConfig(contact_stiffness=contact_stiffness))
-    robot.sleep(0.5)
-    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.02, monitor=monitor,
-                       stop=StopCondition(force_axis="z", force_threshold=3.0, debounce=3),
-                       max_travel=0.1, timeout=60.0, tare=True)
-    return res, watch.peak_n
+    """``benchmarks/bench_guarded_move.py``'s descent onto the stiffest mattress at 8 frames."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        from bench_guarded_move import stiffest_descent
+    finally:
+        sys.path.pop(0)
+    return stiffest_descent(8, contact_stiffness)
 
 
 def test_a_guarded_move_at_eight_frames_into_the_stiffest_mattress_stays_under_the_force_limit() -> None:
