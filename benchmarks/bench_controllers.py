@@ -23,7 +23,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from robot_io.cli import OneLineParser, positive_int, run_script  # noqa: E402
+from robot_io.util.cli import OneLineParser, positive_int, run_script  # noqa: E402
 
 from bench_guarded_move import guarded_figures  # noqa: E402
 from bench_wiping import wiping_figures  # noqa: E402

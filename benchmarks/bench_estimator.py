@@ -22,14 +22,14 @@ import cv2
 import numpy as np
 import torch
 
-from estimator.augment import ColorJitter, TrainAugment
-from estimator.dataset_layout import write_sample
-from estimator.index import scan_dataset
-from estimator.loss import wrench_loss
-from estimator.model import VFTSNet
-from estimator.preprocess import PreprocessConfig, preprocess
-from estimator.torch_dataset import FTDataset
-from robot_io.cli import OneLineParser, positive_int, run_script
+from estimator.data.augment import ColorJitter, TrainAugment
+from estimator.data.layout import write_sample
+from estimator.data.index import scan_dataset
+from estimator.training.loss import wrench_loss
+from estimator.model.net import VFTSNet
+from estimator.model.preprocess import PreprocessConfig, preprocess
+from estimator.data.torch_dataset import FTDataset
+from robot_io.util.cli import OneLineParser, positive_int, run_script
 
 
 def _camera_like(rng: np.random.Generator) -> np.ndarray:

@@ -3,11 +3,11 @@
 Run: python benchmarks/bench_faults.py [--seed 0] [--skills grasp,cover,clean] [--faults ...]
                                        [--noise-scale 1.0] [--latency-frames 2] [--json out.json]
 
-Each fault of :data:`skills.fault_trials.FAULTS` is injected at a seeded random moment while the
+Each fault of :data:`skills.harness.fault_trials.FAULTS` is injected at a seeded random moment while the
 gripper approaches a contact (``approach``) and while it is in force-guarded contact (``contact``), into
 ``grasp_blanket``, ``cover_manikin`` and ``clean_limb`` (forearm), from the paper's start
 conditions. The image fault turns the simulated camera black and the live sensor's image check
-(:mod:`estimator.image_check`, with statistics of the simulated camera's frames) judges every
+(:mod:`estimator.model.image_check`, with statistics of the simulated camera's frames) judges every
 frame. Columns: whether the skill's reason names the fault, the reason, simulated time
 from the fault's onset to rest, motion of the gripper after the onset (mm), peak true contact
 force over the trial (N), the true force left on the gripper at the end (N) and the back-off
@@ -26,13 +26,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from robot_io.cli import MAX_SWEEP_FRAMES, OneLineParser, noise_scale, nonneg_int, run_script  # noqa: E402
+from robot_io.util.cli import MAX_SWEEP_FRAMES, OneLineParser, noise_scale, nonneg_int, run_script  # noqa: E402
 
 from _common import cpu_model  # noqa: E402
-from estimator.image_check import ImageChecker, ImageStats  # noqa: E402
-from robot_io import MockStretch, SimSensorConfig  # noqa: E402
-from skills.fault_trials import FAULTS, PHASES, SKILLS, FaultRow, phase_windows, run_fault_trial  # noqa: E402
-from skills.trials import TrialSettings, prepare, run_skill  # noqa: E402
+from estimator.model.image_check import ImageChecker, ImageStats  # noqa: E402
+from robot_io.sim import MockStretch, SimSensorConfig  # noqa: E402
+from skills.harness.fault_trials import FAULTS, PHASES, SKILLS, FaultRow, phase_windows, run_fault_trial  # noqa: E402
+from skills.harness.trials import TrialSettings, prepare, run_skill  # noqa: E402
 
 GOAL_STOP_S = 0.3
 GOAL_MOTION_MM = 10.0

@@ -50,10 +50,10 @@ import math
 import numpy as np
 import scipy.signal
 
-from estimator.filtering import ButterworthFilter, ExponentialSmoother, KalmanConfig, WrenchKalmanFilter
-from robot_io import MockStretch
+from estimator.deployment.filtering import ButterworthFilter, ExponentialSmoother, KalmanConfig, WrenchKalmanFilter
+from robot_io.sim import MockStretch
 from robot_io.wrench import WrenchEstimate
-from robot_io.cli import OneLineParser, nonneg_int, positive_int, run_script
+from robot_io.util.cli import OneLineParser, nonneg_int, positive_int, run_script
 
 FRAME_S = 1.0 / 30.0
 #: (speed m/s, depth past the touch m, hold s): the presses of one run, in order.

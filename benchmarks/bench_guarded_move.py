@@ -49,9 +49,9 @@ import numpy as np
 
 from controllers.frames import CompensatedWrench
 from controllers.guarded import DEFAULT_DEBOUNCE, StopCondition, guarded_move
-from robot_io import MockStretch, SimSensorConfig
+from robot_io.sim import MockStretch, SimSensorConfig
 from robot_io.sim import ForceWatch
-from robot_io.cli import OneLineParser, latency_list, positive_int, run_script
+from robot_io.util.cli import OneLineParser, latency_list, positive_int, run_script
 
 SPEED = 0.03  # m/s
 THRESHOLD = 3.0  # N, vertical, up
@@ -169,7 +169,7 @@ def stiffest_descent(latency_frames: int, contact_stiffness: float | None):  # t
     from dataclasses import replace
 
     from controllers import SafetyConfig, SafetyMonitor
-    from robot_io import SceneConfig
+    from robot_io.sim import SceneConfig
     from robot_io.sim.scene import STIFFNESS_MAX
 
     scene = SceneConfig(mattress_stiffness=STIFFNESS_MAX, mattress_damping=0.0)
@@ -196,7 +196,7 @@ def grasp_peak_forces(stiffness: float, noise_scale: float, runs: int,
     from dataclasses import replace
 
     import skills
-    from robot_io import SceneConfig
+    from robot_io.sim import SceneConfig
 
     peaks, ok, limit = [], 0, 0
     for seed in range(runs):

@@ -19,12 +19,12 @@ from typing import Callable
 import cv2
 import numpy as np
 
-from estimator.image_check import ImageChecker, ImageStats
-from estimator.preprocess import resized_size
+from estimator.model.image_check import ImageChecker, ImageStats
+from estimator.model.preprocess import resized_size
 from robot_io.sim.camera import render_gripper_image
 
 from _common import cpu_model
-from robot_io.cli import OneLineParser, positive_int, run_script
+from robot_io.util.cli import OneLineParser, positive_int, run_script
 
 
 def _time_batch(fn: Callable[[], object], calls: int) -> float:

@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from robot_io import StretchKinematics
-from robot_io.cli import OneLineParser, positive_int, run_script
+from robot_io.util.cli import OneLineParser, positive_int, run_script
 
 
 def _time_per_call(fn, calls: int, batches: int = 20) -> tuple[float, float]:

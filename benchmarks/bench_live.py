@@ -24,7 +24,7 @@ Rows (all timed in this run, on the same frames):
   (``..., N thread(s)``), their goal's denominator: the network is given the same cores either
   way, and the sensor's other work the core left over.
 - ``peer: authors' path, torch eager``: what the authors ran, torch eager (NCHW) with the
-  preprocessing done in torch on a tensor (``estimator.preprocess.preprocess``: resize, crop,
+  preprocessing done in torch on a tensor (``estimator.model.preprocess.preprocess``: resize, crop,
   normalize), no filter; and ``sensor, torch eager, channels_last``. Timed after all ONNX
   Runtime rounds (torch's OpenMP threads keep spinning for a while after a run and would slow
   an ONNX Runtime call that starts right after them on a small CPU).
@@ -66,16 +66,16 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from robot_io.cli import OneLineParser, positive_int, run_script  # noqa: E402
+from robot_io.util.cli import OneLineParser, positive_int, run_script  # noqa: E402
 from _common import cpu_model  # noqa: E402
 
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, load_checkpoint, save_checkpoint  # noqa: E402
-from estimator.backends import OnnxBackend, TorchBackend, export_onnx  # noqa: E402
-from estimator.checkpoint import library_version  # noqa: E402
-from estimator.filtering import WrenchKalmanFilter  # noqa: E402
-from estimator.int8_cpu import Int8Emulator, cpu_features  # noqa: E402
-from estimator.live import LiveConfig, VisualWrenchSensor  # noqa: E402
-from estimator.preprocess import preprocess, preprocess_array  # noqa: E402
+from estimator.deployment.backends import OnnxBackend, TorchBackend, export_onnx  # noqa: E402
+from estimator.model.checkpoint import library_version  # noqa: E402
+from estimator.deployment.filtering import WrenchKalmanFilter  # noqa: E402
+from estimator.deployment.int8_cpu import Int8Emulator, cpu_features  # noqa: E402
+from estimator.deployment.live import LiveConfig, VisualWrenchSensor  # noqa: E402
+from estimator.model.preprocess import preprocess, preprocess_array  # noqa: E402
 from robot_io import CameraFrame, WrenchEstimate  # noqa: E402
 from robot_io.sim.camera import render_gripper_image  # noqa: E402
 
@@ -93,7 +93,7 @@ INT8_FLAGS = ("avx2", "avx512f", "avx512_vnni", "avx_vnni", "amx_int8")
 
 
 def cpu_flags(names: tuple[str, ...] = INT8_FLAGS) -> dict[str, bool]:
-    """Which of ``names`` this CPU has (:func:`estimator.int8_cpu.cpu_features`; all False where unknown)."""
+    """Which of ``names`` this CPU has (:func:`estimator.deployment.int8_cpu.cpu_features`; all False where unknown)."""
     features = cpu_features()
     return {n: bool(getattr(features, n)) for n in names}
 
@@ -101,7 +101,7 @@ def cpu_flags(names: tuple[str, ...] = INT8_FLAGS) -> dict[str, bool]:
 def int8_agreement(fp32: OnnxBackend, int8_path: Path, inputs: list[np.ndarray]) -> dict[str, float]:
     """The int8 plain graph against fp32 on preprocessed frames: the largest RMS of int8 - fp32
     over the six components as a fraction of that component's fp32 standard deviation, with
-    ONNX Runtime here and emulated on the other kind of x86 CPU (:mod:`estimator.int8_cpu`)."""
+    ONNX Runtime here and emulated on the other kind of x86 CPU (:mod:`estimator.deployment.int8_cpu`)."""
     x = np.concatenate(inputs)
     a = np.concatenate([fp32(v) for v in inputs])
     here = np.concatenate([OnnxBackend(int8_path, threads=1, torch_threads=None)(v) for v in inputs])
@@ -272,7 +272,7 @@ def _model(args: argparse.Namespace, tmp: Path) -> tuple[VFTSNet, CheckpointMeta
 def _calibration(args: argparse.Namespace) -> tuple[list[np.ndarray], str]:
     """Calibration frames and where they came from: the data root's train split, else rendered frames."""
     if args.data is not None:
-        from estimator.quantize import load_calibration_frames
+        from estimator.deployment.quantize import load_calibration_frames
 
         frames = load_calibration_frames(args.data, "train", args.calibration_frames, seed=0)
         return frames, f"{len(frames)} frames of {args.data / 'train'}"
@@ -284,9 +284,9 @@ def accuracy(fp32: OnnxBackend, int8: OnnxBackend, meta: CheckpointMeta, data: P
     """RMSE_F (N) and RMSE_T (N·m) of the fp32 and the int8 plain graphs against the truth of
     ``data/split`` (all samples, or ``eval_frames`` drawn with ``seed``), the frames preprocessed
     as the live sensor does (``preprocess_array``)."""
-    from estimator.index import scan_dataset
-    from estimator.torch_dataset import FTDataset
-    from estimator.metrics import rmse_force, rmse_torque
+    from estimator.data.index import scan_dataset
+    from estimator.data.torch_dataset import FTDataset
+    from estimator.evaluation.metrics import rmse_force, rmse_torque
 
     samples = scan_dataset(data, split).samples
     if eval_frames is not None and eval_frames < len(samples):
@@ -400,7 +400,7 @@ def main(argv: list[str] | None = None) -> None:
         import onnxruntime  # noqa: F401
     except ImportError:
         raise SystemExit("onnxruntime is not installed (pip install 'vfts-skills[onnx]'): nothing to compare")
-    from estimator.quantize import export_onnx_int8
+    from estimator.deployment.quantize import export_onnx_int8
 
     flags = cpu_flags()
     pipe_threads = max(1, args.threads - 1)

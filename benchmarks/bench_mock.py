@@ -14,8 +14,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from robot_io import MockConfig, MockStretch
-from robot_io.cli import OneLineParser, positive_float, run_script
+from robot_io.sim import MockConfig, MockStretch
+from robot_io.util.cli import OneLineParser, positive_float, run_script
 
 
 def _back_and_forth(robot: MockStretch, joint: str, a: float, b: float, sim_seconds: float, speed: float) -> None:

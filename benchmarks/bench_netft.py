@@ -36,7 +36,7 @@ from _common import cpu_model  # noqa: E402
 from fake_netft import FakeNetFT  # noqa: E402
 
 from robot_io.netft import AUTHORS_SCALING, NetFTClient, NetFTConfig, parse_packet, parse_record  # noqa: E402
-from robot_io.cli import OneLineParser, positive_float, run_script  # noqa: E402
+from robot_io.util.cli import OneLineParser, positive_float, run_script  # noqa: E402
 
 
 def rate_of(fn, records_per_call: int, seconds: float) -> float:

@@ -26,7 +26,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from robot_io.cli import OneLineParser, positive_int, run_script  # noqa: E402
+from robot_io.util.cli import OneLineParser, positive_int, run_script  # noqa: E402
 
 from _common import cpu_model  # noqa: E402
 
@@ -57,7 +57,7 @@ def time_inference(n: int, threads: int, warmup: int = 5) -> float:
     """Median seconds of one fp32 VFTS-Net forward pass on a (1, 3, 224, 224) tensor."""
     import torch
 
-    from estimator.model import VFTSNet
+    from estimator.model.net import VFTSNet
 
     torch.set_num_threads(threads)
     net = VFTSNet().eval()

@@ -38,11 +38,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from robot_io.cli import OneLineParser, noise_scale, nonneg_int, positive_int, run_script  # noqa: E402
+from robot_io.util.cli import OneLineParser, noise_scale, nonneg_int, positive_int, run_script  # noqa: E402
 from _common import cpu_model  # noqa: E402
 
-from robot_io import MockConfig, MockStretch, SceneConfig, SimCameraConfig  # noqa: E402
-from skills.trials import TASKS, TrialSettings, prepare, run_task, trial_seed  # noqa: E402
+from robot_io.sim import MockConfig, MockStretch, SceneConfig, SimCameraConfig  # noqa: E402
+from skills.harness.trials import TASKS, TrialSettings, prepare, run_task, trial_seed  # noqa: E402
 
 
 @dataclass(frozen=True)

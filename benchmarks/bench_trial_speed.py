@@ -4,8 +4,8 @@ Two measurements in one process, so that they share the host and its load:
 
   - physics: :func:`bench_mock.run` (free, press, wipe: the simulated Stretch with no controller
     or skill, ``--sim-seconds`` each);
-  - trials: ``--trials`` scripted trials per task through :func:`skills.trials.run_trial` with
-    the main job's defaults (``examples/run_tasks.py``: simulated sensor, noise scale 1,
+  - trials: ``--trials`` scripted trials per task through :func:`skills.harness.trials.run_trial` with
+    the main job's defaults (``vfts-tasks``: simulated sensor, noise scale 1,
     seed ``--seed``), simulated time being the skills' own durations.
 
 Prints the host's CPU model and core count, then simulated seconds, wall seconds and the
@@ -27,11 +27,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from robot_io.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
+from robot_io.util.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
 
 from _common import cpu_model  # noqa: E402
 from bench_mock import run as physics_run  # noqa: E402
-from skills.trials import TASKS, TrialSettings, run_trial  # noqa: E402
+from skills.harness.trials import TASKS, TrialSettings, run_trial  # noqa: E402
 
 GOAL = 60.0  # x real time for the trials
 

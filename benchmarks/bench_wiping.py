@@ -37,8 +37,8 @@ from typing import Iterable
 import numpy as np
 
 from controllers.wiping import LIMB_SETTINGS, WipingConfig, wipe
-from robot_io import MockConfig, MockStretch, SimSensorConfig
-from robot_io.cli import OneLineParser, positive_int, run_script
+from robot_io.sim import MockConfig, MockStretch, SimSensorConfig
+from robot_io.util.cli import OneLineParser, positive_int, run_script
 
 #: The wiping start over the simulated forearm (limb axis along world x, y = -0.50).
 START = {"base_x": 0.45, "lift": 0.9, "arm": 0.33, "wrist_pitch": -1.4}

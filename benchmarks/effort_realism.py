@@ -6,7 +6,7 @@ lift's belt and carriage, the arm's telescoping sections and the wrist servos' g
 much of the load in friction. This script records small synthetic datasets with the joints'
 friction bands and drifts (:data:`robot_io.sim.mock.REALISTIC_EFFORT_PLAY`,
 :data:`~robot_io.sim.mock.REALISTIC_EFFORT_DRIFT`) scaled by each ``--scales`` factor,
-fits the Effort Baseline on the train split (the same :class:`~estimator.effort_baseline.EffortMLP`,
+fits the Effort Baseline on the train split (the same :class:`~estimator.model.effort_baseline.EffortMLP`,
 inputs standardized, Adam) and prints its held-out RMSE as a fraction of the Mean-Guesser's, so
 the simulated friction can be sized to the paper's real-robot figure.
 
@@ -26,13 +26,13 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from robot_io.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
+from robot_io.util.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
 
 from benchmarks._common import cpu_model  # noqa: E402
-from estimator.index import effort_array, scan_dataset, wrench_array  # noqa: E402
-from estimator.effort_baseline import EffortMLP  # noqa: E402
-from estimator.metrics import rmse_force, rmse_torque  # noqa: E402
-from estimator.synth import SynthConfig, generate_dataset  # noqa: E402
+from estimator.data.index import effort_array, scan_dataset, wrench_array  # noqa: E402
+from estimator.model.effort_baseline import EffortMLP  # noqa: E402
+from estimator.evaluation.metrics import rmse_force, rmse_torque  # noqa: E402
+from estimator.synthetic.generate import SynthConfig, generate_dataset  # noqa: E402
 from robot_io.sim.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY  # noqa: E402
 
 #: The paper's Table I, tendon gripper: Effort Baseline over Mean-Guesser (1.936/2.405, 0.246/0.389).

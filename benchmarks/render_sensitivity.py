@@ -28,9 +28,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from robot_io.cli import OneLineParser, positive_int, run_script  # noqa: E402
+from robot_io.util.cli import OneLineParser, positive_int, run_script  # noqa: E402
 
-from estimator.preprocess import PreprocessConfig, preprocess_array  # noqa: E402
+from estimator.model.preprocess import PreprocessConfig, preprocess_array  # noqa: E402
 from robot_io.kinematics import StretchKinematics  # noqa: E402
 from robot_io.sim.camera import CAMERA_GRIPPERS, HOLDING_KINDS, SimCameraConfig, render_gripper_image  # noqa: E402
 from robot_io.wrench import WRENCH_AXES as AXES  # noqa: E402

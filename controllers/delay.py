@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from robot_io.validation import check_number
+from robot_io.util.validation import check_number
 from robot_io.wrench import DelayStats
 
 from .motion_profile import braking_distance

@@ -200,7 +200,7 @@ def collect_fresh(source: WrenchSource, robot: StretchDriver, n: int, timeout: f
 
 #: Estimates a skill's or the wiping controller's tare averages (2 s at 30 Hz). Why: the tare's
 #: own error stays in every later reading, and the estimate's error is correlated over 0.2 s;
-#: 15 frames left about 1.3 N, 60 about 0.8 N (``docs/controllers.md``, ``examples/run_tasks.py``).
+#: 15 frames left about 1.3 N, 60 about 0.8 N (``docs/controllers.md``, ``vfts-tasks``).
 TARE_SAMPLES = 60
 
 __all__ = [

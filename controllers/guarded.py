@@ -25,7 +25,7 @@ conditions (:mod:`controllers.stop_condition`), the ruckig profile and braking d
 (:mod:`controllers.guarded_result`) and the runtime (:mod:`controllers.runtime`).
 
 Only driver time is used (:meth:`StretchDriver.now` / :meth:`StretchDriver.sleep`), so the same
-code runs faster than real time on :class:`robot_io.MockStretch` and is reproducible.
+code runs faster than real time on :class:`robot_io.sim.MockStretch` and is reproducible.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from robot_io import VELOCITY_JOINTS, RobotStatus, StretchDriver, WrenchEstimate, WrenchSource
-from robot_io.validation import check_number
+from robot_io.util.validation import check_number
 
 from .frames import GravityCompensation
 from .guarded_result import CONTACT, MAX_TRAVEL, TIMEOUT, TRAVEL_END, GuardedMoveResult, MoveEnd, TracePoint

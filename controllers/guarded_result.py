@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
-from robot_io.reasons import Reason
+from robot_io.util.reasons import Reason
 
 
 class MoveEnd(Reason):

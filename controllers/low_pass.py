@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from robot_io import WrenchEstimate
-from robot_io.validation import check_number
+from robot_io.util.validation import check_number
 
 
 def low_pass_step(state: np.ndarray | None, x: np.ndarray, dt: float, tau: float) -> np.ndarray:

@@ -29,10 +29,10 @@ from typing import Mapping
 import numpy as np
 
 from robot_io import RobotStatus, StretchKinematics, WrenchEstimate
-from robot_io import numeric
+from robot_io.util import numeric
 from robot_io.specs import EFFORT_OF_JOINT, EffortConstants, effort_to_joint_force, robot_effort_constants
-from robot_io.typed_config import ConfigBase, check_fields
-from robot_io.validation import check_number
+from robot_io.util.config import ConfigBase, check_fields
+from robot_io.util.validation import check_number
 
 _WRIST = ("wrist_yaw", "wrist_pitch", "wrist_roll")
 

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot_io.typed_config import ConfigBase, check_fields
-from robot_io.validation import check_number
+from robot_io.util.config import ConfigBase, check_fields
+from robot_io.util.validation import check_number
 
 from robot_io import RobotStatus, StretchDriver, WrenchEstimate
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 from robot_io import JOINTS, StretchDriver
-from robot_io.validation import check_number
+from robot_io.util.validation import check_number
 
 from .runtime import wait_until_still
 

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from robot_io.reasons import Reason
+from robot_io.util.reasons import Reason
 
 
 class Reversal(Reason):

@@ -48,9 +48,9 @@ from typing import Iterator, Mapping
 import numpy as np
 
 from robot_io import JOINTS, DriverError, RobotStatus, RunstopError, StretchDriver, WrenchEstimate
-from robot_io import numeric
-from robot_io.reasons import Reason
-from robot_io.typed_config import ConfigBase, check_fields
+from robot_io.util import numeric
+from robot_io.util.reasons import Reason
+from robot_io.util.config import ConfigBase, check_fields
 
 from .delay import DelayStats
 from .status_history import StatusHistory
@@ -124,7 +124,7 @@ class SafetyConfig(ConfigBase):
         force_window: how many of the newest estimates (distinct captures) the limit averages;
             1 judges each estimate alone. Why 3 (0.1 s at 30 Hz): a third less noise, one
             frame later; single estimates over the limit on noise ended cleaning trials at twice
-            the paper's error (``docs/controllers.md``, ``examples/run_tasks.py --noise-scale 2``).
+            the paper's error (``docs/controllers.md``, ``vfts-tasks --noise-scale 2``).
         spike_factor: one estimate over ``spike_factor`` times ``force_limit`` (37.5 N) stops
             at once, without waiting for the window.
         stale_timeout: longest allowed gap (s) since the newest estimate arrived (its
@@ -197,7 +197,7 @@ class SafetyConfig(ConfigBase):
 
     def check_force_setting(self, name: str, value: float) -> float:
         """Raise ValueError unless ``value`` (N) is a finite positive force below :attr:`force_limit`."""
-        from robot_io.validation import check_number
+        from robot_io.util.validation import check_number
 
         v = check_number(name, value, positive=True)
         if v >= self.force_limit:

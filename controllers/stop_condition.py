@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from robot_io import EFFORT_NAMES
-from robot_io.typed_config import ConfigBase, check_fields
-from robot_io.validation import check_number, check_vector
+from robot_io.util.config import ConfigBase, check_fields
+from robot_io.util.validation import check_number, check_vector
 
 from .vectors import unit
 

@@ -1,12 +1,12 @@
 """Checks of the base-frame vectors the controllers take: finite and the right length
-(:func:`robot_io.validation.check_vector`, re-exported here), non-zero (:func:`unit`)."""
+(:func:`robot_io.util.validation.check_vector`, re-exported here), non-zero (:func:`unit`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from robot_io import numeric
-from robot_io.validation import check_vector
+from robot_io.util import numeric
+from robot_io.util.validation import check_vector
 
 
 def unit(name: str, v: np.ndarray) -> np.ndarray:

@@ -24,8 +24,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from robot_io import RobotStatus, StretchDriver, Tare, WrenchEstimate, WrenchSource
-from robot_io import numeric
-from robot_io.reasons import Reason
+from robot_io.util import numeric
+from robot_io.util.reasons import Reason
 
 from .cartesian import CARTESIAN_JOINTS, cartesian_to_joints
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh

@@ -8,7 +8,7 @@ from typing import Mapping
 
 import numpy as np
 
-from robot_io.typed_config import ConfigBase, check_fields
+from robot_io.util.config import ConfigBase, check_fields
 
 from .frames import TARE_SAMPLES
 from .retreat import DEFAULT_BACKOFF_M

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot_io import numeric
-from robot_io.validation import check_number
+from robot_io.util import numeric
+from robot_io.util.validation import check_number
 
 from .vectors import check_vector, unit
 

@@ -1,94 +1,67 @@
-"""Images to wrenches: VFTS-Net, preprocessing, data, training, evaluation, filtering.
+"""Images to wrenches: VFTS-Net, its data, training, evaluation and deployment, one subpackage
+for each job.
+
+- :mod:`estimator.model`: VFTS-Net, the Effort Baseline, the released preprocessing, checkpoints.
+- :mod:`estimator.data`: the authors' dataset layout, pairing, splits, the recorder, tensors.
+- :mod:`estimator.training`: the training config, loss and loop.
+- :mod:`estimator.evaluation`: a checkpoint's error on a split, in the paper's figures.
+- :mod:`estimator.deployment`: the live sensor, its image check and filters, ONNX and int8.
+- :mod:`estimator.synthetic`: synthetic datasets from the simulated Stretch (harness side).
+- :mod:`estimator.cli`: ``vfts-train``, ``vfts-synth``, ``vfts-record``.
 
 The model is the authors' (a ResNet-18 with a 6-output head, their parameter names, so their
 released state_dicts load unchanged); the preprocessing is the released model's exact
 pipeline; the reader takes the authors' dataset layout and pairs files by timestamp. Weights
-load only from local paths, with ``torch.load(..., weights_only=True)``. Without torch
-installed only the torch-free modules import (``estimator.dataset_layout``, for recorders).
+load only from local paths, with ``torch.load(..., weights_only=True)``.
+
+The names below are imported on first use, so ``import estimator`` is quick and needs no torch:
+a recorder on the robot without torch imports :mod:`estimator.data.layout` and
+:mod:`estimator.data.recording`.
 """
 
-import warnings as _warnings
+from __future__ import annotations
 
-# `python -m estimator.train` (and torchrun -m, vfts-eval's `python -m estimator.evaluate`, ...)
-# imports this package first, which imports those modules for the names below; runpy then warns
-# that the module is already imported, a RuntimeWarning on every run that is no mistake of the
-# user's. Only that warning, only for this package's modules, is silenced.
-_warnings.filterwarnings("ignore", message=r"'estimator\.[a-z_]+' found in sys\.modules after import of package "
-                         r"'estimator'", category=RuntimeWarning)
+import importlib as _importlib
 
-try:
-    import torch as _torch  # noqa: F401
-except ModuleNotFoundError as _exc:  # a recorder without torch: only the torch-free modules
-    if _exc.name != "torch":
-        raise
-    _HAVE_TORCH = False
-else:
-    _HAVE_TORCH = True
+#: Each public name and the module that holds it.
+_HOMES: dict[str, str] = {
+    **dict.fromkeys(["ColorJitter", "hflip"], "estimator.data.augment"),
+    **dict.fromkeys(["CheckpointMeta", "load_checkpoint", "load_optimizer_state", "save_checkpoint"],
+                    "estimator.model.checkpoint"),
+    **dict.fromkeys(["TrainConfig", "load_config"], "estimator.training.config"),
+    "EffortMLP": "estimator.model.effort_baseline",
+    "evaluate_checkpoint": "estimator.evaluation.evaluate",
+    **dict.fromkeys(["ButterworthFilter", "ExponentialSmoother", "FilteredSource", "KalmanConfig",
+                     "WrenchKalmanFilter"], "estimator.deployment.filtering"),
+    **dict.fromkeys(["ImageCheckConfig", "ImageChecker", "ImageStats"], "estimator.model.image_check"),
+    **dict.fromkeys(["LiveConfig", "VisualWrenchSensor"], "estimator.deployment.live"),
+    **dict.fromkeys(["evaluate_arrays", "rmse_force", "rmse_torque"], "estimator.evaluation.metrics"),
+    **dict.fromkeys(["VFTSNet", "load_state_dict_compat"], "estimator.model.net"),
+    **dict.fromkeys(["PreprocessConfig", "crop_box", "preprocess", "preprocess_array", "preprocess_batch",
+                     "preprocess_tensor", "resized_size"], "estimator.model.preprocess"),
+    **dict.fromkeys(["ResNet", "load_torchvision_resnet18", "resnet18"], "estimator.model.resnet"),
+    **dict.fromkeys(["TrainResult", "train"], "estimator.training.trainer"),
+}
 
-if _HAVE_TORCH:
-    from .augment import ColorJitter, hflip
-    from .checkpoint import CheckpointMeta, load_checkpoint, load_optimizer_state, save_checkpoint
-    from .config import TrainConfig, load_config
-    from .effort_baseline import EffortMLP
-    from .evaluate import evaluate_checkpoint
-    from .filtering import ButterworthFilter, ExponentialSmoother, FilteredSource, KalmanConfig, WrenchKalmanFilter
-    from .image_check import ImageCheckConfig, ImageChecker, ImageStats
-    from .live import LiveConfig, VisualWrenchSensor
-    from .metrics import evaluate_arrays, rmse_force, rmse_torque
-    from .model import VFTSNet, load_state_dict_compat
-    from .preprocess import (PreprocessConfig, crop_box, preprocess, preprocess_array, preprocess_batch, preprocess_tensor,
-                             resized_size)
-    from .resnet import ResNet, load_torchvision_resnet18, resnet18
-    # From the command-line module, not .trainer: importing estimator.train here, before the name
-    # `train` is bound, keeps `estimator.train` the function even after `import estimator.train`.
-    from .train import TrainResult, train
-
-__all__ = [
-    "ButterworthFilter",
-    "CheckpointMeta",
-    "ColorJitter",
-    "EffortMLP",
-    "ExponentialSmoother",
-    "FilteredSource",
-    "KalmanConfig",
-    "ImageCheckConfig",
-    "ImageChecker",
-    "ImageStats",
-    "LiveConfig",
-    "TrainConfig",
-    "TrainResult",
-    "VisualWrenchSensor",
-    "WrenchKalmanFilter",
-    "evaluate_arrays",
-    "evaluate_checkpoint",
-    "load_config",
-    "rmse_force",
-    "rmse_torque",
-    "train",
-    "PreprocessConfig",
-    "ResNet",
-    "VFTSNet",
-    "crop_box",
-    "hflip",
-    "load_checkpoint",
-    "load_optimizer_state",
-    "load_state_dict_compat",
-    "load_torchvision_resnet18",
-    "preprocess",
-    "preprocess_array",
-    "preprocess_batch",
-    "preprocess_tensor",
-    "resized_size",
-    "resnet18",
-    "save_checkpoint",
-]
+__all__ = sorted(_HOMES)
 
 
-if not _HAVE_TORCH:
-
-    def __getattr__(name: str) -> object:
-        """Without torch, the package's names say so (``estimator.dataset_layout`` works without it)."""
-        if name in __all__:
-            raise ImportError(f"estimator.{name} needs torch, which is not installed; the dataset layout and "
-                              "writer (estimator.dataset_layout) work without it")
+def __getattr__(name: str) -> object:
+    """Import a public name from its module on first use (PEP 562); say so when torch is missing."""
+    home = _HOMES.get(name)
+    if home is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    try:
+        module = _importlib.import_module(home)
+    except ModuleNotFoundError as exc:
+        if exc.name != "torch":
+            raise
+        raise ImportError(f"estimator.{name} needs torch, which is not installed; the dataset layout and "
+                          "recorder (estimator.data.layout, estimator.data.recording) work without it") from exc
+    value = getattr(module, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

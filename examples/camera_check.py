@@ -29,7 +29,7 @@ import sys
 import time
 from typing import Callable, Sequence
 
-from robot_io.cli import OneLineParser, fail, positive_float, positive_int, run_script
+from robot_io.util.cli import OneLineParser, fail, positive_float, positive_int, run_script
 from robot_io.usb_camera import CameraError, CaptureDevice, UsbCamera, UsbCameraConfig, open_capture
 
 PROG = "camera_check"
@@ -120,7 +120,7 @@ def _estimate_delay(args: argparse.Namespace, camera: UsbCamera) -> None:
     """Run the live sensor on ``camera`` for ``args.frames`` estimates and print their delay
     from capture to estimate (median, 95th percentile), warning beyond what the skills control."""
     from controllers import SafetyConfig
-    from estimator.live import LiveConfig, VisualWrenchSensor
+    from estimator.deployment.live import LiveConfig, VisualWrenchSensor
     from robot_io import DelayStats
 
     limit = SafetyConfig().max_delay

@@ -18,8 +18,8 @@ import time
 import numpy as np
 
 from controllers import StopCondition, guarded_move
-from robot_io import MockStretch, SimSensorConfig
-from robot_io.cli import OneLineParser, noise_scale, nonneg_int, run_script
+from robot_io.sim import MockStretch, SimSensorConfig
+from robot_io.util.cli import OneLineParser, noise_scale, nonneg_int, run_script
 
 
 def _fmt(w: np.ndarray) -> str:

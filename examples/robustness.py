@@ -2,7 +2,7 @@
 
 For each noise scale (0, 1, 2, 3 times the paper's VFTS-Net test-set error) at the default
 latency, and for each latency (default 0-8 frames at 30 Hz: 0-267 ms from capture to estimate)
-at the paper's error, it runs the scripted trials of ``examples/run_tasks.py`` (default 5 per
+at the paper's error, it runs the scripted trials of ``vfts-tasks`` (default 5 per
 task) and prints the success rate of each task and the mean cleaned area of each limb. The
 latency sweep also prints, per latency and task, the largest true contact force of any trial
 (N; the safety limit is 25 N), the false successes and the mean duration (s of simulated time).
@@ -12,7 +12,7 @@ latency sweep also prints, per latency and task, the largest true contact force 
                                   [--no-noise-sweep] [--svg docs/robustness.svg] [--kalman]
 
 ``--kalman`` also runs the error sweep (1-3x) with the Kalman filter in front of the simulated sensor
-(``estimator.filtering.FilteredSource`` over ``WrenchKalmanFilter(KalmanConfig())``, the live
+(``estimator.deployment.filtering.FilteredSource`` over ``WrenchKalmanFilter(KalmanConfig())``, the live
 sensor's default filter), so its rows compare with the raw ones.
 
 ``--svg`` also writes the error sweep as a plot (success rate of the blanket tasks, mean
@@ -28,10 +28,10 @@ from typing import Iterator
 
 from pathlib import Path
 
-from estimator.filtering import FilteredSource, KalmanConfig, WrenchKalmanFilter
-from robot_io import MockStretch
-from skills.trials import TASKS, SensorFactory, TrialSettings, run_trial, summarize
-from robot_io.cli import OneLineParser, latency_list, nonneg_int, positive_int, run_script
+from estimator.deployment.filtering import FilteredSource, KalmanConfig, WrenchKalmanFilter
+from robot_io.sim import MockStretch
+from skills.harness.trials import TASKS, SensorFactory, TrialSettings, run_trial, summarize
+from robot_io.util.cli import OneLineParser, latency_list, nonneg_int, positive_int, run_script
 
 _COLOURS = {"grasp": "#1f77b4", "cover": "#ff7f0e", "forearm": "#2ca02c", "thigh": "#d62728"}
 _LABELS = {"grasp": "grasp: success", "cover": "cover: success", "forearm": "forearm: cleaned area",

@@ -28,13 +28,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from estimator.config import load_config
-from estimator.evaluate import evaluate_checkpoint
-from estimator.metrics import rmse_force, rmse_force_axes, rmse_torque, rmse_torque_axes
-from estimator.synth import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
-from estimator.trainer import train
+from estimator.training.config import load_config
+from estimator.evaluation.evaluate import evaluate_checkpoint
+from estimator.evaluation.metrics import rmse_force, rmse_force_axes, rmse_torque, rmse_torque_axes
+from estimator.synthetic.generate import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
+from estimator.training.trainer import train
 from robot_io.sim.camera import ALL_ENVIRONMENTS
-from robot_io.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script
+from robot_io.util.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "estimator" / "configs"

@@ -3,7 +3,7 @@
     python examples/trace_trial.py --checkpoint runs/synth_tendon/vfts/best.pt --task forearm
         [--onnx runs/synth_tendon/vfts/frames.onnx] [--trial 0] [--seed 0] [--seconds 1.5] [--every 3]
 
-Runs trial ``--trial`` of ``--task`` on the simulated Stretch as ``run_tasks.py --estimator vfts``
+Runs trial ``--trial`` of ``--task`` on the simulated Stretch as ``vfts-tasks --estimator vfts``
 does (the checkpoint's gripper on the camera, each estimate delivered one camera frame after its
 capture), records the true sensor-frame wrench and the newest raw (unfiltered, untared)
 estimate after every physics step, and prints how the skill ended, the RMS difference per axis
@@ -21,11 +21,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from robot_io.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
+from robot_io.util.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
 
-from estimator.checkpoint import load_checkpoint  # noqa: E402
-from estimator.live import LiveConfig, VisualWrenchSensor  # noqa: E402
-from skills.trials import TASKS, TrialSettings, make_robot, run_skill  # noqa: E402
+from estimator.model.checkpoint import load_checkpoint  # noqa: E402
+from estimator.deployment.live import LiveConfig, VisualWrenchSensor  # noqa: E402
+from skills.harness.trials import TASKS, TrialSettings, make_robot, run_skill  # noqa: E402
 
 AXES = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
 

@@ -1,18 +1,17 @@
-"""Robots and devices: the Stretch driver interface, its kinematics, a simulated Stretch, and
-the ATI Net F/T client (:mod:`robot_io.netft`).
+"""Robots and devices: the Stretch driver interface, its kinematics, the wrench estimate, the real
+Stretch (:mod:`robot_io.stretch`), its camera (:mod:`robot_io.usb_camera`) and the ATI Net F/T
+client (:mod:`robot_io.netft`). The simulated Stretch is :mod:`robot_io.sim`, which this package
+never imports.
 
 Knows nothing of skills. ``docs/conventions.md`` states the conventions (SI units, wrench order
 ``[Fx, Fy, Fz, Tx, Ty, Tz]``, frames ``sensor`` and ``base``, the driver's clock).
 """
 
 from .driver import CameraFrame, StretchDriver
-from .error_figures import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
+from robot_io.wrench.error_figures import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
 from .forwarding import ForwardingDriver
 from .kinematics import GripperLoad, KinematicsError, Pose, StretchKinematics, urdf_path
 from .netft import NetFTClient, NetFTConfig, NetFTError, NetFTScaling, NetFTStats, NetFTUnitError
-from .sim.camera import SimCameraConfig
-from .sim.mock import DEFAULT_START, MockConfig, MockStretch
-from .sim.sensor import SimSensorConfig, SimulatedWrenchSensor
 from .specs import stretch_joint_specs
 from .types import (
     EFFORT_NAMES,
@@ -29,13 +28,10 @@ from .types import (
     RunstopError,
     UnknownJointError,
 )
-from .sim.scene import SceneConfig
-from .sim.world import World
 from .wrench import WRENCH_AXES, DelayStats, InvalidWrenchError, Tare, WrenchEstimate, WrenchSource, as_wrench
 
 __all__ = [
     "CameraFrame",
-    "DEFAULT_START",
     "DriverClosedError",
     "DriverError",
     "EFFORT_NAMES",
@@ -48,8 +44,6 @@ __all__ = [
     "JointSpec",
     "JointState",
     "KinematicsError",
-    "MockConfig",
-    "MockStretch",
     "NetFTClient",
     "NetFTConfig",
     "NetFTError",
@@ -60,10 +54,6 @@ __all__ = [
     "RobotConnectionError",
     "RobotStatus",
     "RunstopError",
-    "SceneConfig",
-    "SimCameraConfig",
-    "SimSensorConfig",
-    "SimulatedWrenchSensor",
     "DelayStats",
     "Tare",
     "StretchDriver",
@@ -71,7 +61,6 @@ __all__ = [
     "UnknownJointError",
     "VELOCITY_JOINTS",
     "WRENCH_AXES",
-    "World",
     "WrenchEstimate",
     "WrenchSource",
     "as_wrench",

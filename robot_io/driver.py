@@ -1,6 +1,6 @@
 """The abstract Stretch driver that skills and controllers talk to.
 
-Every driver (the simulated :class:`robot_io.MockStretch`, the stretch_body adapter) subclasses
+Every driver (the simulated :class:`robot_io.sim.MockStretch`, the stretch_body adapter) subclasses
 :class:`StretchDriver` and implements the ``_``-prefixed hooks. The public methods check their
 arguments here, once, so every driver rejects the same bad commands with the same errors.
 

@@ -1,6 +1,6 @@
 """A driver that forwards every call to another driver through its public API: the base of
 drivers that add something around a robot (recording its commands, injecting faults:
-:class:`robot_io.faults.FaultyDriver`), and the proof that the skills run the same on any
+:class:`skills.harness.faults.FaultyDriver`), and the proof that the skills run the same on any
 driver class (the tests run each skill on one around the simulated Stretch)."""
 
 from __future__ import annotations

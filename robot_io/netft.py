@@ -70,8 +70,8 @@ from typing import Callable
 import numpy as np
 
 from .netft_scaling import HTTP_PORT, NetFTError, NetFTScaling, NetFTUnitError, fetch_scaling
-from .typed_config import ConfigBase, check_fields
-from .validation import check_number
+from robot_io.util.config import ConfigBase, check_fields
+from robot_io.util.validation import check_number
 from .wrench import WrenchEstimate, estimate_unchecked
 
 __all__ = [

@@ -4,7 +4,7 @@
 VFTS-Net was trained on (640x480 at 30 frames/s, MJPG), and reads it continuously on a
 background thread that keeps only the newest frame with its capture time and a frame counter.
 :meth:`UsbCamera.get_frame` returns that newest frame as a :class:`~robot_io.CameraFrame`, so the
-live sensor (:class:`estimator.live.VisualWrenchSensor`) takes the camera where it takes a
+live sensor (:class:`estimator.deployment.live.VisualWrenchSensor`) takes the camera where it takes a
 driver::
 
     with UsbCamera(UsbCameraConfig(device=3)) as camera:
@@ -41,8 +41,8 @@ from typing import Any, Callable, Literal, Protocol
 import numpy as np
 
 from .driver import CameraFrame
-from .typed_config import ConfigBase, check_fields
-from .validation import check_number
+from robot_io.util.config import ConfigBase, check_fields
+from robot_io.util.validation import check_number
 
 __all__ = ["CameraError", "CaptureDevice", "UsbCamera", "UsbCameraConfig", "open_capture"]
 

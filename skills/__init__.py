@@ -20,11 +20,11 @@ monitor's). Bad arguments raise
 ``ValueError``/``TypeError`` naming the value before the robot moves, in every skill. A
 skill's ``success`` is what the robot's own sensing can know, the same code on every driver;
 in simulation :mod:`robot_io.sim.judges` says what really happened.
-:mod:`skills.fault_trials` injects faults and measures how a skill stops.
+:mod:`skills.harness.fault_trials` injects faults and measures how a skill stops.
 """
 
 from .blanket import cover_manikin, grasp_blanket
-from robot_io.wipe_plan import WipeLine, WipePlan
+from skills.wipe_plan import WipeLine, WipePlan
 
 from .limb import clean_limb, plan_from_pose
 from .marker import MarkerColour, cleaned_fraction, marker_mask

@@ -31,7 +31,7 @@ from controllers.safety import (
     exception_reason,
 )
 from robot_io import StretchDriver, WrenchEstimate, WrenchSource
-from robot_io.validation import check_number
+from robot_io.util.validation import check_number
 
 from .reasons import SkillReason
 from .result import SkillResult, TracePoint

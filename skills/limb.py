@@ -19,8 +19,8 @@ import numpy as np
 from controllers import GravityCompensation, SafetyConfig, WipingConfig, WipingResult, cartesian_to_joints, wipe
 from controllers.wiping import LIMB_SETTINGS, WipeEnd
 from robot_io import StretchDriver, WrenchSource
-from robot_io.validation import check_vector
-from robot_io.wipe_plan import CLOTH_RADIUS_M, WipePlan
+from robot_io.util.validation import check_vector
+from skills.wipe_plan import CLOTH_RADIUS_M, WipePlan
 
 from .common import SkillContext, check_common, check_count, check_force, check_nonneg, check_positive
 from .reasons import SkillReason
@@ -62,7 +62,7 @@ def clean_limb(
 
     Args:
         robot: any driver, holding a cloth.
-        plan: where to wipe (:class:`~robot_io.wipe_plan.WipePlan`, odometry frame): measured by
+        plan: where to wipe (:class:`~skills.wipe_plan.WipePlan`, odometry frame): measured by
             hand (:meth:`WipePlan.across`, :func:`plan_from_pose`), from perception, or in
             simulation from the scene (:func:`robot_io.sim.plan_wipe`).
         contact_force: the force to hold (N; paper: 5 N, on ‖F‖; with the default settings the

@@ -4,7 +4,7 @@ equals its value, so results and JSON logs hold the plain string."""
 
 from __future__ import annotations
 
-from robot_io.reasons import Reason
+from robot_io.util.reasons import Reason
 
 
 class SkillReason(Reason):

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import torch
 
-from estimator.config import config_from_dict
-from estimator.trainer import train
+from estimator.training.config import config_from_dict
+from estimator.training.trainer import train
 
 
 def main() -> int:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from robot_io import MockStretch
+from robot_io.sim import MockStretch
 from robot_io.stretch import StretchBodyDriver
 
 FAKE = Path(__file__).parent / "fake_stretch_body"

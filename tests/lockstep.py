@@ -11,7 +11,7 @@ simulation, so a run is the same every time.
 ``patch(monkeypatch)`` replaces, at the names the command lines look up when they open the robot,
 :class:`robot_io.stretch.driver.MonotonicClock`, :class:`robot_io.netft.NetFTClient` (to the fake
 box on 127.0.0.1), :class:`robot_io.usb_camera.UsbCamera` (on the fake device, its capture times
-on the simulated clock) and :class:`estimator.live.VisualWrenchSensor` (only to know it).
+on the simulated clock) and :class:`estimator.deployment.live.VisualWrenchSensor` (only to know it).
 """
 
 from __future__ import annotations
@@ -134,9 +134,9 @@ class Lockstep:
         lock = self
         real_client = robot_io.netft.NetFTClient
         real_camera = robot_io.usb_camera.UsbCamera
-        import estimator.live
+        import estimator.deployment.live
 
-        real_sensor = estimator.live.VisualWrenchSensor
+        real_sensor = estimator.deployment.live.VisualWrenchSensor
 
         class Clock:
             def now(self) -> float:
@@ -192,4 +192,4 @@ class Lockstep:
             monkeypatch.setattr(robot_io.netft, "NetFTClient", Client)
             monkeypatch.setattr(robot_io, "NetFTClient", Client)
         monkeypatch.setattr(robot_io.usb_camera, "UsbCamera", Camera)
-        monkeypatch.setattr(estimator.live, "VisualWrenchSensor", Sensor)
+        monkeypatch.setattr(estimator.deployment.live, "VisualWrenchSensor", Sensor)

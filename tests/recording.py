@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from estimator.dataset_layout import EFFORT_NAMES, write_sample
+from estimator.data.layout import EFFORT_NAMES, write_sample
 
 T0 = 1663012345.0  # a new-style epoch time (s)
 T0_OLD = 1658111180.8431635  # the old-style example of the authors' data

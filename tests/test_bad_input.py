@@ -19,10 +19,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "examples"))
 
-import run_tasks  # noqa: E402
+from skills.cli import tasks as run_tasks  # noqa: E402
 
-from estimator.dataset_layout import write_sample  # noqa: E402
-from robot_io.typed_config import YAML_MAX_DEPTH, YAML_MAX_NODES, ConfigError, read_yaml  # noqa: E402
+from estimator.data.layout import write_sample  # noqa: E402
+from robot_io.util.config import YAML_MAX_DEPTH, YAML_MAX_NODES, ConfigError, read_yaml  # noqa: E402
 
 #: A few lines standing for 10**9 values once the aliases are expanded.
 ALIAS_BOMB = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
@@ -63,8 +63,8 @@ def test_a_file_that_is_no_trial_log_is_refused_and_left_as_it_is(tmp_path, caps
 
 
 def test_a_partial_tail_is_cut_only_in_a_file_of_trial_records(tmp_path) -> None:
-    from skills.trial_log import NotATrialLog, repair_tail
-    from skills.trials import run_trial
+    from skills.harness.trial_log import NotATrialLog, repair_tail
+    from skills.harness.trials import run_trial
 
     record = json.dumps(run_trial("grasp", 0)) + "\n"
     log = tmp_path / "tasks.jsonl"
@@ -84,7 +84,7 @@ def test_a_partial_tail_is_cut_only_in_a_file_of_trial_records(tmp_path) -> None
 
 
 def test_vfts_export_refuses_to_write_over_its_checkpoint_or_a_file_it_did_not_write(tmp_path, capsys) -> None:
-    from estimator.backends import main as export_main
+    from estimator.deployment.backends import main as export_main
 
     ckpt = tmp_path / "model.pt"
     ckpt.write_bytes(b"PK\x03\x04 a torch checkpoint")
@@ -98,7 +98,7 @@ def test_vfts_export_refuses_to_write_over_its_checkpoint_or_a_file_it_did_not_w
 
 
 def test_looks_like_onnx_tells_a_model_from_other_files(tmp_path) -> None:
-    from estimator.backends import looks_like_onnx
+    from estimator.deployment.backends import looks_like_onnx
 
     (tmp_path / "m.onnx").write_bytes(b"\x08\x08\x12\x07pytorch")  # ir_version 8, then producer_name
     (tmp_path / "t.pt").write_bytes(b"PK\x03\x04")
@@ -121,9 +121,9 @@ def _dataset(root: Path, n: int = 4, sessions: tuple[str, ...] = ("test/s0",)) -
 
 
 def test_vfts_train_refuses_an_earlier_runs_output_dir_without_overwrite(tmp_path, capsys) -> None:
-    from estimator.config import TrainConfig
-    from estimator.train import main as train_main
-    from estimator.trainer import check_inputs
+    from estimator.training.config import TrainConfig
+    from estimator.cli.train import main as train_main
+    from estimator.training.trainer import check_inputs
 
     _dataset(tmp_path / "data", sessions=("train/s0", "train/s1", "val/s0"))
     run = tmp_path / "run"
@@ -142,9 +142,9 @@ def test_vfts_train_refuses_an_earlier_runs_output_dir_without_overwrite(tmp_pat
 
 # ------------------------------------------------------------------------------ hangs (configs)
 def test_a_yaml_alias_bomb_is_refused_at_once_by_every_config_loader(tmp_path, capsys) -> None:
-    from estimator.config import load_config
+    from estimator.training.config import load_config
     from robot_io.sim.scene import SceneConfig
-    from skills.trials import TrialsConfig
+    from skills.harness.trials import TrialsConfig
 
     bomb = tmp_path / "bomb.yaml"
     bomb.write_text(ALIAS_BOMB)
@@ -156,7 +156,7 @@ def test_a_yaml_alias_bomb_is_refused_at_once_by_every_config_loader(tmp_path, c
         assert str(bomb) in str(info.value) and len(str(info.value)) < 300
     err = _run_tasks(capsys, "--config", str(bomb))
     assert expected in err and str(bomb) in err
-    from estimator.train import main as train_main
+    from estimator.cli.train import main as train_main
 
     assert expected in _one_line_exit_2(train_main, capsys, "--config", str(bomb))
     assert time.perf_counter() - started < 5.0
@@ -177,7 +177,7 @@ def test_deep_or_self_referring_yaml_is_one_line_naming_the_file(tmp_path) -> No
 
 
 def test_a_long_value_is_shortened_in_the_message(tmp_path) -> None:
-    from skills.trials import TrialsConfig
+    from skills.harness.trials import TrialsConfig
 
     big = tmp_path / "big.yaml"
     big.write_text("seed: [" + ", ".join(["1"] * 50000) + "]\n")
@@ -188,7 +188,7 @@ def test_a_long_value_is_shortened_in_the_message(tmp_path) -> None:
 
 
 def test_a_folder_given_as_a_config_is_named_as_a_folder(tmp_path, capsys) -> None:
-    from estimator.train import main as train_main
+    from estimator.cli.train import main as train_main
 
     assert "is a folder, not a file" in _one_line_exit_2(train_main, capsys, "--config", str(tmp_path))
     assert f"{tmp_path}' is not a file" in _run_tasks(capsys, "--config", str(tmp_path))
@@ -209,7 +209,7 @@ def test_run_tasks_refuses_what_it_cannot_meaningfully_run(argv, message, capsys
 
 
 def test_the_latency_the_skills_are_being_made_to_work_at_is_accepted() -> None:
-    from skills.trials import MAX_LATENCY_FRAMES, TrialsConfig, TrialSettings
+    from skills.harness.trials import MAX_LATENCY_FRAMES, TrialsConfig, TrialSettings
 
     assert MAX_LATENCY_FRAMES >= 12
     for frames in (4, 8, 12, MAX_LATENCY_FRAMES):
@@ -225,8 +225,8 @@ def test_an_identical_repeat_loses_nothing_and_is_accepted() -> None:
 
 
 def test_a_dataset_root_given_twice_is_refused(tmp_path, capsys) -> None:
-    from estimator.evaluate import main as eval_main
-    from estimator.index import scan_dataset
+    from estimator.evaluation.evaluate import main as eval_main
+    from estimator.data.index import scan_dataset
 
     _dataset(tmp_path / "d")
     (tmp_path / "link").symlink_to(tmp_path / "d")
@@ -245,10 +245,10 @@ def test_a_dataset_root_given_twice_is_refused(tmp_path, capsys) -> None:
 def test_a_bad_ft_file_is_named_with_its_reason_and_a_huge_frame_is_reported(tmp_path) -> None:
     import torch
 
-    from estimator.checkpoint import CheckpointMeta, library_version, save_checkpoint
-    from estimator.evaluate import evaluate_checkpoint
-    from estimator.model import VFTSNet
-    from estimator.preprocess import PreprocessConfig
+    from estimator.model.checkpoint import CheckpointMeta, library_version, save_checkpoint
+    from estimator.evaluation.evaluate import evaluate_checkpoint
+    from estimator.model.net import VFTSNet
+    from estimator.model.preprocess import PreprocessConfig
 
     samples = _dataset(tmp_path / "d", n=5)
     np.save(samples[1][1], np.zeros(3))  # wrong shape
@@ -277,7 +277,7 @@ SCRIPTS = sorted(p for d in ("examples", "benchmarks") for p in (ROOT / d).glob(
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_every_script_answers_an_unknown_option_in_one_line_with_status_2(script, capsys, monkeypatch) -> None:
-    from robot_io.cli import run_script
+    from robot_io.util.cli import run_script
 
     spec = importlib.util.spec_from_file_location(f"_script_{script.stem}", script)
     module = importlib.util.module_from_spec(spec)
@@ -306,7 +306,7 @@ def test_the_examples_that_gave_tracebacks_answer_in_one_line(argv, message) -> 
 
 
 def test_vfts_record_answers_ctrl_c_during_start_up_in_one_line(tmp_path, capsys, monkeypatch) -> None:
-    import estimator.record_cli as record_cli
+    import estimator.cli.record as record_cli
 
     def interrupted(args):  # Ctrl-C while the robot opens
         raise KeyboardInterrupt

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from robot_io.cli import EXIT_USAGE, OneLineParser, one_line
+from robot_io.util.cli import EXIT_USAGE, OneLineParser, one_line
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -17,10 +17,10 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.mark.parametrize(
     "module, argv, prog, says",
     [
-        ("estimator.train", [], "vfts-train", "the following arguments are required: --config"),
-        ("estimator.evaluate", ["--checkpoint"], "vfts-eval", "argument --checkpoint: expected one argument"),
-        ("estimator.backends", ["ck.pt"], "vfts-export", "the following arguments are required: out"),
-        ("estimator.synth_cli", ["--out", "x", "--bogus"], "vfts-synth", "unrecognized arguments: --bogus"),
+        ("estimator.cli.train", [], "vfts-train", "the following arguments are required: --config"),
+        ("estimator.evaluation.evaluate", ["--checkpoint"], "vfts-eval", "argument --checkpoint: expected one argument"),
+        ("estimator.deployment.backends", ["ck.pt"], "vfts-export", "the following arguments are required: out"),
+        ("estimator.cli.synth", ["--out", "x", "--bogus"], "vfts-synth", "unrecognized arguments: --bogus"),
     ],
 )
 def test_each_console_script_answers_an_argument_mistake_in_one_line(module, argv, prog, says, capsys) -> None:
@@ -33,11 +33,11 @@ def test_each_console_script_answers_an_argument_mistake_in_one_line(module, arg
 
 
 def test_run_tasks_answers_a_wrong_type_in_one_line(capsys) -> None:
-    mod = runpy.run_path(str(ROOT / "examples" / "run_tasks.py"))
+    mod = runpy.run_module("skills.cli.tasks")
     with pytest.raises(SystemExit) as exit_:
         mod["main"](["--trials", "x"])
     assert exit_.value.code == EXIT_USAGE
-    assert capsys.readouterr().err == "run_tasks: argument --trials: invalid int value: 'x'\n"
+    assert capsys.readouterr().err == "vfts-tasks: argument --trials: invalid int value: 'x'\n"
 
 
 def test_help_is_still_the_usage(capsys) -> None:

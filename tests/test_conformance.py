@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from robot_io import MockStretch
-from robot_io.conformance import CHECKS, ConformanceError, check_limits_and_bad_input, run_conformance
+from robot_io.sim import MockStretch
+from conformance import CHECKS, ConformanceError, check_limits_and_bad_input, run_conformance
 
 
 @pytest.mark.parametrize("check", CHECKS, ids=lambda c: c.__name__)
@@ -40,7 +40,7 @@ def _forwarding():
 
 
 def _faulty():
-    from robot_io.faults import FaultyDriver
+    from skills.harness.faults import FaultyDriver
 
     return FaultyDriver(MockStretch(seed=0, lift=0.95), "driver_error", at=1e9)  # a fault that never comes
 

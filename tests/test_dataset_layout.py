@@ -1,4 +1,4 @@
-"""Tests of estimator.dataset_layout: stems, single files, the writer, and that it needs no torch."""
+"""Tests of estimator.data.layout: stems, single files, the writer, and that it needs no torch."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from estimator.dataset_layout import (EFFORT_NAMES, RobotStateWarning, efforts_from_state, format_stem, parse_stem,
+from estimator.data.layout import (EFFORT_NAMES, RobotStateWarning, efforts_from_state, format_stem, parse_stem,
                                       read_robot_state, write_sample)
 from recording import T0_OLD, image_for, state_for, wrench_for
 
@@ -95,7 +95,7 @@ class NoTorch:
 
 sys.meta_path.insert(0, NoTorch())
 import numpy as np
-from estimator.dataset_layout import load_wrench, parse_stem, read_robot_state, write_sample
+from estimator.data.layout import load_wrench, parse_stem, read_robot_state, write_sample
 
 img, ft, st = write_sample(sys.argv[1], 1663012345.0, np.zeros((8, 8, 3), np.uint8), 1663012345.008,
                            [1, 2, 3, 0.1, 0.2, 0.3], {"lift_effort": 1.5})

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from estimator.checkpoint import load_checkpoint
-from estimator.dataset_layout import write_sample
-from estimator.trainer import weights_digest
+from estimator.model.checkpoint import load_checkpoint
+from estimator.data.layout import write_sample
+from estimator.training.trainer import weights_digest
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -16,7 +16,8 @@ from controllers.delay import delay_limited_speed, stopping_travel
 from controllers.guarded import DEFAULT_SENSOR_LATENCY, bounded_speed
 from controllers.safety import LATE_ESTIMATE, STALE_ESTIMATE
 from controllers.status_history import StatusHistory
-from robot_io import DelayStats, MockStretch, SimSensorConfig, WrenchEstimate
+from robot_io import DelayStats, WrenchEstimate
+from robot_io.sim import MockStretch, SimSensorConfig
 from robot_io.sim.scene import STIFFNESS_MAX
 from skills import grasp_blanket
 

@@ -27,7 +27,7 @@ def test_readme_commands_name_existing_files() -> None:
     scripts = re.findall(r"\.venv/bin/python (examples/\S+\.py|benchmarks/\S+\.py)", text) + re.findall(
         r"`python (benchmarks/\S+\.py)", text
     )
-    assert "examples/run_tasks.py" in scripts and len(scripts) >= 5, scripts  # the main job and the benchmarks
+    assert "vfts-tasks" in scripts and len(scripts) >= 5, scripts  # the main job and the benchmarks
     for script in scripts:
         assert (ROOT / script).is_file(), script
 

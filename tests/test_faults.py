@@ -14,9 +14,10 @@ from controllers import SafetyConfig, SafetyMonitor, StopCondition, guarded_move
 from controllers.plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector
 from controllers.retreat import back_off
 from controllers.safety import BACKOFF_REASONS, SENSOR_FAULTS, StopReason
-from robot_io import DriverError, MockStretch, RunstopError, SimSensorConfig
-from robot_io.faults import FaultySource, inject_driver_fault
-from skills.fault_trials import EXPECTED, FAULTS, phase_windows, run_fault_trial
+from robot_io import DriverError, RunstopError
+from robot_io.sim import MockStretch, SimSensorConfig
+from skills.harness.faults import FaultySource, inject_driver_fault
+from skills.harness.fault_trials import EXPECTED, FAULTS, phase_windows, run_fault_trial
 
 LIMIT_N = 25.0
 

@@ -1,4 +1,4 @@
-"""Tests of estimator.filtering: the wrench Kalman filter, the baselines and FilteredSource."""
+"""Tests of estimator.deployment.filtering: the wrench Kalman filter, the baselines and FilteredSource."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 import scipy.signal
 import scipy.stats
 
-from estimator.filtering import (
+from estimator.deployment.filtering import (
     DEFAULT_MEASUREMENT_STD,
     ButterworthFilter,
     ExponentialSmoother,
@@ -18,7 +18,7 @@ from estimator.filtering import (
     KalmanConfig,
     WrenchKalmanFilter,
 )
-from robot_io import MockStretch
+from robot_io.sim import MockStretch
 from robot_io.wrench import WrenchEstimate
 
 DT = 1.0 / 30.0

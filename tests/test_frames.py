@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from controllers import CompensatedWrench, GravityCompensation, authors_sensor_to_robot, collect_fresh, express, wrench_transform
-from robot_io import MockStretch, SimSensorConfig, StretchKinematics, Tare, WrenchEstimate
+from robot_io import StretchKinematics, Tare, WrenchEstimate
+from robot_io.sim import MockStretch, SimSensorConfig
 from robot_io.kinematics import GripperLoad
 
 KIN = StretchKinematics("RE1")  # the authors' robot: RE1 with the dexterous wrist

@@ -18,7 +18,8 @@ from controllers.guarded import (
     guarded_move,
 )
 from controllers.safety import SafetyConfig, SafetyMonitor
-from robot_io import MockStretch, SimSensorConfig, WrenchEstimate
+from robot_io import WrenchEstimate
+from robot_io.sim import MockStretch, SimSensorConfig
 
 NOISELESS = SimSensorConfig.noiseless()
 VERTICAL_3N = StopCondition(force_axis="z", force_threshold=3.0)
@@ -479,7 +480,7 @@ def test_result_is_a_frozen_record() -> None:
 
 # ------------------------------------------------------------------------------ slow-down
 def _peak_descent(stiffness: float, slow_down=None, seed: int = 0):
-    from robot_io import SceneConfig
+    from robot_io.sim import SceneConfig
 
     robot = MockStretch(seed=seed, sensor=SimSensorConfig.noiseless(), lift=CLOSE_LIFT,
                         scene=SceneConfig(mattress_stiffness=stiffness))

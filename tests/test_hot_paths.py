@@ -17,8 +17,9 @@ import pytest
 from controllers.motion_profile import _braking_distance, braking_distance
 from controllers.vectors import unit
 from controllers.wiping_law import _wiping_step, wiping_step
-from robot_io import InvalidWrenchError, JointState, MockStretch, RobotStatus, StretchKinematics, Tare, WrenchEstimate
-from robot_io import numeric
+from robot_io import InvalidWrenchError, JointState, RobotStatus, StretchKinematics, Tare, WrenchEstimate
+from robot_io.sim import MockStretch
+from robot_io.util import numeric
 from robot_io.wrench import estimate_unchecked, replace_unchecked
 
 
@@ -191,7 +192,7 @@ def test_mock_effort_memo_gives_the_same_readings_as_none() -> None:
 
 
 def test_simulator_boundaries_still_check_their_input() -> None:
-    from robot_io import SimSensorConfig, SimulatedWrenchSensor
+    from robot_io.sim import SimSensorConfig, SimulatedWrenchSensor
     from robot_io.sim.contact import total_wrench, wrench_about
 
     sensor = SimulatedWrenchSensor(lambda: 0.0, SimSensorConfig(), seed=0)

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import torch
 
-from estimator.checkpoint import CheckpointMeta, library_version, load_checkpoint, save_checkpoint
-from estimator.filtering import KalmanConfig, WrenchKalmanFilter
-from estimator.image_check import (
+from estimator.model.checkpoint import CheckpointMeta, library_version, load_checkpoint, save_checkpoint
+from estimator.deployment.filtering import KalmanConfig, WrenchKalmanFilter
+from estimator.model.image_check import (
     IMAGE_COVERED,
     IMAGE_DARK,
     IMAGE_OVEREXPOSED,
@@ -25,10 +25,11 @@ from estimator.image_check import (
     default_check,
     image_stats_of,
 )
-from estimator.live import LiveConfig, VisualWrenchSensor
-from estimator.model import VFTSNet
-from estimator.preprocess import PreprocessConfig
-from robot_io import CameraFrame, MockStretch
+from estimator.deployment.live import LiveConfig, VisualWrenchSensor
+from estimator.model.net import VFTSNet
+from estimator.model.preprocess import PreprocessConfig
+from robot_io import CameraFrame
+from robot_io.sim import MockStretch
 from robot_io.sim.camera import render_gripper_image
 
 def _frames(seeds: range, per_seed: int, salt: int) -> list[np.ndarray]:
@@ -293,8 +294,8 @@ def test_from_checkpoint_wires_the_stats_and_the_check_can_be_turned_off(checkpo
 
 
 def test_image_stats_of_samples_the_raw_training_frames_without_touching_the_global_rngs(tmp_path) -> None:
-    from estimator.dataset_layout import write_sample
-    from estimator.index import scan_dataset
+    from estimator.data.layout import write_sample
+    from estimator.data.index import scan_dataset
 
     views = _frames(range(500, 503), 4, salt=5)
     for k, image in enumerate(views):

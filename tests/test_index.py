@@ -1,12 +1,12 @@
-"""Tests of estimator.index: sessions found at any depth under one or more roots, and the index's wrenches."""
+"""Tests of estimator.data.index: sessions found at any depth under one or more roots, and the index's wrenches."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from estimator.index import scan_dataset, wrench_array
-from estimator.splits import split_by_folder
+from estimator.data.index import scan_dataset, wrench_array
+from estimator.data.splits import split_by_folder
 from recording import T0, record, wrench_for
 
 

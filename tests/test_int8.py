@@ -22,16 +22,16 @@ import pytest
 import torch
 
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, preprocess, save_checkpoint
-from estimator.backends import OnnxBackend, export_onnx, main as export_main
-from estimator.checkpoint import library_version
-from estimator.dataset_layout import write_sample
-from estimator.index import scan_dataset, wrench_array
-from estimator.int8_check import cpu_mismatch, read_check_metadata, write_check_metadata
-from estimator.int8_cpu import MIN_SATURATING_PAIR, Int8Emulator, cpu_features
-from estimator.live import LiveConfig, VisualWrenchSensor
-from estimator.metrics import rmse_force, rmse_torque
-from estimator.preprocess import preprocess_array
-from estimator.quantize import (MIN_CALIBRATION_FRAMES, export_onnx_int8, load_calibration_frames, quantize_onnx,
+from estimator.deployment.backends import OnnxBackend, export_onnx, main as export_main
+from estimator.model.checkpoint import library_version
+from estimator.data.layout import write_sample
+from estimator.data.index import scan_dataset, wrench_array
+from estimator.deployment.int8_check import cpu_mismatch, read_check_metadata, write_check_metadata
+from estimator.deployment.int8_cpu import MIN_SATURATING_PAIR, Int8Emulator, cpu_features
+from estimator.deployment.live import LiveConfig, VisualWrenchSensor
+from estimator.evaluation.metrics import rmse_force, rmse_torque
+from estimator.model.preprocess import preprocess_array
+from estimator.deployment.quantize import (MIN_CALIBRATION_FRAMES, export_onnx_int8, load_calibration_frames, quantize_onnx,
                                 select_calibration_samples)
 from robot_io import CameraFrame
 
@@ -330,7 +330,7 @@ def test_export_refuses_a_graph_onnx_runtime_cannot_load_and_keeps_the_old_file(
     """vfts-export --opset 5 used to say it wrote a model that ONNX Runtime then refused. Now an
     opset the exporter does not write is refused first, and every written graph is loaded with
     ONNX Runtime before it replaces anything: one line, status 2, the old file left as it was."""
-    import estimator.backends as backends
+    import estimator.deployment.backends as backends
 
     out = tmp_path / "model.onnx"
     assert export_main([str(checkpoint), str(out)]) == 0
@@ -473,7 +473,7 @@ def test_the_backend_warns_on_a_cpu_whose_vnni_differs_from_the_checking_one(wei
     import shutil
     import warnings
 
-    from estimator.int8_check import Int8Check
+    from estimator.deployment.int8_check import Int8Check
 
     here = cpu_features()
     other = type(here)(model="Other CPU", machine=here.machine, known=True, avx2=True, avx512_vnni=not here.vnni)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from estimator.live import LiveConfig, VisualWrenchSensor, inference_seconds, simulated_delay
+from estimator.deployment.live import LiveConfig, VisualWrenchSensor, inference_seconds, simulated_delay
 from robot_io import CameraFrame, Tare
 
 

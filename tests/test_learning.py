@@ -25,11 +25,11 @@ import numpy as np
 import pytest
 import torch
 
-from estimator.config import config_from_dict
-from estimator.index import scan_dataset, wrench_array
-from estimator.evaluate import evaluate_checkpoint
-from estimator.synth import SynthConfig, generate_dataset
-from estimator.trainer import train
+from estimator.training.config import config_from_dict
+from estimator.data.index import scan_dataset, wrench_array
+from estimator.evaluation.evaluate import evaluate_checkpoint
+from estimator.synthetic.generate import SynthConfig, generate_dataset
+from estimator.training.trainer import train
 
 #: The paper's crop region at 64 px (the 224 px crop of a 275 px short side, scaled).
 SMALL = {"resize_short": 79, "crop_size": 64, "crop_top": 15}
@@ -82,9 +82,9 @@ def learned_grasp(learned):
     """One grasp trial on the simulated robot reading VFTS-Net (the model above) on the rendered
     frames, Kalman filter on, each estimate delivered one camera frame after its capture:
     (robot, sensor, result, peak true ‖F‖ over the trial in N)."""
-    from estimator.live import LiveConfig, VisualWrenchSensor
+    from estimator.deployment.live import LiveConfig, VisualWrenchSensor
     from skills import grasp_blanket
-    from skills.trials import TrialSettings, make_robot
+    from skills.harness.trials import TrialSettings, make_robot
 
     _, best = learned
     robot = make_robot("grasp", 0, TrialSettings())
@@ -125,10 +125,10 @@ def test_the_table1_model_drives_the_blanket_skills_in_closed_loop(task) -> None
     underestimates the press, so the safety monitor stops the grasp first), trial 0 of each
     blanket task succeeds on learned estimates alone, delivered one camera frame after capture.
     Slow (about a minute per task: a network run per frame);
-    ``examples/run_tasks.py --estimator vfts`` gives the ten-trial figures."""
-    from estimator.checkpoint import load_checkpoint
-    from estimator.live import LiveConfig, VisualWrenchSensor
-    from skills.trials import TrialSettings, run_trial
+    ``vfts-tasks --estimator vfts`` gives the ten-trial figures."""
+    from estimator.model.checkpoint import load_checkpoint
+    from estimator.deployment.live import LiveConfig, VisualWrenchSensor
+    from skills.harness.trials import TrialSettings, run_trial
 
     _, meta = load_checkpoint(TABLE1_CHECKPOINT)
     config = LiveConfig(backend="torch", delivery_delay=1 / 30)

@@ -10,10 +10,11 @@ import torch
 
 import skills
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, preprocess, save_checkpoint
-from estimator.backends import OnnxBackend, TorchBackend, export_onnx, make_backend
-from estimator.checkpoint import library_version
-from estimator.live import LiveConfig, VisualWrenchSensor
-from robot_io import CameraFrame, MockStretch
+from estimator.deployment.backends import OnnxBackend, TorchBackend, export_onnx, make_backend
+from estimator.model.checkpoint import library_version
+from estimator.deployment.live import LiveConfig, VisualWrenchSensor
+from robot_io import CameraFrame
+from robot_io.sim import MockStretch
 
 
 def _net(seed: int = 0) -> VFTSNet:

@@ -1,4 +1,4 @@
-"""Tests of estimator.metrics, estimator.config, the loss, the sampler and the Effort Baseline MLP."""
+"""Tests of estimator.evaluation.metrics, estimator.training.config, the loss, the sampler and the Effort Baseline MLP."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from estimator.config import (
+from estimator.training.config import (
     AUTHORS_LOSS_WEIGHT_C,
     CONFIG_DIR,
     TrainConfig,
@@ -18,9 +18,9 @@ from estimator.config import (
     parse_override,
     shipped_config,
 )
-from estimator.augment import TrainAugment
-from estimator.effort_baseline import EFFORT_KEYS, EffortMLP, load_effort_checkpoint, save_effort_checkpoint
-from estimator.metrics import (
+from estimator.data.augment import TrainAugment
+from estimator.model.effort_baseline import EFFORT_KEYS, EffortMLP, load_effort_checkpoint, save_effort_checkpoint
+from estimator.evaluation.metrics import (
     constant_predictions,
     evaluate_arrays,
     mae_per_axis,
@@ -34,8 +34,8 @@ from estimator.metrics import (
     rmse_torque_axes,
     zero_guesser,
 )
-from estimator.loaders import EpochBatchSampler
-from estimator.loss import loss_weight_c, wrench_loss
+from estimator.data.loaders import EpochBatchSampler
+from estimator.training.loss import loss_weight_c, wrench_loss
 
 TRUE = np.array([[3.0, 4.0, 0.0, 0.0, 0.0, 0.0],
                  [0.0, 0.0, 0.0, 1.0, 2.0, 2.0]])
@@ -221,7 +221,7 @@ def test_shipped_configs_reproduce_the_paper():
     assert pneu.loss_weight_c == AUTHORS_LOSS_WEIGHT_C["pneumatic"] == 9.293692060212717
     assert tendon.dropout == 0.0 and pneu.dropout == 0.25
     # the crop follows the gripper: left 59 (tendon) or 84 (pneumatic) in the 275x366 resized frame
-    from estimator.preprocess import crop_box
+    from estimator.model.preprocess import crop_box
 
     assert tendon.preprocess_config().gripper == "tendon" and pneu.preprocess_config().gripper == "pneumatic"
     assert 59 in crop_box(480, 640, tendon.preprocess_config()) and 84 in crop_box(480, 640, pneu.preprocess_config())

@@ -1,4 +1,4 @@
-"""Tests of estimator.resnet, estimator.model and estimator.checkpoint."""
+"""Tests of estimator.model.resnet, estimator.model.net and estimator.model.checkpoint."""
 
 from __future__ import annotations
 
@@ -9,16 +9,16 @@ from pathlib import Path
 import pytest
 import torch
 
-from estimator.checkpoint import (
+from estimator.model.checkpoint import (
     CheckpointMeta,
     library_version,
     load_checkpoint,
     load_optimizer_state,
     save_checkpoint,
 )
-from estimator.model import VFTSNet, load_state_dict_compat
-from estimator.preprocess import PreprocessConfig
-from estimator.resnet import load_torchvision_resnet18, resnet18
+from estimator.model.net import VFTSNet, load_state_dict_compat
+from estimator.model.preprocess import PreprocessConfig
+from estimator.model.resnet import load_torchvision_resnet18, resnet18
 
 BN_SUFFIXES = ("weight", "bias", "running_mean", "running_var", "num_batches_tracked")
 
@@ -313,7 +313,7 @@ def test_a_checkpoint_with_non_finite_weights_is_refused_at_load_naming_the_tens
 def test_non_finite_weights_are_refused_in_the_imagenet_file_and_the_effort_baseline(tmp_path: Path) -> None:
     """The same check guards every file of weights: the ImageNet backbone file (``pretrained``)
     and the Effort Baseline's checkpoint, each naming the tensor and the count."""
-    from estimator.effort_baseline import EffortMLP, load_effort_checkpoint, save_effort_checkpoint
+    from estimator.model.effort_baseline import EffortMLP, load_effort_checkpoint, save_effort_checkpoint
 
     tv = resnet18().state_dict()
     tv["layer2.0.bn1.weight"] = tv["layer2.0.bn1.weight"].clone()

@@ -1,4 +1,4 @@
-"""Tests of estimator.model_kinds: one kind per config model, each saying what it reads and builds."""
+"""Tests of estimator.training.kinds: one kind per config model, each saying what it reads and builds."""
 
 from __future__ import annotations
 
@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 import torch
 
-from estimator.config import MODELS, config_from_dict
-from estimator.dataset_layout import write_sample
-from estimator.effort_baseline import EffortMLP
-from estimator.index import scan_dataset
-from estimator.model import VFTSNet
-from estimator.model_kinds import MODEL_KINDS, EffortBaselineKind, VFTSNetKind, model_kind
+from estimator.training.config import MODELS, config_from_dict
+from estimator.data.layout import write_sample
+from estimator.model.effort_baseline import EffortMLP
+from estimator.data.index import scan_dataset
+from estimator.model.net import VFTSNet
+from estimator.training.kinds import MODEL_KINDS, EffortBaselineKind, VFTSNetKind, model_kind
 
 
 def test_every_config_model_has_a_kind():

@@ -19,7 +19,8 @@ from fake_netft import FakeNetFT
 
 from controllers.guarded import StopCondition, guarded_move
 from controllers.safety import SafetyMonitor
-from robot_io import ForwardingDriver, MockStretch, SimSensorConfig, WrenchSource
+from robot_io import ForwardingDriver, WrenchSource
+from robot_io.sim import MockStretch, SimSensorConfig
 from robot_io.netft import (
     CMD_BIAS,
     CMD_START,
@@ -38,7 +39,7 @@ from robot_io.netft import (
     status_reason,
 )
 from robot_io.netft_scaling import FORCE_UNITS, TORQUE_UNITS, parse_netftapi2
-from robot_io.typed_config import ConfigError
+from robot_io.util.config import ConfigError
 
 WAIT = 5.0  # s: the longest any event wait here may take (they take milliseconds)
 W = np.array([1.5, -2.25, 10.0, 0.125, -0.5, 0.03])

@@ -7,9 +7,9 @@ import pytest
 import torch
 
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, preprocess, save_checkpoint
-from estimator.backends import OnnxBackend, TorchBackend, export_onnx
-from estimator.checkpoint import library_version
-from estimator.onnx_preprocess import crop_first_window, prepend_preprocessing
+from estimator.deployment.backends import OnnxBackend, TorchBackend, export_onnx
+from estimator.model.checkpoint import library_version
+from estimator.deployment.onnx_preprocess import crop_first_window, prepend_preprocessing
 
 ort = pytest.importorskip("onnxruntime", reason="onnxruntime is the optional extra 'onnx'")
 onnx = pytest.importorskip("onnx", reason="the ONNX graph needs the onnx package (extra 'onnx')")

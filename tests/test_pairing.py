@@ -1,4 +1,4 @@
-"""Tests of estimator.pairing: images and F/T files paired per session by timestamp, unpaired files reported."""
+"""Tests of estimator.data.pairing: images and F/T files paired per session by timestamp, unpaired files reported."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from estimator.dataset_layout import format_stem, parse_stem, write_sample
-from estimator.index import scan_dataset
-from estimator.pairing import (BAD_STEM, FT_WITHOUT_IMAGE, FT_WITHOUT_STATE, IMAGE_WITHOUT_FT, MISSING_FOLDER,
+from estimator.data.layout import format_stem, parse_stem, write_sample
+from estimator.data.index import scan_dataset
+from estimator.data.pairing import (BAD_STEM, FT_WITHOUT_IMAGE, FT_WITHOUT_STATE, IMAGE_WITHOUT_FT, MISSING_FOLDER,
                                NO_STATE_FOLDER, STATE_WITHOUT_FT, scan_session)
 from recording import FT_DELAY, PERIOD, T0, T0_OLD, image_for, k_of, record, state_for, wrench_for
 

@@ -1,4 +1,4 @@
-"""Tests of estimator.preprocess (the released model's exact geometry) and estimator.augment."""
+"""Tests of estimator.model.preprocess (the released model's exact geometry) and estimator.data.augment."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from estimator.augment import ColorJitter, adjust_contrast, adjust_saturation, hflip
-from estimator.preprocess import (
+from estimator.data.augment import ColorJitter, adjust_contrast, adjust_saturation, hflip
+from estimator.model.preprocess import (
     PreprocessConfig,
     crop_box,
     preprocess,

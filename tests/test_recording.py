@@ -1,4 +1,4 @@
-"""Recording sessions in the authors' layout (estimator.recording, vfts-record) on the simulated
+"""Recording sessions in the authors' layout (estimator.data.recording, vfts-record) on the simulated
 Stretch: the layout the dataset reader pairs, crash safety, skipped readings, errors, and a
 recorded session training through vfts-train unchanged."""
 
@@ -12,11 +12,12 @@ import cv2
 import numpy as np
 import pytest
 
-from estimator.dataset_layout import parse_stem, read_robot_state
-from estimator.index import scan_dataset, wrench_array
-from estimator.record_cli import main as record_main
-from estimator.recording import LEVEL_POSE, RecorderConfig, RecordingError, SessionRecorder, next_session_dir
-from robot_io import MockStretch, WrenchEstimate
+from estimator.data.layout import parse_stem, read_robot_state
+from estimator.data.index import scan_dataset, wrench_array
+from estimator.cli.record import main as record_main
+from estimator.data.recording import LEVEL_POSE, RecorderConfig, RecordingError, SessionRecorder, next_session_dir
+from robot_io import WrenchEstimate
+from robot_io.sim import MockStretch
 from robot_io.sim.ft_sensor import SimForceTorqueSensor
 from controllers.press_cycle import PressCycle
 from fake_stretch import fake  # noqa: F401 - a fixture
@@ -65,18 +66,18 @@ def test_a_mock_sessions_robot_state_has_stretch_bodys_signs(tmp_path, monkeypat
     """The recorded lift and arm efforts are stretch_body's motor force in N (up to 0.3.4): the
     gripper pressing down on the bed gives a negative lift effort, about minus the contact's
     vertical force (the feed-forward carries the arm's weight), as a real Stretch's recording does."""
-    import estimator.recording
+    import estimator.data.recording
 
     robot, labels, rec = _recorder(tmp_path, samples=120)
     contact_z: list[float] = []  # base-frame vertical contact force at each written sample (N)
-    real_state_record = estimator.recording.state_record
+    real_state_record = estimator.data.recording.state_record
 
     def spy(status, constants=None):  # type: ignore[no-untyped-def]
         r = robot.kinematics.sensor_to_base(status)
         contact_z.append(float((r @ robot.true_contact_wrench()[:3])[2]))
         return real_state_record(status, constants)
 
-    monkeypatch.setattr(estimator.recording, "state_record", spy)
+    monkeypatch.setattr(estimator.data.recording, "state_record", spy)
     summary = rec.record_session(step=PressCycle(robot).step)
     lift = np.array([read_robot_state(p)["lift_effort"] for p in sorted((summary.path / "robot_state").iterdir())])
     fz = np.array(contact_z)
@@ -113,7 +114,7 @@ def test_a_recording_killed_mid_session_keeps_every_completed_sample(tmp_path, m
     assert len(scan_dataset([tmp_path], "train").samples) == 12
     assert json.loads((session / "session.json").read_text())["complete"] is False
 
-    import estimator.dataset_layout as layout
+    import estimator.data.layout as layout
 
     real_replace, calls = layout.os.replace, [0]
 
@@ -202,7 +203,7 @@ def test_vfts_record_writes_sessions_and_answers_mistakes_in_one_line(tmp_path, 
 
 
 def test_a_recorded_mock_session_trains_through_vfts_train_unchanged(tmp_path, capsys) -> None:
-    from estimator.train import main as train_main
+    from estimator.cli.train import main as train_main
 
     root = tmp_path / "data"
     assert record_main(["--root", str(root), "--sessions", "2", "--samples", "12"]) == 0
@@ -225,7 +226,7 @@ def test_recording_from_a_real_robot_without_its_camera_is_one_line(tmp_path, ca
 def test_the_robot_state_takes_the_drivers_authors_efforts_when_it_gives_them() -> None:
     """A real Stretch's driver gives the six efforts as the authors recorded them (lift and arm in
     N the stretch_body <= 0.3.4 way); the recorder writes those, not its own model's."""
-    from estimator.dataset_layout import state_record
+    from estimator.data.layout import state_record
 
     status = MockStretch(seed=0).get_status()
     own = state_record(status)
@@ -242,10 +243,10 @@ def test_vfts_record_on_the_fake_stretch_with_the_netft_and_the_usb_camera(fake,
     """``vfts-record --robot stretch`` end to end: the stretch_body driver over the fake stretch_body,
     the USB camera on a fake device showing the simulated gripper, the Net F/T a fake box streaming
     the simulation's wrench, all in lockstep with the simulated clock (tests/lockstep.py)."""
-    import estimator.recording
+    import estimator.data.recording
     from fake_netft import FakeNetFT
     from lockstep import Lockstep
-    from estimator.dataset_layout import load_wrench
+    from estimator.data.layout import load_wrench
     from robot_io.specs import effort_to_joint_force
     from robot_io.stretch import LegacyForceModel, legacy_force_n
 
@@ -258,13 +259,13 @@ def test_vfts_record_on_the_fake_stretch_with_the_netft_and_the_usb_camera(fake,
         return felt[-1][1]
 
     states: list[tuple[object, dict]] = []  # (status, state record) of every sample written
-    real_state_record = estimator.recording.state_record
+    real_state_record = estimator.data.recording.state_record
 
     def spy(status, constants=None):  # type: ignore[no-untyped-def]
         states.append((status, real_state_record(status, constants)))
         return states[-1][1]
 
-    monkeypatch.setattr(estimator.recording, "state_record", spy)
+    monkeypatch.setattr(estimator.data.recording, "state_record", spy)
     root = tmp_path / "data"
     with FakeNetFT(wrench=wrench, rate_hz=None, seed=0) as srv:
         lock = Lockstep(sim, srv)

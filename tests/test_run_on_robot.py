@@ -1,6 +1,6 @@
 """Trials on a real robot: the skills on StretchBodyDriver over the fake stretch_body, the
 skill's own verdict in the record and the summary, the wipe plan file, and
-``run_tasks.py --robot stretch``: its refusals and runs end to end with the Net F/T (a fake
+``vfts-tasks --robot stretch``: its refusals and runs end to end with the Net F/T (a fake
 box on 127.0.0.1) and with the live visual sensor (an untrained VFTS-Net on the USB camera's
 fake device) as the wrench source, in lockstep with the simulated clock (tests/lockstep.py).
 """
@@ -20,13 +20,13 @@ from fake_stretch import driver_around, fake, started_robot  # noqa: F401 - fake
 from lockstep import Lockstep
 
 from robot_io.sim import judge, plan_wipe
-from robot_io.wipe_plan import WipePlan
+from skills.wipe_plan import WipePlan
 from skills.result import SkillResult
-from skills.robot_trials import run_robot_trial
-from skills.trials import VERDICT_SKILL, TrialSettings, format_summary, make_robot, run_trial, summarize
+from skills.harness.robot_trials import run_robot_trial
+from skills.harness.trials import VERDICT_SKILL, TrialSettings, format_summary, make_robot, run_trial, summarize
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "examples" / "run_tasks.py"
+SCRIPT = ROOT / "examples" / "vfts-tasks"
 
 
 def _record_line(rec: dict) -> dict:
@@ -146,7 +146,7 @@ def test_simulated_records_say_the_world_judged_them() -> None:
 
 # ------------------------------------------------------------------------------ the command line
 def _cli(argv: list[str], monkeypatch) -> int:
-    monkeypatch.setattr(sys, "argv", ["run_tasks.py", *argv])
+    monkeypatch.setattr(sys, "argv", ["vfts-tasks", *argv])
     with pytest.raises(SystemExit) as done:
         runpy.run_path(str(SCRIPT), run_name="__main__")
     return int(done.value.code)
@@ -155,7 +155,7 @@ def _cli(argv: list[str], monkeypatch) -> int:
 def _refused(argv: list[str], monkeypatch, capsys) -> str:
     assert _cli(argv, monkeypatch) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("run_tasks: "), err
+    assert err.count("\n") == 1 and err.startswith("vfts-tasks: "), err
     return err
 
 
@@ -244,7 +244,7 @@ def test_run_tasks_on_the_fake_stretch_with_the_live_visual_sensor(fake, monkeyp
     import torch
 
     from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
-    from estimator.checkpoint import library_version
+    from estimator.model.checkpoint import library_version
 
     torch.manual_seed(0)
     ckpt = tmp_path / "tiny.pt"

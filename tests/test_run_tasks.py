@@ -14,19 +14,19 @@ from pathlib import Path
 import pytest
 import yaml
 
-from skills.trials import TASKS, TrialSettings, format_summary, run_trial, summarize
+from skills.harness.trials import TASKS, TrialSettings, format_summary, run_trial, summarize
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "examples" / "run_tasks.py"
+SCRIPT = ["-m", "skills.cli.tasks"]
 #: Grasp trials of the kill tests: about 0.13 s each, so a run lasts a few seconds to kill it in.
 KILL_TRIALS = 20
 KILL_ARGS = ["--tasks", "grasp", "--trials", str(KILL_TRIALS), "--seed", "3"]
 
 
 def _run(argv: list[str], monkeypatch) -> None:
-    monkeypatch.setattr(sys, "argv", ["run_tasks.py", *argv])
+    monkeypatch.setattr(sys, "argv", ["vfts-tasks", *argv])
     with pytest.raises(SystemExit) as done:
-        runpy.run_path(str(ROOT / "examples" / "run_tasks.py"), run_name="__main__")
+        runpy.run_module("skills.cli.tasks", run_name="__main__", alter_sys=True)
     assert done.value.code == 0
 
 
@@ -106,30 +106,30 @@ def test_summary_counts_the_skills_wrong_verdicts() -> None:
 
 
 def test_bad_arguments_are_refused(monkeypatch, capsys) -> None:
-    monkeypatch.setattr(sys, "argv", ["run_tasks.py", "--tasks", "grasp,juggle"])
+    monkeypatch.setattr(sys, "argv", ["vfts-tasks", "--tasks", "grasp,juggle"])
     with pytest.raises(SystemExit) as done:
-        runpy.run_path(str(ROOT / "examples" / "run_tasks.py"), run_name="__main__")
+        runpy.run_module("skills.cli.tasks", run_name="__main__", alter_sys=True)
     assert done.value.code == 2
     assert "unknown task(s) juggle" in capsys.readouterr().err
 
 
 def _one_line_error(capsys) -> str:
-    """The stderr of a refused run: exactly one line, ``run_tasks: ...``, no traceback."""
+    """The stderr of a refused run: exactly one line, ``vfts-tasks: ...``, no traceback."""
     err = capsys.readouterr().err
-    assert err.startswith("run_tasks: ") and err.endswith("\n") and err.count("\n") == 1, err
+    assert err.startswith("vfts-tasks: ") and err.endswith("\n") and err.count("\n") == 1, err
     assert "Traceback" not in err and "usage:" not in err
     return err
 
 
 def _refused(argv, capsys) -> str:
-    ns = runpy.run_path(str(SCRIPT))
+    ns = runpy.run_module("skills.cli.tasks")
     with pytest.raises(SystemExit) as done:
         ns["parse_args"](argv)
     assert done.value.code == 2
     return _one_line_error(capsys)
 
 
-# the config's own checks (skills.trials.TrialsConfig), its fields named as the options
+# the config's own checks (skills.harness.trials.TrialsConfig), its fields named as the options
 @pytest.mark.parametrize("argv, message", [
     (["--tasks", ""], "--tasks is empty; choose from grasp, cover, forearm, thigh"),
     (["--tasks", ","], "--tasks is empty"),
@@ -158,10 +158,10 @@ def test_each_argument_mistake_is_one_line_and_exit_status_2(argv, message, caps
 
 def test_a_mistake_from_the_command_line_is_one_line_and_exit_status_2(tmp_path) -> None:
     """As a user runs it: no usage block, no traceback, status 2, nothing logged."""
-    done = subprocess.run([sys.executable, str(SCRIPT), "--tasks", "grasp,grasp", "--log", str(tmp_path / "x.jsonl")],
+    done = subprocess.run([sys.executable, *SCRIPT, "--tasks", "grasp,grasp", "--log", str(tmp_path / "x.jsonl")],
                           cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and done.stdout == ""
-    assert done.stderr == "run_tasks: --tasks names grasp more than once; give each task once\n"
+    assert done.stderr == "vfts-tasks: --tasks names grasp more than once; give each task once\n"
     assert not (tmp_path / "x.jsonl").exists()
 
 
@@ -186,7 +186,7 @@ def test_a_log_in_an_unwritable_folder_or_an_unwritable_log_is_one_line(tmp_path
 
 def test_a_task_named_twice_is_refused_not_run_once(capsys) -> None:
     assert "--tasks names grasp more than once" in _refused(["--tasks", "grasp,grasp, cover"], capsys)
-    ns = runpy.run_path(str(SCRIPT))
+    ns = runpy.run_module("skills.cli.tasks")
     assert ns["parse_args"](["--tasks", " grasp, cover"]).tasks == ["grasp", "cover"]
 
 
@@ -196,7 +196,7 @@ def tiny_checkpoint(tmp_path_factory) -> Path:
     import torch
 
     from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
-    from estimator.checkpoint import library_version
+    from estimator.model.checkpoint import library_version
 
     torch.manual_seed(0)
     ckpt = tmp_path_factory.mktemp("ckpt") / "net.pt"
@@ -218,7 +218,7 @@ def test_a_checkpoint_or_model_that_cannot_be_used_is_one_line_before_any_trial(
     bad.write_bytes(b"not a model")
     ckpt = bad if not extra else tiny_checkpoint
     extra = [a.format(bad=bad) for a in extra]
-    ns = runpy.run_path(str(SCRIPT))
+    ns = runpy.run_module("skills.cli.tasks")
     args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--latency-frames", "1",
                              "--log", str(tmp_path / "x.jsonl"), *extra])
     with pytest.raises(SystemExit) as done:
@@ -230,9 +230,9 @@ def test_a_checkpoint_or_model_that_cannot_be_used_is_one_line_before_any_trial(
 def test_a_vfts_run_logs_and_prints_no_noise_scale_but_its_latency(tiny_checkpoint, tmp_path) -> None:
     """VFTS-Net's error is its own: its config logs the noise scale null (as the record does) and
     reads back as a run of the same settings; the latency it prints and logs is its own."""
-    from skills.trials import TrialsConfig
+    from skills.harness.trials import TrialsConfig
 
-    ns = runpy.run_path(str(SCRIPT))
+    ns = runpy.run_module("skills.cli.tasks")
     args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(tiny_checkpoint), "--latency-frames", "3"])
     logged = ns["logged_config"](args)
     assert logged["noise_scale"] is None and ns["run_fields"](args)["noise_scale"] is None
@@ -256,20 +256,20 @@ def test_vfts_estimator_option(tmp_path, monkeypatch, capsys) -> None:
     import torch
 
     from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, save_checkpoint
-    from estimator.checkpoint import library_version
-    from estimator.live import VisualWrenchSensor
-    from robot_io import MockStretch
+    from estimator.model.checkpoint import library_version
+    from estimator.deployment.live import VisualWrenchSensor
+    from robot_io.sim import MockStretch
 
-    monkeypatch.setattr(sys, "argv", ["run_tasks.py", "--estimator", "vfts"])
+    monkeypatch.setattr(sys, "argv", ["vfts-tasks", "--estimator", "vfts"])
     with pytest.raises(SystemExit):
-        runpy.run_path(str(ROOT / "examples" / "run_tasks.py"), run_name="__main__")
+        runpy.run_module("skills.cli.tasks", run_name="__main__", alter_sys=True)
     assert "--estimator vfts needs --checkpoint" in capsys.readouterr().err
     torch.manual_seed(0)
     ckpt = tmp_path / "net.pt"
     meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
                           target_mean=None, residual_cov=None, library_version=library_version())
     save_checkpoint(ckpt, VFTSNet().eval(), meta)
-    ns = runpy.run_path(str(ROOT / "examples" / "run_tasks.py"))
+    ns = runpy.run_module("skills.cli.tasks")
     args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt)])
     factory = ns["_sensor_factory"](args)
     robot = MockStretch(seed=0)
@@ -327,24 +327,24 @@ def _grasp_summary(out: str) -> tuple[int, int]:
 def uninterrupted(tmp_path_factory) -> dict[tuple[str, int], dict]:
     """The records of an uninterrupted run with the kill tests' settings (a fresh process, as theirs)."""
     log = tmp_path_factory.mktemp("whole") / "tasks.jsonl"
-    done = subprocess.run([sys.executable, str(SCRIPT), *KILL_ARGS, "--log", str(log)], cwd=ROOT,
+    done = subprocess.run([sys.executable, *SCRIPT, *KILL_ARGS, "--log", str(log)], cwd=ROOT,
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr[-2000:]
     return _by_trial(_log_lines(log))
 
 
 def _start_and_wait(log: Path, min_lines: int = 2, timeout: float = 30.0) -> subprocess.Popen:
-    """Start run_tasks.py on ``log``; return once the log has ``min_lines`` complete lines."""
+    """Start vfts-tasks on ``log``; return once the log has ``min_lines`` complete lines."""
     # Ctrl-C reaches the script as it would from a terminal, even when the tests themselves run in
     # the background (where SIGINT is ignored, and Python keeps an ignored SIGINT ignored)
-    proc = subprocess.Popen([sys.executable, str(SCRIPT), *KILL_ARGS, "--log", str(log)], cwd=ROOT,
+    proc = subprocess.Popen([sys.executable, *SCRIPT, *KILL_ARGS, "--log", str(log)], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + timeout
     while not (log.exists() and log.read_bytes().count(b"\n") >= min_lines):
         if proc.poll() is not None:
             out, err = proc.communicate()
-            pytest.fail(f"run_tasks.py exited ({proc.returncode}) before it could be killed:\n{err[-2000:]}")
+            pytest.fail(f"vfts-tasks exited ({proc.returncode}) before it could be killed:\n{err[-2000:]}")
         if time.monotonic() > deadline:
             proc.kill()
             proc.communicate()
@@ -357,7 +357,7 @@ def _resume_and_check(log: Path, uninterrupted: dict) -> None:
     """--resume runs only the missing trials; then the log holds each trial once, as uninterrupted."""
     before = _log_lines(log)
     assert 2 <= len(before) < KILL_TRIALS
-    done = subprocess.run([sys.executable, str(SCRIPT), *KILL_ARGS, "--log", str(log), "--resume"], cwd=ROOT,
+    done = subprocess.run([sys.executable, *SCRIPT, *KILL_ARGS, "--log", str(log), "--resume"], cwd=ROOT,
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr[-2000:]
     assert f"resumed {len(before)} trial(s) from the log; ran {KILL_TRIALS - len(before)}" in done.stdout
@@ -443,7 +443,7 @@ def test_resume_without_a_log_starts_fresh(tmp_path, monkeypatch, capsys) -> Non
 
 
 def test_repair_tail_keeps_a_whole_record_missing_only_its_newline(tmp_path) -> None:
-    from skills.trial_log import repair_tail
+    from skills.harness.trial_log import repair_tail
 
     log = tmp_path / "tasks.jsonl"
     assert repair_tail(log) is None  # no log: nothing to do
@@ -470,7 +470,7 @@ def test_records_from_the_earlier_error_model_are_not_resumed_as_this_one(tmp_pa
     """Logs written before the error was derived from the paper's table (no ``sensor_error``)
     ran the simulated sensor with the rounded figures (0.705, 0.543, ...): another model, so
     --resume runs those trials again; a VFTS-Net record without the field still matches."""
-    from skills.trial_log import settings_match
+    from skills.harness.trial_log import settings_match
 
     log = tmp_path / "tasks.jsonl"
     old = {k: v for k, v in uninterrupted[("grasp", 0)].items() if k not in ("sensor_error", "gripper")}
@@ -513,9 +513,9 @@ def test_a_bad_trials_config_is_one_clear_error(tmp_path, monkeypatch, capsys, t
     cfg = tmp_path / "trials.yaml"
     if text is not None:
         cfg.write_text(text)
-    monkeypatch.setattr(sys, "argv", ["run_tasks.py", "--config", str(cfg), "--log", str(tmp_path / "x.jsonl")])
+    monkeypatch.setattr(sys, "argv", ["vfts-tasks", "--config", str(cfg), "--log", str(tmp_path / "x.jsonl")])
     with pytest.raises(SystemExit) as done:
-        runpy.run_path(str(ROOT / "examples" / "run_tasks.py"), run_name="__main__")
+        runpy.run_module("skills.cli.tasks", run_name="__main__", alter_sys=True)
     assert done.value.code == 2
     err = _one_line_error(capsys)
     assert all(w in err for w in words) and str(cfg) in err and err.count(str(cfg)) == 1, err

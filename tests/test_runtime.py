@@ -16,7 +16,8 @@ from controllers.runtime import (
     wait_for_estimate,
     wait_until_still,
 )
-from robot_io import MockStretch, WrenchEstimate
+from robot_io import WrenchEstimate
+from robot_io.sim import MockStretch
 
 
 class Clock:

@@ -7,7 +7,8 @@ import pytest
 
 from controllers import SafetyConfig, SafetyMonitor
 from controllers.safety import EXCEPTION, FORCE_LIMIT, INVALID_ESTIMATE, JOINT_LIMIT, NO_ESTIMATE, RUNSTOP, STALE_ESTIMATE
-from robot_io import MockStretch, WrenchEstimate
+from robot_io import WrenchEstimate
+from robot_io.sim import MockStretch
 
 
 def _moving_robot() -> MockStretch:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robot_io import MockConfig, MockStretch, SimCameraConfig
+from robot_io.sim import MockConfig, MockStretch, SimCameraConfig
 from robot_io.sim.camera import (
     CAMERA_GRIPPERS,
     ENVIRONMENTS,

@@ -7,15 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from robot_io import (
-    JOINTS,
-    JointLimitError,
-    MockConfig,
-    MockStretch,
-    SceneConfig,
-    SimSensorConfig,
-    UnknownJointError,
-)
+from robot_io import JOINTS, JointLimitError, UnknownJointError
+from robot_io.sim import MockConfig, MockStretch, SceneConfig, SimSensorConfig
 from robot_io.sim.mock import FINGERTIP_RADIUS_M
 from robot_io.specs import EFFORT_CONSTANTS, LIFT_I_FEEDFORWARD_A, STEPPER_I_MAX_A
 

@@ -211,8 +211,8 @@ def test_the_errors_derive_from_the_papers_axis_wise_table() -> None:
     """One copy of the paper's axis-wise figures (VFTS-Net, tendon: Fx 1.221, Fy 0.940, Fz
     2.484 N, Tx 0.134, Ty 0.289, Tz 0.040 N·m; pneumatic 0.440, 0.530, 1.219, 0.055, 0.067,
     0.019); the defaults are those figures, the Kalman filter's and the live sensor's too."""
-    from estimator.filtering import DEFAULT_MEASUREMENT_STD
-    from estimator.live import PAPER_LEVEL_COV
+    from estimator.deployment.filtering import DEFAULT_MEASUREMENT_STD
+    from estimator.deployment.live import PAPER_LEVEL_COV
     from robot_io import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
 
     assert PAPER_AXIS_RMSE["tendon"] == (1.221, 0.940, 2.484, 0.134, 0.289, 0.040)

@@ -8,7 +8,8 @@ import pytest
 
 import skills
 from controllers import SafetyConfig
-from robot_io import ForwardingDriver, MockStretch, SceneConfig, SimSensorConfig
+from robot_io import ForwardingDriver
+from robot_io.sim import MockStretch, SceneConfig, SimSensorConfig
 from robot_io.sim import ForceWatch, judge_cover, judge_grasp
 
 
@@ -295,7 +296,7 @@ def test_a_sensor_too_noisy_for_the_skill_is_refused_before_anything_moves() -> 
     """At 3.5 times the paper's error the force noise at rest is about 10 N: three times that
     reaches the 25 N limit from any working force, and the monitor would stop the skill on
     noise alone. Each skill says so before it moves; at the paper's error none refuses."""
-    from skills.trials import TASKS, prepare, run_task
+    from skills.harness.trials import TASKS, prepare, run_task
 
     for task in TASKS[:3]:
         robot = MockStretch(seed=0, sensor=SimSensorConfig().scaled(3.5))
@@ -332,7 +333,7 @@ def test_grasp_on_a_soft_mattress_met_slowly_confirms_after_going_on_down() -> N
 
     import numpy as np
 
-    from skills.trials import trial_seed
+    from skills.harness.trials import trial_seed
 
     ns = runpy.run_path(str(Path(__file__).resolve().parents[1] / "benchmarks" / "bench_scenes.py"))
     seed = trial_seed(1, "grasp", 8)
@@ -344,11 +345,11 @@ def test_grasp_on_a_soft_mattress_met_slowly_confirms_after_going_on_down() -> N
 
 
 def test_a_noisy_estimate_grasps_at_twice_the_papers_error() -> None:
-    """At twice the paper's error trial 2 of seed 0 (examples/run_tasks.py --noise-scale 2)
+    """At twice the paper's error trial 2 of seed 0 (vfts-tasks --noise-scale 2)
     once confirmed 3.3 N in the air after pressing for a second look and closed on nothing. With
     one look per stop, 3.5 s long at that noise, and the slow descent after each false stop,
     it grasps."""
-    from skills.trials import TrialSettings, run_trial
+    from skills.harness.trials import TrialSettings, run_trial
 
     res = run_trial("grasp", 2, TrialSettings(noise_scale=2.0))["result"]
     assert res["success"], (res["reason"], res["metrics"])

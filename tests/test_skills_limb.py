@@ -11,9 +11,10 @@ import pytest
 
 import skills
 from controllers import SafetyConfig
-from robot_io import ForwardingDriver, MockConfig, MockStretch
+from robot_io import ForwardingDriver
+from robot_io.sim import MockConfig, MockStretch
 from robot_io.sim import ForceWatch, judge_clean, plan_wipe
-from skills.trials import prepare
+from skills.harness.trials import prepare
 
 
 def _clean(robot: MockStretch, limb: str = "forearm", **kwargs):  # type: ignore[no-untyped-def]
@@ -48,7 +49,7 @@ def test_clean_limb_fails_safe() -> None:
     assert not res.success and res.reason == "stale_estimate"
     # a 7.5 N contact force overshoots an 8 N limit on the approach: the cloth is lifted off
     # (noiseless: with noise the skill refuses first, 0.5 N of room under the limit being too little)
-    from robot_io import SimSensorConfig
+    from robot_io.sim import SimSensorConfig
 
     robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
     limit, _ = _clean(robot, contact_force=7.5, safety=SafetyConfig(force_limit=8.0))
@@ -107,7 +108,7 @@ def test_wipe_plans_are_checked() -> None:
 def test_the_same_run_on_another_driver_class() -> None:
     """One code path: on a driver that only forwards to the simulated Stretch the skill does
     exactly what it does on the MockStretch itself, success and every figure."""
-    from skills.trials import TrialSettings, make_robot, run_skill
+    from skills.harness.trials import TrialSettings, make_robot, run_skill
 
     direct = make_robot("forearm", 0, TrialSettings())
     inner = make_robot("forearm", 0, TrialSettings())
@@ -121,7 +122,7 @@ def test_a_plan_from_a_jogged_pose() -> None:
     """A user jogs the cloth 5 cm above the forearm's elbow end and names the direction: the
     plan starts on the limb's top below it. At 0.58 of the paper's error this single line
     wipes part of the marker on a driver that knows nothing of the world."""
-    from robot_io import SimSensorConfig
+    from robot_io.sim import SimSensorConfig
 
     inner = MockStretch(seed=0, config=MockConfig(holding_cloth=True), sensor=SimSensorConfig().scaled(1 / math.sqrt(3)))
     robot = ForwardingDriver(inner)
@@ -143,7 +144,7 @@ def test_a_tapered_limb_gets_the_strips_its_thick_end_needs() -> None:
     the mean radius it got one strip fewer and cleaned 95.8 % (seed 0)."""
     from dataclasses import replace
 
-    from robot_io import SimSensorConfig
+    from robot_io.sim import SimSensorConfig
     from robot_io.sim.plans import strip_count
 
     scene = MockStretch(seed=0).scene
@@ -161,7 +162,7 @@ def test_a_tapered_limb_gets_the_strips_its_thick_end_needs() -> None:
 def _wide_limb_scene(bed_height: float, scale: float, skin: float):  # type: ignore[no-untyped-def]
     from dataclasses import replace
 
-    from robot_io import SceneConfig
+    from robot_io.sim import SceneConfig
 
     base = SceneConfig()
     limbs = tuple(replace(l, radius_start=l.radius_start * scale, radius_end=l.radius_end * scale) for l in base.limbs)
@@ -172,7 +173,7 @@ def test_a_limb_out_of_the_lifts_reach_is_refused_before_moving_across() -> None
     """A thigh 1.4 times the default on a 0.75 m bed: the cloth even 1.5 cm over its top needs
     more lift than the Stretch's 1.1 m. Moving across anyway ran the cloth into the thigh at
     34 N (``benchmarks/bench_scenes.py``, seed 1); the skill says so instead."""
-    from robot_io import SimSensorConfig
+    from robot_io.sim import SimSensorConfig
 
     robot = MockStretch(seed=0, scene=_wide_limb_scene(0.75, 1.4, 1500.0), sensor=SimSensorConfig.noiseless())
     watch = ForceWatch().attach(robot)  # the largest true contact force (N)
@@ -188,7 +189,7 @@ def test_a_stiff_limb_is_approached_under_the_force_limit() -> None:
     times the travel past the touch. At 1.5 cm/s, at the paper's error, seeds 0 and 1 of this
     forearm ended on the force limit (peak true force 23.7 and 26.0 N); the limb settings
     approach at 0.75 cm/s: 15.2 and 14.9 N, both cleaned."""
-    from robot_io import SimSensorConfig
+    from robot_io.sim import SimSensorConfig
 
     for seed in (0, 1):
         robot = MockStretch(seed=seed, scene=_wide_limb_scene(0.60, 1.2, 3800.0), sensor=SimSensorConfig())
@@ -204,7 +205,7 @@ def test_a_limb_beyond_the_arms_travel_is_refused_not_a_driver_error() -> None:
     before it moves across, and a start within 1 cm of the limit is wiped from the limit."""
     from dataclasses import replace
 
-    from robot_io import SceneConfig, SimSensorConfig
+    from robot_io.sim import SceneConfig, SimSensorConfig
 
     base = SceneConfig()
     limbs = tuple(replace(l, start=(l.start[0], l.start[1] - 0.2), end=(l.end[0], l.end[1] - 0.2))
@@ -222,7 +223,7 @@ def test_a_line_start_just_past_the_arms_limit_is_wiped_from_the_limit() -> None
     import runpy
     from pathlib import Path
 
-    from skills.trials import TrialSettings, trial_seed
+    from skills.harness.trials import TrialSettings, trial_seed
 
     ns = runpy.run_path(str(Path(__file__).resolve().parents[1] / "benchmarks" / "bench_scenes.py"))
     seed = trial_seed(3, "thigh", 0)

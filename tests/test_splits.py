@@ -1,11 +1,11 @@
-"""Tests of estimator.splits: whole sessions apart, the test split kept out of every choice."""
+"""Tests of estimator.data.splits: whole sessions apart, the test split kept out of every choice."""
 
 from __future__ import annotations
 
 import pytest
 
-from estimator.index import scan_dataset
-from estimator.splits import split_by_folder, split_by_session
+from estimator.data.index import scan_dataset
+from estimator.data.splits import split_by_folder, split_by_session
 from recording import T0, record
 
 

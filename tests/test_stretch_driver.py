@@ -13,8 +13,9 @@ from pathlib import Path
 import pytest
 
 import skills
-from robot_io import DriverError, MockConfig, MockStretch, RobotConnectionError
-from robot_io.conformance import CHECKS, run_conformance
+from robot_io import DriverError, RobotConnectionError
+from robot_io.sim import MockConfig, MockStretch
+from conformance import CHECKS, run_conformance
 from robot_io.sim import judge_cover, judge_grasp
 from robot_io.stretch import (
     LegacyForceModel,
@@ -24,7 +25,7 @@ from robot_io.stretch import (
     fleet_directory,
     legacy_force_n,
 )
-from skills.trials import TrialSettings, make_robot, run_skill
+from skills.harness.trials import TrialSettings, make_robot, run_skill
 from robot_io.sim import judge
 
 from fake_stretch import FAKE, SimClock, driver_around, fake, started_robot  # noqa: F401 - fake is a fixture

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from estimator.dataset_layout import read_robot_state
-from estimator.index import scan_dataset
-from estimator.splits import split_by_folder
-from estimator.synth import SynthConfig, generate_dataset
-from estimator.synth_cli import main
+from estimator.data.layout import read_robot_state
+from estimator.data.index import scan_dataset
+from estimator.data.splits import split_by_folder
+from estimator.synthetic.generate import SynthConfig, generate_dataset
+from estimator.cli.synth import main
 from robot_io.sim.camera import ENVIRONMENTS
 
 TRAIN, TEST = ENVIRONMENTS[0], ENVIRONMENTS[-1]
@@ -137,8 +137,8 @@ def test_the_cli_answers_a_mistake_in_one_line_before_writing_anything(tmp_path,
 
 
 def test_a_press_past_the_guard_backs_off_and_abandons_the_episode(tmp_path) -> None:
-    from estimator.synth import SplitReport, _Session, _TooHard
-    from robot_io import MockStretch
+    from estimator.synthetic.generate import SplitReport, _Session, _TooHard
+    from robot_io.sim import MockStretch
 
     robot = MockStretch(seed=0)
     session = _Session(tmp_path / "s", robot, 1.7e9, 30.0, 25.0, 95, SplitReport("train"), None)
@@ -173,7 +173,7 @@ def test_the_wipe_episode_presses_a_held_cloth_on_a_limb_and_slides_along_it(tmp
 def test_rooms_per_session_shows_its_own_rooms_in_equal_spans(tmp_path) -> None:
     """Each of a session's rooms fills its share of the session; the rooms are the session's own
     (no other session draws them) and the same settings give the same frames."""
-    from estimator.synth import SplitReport, record_session
+    from estimator.synthetic.generate import SplitReport, record_session
 
     def corners(folder: Path) -> np.ndarray:  # the top-left background patch of every frame
         import cv2
@@ -207,7 +207,7 @@ def test_rooms_per_session_shows_its_own_rooms_in_equal_spans(tmp_path) -> None:
 def test_the_cover_pull_episode_pulls_taut_presses_and_lets_go_as_the_cover_skill_does(tmp_path) -> None:
     """The cover skill's contacts are in the data: a held blanket pulled taut (several N), then
     lowered onto the mattress and let go there, where the opening fingertips twist the wrist."""
-    from estimator.synth import SplitReport, record_session
+    from estimator.synthetic.generate import SplitReport, record_session
 
     config = SynthConfig(gripper="tendon", episode_weights={"cover_pull": 1.0}, session_seconds=18.0)
     twists, pulls = [], []
@@ -229,8 +229,8 @@ def test_the_robot_states_lift_effort_has_stretch_bodys_sign(tmp_path) -> None:
     """A synthetic robot state holds the lift's motor force in N as a real Stretch's recording
     does (docs/conventions.md): negative while the gripper presses down on the bed, minus the
     bed's upward push (the feed-forward carries the arm; effort noise 0.5 %: 1.65 N)."""
-    from estimator.synth import SplitReport, _Session
-    from robot_io import MockStretch
+    from estimator.synthetic.generate import SplitReport, _Session
+    from robot_io.sim import MockStretch
     from robot_io.sim.mock import FINGERTIP_RADIUS_M
 
     # over the bare mattress (tests/test_sim_mock.py's press pose), fingertips 1 cm above it

@@ -1,4 +1,4 @@
-"""Tests of estimator.torch_dataset: samples as tensors, unreadable files skipped, seeded augmentation."""
+"""Tests of estimator.data.torch_dataset: samples as tensors, unreadable files skipped, seeded augmentation."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import pytest
 import torch
 from torch.utils.data import DataLoader
 
-from estimator.dataset_layout import write_sample
-from estimator.index import scan_dataset
-from estimator.torch_dataset import FTDataset, first_of_each, sample_seed
+from estimator.data.layout import write_sample
+from estimator.data.index import scan_dataset
+from estimator.data.torch_dataset import FTDataset, first_of_each, sample_seed
 from recording import H, T0, W, record, wrench_for
 
 

@@ -1,4 +1,4 @@
-"""Tests of the trainer (estimator.trainer, its CLI estimator.train) and estimator.evaluate on a tiny
+"""Tests of the trainer (estimator.training.trainer, its CLI estimator.cli.train) and estimator.evaluation.evaluate on a tiny
 synthetic dataset in the authors' layout.
 
 The images encode the wrench (a bright square whose position follows Fx and Fy), so a few dozen
@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 import torch
 
-from estimator.checkpoint import load_checkpoint, load_optimizer_state
-from estimator.config import TrainConfig, config_from_dict
-from estimator.dataset_layout import write_sample
-from estimator.evaluate import draw_force_arrows, evaluate_checkpoint
-from estimator.train import main as train_main
-from estimator.train_log import METRICS_COLUMNS
-from estimator.trainer import train
+from estimator.model.checkpoint import load_checkpoint, load_optimizer_state
+from estimator.training.config import TrainConfig, config_from_dict
+from estimator.data.layout import write_sample
+from estimator.evaluation.evaluate import draw_force_arrows, evaluate_checkpoint
+from estimator.cli.train import main as train_main
+from estimator.training.log import METRICS_COLUMNS
+from estimator.training.trainer import train
 
 SMALL_INPUT = {"resize_short": 128, "crop_size": 112, "crop_top": 16}
 
@@ -90,9 +90,9 @@ def test_best_checkpoint_loads_with_its_meta(trained, dataset):
     model, meta = load_checkpoint(result.best_path)
     assert meta.step == result.best_step and meta.val_loss == pytest.approx(result.best_val_loss)
     assert meta.gripper == "tendon" and meta.preprocess.crop_size == 112 and meta.dropout == 0.0
-    from estimator.index import scan_dataset, wrench_array
-    from estimator.loss import loss_weight_c
-    from estimator.splits import split_by_session
+    from estimator.data.index import scan_dataset, wrench_array
+    from estimator.training.loss import loss_weight_c
+    from estimator.data.splits import split_by_session
 
     train_s, val_s = split_by_session(scan_dataset(dataset, "train"), val_fraction=0.3, seed=0)
     # c computed on the training samples only (loss_weight_c: null), and their mean wrench
@@ -132,7 +132,7 @@ def test_evaluate_writes_the_report_and_figures(trained, dataset, tmp_path):
         rows = list(csv.DictReader(fh))
     assert [r["method"] for r in rows] == methods and {"rmse_f_axes", "rmse_t_axes", "rmse_f", "rmse_t", "rmse_Fx", "rmse_Tz"} <= set(rows[0])
     vfts = res.metrics["VFTS-Net"]
-    from estimator.metrics import rmse_force
+    from estimator.evaluation.metrics import rmse_force
 
     assert vfts["rmse_f"] == pytest.approx(rmse_force(res.pred, res.true))
     assert float(rows[-1]["rmse_f_axes"]) == pytest.approx(vfts["rmse_f"] / np.sqrt(3), rel=1e-5)
@@ -169,7 +169,7 @@ def test_an_unreadable_training_image_is_reported_by_path_at_the_end_of_its_epoc
     once, by path; the run goes on."""
     import shutil
 
-    from estimator.splits import split_for_training
+    from estimator.training.validation_split import split_for_training
 
     copy = tmp_path / "data"
     shutil.copytree(dataset / "train", copy / "train")
@@ -247,7 +247,7 @@ def test_cli_answers_a_mistake_found_once_training_has_started_in_one_line(datas
 
 def test_a_shipped_config_is_found_by_name_from_any_folder_and_the_help_lists_them(dataset, tmp_path, monkeypatch,
                                                                                   capsys):
-    from estimator.config import shipped_config_names
+    from estimator.training.config import shipped_config_names
 
     monkeypatch.chdir(tmp_path)  # not the repository: the name is resolved in the package
     assert train_main(["--config", "vfts_tendon", "--set", "data_roots=[nowhere]"]) == 2
@@ -272,7 +272,7 @@ def test_the_training_log_says_the_backbone_is_random_and_what_validation_holds(
 
 
 def test_the_validation_report_says_what_was_held_out_and_a_greedy_split_is_refused(dataset, tmp_path, capsys):
-    from estimator.splits import split_for_training
+    from estimator.training.validation_split import split_for_training
 
     # three sessions of 8: val_fraction 0.3 holds out one whole session, a third of the samples
     train_s, val_s, how = split_for_training(_config(dataset, tmp_path / "o", val_fraction=0.3))
@@ -299,7 +299,7 @@ def test_the_validation_report_says_what_was_held_out_and_a_greedy_split_is_refu
 
 
 def test_eval_cli_answers_bad_inputs_in_one_line(dataset, tmp_path, capsys):
-    from estimator.evaluate import main as eval_main
+    from estimator.evaluation.evaluate import main as eval_main
 
     (tmp_path / "a_file").write_text("x")
     assert eval_main(["--checkpoint", str(tmp_path / "none.pt"), "--data", str(dataset)]) == 2
@@ -329,7 +329,7 @@ def test_eval_cli_answers_bad_inputs_in_one_line(dataset, tmp_path, capsys):
 def test_eval_cli_names_a_split_with_no_readable_image_in_one_line(trained, dataset, tmp_path, capsys):
     import shutil
 
-    from estimator.evaluate import main as eval_main
+    from estimator.evaluation.evaluate import main as eval_main
 
     result, _ = trained
     shutil.copytree(dataset / "test", tmp_path / "data" / "test")
@@ -355,7 +355,7 @@ def test_force_arrows_follow_the_authors_convention():
 
 
 def test_cosine_schedule_decays_the_learning_rate_and_is_logged(dataset, tmp_path):
-    from estimator.config import learning_rate_at
+    from estimator.training.config import learning_rate_at
 
     cfg = _config(dataset, tmp_path, lr_schedule="cosine", iterations=8, val_every=8, log_every=2)
     assert learning_rate_at(cfg, 0) == pytest.approx(1e-3)
@@ -375,10 +375,10 @@ def test_an_unreadable_validation_image_is_left_out_of_the_validation_loss_and_l
     import functools
     import shutil
 
-    from estimator.evaluate import predict_samples
-    from estimator.metrics import evaluate_arrays, residual_covariance
-    from estimator.preprocess import preprocess
-    from estimator.splits import split_for_training
+    from estimator.evaluation.evaluate import predict_samples
+    from estimator.evaluation.metrics import evaluate_arrays, residual_covariance
+    from estimator.model.preprocess import preprocess
+    from estimator.training.validation_split import split_for_training
 
     copy = tmp_path / "data"
     shutil.copytree(dataset / "train", copy / "train")
@@ -400,7 +400,7 @@ def test_an_unreadable_validation_image_is_left_out_of_the_validation_loss_and_l
 
 
 def test_python_dash_m_answers_in_one_line_as_the_console_script_does(tmp_path):
-    """``python -m estimator.train`` (docs/training.md's command) from another folder: the
+    """``python -m estimator.cli.train`` (docs/training.md's command) from another folder: the
     answer to a mistake is the one line, without runpy's "found in sys.modules" warning before it."""
     import os
     import subprocess
@@ -408,7 +408,7 @@ def test_python_dash_m_answers_in_one_line_as_the_console_script_does(tmp_path):
 
     repo = Path(__file__).resolve().parents[1]
     env = {**os.environ, "PYTHONPATH": str(repo) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    proc = subprocess.run([sys.executable, "-m", "estimator.train", "--config", "vfts_tendon", "--set",
+    proc = subprocess.run([sys.executable, "-m", "estimator.cli.train", "--config", "vfts_tendon", "--set",
                            "data_roots=[nowhere]"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 2
     assert proc.stderr == "vfts-train: dataset root nowhere does not exist\n"

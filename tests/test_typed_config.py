@@ -1,4 +1,4 @@
-"""Tests of robot_io.typed_config and of every config class that uses it."""
+"""Tests of robot_io.util.config and of every config class that uses it."""
 
 from __future__ import annotations
 
@@ -17,20 +17,20 @@ from controllers.guarded import SlowDown, StopCondition
 from controllers.plausibility import EffortCheckConfig, FrozenConfig
 from controllers.safety import SafetyConfig
 from controllers.wiping import LIMB_SETTINGS, WipingConfig
-from estimator.config import JitterConfig, TrainConfig
-from estimator.filtering import KalmanConfig
-from estimator.image_check import ImageCheckConfig
-from estimator.live import LiveConfig
-from estimator.preprocess import PreprocessConfig
-from estimator.synth import SynthConfig
-from robot_io import typed_config
+from estimator.training.config import JitterConfig, TrainConfig
+from estimator.deployment.filtering import KalmanConfig
+from estimator.model.image_check import ImageCheckConfig
+from estimator.deployment.live import LiveConfig
+from estimator.model.preprocess import PreprocessConfig
+from estimator.synthetic.generate import SynthConfig
+from robot_io.util import config as typed_config
 from robot_io.netft import NetFTConfig
 from robot_io.sim.mock import MockConfig
 from robot_io.sim.camera import SimCameraConfig
 from robot_io.sim.sensor import SimSensorConfig
-from robot_io.typed_config import ConfigBase, ConfigError, check_fields, from_dict, load_yaml, to_dict
+from robot_io.util.config import ConfigBase, ConfigError, check_fields, from_dict, load_yaml, to_dict
 from robot_io.sim.scene import LimbConfig, SceneConfig
-from skills.trials import TrialSettings
+from skills.harness.trials import TrialSettings
 
 #: One instance of every config class (the defaults where every field has one).
 EXAMPLES: dict[str, Callable[[], Any]] = {
@@ -330,7 +330,7 @@ def test_the_examples_in_the_docs_load() -> None:
     """Every ```yaml block of docs/configuration.md whose first line names a class loads."""
     import re
 
-    from skills.trials import TrialsConfig
+    from skills.harness.trials import TrialsConfig
 
     classes = {"SceneConfig": SceneConfig, "SimSensorConfig": SimSensorConfig, "SafetyConfig": SafetyConfig,
                "WipingConfig": WipingConfig, "TrialsConfig": TrialsConfig}

@@ -19,7 +19,7 @@ import pytest
 import torch
 
 from robot_io import CameraFrame
-from robot_io.typed_config import ConfigError
+from robot_io.util.config import ConfigError
 from robot_io.usb_camera import CameraError, UsbCamera, UsbCameraConfig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -200,7 +200,7 @@ def test_the_same_frame_keeps_its_seq_and_a_new_one_is_the_last_read() -> None:
 
 
 def test_the_image_stays_bgr_as_opencv_gives_it() -> None:
-    """CameraFrame's convention is BGR uint8 (robot_io.driver, estimator.preprocess): no swap."""
+    """CameraFrame's convention is BGR uint8 (robot_io.driver, estimator.model.preprocess): no swap."""
     img = np.zeros((H, W, 3), np.uint8)
     img[..., 0] = 200  # blue
     img[..., 2] = 10  # red
@@ -369,8 +369,8 @@ def test_config_is_checked() -> None:
 # ---------------------------------------------------------------------------------- the live sensor
 def test_the_live_sensor_runs_on_the_usb_camera() -> None:
     from estimator import VFTSNet
-    from estimator.backends import TorchBackend
-    from estimator.live import VisualWrenchSensor
+    from estimator.deployment.backends import TorchBackend
+    from estimator.deployment.live import VisualWrenchSensor
 
     rng = np.random.default_rng(0)
     images = [rng.integers(0, 255, (H, W, 3), dtype=np.uint8) for _ in range(2)]
@@ -449,8 +449,8 @@ def test_camera_check_without_a_device_is_one_line_from_opencv_itself(tmp_path, 
 
 def test_camera_check_with_a_checkpoint_prints_the_capture_to_estimate_delay(tmp_path, capsys) -> None:
     from estimator import VFTSNet
-    from estimator.checkpoint import CheckpointMeta, library_version, save_checkpoint
-    from estimator.preprocess import PreprocessConfig
+    from estimator.model.checkpoint import CheckpointMeta, library_version, save_checkpoint
+    from estimator.model.preprocess import PreprocessConfig
 
     torch.manual_seed(0)
     ckpt = tmp_path / "net.pt"

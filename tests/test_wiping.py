@@ -19,7 +19,8 @@ import pytest
 
 from controllers.safety import SafetyConfig, SafetyMonitor
 from controllers.wiping import LIMB_SETTINGS, WipingConfig, WipingResult, cartesian_to_joints, wipe, wiping_step
-from robot_io import MockConfig, MockStretch, SimSensorConfig, WrenchEstimate
+from robot_io import WrenchEstimate
+from robot_io.sim import MockConfig, MockStretch, SimSensorConfig
 
 NOISELESS = SimSensorConfig.noiseless()
 K_F = 5.0
@@ -321,7 +322,7 @@ def noiseless_run() -> tuple[MockStretch, WipingResult]:
 def noisy_run() -> tuple[MockStretch, WipingResult]:
     # 0.58 (1/sqrt(3)) of the paper's VFTS error, the simulated sensor's default when these
     # figures were measured, 2 frames latency: the paper's law; at the full error the skills
-    # use LIMB_SETTINGS and a longer tare (tests/test_skills_limb.py, examples/run_tasks.py)
+    # use LIMB_SETTINGS and a longer tare (tests/test_skills_limb.py, vfts-tasks)
     robot = forearm_robot(seed=0, sensor=SimSensorConfig().scaled(1 / math.sqrt(3)))
     return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), truth=robot.true_contact_wrench)
 

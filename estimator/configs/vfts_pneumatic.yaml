@@ -3,7 +3,7 @@
 # loss = mse(F) + c * mse(T). Authors' config vfts_final_model_soft.yml: dropout 0.25,
 # TRANSFORM [crop_soft, lighting] (bottom-centre crop, left 84; colour jitter 0.5/0.5/0.5, hue 0),
 # LOSS_RATIO 9.293692060212717.
-# Run: python -m estimator.train --config estimator/configs/vfts_pneumatic.yaml \
+# Run: python -m estimator.cli.train --config estimator/configs/vfts_pneumatic.yaml \
 #        --set data_roots='[data/vfts_soft_final]' --set pretrained=resnet18-f37072fd.pth
 model: vfts
 gripper: pneumatic              # PreprocessConfig(gripper="pneumatic"): crop columns [84, 308) of 275x366

@@ -3,7 +3,7 @@
 # loss = mse(F) + c * mse(T). Authors' config vfts_final_model.yml: dropout 0.0,
 # TRANSFORM [crop, lighting] (bottom-centre crop, left 59; colour jitter 0.5/0.5/0.5, hue 0),
 # LOSS_RATIO 5.600968717041305.
-# Run: python -m estimator.train --config estimator/configs/vfts_tendon.yaml \
+# Run: python -m estimator.cli.train --config estimator/configs/vfts_tendon.yaml \
 #        --set data_roots='[data/final_dataset_held_out_tasks]' --set pretrained=resnet18-f37072fd.pth
 model: vfts
 gripper: tendon                 # PreprocessConfig(gripper="tendon"): crop columns [59, 283) of 275x366

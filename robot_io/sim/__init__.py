@@ -1,6 +1,7 @@
 """The simulated Stretch and its world, each piece in its own module, and the simulation's side
-of a trial (what a person or a camera would do and see around the robot). The skills never
-import it; the trial harness (:mod:`skills.trials`), the benchmarks and the tests do.
+of a trial (what a person or a camera would do and see around the robot). The library never
+imports it; the trial harness (:mod:`skills.harness`), the synthetic data
+(:mod:`estimator.synthetic`), the command-line tools, the benchmarks and the tests do.
 
 - :mod:`.mock`: :class:`~robot_io.sim.mock.MockStretch`, the driver over the simulated robot.
 - :mod:`.joint_motion`: speed- and acceleration-limited joint motion.
@@ -17,7 +18,13 @@ import it; the trial harness (:mod:`skills.trials`), the benchmarks and the test
 The model and its parameters: ``docs/simulation.md``.
 """
 
+from .camera import SimCameraConfig
 from .judges import ForceWatch, Verdict, judge, judge_clean, judge_cover, judge_grasp
+from .mock import DEFAULT_START, MockConfig, MockStretch
 from .plans import plan_wipe
+from .scene import SceneConfig
+from .sensor import SimSensorConfig, SimulatedWrenchSensor
+from .world import World
 
-__all__ = ["ForceWatch", "Verdict", "judge", "judge_clean", "judge_cover", "judge_grasp", "plan_wipe"]
+__all__ = ["DEFAULT_START", "ForceWatch", "MockConfig", "MockStretch", "SceneConfig", "SimCameraConfig", "SimSensorConfig",
+           "SimulatedWrenchSensor", "Verdict", "World", "judge", "judge_clean", "judge_cover", "judge_grasp", "plan_wipe"]

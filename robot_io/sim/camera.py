@@ -5,7 +5,7 @@ renderer), a *schematic* view of what the Stretch's fisheye camera above the gri
 procedural, vignetted background of the chosen environment, the gripper housing at the bottom,
 and two soft fingers whose tips move and deform with the wrench, as the flexures of the real
 gripper bend under load. The gripper sits inside the bottom-centre region that VFTS-Net's crop
-keeps (:mod:`estimator.preprocess`), centred on the crop column of the chosen gripper. It is a
+keeps (:mod:`estimator.model.preprocess`), centred on the crop column of the chosen gripper. It is a
 stand-in for running and training pipelines end to end without a robot, not a photorealistic
 rendering: a network trained on these frames will not read meaningful forces from real ones.
 
@@ -81,7 +81,7 @@ a held cloth or blanket over part of one finger from its outer side (5-20 % of i
 never the pad; a held ``"rigid"`` block sits between the pads and covers no finger), and
 sensor noise (0 to ``_NOISE_MAX`` grey levels). Without nuisance the frame is noise-free and
 evenly lit. The nuisance is kept modest so that the image check's statistics
-(:mod:`estimator.image_check`) taken over a few sessions cover unseen ones.
+(:mod:`estimator.model.image_check`) taken over a few sessions cover unseen ones.
 
 Optional recorder effects: ``jpeg_quality`` (JPEG encode and decode, as a recorder would) and
 motion blur: with ``motion_blur`` on, a camera moving at ``wrist_speed`` m/s blurs the
@@ -98,8 +98,8 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from ..typed_config import ConfigBase, check_fields
-from ..validation import check_number, check_seed
+from robot_io.util.config import ConfigBase, check_fields
+from robot_io.util.validation import check_number, check_seed
 from ..wrench import as_wrench
 
 __all__ = [

@@ -9,7 +9,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ..validation import check_number
+from robot_io.util.validation import check_number
 
 def _vec3(name: str, value: object) -> np.ndarray:
     v = np.asarray(value, dtype=np.float64)

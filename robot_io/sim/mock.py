@@ -24,10 +24,10 @@ from ..driver import CameraFrame, StretchDriver
 from ..kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
 from ..specs import (EffortConstants, gripper_aperture_m, gripper_pct_for_aperture, joint_force_to_effort,
                      model_effort_constants, stretch_joint_specs)
-from ..typed_config import ConfigBase, check_fields
+from robot_io.util.config import ConfigBase, check_fields
 from ..types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
-from ..validation import check_seed
-from ..wipe_plan import CLOTH_RADIUS_M
+from robot_io.util.validation import check_seed
+from skills.wipe_plan import CLOTH_RADIUS_M
 from .camera import SimCameraConfig, render_gripper_image
 from .contact import ContactSphere, GripperState, wrench_about
 from .joint_motion import JointMotion

@@ -8,7 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from .mock import MockStretch
-from ..wipe_plan import CLOTH_RADIUS_M, WipeLine, WipePlan
+from skills.wipe_plan import CLOTH_RADIUS_M, WipeLine, WipePlan
 
 
 def plan_wipe(robot: MockStretch, limb: str, lateral_offsets: Sequence[float] | None = None) -> WipePlan:

@@ -10,8 +10,8 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 
 from ..specs import stretch_joint_specs
-from ..typed_config import ConfigBase, check_fields
-from ..validation import check_number
+from robot_io.util.config import ConfigBase, check_fields
+from robot_io.util.validation import check_number
 
 GRAVITY = 9.81
 #: Surface names used in :class:`Contact`.

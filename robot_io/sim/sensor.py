@@ -30,9 +30,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..error_figures import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
-from ..typed_config import ConfigBase, check_fields
-from ..validation import check_seed
+from robot_io.wrench.error_figures import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
+from robot_io.util.config import ConfigBase, check_fields
+from robot_io.util.validation import check_seed
 from ..wrench import WrenchEstimate, as_wrench, estimate_unchecked
 
 __all__ = [

@@ -12,7 +12,7 @@ import sys
 from dataclasses import dataclass, field
 from typing import Any
 
-from robot_io import MockConfig, MockStretch
+from robot_io.sim import MockConfig, MockStretch
 
 #: Per model (stretch_body 0.7.31's robot_params_SE3/RE2V0/RE1V0): model name, default tool, the
 #: steppers' ``gains.iMax_pos`` (A; ``iMax_neg`` is its negative), the lift's ``i_feedforward`` (A)

@@ -1,0 +1,466 @@
+"""Evaluate a checkpoint on a split, with the paper's baselines, table and figures.
+
+Run::
+
+    python -m estimator.evaluation.evaluate --checkpoint runs/vfts_tendon/best.pt \\
+        --data data/final_dataset_held_out_tasks [--split test] [--out eval/] \\
+        [--effort-checkpoint runs/effort_baseline/best.pt]
+
+What it computes (paper Table I, as the authors' evaluation code computes it):
+
+- VFTS-Net on the split: RMSE_F, RMSE_T (Euclidean over the three axes), per-axis RMSE and
+  MAE, the mean force-direction error (:func:`estimator.evaluation.metrics.evaluate_arrays`);
+- the Mean-Guesser (the mean of the *training* targets: the checkpoint's ``target_mean``, or the
+  training split's mean when the checkpoint has none), the Zero-Guesser, and the Effort Baseline
+  when ``--effort-checkpoint`` is given (it needs robot states in the split);
+- ``report.md`` (a table like Table I), ``report.csv`` (method, gripper, RMSE_F, RMSE_T and the
+  six per-axis RMSEs), ``metrics.json`` (everything), ``predictions.npz`` (pred, true, times);
+- figures (PNG, matplotlib with the Agg backend, imported only here): per-axis 2-D histograms of
+  ground truth against estimate with a logarithmic colour scale (75 bins, ±10 N and ±2.5 N·m as
+  the authors), F/T against time for one session, and estimate/ground-truth force arrows drawn
+  on a few frames (image-right = -Fy, image-down = +Fx, the authors' convention).
+
+The figures show the sensor-frame values as they are; the authors' paper figures negated Fx,
+Fy, Tx and Ty for display (a 180° rotation about z), which is not done here.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+
+from robot_io.util.cli import OneLineParser, usage_error
+from robot_io.util.validation import check_output_dir
+from robot_io.wrench import WRENCH_AXES
+
+from estimator.evaluation.metrics import constant_predictions, evaluate_arrays, mean_guesser, zero_guesser
+
+__all__ = [
+    "EvalResult",
+    "evaluate_checkpoint",
+    "predict_samples",
+    "write_report",
+    "plot_hist2d",
+    "plot_ft_vs_time",
+    "draw_force_arrows",
+    "main",
+    "HIST_BINS",
+    "HIST_RANGE_F",
+    "HIST_RANGE_T",
+]
+
+#: The authors' 2-D histogram settings: 75 bins over ±10 N (forces) and ±2.5 N·m (torques).
+HIST_BINS = 75
+HIST_RANGE_F = 10.0
+HIST_RANGE_T = 2.5
+GRIPPER_LABEL = {"tendon": "Tendon-Act.", "pneumatic": "Pneumatic"}
+
+
+@dataclass
+class EvalResult:
+    """What :func:`evaluate_checkpoint` returns.
+
+    Attributes:
+        rows: one dict per method (``method``, ``gripper``, ``rmse_f_axes`` and ``rmse_t_axes``
+            (the paper's Table I form), ``rmse_f`` and ``rmse_t`` (Euclidean), ``rmse_<axis>``).
+        metrics: the full :func:`~estimator.evaluation.metrics.evaluate_arrays` dict per method.
+        pred, true: the model's estimates and the ground truth on the split (N, 6).
+        files: paths written (report, CSV, JSON, figures), empty without ``out_dir``.
+        left_out: image paths of the split's samples left out as unreadable (never replaced by
+            a neighbour); the report lists them.
+        left_out_reasons: for each of ``left_out``, the file that could not be used (the image,
+            or its F/T or robot-state file) and why (e.g. an F/T file of the wrong shape or with NaN).
+        odd_frames: ``"path: HxW"`` of each evaluated image far from the camera's frame size
+            (:data:`CAMERA_FRAME_HW`: a side under half or over twice it); the report counts and
+            lists them.
+    """
+
+    rows: list[dict[str, Any]]
+    metrics: dict[str, dict[str, Any]]
+    pred: np.ndarray
+    true: np.ndarray
+    samples: list[Any] = field(default_factory=list)
+    files: list[Path] = field(default_factory=list)
+    left_out: list[str] = field(default_factory=list)
+    left_out_reasons: dict[str, str] = field(default_factory=dict)
+    odd_frames: list[str] = field(default_factory=list)
+
+
+#: The gripper camera's frame size (H, W; px): the frames the network is trained and run on.
+CAMERA_FRAME_HW = (480, 640)
+#: A frame whose height or width is more than this factor from :data:`CAMERA_FRAME_HW`
+#: is far from the camera's size (the report notes it: a thumbnail, a stitched or a foreign image).
+FRAME_SIZE_FACTOR = 2.0
+
+
+def far_from_camera(height: int, width: int) -> bool:
+    """Whether a ``height`` x ``width`` (px) frame is far from the camera's
+    (:data:`CAMERA_FRAME_HW`, by more than :data:`FRAME_SIZE_FACTOR` on a side)."""
+    return any(not (ref / FRAME_SIZE_FACTOR <= v <= ref * FRAME_SIZE_FACTOR)
+               for v, ref in zip((height, width), CAMERA_FRAME_HW))
+
+
+def _device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+@torch.no_grad()
+def predict_samples(model: torch.nn.Module, samples: Sequence[Any], *, transform: Any = None, efforts: bool = False,
+                    batch_size: int = 16, workers: int = 0, device: str = "cpu",
+                    notes: dict[str, Any] | None = None) -> tuple[np.ndarray, np.ndarray, list[Any]]:
+    """Run ``model`` over ``samples`` -> ``(pred (N, 6), true (N, 6), samples used)``.
+
+    ``efforts=True`` feeds the six efforts (Effort Baseline) instead of the image (no image file
+    is read). Unreadable
+    samples are left out (the returned samples say which ones were used). A ``notes`` dict gets
+    ``"skipped"`` (``"path (reason)"`` of each file found unusable) and ``"frame_sizes"`` (the
+    (H, W) in px of each used sample's image as read, in the order of the samples used).
+    """
+    from torch.utils.data import DataLoader
+
+    from estimator.data.torch_dataset import FTDataset, first_of_each
+
+    dev = _device(device)
+    if efforts and transform is None:
+        def transform(_img: np.ndarray) -> torch.Tensor:  # noqa: E306 - the image is not used
+            return torch.zeros(0)
+    ds = FTDataset(list(samples), transform=transform, augment=None, with_efforts=efforts, with_images=not efforts)
+    loader = DataLoader(ds, batch_size=batch_size, shuffle=False, num_workers=workers)
+    model = model.to(dev).eval()
+    preds, trues, used, sizes, skipped = [], [], [], [], []
+    for batch in loader:
+        x = (batch["efforts"] if efforts else batch["image"]).to(dev).float()
+        preds.append(model(x).float().cpu().numpy().astype(np.float64))
+        trues.append(batch["wrench"].numpy().astype(np.float64))
+        used.extend(batch["sample_index"].tolist())
+        sizes.extend(tuple(map(int, hw)) for hw in batch["frame_size"].tolist())
+        skipped.extend(part for text in batch["skipped"] for part in text.split(";") if part)
+    pred, true = np.concatenate(preds), np.concatenate(trues)
+    # A skipped (unreadable) sample was replaced by a later one: keep each sample once.
+    first = first_of_each(used)
+    if notes is not None:
+        notes["skipped"] = skipped
+        notes["frame_sizes"] = [sizes[k] for k in first]
+    return pred[first], true[first], [ds.samples[used[k]] for k in first]
+
+
+def _why_left_out(sample: Any, skipped: Sequence[str]) -> str:
+    """What made ``sample`` unusable: the ``"path (reason)"`` of its image, F/T or state file."""
+    for path in (sample.image_path, sample.ft_path, getattr(sample, "state_path", None)):
+        if path is None:
+            continue
+        for entry in skipped:
+            if entry.startswith(f"{path} ("):
+                return entry
+    return "unreadable"
+
+
+#: The report's error columns: the paper's form (RMS over axes), then the Euclidean form.
+RMSE_KEYS = ("rmse_f_axes", "rmse_t_axes", "rmse_f", "rmse_t")
+
+
+def _row(method: str, gripper: str, m: dict[str, Any]) -> dict[str, Any]:
+    row: dict[str, Any] = {"method": method, "gripper": GRIPPER_LABEL.get(gripper, gripper),
+                           "rmse_f_axes": m["rmse_f_axes"], "rmse_t_axes": m["rmse_t_axes"],
+                           "rmse_f": m["rmse_f"], "rmse_t": m["rmse_t"]}
+    for ax in WRENCH_AXES:
+        row[f"rmse_{ax}"] = m["rmse_axis"][ax]
+    row["n"] = m["n"]
+    return row
+
+
+def write_report(rows: Sequence[dict[str, Any]], out_dir: str | os.PathLike[str], title: str = "",
+                 left_out: Sequence[str] = (), odd_frames: Sequence[str] = ()) -> list[Path]:
+    """``report.md`` (Table I style: method, gripper, RMSE_F and RMSE_T as the paper's table
+    computed them (RMS over samples and axes), the same in the Euclidean form, then per axis)
+    and ``report.csv`` (the same columns: ``rmse_f_axes``, ``rmse_t_axes``, ``rmse_f``,
+    ``rmse_t`` (Euclidean), ``rmse_<axis>``, ``n``). ``left_out`` (samples left out, with
+    their reasons) and ``odd_frames`` (evaluated frames far from the camera's size) are listed."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    cols = ["method", "gripper"] + list(RMSE_KEYS) + [f"rmse_{a}" for a in WRENCH_AXES] + ["n"]
+    with open(out / "report.csv", "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in cols})
+    head = ["Method", "Gripper", "RMSE_F (N)", "RMSE_T (N·m)", "RMSE_F Euclidean (N)", "RMSE_T Euclidean (N·m)"] + [
+        f"{a} RMSE ({'N' if a.startswith('F') else 'N·m'})" for a in WRENCH_AXES] + ["N"]
+    lines = [f"# {title}" if title else "# Force and torque error", "",
+             "| " + " | ".join(head) + " |", "|" + "|".join(["---"] * 2 + ["---:"] * (len(head) - 2)) + "|"]
+    for r in rows:
+        vals = [str(r["method"]), str(r["gripper"])] + [f"{r[k]:.3f}" for k in RMSE_KEYS]
+        vals += [f"{r[f'rmse_{a}']:.3f}" for a in WRENCH_AXES] + [str(r["n"])]
+        lines.append("| " + " | ".join(vals) + " |")
+    lines += ["", "RMSE_F = sqrt(mean of (F_hat - F)^2 over the samples and Fx, Fy, Fz), as the paper's Table I computed "
+              "it; RMSE_T likewise. The Euclidean form, sqrt(mean ||F_hat - F||^2), is sqrt(3) times larger.",
+              "Mean-Guesser: the mean of the training targets; Zero-Guesser: always 0.", ""]
+    if left_out:
+        lines += [f"Left out as unreadable ({len(left_out)} sample(s); not replaced by a neighbour):", ""]
+        lines += [f"- {p}" for p in left_out[:50]] + ([f"- and {len(left_out) - 50} more"] if len(left_out) > 50 else [])
+        lines.append("")
+    if odd_frames:
+        hw = "x".join(map(str, CAMERA_FRAME_HW))
+        lines += [f"Evaluated, but far from the camera's {hw} (H x W) frame size ({len(odd_frames)} sample(s)):", ""]
+        lines += [f"- {p}" for p in odd_frames[:50]] + ([f"- and {len(odd_frames) - 50} more"] if len(odd_frames) > 50 else [])
+        lines.append("")
+    (out / "report.md").write_text("\n".join(lines), encoding="utf-8")
+    return [out / "report.md", out / "report.csv"]
+
+
+def _mpl():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    return plt, LogNorm
+
+
+def _save_figure(plt, fig, path: str | os.PathLike[str], title: str, dpi: int) -> Path:
+    """Title ``fig``, write it to ``path`` as PNG (making the folder), close it; return the path."""
+    if title:
+        fig.suptitle(title)
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p, dpi=dpi)
+    plt.close(fig)
+    return p
+
+
+def plot_hist2d(pred: np.ndarray, true: np.ndarray, path: str | os.PathLike[str], title: str = "",
+                bins: int = HIST_BINS, range_f: float = HIST_RANGE_F, range_t: float = HIST_RANGE_T) -> Path:
+    """Per-axis 2-D histograms of ground truth (x) against estimate (y), log colour scale, to a PNG."""
+    plt, LogNorm = _mpl()
+    fig, axes = plt.subplots(2, 3, figsize=(12, 7.5), constrained_layout=True)
+    for i, ax in enumerate(axes.flat):
+        r = range_f if i < 3 else range_t
+        unit = "N" if i < 3 else "N·m"
+        h, _, _ = np.histogram2d(true[:, i], pred[:, i], bins=bins, range=[[-r, r], [-r, r]])
+        vmax = max(h.max(), 2.0)
+        # cmin=1 (empty bins blank); the authors used cmin=2 on their 65k-sample test set.
+        img = ax.hist2d(true[:, i], pred[:, i], bins=bins, range=[[-r, r], [-r, r]],
+                        norm=LogNorm(vmin=1, vmax=vmax), cmin=1, cmap="viridis")
+        ax.plot([-r, r], [-r, r], color="0.5", lw=0.8, ls="--")
+        ax.set_xlim(-r, r)
+        ax.set_ylim(-r, r)
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"ground truth {WRENCH_AXES[i]} ({unit})")
+        ax.set_ylabel(f"estimate {WRENCH_AXES[i]} ({unit})")
+        fig.colorbar(img[3], ax=ax, shrink=0.8, label="samples")
+    return _save_figure(plt, fig, path, title, dpi=100)
+
+
+def plot_ft_vs_time(t: np.ndarray, pred: np.ndarray, true: np.ndarray, path: str | os.PathLike[str],
+                    title: str = "") -> Path:
+    """The six components of ground truth and estimate against time (s from the first frame), to a PNG."""
+    plt, _ = _mpl()
+    t = np.asarray(t, dtype=np.float64)
+    t = t - t[0]
+    fig, axes = plt.subplots(6, 1, figsize=(10, 11), sharex=True, constrained_layout=True)
+    for i, ax in enumerate(axes):
+        ax.plot(t, true[:, i], color="k", lw=1.2, label="F/T sensor")
+        ax.plot(t, pred[:, i], color="tab:red", lw=1.0, label="estimate")
+        ax.set_ylabel(f"{WRENCH_AXES[i]} ({'N' if i < 3 else 'N·m'})")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    return _save_figure(plt, fig, path, title, dpi=90)
+
+
+def draw_force_arrows(image_bgr: np.ndarray, pred: np.ndarray, true: np.ndarray, scale: float = 20.0,
+                      origin: tuple[int, int] | None = None) -> np.ndarray:
+    """A copy of ``image_bgr`` with the in-image force arrows of the estimate (red) and the ground truth (green).
+
+    The authors' convention: image-right = -Fy, image-down = +Fx, so the arrow of ``F`` goes from
+    ``origin`` (default: the image centre) by ``(-Fy, +Fx) * scale`` pixels. Fz (along the
+    camera axis) is written as text.
+    """
+    import cv2
+
+    img = np.ascontiguousarray(image_bgr).copy()
+    h, w = img.shape[:2]
+    ox, oy = origin if origin is not None else (w // 2, h // 2)
+    for f, color, label, row in ((true, (0, 200, 0), "GT", 0), (pred, (0, 0, 255), "est", 1)):
+        tip = (int(round(ox - scale * float(f[1]))), int(round(oy + scale * float(f[0]))))
+        cv2.arrowedLine(img, (ox, oy), tip, color, 3, cv2.LINE_AA, tipLength=0.2)
+        text = f"{label}: Fx {f[0]:+.1f} Fy {f[1]:+.1f} Fz {f[2]:+.1f} N"
+        cv2.putText(img, text, (10, 25 + 25 * row), cv2.FONT_HERSHEY_SIMPLEX, 0.6, color, 2, cv2.LINE_AA)
+    return img
+
+
+def evaluate_checkpoint(
+    checkpoint: str | os.PathLike[str],
+    data: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
+    split: str = "test",
+    out_dir: str | os.PathLike[str] | None = None,
+    *,
+    effort_checkpoint: str | os.PathLike[str] | None = None,
+    train_split: str = "train",
+    tolerance: float = 0.05,
+    batch_size: int = 16,
+    workers: int = 0,
+    device: str = "cpu",
+    figures: bool = True,
+    arrow_frames: int = 4,
+    session: str | None = None,
+) -> EvalResult:
+    """Evaluate ``checkpoint`` on ``<data>/<split>`` with the baselines; write the report when ``out_dir`` is given.
+
+    Args:
+        checkpoint: a VFTS-Net checkpoint (this library's, or an authors' state_dict).
+        data: dataset root(s).
+        split: the split to evaluate on (the held-out test split, normally).
+        out_dir: where to write ``report.md``, ``report.csv``, ``metrics.json``,
+            ``predictions.npz`` and the figures; None: compute only.
+        effort_checkpoint: an Effort Baseline checkpoint to evaluate as well.
+        train_split: the split whose targets give the Mean-Guesser when the checkpoint has no
+            ``target_mean`` (an authors' file).
+        session: the session of the F/T-vs-time figure (default: the one with most samples).
+    """
+    from estimator.model.checkpoint import load_checkpoint
+    from estimator.data.index import scan_dataset, wrench_array
+    from estimator.model.preprocess import preprocess
+
+    model, meta = load_checkpoint(checkpoint)
+    roots = [data] if isinstance(data, (str, os.PathLike)) else list(data)
+    index = scan_dataset(roots, split, tolerance=tolerance)
+    samples = list(index.samples)
+    import functools
+
+    transform = functools.partial(preprocess, cfg=meta.preprocess)
+    notes: dict[str, Any] = {}
+    pred, true, used = predict_samples(model, samples, transform=transform, batch_size=batch_size,
+                                       workers=workers, device=device, notes=notes)
+    gripper = meta.gripper
+    metrics: dict[str, dict[str, Any]] = {}
+    rows: list[dict[str, Any]] = []
+
+    if meta.target_mean is not None:
+        guess, guess_src = np.asarray(meta.target_mean), "checkpoint target_mean (training targets)"
+    else:
+        guess, guess_src = mean_guesser(wrench_array(scan_dataset(roots, train_split, tolerance=tolerance))), \
+            f"mean of split {train_split!r}"
+    for name, g in (("Zero-Guesser", zero_guesser()), ("Mean-Guesser", guess)):
+        m = evaluate_arrays(constant_predictions(g, len(true)), true)
+        metrics[name] = m
+        rows.append(_row(name, gripper, m))
+    if effort_checkpoint is not None:
+        from estimator.model.effort_baseline import load_effort_checkpoint
+
+        emodel, _ = load_effort_checkpoint(effort_checkpoint)
+        with_state = [s for s in used if s.state_path is not None]
+        if not with_state:
+            raise ValueError(f"split {split!r} has no robot_state files: the Effort Baseline cannot be evaluated")
+        ep, et, _ = predict_samples(emodel, with_state, efforts=True, batch_size=max(batch_size, 64),
+                                    workers=workers, device=device)
+        m = evaluate_arrays(ep, et)
+        metrics["Effort Baseline"] = m
+        rows.append(_row("Effort Baseline", gripper, m))
+    m = evaluate_arrays(pred, true)
+    metrics["VFTS-Net"] = m
+    rows.append(_row("VFTS-Net", gripper, m))
+    kept = {s.image_path for s in used}
+    left_out = [str(s.image_path) for s in samples if s.image_path not in kept]
+    reasons = {str(s.image_path): _why_left_out(s, notes["skipped"]) for s in samples if s.image_path not in kept}
+    odd = [f"{s.image_path}: {h}x{w}" for s, (h, w) in zip(used, notes["frame_sizes"]) if far_from_camera(h, w)]
+    result = EvalResult(rows=rows, metrics=metrics, pred=pred, true=true, samples=used, left_out=left_out,
+                        left_out_reasons=reasons, odd_frames=odd)
+    if out_dir is None:
+        return result
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    title = f"Force and torque error on split '{split}' ({len(true)} samples, {GRIPPER_LABEL.get(gripper, gripper)})"
+    result.files += write_report(rows, out, title, left_out=[f"{p}: {reasons[p]}" for p in left_out], odd_frames=odd)
+    info = {"checkpoint": str(checkpoint), "data": [str(r) for r in roots], "split": split, "gripper": gripper,
+            "n": int(len(true)), "n_skipped": len(samples) - len(used), "mean_guesser_source": guess_src,
+            "mean_guess": np.asarray(guess).tolist(), "checkpoint_step": meta.step,
+            "checkpoint_val_loss": meta.val_loss, "metrics": metrics}
+    (out / "metrics.json").write_text(json.dumps(_jsonable(info), indent=2), encoding="utf-8")
+    np.savez(out / "predictions.npz", pred=pred, true=true,
+             t_image=np.array([s.t_image for s in used]), session=np.array([s.session for s in used]))
+    result.files += [out / "metrics.json", out / "predictions.npz"]
+    if figures:
+        result.files.append(plot_hist2d(pred, true, out / "hist2d.png", title="VFTS-Net: " + title))
+        sessions = [s.session for s in used]
+        chosen = session if session is not None else max(set(sessions), key=lambda n: (sessions.count(n), n))
+        sel = np.array([n == chosen for n in sessions])
+        if sel.any():
+            ts = np.array([s.t_image for s in used])[sel]
+            order = np.argsort(ts)
+            safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in chosen)
+            result.files.append(plot_ft_vs_time(ts[order], pred[sel][order], true[sel][order],
+                                                out / f"ft_vs_time_{safe}.png", title=f"session {chosen}"))
+        import cv2
+
+        picks = np.linspace(0, len(used) - 1, num=min(arrow_frames, len(used))).round().astype(int)
+        for k, i in enumerate(dict.fromkeys(picks.tolist())):
+            img = cv2.imread(str(used[i].image_path), cv2.IMREAD_COLOR)
+            if img is None:
+                continue
+            p = out / f"arrows_{k}.png"
+            cv2.imwrite(str(p), draw_force_arrows(img, pred[i], true[i]))
+            result.files.append(p)
+    return result
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, (np.floating, np.integer)):
+        return _jsonable(x.item())
+    return x
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point ``vfts-eval``: prints the report (with the samples left out as
+    unreadable); a mistake is one line on stderr and status 2."""
+    ap = OneLineParser(prog="vfts-eval", description="Evaluate a VFTS-Net checkpoint (Table I, figures).")
+    ap.add_argument("--checkpoint", required=True, help="best.pt of a training run, or an authors' .pth")
+    ap.add_argument("--data", required=True, action="append", help="dataset root (repeatable)")
+    ap.add_argument("--split", default="test", help="split folder to evaluate on (default: test)")
+    ap.add_argument("--train-split", default="train", help="training split, for the Mean-Guesser of authors' files")
+    ap.add_argument("--out", default=None, help="output folder (default: <checkpoint folder>/eval_<split>)")
+    ap.add_argument("--effort-checkpoint", default=None, help="an Effort Baseline checkpoint to compare with")
+    ap.add_argument("--batch-size", type=int, default=16)
+    ap.add_argument("--workers", type=int, default=0)
+    ap.add_argument("--device", default="cpu", choices=["cpu", "cuda", "auto"])
+    ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    args = ap.parse_args(argv)
+    out = args.out if args.out is not None else str(Path(args.checkpoint).parent / f"eval_{args.split}")
+    try:
+        if Path(args.checkpoint).is_dir():
+            raise ValueError(f"checkpoint {args.checkpoint} is a folder, not a file (give its best.pt)")
+        if not Path(args.checkpoint).is_file():
+            raise FileNotFoundError(f"checkpoint not found: {args.checkpoint}")
+        check_output_dir(out, "--out")
+        evaluate_checkpoint(args.checkpoint, args.data, args.split, out, effort_checkpoint=args.effort_checkpoint,
+                            train_split=args.train_split, batch_size=args.batch_size, workers=args.workers,
+                            device=args.device, figures=not args.no_figures)
+    # a missing or bad file or folder (PermissionError included), NaN weights, no readable
+    # sample in the split, --device cuda without CUDA: one line, no traceback
+    except (OSError, ValueError, RuntimeError) as exc:
+        return usage_error("vfts-eval", exc)
+    print(Path(out, "report.md").read_text(encoding="utf-8"))
+    print(f"written to {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,13 @@
+"""The wrench estimate and what every stage of the estimate pipeline shares.
+
+- :mod:`.estimate`: :class:`WrenchEstimate`, the ``read()`` contract (:class:`WrenchSource`),
+  :class:`Tare` and the delay it measures (:class:`DelayStats`).
+- :mod:`.error_figures`: the paper's per-axis error figures, the default noise of the
+  simulated sensor and of the Kalman filter's measurement.
+"""
+
+from .estimate import (WRENCH_AXES, DelayStats, InvalidWrenchError, Tare, WrenchEstimate, WrenchSource, as_wrench,
+                       estimate_unchecked, replace_unchecked)
+
+__all__ = ["WRENCH_AXES", "DelayStats", "InvalidWrenchError", "Tare", "WrenchEstimate", "WrenchSource", "as_wrench",
+           "estimate_unchecked", "replace_unchecked"]
