@@ -20,6 +20,11 @@ from .types import JointSpec
 
 _INF = math.inf
 
+#: The gripper camera's frame rate (Hz): the authors' eye-in-hand USB camera at 640x480, the
+#: simulated camera, and so the rate of new wrench estimates and of the control loops that
+#: follow them.
+CAMERA_RATE_HZ = 30.0
+
 
 def stretch_joint_specs(model: str = "SE3") -> dict[str, JointSpec]:
     """Joint specs for ``model`` (``SE3``, ``RE2``, ``RE1``; one table for all), keyed by joint name.

@@ -27,7 +27,7 @@ import robot_io
 import robot_io.netft
 import robot_io.stretch.driver
 import robot_io.usb_camera
-from robot_io.sim.mock import CAMERA_RATE_HZ
+from robot_io.specs import CAMERA_RATE_HZ
 
 WAIT = 5.0  # s: the longest one lockstep record or frame may take to arrive (well under 1 ms)
 

@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from ..driver import CameraFrame, StretchDriver
 from ..kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
-from ..specs import (EffortConstants, gripper_aperture_m, gripper_pct_for_aperture, joint_force_to_effort,
+from ..specs import (CAMERA_RATE_HZ, EffortConstants, gripper_aperture_m, gripper_pct_for_aperture, joint_force_to_effort,
                      model_effort_constants, stretch_joint_specs)
 from robot_io.util.config import ConfigBase, check_fields
 from ..types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
@@ -41,7 +41,6 @@ FINGERTIP_RADIUS_M = 0.012
 # PINCHED_LAYERS (from .scene): layers of blanket the fingertips pinch when they grasp its edge:
 # a closing gripper stops at this many blanket thicknesses (1 cm for the default 5 mm blanket),
 # as fingers do on cloth, so the aperture after closing tells a held blanket from an empty grasp.
-CAMERA_RATE_HZ = 30.0
 
 
 @dataclass(frozen=True)

@@ -104,7 +104,7 @@ from skills.harness.trials import TASKS, TrialsConfig, TrialSettings, format_sum
 from skills.harness.robot_trials import CLEANING_TASKS, default_prompt, run_robot_trial
 
 from robot_io.util.cli import EXIT_USAGE, OneLineParser, fail, run_script, say
-from robot_io.sim.mock import CAMERA_RATE_HZ  # the simulated camera's frame rate (Hz)
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.validation import check_output_file
 
 #: Exit status after Ctrl-C (128 + SIGINT), as shells report it.

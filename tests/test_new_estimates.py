@@ -1,0 +1,21 @@
+"""robot_io.wrench.NewEstimates: one action per estimate."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robot_io.wrench import NewEstimates, WrenchEstimate
+
+
+def _est(seq: int) -> WrenchEstimate:
+    return WrenchEstimate(t=seq / 30, wrench=np.zeros(6), covariance=np.eye(6), seq=seq)
+
+
+def test_each_estimate_is_taken_once() -> None:
+    new = NewEstimates()
+    assert not new.is_new(None) and not new.take(None)
+    assert new.take(_est(1)) and not new.take(_est(1)) and not new.is_new(_est(1))
+    assert new.is_new(_est(2)) and new.last_seq == 1
+    assert new.take(_est(2)) and new.last_seq == 2
+    new.reset()
+    assert new.take(_est(2))
