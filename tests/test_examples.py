@@ -23,13 +23,19 @@ def test_readme_quickstart_runs(capsys) -> None:
 
 
 def test_readme_commands_name_existing_files() -> None:
+    """Every script the README runs exists, and every console script it runs is installed by
+    pyproject.toml (the main job is ``vfts-tasks``)."""
     text = (ROOT / "README.md").read_text()
     scripts = re.findall(r"\.venv/bin/python (examples/\S+\.py|benchmarks/\S+\.py)", text) + re.findall(
         r"`python (benchmarks/\S+\.py)", text
     )
-    assert "vfts-tasks" in scripts and len(scripts) >= 5, scripts  # the main job and the benchmarks
+    commands = set(re.findall(r"\.venv/bin/(vfts-[a-z]+)", text))
+    installed = re.findall(r"^(vfts-[a-z]+) = ", (ROOT / "pyproject.toml").read_text(), flags=re.M)
+    assert "vfts-tasks" in commands and len(scripts) >= 4, (commands, scripts)  # the main job and the benchmarks
     for script in scripts:
         assert (ROOT / script).is_file(), script
+    for command in commands:
+        assert command in installed, f"README runs {command}, which pyproject.toml does not install"
 
 
 def test_lower_onto_bed_stops_on_contact() -> None:
