@@ -1,34 +1,23 @@
 """A client for the ATI Net F/T box: its RDT protocol over UDP, as a wrench source.
 
 The ATI Mini45 on the wrist of the authors' Stretch is read through a Net F/T box, which
-streams force/torque records over UDP (ATI's Raw Data Transfer, RDT). :class:`NetFTClient`
-speaks it: start and stop streaming, set the software bias, and a background thread that keeps
-the newest record. Its :meth:`~NetFTClient.read` has the wrench source contract of
-:mod:`robot_io.wrench`, so the sensor can drive a skill (ground truth on the bench) or feed a
-recorder exactly as the simulated sensor and the visual estimator do.
+streams force/torque records over UDP (ATI's Raw Data Transfer, RDT: :mod:`robot_io.netft_rdt`).
+:class:`NetFTClient` speaks it: start and stop streaming, set the software bias, and a
+background thread that keeps the newest record. Its :meth:`~NetFTClient.read` has the wrench
+source contract of :mod:`robot_io.wrench`, so the sensor can drive a skill (ground truth on the
+bench) or feed a recorder exactly as the simulated sensor and the visual estimator do.
 
-Network setup (what the authors used):
+Where the box is and how to set the network up: :mod:`robot_io.netft_config`
+(:class:`NetFTConfig`); how its counts become N and N·m: :mod:`robot_io.netft_scaling`. This
+module also gives the names of those two and of :mod:`robot_io.netft_rdt`, so that one import
+serves a user of the sensor.
 
-- The Net F/T answers at **192.168.1.1** (its factory address; change it on its web page).
-  Give the computer a static address on that subnet, e.g. ``192.168.1.100/24``
-  (``sudo ip addr add 192.168.1.100/24 dev eth0``, or a NetworkManager profile), and check that
-  ``http://192.168.1.1`` opens the sensor's web page.
-- RDT is UDP to port **49152** on the sensor; the records come back to the port the request was
-  sent from. A firewall on the computer must let those UDP datagrams in.
-- The box publishes the **counts per force** and **counts per torque** of its active
-  configuration, with their units, at ``http://192.168.1.1/netftapi2.xml``
-  (:mod:`robot_io.netft_scaling`). :meth:`NetFTClient.start` reads them there (HTTP, once per
-  client; nothing is read when the client is made) and turns every record into N and N·m, so a
-  box set to N·mm or to lbf and lbf-in reads right; a unit it does not convert is refused with
-  its name. :attr:`NetFTConfig.counts_per_force` / ``counts_per_torque`` (counts per N and per
-  N·m) set by hand override the box's figures, and then nothing is fetched.
-- Bias (zero) the sensor with the gripper at rest, out of contact, wrist level
-  (``robot/level_robot.py`` in the authors' code): :meth:`NetFTClient.bias` sends RDT's software
-  bias command; the web page's "bias" button does the same. A box may stop streaming on a
-  bias command (pynetft, a client of ATI's boxes, re-sends start after each bias for that
-  reason): when a stream started until stopped goes silent for
-  :attr:`NetFTConfig.restart_after_bias` s after a bias, the client sends start again
-  (``bias_restarts`` in :class:`NetFTStats`).
+Bias (zero) the sensor with the gripper at rest, out of contact, wrist level
+(``robot/level_robot.py`` in the authors' code): :meth:`NetFTClient.bias` sends RDT's software
+bias command; the web page's "bias" button does the same. A box may stop streaming on a bias
+command (pynetft, a client of ATI's boxes, re-sends start after each bias for that reason): when
+a stream started until stopped goes silent for :attr:`NetFTConfig.restart_after_bias` s after a
+bias, the client sends start again (``bias_restarts`` in :class:`NetFTStats`).
 
 Use::
 
@@ -40,45 +29,53 @@ Use::
         est = ft.read()              # WrenchEstimate, frame "sensor", N and N·m
         print(est.wrench, est.age, est.stale, est.invalid, ft.stats)
 
-Protocol (big-endian). Request, 8 bytes: ``uint16 0x1234`` (header), ``uint16 command``,
-``uint32 sample count`` (0: stream until stopped). Commands: ``0x0000`` stop streaming,
-``0x0002`` start high-speed real-time streaming, ``0x0042`` set the software bias. Record,
-36 bytes: ``uint32 rdt_sequence`` (1 for the first record after a start, +1 per record sent),
-``uint32 ft_sequence`` (the box's internal sample number), ``uint32 status`` (0 when healthy;
-any set bit is an error the box reports), then ``int32 Fx, Fy, Fz, Tx, Ty, Tz`` in counts. A
-datagram may hold several records back to back (the box's buffered mode); anything that is not
-a whole number of records is rejected.
-
 Checks, each counted in :class:`NetFTStats`: a datagram that is not whole records is rejected
 (``malformed``); a record whose ``rdt_sequence`` repeats or goes back is dropped
 (``out_of_order``), also one with ``rdt_sequence`` 1 arriving mid-stream (late from an earlier
-stream: only the stream asked for by the client's own start begins again at 1); missing ``rdt_sequence`` numbers are counted as ``lost``; a record with a
-non-zero status word is kept as the newest but its estimate is marked ``invalid`` with the
-status bits named (``status_errors``), so a safety monitor stops on it and it is never used
-as a good reading.
+stream: only the stream asked for by the client's own start begins again at 1); missing
+``rdt_sequence`` numbers are counted as ``lost``; a record with a non-zero status word is kept
+as the newest but its estimate is marked ``invalid`` with the status bits named
+(``status_errors``), so a safety monitor stops on it and it is never used as a good reading.
 """
 
 from __future__ import annotations
 
 import socket
-import struct
 import threading
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Callable
 
-import numpy as np
-
-from .netft_scaling import HTTP_PORT, NetFTError, NetFTScaling, NetFTUnitError, fetch_scaling
-from robot_io.util.config import ConfigBase, check_fields
+from .netft_config import NETFT_HOST, RDT_PORT, NetFTConfig
+from .netft_rdt import (
+    AUTHORS_SCALING,
+    CMD_BIAS,
+    CMD_START,
+    CMD_STOP,
+    RDT_HEADER,
+    RECORD_SIZE,
+    NetFTPacketError,
+    NetFTRecord,
+    is_behind,
+    make_record,
+    parse_packet,
+    parse_record,
+    request,
+    sequence_step,
+    status_bits,
+    status_reason,
+    unpack_records,
+)
+from .netft_scaling import NetFTError, NetFTScaling, NetFTUnitError, fetch_scaling
 from robot_io.util.validation import check_number
 from .wrench import WrenchEstimate, estimate_unchecked
 
 __all__ = [
+    "AUTHORS_SCALING",
     "CMD_BIAS",
     "CMD_START",
     "CMD_STOP",
-    "AUTHORS_SCALING",
+    "NETFT_HOST",
     "RDT_HEADER",
     "RDT_PORT",
     "RECORD_SIZE",
@@ -97,218 +94,10 @@ __all__ = [
     "status_reason",
 ]
 
-#: The UDP port the Net F/T listens on for RDT requests.
-RDT_PORT = 49152
-#: The first field of every RDT request.
-RDT_HEADER = 0x1234
-#: RDT commands.
-CMD_STOP = 0x0000
-CMD_START = 0x0002
-CMD_BIAS = 0x0042
-#: Bytes in one RDT record (three uint32 and six int32, big-endian).
-RECORD_SIZE = 36
-
-_REQUEST = struct.Struct(">HHI")
-_RECORD = struct.Struct(">III6i")
-_U32 = 0xFFFFFFFF
-_HALF = 1 << 31
 #: How often the receive thread looks up from a silent socket (s): the longest wait of close().
 _POLL = 0.05
-#: Added to the covariance diagonal so that it is never singular (N², N²m²).
-_COV_FLOOR = 1e-9
-
-#: The authors' assumption (1,000,000 counts per N and per N·m): the default of the pure parsers
-#: :func:`parse_record` / :func:`parse_packet`; a client reads its box's own figures instead.
-AUTHORS_SCALING = NetFTScaling(1_000_000.0, 1_000_000.0, "N", "N-m", source="config")
 
 
-class NetFTPacketError(ValueError):
-    """A datagram that is not a whole number of 36-byte RDT records."""
-
-
-# ----------------------------------------------------------------------------------- config
-@dataclass(frozen=True)
-class NetFTConfig(ConfigBase):
-    """Where the Net F/T is and how to read it.
-
-    Attributes:
-        host: the sensor's address (factory default 192.168.1.1) or host name.
-        port: its RDT port (49152).
-        counts_per_force: counts per N set by hand, or None (default): read the box's counts
-            per force unit and its force unit from its ``netftapi2.xml`` when the client starts.
-            Give both counts or neither; given, nothing is fetched.
-        counts_per_torque: counts per N·m set by hand, or None (read from the box).
-        timeout: receive timeout (s): how long :meth:`NetFTClient.wait_first` and
-            :meth:`~NetFTClient.wait_new` wait by default, and how long a started stream may
-            stay silent before each ``timeouts`` tick in :class:`NetFTStats`.
-        stale_after: an estimate older than this (s, from the record's arrival) reads
-            ``stale``; so does every estimate while the stream is stopped.
-        sample_count: records the box sends per start (0: stream until stopped).
-        force_std: per-axis noise std of Fx, Fy, Fz at rest (N), reported in the covariance.
-            The default is a rough figure for a Mini45; measure yours (the std of a few seconds
-            of readings at rest).
-        torque_std: the same for Tx, Ty, Tz (N·m).
-        local_port: the UDP port the client binds (0: any free port).
-        http_port: the port of the box's web server (80), where ``netftapi2.xml`` is read.
-        http_timeout: the longest wait (s) for that read's connection and for each of its reads.
-        restart_after_bias: after :meth:`NetFTClient.bias` on a stream started until stopped,
-            silence this long (s) means the box stopped streaming on the bias, and the client
-            sends start again. Keep it above the box's record interval (1 / its RDT rate).
-    """
-
-    host: str = "192.168.1.1"
-    port: int = RDT_PORT
-    counts_per_force: float | None = field(default=None, metadata={"unit": "counts/N"})
-    counts_per_torque: float | None = field(default=None, metadata={"unit": "counts/N·m"})
-    timeout: float = field(default=1.0, metadata={"unit": "s"})
-    stale_after: float = field(default=0.1, metadata={"unit": "s"})
-    sample_count: int = 0
-    force_std: float = field(default=0.05, metadata={"unit": "N"})
-    torque_std: float = field(default=0.002, metadata={"unit": "N·m"})
-    local_port: int = 0
-    http_port: int = HTTP_PORT
-    http_timeout: float = field(default=2.0, metadata={"unit": "s"})
-    restart_after_bias: float = field(default=0.1, metadata={"unit": "s"})
-
-    def __post_init__(self) -> None:
-        """Check every field; raise ValueError naming the bad one."""
-        check_fields(self)
-        if not self.host.strip():
-            raise ValueError("NetFTConfig.host must name the sensor (e.g. '192.168.1.1'), got an empty string")
-        if not 1 <= self.port <= 65535:
-            raise ValueError(f"NetFTConfig.port must be a UDP port in 1..65535, got {self.port}")
-        if not 1 <= self.http_port <= 65535:
-            raise ValueError(f"NetFTConfig.http_port must be a TCP port in 1..65535, got {self.http_port}")
-        if not 0 <= self.local_port <= 65535:
-            raise ValueError(f"NetFTConfig.local_port must be 0 (any) or a UDP port in 1..65535, got {self.local_port}")
-        if not 0 <= self.sample_count <= _U32:
-            raise ValueError(f"NetFTConfig.sample_count must be in 0..{_U32} (0: until stopped), got {self.sample_count}")
-        for name in ("counts_per_force", "counts_per_torque", "timeout", "stale_after", "http_timeout",
-                     "restart_after_bias"):
-            if getattr(self, name) is not None:
-                check_number(f"NetFTConfig.{name}", getattr(self, name), positive=True)
-        if (self.counts_per_force is None) != (self.counts_per_torque is None):
-            given, missing = (("counts_per_force", "counts_per_torque") if self.counts_per_torque is None
-                              else ("counts_per_torque", "counts_per_force"))
-            raise ValueError(f"NetFTConfig.{given} is set but {missing} is not: set both (counts per N and per "
-                             "N·m) to override the box's figures, or neither to read them from the box")
-        for name in ("force_std", "torque_std"):
-            check_number(f"NetFTConfig.{name}", getattr(self, name), nonneg=True)
-
-    @property
-    def address(self) -> str:
-        """``host:port``, for messages."""
-        return f"{self.host}:{self.port}"
-
-    def hand_scaling(self) -> NetFTScaling | None:
-        """The scaling set by hand (counts per N and per N·m), or None: read from the box."""
-        if self.counts_per_force is None or self.counts_per_torque is None:
-            return None
-        return NetFTScaling(self.counts_per_force, self.counts_per_torque, "N", "N-m", source="config")
-
-    def covariance(self) -> np.ndarray:
-        """The 6x6 diagonal covariance of a reading (N², N·m²) from :attr:`force_std` and
-        :attr:`torque_std`, floored at 1e-9."""
-        std = np.array([self.force_std] * 3 + [self.torque_std] * 3, dtype=np.float64)
-        return np.diag(std**2 + _COV_FLOOR)
-
-
-# ----------------------------------------------------------------------------------- protocol
-@dataclass(frozen=True)
-class NetFTRecord:
-    """One RDT record.
-
-    Attributes:
-        rdt_sequence: the record's number in its stream (1 after a start).
-        ft_sequence: the box's internal sample number.
-        status: the status word (0: healthy).
-        counts: ``(Fx, Fy, Fz, Tx, Ty, Tz)`` as sent (counts).
-        wrench: the same in N and N·m (counts / counts per unit), float64 (6,).
-    """
-
-    rdt_sequence: int
-    ft_sequence: int
-    status: int
-    counts: tuple[int, int, int, int, int, int]
-    wrench: np.ndarray = field(compare=False)
-
-    @property
-    def ok(self) -> bool:
-        """True when the status word is 0."""
-        return self.status == 0
-
-
-def request(command: int, sample_count: int = 0) -> bytes:
-    """The 8-byte RDT request for ``command`` (e.g. :data:`CMD_START`) and ``sample_count``
-    records (0: until stopped); raises ValueError for values that do not fit their fields."""
-    if not 0 <= command <= 0xFFFF:
-        raise ValueError(f"RDT command must fit a uint16, got {command!r}")
-    if not 0 <= sample_count <= _U32:
-        raise ValueError(f"RDT sample count must fit a uint32, got {sample_count!r}")
-    return _REQUEST.pack(RDT_HEADER, command, sample_count)
-
-
-def _scales(scaling: NetFTScaling | NetFTConfig) -> np.ndarray:
-    if isinstance(scaling, NetFTConfig):
-        hand = scaling.hand_scaling()
-        if hand is None:
-            raise ValueError("this NetFTConfig has no counts per N and per N·m (a client reads them from the box "
-                             "when it starts); pass a NetFTScaling, or a NetFTConfig with both counts set")
-        scaling = hand
-    if not isinstance(scaling, NetFTScaling):
-        raise TypeError(f"scaling must be a NetFTScaling or a NetFTConfig, got {type(scaling).__name__}")
-    return scaling.scales()
-
-
-def _record(fields_: tuple[int, ...], scale: np.ndarray) -> NetFTRecord:
-    counts = fields_[3:]
-    wrench = np.array(counts, dtype=np.float64) * scale
-    return NetFTRecord(fields_[0], fields_[1], fields_[2], counts, wrench)  # type: ignore[arg-type]
-
-
-def parse_record(data: bytes, scaling: NetFTScaling | NetFTConfig = AUTHORS_SCALING) -> NetFTRecord:
-    """One 36-byte RDT record, its forces and torques turned into N and N·m with ``scaling``
-    (a :class:`NetFTScaling`, e.g. the box's, or a :class:`NetFTConfig` with both counts set by
-    hand; default the authors' 1,000,000 counts per N and per N·m).
-
-    Raises:
-        NetFTPacketError: ``data`` is not exactly :data:`RECORD_SIZE` bytes (its length named).
-        ValueError: a NetFTConfig without counts.
-    """
-    if len(data) != RECORD_SIZE:
-        raise NetFTPacketError(f"an RDT record is {RECORD_SIZE} bytes, got {len(data)}")
-    return _record(_RECORD.unpack(data), _scales(scaling))
-
-
-def parse_packet(data: bytes, scaling: NetFTScaling | NetFTConfig = AUTHORS_SCALING) -> list[NetFTRecord]:
-    """The records of one datagram, in the order sent (one in real-time streaming, several
-    in the box's buffered mode), scaled as :func:`parse_record` does.
-
-    Raises:
-        NetFTPacketError: the datagram is empty or not a whole number of 36-byte records.
-        ValueError: a NetFTConfig without counts.
-    """
-    n, rest = divmod(len(data), RECORD_SIZE)
-    if n == 0 or rest:
-        raise NetFTPacketError(f"an RDT datagram holds whole {RECORD_SIZE}-byte records, got {len(data)} bytes")
-    scale = _scales(scaling)
-    return [_record(f, scale) for f in _RECORD.iter_unpack(data)]
-
-
-def status_bits(status: int) -> tuple[int, ...]:
-    """The numbers (0 = least significant) of the bits set in a status word."""
-    return tuple(i for i in range(32) if status >> i & 1)
-
-
-def status_reason(status: int) -> str | None:
-    """None for a healthy status word (0); else the ``invalid`` reason an estimate carries,
-    naming the word and its set bits, e.g. ``"netft_status 0x80000002 (bits 1, 31)"``."""
-    if status == 0:
-        return None
-    return f"netft_status 0x{status:08x} (bits {', '.join(map(str, status_bits(status)))})"
-
-
-# ----------------------------------------------------------------------------------- client
 @dataclass
 class NetFTStats:
     """Counts since the client was made (a snapshot; :attr:`NetFTClient.stats`).
@@ -683,11 +472,11 @@ class NetFTClient:
                 st.malformed += 1
                 return
             newest = None
-            for f in _RECORD.iter_unpack(data):
+            for f in unpack_records(data):
                 rdt, ft, status = f[0], f[1], f[2]
                 first_seen = self._last_rdt is None
-                d = 1 if first_seen else (rdt - self._last_rdt) & _U32  # type: ignore[operator]
-                behind = d == 0 or d >= _HALF
+                d = 1 if first_seen else sequence_step(self._last_rdt, rdt)  # type: ignore[arg-type]
+                behind = is_behind(d)
                 if self._expect_new and (rdt == 1 or behind):
                     # the stream our start asked for: the box numbers it from 1 (a smaller number
                     # than the last one seen: its first records were lost)
@@ -701,7 +490,7 @@ class NetFTClient:
                     st.lost += d - 1
                     if first_seen:
                         self._expect_new = False  # nothing before it: it is this stream's
-                if self._last_ft is not None and (ft - self._last_ft) & _U32 != 1:
+                if self._last_ft is not None and sequence_step(self._last_ft, ft) != 1:
                     st.ft_gaps += 1
                 self._last_rdt, self._last_ft = rdt, ft
                 st.records += 1
@@ -710,5 +499,5 @@ class NetFTClient:
                     st.status_errors += 1
                 newest = f
             if newest is not None:
-                self._latest = (now, _record(newest, self._scale), st.records)
+                self._latest = (now, make_record(newest, self._scale), st.records)
                 self._cond.notify_all()

@@ -41,10 +41,11 @@ from typing import Any, Callable, Literal, Protocol
 import numpy as np
 
 from .driver import CameraFrame
+from .specs import CAMERA_RATE_HZ
 from robot_io.util.config import ConfigBase, check_fields
 from robot_io.util.validation import check_number
 
-__all__ = ["CameraError", "CaptureDevice", "UsbCamera", "UsbCameraConfig", "open_capture"]
+__all__ = ["CameraError", "CaptureDevice", "UsbCamera", "UsbCameraConfig", "open_capture", "parse_device"]
 
 #: OpenCV's capture-API names that :attr:`UsbCameraConfig.api` accepts (``cv2.CAP_<NAME>``).
 CaptureApi = Literal["any", "v4l2", "gstreamer", "ffmpeg", "dshow", "msmf", "avfoundation"]
@@ -81,7 +82,8 @@ class UsbCameraConfig(ConfigBase):
         width: frame width asked for and required (px). VFTS-Net was trained on 640x480
             frames; a device that gives another size is refused, never resized.
         height: frame height asked for and required (px).
-        fps: frame rate asked for (frames/s). Devices round it to a mode they have; the rate
+        fps: frame rate asked for (frames/s; default :data:`robot_io.specs.CAMERA_RATE_HZ`, the
+            rate VFTS-Net's frames came at). Devices round it to a mode they have; the rate
             actually delivered is what ``examples/camera_check.py`` measures. Also paces retries:
             after a failed read the grab thread waits ``1 / fps`` s before the next one.
         fourcc: the pixel format asked for, four characters (``"MJPG"``: compressed, so
@@ -98,7 +100,7 @@ class UsbCameraConfig(ConfigBase):
     device: int | str = 0
     width: int = field(default=640, metadata={"unit": "px"})
     height: int = field(default=480, metadata={"unit": "px"})
-    fps: float = field(default=30.0, metadata={"unit": "frames/s"})
+    fps: float = field(default=CAMERA_RATE_HZ, metadata={"unit": "frames/s"})
     fourcc: str | None = "MJPG"
     api: CaptureApi = "any"
     max_failures: int = 10
@@ -125,6 +127,12 @@ class UsbCameraConfig(ConfigBase):
     def size(self) -> str:
         """``"<width>x<height>"``, as the messages write it."""
         return f"{self.width}x{self.height}"
+
+
+def parse_device(text: str) -> int | str:
+    """A camera device as the tools' options take it: an index when ``text`` is a whole number
+    (``"3"``: ``/dev/video3``), else a path (``/dev/v4l/by-id/...``), as given."""
+    return int(text) if text.isdecimal() else text
 
 
 def open_capture(config: UsbCameraConfig) -> CaptureDevice:
