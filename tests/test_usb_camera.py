@@ -20,7 +20,7 @@ import torch
 
 from robot_io import CameraFrame
 from robot_io.util.config import ConfigError
-from robot_io.usb_camera import CameraError, UsbCamera, UsbCameraConfig
+from robot_io.usb_camera import CameraError, UsbCamera, UsbCameraConfig, parse_device
 
 ROOT = Path(__file__).resolve().parents[1]
 H, W = 480, 640
@@ -471,3 +471,9 @@ def test_camera_check_onnx_needs_a_checkpoint(capsys) -> None:
     with pytest.raises(SystemExit) as exit_:
         _camera_check()(["--onnx", "m.onnx"], capture_factory=Factory())
     assert exit_.value.code == 2 and "--onnx needs --checkpoint" in capsys.readouterr().err
+
+
+def test_a_device_option_is_an_index_when_a_whole_number_else_a_path() -> None:
+    assert parse_device("3") == 3 and parse_device("0") == 0
+    assert parse_device("/dev/v4l/by-id/usb-cam-video-index0") == "/dev/v4l/by-id/usb-cam-video-index0"
+    assert parse_device("-1") == "-1" and parse_device("²") == "²"  # no index: a path, named if it does not open

@@ -14,7 +14,8 @@ F/T reading); ``none`` (the default with ``stretch``) records while a person dri
 ``--config`` reads a
 :class:`~estimator.data.recording.RecorderConfig` from YAML (the options override it). Prints one line
 per session; a mistake is one line on stderr and exit status 2; Ctrl-C stops the robot, keeps
-every sample written and exits with 130.
+every sample written and exits with 130. The real robot, its camera and the Net F/T open as one
+:class:`robot_io.rig.Rig`, which closes them (the last opened first) on every way out.
 """
 
 from __future__ import annotations
@@ -23,13 +24,13 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Sequence
 
-from robot_io.util.cli import OneLineParser, fail, say
+from robot_io.netft_config import NETFT_HOST
+from robot_io.usb_camera import parse_device
+from robot_io.util.cli import EXIT_INTERRUPTED, OneLineParser, fail, say
 from robot_io.util.validation import check_output_dir, check_seed
 
 from estimator.data.recording import SPLITS, RecorderConfig, RecordingError, SessionRecorder, SessionSummary
 
-#: Exit status after Ctrl-C (128 + SIGINT).
-EXIT_INTERRUPTED = 130
 PROG = "vfts-record"
 
 
@@ -42,8 +43,9 @@ def _parser() -> OneLineParser:
     ap.add_argument("--operator", choices=["press", "none"], default=None,
                     help="press: scripted presses onto the surface below; none: a person drives (defaults: "
                          "press with mock, none with stretch)")
-    ap.add_argument("--camera", default="0", help="the gripper camera with --robot stretch: an index or a device path")
-    ap.add_argument("--netft-host", default="192.168.1.1", help="the ATI Net F/T's address with --robot stretch")
+    ap.add_argument("--camera", type=parse_device, default=0,
+                    help="the gripper camera with --robot stretch: an index or a device path")
+    ap.add_argument("--netft-host", default=NETFT_HOST, help="the ATI Net F/T's address with --robot stretch")
     ap.add_argument("--sessions", type=int, default=1, help="sessions to record (default 1)")
     ap.add_argument("--samples", type=int, default=None, help="samples per session (default 300)")
     ap.add_argument("--split", choices=SPLITS, default=None, help="top folder under the root (default train)")
@@ -92,7 +94,7 @@ def _main(argv: Sequence[str] | None) -> int:
     except (ValueError, FileNotFoundError, OSError) as exc:
         fail(PROG, exc)
     try:
-        robot, camera, labels, clock, closers = _open(args)
+        robot, camera, labels, clock, close = _open(args)
     except (ValueError, OSError, RuntimeError) as exc:
         fail(PROG, exc)
     except KeyboardInterrupt:  # Ctrl-C while the robot, camera or sensor opens: nothing recorded yet
@@ -102,10 +104,13 @@ def _main(argv: Sequence[str] | None) -> int:
         operator, recorder = _start(args, robot, camera, labels, clock, cfg)
     except KeyboardInterrupt:
         robot.stop()
-        for close in reversed(closers):
-            close()
+        close()
         say(PROG, "interrupted during start-up; the robot is stopped and nothing was recorded")
         return EXIT_INTERRUPTED
+    except BaseException:  # the devices are open: closed before the error goes on
+        robot.stop()
+        close()
+        raise
     done = 0
     try:
         for i in range(args.sessions):
@@ -126,8 +131,7 @@ def _main(argv: Sequence[str] | None) -> int:
         return EXIT_INTERRUPTED
     finally:
         robot.stop()
-        for close in reversed(closers):
-            close()
+        close()
     return 0
 
 
@@ -145,40 +149,27 @@ def _start(args, robot, camera, labels, clock, cfg):  # type: ignore[no-untyped-
 
 
 def _open(args):  # type: ignore[no-untyped-def]
-    """The robot, camera, reference F/T sensor, clock and what to close at the end."""
+    """The robot, camera, reference F/T sensor, clock and what closes them at the end."""
     if args.robot == "mock":
         from robot_io.sim import MockStretch
         from robot_io.sim.ft_sensor import SimForceTorqueSensor
 
         robot = MockStretch(seed=args.seed)
-        return robot, robot, SimForceTorqueSensor(robot), robot.now, []
-    from robot_io import NetFTClient, NetFTConfig, open_stretch
-    from robot_io.usb_camera import UsbCamera, UsbCameraConfig
+        return robot, robot, SimForceTorqueSensor(robot), robot.now, lambda: None
+    from robot_io.rig import Rig
 
     import cv2
 
-    closers = []
+    rig = Rig()
     log_level = cv2.utils.logging.getLogLevel()
+    rig.callback(lambda: cv2.utils.logging.setLogLevel(log_level))  # closed last: OpenCV quiet while its camera runs
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # OpenCV's warnings: our one line says it
-    closers.append(lambda: cv2.utils.logging.setLogLevel(log_level))
-    try:
-        device = int(args.camera) if args.camera.isdigit() else args.camera
-        camera = UsbCamera(UsbCameraConfig(device=device))
-        camera.start()
-        closers.append(camera.close)
-        ft = NetFTClient(NetFTConfig(host=args.netft_host))
-        ft.start()  # reads the box's counts per unit and units (netftapi2.xml), then streams
-        closers.append(ft.close)
-        ft.wait_first(2.0)
-        robot = open_stretch(camera=camera.get_frame)
-        closers.append(robot.close)
-    except BaseException:
-        for close in reversed(closers):
-            close()
-        raise
+    camera = rig.open_camera(args.camera)
+    ft = rig.open_netft(args.netft_host, first_timeout=2.0)  # reads the box's counts per unit and units first
+    robot = rig.open_driver()
     # the driver's clock (time.monotonic on the real robot, as the camera's and the Net F/T's): the
     # one the frames', readings' and states' times are compared on
-    return robot, camera, ft, robot.now, closers
+    return robot, camera, ft, robot.now, rig.close
 
 
 if __name__ == "__main__":
