@@ -50,3 +50,10 @@ def test_help_is_still_the_usage(capsys) -> None:
 
 def test_a_message_of_several_lines_becomes_one() -> None:
     assert one_line("first\n\n  second  \n") == "first; second"
+
+
+@pytest.mark.parametrize("parser", ["skills.cli.tasks_options:build_parser", "estimator.cli.record:_parser"])
+def test_every_option_of_a_robot_tool_has_its_help(parser) -> None:
+    module, name = parser.split(":")
+    actions = getattr(importlib.import_module(module), name)()._actions
+    assert [a.option_strings for a in actions if not (a.help or "").strip()] == []

@@ -15,6 +15,10 @@ import pytest
 import yaml
 
 from skills.harness.trials import TASKS, TrialSettings, format_summary, run_trial, summarize
+from skills.cli.tasks_log import run_fields
+from skills.cli.tasks_options import logged_config, parse_args
+from skills.cli.tasks_report import ran_on, vfts_line
+from skills.cli.tasks_sim import prepare_vfts, sensor_factory
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ["-m", "skills.cli.tasks"]
@@ -122,9 +126,8 @@ def _one_line_error(capsys) -> str:
 
 
 def _refused(argv, capsys) -> str:
-    ns = runpy.run_module("skills.cli.tasks")
     with pytest.raises(SystemExit) as done:
-        ns["parse_args"](argv)
+        parse_args(argv)
     assert done.value.code == 2
     return _one_line_error(capsys)
 
@@ -186,8 +189,7 @@ def test_a_log_in_an_unwritable_folder_or_an_unwritable_log_is_one_line(tmp_path
 
 def test_a_task_named_twice_is_refused_not_run_once(capsys) -> None:
     assert "--tasks names grasp more than once" in _refused(["--tasks", "grasp,grasp, cover"], capsys)
-    ns = runpy.run_module("skills.cli.tasks")
-    assert ns["parse_args"](["--tasks", " grasp, cover"]).tasks == ["grasp", "cover"]
+    assert parse_args(["--tasks", " grasp, cover"]).tasks == ["grasp", "cover"]
 
 
 @pytest.fixture(scope="module")
@@ -218,11 +220,10 @@ def test_a_checkpoint_or_model_that_cannot_be_used_is_one_line_before_any_trial(
     bad.write_bytes(b"not a model")
     ckpt = bad if not extra else tiny_checkpoint
     extra = [a.format(bad=bad) for a in extra]
-    ns = runpy.run_module("skills.cli.tasks")
-    args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--latency-frames", "1",
-                             "--log", str(tmp_path / "x.jsonl"), *extra])
+    args = parse_args(["--estimator", "vfts", "--checkpoint", str(ckpt), "--latency-frames", "1",
+                       "--log", str(tmp_path / "x.jsonl"), *extra])
     with pytest.raises(SystemExit) as done:
-        ns["_prepare_vfts"](args)
+        prepare_vfts(args)
     assert done.value.code == 2
     assert message.format(bad=bad, ckpt=ckpt) in _one_line_error(capsys)
 
@@ -232,24 +233,23 @@ def test_a_vfts_run_logs_and_prints_no_noise_scale_but_its_latency(tiny_checkpoi
     reads back as a run of the same settings; the latency it prints and logs is its own."""
     from skills.harness.trials import TrialsConfig
 
-    ns = runpy.run_module("skills.cli.tasks")
-    args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(tiny_checkpoint), "--latency-frames", "3"])
-    logged = ns["logged_config"](args)
-    assert logged["noise_scale"] is None and ns["run_fields"](args)["noise_scale"] is None
+    args = parse_args(["--estimator", "vfts", "--checkpoint", str(tiny_checkpoint), "--latency-frames", "3"])
+    logged = logged_config(args)
+    assert logged["noise_scale"] is None and run_fields(args)["noise_scale"] is None
     assert logged["latency_frames"] == 3 and "log" not in logged
     again = tmp_path / "again.yaml"
     again.write_text(yaml.safe_dump(logged))
     assert TrialsConfig.from_yaml(again).noise_scale is None
-    back = ns["parse_args"](["--config", str(again)])  # the logged config repeats the run
-    assert ns["logged_config"](back) == logged and back.noise_scale == 1.0
-    assert ns["ran_on"](args) == "on VFTS-Net (3 camera frame(s) latency)"
-    assert "noise" not in ns["vfts_line"](args)
-    assert "latency as --latency-frames gives it, estimates delivered 3 camera frame(s) (100 ms)" in ns["vfts_line"](args)
+    back = parse_args(["--config", str(again)])  # the logged config repeats the run
+    assert logged_config(back) == logged and back.noise_scale == 1.0
+    assert ran_on(args) == "on VFTS-Net (3 camera frame(s) latency)"
+    assert "noise" not in vfts_line(args)
+    assert "latency as --latency-frames gives it, estimates delivered 3 camera frame(s) (100 ms)" in vfts_line(args)
     args.inference_ms = 40.0
-    assert "measured 40.0 ms per frame, estimates delivered 3" in ns["vfts_line"](args)
+    assert "measured 40.0 ms per frame, estimates delivered 3" in vfts_line(args)
     # the simulated sensor's run logs and prints its noise scale
-    sim = ns["parse_args"](["--noise-scale", "2"])
-    assert ns["logged_config"](sim)["noise_scale"] == 2.0 and ns["ran_on"](sim) == "at noise scale 2"
+    sim = parse_args(["--noise-scale", "2"])
+    assert logged_config(sim)["noise_scale"] == 2.0 and ran_on(sim) == "at noise scale 2"
 
 
 def test_vfts_estimator_option(tmp_path, monkeypatch, capsys) -> None:
@@ -269,9 +269,8 @@ def test_vfts_estimator_option(tmp_path, monkeypatch, capsys) -> None:
     meta = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(), dropout=0.0, loss_weight_c=None,
                           target_mean=None, residual_cov=None, library_version=library_version())
     save_checkpoint(ckpt, VFTSNet().eval(), meta)
-    ns = runpy.run_module("skills.cli.tasks")
-    args = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt)])
-    factory = ns["_sensor_factory"](args)
+    args = parse_args(["--estimator", "vfts", "--checkpoint", str(ckpt)])
+    factory = sensor_factory(args)
     robot = MockStretch(seed=0)
     sensor = factory(robot)
     assert isinstance(sensor, VisualWrenchSensor)
@@ -287,19 +286,19 @@ def test_vfts_estimator_option(tmp_path, monkeypatch, capsys) -> None:
     robot.sleep(0.02)
     est = sensor.read()  # VFTS-Net on the frame captured a latency ago
     assert est is not None and est.t == frame_t and args.latency_frames / 30 <= est.age <= args.latency_frames / 30 + 0.021
-    fixed = ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--latency-frames", "3"])
-    assert ns["_sensor_factory"](fixed)(robot).config.delivery_delay == pytest.approx(0.1)
+    fixed = parse_args(["--estimator", "vfts", "--checkpoint", str(ckpt), "--latency-frames", "3"])
+    assert sensor_factory(fixed)(robot).config.delivery_delay == pytest.approx(0.1)
     assert fixed.inference_ms is None  # nothing measured when the latency is given
-    assert ns["_sensor_factory"](ns["parse_args"]([])) is None  # the simulated sensor by default
+    assert sensor_factory(parse_args([])) is None  # the simulated sensor by default
     # the simulated sensor's noise scale does not apply to VFTS-Net: logged as null, refused alone
-    fields = ns["run_fields"](fixed)
+    fields = run_fields(fixed)
     assert fields["noise_scale"] is None and fields["latency_frames"] == 3 and fields["estimator"] == "vfts"
-    assert ns["run_fields"](ns["parse_args"]([]))["noise_scale"] == 1.0
+    assert run_fields(parse_args([]))["noise_scale"] == 1.0
     with pytest.raises(SystemExit):
-        ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--noise-scale", "2"])
+        parse_args(["--estimator", "vfts", "--checkpoint", str(ckpt), "--noise-scale", "2"])
     assert "applies only to the simulated-sensor run beside it" in capsys.readouterr().err
-    assert ns["parse_args"](["--estimator", "vfts", "--checkpoint", str(ckpt), "--noise-scale", "2",
-                             "--beside-sim"]).noise_scale == 2.0
+    assert parse_args(["--estimator", "vfts", "--checkpoint", str(ckpt), "--noise-scale", "2",
+                       "--beside-sim"]).noise_scale == 2.0
 
 
 # ---------------------------------------------------------------------------- kills and --resume
