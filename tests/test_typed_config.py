@@ -24,6 +24,7 @@ from estimator.deployment.live import LiveConfig
 from estimator.model.preprocess import PreprocessConfig
 from estimator.synthetic.generate import SynthConfig
 from robot_io.util import config as typed_config
+from robot_io.util import field_checks
 from robot_io.netft import NetFTConfig
 from robot_io.sim.mock import MockConfig
 from robot_io.sim.camera import SimCameraConfig
@@ -102,7 +103,7 @@ def test_a_close_key_gets_a_hint() -> None:
 
 def test_wrong_type_is_refused_naming_the_field(example: Any) -> None:
     cls = type(example)
-    checked = [name for name, _ in typed_config._spec(cls).checks]
+    checked = [name for name, _ in field_checks._spec(cls).checks]
     assert checked  # every class has typed fields
     for name in checked:
         with pytest.raises(ConfigError, match=rf"^{cls.__name__}\.{name}(\[.*\])?: expected .*, got <object object"):
@@ -311,10 +312,10 @@ def test_unchanged_values_keep_their_identity() -> None:
 
 def test_hints_are_resolved_once_per_class(monkeypatch: pytest.MonkeyPatch) -> None:
     Everything()  # compiled and cached
-    monkeypatch.setattr(typed_config, "get_type_hints", lambda *a, **k: pytest.fail("hints resolved again"))
+    monkeypatch.setattr(field_checks, "get_type_hints", lambda *a, **k: pytest.fail("hints resolved again"))
     Everything(f=1.0)
     StopCondition(force_axis="z", force_threshold=2.0)
-    assert Everything in typed_config._SPECS
+    assert Everything in field_checks._SPECS
 
 
 def test_an_unsupported_annotation_is_a_clear_error() -> None:
