@@ -29,23 +29,20 @@ import sys
 import time
 from typing import Callable, Sequence
 
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.cli import OneLineParser, fail, positive_float, positive_int, run_script
-from robot_io.usb_camera import CameraError, CaptureDevice, UsbCamera, UsbCameraConfig, open_capture
+from robot_io.usb_camera import CameraError, CaptureDevice, UsbCamera, UsbCameraConfig, open_capture, parse_device
 
 PROG = "camera_check"
 
 
-def _device(text: str) -> int | str:
-    """An index when ``text`` is a whole number, else a path."""
-    return int(text) if text.isdigit() else text
-
-
 def _parser() -> OneLineParser:
     p = OneLineParser(prog=PROG, description="Check the eye-in-hand USB camera: size, frame rate, latency, one JPEG.")
-    p.add_argument("--device", type=_device, default=0, help="index (3 = /dev/video3) or device path (default 0)")
+    p.add_argument("--device", type=parse_device, default=0, help="index (3 = /dev/video3) or device path (default 0)")
     p.add_argument("--width", type=positive_int, default=640, help="frame width asked for and required, px (default 640)")
     p.add_argument("--height", type=positive_int, default=480, help="frame height asked for and required, px (default 480)")
-    p.add_argument("--fps", type=positive_float, default=30.0, help="frame rate asked for, frames/s (default 30)")
+    p.add_argument("--fps", type=positive_float, default=CAMERA_RATE_HZ,
+                   help=f"frame rate asked for, frames/s (default {CAMERA_RATE_HZ:g})")
     p.add_argument("--fourcc", default="MJPG", help="pixel format, four characters, or 'none' (default MJPG)")
     p.add_argument("--api", default="any", help="OpenCV capture API: any, v4l2, gstreamer, ... (default any)")
     p.add_argument("--frames", type=positive_int, default=90, help="new frames to measure the rate over (default 90, >= 2)")
@@ -148,7 +145,7 @@ def _estimate_delay(args: argparse.Namespace, camera: UsbCamera) -> None:
     stats = DelayStats.from_delays(delays)
     print(f"capture-to-estimate delay ({getattr(sensor.backend, 'name', config.backend)}): "
           f"median {stats.median * 1e3:.1f} ms, 95th percentile {stats.p95 * 1e3:.1f} ms over {stats.n} "
-          f"estimates ({stats.p95 * 30:.1f} frames at 30 Hz)")
+          f"estimates ({stats.p95 * CAMERA_RATE_HZ:.1f} frames at {CAMERA_RATE_HZ:g} Hz)")
     if stats.p95 > limit:
         print(f"warning: beyond the {limit * 1e3:.0f} ms the skills control: they will refuse to run "
               "(estimate_too_late); see docs/hardware.md, 'The estimate's delay'")
