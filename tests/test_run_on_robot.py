@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import runpy
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,8 +23,6 @@ from skills.wipe_plan import WipePlan
 from skills.result import SkillResult
 from skills.harness.robot_trials import run_robot_trial
 from skills.harness.trials import VERDICT_SKILL, TrialSettings, format_summary, make_robot, run_trial, summarize
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _record_line(rec: dict) -> dict:
