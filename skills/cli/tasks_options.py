@@ -67,7 +67,7 @@ def build_parser() -> OneLineParser:
                         help=f"comma-separated subset of {','.join(TASKS)}, each named once")
     parser.add_argument("--seed", type=int, default=0, help="base seed of the scenes and sensors")
     parser.add_argument("--noise-scale", type=float, default=1.0, help="simulated sensor error, times its default (the paper's per-axis "
-                             "error, RMSE_F 1.688 N as RMS over the axes; 0.577 is the earlier default)")
+                             "error, RMSE_F 1.688 N as RMS over the axes)")
     parser.add_argument("--latency-frames", type=int, default=None, help="estimate latency in camera frames (default 2)")
     parser.add_argument("--log", type=Path, default=Path("logs/tasks.jsonl"), help="JSON-lines log, one line per trial (appended to)")
     parser.add_argument("--resume", action="store_true",
