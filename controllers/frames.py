@@ -7,8 +7,11 @@ Small separate pieces, as in the ROS 2 force stack:
   yaw, pitch and roll.
 - :class:`GravityCompensation`: removes the change of the gripper's weight relative to the
   pose in which the sensor was tared.
-- :class:`CompensatedWrench`: a wrench source that applies tare, gravity compensation and the
-  frame change to another source on every ``read()``.
+- :class:`AtCapture`: a pose-dependent correction (gravity compensation, the frame change) as a
+  pipeline stage (:class:`robot_io.wrench.WrenchStage`), fed the joint state at each
+  estimate's capture time.
+- :class:`CompensatedWrench`: a wrench source that passes another source's estimates through
+  its stages on every ``read()``: the tare, gravity compensation, the frame change.
 
 The authors re-expressed wrenches with a fixed matrix and the wrist pitch and roll only
 (:func:`authors_sensor_to_robot`); at zero pitch and roll the kinematic chain gives the same.
@@ -16,14 +19,14 @@ The authors re-expressed wrenches with a fixed matrix and the wrist pitch and ro
 
 from __future__ import annotations
 
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 
 from robot_io import RobotStatus, StretchDriver, StretchKinematics, Tare, WrenchEstimate, WrenchSource
 from robot_io.kinematics import GripperLoad, gravity_wrench_from_rotation
 from robot_io.polling import collect_estimates
-from robot_io.wrench import replace_unchecked
+from robot_io.wrench import WrenchStage, replace_unchecked, run_stages
 
 from .status_history import StatusHistory
 
@@ -127,20 +130,55 @@ class GravityCompensation:
             raise ValueError(f"gravity compensation takes a sensor-frame estimate, got {estimate.frame!r}")
         return replace_unchecked(estimate, wrench=estimate.wrench - self.change(joints))
 
+    def stage(self, joints_at: Callable[[float], Joints]) -> "AtCapture":
+        """This compensation as a pipeline stage that takes the joint state at each estimate's
+        capture time (s) from ``joints_at``; it shares this object's tare pose."""
+        return AtCapture(self.apply, joints_at)
+
+
+class AtCapture:
+    """A pose-dependent correction as a pipeline stage (:class:`robot_io.wrench.WrenchStage`).
+
+    ``update(estimate)`` is ``correct(estimate, joints_at(estimate.t))``: the correction meets
+    the joint state the estimate was captured in, not the newer one of its arrival (the joints
+    move on during the camera's delay). It keeps no state of its own; ``reset()`` does nothing.
+
+    Args:
+        correct: ``(estimate, joints) -> estimate``, e.g. :meth:`GravityCompensation.apply`.
+        joints_at: the joint state at a capture time (s), e.g.
+            :meth:`~controllers.status_history.StatusHistory.at` of the statuses read.
+    """
+
+    def __init__(self, correct: Callable[[WrenchEstimate, Joints], WrenchEstimate],
+                 joints_at: Callable[[float], Joints]) -> None:
+        if not callable(correct) or not callable(joints_at):
+            raise TypeError("AtCapture needs a correct(estimate, joints) and a joints_at(t) callable")
+        self.correct = correct
+        self.joints_at = joints_at
+
+    def update(self, estimate: WrenchEstimate) -> WrenchEstimate:
+        """``estimate`` corrected with the joint state at its capture time."""
+        return self.correct(estimate, self.joints_at(estimate.t))
+
+    def reset(self) -> None:
+        """Nothing to forget: the correction is a function of the pose alone."""
+
 
 class CompensatedWrench:
     """A wrench source: another source's estimates, tared, gravity-compensated and re-expressed.
 
-    Each :meth:`read` takes the newest estimate of ``source`` (sensor frame), subtracts the
-    :class:`~robot_io.Tare`, removes the weight change with ``gravity`` (if given), and
-    re-expresses it in ``frame`` using the robot's present joint state.
+    Each :meth:`read` takes the newest estimate of ``source`` (sensor frame) and passes it
+    through :attr:`stages`: the :class:`~robot_io.Tare`, gravity compensation (if given), the
+    change into ``frame`` (unless ``"sensor"``), the last two with the joint state at the
+    estimate's capture time. Every read runs them, a re-read too: a new tare applies at once.
 
     Args:
         source: a sensor-frame wrench source (simulated sensor, VFTS estimator, ATI sensor).
         robot: the driver whose joint state and kinematics place the sensor.
-        frame: the frame of the returned estimates (default ``"base"``).
+        frame: the frame of the returned estimates; default ``"base"``, the frame the
+            controllers and skills judge forces in (a surface's normal, gravity's direction).
         gravity: gravity compensation; None leaves the weight change in.
-        tare: initial tare (sensor frame); default none.
+        tare: initial tare (sensor frame); default none, a zero bias until :meth:`tare`.
     """
 
     def __init__(
@@ -153,11 +191,39 @@ class CompensatedWrench:
     ) -> None:
         self.source = source
         self.robot = robot
-        self.frame = frame
-        self.gravity = gravity
+        self._frame = frame
+        self._gravity = gravity
         self.tare_state = tare or Tare()
         #: the statuses read, to meet each estimate with the state it was captured in
         self.history = StatusHistory()
+        pose_stages: list[WrenchStage] = []
+        if gravity is not None:
+            pose_stages.append(gravity.stage(self._status_at))
+        if frame != "sensor":
+            pose_stages.append(AtCapture(self._express, self._status_at))
+        self._pose_stages = tuple(pose_stages)
+
+    @property
+    def frame(self) -> str:
+        """The frame of the returned estimates."""
+        return self._frame
+
+    @property
+    def gravity(self) -> GravityCompensation | None:
+        """The gravity compensation, None for none."""
+        return self._gravity
+
+    @property
+    def stages(self) -> tuple[WrenchStage, ...]:
+        """What each estimate passes through, in order: the tare, then the pose-dependent stages."""
+        return (self.tare_state,) + self._pose_stages
+
+    def _status_at(self, t: float) -> RobotStatus:
+        # read() records a status before any stage runs, so the history is never empty here
+        return self.history.at(t)  # type: ignore[return-value]
+
+    def _express(self, estimate: WrenchEstimate, joints: Joints) -> WrenchEstimate:
+        return express(estimate, self.robot.kinematics, joints, self._frame)
 
     def read(self) -> WrenchEstimate | None:
         """The newest estimate, compensated, in :attr:`frame`; None before the first. The
@@ -167,22 +233,18 @@ class CompensatedWrench:
         est = self.source.read()
         if est is None:
             return None
-        status = self.robot.get_status()
-        self.history.add(status)
-        status = self.history.at(est.t) or status
-        est = self.tare_state.apply(est)
-        if self.gravity is not None:
-            est = self.gravity.apply(est, status)
-        if self.frame == "sensor":
-            return est
-        return express(est, self.robot.kinematics, status, self.frame)
+        self.history.add(self.robot.get_status())
+        return run_stages(self.stages, est)
 
     def tare(self, n: int = 15, timeout: float = 2.0) -> Tare:
         """Average ``n`` fresh estimates at the present pose and use them as the zero.
 
         The robot should be at rest and out of contact. Gravity compensation (if any) is
         re-referenced to this pose. Raises TimeoutError if ``n`` fresh estimates do not arrive
-        within ``timeout`` seconds of driver time.
+        within ``timeout`` seconds of driver time. The default 15 (0.5 s at 30 Hz) is a quick
+        zero; the skills and the wiper average :data:`TARE_SAMPLES`, whose residual is smaller.
+        The default timeout, 2 s, is four times those 15 frames' time, room for dropped frames
+        (the factor :func:`controllers.runtime.tare_timeout` allows).
         """
         samples = collect_fresh(self.source, self.robot, n, timeout)
         self.tare_state = Tare.from_estimates(samples)
@@ -193,7 +255,9 @@ class CompensatedWrench:
 
 def collect_fresh(source: WrenchSource, robot: StretchDriver, n: int, timeout: float, poll: float = 0.01) -> list[WrenchEstimate]:
     """``n`` fresh (not stale) estimates with distinct sequence numbers, waiting in driver time
-    (s) up to ``timeout`` (:func:`robot_io.polling.collect_estimates`; TimeoutError after)."""
+    (s) up to ``timeout`` (:func:`robot_io.polling.collect_estimates`; TimeoutError after).
+    ``poll`` 10 ms, a third of the 33 ms frame interval: a new estimate is taken within a
+    third of a frame of its arrival."""
     return collect_estimates(source.read, n, now=robot.now, sleep=robot.sleep, poll=poll, timeout=timeout,
                              accept=lambda est: not est.stale)
 
@@ -205,6 +269,7 @@ TARE_SAMPLES = 60
 
 __all__ = [
     "TARE_SAMPLES",
+    "AtCapture",
     "CompensatedWrench",
     "GravityCompensation",
     "authors_sensor_to_robot",

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from .wrench import WrenchEstimate
+from .wrench import NewEstimates, WrenchEstimate
 
 
 @dataclass(frozen=True)
@@ -81,14 +81,16 @@ def collect_estimates(
         raise ValueError(f"n must be >= 1, got {n}")
     out: list[WrenchEstimate] = []
     deadline = now() + timeout
+    taken = NewEstimates()
 
     def new(est: WrenchEstimate) -> bool:
-        return (not out or est.seq != out[-1].seq) and (accept is None or accept(est))
+        return taken.is_new(est) and (accept is None or accept(est))
 
     while len(out) < n:
         got = poll_estimate(read, now=now, sleep=sleep, poll=poll, deadline=deadline, accept=new)
         if got.estimate is None:
             raise TimeoutError(f"only {len(out)} of {n} {what} arrived within {timeout} s")
+        taken.take(got.estimate)
         out.append(got.estimate)
     return out
 

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
+from robot_io.util.json_safe import json_safe
 
 
 @dataclass(frozen=True)
@@ -22,7 +21,7 @@ class TracePoint:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serializable form."""
-        return {"t": self.t, "wrench": _plain(self.wrench), "gripper_position": _plain(self.gripper_position), "phase": self.phase}
+        return {"t": self.t, "wrench": json_safe(self.wrench), "gripper_position": json_safe(self.gripper_position), "phase": self.phase}
 
 
 @dataclass(frozen=True)
@@ -57,8 +56,8 @@ class SkillResult:
             "success": bool(self.success),
             "reason": self.reason,
             "duration": float(self.duration),
-            "metrics": _plain(self.metrics),
-            "final_position": _plain(self.final_position),
+            "metrics": json_safe(self.metrics),
+            "final_position": json_safe(self.final_position),
         }
         if with_trace:
             out["trace"] = [p.to_dict() for p in self.trace]
@@ -67,20 +66,3 @@ class SkillResult:
     def to_json(self, with_trace: bool = False) -> str:
         """One line of JSON."""
         return json.dumps(self.to_dict(with_trace), allow_nan=False)
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        f = float(value)
-        return None if not math.isfinite(f) else f
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value

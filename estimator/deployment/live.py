@@ -29,6 +29,7 @@ from typing import Callable, Mapping, Protocol
 import numpy as np
 
 from robot_io import CameraFrame, DelayStats, Tare, WrenchEstimate, default_error_std
+from robot_io.wrench import WrenchStage
 from robot_io.polling import collect_estimates
 
 from robot_io.util.config import ConfigBase, check_fields
@@ -36,7 +37,7 @@ from robot_io.util.validation import check_number
 
 from estimator.deployment.backends import Backend, make_backend
 from estimator.model.checkpoint import CheckpointMeta, load_checkpoint
-from estimator.deployment.filtering import KalmanConfig, WrenchFilter, WrenchKalmanFilter
+from estimator.deployment.filtering import KalmanConfig, WrenchKalmanFilter
 from estimator.model.image_check import ImageChecker, ImageStats
 from estimator.model.preprocess import PreprocessConfig, preprocess_array
 
@@ -151,7 +152,7 @@ class VisualWrenchSensor:
         backend: Backend,
         meta: CheckpointMeta | None = None,
         clock: Callable[[], float] = time.monotonic,
-        filter: WrenchFilter | None = None,
+        filter: WrenchStage | None = None,
         tare: Tare | None = None,
         config: LiveConfig = LiveConfig(),
         image_checker: ImageChecker | None = None,

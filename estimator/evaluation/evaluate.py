@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,6 +37,7 @@ import numpy as np
 import torch
 
 from robot_io.util.cli import OneLineParser, usage_error
+from robot_io.util.json_safe import json_safe
 from robot_io.util.validation import check_output_dir
 from robot_io.wrench import WRENCH_AXES
 
@@ -388,7 +388,7 @@ def evaluate_checkpoint(
             "n": int(len(true)), "n_skipped": len(samples) - len(used), "mean_guesser_source": guess_src,
             "mean_guess": np.asarray(guess).tolist(), "checkpoint_step": meta.step,
             "checkpoint_val_loss": meta.val_loss, "metrics": metrics}
-    (out / "metrics.json").write_text(json.dumps(_jsonable(info), indent=2), encoding="utf-8")
+    (out / "metrics.json").write_text(json.dumps(json_safe(info), indent=2), encoding="utf-8")
     np.savez(out / "predictions.npz", pred=pred, true=true,
              t_image=np.array([s.t_image for s in used]), session=np.array([s.session for s in used]))
     result.files += [out / "metrics.json", out / "predictions.npz"]
@@ -414,18 +414,6 @@ def evaluate_checkpoint(
             cv2.imwrite(str(p), draw_force_arrows(img, pred[i], true[i]))
             result.files.append(p)
     return result
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, (np.floating, np.integer)):
-        return _jsonable(x.item())
-    return x
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,4 +1,5 @@
 """What every package of the library shares and no robot needs: typed configs loaded from YAML
 (:mod:`.config`), argument checks (:mod:`.validation`), small numeric helpers
-(:mod:`.numeric`), the base of the stop-reason enums (:mod:`.reasons`) and the command-line
-helpers every tool uses (:mod:`.cli`)."""
+(:mod:`.numeric`), plain JSON data from numpy values and NaN (:mod:`.json_safe`), the base of
+the stop-reason enums (:mod:`.reasons`) and the command-line helpers every tool uses
+(:mod:`.cli`)."""

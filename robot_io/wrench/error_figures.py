@@ -25,10 +25,10 @@ PAPER_AXIS_RMSE: dict[str, tuple[float, float, float, float, float, float]] = {
 }
 
 #: The default simulated error as a fraction of the paper's per-axis error: 1, the error the
-#: paper measured (its RMSE is the RMS over the axes: tendon 1.688 N, 0.185 N·m; the Euclidean
-#: RMSE of this error is sqrt(3) larger, 2.92 N). Until the skills reached the paper's task
-#: results at this error the default was 1/sqrt(3) of it, whose Euclidean RMSE is the headline;
-#: ``noise_scale`` 0.577 gives that old level.
+#: paper measured, because the skills are judged against the paper's task results at that
+#: error (its RMSE is the RMS over the axes: tendon 1.688 N, 0.185 N·m; the Euclidean RMSE of
+#: this error is sqrt(3) larger, 2.92 N). ``noise_scale`` 0.577 (1/sqrt(3)) gives the error
+#: whose Euclidean RMSE is the paper's headline figure.
 DEFAULT_ERROR_FRACTION: float = 1.0
 
 

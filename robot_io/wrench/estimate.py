@@ -215,7 +215,8 @@ class WrenchSource(Protocol):
 
 
 class Tare:
-    """A bias subtracted from every estimate, as the ATI Net F/T's "bias" button does.
+    """A bias subtracted from every estimate, as the ATI Net F/T's "bias" button does; a
+    stateless stage of the estimate pipeline (:class:`robot_io.wrench.WrenchStage`).
 
     ``bias`` is a wrench in the frame of the estimates it is applied to (N, N·m). Build it from
     estimates taken at rest with :meth:`from_estimates`; save and restore it with
@@ -250,6 +251,14 @@ class Tare:
         if estimate.frame != self.frame:
             raise ValueError(f"tare was taken in frame {self.frame!r}, estimate is in {estimate.frame!r}")
         return replace_unchecked(estimate, wrench=estimate.wrench - self.bias)
+
+    def update(self, estimate: WrenchEstimate) -> WrenchEstimate:
+        """:meth:`apply`, as a pipeline stage (:class:`robot_io.wrench.WrenchStage`)."""
+        return self.apply(estimate)
+
+    def reset(self) -> None:
+        """Nothing to forget: the bias is a setting (made by :meth:`from_estimates`), not state
+        that the estimates passing through build up."""
 
     def to_dict(self) -> dict[str, object]:
         """JSON-serializable form."""

@@ -13,8 +13,10 @@ from .estimate import WrenchEstimate
 class NewEstimates:
     """Remembers the ``seq`` of the last estimate taken; an estimate is new when its ``seq`` differs.
 
-    A source numbers its estimates in arrival order, so a different ``seq`` is a later estimate
-    (a source that restarts its numbering, as after a reconnect, gives new estimates too).
+    A source numbers its estimates in arrival order, so a different ``seq`` is a later estimate.
+    A ``seq`` below the last one taken is new too: the source restarted its numbering (a reset,
+    a reconnect); :meth:`went_back` tells that case, for a stage whose state belongs to the
+    old run.
     """
 
     def __init__(self) -> None:
@@ -23,6 +25,11 @@ class NewEstimates:
     def is_new(self, estimate: WrenchEstimate | None) -> bool:
         """Whether ``estimate`` is one not taken yet (``None``, no estimate, never is)."""
         return estimate is not None and estimate.seq != self.last_seq
+
+    def went_back(self, estimate: WrenchEstimate | None) -> bool:
+        """Whether ``estimate``'s ``seq`` is below the last one taken: its source restarted its
+        numbering. False before anything was taken and for ``None``."""
+        return estimate is not None and self.last_seq is not None and estimate.seq < self.last_seq
 
     def take(self, estimate: WrenchEstimate | None) -> bool:
         """:meth:`is_new`, and remember ``estimate`` as taken when it is."""

@@ -27,7 +27,7 @@ from robot_io.driver import StretchDriver
 from robot_io.forwarding import ForwardingDriver
 from robot_io.types import DriverError, RobotStatus
 from robot_io.util.validation import check_number
-from robot_io.wrench import WrenchEstimate, WrenchSource
+from robot_io.wrench import NewEstimates, WrenchEstimate, WrenchSource
 
 #: Faults of :class:`FaultySource`, in the order the fault table prints them.
 SOURCE_FAULTS: tuple[str, ...] = (
@@ -68,10 +68,14 @@ class FaultySource:
         clock: driver time (s), e.g. ``robot.now``.
         kind: one of :data:`SOURCE_FAULTS`.
         at: when the fault starts (s of driver time).
-        duration: how long a latency spike or a burst lasts (s).
-        delay: the extra latency of a spike (s).
-        seed: seed of the blind fault's noise.
-        invalid_code: the code of ``"invalid_image"``.
+        duration: how long a latency spike or a burst lasts (s); default 1 s, five times the
+            monitor's ``SafetyConfig.stale_timeout`` (0.19 s), so the fault outlasts what the
+            monitor must notice rather than slipping between two checks.
+        delay: the extra latency of a spike (s); default 0.4 s, past ``SafetyConfig.max_delay``
+            (0.3 s), the longest delay the controllers are built for: a spike they must catch.
+        seed: seed of the blind fault's noise; fixed by default so a fault trial repeats exactly.
+        invalid_code: the code of ``"invalid_image"``; default ``"image_dark"``, what the image
+            check says of the black frame this fault shows.
         reference_time: driver time (s) of the blind fault's free-air value (None: the first
             estimate ever read).
         camera: returns the newest camera image (BGR uint8), e.g. ``lambda: robot.get_frame().image``.
@@ -111,13 +115,15 @@ class FaultySource:
             raise ValueError("give camera and image_check together (or neither)")
         self.camera = camera
         self.image_check = image_check
-        self._verdict: tuple[int, str | None] | None = None  # (seq, code) of the last judged frame
+        self._judged_new = NewEstimates()  # the estimates whose camera frame was judged
+        self._verdict: str | None = None  # the code of the last judged frame
         self.frames_checked = 0
         self._rng = np.random.default_rng([int(seed), 7])
         self._first: WrenchEstimate | None = None
         self._before: WrenchEstimate | None = None  # the last estimate read before the fault
         self._history: deque[WrenchEstimate] = deque(maxlen=64)
-        self._blind_seq: int | None = None
+        self._history_new = NewEstimates()
+        self._blind_new = NewEstimates()
         self._blind: WrenchEstimate | None = None
 
     @property
@@ -141,7 +147,7 @@ class FaultySource:
                 self._first = est
             if self.reference_time is not None and est.t <= self.reference_time:
                 self._reference = est
-            if not self._history or self._history[-1].seq != est.seq:
+            if self._history_new.take(est):
                 self._history.append(est)
         if self.kind == "invalid_image" and self.image_check is not None:
             return self._judged(est)
@@ -158,12 +164,11 @@ class FaultySource:
             ref = self._before or est
             return replace(est, wrench=ref.wrench, raw=ref.raw if ref.raw is not None else ref.wrench)
         if kind == "blind":
-            if est.seq != self._blind_seq:  # fresh noise per new estimate, the same on a re-read
+            if self._blind_new.take(est):  # fresh noise per new estimate, the same on a re-read
                 ref = self._reference or self._first or est
                 std = np.sqrt(np.clip(np.diag(est.covariance), 0.0, None))
                 value = ref.wrench + std * self._rng.standard_normal(6)
                 self._blind = replace(est, wrench=value, raw=value)
-                self._blind_seq = est.seq
             return replace(self._blind, age=est.age, stale=est.stale)  # type: ignore[arg-type]
         if kind == "invalid_image":
             return replace(est, invalid=self.invalid_code)
@@ -184,13 +189,14 @@ class FaultySource:
         """``est`` with the image check's verdict on the camera's frame (black from ``at`` on)."""
         if est is None:
             return None
-        if self._verdict is None or self._verdict[0] != est.seq:
+        if self._judged_new.is_new(est):
             image = self.camera()  # type: ignore[misc]
             if self.active:
                 image = np.zeros_like(image)
-            self._verdict = (est.seq, self.image_check(image))  # type: ignore[misc]
+            self._verdict = self.image_check(image)  # type: ignore[misc]
+            self._judged_new.take(est)
             self.frames_checked += 1
-        code = self._verdict[1]
+        code = self._verdict
         return est if code is None else replace(est, invalid=code)
 
 

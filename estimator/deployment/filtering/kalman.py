@@ -1,10 +1,8 @@
-"""Streaming filters for 6-axis wrench estimates: a Kalman filter and two baselines.
+"""The wrench Kalman filter (:class:`WrenchKalmanFilter`) and its settings (:class:`KalmanConfig`).
 
-All filters share one interface: ``update(estimate) -> WrenchEstimate`` takes a new measurement
-(a :class:`robot_io.WrenchEstimate`) and returns the filtered estimate with the input's ``t``,
-``seq`` and ``frame``, ``raw`` = the input's wrench, and a 6x6 ``covariance``; ``reset()``
-forgets everything. :class:`FilteredSource` wraps any wrench source (the ``read()`` contract)
-with one of them.
+A :class:`robot_io.wrench.WrenchStage`: ``update(estimate)`` takes a new measurement and returns
+the filtered estimate with the input's ``t``, ``seq`` and ``frame``, ``raw`` = the input's
+wrench, and the wrench block of the state covariance; ``reset()`` forgets everything.
 
 :class:`WrenchKalmanFilter`
     One Kalman filter (filterpy's ``predict`` / ``update``) over all six axes (not six small ones, so that a
@@ -66,8 +64,8 @@ Outlier gate:
     default drops a single wild frame and follows a step from its second frame: a touch can
     change the force by many times the measurement noise within one frame, and the more accurate
     the source (a trained VFTS-Net's residual is a fraction of a newton), the more real touches
-    fail the gate. Waiting five frames (0.17 s) hid a 2 N contact from the controller and from
-    the effort cross-check, which then stopped the skill. An accepted measurement resets the
+    fail the gate. A wait of five frames (0.17 s) hides a 2 N contact from the controller and
+    from the effort cross-check, which then stops the skill. An accepted measurement resets the
     consecutive count. ``gate_probability=None`` disables the gate.
 
 Gaps:
@@ -80,28 +78,20 @@ Gaps:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from typing import Protocol
+from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 import scipy.stats
 from filterpy.kalman import predict as kf_predict
 from filterpy.kalman import update as kf_update
 
-from robot_io.wrench.error_figures import default_error_std
 from robot_io.util.config import ConfigBase, check_fields
-from robot_io.wrench import WrenchEstimate, WrenchSource, as_wrench
+from robot_io.wrench import WrenchEstimate
+from robot_io.wrench.error_figures import default_error_std
 
-__all__ = [
-    "DEFAULT_MEASUREMENT_STD",
-    "KalmanConfig",
-    "WrenchKalmanFilter",
-    "ExponentialSmoother",
-    "ButterworthFilter",
-    "FilteredSource",
-    "WrenchFilter",
-]
+from ._checks import check_estimate, positive
+
+__all__ = ["DEFAULT_MEASUREMENT_STD", "KalmanConfig", "WrenchKalmanFilter"]
 
 #: Per-axis measurement error std, ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m): the simulated sensor's
 #: default (:func:`robot_io.default_error_std`: the paper's per-axis test-set RMSE, tendon
@@ -111,34 +101,6 @@ DEFAULT_MEASUREMENT_STD: tuple[float, ...] = default_error_std("tendon")
 _MODELS = ("switching", "constant_velocity", "random_walk")
 #: sqrt(2 + sqrt 5): -3 dB frequency of the steady-state CV filter over its natural frequency.
 _CV_CUTOFF_RATIO = math.sqrt(2.0 + math.sqrt(5.0))
-
-
-class WrenchFilter(Protocol):
-    """What :class:`FilteredSource` needs from a filter."""
-
-    def update(self, estimate: WrenchEstimate) -> WrenchEstimate: ...
-
-    def reset(self) -> None: ...
-
-
-def _check_estimate(estimate: object) -> WrenchEstimate:
-    if not isinstance(estimate, WrenchEstimate):
-        raise TypeError(f"expected a WrenchEstimate, got {type(estimate).__name__}")
-    t = float(estimate.t)
-    if not math.isfinite(t):
-        raise ValueError(f"estimate time must be finite, got {estimate.t!r}")
-    as_wrench(estimate.wrench, "estimate wrench")  # ValueError (InvalidWrenchError) on NaN/inf
-    return estimate
-
-
-def _positive(name: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -186,12 +148,12 @@ class KalmanConfig(ConfigBase):
         check_fields(self)
         if self.model not in _MODELS:
             raise ValueError(f"KalmanConfig.model must be one of {_MODELS}, got {self.model!r}")
-        object.__setattr__(self, "bandwidth_hz", _positive("KalmanConfig.bandwidth_hz", self.bandwidth_hz))
-        object.__setattr__(self, "rate_hz", _positive("KalmanConfig.rate_hz", self.rate_hz))
-        object.__setattr__(self, "max_gap", _positive("KalmanConfig.max_gap", self.max_gap))
-        object.__setattr__(self, "initial_rate_std", _positive("KalmanConfig.initial_rate_std", self.initial_rate_std))
-        object.__setattr__(self, "hold_bandwidth_hz", _positive("KalmanConfig.hold_bandwidth_hz", self.hold_bandwidth_hz))
-        object.__setattr__(self, "switch_rate_hz", _positive("KalmanConfig.switch_rate_hz", self.switch_rate_hz))
+        object.__setattr__(self, "bandwidth_hz", positive("KalmanConfig.bandwidth_hz", self.bandwidth_hz))
+        object.__setattr__(self, "rate_hz", positive("KalmanConfig.rate_hz", self.rate_hz))
+        object.__setattr__(self, "max_gap", positive("KalmanConfig.max_gap", self.max_gap))
+        object.__setattr__(self, "initial_rate_std", positive("KalmanConfig.initial_rate_std", self.initial_rate_std))
+        object.__setattr__(self, "hold_bandwidth_hz", positive("KalmanConfig.hold_bandwidth_hz", self.hold_bandwidth_hz))
+        object.__setattr__(self, "switch_rate_hz", positive("KalmanConfig.switch_rate_hz", self.switch_rate_hz))
         if self.model == "switching" and self.hold_bandwidth_hz >= self.bandwidth_hz:
             raise ValueError(
                 f"KalmanConfig.hold_bandwidth_hz ({self.hold_bandwidth_hz} Hz) must be below bandwidth_hz "
@@ -438,7 +400,7 @@ class WrenchKalmanFilter:
         docstring). Raises ValueError for a NaN/inf wrench or time, a time earlier than the
         state's, or a frame different from the previous measurements'.
         """
-        est = _check_estimate(estimate)
+        est = check_estimate(estimate)
         t = float(est.t)
         z = np.array(est.wrench, dtype=np.float64)
         if self._t is not None and est.frame != self._frame:
@@ -492,124 +454,3 @@ class WrenchKalmanFilter:
     def __repr__(self) -> str:
         c = self.config
         return f"WrenchKalmanFilter(model={c.model!r}, bandwidth_hz={c.bandwidth_hz}, gated={self.gated_count})"
-
-
-class ExponentialSmoother:
-    """Exponential smoothing ``y_k = y_{k-1} + a (z_k - y_{k-1})``: a baseline.
-
-    Give exactly one of ``alpha`` (fixed per-sample weight in (0, 1]) or ``time_constant`` (s,
-    > 0; ``a = 1 - exp(-dt / time_constant)`` from each actual time step, so irregular sampling
-    is handled). The first measurement initializes ``y``. The reported covariance is the input's
-    times ``a / (2 - a)``, the variance reduction for white noise (an approximation: it ignores
-    correlated error). Its DC group delay is ``(1 - a) / a`` samples (about ``time_constant``).
-    """
-
-    def __init__(self, alpha: float | None = None, time_constant: float | None = None) -> None:
-        if (alpha is None) == (time_constant is None):
-            raise ValueError("give exactly one of alpha or time_constant")
-        if alpha is not None:
-            a = float(alpha)
-            if not 0.0 < a <= 1.0:
-                raise ValueError(f"alpha must be in (0, 1], got {alpha!r}")
-        self.alpha = None if alpha is None else float(alpha)
-        self.time_constant = None if time_constant is None else _positive("time_constant", time_constant)
-        self.reset()
-
-    def reset(self) -> None:
-        """Forget the state."""
-        self._y: np.ndarray | None = None
-        self._t = math.nan
-
-    def update(self, estimate: WrenchEstimate) -> WrenchEstimate:
-        """Take in one measurement; return the smoothed estimate (ValueError on NaN/backwards time)."""
-        est = _check_estimate(estimate)
-        z = np.array(est.wrench, dtype=np.float64)
-        t = float(est.t)
-        if self._y is None:
-            self._y, a = z.copy(), 1.0
-        else:
-            dt = t - self._t
-            if dt < 0.0:
-                raise ValueError(f"time went backwards: {t} s after {self._t} s")
-            a = self.alpha if self.alpha is not None else 1.0 - math.exp(-dt / self.time_constant)  # type: ignore[operator]
-            self._y = self._y + a * (z - self._y)
-        self._t = t
-        gain = a / (2.0 - a)
-        return replace(est, wrench=self._y.copy(), covariance=np.asarray(est.covariance) * gain, raw=z, age=0.0, stale=False)
-
-
-class ButterworthFilter:
-    """Streaming Butterworth low-pass: a baseline.
-
-    ``scipy.signal.butter(order, cutoff_hz, fs=fs, output="sos")`` applied with ``sosfilt``
-    one sample at a time, carrying the filter state ``zi`` between calls. The first measurement
-    sets the state to the steady state for that value (no start-up transient). It assumes
-    uniform sampling at ``fs``: timestamps are not used, a dropped frame simply shortens the
-    sequence. The reported covariance is the input's times the white-noise gain ``sum h_k²``.
-    """
-
-    def __init__(self, order: int = 2, cutoff_hz: float = 5.0, fs: float = 30.0) -> None:
-        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
-            raise ValueError(f"order must be an int >= 1, got {order!r}")
-        self.fs = _positive("fs", fs)
-        self.cutoff_hz = _positive("cutoff_hz", cutoff_hz)
-        if self.cutoff_hz >= self.fs / 2.0:
-            raise ValueError(f"cutoff_hz must be below the Nyquist frequency {self.fs / 2} Hz, got {cutoff_hz}")
-        self.order = int(order)
-        self.sos = scipy.signal.butter(self.order, self.cutoff_hz, btype="low", fs=self.fs, output="sos")
-        self._zi0 = scipy.signal.sosfilt_zi(self.sos)  # (n_sections, 2), steady state for input 1
-        impulse = np.zeros(2048)
-        impulse[0] = 1.0
-        self.noise_gain = float(np.sum(scipy.signal.sosfilt(self.sos, impulse) ** 2))
-        self.reset()
-
-    def reset(self) -> None:
-        """Forget the state."""
-        self._zi: np.ndarray | None = None
-
-    def update(self, estimate: WrenchEstimate) -> WrenchEstimate:
-        """Take in one measurement; return the filtered estimate (ValueError on NaN)."""
-        est = _check_estimate(estimate)
-        z = np.array(est.wrench, dtype=np.float64)
-        if self._zi is None:
-            self._zi = self._zi0[:, None, :] * z[None, :, None]  # (n_sections, 6, 2)
-        y, self._zi = scipy.signal.sosfilt(self.sos, z[:, None], axis=-1, zi=self._zi)
-        return replace(est, wrench=y[:, 0].copy(), covariance=np.asarray(est.covariance) * self.noise_gain, raw=z, age=0.0, stale=False)
-
-
-class FilteredSource:
-    """A wrench source (the ``read()`` contract) that filters another one.
-
-    Each :meth:`read` reads ``source``; an estimate with a new ``seq`` goes through
-    ``filter.update`` once; an estimate already seen returns the stored filtered value again
-    (same ``t`` and ``seq``), so an old value is never passed off as new. ``age``, ``stale`` and
-    ``arrived`` are always those of the newest raw estimate as just read. A ``seq`` lower than the last one
-    (the source was reset) resets the filter first.
-    """
-
-    def __init__(self, source: WrenchSource, filter: WrenchFilter) -> None:  # noqa: A002
-        if not callable(getattr(source, "read", None)):
-            raise TypeError("source must have a read() method")
-        if not callable(getattr(filter, "update", None)):
-            raise TypeError("filter must have an update(estimate) method")
-        self.source = source
-        self.filter = filter
-        self._last_seq: int | None = None
-        self._last: WrenchEstimate | None = None
-
-    def reset(self) -> None:
-        """Reset the filter and forget the last estimate."""
-        self.filter.reset()
-        self._last_seq, self._last = None, None
-
-    def read(self) -> WrenchEstimate | None:
-        """The filtered newest estimate with the raw one's age and staleness, or None before the first."""
-        raw = self.source.read()
-        if raw is None:
-            return None
-        if self._last is None or raw.seq != self._last_seq:
-            if self._last_seq is not None and raw.seq < self._last_seq:
-                self.filter.reset()
-            self._last = self.filter.update(raw)
-            self._last_seq = raw.seq
-        return replace(self._last, age=raw.age, stale=raw.stale, arrived=raw.arrived)
