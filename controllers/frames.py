@@ -64,7 +64,9 @@ def express(
 
     ``about="sensor"`` keeps the torque about the sensor's origin (only the axes change, as the
     authors' mapping does); ``about="frame"`` moves it to ``frame``'s origin. The covariance is
-    transformed with the same matrix (A C Aᵀ).
+    transformed with the same matrix (A C Aᵀ). The defaults, the base frame about the sensor,
+    are what the controllers judge: forces along the robot's axes, torques about the sensor
+    as the authors' mapping gives them.
     """
     if estimate.frame != "sensor":
         raise ValueError(f"express() takes a sensor-frame estimate, got frame {estimate.frame!r}")

@@ -34,7 +34,9 @@ DEFAULT_ERROR_FRACTION: float = 1.0
 
 def paper_error_std(gripper: str = "tendon") -> np.ndarray:
     """The paper's per-axis test-set RMSE of VFTS-Net for ``gripper`` (``"tendon"`` or
-    ``"pneumatic"``), ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m), as a new float array."""
+    ``"pneumatic"``), ``[Fx, Fy, Fz, Tx, Ty, Tz]`` (N, N·m), as a new float array. The default
+    is the tendon gripper, the simulated camera's default gripper and the one whose figures the
+    paper's RMSE_F and RMSE_T headline quotes."""
     if gripper not in PAPER_AXIS_RMSE:
         raise ValueError(f"unknown gripper {gripper!r}; expected one of {', '.join(PAPER_AXIS_RMSE)}")
     return np.array(PAPER_AXIS_RMSE[gripper], dtype=np.float64)

@@ -61,6 +61,10 @@ class WrenchEstimate:
         invalid: None for a usable estimate; else a short code saying why the source itself
             judged it unusable (e.g. ``"image_dark"`` when the camera image is not one the
             model was trained for). A safety monitor stops the robot on such an estimate.
+
+    The defaults are those of an estimate built by hand (a test, a replay): in the sensor frame,
+    where every source measures; ``seq`` 0, read at once (``age`` 0), fresh and usable, with no
+    raw value and no arrival time. A source sets each of them.
     """
 
     t: float
@@ -218,7 +222,8 @@ class Tare:
     """A bias subtracted from every estimate, as the ATI Net F/T's "bias" button does; a
     stateless stage of the estimate pipeline (:class:`robot_io.wrench.WrenchStage`).
 
-    ``bias`` is a wrench in the frame of the estimates it is applied to (N, N·m). Build it from
+    ``bias`` is a wrench in the frame of the estimates it is applied to (N, N·m); by default
+    zero in the sensor frame (no tare, for the sensor-frame estimates every source gives). Build it from
     estimates taken at rest with :meth:`from_estimates`; save and restore it with
     :meth:`to_dict` / :meth:`from_dict` (JSON-serializable).
     """

@@ -85,6 +85,7 @@ import scipy.stats
 from filterpy.kalman import predict as kf_predict
 from filterpy.kalman import update as kf_update
 
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.config import ConfigBase, check_fields
 from robot_io.wrench import WrenchEstimate
 from robot_io.wrench.error_figures import default_error_std
@@ -131,13 +132,33 @@ class KalmanConfig(ConfigBase):
         max_gap: a time step longer than this (s) re-initializes on the measurement.
         initial_rate_std: std of the wrench rate at (re-)initialization, per axis, as a multiple
             of ``omega_c sqrt(r_i)`` (CV model only; N/s, N·m/s after scaling).
+
+    Why the defaults (figures: ``benchmarks/bench_filter.py --seeds 2``, RMSE F Euclidean):
+
+    - ``model`` ``"switching"``: 1.981 N against 2.933 N raw, where the constant-velocity model
+      alone at 6 Hz reaches 2.545 N and both baselines at the same lag more than 2.4 N.
+    - ``bandwidth_hz`` 10 Hz: the move mode follows a touch (ramp lag 19.5 ms, within a frame).
+      The benchmark's sweep reads slightly better at 6 Hz (1.944 N, ramp lag 9.5 ms, touch delay
+      96 against 106 ms); 10 Hz is the setting the README's filtered figures are measured at.
+    - ``hold_bandwidth_hz`` 0.3 Hz: lower smooths a hold a little more (1.968 N at 0.1 Hz) but
+      follows a noise-sized change more slowly (time constant 1.6 s at 0.1 Hz, 0.53 s here).
+    - ``switch_rate_hz`` 1 per s: the sweep's best (1.994 N at 0.3 per s, 1.997 N at 3 per s).
+    - ``rate_hz``: the camera's rate (:data:`robot_io.specs.CAMERA_RATE_HZ`), at which the
+      estimates and their measurement noise come.
+    - ``gate_probability`` 0.999: a good measurement is gated once in a thousand frames (about
+      33 s at 30 Hz) if the noise model holds; ``max_gated`` 1: see the module docstring.
+    - ``max_gap`` 0.5 s: more than twice the monitor's ``SafetyConfig.stale_timeout`` (0.19 s),
+      so a stream the controllers still act on is never restarted; past it the rate in the
+      state is too old to extrapolate.
+    - ``initial_rate_std`` 1: the rate's spread at a start is the one the bandwidth lets
+      through; the benchmark's figures are the same from 0.5 to 2.
     """
 
     model: str = "switching"
     bandwidth_hz: float = 10.0
     hold_bandwidth_hz: float = 0.3
     switch_rate_hz: float = 1.0
-    rate_hz: float = 30.0
+    rate_hz: float = CAMERA_RATE_HZ
     measurement_cov: np.ndarray | None = None
     gate_probability: float | None = 0.999
     max_gated: int = 1
