@@ -7,7 +7,7 @@ keeps the 2-frame latency and the 2 % dropped frames, so 0 is "noiseless but lat
 the cloth starting 7 cm above the forearm, with three laws: ``paper``, the default
 :class:`~controllers.wiping.WipingConfig` (the paper's law: the force's own direction as the
 normal, the approach ended on ``||F||``, a 0.05 s force filter), and ``limb``,
-:data:`~controllers.wiping.LIMB_SETTINGS` as :func:`skills.clean_limb` uses them (a 0.5 s
+:class:`~controllers.wiping.LimbWipingConfig` as :func:`skills.clean_limb` uses it (a 0.5 s
 normal filter across the path, the force regulated along it, the approach ended on the upward
 force and confirmed at rest for 1 s, a 0.1 s force filter), and ``prior``, the limb settings
 with the normal expected under the line (straight up on the forearm's top) added to the
@@ -16,7 +16,8 @@ forth over the forearm's ends rather than one pass per line. One row per law and
 over the seeds:
 
 - ``|F|-kF true``: mean | ||F|| - 5 N | (N) from the simulator's true contact wrench, over the
-  cycles in true contact (true ||F|| >= 2.5 N);
+  law's cycles in true contact (true ||F|| >= 2.5 N): a :class:`robot_io.sim.TruthLog` read at
+  the wipe's trace (:func:`robot_io.sim.judge_wipe`);
 - ``|F|-kF est``: the same from the controller's (filtered) estimate, over the cycles it
   believed in contact;
 - ``contact est`` / ``contact true``: fraction of control cycles in contact (>= 0.5 k_F), by
@@ -36,8 +37,8 @@ from typing import Iterable
 
 import numpy as np
 
-from controllers.wiping import LIMB_SETTINGS, WipingConfig, wipe
-from robot_io.sim import MockConfig, MockStretch, SimSensorConfig
+from controllers.wiping import LimbWipingConfig, WipingConfig, wipe
+from robot_io.sim import MockConfig, MockStretch, SimSensorConfig, TruthLog, judge_wipe
 from robot_io.util.cli import OneLineParser, positive_int, run_script
 
 #: The wiping start over the simulated forearm (limb axis along world x, y = -0.50).
@@ -49,15 +50,17 @@ def run_once(noise_scale: float, seed: int, config: WipingConfig | None = None) 
     """One wipe on the forearm; its figures (see the module docstring)."""
     robot = MockStretch(seed=seed, sensor=SimSensorConfig().scaled(noise_scale),
                         config=MockConfig(holding_cloth=True), **START)
-    res = wipe(robot, robot.wrench_sensor, DIRECTION, config, truth=robot.true_contact_wrench)
+    log = TruthLog().attach(robot)
+    res = wipe(robot, robot.wrench_sensor, DIRECTION, config)
+    truth = judge_wipe(res.trace, log, (config or WipingConfig()).contact_force)
     nan = float("nan")
     return {
         "success": res.success,
-        "true_force_error": nan if res.true_force_error is None else res.true_force_error,
+        "true_force_error": nan if truth.force_error is None else truth.force_error,
         "force_error": nan if res.force_error is None else res.force_error,
         "contact_fraction": float(np.mean(res.contact_fraction)) if res.contact_fraction else 0.0,
-        "true_contact_fraction": float(np.mean(res.true_contact_fraction)) if res.true_contact_fraction else 0.0,
-        "worst_pass_true_contact": min(res.true_contact_fraction) if res.true_contact_fraction else 0.0,
+        "true_contact_fraction": float(np.mean(truth.contact_fraction)) if truth.contact_fraction else 0.0,
+        "worst_pass_true_contact": min(truth.contact_fraction) if truth.contact_fraction else 0.0,
         "cleaned_fraction": robot.cleaned_fraction("forearm"),
         "duration": res.duration,
     }
@@ -99,8 +102,8 @@ def wiping_figures(noise_scale: float, seeds: Iterable[int] = range(5), config: 
 
 #: The laws compared: the paper's (the default config), the limb settings, and the limb settings
 #: with the forearm top's normal (straight up) known beforehand, as ``clean_limb`` gives each line.
-LAWS: dict[str, WipingConfig] = {"paper": WipingConfig(), "limb": WipingConfig(**LIMB_SETTINGS),  # type: ignore[arg-type]
-                                 "prior": WipingConfig(**LIMB_SETTINGS, normal_prior=(0.0, 0.0, 1.0))}  # type: ignore[arg-type]
+LAWS: dict[str, WipingConfig] = {"paper": WipingConfig(), "limb": LimbWipingConfig(passes=4),
+                                 "prior": LimbWipingConfig(passes=4, normal_prior=(0.0, 0.0, 1.0))}
 SCALES = (0.0, 0.577, 1.0, 2.0)  # times the simulated sensor's default error, the paper's
 
 

@@ -14,7 +14,7 @@ from .safety import SafetyConfig, SafetyMonitor, SafetyTrip, StopReason
 from .runtime import ControlAbort, base_frame_source, tare_timeout, wait_for_estimate
 from .stop_condition import SlowDown, StopCondition
 from .wiping import WipeEnd, WipingResult, wipe
-from .wiping_config import WipingConfig
+from .wiping_config import LimbWipingConfig, WipingConfig
 from .wiping_law import WipingStep, wiping_step
 from .reversal import Reversal, ReversalPolicy
 
@@ -28,6 +28,7 @@ __all__ = [
     "FrozenDetector",
     "GravityCompensation",
     "GuardedMoveResult",
+    "LimbWipingConfig",
     "MoveEnd",
     "Reversal",
     "ReversalPolicy",

@@ -1,4 +1,5 @@
-"""The wiping controller's settings: :class:`WipingConfig`, and :data:`LIMB_SETTINGS` for a limb."""
+"""The wiping controller's settings: :class:`WipingConfig` (the paper's law by default), and
+:class:`LimbWipingConfig`, the same settings with the defaults for one pass along a limb."""
 
 from __future__ import annotations
 
@@ -8,19 +9,12 @@ from typing import Mapping
 
 import numpy as np
 
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.config import ConfigBase, check_fields
 
 from .frames import TARE_SAMPLES
 from .retreat import DEFAULT_BACKOFF_M
 from .vectors import unit
-
-#: The :class:`WipingConfig` settings for wiping along a limb, one pass per line: a smoothed
-#: normal across the path, the force regulated along it, a vertical approach at 0.75 cm/s
-#: confirmed at rest for 1 s. The slower approach keeps a stiff limb's stop force under the
-#: force limit (figures: ``docs/controllers.md``, ``benchmarks/bench_scenes.py``).
-LIMB_SETTINGS: Mapping[str, object] = {"force_filter": 0.1, "normal_filter": 0.5, "normal_across_path": True,
-                                       "approach_vertical": True, "approach_speed": 0.0075, "along_normal": True,
-                                       "approach_confirm": 1.0}
 
 
 @dataclass(frozen=True)
@@ -30,20 +24,26 @@ class WipingConfig(ConfigBase):
     Each default's why in a line or two; the measurements behind them (simulated forearm,
     default sensor, 6 seeds, 4 passes, one default changed at a time) are in
     ``docs/controllers.md`` with the benchmark that gives each (mostly
-    ``benchmarks/bench_wiping.py``).
+    ``benchmarks/bench_wiping.py``). The force loop's numbers (``step``, ``gain``,
+    ``max_normal_step``, ``integral_gain``, ``approach_speed``) were tuned against the simulated
+    skin (1,500 N/m per contact sphere, friction 0.4 with the cloth: ``SceneConfig``) and the
+    simulated sensor's error and delay: simulator figures, to tune again on a real limb or
+    manikin and sensor.
 
     - ``contact_force`` 5 N: the paper's ``k_F``. ``approach_force`` (None: ``contact_force``)
       ends the approach once the filtered ``||F||`` (or the upward force,
       ``approach_vertical``) exceeds it on ``approach_debounce`` (3) consecutive estimates.
-    - ``approach_confirm`` (0: off; 1 s in :data:`LIMB_SETTINGS`): after the stop, stand still,
+    - ``approach_confirm`` (0: off; 1 s in :class:`LimbWipingConfig`): after the stop, stand still,
       skip 0.2 s and average the pressing force this long; under ``min_force`` the stop was
       noise and the descent goes on (at twice the paper's error stops in the air were common).
-    - ``step`` 0.75 mm per estimate (2.25 cm/s at 30 Hz): friction lifts the cloth by ~0.4 of
-      each tangential step, which the force loop must undo through the latency; faster loses contact.
-    - ``gain`` 0.2 mm/N, ``max_normal_step`` 1 mm: a third of the skin's compliance is stable
-      with 2 frames of latency; the cap bounds what one noisy estimate can do.
+    - ``step`` 0.75 mm per estimate (2.25 cm/s at 30 Hz): friction (0.4) lifts the cloth by
+      ~0.4 of each tangential step, which the force loop must undo through the latency;
+      faster lost contact on the simulated forearm.
+    - ``gain`` 0.2 mm/N, ``max_normal_step`` 1 mm: a third of the simulated skin's compliance is
+      stable with 2 frames of latency; the cap bounds what one noisy estimate can do.
     - ``integral_gain`` 0.01 mm/N per estimate: removes the proportional law's steady deficit
-      from the friction tilt (~1.5 N); bounded by ``step``, frozen out of contact; 0: the paper's law.
+      from the friction tilt (~1.5 N on the simulated forearm); bounded by ``step``, frozen out
+      of contact; 0: the paper's law.
     - ``delay_scaled_gain`` True: with estimates later than the 2 frames the gains were tuned
       at (the delay the tare measured), both gains shrink by
       :func:`~controllers.delay.delay_gain_scale` so the force loop stays as far from
@@ -52,7 +52,7 @@ class WipingConfig(ConfigBase):
       longer lags, none lets noise read as contact.
     - ``normal_filter`` (None: the force's own direction, the paper's law), ``normal_across_path``,
       ``approach_vertical``: a slower low-pass of ``F`` for the normal, without its part along
-      the path, and an approach ended on the upward force; :data:`LIMB_SETTINGS` uses them
+      the path, and an approach ended on the upward force; :class:`LimbWipingConfig` uses them
       (one pass per line along a limb); back and forth over a limb's ends they lag, so not the default.
     - ``normal_prior`` (None), ``prior_weight`` 5 N, ``along_normal`` False: the expected normal
       (base frame) added with the weight of a ``prior_weight`` force to the smoothed normal;
@@ -70,10 +70,15 @@ class WipingConfig(ConfigBase):
       minus ``max_drop`` (3 cm); give ``min_z`` (base frame, m) to fix it. Never commanded below.
     - ``no_contact_timeout`` 3 s: the paper. ``stall_distance`` 1 cm: a pass that progressed
       less along ``d`` in that time reverses too.
-    - ``max_pass_length`` 0.45 m: longer than the simulated limbs, so their ends end a pass.
-    - ``passes`` 4 (two back-and-forths), ``duration`` 120 s, ``period`` 1/30 s: the camera
-      rate, one law step per new estimate.
-    - ``approach_speed`` 1.5 cm/s: ~0.2 s from touch to stop; ``approach_travel`` 0.30 m.
+    - ``max_pass_length`` 0.45 m: a backstop behind the other rules, longer than the limbs a
+      pass runs along (an adult's forearm, elbow to wrist, is about 0.25 m; the simulated
+      thigh is 0.40 m, an adult's about as long), so a limb's end reverses a pass first; set it
+      for a longer surface.
+    - ``passes`` 4 (two back-and-forths), ``duration`` 120 s, ``period`` 1/30 s: the gripper
+      camera's rate (:data:`robot_io.specs.CAMERA_RATE_HZ`), one law step per new estimate.
+    - ``approach_speed`` 1.5 cm/s: ~0.2 s from touch to stop (debounce, 2 frames of delay,
+      braking); ``approach_travel`` 0.30 m: from a few centimetres above a limb on a bed, the
+      bed is reached well before.
     - ``joint_margin`` 1 cm: a pass reverses before ``lift`` or ``arm`` comes this close to a
       soft limit, and they are not commanded closer.
     - ``retract`` 3 cm: lift the cloth off after a run that ended normally (0: stay).
@@ -112,7 +117,7 @@ class WipingConfig(ConfigBase):
     max_pass_length: float = 0.45
     passes: int = 4
     duration: float = 120.0
-    period: float = 1.0 / 30.0
+    period: float = 1.0 / CAMERA_RATE_HZ
     approach_speed: float = 0.015
     approach_travel: float = 0.30
     joint_margin: float = 0.01
@@ -123,7 +128,7 @@ class WipingConfig(ConfigBase):
 
     def __post_init__(self) -> None:
         check_fields(self)
-        o = "WipingConfig"
+        o = type(self).__name__
         positive = ("contact_force", "gain", "max_normal_step", "search_step", "max_drop", "no_contact_timeout",
                     "stall_distance",
                     "duration", "period", "approach_speed", "approach_travel", "max_pass_length")
@@ -189,4 +194,26 @@ class WipingConfig(ConfigBase):
 
 
 
-__all__ = ["LIMB_SETTINGS", "WipingConfig"]
+
+@dataclass(frozen=True)
+class LimbWipingConfig(WipingConfig):
+    """:class:`WipingConfig` with the defaults for wiping along a limb, one pass per line
+    (:func:`skills.clean_limb` wipes a limb line by line): a normal smoothed over 0.5 s and
+    taken across the path, the force regulated along it (``along_normal``: noise alone reads
+    as contact on ``||F||``), a vertical approach at 0.75 cm/s confirmed at rest for 1 s, the
+    force low-passed over 0.1 s. The slower approach keeps a stiff limb's stop force under the
+    force limit, the confirmation keeps runs of noise from stopping it in the air (figures:
+    ``docs/controllers.md``, ``benchmarks/bench_scenes.py``). Any field can still be given; a
+    YAML file or mapping takes these defaults for what it leaves out."""
+
+    passes: int = 1
+    force_filter: float = 0.1
+    normal_filter: float | None = 0.5
+    normal_across_path: bool = True
+    approach_vertical: bool = True
+    approach_speed: float = 0.0075
+    along_normal: bool = True
+    approach_confirm: float = 1.0
+
+
+__all__ = ["LimbWipingConfig", "WipingConfig"]

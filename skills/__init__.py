@@ -8,7 +8,8 @@
 - :func:`clean_limb`: lower a cloth onto a limb until the force exceeds the contact force
   (paper: 5 N) and wipe along it with the paper's law, line by line, as a
   :class:`WipePlan` lays them out (measured by hand: :meth:`WipePlan.across`,
-  :func:`plan_from_pose`; in simulation :func:`robot_io.sim.plan_wipe`).
+  :func:`plan_from_pose`; in simulation :func:`robot_io.sim.plan_wipe`), tuned by one
+  :class:`CleaningConfig`.
 - :func:`cleaned_fraction`: the paper's colour-filter measure of cleaned marker area.
 
 Each skill returns a JSON-serializable :class:`SkillResult` and fails safe: on a failed
@@ -27,11 +28,13 @@ from .blanket import cover_manikin, grasp_blanket
 from skills.wipe_plan import WipeLine, WipePlan
 
 from .limb import clean_limb, plan_from_pose
+from .limb_config import CleaningConfig
 from .marker import MarkerColour, cleaned_fraction, marker_mask
 from .reasons import SkillReason
 from .result import SkillResult, TracePoint
 
 __all__ = [
+    "CleaningConfig",
     "MarkerColour",
     "SkillReason",
     "SkillResult",

@@ -1,4 +1,5 @@
-"""The record every skill returns: success, reason, duration, metrics and a trace."""
+"""The record every skill returns: success, reason, duration, metrics and a trace of
+:class:`controllers.trace.TracePoint` (the shape the wipe traces in too)."""
 
 from __future__ import annotations
 
@@ -9,20 +10,7 @@ from typing import Any
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class TracePoint:
-    """One sample of a skill: driver time (s), wrench in the base frame (N, N·m), grasp-centre
-    position in the base frame (m) and the skill's phase."""
-
-    t: float
-    wrench: tuple[float, ...]
-    gripper_position: tuple[float, float, float]
-    phase: str
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-serializable form."""
-        return {"t": self.t, "wrench": _plain(self.wrench), "gripper_position": _plain(self.gripper_position), "phase": self.phase}
+from controllers.trace import TracePoint
 
 
 @dataclass(frozen=True)

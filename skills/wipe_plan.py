@@ -27,8 +27,10 @@ import numpy as np
 from robot_io.util.config import ConfigBase, ConfigError, from_dict, read_yaml, unknown_keys_message
 from robot_io.util.validation import check_number, check_vector
 
-#: How far the wiping cloth reaches below the grasp centre (m): the simulated cloth is a sphere
-#: of this radius there; a folded cloth in the Stretch's fingertips reaches about as far.
+#: How far a wiping cloth folded in the Stretch's fingertips reaches below the grasp centre (m):
+#: a plan's lines lie on the limb's surface, the cloth's lowest point this far below the grasp
+#: centre. Measure the cloth at hand (``CleaningConfig.cloth_reach``); the simulated cloth is a
+#: sphere of this radius about the grasp centre.
 CLOTH_RADIUS_M = 0.025
 
 

@@ -184,7 +184,7 @@ def test_the_split_modules_keep_the_old_import_paths() -> None:
     from controllers import guarded, guarded_result, motion_profile, stop_condition, wiping, wiping_config, wiping_law
 
     assert wiping.WipingConfig is wiping_config.WipingConfig is controllers.WipingConfig
-    assert wiping.LIMB_SETTINGS is wiping_config.LIMB_SETTINGS
+    assert wiping.LimbWipingConfig is wiping_config.LimbWipingConfig
     assert wiping.wiping_step is wiping_law.wiping_step and wiping.WipingStep is wiping_law.WipingStep
     assert wiping.cartesian_to_joints is cartesian_to_joints is controllers.cartesian_to_joints
     assert guarded.StopCondition is stop_condition.StopCondition and guarded.SlowDown is stop_condition.SlowDown

@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 import skills
-from controllers import SafetyConfig
+from controllers import SafetyConfig, WipingConfig
 from robot_io import ForwardingDriver
 from robot_io.sim import MockConfig, MockStretch
-from robot_io.sim import ForceWatch, judge_clean, plan_wipe
+from robot_io.sim import ForceWatch, TruthLog, judge, judge_clean, plan_wipe
+from skills import CleaningConfig
 from skills.harness.trials import prepare
 
 
@@ -21,13 +22,14 @@ def _clean(robot: MockStretch, limb: str = "forearm", **kwargs):  # type: ignore
     """The trial harness's way: cloth in hand, fresh markers, the scene's plan, then the
     skill; returns its result and the cleaned fraction the world measured."""
     prepare(limb, robot)
-    res = skills.clean_limb(robot, plan_wipe(robot, limb), truth=robot.true_contact_wrench, **kwargs)
+    res = skills.clean_limb(robot, plan_wipe(robot, limb), **kwargs)
     return res, robot.cleaned_fraction(limb)
 
 
 @pytest.mark.parametrize("limb, floor", [("forearm", 0.9), ("thigh", 0.9)])
 def test_clean_limb_on_the_default_scene(limb: str, floor: float) -> None:
     robot = MockStretch(seed=0)
+    truth = TruthLog().attach(robot)  # the true contact force, observed from outside the skill
     res, cleaned = _clean(robot, limb, contact_force=5.0)
     assert res.success and res.reason == "done"
     assert cleaned >= floor  # seed 0 measured 0.996 (forearm), 0.982 (thigh)
@@ -35,7 +37,9 @@ def test_clean_limb_on_the_default_scene(limb: str, floor: float) -> None:
     assert res.metrics["wiped_fraction"] >= 0.8
     lines = res.metrics["lines"]
     assert len(lines) >= 2 and all(min(l["contact_fraction"]) > 0.5 for l in lines)
-    assert res.metrics["force_error_n"] < 2.0  # mean | |F| - 5 N | in true contact
+    judged = judge(limb, robot, result=res, truth=truth).metrics
+    assert len(judged["lines_true_force_error_n"]) == len(lines)
+    assert judged["true_force_error_n"] < 2.0  # mean | |F| - 5 N | in true contact
     json.dumps(res.to_dict(), allow_nan=False)
     robot.sleep(0.5)
     assert not robot.get_status().is_moving()
@@ -67,23 +71,24 @@ def test_clean_limb_refuses_bad_arguments_before_moving() -> None:
     plan = plan_wipe(robot, "forearm")
     before = robot.get_status().positions()
     bad = [
-        dict(contact_force=25.0),  # at the default 25 N force limit
-        dict(contact_force=5.0, safety=SafetyConfig(force_limit=4.0)),
-        dict(contact_force=float("nan")),
-        dict(hover=-0.01),
-        dict(max_retries=-1),
-        dict(min_wiped=1.5),
+        lambda: dict(contact_force=25.0),  # at the default 25 N force limit
+        lambda: dict(contact_force=5.0, safety=SafetyConfig(force_limit=4.0)),
+        lambda: dict(contact_force=float("nan")),
+        lambda: dict(config=CleaningConfig(hover=-0.01)),
+        lambda: dict(config=CleaningConfig(max_retries=-1)),
+        lambda: dict(config=CleaningConfig(min_wiped=1.5)),
+        lambda: dict(config=CleaningConfig(wiping={"approach_force": 30.0})),  # at or above the force limit
     ]
     for kwargs in bad:
         with pytest.raises(ValueError) as err:
-            skills.clean_limb(robot, plan, **kwargs)
+            skills.clean_limb(robot, plan, **kwargs())
         assert str(err.value)
     with pytest.raises(TypeError, match="read"):
         skills.clean_limb(robot, plan, sensor=object())
     with pytest.raises(TypeError, match="WipePlan"):
         skills.clean_limb(robot, "forearm")  # type: ignore[arg-type]
-    with pytest.raises(TypeError, match="truth"):
-        skills.clean_limb(robot, plan, truth=3.0)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="CleaningConfig"):
+        skills.clean_limb(robot, plan, config=WipingConfig())  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="tail"):
         plan_wipe(robot, "tail")
     assert robot.get_status().positions() == before
@@ -113,7 +118,7 @@ def test_the_same_run_on_another_driver_class() -> None:
     direct = make_robot("forearm", 0, TrialSettings())
     inner = make_robot("forearm", 0, TrialSettings())
     a = run_skill("forearm", direct).to_dict(with_trace=False)
-    b = skills.clean_limb(ForwardingDriver(inner), plan_wipe(inner, "forearm"), truth=inner.true_contact_wrench)
+    b = skills.clean_limb(ForwardingDriver(inner), plan_wipe(inner, "forearm"))
     assert b.to_dict(with_trace=False) == a
     assert a["success"] and inner.cleaned_fraction("forearm") == direct.cleaned_fraction("forearm") > 0.9
 

@@ -16,7 +16,7 @@ import yaml
 from controllers.guarded import SlowDown, StopCondition
 from controllers.plausibility import EffortCheckConfig, FrozenConfig
 from controllers.safety import SafetyConfig
-from controllers.wiping import LIMB_SETTINGS, WipingConfig
+from controllers.wiping import LimbWipingConfig, WipingConfig
 from estimator.training.config import JitterConfig, TrainConfig
 from estimator.deployment.filtering import KalmanConfig
 from estimator.model.image_check import ImageCheckConfig
@@ -31,6 +31,7 @@ from robot_io.sim.sensor import SimSensorConfig
 from robot_io.util.config import ConfigBase, ConfigError, check_fields, from_dict, load_yaml, to_dict
 from robot_io.sim.scene import LimbConfig, SceneConfig
 from skills.harness.trials import TrialSettings
+from skills.limb_config import CleaningConfig
 
 #: One instance of every config class (the defaults where every field has one).
 EXAMPLES: dict[str, Callable[[], Any]] = {
@@ -44,8 +45,9 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
     "EffortCheckConfig": EffortCheckConfig,
     "StopCondition": lambda: StopCondition(force_axis="z", force_threshold=3.0, effort=("lift_effort", 5.0)),
     "SlowDown": lambda: SlowDown(threshold=1.0, speed=0.005),
-    "WipingConfig": lambda: WipingConfig(**LIMB_SETTINGS, normal_prior=(0.0, 0.0, 1.0),  # type: ignore[arg-type]
-                                         wrist={"wrist_pitch": -0.5}),
+    "WipingConfig": lambda: WipingConfig(normal_prior=(0.0, 0.0, 1.0), wrist={"wrist_pitch": -0.5}),
+    "LimbWipingConfig": lambda: LimbWipingConfig(normal_prior=(0.0, 0.0, 1.0), wrist={"wrist_pitch": -0.5}),
+    "CleaningConfig": lambda: CleaningConfig(wiping=LimbWipingConfig(contact_force=4.0), hover=0.04),
     "JitterConfig": JitterConfig,
     "TrainConfig": lambda: TrainConfig(data_roots=["data/a"], preprocess={"mean": [0.5, 0.5, 0.5], "std": [1, 1, 1]}),
     "PreprocessConfig": lambda: PreprocessConfig(mean=(0.4, 0.5, 0.6), std=(0.2, 0.2, 0.2)),

@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 from controllers.safety import SafetyConfig, SafetyMonitor
-from controllers.wiping import LIMB_SETTINGS, WipingConfig, WipingResult, cartesian_to_joints, wipe, wiping_step
+from controllers.wiping import LimbWipingConfig, WipingConfig, WipingResult, cartesian_to_joints, wipe, wiping_step
 from robot_io import WrenchEstimate
-from robot_io.sim import MockConfig, MockStretch, SimSensorConfig
+from robot_io.sim import MockConfig, MockStretch, SimSensorConfig, TruthLog, WipeTruth, judge_wipe
 
 NOISELESS = SimSensorConfig.noiseless()
 K_F = 5.0
@@ -51,8 +51,21 @@ def at_rest(robot: MockStretch) -> bool:
     return not robot.get_status().is_moving()
 
 
-def reversal_cycles(result: WipingResult) -> list[dict]:
-    return [c for c in result.trace if c["phase"] == "reverse"]
+def reversal_cycles(result: WipingResult) -> list:
+    return [c for c in result.trace if c.phase == "reverse"]
+
+
+#: The wipe phase's cycles: the law's (``wipe``, ``reverse``) and those without a new estimate.
+WIPING = ("wipe", "coast", "reverse")
+
+
+def judged_wipe(robot: MockStretch, sensor, direction, config: WipingConfig | None = None,
+                **kwargs) -> tuple[WipingResult, WipeTruth, TruthLog]:
+    """:func:`wipe` with the simulation's truth observed from outside (a :class:`TruthLog`
+    attached first): the result, its figures by the truth (:func:`judge_wipe`) and the log."""
+    log = TruthLog().attach(robot)
+    res = wipe(robot, sensor, direction, config, **kwargs)
+    return res, judge_wipe(res.trace, log, (config or WipingConfig()).contact_force), log
 
 
 # ------------------------------------------------------------------------------------- the law
@@ -213,7 +226,7 @@ def test_along_the_normal_pure_noise_does_not_read_as_contact() -> None:
 def test_the_smoothed_normal_options_are_validated() -> None:
     cfg = WipingConfig()
     assert cfg.normal_filter is None and not cfg.normal_across_path and not cfg.approach_vertical  # the paper's law
-    limb = WipingConfig(**LIMB_SETTINGS)
+    limb = LimbWipingConfig()
     assert limb.normal_filter == 0.5 and limb.normal_across_path and limb.approach_vertical
     with pytest.raises(ValueError, match="normal_filter"):
         WipingConfig(normal_filter=-0.1)
@@ -313,77 +326,78 @@ def test_cartesian_step_maps_to_base_lift_and_arm() -> None:
 
 # ------------------------------------------------------------------------------------- controller
 @pytest.fixture(scope="module")
-def noiseless_run() -> tuple[MockStretch, WipingResult]:
+def noiseless_run() -> tuple[MockStretch, WipingResult, WipeTruth, TruthLog]:
     robot = forearm_robot(sensor=NOISELESS)
-    return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), truth=robot.true_contact_wrench)
+    return (robot, *judged_wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0)))
 
 
 @pytest.fixture(scope="module")
-def noisy_run() -> tuple[MockStretch, WipingResult]:
-    # 0.58 (1/sqrt(3)) of the paper's VFTS error, the simulated sensor's default when these
-    # figures were measured, 2 frames latency: the paper's law; at the full error the skills
-    # use LIMB_SETTINGS and a longer tare (tests/test_skills_limb.py, vfts-tasks)
+def noisy_run() -> tuple[MockStretch, WipingResult, WipeTruth, TruthLog]:
+    # 0.58 (1/sqrt(3)) of the paper's VFTS error, 2 frames latency: the paper's law; at the
+    # full error the skills use LimbWipingConfig and a longer tare (tests/test_skills_limb.py, vfts-tasks)
     robot = forearm_robot(seed=0, sensor=SimSensorConfig().scaled(1 / math.sqrt(3)))
-    return robot, wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), truth=robot.true_contact_wrench)
+    return (robot, *judged_wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0)))
 
 
 def test_the_limb_settings_lag_a_little_without_noise() -> None:
-    """The smoothed normal of LIMB_SETTINGS lags where the forearm's normal turns (its ends),
+    """The smoothed normal of LimbWipingConfig lags where the forearm's normal turns (its ends),
     and they regulate the force along that normal, not ||F||: 0.75 N of error in ||F|| measured
     without noise (0.28 N regulating ||F||), against the paper's law's 0.09 N above; the same
     area is cleaned (0.688 and 0.685)."""
     robot = forearm_robot(seed=0, sensor=NOISELESS)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(**LIMB_SETTINGS), truth=robot.true_contact_wrench)
+    res, truth, _ = judged_wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), LimbWipingConfig(passes=4))
     assert res.success and res.passes_completed == 4
-    assert res.true_force_error < 1.2
+    assert truth.force_error < 1.2
     assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.68
 
 
 def test_noiseless_wipe_keeps_contact_and_cleans_the_forearm(noiseless_run) -> None:
-    robot, res = noiseless_run
+    robot, res, truth, log = noiseless_run
     assert res.success and res.reason == "completed" and res.passes_completed == 4
     assert len(res.contact_fraction) == 4 and min(res.contact_fraction) > 0.95
-    assert min(res.true_contact_fraction) > 0.95
-    assert res.true_force_error < 0.3  # N, measured 0.09
+    assert min(truth.contact_fraction) > 0.95
+    assert truth.force_error < 0.3  # N, measured 0.09
     assert res.force_error < 0.3
     assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.69
     assert [r["reason"] for r in res.reversals] == ["edge"] * 4  # both ends of the forearm, twice
     # back and forth over the forearm's length (x 0.30..0.55), not beyond its ends
-    x = [c["odom_position"][0] for c in res.trace if c["phase"] in ("wipe", "reverse")]
+    x = [log.grasp_at(c.t)[0] for c in res.trace if c.phase in WIPING]
     assert 0.25 < min(x) < 0.33 and 0.52 < max(x) < 0.60
     assert at_rest(robot)
 
 
 def test_noisy_wipe_keeps_contact_and_cleans_the_forearm(noisy_run) -> None:
-    robot, res = noisy_run
+    robot, res, truth, _ = noisy_run
     assert res.success and res.reason == "completed" and res.passes_completed == 4
     assert min(res.contact_fraction) > 0.7  # measured 0.86 (0.85 over 10 seeds)
-    assert min(res.true_contact_fraction) > 0.7  # measured 0.84
-    assert res.true_force_error < 1.5  # N, measured 0.82
+    assert min(truth.contact_fraction) > 0.7  # measured 0.84
+    assert truth.force_error < 1.5  # N, measured 0.82
     assert robot.cleaned_fraction("forearm") > 0.6  # measured 0.72
     assert at_rest(robot)
 
 
 def test_true_force_stays_far_below_the_safety_limit(noiseless_run, noisy_run) -> None:
-    for _, res in (noiseless_run, noisy_run):
-        peak = max(np.linalg.norm(c["true_wrench"][:3]) for c in res.trace)
+    for _, res, _, log in (noiseless_run, noisy_run):
+        peak = max(np.linalg.norm(log.wrench_at(c.t)[:3]) for c in res.trace)
         assert peak < 15.0  # measured 7.6 N noiseless, 9.4 N noisy (approach overshoot)
 
 
 def test_trace_and_result_are_complete_and_serializable(noiseless_run) -> None:
-    robot, res = noiseless_run
-    phases = [c["phase"] for c in res.trace]
+    robot, res, _, log = noiseless_run
+    phases = [c.phase for c in res.trace]
     assert phases[0] == "approach" and phases[-1] == "retract"
     assert phases.count("reverse") == 4 and {"wipe"} <= set(phases)
-    assert [c["t"] for c in res.trace] == sorted(c["t"] for c in res.trace)
+    assert [c.t for c in res.trace] == sorted(c.t for c in res.trace)
     for c in res.trace:
-        assert len(c["position"]) == 3 and len(c["odom_position"]) == 3 and len(c["true_wrench"]) == 6
-        assert c["wrench"] is None or len(c["wrench"]) == 6
-        assert np.linalg.norm(c["direction"]) == pytest.approx(1.0)
+        assert len(c.gripper_position) == 3 and len(log.grasp_at(c.t)) == 3 and len(log.wrench_at(c.t)) == 6
+        assert len(c.wrench) == 6
+    assert [r["t"] for r in res.reversals] == [c.t for c in reversal_cycles(res)]
+    for r in res.reversals:
+        assert np.linalg.norm(r["direction"]) == pytest.approx(1.0)
     # the cloth ends lifted off the limb (retract) and the passes alternate direction
-    approach_z = [c["position"][2] for c in res.trace if c["phase"] == "approach"][-1]
-    assert res.trace[-1]["position"][2] > approach_z + 0.02
-    dirs = [c["direction"][0] for c in reversal_cycles(res)]
+    approach_z = [c.gripper_position[2] for c in res.trace if c.phase == "approach"][-1]
+    assert res.trace[-1].gripper_position[2] > approach_z + 0.02
+    dirs = [r["direction"][0] for r in res.reversals]
     assert dirs == [-1.0, 1.0, -1.0, 1.0]
     d = res.to_dict()
     assert json.loads(json.dumps(d))["passes_completed"] == 4
@@ -394,10 +408,10 @@ def test_same_seed_gives_the_same_result() -> None:
     results = []
     for _ in range(2):
         robot = forearm_robot(seed=3)
-        results.append(wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg, truth=robot.true_contact_wrench).to_dict())
+        results.append(wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg).to_dict())
     assert results[0] == results[1]
     robot = forearm_robot(seed=4)
-    assert wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg, truth=robot.true_contact_wrench).to_dict() != results[0]
+    assert wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg).to_dict() != results[0]
 
 
 # ------------------------------------------------------------------------------------- reversals
@@ -405,42 +419,42 @@ def test_no_contact_for_three_seconds_reverses() -> None:
     # wiping the bare mattress toward its edge (y = -0.35): past it the cloth finds nothing
     robot = mattress_robot(arm=0.2)
     cfg = WipingConfig(min_z=0.3, passes=2)  # min_z far below: only the timeout can reverse
-    res = wipe(robot, robot.wrench_sensor, (0.0, 1.0, 0.0), cfg, truth=robot.true_contact_wrench)
+    res, _, log = judged_wipe(robot, robot.wrench_sensor, (0.0, 1.0, 0.0), cfg)
     first = res.reversals[0]
     assert first["reason"] == "contact_lost"
-    in_contact = [c["t"] for c in res.trace
-                  if c["t"] < first["t"] and c["wrench"] and np.linalg.norm(c["wrench"][:3]) >= 2.5]
+    in_contact = [c.t for c in res.trace if c.t < first["t"] and np.linalg.norm(c.wrench[:3]) >= 2.5]
     assert first["t"] - max(in_contact) >= 3.0 - 1e-6  # > 3 s without contact (noiseless sensor)
-    after = [c for c in res.trace if c["t"] > first["t"] and c["phase"] != "retract"]
-    assert all(c["direction"][1] == -1.0 for c in after)
+    after = [c for c in res.trace if c.t > first["t"] and c.phase != "retract"]
+    # every pass after the first wipes the other way (-y)
+    assert first["direction"][1] == 1.0 and all(r["direction"][1] == -1.0 for r in res.reversals[1:])
     # and it came back onto the mattress and wiped the other way
-    assert any(np.linalg.norm(c["true_wrench"][:3]) > 2.5 for c in after)
+    assert any(np.linalg.norm(log.wrench_at(c.t)[:3]) > 2.5 for c in after)
     assert res.success and at_rest(robot)
 
 
 def test_reaching_min_z_reverses() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     cfg = WipingConfig(edge_angle=None, passes=1)  # the paper's rules only: roll off the end
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg, truth=robot.true_contact_wrench)
+    res, _, log = judged_wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), cfg)
     assert [r["reason"] for r in res.reversals] == ["min_z"]
-    contact_z = [c["position"][2] for c in res.trace if c["phase"] == "approach"][-1]
-    z = [c["position"][2] for c in res.trace if c["phase"] in ("wipe", "reverse")]
+    contact_z = [c.gripper_position[2] for c in res.trace if c.phase == "approach"][-1]
+    z = [c.gripper_position[2] for c in res.trace if c.phase in WIPING]
     assert min(z) > contact_z - cfg.max_drop - 0.001  # never commanded below the floor
-    assert reversal_cycles(res)[0]["odom_position"][0] < 0.30  # beyond the forearm's wrist end
+    assert log.grasp_at(reversal_cycles(res)[0].t)[0] < 0.30  # beyond the forearm's wrist end
 
 
 def test_pass_length_reverses() -> None:
     robot = forearm_robot(sensor=NOISELESS)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(max_pass_length=0.05, passes=3), truth=robot.true_contact_wrench)
+    res, _, log = judged_wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(max_pass_length=0.05, passes=3))
     assert [r["reason"] for r in res.reversals] == ["pass_length"] * 3
-    x = [c["odom_position"][0] for c in reversal_cycles(res)]
+    x = [log.grasp_at(c.t)[0] for c in reversal_cycles(res)]
     np.testing.assert_allclose(np.abs(np.diff(x)), 0.05, atol=0.003)
 
 
 def test_nearing_a_joint_limit_reverses() -> None:
     robot = mattress_robot(arm=0.47)  # the arm extends toward -y, limit 0.52 m
     cfg = WipingConfig(passes=1)
-    res = wipe(robot, robot.wrench_sensor, (0.0, -1.0, 0.0), cfg, truth=robot.true_contact_wrench)
+    res = wipe(robot, robot.wrench_sensor, (0.0, -1.0, 0.0), cfg)
     assert [r["reason"] for r in res.reversals] == ["joint_margin"]
     assert res.success
     assert robot.get_status().position("arm") <= robot.spec("arm").upper - cfg.joint_margin + 1e-3
@@ -449,9 +463,9 @@ def test_nearing_a_joint_limit_reverses() -> None:
 def test_no_surface_below_ends_with_no_contact() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS, config=MockConfig(holding_cloth=True),
                         base_x=0.45, lift=1.0, arm=0.33, wrist_pitch=-1.4)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(approach_travel=0.05), truth=robot.true_contact_wrench)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(approach_travel=0.05))
     assert not res.success and res.reason == "no_contact"
-    assert res.passes_completed == 0 and all(c["phase"] == "approach" for c in res.trace)
+    assert res.passes_completed == 0 and all(c.phase == "approach" for c in res.trace)
     assert at_rest(robot)
 
 
@@ -478,16 +492,17 @@ def test_the_approach_confirms_a_touch_at_rest() -> None:
     still, sees the mean fall back toward zero and goes on down to the forearm."""
     cfg = WipingConfig(approach_vertical=True, passes=1, duration=20.0)
     blind = forearm_robot(sensor=NOISELESS)
-    res = wipe(blind, UpwardBlip(blind, 3.0, 3.5), (-1.0, 0.0, 0.0), cfg, truth=blind.true_contact_wrench)
-    start_z = res.trace[0]["position"][2]
-    first = [c for c in res.trace if c["phase"] != "approach"][0]
-    assert first["true_wrench"] is not None and np.linalg.norm(first["true_wrench"][:3]) < 0.1  # began in the air
+    res, _, log = judged_wipe(blind, UpwardBlip(blind, 3.0, 3.5), (-1.0, 0.0, 0.0), cfg)
+    start_z = res.trace[0].gripper_position[2]
+    first = [c for c in res.trace if c.phase != "approach"][0]
+    assert np.linalg.norm(log.wrench_at(first.t)[:3]) < 0.1  # began in the air
     robot = forearm_robot(sensor=NOISELESS)
-    res = wipe(robot, UpwardBlip(robot, 3.0, 3.5), (-1.0, 0.0, 0.0), dataclasses.replace(cfg, approach_confirm=1.0), truth=robot.true_contact_wrench)
-    first = [c for c in res.trace if c["phase"] != "approach"][0]
-    assert np.linalg.norm(first["true_wrench"][:3]) > 2.5  # began on the forearm
-    assert first["position"][2] < start_z - 0.03
-    assert res.success and min(res.true_contact_fraction) > 0.9 and res.unconfirmed_touches >= 1
+    res, truth, log = judged_wipe(robot, UpwardBlip(robot, 3.0, 3.5), (-1.0, 0.0, 0.0),
+                                  dataclasses.replace(cfg, approach_confirm=1.0))
+    first = [c for c in res.trace if c.phase != "approach"][0]
+    assert np.linalg.norm(log.wrench_at(first.t)[:3]) > 2.5  # began on the forearm
+    assert first.gripper_position[2] < start_z - 0.03
+    assert res.success and min(truth.contact_fraction) > 0.9 and res.unconfirmed_touches >= 1
 
 
 # ------------------------------------------------------------------------------------- safety
@@ -518,9 +533,9 @@ class Exploding:
 
 def test_a_stale_sensor_during_the_wipe_stops_the_robot() -> None:
     robot = forearm_robot(sensor=NOISELESS)
-    res = wipe(robot, FailAfter(robot, 8.0), (-1.0, 0.0, 0.0), truth=robot.true_contact_wrench)
+    res = wipe(robot, FailAfter(robot, 8.0), (-1.0, 0.0, 0.0))
     assert not res.success and res.reason == "stale_estimate"
-    assert any(c["phase"] == "wipe" for c in res.trace)  # it was wiping when the camera failed
+    assert any(c.phase == "wipe" for c in res.trace)  # it was wiping when the camera failed
     assert at_rest(robot)
 
 
@@ -528,7 +543,7 @@ def test_a_sensor_failed_before_the_start_stops_at_the_tare() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     robot.wrench_sensor.fail()
     robot.sleep(0.5)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), truth=robot.true_contact_wrench)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0))
     assert not res.success and res.reason == "stale_estimate"
     assert res.trace == [] and at_rest(robot)
 
@@ -537,13 +552,13 @@ def test_force_limit_trip_stops_the_robot_and_lifts_the_cloth_off() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     monitor = SafetyMonitor(robot, SafetyConfig(force_limit=3.0))
     # a 2 N approach overshoots past the 3 N limit (latency, debounce, braking)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=2.0), monitor=monitor, truth=robot.true_contact_wrench)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=2.0), monitor=monitor)
     assert not res.success and res.reason == "force_limit"
     assert monitor.trip is not None and monitor.trip.reason == "force_limit"
     assert at_rest(robot)
     assert res.backed_off == pytest.approx(0.03, abs=1e-3)
     assert np.linalg.norm(robot.contact_wrench()[:3]) < 0.5  # not left pressing on the limb
-    assert res.final_position is not None and res.final_position[2] > res.trace[-1]["position"][2] + 0.025
+    assert res.final_position is not None and res.final_position[2] > res.trace[-1].gripper_position[2] + 0.025
 
 
 def test_a_contact_force_at_or_above_the_force_limit_is_refused() -> None:
@@ -553,14 +568,14 @@ def test_a_contact_force_at_or_above_the_force_limit_is_refused() -> None:
         wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=5.0),
              monitor=SafetyMonitor(robot, SafetyConfig(force_limit=5.0)))
     with pytest.raises(ValueError, match="approach_force"):
-        wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=5.0, approach_force=30.0), truth=robot.true_contact_wrench)
+        wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(contact_force=5.0, approach_force=30.0))
     assert robot.get_status().position("lift") == lift and at_rest(robot)
 
 
 def test_an_exception_in_the_sensor_stops_the_robot() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     monitor = SafetyMonitor(robot)
-    res = wipe(robot, Exploding(robot, 200), (-1.0, 0.0, 0.0), monitor=monitor, truth=robot.true_contact_wrench)
+    res = wipe(robot, Exploding(robot, 200), (-1.0, 0.0, 0.0), monitor=monitor)
     assert not res.success and res.reason == "exception"
     assert "RuntimeError" in res.detail and "camera unplugged" in res.detail
     assert monitor.trip is not None and monitor.trip.reason == "exception"
@@ -571,14 +586,14 @@ def test_bad_direction_raises_before_anything_moves() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     before = robot.get_status().positions()
     with pytest.raises(ValueError, match="direction"):
-        wipe(robot, robot.wrench_sensor, (0.0, 0.0, 0.0), truth=robot.true_contact_wrench)
+        wipe(robot, robot.wrench_sensor, (0.0, 0.0, 0.0))
     assert robot.get_status().positions() == before
 
 
 # ------------------------------------------------------------------------------------- options
 def test_duration_ends_the_run_normally() -> None:
     robot = forearm_robot(sensor=NOISELESS)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(duration=9.0), truth=robot.true_contact_wrench)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(duration=9.0))
     assert res.success and res.reason == "duration"
     assert res.passes_completed == 0 and len(res.contact_fraction) == 1  # one pass, cut short
     assert res.contact_fraction[0] > 0.95 and at_rest(robot)
@@ -587,7 +602,7 @@ def test_duration_ends_the_run_normally() -> None:
 def test_the_wrist_is_moved_before_the_tare_and_held() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS, config=MockConfig(holding_cloth=True),
                         base_x=0.45, lift=0.9, arm=0.33, wrist_pitch=-1.0)
-    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(wrist={"wrist_pitch": -1.4}, passes=1), truth=robot.true_contact_wrench)
+    res = wipe(robot, robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(wrist={"wrist_pitch": -1.4}, passes=1))
     assert res.success and res.reversals[0]["reason"] == "edge"
     assert robot.get_status().position("wrist_pitch") == pytest.approx(-1.4)
     assert min(res.contact_fraction) > 0.9
@@ -609,25 +624,24 @@ def test_a_base_frame_source_is_tared_in_the_base_frame() -> None:
     robot = forearm_robot(sensor=NOISELESS)
     src = BaseFrameSource(robot)
     assert np.linalg.norm(src.read().force) > 4.0  # the gripper's pitched weight before the tare
-    res = wipe(robot, src, (-1.0, 0.0, 0.0), WipingConfig(passes=1), truth=robot.true_contact_wrench)
+    res, truth, _ = judged_wipe(robot, src, (-1.0, 0.0, 0.0), WipingConfig(passes=1))
     assert res.success and min(res.contact_fraction) > 0.9
     # as well as the sensor-frame source tared by the wiper (0.39 N both), far under the 4 N weight
     ref_robot = forearm_robot(sensor=NOISELESS)
-    ref = wipe(ref_robot, ref_robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(passes=1),
-               truth=ref_robot.true_contact_wrench)
-    assert res.true_force_error < 0.5 and res.true_force_error == pytest.approx(ref.true_force_error, abs=0.02)
+    _, ref, _ = judged_wipe(ref_robot, ref_robot.wrench_sensor, (-1.0, 0.0, 0.0), WipingConfig(passes=1))
+    assert truth.force_error < 0.5 and truth.force_error == pytest.approx(ref.force_error, abs=0.02)
 
 
 def test_the_approach_stop_is_the_configs_pressing_measure() -> None:
     """The approach is a guarded_move whose stop condition is the config's: ||F|| for the
     paper's law, the upward force for a limb, the force along the expected normal with one."""
-    from controllers.wiping import approach_condition
+    from controllers.wiping_approach import approach_condition
 
     paper = approach_condition(WipingConfig())
     assert paper.magnitude_threshold == 5.0 and paper.force_threshold is None and paper.debounce == 3
-    limb = approach_condition(WipingConfig(**LIMB_SETTINGS))
+    limb = approach_condition(LimbWipingConfig())
     assert (limb.force_axis, limb.force_threshold) == ("z", 5.0)
-    prior = approach_condition(WipingConfig(**LIMB_SETTINGS, normal_prior=(0.0, 0.6, 0.8), approach_force=4.0))
+    prior = approach_condition(LimbWipingConfig(normal_prior=(0.0, 0.6, 0.8), approach_force=4.0))
     assert prior.force_direction == pytest.approx((0.0, 0.6, 0.8)) and prior.force_threshold == 4.0
     f = np.array([3.0, 0.0, 5.0])
     assert paper.force_measure(f) == pytest.approx(math.hypot(3.0, 5.0))

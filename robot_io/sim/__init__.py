@@ -13,13 +13,15 @@ imports it; the trial harness (:mod:`skills.harness`), the synthetic data
 - :mod:`.sensor`: the simulated VFTS-like wrench sensor (error, latency, dropped frames).
 - :mod:`.plans`: a wipe plan built from the scene (a user measures one by hand).
 - :mod:`.judges`: ground truth after a skill (blanket held and lifted, blanket over the manikin,
-  cleaned fraction, the true contact force), to compare with the skill's own verdict.
+  cleaned fraction, the true contact force and a wipe's true force error), to compare with the
+  skill's own verdict.
 
 The model and its parameters: ``docs/simulation.md``.
 """
 
 from .camera import SimCameraConfig
-from .judges import ForceWatch, Verdict, judge, judge_clean, judge_cover, judge_grasp
+from .judges import (ForceWatch, TruthLog, Verdict, WipeTruth, judge, judge_clean, judge_clean_lines, judge_cover,
+                     judge_grasp, judge_wipe)
 from .mock import DEFAULT_START, MockConfig, MockStretch
 from .plans import plan_wipe
 from .scene import SceneConfig
@@ -27,4 +29,5 @@ from .sensor import SimSensorConfig, SimulatedWrenchSensor
 from .world import World
 
 __all__ = ["DEFAULT_START", "ForceWatch", "MockConfig", "MockStretch", "SceneConfig", "SimCameraConfig", "SimSensorConfig",
-           "SimulatedWrenchSensor", "Verdict", "World", "judge", "judge_clean", "judge_cover", "judge_grasp", "plan_wipe"]
+           "SimulatedWrenchSensor", "TruthLog", "Verdict", "WipeTruth", "World", "judge", "judge_clean", "judge_clean_lines",
+           "judge_cover", "judge_grasp", "judge_wipe", "plan_wipe"]

@@ -18,7 +18,7 @@ import numpy as np
 
 from robot_io import StretchDriver, WrenchSource
 from robot_io.sim import MockConfig, MockStretch, SceneConfig, SimCameraConfig, SimSensorConfig
-from robot_io.sim import ForceWatch, Verdict, judge, plan_wipe
+from robot_io.sim import ForceWatch, TruthLog, Verdict, judge, plan_wipe
 from robot_io.wrench.error_figures import MAX_NOISE_SCALE
 from robot_io.util.config import ConfigBase, check_fields
 
@@ -246,23 +246,25 @@ def prepare(task: str, robot: MockStretch) -> None:
 def run_skill(task: str, robot: MockStretch, sensor: WrenchSource | None = None,
               driver: StretchDriver | None = None) -> SkillResult:
     """Run the skill of ``task`` with its defaults on a prepared robot; a cleaning task wipes the
-    plan the scene gives (:func:`robot_io.sim.plan_wipe`), scored against the true contact
-    force. ``sensor``: the wrench source (None: the robot's own); ``driver``: what the skill
-    commands (None: ``robot`` itself; e.g. a :class:`skills.harness.faults.FaultyDriver` around it)."""
+    plan the scene gives (:func:`robot_io.sim.plan_wipe`). ``sensor``: the wrench source (None:
+    the robot's own); ``driver``: what the skill commands (None: ``robot`` itself; e.g. a
+    :class:`skills.harness.faults.FaultyDriver` around it)."""
     on = robot if driver is None else driver
     if task == "grasp":
         return grasp_blanket(on, sensor=sensor)
     if task == "cover":
         return cover_manikin(on, sensor=sensor)
-    return clean_limb(on, plan_wipe(robot, task), sensor=sensor, truth=robot.true_contact_wrench)
+    return clean_limb(on, plan_wipe(robot, task), sensor=sensor)
 
 
 def run_task(task: str, robot: MockStretch, sensor: WrenchSource | None = None) -> tuple[SkillResult, Verdict]:
     """:func:`run_skill`, then the judge's ground truth (:func:`robot_io.sim.judge`, with the
-    peak true contact force over the run)."""
+    peak true contact force over the run and, for a cleaning task, the wipe's true force error
+    from a :class:`~robot_io.sim.TruthLog` read at the cycles of the skill's trace)."""
     watch = ForceWatch().attach(robot)
+    truth = TruthLog().attach(robot) if task not in ("grasp", "cover") else None
     result = run_skill(task, robot, sensor)
-    return result, judge(task, robot, watch)
+    return result, judge(task, robot, watch, result=result, truth=truth)
 
 
 #: Builds the wrench source a trial's skill reads from its robot (None: the robot's own sensor).
