@@ -42,8 +42,8 @@ class CleaningConfig(ConfigBase):
             paper's error).
         clear_lift: the lowest lift height (m) while repositioning between lines. The default
             clears the bed, the blanket and the limbs of the simulated default scene: a
-            simulator figure, to set for the bed and the limb at hand; a higher line start raises it to that start plus
-            ``clear_margin``.
+            simulator figure, to set for the bed and the limb at hand; a line start higher
+            than it raises it to that start plus ``clear_margin``.
         clear_margin: height (m) over the next line's start at which the cloth crosses to it.
         reach_tolerance: how far (m) past the arm's or the base's limit a line's start may lie
             and still be wiped, from the limit (that much off the line); farther,

@@ -54,7 +54,8 @@ class WipeLine(ConfigBase):
             the cloth crosses above it and is lowered onto it from there.
         direction: the wiping direction along the limb (odometry frame; made unit).
         length: the length to cover (m), or None when unknown (the wiper reverses on the
-            limb's end by itself); a pass that reverses before 80 % of it is resumed.
+            limb's end by itself); a pass that reverses before ``CleaningConfig.min_wiped`` (80 %)
+            of it is resumed.
         normal: the limb's surface normal under the line (odometry frame; made unit):
             straight up for a limb lying on a bed when nothing better is known.
     """
