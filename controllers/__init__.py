@@ -7,12 +7,14 @@ from .cartesian import cartesian_to_joints
 from .frames import CompensatedWrench, GravityCompensation, authors_sensor_to_robot, collect_fresh, express, wrench_transform
 from .guarded import guarded_move
 from .guarded_result import GuardedMoveResult, MoveEnd
+from .hold_still import HeldStill, hold_still
 from .motion_profile import braking_distance
 from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector
 from .retreat import BackOffResult, back_off
 from .safety import SafetyConfig, SafetyMonitor, SafetyTrip, StopReason
 from .runtime import ControlAbort, base_frame_source, tare_timeout, wait_for_estimate
 from .stop_condition import SlowDown, StopCondition
+from .tick import ControlTick, Overrun
 from .wiping import WipeEnd, WipingResult, wipe
 from .wiping_config import WipingConfig
 from .wiping_law import WipingStep, wiping_step
@@ -22,13 +24,16 @@ __all__ = [
     "BackOffResult",
     "CompensatedWrench",
     "ControlAbort",
+    "ControlTick",
     "EffortCheckConfig",
     "EffortCrossCheck",
     "FrozenConfig",
     "FrozenDetector",
     "GravityCompensation",
     "GuardedMoveResult",
+    "HeldStill",
     "MoveEnd",
+    "Overrun",
     "Reversal",
     "ReversalPolicy",
     "SafetyConfig",
@@ -49,6 +54,7 @@ __all__ = [
     "collect_fresh",
     "express",
     "guarded_move",
+    "hold_still",
     "tare_timeout",
     "wait_for_estimate",
     "wipe",

@@ -38,6 +38,7 @@ import numpy as np
 
 from robot_io import VELOCITY_JOINTS, RobotStatus, StretchDriver, WrenchEstimate, WrenchSource
 from robot_io.util.validation import check_number
+from robot_io.wrench import NewEstimates
 
 from .frames import GravityCompensation
 from .guarded_result import CONTACT, MAX_TRAVEL, TIMEOUT, TRAVEL_END, GuardedMoveResult, MoveEnd, TracePoint
@@ -48,6 +49,7 @@ from .runtime import base_frame_source, wait_for_estimate, wait_until_still
 from .delay import delay_limited_speed
 from .safety import BACKOFF_REASONS, EXCEPTION, SafetyConfig, SafetyMonitor, SafetyTrip, exception_reason
 from .stop_condition import DEFAULT_DEBOUNCE, SlowDown, StopCondition
+from .tick import ControlTick, Overrun
 
 #: The delay (s) between a capture and the moment its estimate is readable that the skills'
 #: speeds were chosen and measured at: two frames at 30 Hz (the paper's network ran at 25 fps
@@ -445,8 +447,8 @@ class _Run:
         robot, axis, stop = self.robot, self.axis, self.stop
         profile = VelocityProfile(self.period, self.speed, self.accel_up, self.accel_max, self.jerk)
         t0 = self.start_time = robot.now()
-        tick = t0
-        last_seq: int | None = None
+        tick = ControlTick(robot, self.period, overrun=Overrun.CATCH_UP, min_sleep=1e-9, start=t0)
+        estimates = NewEstimates()
         judged: np.ndarray | None = None  # what the force conditions judge: the newest estimate, filtered
         force_count = effort_count = slow_count = 0
         braking = False
@@ -464,12 +466,11 @@ class _Run:
             if self.on_cycle is not None:
                 self.on_cycle(status, est)
             # ---- stop condition, debounced on new estimates (force) or cycles (effort)
-            is_new = est is not None and est.seq != last_seq
+            is_new = estimates.take(est)
             if is_new:
                 judged = est.wrench if self.force_filter is None else self.force_filter(est)  # type: ignore[union-attr]
             met_name = stop.force_condition(judged) if (est is not None and stop.uses_force) else None
             if is_new:
-                last_seq = est.seq  # type: ignore[union-attr]
                 force_count = force_count + 1 if met_name else 0
                 if slow_cond is not None and self.slowed_at is None:
                     slow_count = slow_count + 1 if slow_cond.force_condition(judged) else 0
@@ -506,10 +507,7 @@ class _Run:
             self._record(now, travel, rate, est, bool(met_name) or effort_met)
             if braking and profile.finished and rate == 0.0:
                 break
-            tick += self.period
-            wait = tick - robot.now()
-            if wait > 1e-9:
-                robot.sleep(wait)
+            tick.wait()
         self.settle(monitored=True)
 
     def _retract(self) -> None:

@@ -191,9 +191,9 @@ def grasp_blanket(
             if confirm == 0.0:
                 break
             ctx.phase = "confirm contact"
-            mean, _ = ctx.hold_and_measure(confirm, settle=CONFIRM_SETTLE_S)
-            metrics["confirm_force_n"] = float(mean[2])
-            if mean[2] >= CONFIRM_FRACTION * threshold:
+            held = ctx.hold_still(CONFIRM_SETTLE_S, confirm, CONFIRM_FRACTION * threshold, _vertical)
+            metrics["confirm_force_n"] = held.measure
+            if held.confirmed:
                 break
             # a run of noise, not the blanket: go on down with what is left of the travel
             false_trips += 1
@@ -203,7 +203,7 @@ def grasp_blanket(
             if false_trips > MAX_FALSE_TRIPS or travel_left <= 0.0 or time_left <= 0.0:
                 return ctx.result("grasp_blanket", False, SkillReason.UNCONFIRMED_CONTACT, metrics,
                                   f"{false_trips} stops on the estimate were not confirmed at rest "
-                                  f"(last mean {mean[2]:+.2f} N < {CONFIRM_FRACTION * threshold:.2f} N)")
+                                  f"(last mean {held.measure:+.2f} N < {CONFIRM_FRACTION * threshold:.2f} N)")
         if relieve > 0:
             ctx.phase = "relieve"
             robot.move_by("lift", relieve)
@@ -344,6 +344,11 @@ def cover_manikin(
         return ctx.result("cover_manikin", True, SkillReason.DONE, metrics)
 
     return ctx.run("cover_manikin", metrics, body)
+
+
+def _vertical(wrench: np.ndarray) -> float:
+    """The vertical force (N, base +z: the bed pushing up) of a base-frame wrench."""
+    return float(wrench[2])
 
 
 def _sliding_pull(probe: GuardedMoveResult, travel: float) -> float:

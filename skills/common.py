@@ -20,8 +20,8 @@ import numpy as np
 from controllers import CompensatedWrench, GravityCompensation, GuardedMoveResult, SafetyConfig, SafetyMonitor
 from controllers.frames import TARE_SAMPLES
 from controllers.retreat import DEFAULT_BACKOFF_M, back_off, halt
-from controllers.runtime import (ControlAbort, base_frame_source, collect_at_rest, run_tare, tare_timeout,
-                                 wait_for_estimate, wait_until_still)
+from controllers.hold_still import HeldStill, hold_still
+from controllers.runtime import ControlAbort, base_frame_source, run_tare, tare_timeout, wait_for_estimate, wait_until_still
 from controllers.safety import (
     BACKOFF_REASONS,
     INVALID_ESTIMATE,
@@ -31,7 +31,9 @@ from controllers.safety import (
     exception_reason,
 )
 from robot_io import StretchDriver, WrenchEstimate, WrenchSource
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.validation import check_number
+from robot_io.wrench import NewEstimates
 
 from .reasons import SkillReason
 from .result import SkillResult, TracePoint
@@ -109,8 +111,8 @@ def holds_something(aperture_m: float, empty_closed_aperture_m: float = 0.0) -> 
     return empty_closed_aperture_m + HELD_MARGIN_M < aperture_m < HELD_APERTURE_MAX_M
 
 
-#: Control period of the skills' own loops (s): the camera rate.
-PERIOD = 1 / 30
+#: Control period of the skills' own loops (s): one per camera frame, so one per new estimate.
+PERIOD = 1 / CAMERA_RATE_HZ
 
 
 #: Stop reason of a skill that refuses a sensor too noisy for it (:meth:`SkillContext.tare`).
@@ -261,35 +263,29 @@ class SkillContext:
         self.trace.append(TracePoint(self.robot.now(), tuple(wrench.tolist()), tuple(pos.tolist()), self.phase))
         return est
 
-    def hold_and_measure(self, duration: float, settle: float = 0.0) -> tuple[np.ndarray, int]:
-        """Stand still for ``settle + duration`` s under the monitor and return the mean
-        base-frame wrench (N, N·m) of the new estimates captured in the last ``duration`` s,
-        and how many there were.
+    def hold_still(self, settle: float, duration: float, minimum: float,
+                   measure: Callable[[np.ndarray], float]) -> HeldStill:
+        """Stand still for ``settle + duration`` s under the monitor, average the base-frame
+        wrench (N, N·m) of the new estimates captured in the last ``duration`` s and confirm a
+        contact when ``measure(mean wrench)`` reaches ``minimum`` (N):
+        :func:`controllers.hold_still.hold_still`, one cycle per :data:`PERIOD`, each traced.
 
-        Why: a guarded move decides on a few frames; standing still and looking again averages
-        the estimate's frame-to-frame error down, which tells a real contact (the force stays)
-        from a run of noise (it averages toward zero). ``settle`` skips the frames right after
-        the stop: the error that tripped it is correlated in time and would still be there.
-        Raises :class:`SkillAbort` on a safety trip, or with ``stale_estimate`` when no new
+        Raises :class:`ControlAbort` on a safety trip, or with ``stale_estimate`` when no new
         estimate arrived."""
-        seen: set[float] = set()  # capture times read so far: a new estimate has a new one
+        estimates = NewEstimates()
 
         def cycle() -> tuple[WrenchEstimate | None, bool]:
             self.robot.sleep(PERIOD)
             est = self._sample()
-            new = est is not None and est.t not in seen and not est.stale and est.invalid is None
-            if new:
-                seen.add(est.t)  # type: ignore[union-attr]
+            new = estimates.take(est) and not est.stale and est.invalid is None  # type: ignore[union-attr]
             return est, new
 
-        wrenches = collect_at_rest(self.robot, settle, duration, cycle, lambda est: est.wrench)
-        if not wrenches:
+        held = hold_still(self.robot, cycle, lambda est: est.wrench, settle=settle, duration=duration,
+                          minimum=minimum, measure=measure)
+        if held.count == 0:
             self.robot.stop()
-            raise SkillAbort(STALE_ESTIMATE, f"{self.phase}: no new estimate within {duration} s at rest")
-        total = np.zeros(6)
-        for w in wrenches:  # summed in arrival order, as they come
-            total += w
-        return total / len(wrenches), len(wrenches)
+            raise ControlAbort(STALE_ESTIMATE, f"{self.phase}: no new estimate within {duration} s at rest")
+        return held
 
     def wait_until_stopped(self, timeout: float) -> None:
         """Sleep in control periods, under the monitor, until no joint moves (SkillAbort on timeout)."""
