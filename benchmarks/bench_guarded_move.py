@@ -48,7 +48,7 @@ import argparse
 import numpy as np
 
 from controllers.frames import CompensatedWrench
-from controllers.guarded import DEFAULT_DEBOUNCE, StopCondition, guarded_move
+from controllers.guarded import DEFAULT_DEBOUNCE, GuardedMoveConfig, StopCondition, guarded_move
 from robot_io.sim import MockStretch, SimSensorConfig
 from robot_io.sim import ForceWatch
 from robot_io.util.cli import OneLineParser, latency_list, positive_int, run_script
@@ -108,7 +108,8 @@ def guarded_figures(noise_scale: float, runs: int = 20) -> dict[str, float | int
     for seed in range(runs):
         robot = MockStretch(seed=seed, sensor=SimSensorConfig().scaled(noise_scale))
         log = _TouchLog(robot)
-        res = guarded_move(robot, log, joint="lift", speed=-SPEED, stop=stop, max_travel=0.2, timeout=20.0, tare=True)
+        res = guarded_move(robot, log, GuardedMoveConfig(speed=-SPEED, stop=stop, tare=True), joint="lift",
+                           max_travel=0.2, timeout=20.0)
         expected = res.expected_stopping_distance
         if not res.contact:
             no_contact += 1
@@ -178,9 +179,10 @@ def stiffest_descent(latency_frames: int, contact_stiffness: float | None):  # t
     watch = ForceWatch().attach(robot)
     monitor = SafetyMonitor(robot, SafetyConfig(contact_stiffness=contact_stiffness))
     robot.sleep(0.5)
-    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.02, monitor=monitor,
-                       stop=StopCondition(force_axis="z", force_threshold=THRESHOLD, debounce=3),
-                       max_travel=0.1, timeout=60.0, tare=True)
+    res = guarded_move(robot, robot.wrench_sensor,
+                       GuardedMoveConfig(speed=-0.02,
+                                         stop=StopCondition(force_axis="z", force_threshold=THRESHOLD, debounce=3),
+                                         tare=True), joint="lift", monitor=monitor, max_travel=0.1, timeout=60.0)
     return res, watch.peak_n
 
 

@@ -6,6 +6,7 @@ Pure control logic over the :class:`robot_io.StretchDriver` interface; never imp
 from .cartesian import cartesian_to_joints
 from .frames import CompensatedWrench, GravityCompensation, authors_sensor_to_robot, collect_fresh, express, wrench_transform
 from .guarded import guarded_move
+from .guarded_config import GuardedMoveConfig
 from .guarded_result import GuardedMoveResult, MoveEnd
 from .hold_still import HeldStill, hold_still
 from .motion_profile import braking_distance
@@ -30,6 +31,7 @@ __all__ = [
     "FrozenConfig",
     "FrozenDetector",
     "GravityCompensation",
+    "GuardedMoveConfig",
     "GuardedMoveResult",
     "HeldStill",
     "MoveEnd",

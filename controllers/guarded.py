@@ -11,16 +11,19 @@ happened, with one :class:`TracePoint` per control cycle. Every motion runs unde
 
 Typical use (lower the lift until the bed pushes up with more than 3 N)::
 
-    from controllers.guarded import StopCondition, guarded_move
+    from controllers.guarded import GuardedMoveConfig, StopCondition, guarded_move
 
-    result = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.03,
-                          stop=StopCondition(force_axis="z", force_threshold=3.0),
-                          max_travel=0.2, timeout=10.0, tare=True, retract=0.01)
+    lower = GuardedMoveConfig(speed=-0.03, stop=StopCondition(force_axis="z", force_threshold=3.0),
+                              tare=True, retract=0.01)
+    result = guarded_move(robot, robot.wrench_sensor, lower, joint="lift", max_travel=0.2, timeout=10.0)
     if result.contact:
         ...
 
-The pieces it runs on have their own modules, re-exported here: the stop and slow-down
-conditions (:mod:`controllers.stop_condition`), the ruckig profile and braking distance
+This module checks the arguments and assembles the result; the pieces have their own modules,
+the names a caller needs re-exported here: the settings (:mod:`controllers.guarded_config`),
+the stop and slow-down conditions (:mod:`controllers.stop_condition`), the speed bound for the
+delay and the stopping distance (:mod:`controllers.guarded_speed`), the run itself
+(:mod:`controllers.guarded_run`), the ruckig profile and braking distance
 (:mod:`controllers.motion_profile`), the axis (:mod:`controllers.motion_axis`), the result
 (:mod:`controllers.guarded_result`) and the runtime (:mod:`controllers.runtime`).
 
@@ -31,65 +34,46 @@ code runs faster than real time on :class:`robot_io.sim.MockStretch` and is repr
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from typing import Callable, Sequence
 
 import numpy as np
 
 from robot_io import VELOCITY_JOINTS, RobotStatus, StretchDriver, WrenchEstimate, WrenchSource
 from robot_io.util.validation import check_number
-from robot_io.wrench import NewEstimates
 
 from .frames import GravityCompensation
-from .guarded_result import CONTACT, MAX_TRAVEL, TIMEOUT, TRAVEL_END, GuardedMoveResult, MoveEnd, TracePoint
+from .guarded_config import GuardedMoveConfig
+from .guarded_result import GuardedMoveResult, MoveEnd, TracePoint
+from .guarded_run import GuardedRun
+from .guarded_speed import DEFAULT_SENSOR_LATENCY, STIFFNESS_BUDGET, bounded_speed, expected_stopping_distance
 from .motion_axis import MotionAxis
-from .motion_profile import VelocityProfile, braking_distance
-from .retreat import DEFAULT_BACKOFF_M, BackOffResult, back_off
-from .runtime import base_frame_source, wait_for_estimate, wait_until_still
-from .delay import delay_limited_speed
-from .safety import BACKOFF_REASONS, EXCEPTION, SafetyConfig, SafetyMonitor, SafetyTrip, exception_reason
+from .motion_profile import braking_distance
+from .retreat import BackOffResult, back_off
+from .safety import BACKOFF_REASONS, SafetyMonitor, exception_reason
 from .stop_condition import DEFAULT_DEBOUNCE, SlowDown, StopCondition
-from .tick import ControlTick, Overrun
-
-#: The delay (s) between a capture and the moment its estimate is readable that the skills'
-#: speeds were chosen and measured at: two frames at 30 Hz (the paper's network ran at 25 fps
-#: on the robot's CPU, one frame of inference after one of capture). A longer delay slows a
-#: guarded move so that it travels no farther before it can react (:func:`guarded_move`).
-DEFAULT_SENSOR_LATENCY = 0.067
-
-#: Share of the room between a stop's threshold and the force limit that the travel after a
-#: touch may fill on the stiffest contact allowed for (``SafetyConfig.contact_stiffness``);
-#: the rest is for the estimate's noise.
-STIFFNESS_BUDGET = 0.8
-
-_EFFORT_REFERENCE_SAMPLES = 5
-_REST_TIMEOUT = 3.0  # s of driver time allowed for the robot to come to rest after a stop
 
 
 def guarded_move(
     robot: StretchDriver,
     sensor: WrenchSource,
+    config: GuardedMoveConfig,
     *,
     joint: str | None = None,
     direction: Sequence[float] | None = None,
-    speed: float,
-    stop: StopCondition,
     max_travel: float,
     timeout: float,
-    tare: bool = False,
-    retract: float | None = None,
     monitor: SafetyMonitor | None = None,
     gravity: GravityCompensation | None = None,
-    period: float = 1 / 30,
-    max_jerk: float | None = None,
-    sensor_latency: float = DEFAULT_SENSOR_LATENCY,
-    backoff: float | None = DEFAULT_BACKOFF_M,
-    slow_down: SlowDown | None = None,
     force_filter: Callable[[WrenchEstimate], np.ndarray] | None = None,
     on_cycle: Callable[[RobotStatus, WrenchEstimate | None], None] | None = None,
     reset_monitor: bool = True,
 ) -> GuardedMoveResult:
-    """Move the gripper along one joint or a base-frame direction until ``stop`` holds, then stop.
+    """Move the gripper along one joint or a base-frame direction until ``config.stop`` holds, then stop.
+
+    ``config`` (:class:`~controllers.guarded_config.GuardedMoveConfig`) says how the move goes
+    and when it stops (``speed``, ``stop``, ``slow_down``, ``tare``, ``retract``, ``period``,
+    ``max_jerk``, ``sensor_latency``, ``backoff``: the names below are its fields); the call says
+    where it goes, how far and how long at most, and what it runs with.
 
     Motion: give ``joint`` (any velocity-controlled joint; the sign of ``speed`` is the
     direction, e.g. ``joint="lift", speed=-0.03`` lowers the lift at 3 cm/s) or ``direction``
@@ -120,7 +104,8 @@ def guarded_move(
     trip, the horizontal part can trip an ``x``/``y`` or magnitude condition by itself.
 
     Stopping distance: ``expected_stopping_distance`` is the distance the robot moves between
-    the moment the condition becomes true in the world and rest, for a noiseless sensor::
+    the moment the condition becomes true in the world and rest, for a noiseless sensor
+    (:func:`~controllers.guarded_speed.expected_stopping_distance`)::
 
         |speed| * (sensor_latency + debounce * period + period) + d_brake(|speed|)
 
@@ -140,10 +125,11 @@ def guarded_move(
     bounds its speed by it
     before it starts (``moved_speed`` in the result): (1) the travel during the reaction time
     (delay, debounce and a control period) is held to what it is at
-    :data:`DEFAULT_SENSOR_LATENCY`, where the skills' speeds were measured (the speed is scaled
-    by the ratio of the reaction times), and (2) with ``SafetyConfig.contact_stiffness`` set,
+    :data:`~controllers.guarded_speed.DEFAULT_SENSOR_LATENCY`, where the skills' speeds were
+    measured (the speed is scaled by the ratio of the reaction times), and (2) with ``SafetyConfig.contact_stiffness`` set,
     the travel from the touch to rest on a contact that stiff adds at most
-    :data:`STIFFNESS_BUDGET` of the room between the threshold and the force limit
+    :data:`~controllers.guarded_speed.STIFFNESS_BUDGET` of the room between the threshold and
+    the force limit
     (:func:`controllers.delay.delay_limited_speed`). A slow-down at or above the bounded speed
     is dropped, and a slower one is bounded the same way (the stop usually trips at the slow
     speed). So the force after a touch stays bounded at any latency.
@@ -176,25 +162,14 @@ def guarded_move(
     Args:
         robot: the driver.
         sensor: the wrench source.
+        config: the move's settings (:class:`~controllers.guarded_config.GuardedMoveConfig`).
         joint: the joint to move (exclusive with ``direction``).
-        direction: base-frame direction (exclusive with ``joint``).
-        speed: joint velocity (signed, joint units/s) or Cartesian speed (m/s, > 0).
-        stop: the stop condition.
+        direction: base-frame direction (exclusive with ``joint``); ``config.speed`` must then
+            be > 0.
         max_travel: largest travel (m or rad, > 0).
         timeout: longest motion time (s, > 0).
-        tare: zero the wrench at the start pose first.
-        retract: distance to move back after a contact (m), None for none.
-        monitor: the safety monitor.
+        monitor: the safety monitor (default ``SafetyMonitor(robot)``).
         gravity: gravity compensation for a sensor-frame source.
-        period: control period (s, > 0); 1/30 matches a 30 Hz camera.
-        max_jerk: jerk limit (units/s³); default ``max_accel / 0.1``.
-        sensor_latency: the least capture-to-readable delay (s, >= 0) to allow for; a longer
-            one measured at the tare or given by the first estimate replaces it (see Delay). It
-            gives ``expected_stopping_distance``.
-        backoff: distance to back off after a failure (m, > 0), None for none.
-        slow_down: slow to a lower speed once the force starts to rise (:class:`SlowDown`;
-            decelerating at ``max_accel``). ``expected_stopping_distance`` stays the full
-            speed's: a touch can come before the slow-down.
         force_filter: a filter stage between the estimate and the stop (and slow-down)
             condition: called once with each new base-frame estimate, it returns the force
             (N, base frame, 3-vector) the conditions judge, e.g. a low-pass
@@ -206,9 +181,9 @@ def guarded_move(
             own trace or observer. It must not command the robot.
         reset_monitor: reset ``monitor`` at the start (its freshness clock and the plausibility
             checks' references, taken at rest). False for a move inside a longer run whose
-            monitor was referenced already (the wiper's approach, after its tare): re-referencing
-            there gave the wrist's effort check false alarms later in the wipe
-            (``docs/controllers.md``).
+            monitor was referenced already (the wiper's approach, after its tare): there a new
+            reference, taken on the way down, gave the wrist's effort check false alarms later
+            in the wipe (``docs/controllers.md``).
 
     Returns:
         A :class:`GuardedMoveResult`.
@@ -217,13 +192,11 @@ def guarded_move(
         ValueError, TypeError: bad arguments (before anything moves).
     """
     # ---------------------------------------------------------------- arguments
-    if not isinstance(stop, StopCondition):
-        raise TypeError(f"stop must be a StopCondition, got {type(stop).__name__}")
+    if not isinstance(config, GuardedMoveConfig):
+        raise TypeError(f"config must be a GuardedMoveConfig, got {type(config).__name__}")
+    stop, v = config.stop, config.speed
     if (joint is None) == (direction is None):
         raise ValueError("give exactly one of joint= or direction=")
-    v = check_number("speed", speed)
-    if v == 0.0:
-        raise ValueError("speed must not be 0")
     d_unit: np.ndarray | None = None
     if joint is not None:
         if joint not in VELOCITY_JOINTS:
@@ -233,20 +206,10 @@ def guarded_move(
         if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-9:
             raise ValueError(f"direction must be a finite, non-zero 3-vector, got {direction!r}")
         if v < 0:
-            raise ValueError("with direction=, speed must be > 0 (flip the direction to reverse)")
+            raise ValueError("with direction=, GuardedMoveConfig.speed must be > 0 (flip the direction to reverse)")
         d_unit = d / np.linalg.norm(d)
     max_travel = check_number("max_travel", max_travel, positive=True)
     timeout = check_number("timeout", timeout, positive=True)
-    period = check_number("period", period, positive=True)
-    sensor_latency = check_number("sensor_latency", sensor_latency)
-    if sensor_latency < 0:
-        raise ValueError(f"sensor_latency must be >= 0 s, got {sensor_latency}")
-    if retract is not None:
-        retract = check_number("retract", retract, positive=True)
-    if max_jerk is not None:
-        max_jerk = check_number("max_jerk", max_jerk, positive=True)
-    if backoff is not None:
-        backoff = check_number("backoff", backoff, positive=True)
     if not callable(getattr(sensor, "read", None)):
         raise TypeError(f"sensor must have a read() method, got {type(sensor).__name__}")
     for name, fn in (("force_filter", force_filter), ("on_cycle", on_cycle)):
@@ -267,21 +230,10 @@ def guarded_move(
         if value is not None and value >= limit:
             raise ValueError(f"StopCondition.{name} = {value:g} N is at or above the safety monitor's force limit "
                              f"({limit:g} N): the monitor would stop the robot before the condition could hold")
-    if slow_down is not None:
-        if not isinstance(slow_down, SlowDown):
-            raise TypeError(f"slow_down must be a SlowDown, got {type(slow_down).__name__}")
-        slow_down.condition_for(stop)  # ValueError without a force condition
-        top = stop.force_threshold if stop.force_threshold is not None else stop.magnitude_threshold
-        if slow_down.threshold >= float(top):  # type: ignore[arg-type]
-            raise ValueError(f"SlowDown.threshold ({slow_down.threshold:g} N) must be below the stop's ({top:g} N)")
-        if slow_down.speed >= speed_abs:
-            raise ValueError(f"SlowDown.speed ({slow_down.speed:g}) must be below the move's speed ({speed_abs:g})")
-    jerk = max_jerk if max_jerk is not None else accel_max / 0.1
+    jerk = config.max_jerk if config.max_jerk is not None else accel_max / 0.1
 
-    run = _Run(robot, sensor, axis, stop, monitor, gravity, tare, retract,
-               period, speed_abs, accel_up, accel_max, jerk, max_travel, timeout, slow_down, force_filter, on_cycle,
-               reset_monitor)
-    run.delay = sensor_latency
+    run = GuardedRun(robot, sensor, axis, config, monitor, gravity, speed_abs, accel_up, accel_max, jerk, max_travel,
+                     timeout, force_filter, on_cycle, reset_monitor)
     try:
         with run.monitor.guard():
             run.execute()
@@ -290,343 +242,23 @@ def guarded_move(
         run.error = f"{type(exc).__name__}: {exc}"
         run.settle(monitored=False)
     backed: BackOffResult | None = None
-    if backoff is not None and run.start_time is not None and run.stop_reason in BACKOFF_REASONS:
-        backed = back_off(robot, axis.rates, backoff, period=period)
-    reaction = run.delay + stop.debounce * period + period
-    expected = run.speed * reaction + braking_distance(run.speed, accel_max, jerk)
+    if config.backoff is not None and run.start_time is not None and run.stop_reason in BACKOFF_REASONS:
+        backed = back_off(robot, axis.rates, config.backoff, period=config.period)
+    expected = expected_stopping_distance(run.speed, run.delay, stop.debounce, config.period, accel_max, jerk)
     return run.result(expected, joint, d_unit, v, backed)
 
 
-def bounded_speed(speed: float, delay: float, stop: StopCondition, period: float, config: SafetyConfig,
-                  accel: float, jerk: float) -> float:
-    """The speed (units/s, at most ``speed``) a guarded move runs at with estimates ``delay`` s
-    late: scaled so the travel during the reaction time (delay, ``stop.debounce`` periods and
-    one more) is what it is at :data:`DEFAULT_SENSOR_LATENCY`, and with
-    ``config.contact_stiffness`` no faster than :func:`~controllers.delay.delay_limited_speed`
-    allows for :data:`STIFFNESS_BUDGET` of the room between the stop's force threshold and
-    ``config.force_limit`` (N). ``accel`` and ``jerk`` (units/s², units/s³) are the braking's."""
-    detect = (stop.debounce + 1) * period
-    reaction = delay + detect
-    v = speed
-    if delay > DEFAULT_SENSOR_LATENCY:
-        v = speed * (DEFAULT_SENSOR_LATENCY + detect) / reaction
-    threshold = stop.force_threshold if stop.force_threshold is not None else stop.magnitude_threshold
-    if config.contact_stiffness is not None and threshold is not None:
-        budget = STIFFNESS_BUDGET * (config.force_limit - float(threshold))
-        v = delay_limited_speed(v, reaction, config.contact_stiffness, budget, accel, jerk)
-    return v
-
-
-
-class _Tripped(Exception):
-    """The safety monitor tripped during a wait (caught by the move itself)."""
-
-
-class _Run:
-    """State of one guarded move, filled in as it goes, so an exception still reports what happened."""
-
-    def __init__(self, robot, sensor, axis, stop, monitor, gravity, tare, retract, period, speed, accel_up,
-                 accel_max, jerk, max_travel, timeout, slow_down=None, force_filter=None,
-                 on_cycle=None, reset_monitor=True) -> None:  # type: ignore[no-untyped-def]
-        self.reset_monitor = reset_monitor
-        self.slow_down: SlowDown | None = slow_down
-        self.force_filter = force_filter
-        self.on_cycle = on_cycle
-        self.slowed_at: float | None = None
-        self.robot: StretchDriver = robot
-        self.sensor = sensor
-        self.axis: MotionAxis = axis
-        self.stop = stop
-        self.monitor: SafetyMonitor = monitor
-        self.gravity = gravity
-        self.do_tare = tare
-        self.retract = retract
-        self.period = period
-        self.speed = speed
-        self.accel_up = accel_up
-        self.accel_max = accel_max
-        self.jerk = jerk
-        self.max_travel = max_travel
-        self.timeout = timeout
-        # results
-        self.contact = False
-        self.stop_reason: str | None = None
-        self.condition: str | None = None
-        self.start_time: float | None = None
-        self.trip_time: float | None = None
-        self.end_time: float | None = None
-        self.travel_at_trip: float | None = None
-        self.trip_wrench: list[float] | None = None
-        self.trip_force: list[float] | None = None
-        self.rest_positions: dict[str, float] | None = None
-        self.retracted = 0.0
-        self.error: str | None = None
-        self.trace: list[TracePoint] = []
-        self.source: WrenchSource = sensor
-        self.last: WrenchEstimate | None = None
-        self.delay = 0.0  # s: the estimate's delay the move allows for (set before it runs)
-
-    # ---------------------------------------------------------------- phases
-    def execute(self) -> None:
-        robot, monitor = self.robot, self.monitor
-        if monitor.trip is not None:  # a tripped monitor must be reset by its owner
-            self._safety(monitor.trip)
-            return
-        if self.reset_monitor:
-            monitor.reset()  # restart the freshness clock for this motion
-        first = self._first_estimate()
-        if first is None:
-            return
-        self.source = base_frame_source(self.sensor, robot, first.frame, self.gravity)
-        if self.do_tare:
-            tare = getattr(self.source, "tare", None)
-            if not callable(tare):
-                raise ValueError("tare=True needs a sensor-frame source or a base-frame source with tare()")
-            tare()
-        effort_ref = self._effort_reference()
-        if self.stop_reason is not None:
-            return
-        self._bound_speed(first)
-        self._approach(effort_ref)
-        if self.contact and self.retract is not None and self.stop_reason == CONTACT:
-            self._retract()
-
-    def _bound_speed(self, first: WrenchEstimate) -> None:
-        """Bound the speed by the delay (:func:`bounded_speed`): the monitor's measured one (95th
-        percentile), else the first estimate's, when longer than the given ``sensor_latency``."""
-        measured = self.monitor.delay
-        if measured is not None:
-            self.delay = max(self.delay, measured.p95)
-        elif first.delay is not None:
-            self.delay = max(self.delay, first.delay)
-        self.speed = bounded_speed(self.speed, self.delay, self.stop, self.period, self.monitor.config,
-                                   self.accel_max, self.jerk)
-        if self.slow_down is not None:
-            # the stop usually trips at the slow speed: it is bounded the same way
-            slow = bounded_speed(self.slow_down.speed, self.delay, self.stop, self.period, self.monitor.config,
-                                 self.accel_max, self.jerk)
-            if slow >= self.speed:
-                self.slow_down = None  # already as slow as the slow-down would make it
-            elif slow < self.slow_down.speed:
-                self.slow_down = replace(self.slow_down, speed=slow)
-
-    def _first_estimate(self) -> WrenchEstimate | None:
-        """Wait (monitored, at rest) for the source's first estimate; None after a safety trip."""
-
-        def tripped() -> bool:
-            trip = self.monitor.check(None, self.robot.get_status())
-            if trip is not None:
-                self._safety(trip)
-            return trip is not None
-
-        return wait_for_estimate(self.robot, self.sensor.read, poll=self.period, between=tripped).estimate
-
-    def _effort_reference(self) -> float | None:
-        """Mean of a few efforts at rest (one per control cycle), when an effort condition is set."""
-        if self.stop.effort is None:
-            return None
-        name = self.stop.effort[0]
-        values = []
-        for _ in range(_EFFORT_REFERENCE_SAMPLES):
-            status = self.robot.get_status()
-            trip = self.monitor.check(self._read(), status)
-            if trip is not None:
-                self._safety(trip)
-                return None
-            values.append(float(status.efforts[name]))
-            self.robot.sleep(self.period)
-        return float(np.mean(values))
-
-    def _read(self) -> WrenchEstimate | None:
-        est = self.source.read()
-        if est is not None:
-            self.last = est
-        return est
-
-    def _approach(self, effort_ref: float | None) -> None:
-        robot, axis, stop = self.robot, self.axis, self.stop
-        profile = VelocityProfile(self.period, self.speed, self.accel_up, self.accel_max, self.jerk)
-        t0 = self.start_time = robot.now()
-        tick = ControlTick(robot, self.period, overrun=Overrun.CATCH_UP, min_sleep=1e-9, start=t0)
-        estimates = NewEstimates()
-        judged: np.ndarray | None = None  # what the force conditions judge: the newest estimate, filtered
-        force_count = effort_count = slow_count = 0
-        braking = False
-        slow_cond = self.slow_down.condition_for(stop) if self.slow_down is not None else None
-        while True:
-            status = robot.get_status()
-            now = robot.now()
-            est = self._read()
-            trip = self.monitor.check(est, status)
-            travel = axis.travel(status)
-            if trip is not None:
-                self._record(now, travel, 0.0, est, False)
-                self._safety(trip)
-                return
-            if self.on_cycle is not None:
-                self.on_cycle(status, est)
-            # ---- stop condition, debounced on new estimates (force) or cycles (effort)
-            is_new = estimates.take(est)
-            if is_new:
-                judged = est.wrench if self.force_filter is None else self.force_filter(est)  # type: ignore[union-attr]
-            met_name = stop.force_condition(judged) if (est is not None and stop.uses_force) else None
-            if is_new:
-                force_count = force_count + 1 if met_name else 0
-                if slow_cond is not None and self.slowed_at is None:
-                    slow_count = slow_count + 1 if slow_cond.force_condition(judged) else 0
-                    if slow_count >= self.slow_down.debounce and not braking:  # type: ignore[union-attr]
-                        self.slowed_at = travel
-                        profile.slow_to(self.slow_down.speed)  # type: ignore[union-attr]
-            effort_met = stop.effort_condition(status.efforts, effort_ref)
-            effort_count = effort_count + 1 if effort_met else 0
-            if not braking:
-                reason = None
-                if met_name and force_count >= stop.debounce:
-                    reason, self.condition = CONTACT, met_name
-                    self.trip_force = [float(x) for x in judged[:3]]  # type: ignore[index]
-                elif effort_met and effort_count >= stop.debounce:
-                    reason, self.condition = CONTACT, "effort"
-                elif now - t0 >= self.timeout - 1e-9:
-                    reason = TIMEOUT
-                else:
-                    ahead = profile.braking_distance() + profile.velocity * self.period
-                    if travel + ahead >= self.max_travel:
-                        reason = MAX_TRAVEL
-                    elif axis.room(robot, status) <= ahead + 1e-3:
-                        reason = TRAVEL_END
-                if reason is not None:
-                    braking = True
-                    self.contact = reason == CONTACT
-                    self.stop_reason = reason
-                    self.trip_time, self.travel_at_trip = now, travel
-                    self.trip_wrench = est.wrench.tolist() if est is not None else None
-                    profile.brake()
-            # ---- profile: the velocity for the next cycle
-            rate = profile.step()
-            axis.command(robot, rate, float(profile.inp.max_acceleration[0]))
-            self._record(now, travel, rate, est, bool(met_name) or effort_met)
-            if braking and profile.finished and rate == 0.0:
-                break
-            tick.wait()
-        self.settle(monitored=True)
-
-    def _retract(self) -> None:
-        robot, axis = self.robot, self.axis
-        status = robot.get_status()
-        before = axis.travel(status)
-        duration = self.retract / self.speed
-        for j, r in axis.rates.items():
-            delta = -r * self.retract
-            s = robot.spec(j)
-            robot.move_by(j, delta, speed=min(s.max_speed, max(abs(delta) / duration, 1e-4)))
-        tripped: list[SafetyTrip] = []
-
-        def check() -> None:
-            trip = self.monitor.check(self._read(), robot.get_status())
-            if trip is not None:
-                tripped.append(trip)
-                raise _Tripped
-
-        robot.sleep(self.period)  # the move was just commanded: a status may not show it moving yet
-        try:
-            check()
-            wait_until_still(robot, duration + _REST_TIMEOUT - self.period, self.period, joints=axis.joints, each=check)
-        except _Tripped:
-            self._safety(tripped[0])
-        self.retracted = before - axis.travel(robot.get_status())
-
-    # ---------------------------------------------------------------- endings
-    def _safety(self, trip: SafetyTrip) -> None:
-        """The monitor stopped the robot: record why and wait until it is at rest."""
-        self.stop_reason = trip.reason
-        if self.trip_time is None:
-            self.trip_time = trip.t
-            self.travel_at_trip = self.axis.travel(self.robot.get_status()) if self.start_time is not None else None
-            self.trip_wrench = self.last.wrench.tolist() if self.last is not None else None
-        self.settle(monitored=False)
-
-    def settle(self, monitored: bool) -> None:
-        """Wait until the moved joints are at rest; record the rest pose (once)."""
-        robot = self.robot
-
-        def check() -> None:
-            nonlocal monitored
-            if monitored:
-                trip = self.monitor.check(self._read(), robot.get_status())
-                if trip is not None:
-                    self.stop_reason = trip.reason
-                    monitored = False
-
-        try:
-            if not wait_until_still(robot, _REST_TIMEOUT, self.period, joints=self.axis.joints, each=check):
-                robot.stop()
-            if self.end_time is None:
-                self.end_time = robot.now()
-            if self.rest_positions is None:
-                self.rest_positions = robot.get_status().positions()
-        except Exception:  # noqa: BLE001 - the driver itself failed; report what we have
-            pass
-
-    def _record(self, t: float, travel: float, rate: float, est: WrenchEstimate | None, met: bool) -> None:
-        w = est.wrench.tolist() if est is not None else None
-        self.trace.append(TracePoint(t, travel, rate, w, met))
-
-    def result(self, expected: float, joint: str | None, direction: np.ndarray | None, speed: float,
-               backed: BackOffResult | None = None) -> GuardedMoveResult:
-        try:
-            status = self.robot.get_status()
-            final = status.positions()
-            travel_now = self.axis.travel(status)
-        except Exception:  # noqa: BLE001
-            final, travel_now = dict(self.axis.start), 0.0
-        rest = self.rest_positions if self.rest_positions is not None else final
-        travel = self.axis.travel_of(rest) if self.rest_positions is not None else travel_now
-        overshoot = travel - self.travel_at_trip if self.travel_at_trip is not None else None
-        duration = (self.end_time - self.start_time) if (self.end_time is not None and self.start_time is not None) else None
-        return GuardedMoveResult(
-            contact=self.contact,
-            stop_reason=self.stop_reason or EXCEPTION,
-            condition=self.condition,
-            start_time=self.start_time,
-            trip_time=self.trip_time,
-            end_time=self.end_time,
-            duration=duration,
-            travel_at_trip=self.travel_at_trip,
-            travel=travel,
-            overshoot=overshoot,
-            expected_stopping_distance=expected,
-            trip_wrench=self.trip_wrench,
-            rest_positions=dict(rest),
-            final_positions=dict(final),
-            retracted=self.retracted,
-            error=self.error,
-            trace=list(self.trace),
-            joint=joint,
-            slowed_at=self.slowed_at,
-            trip_force=self.trip_force,
-            direction=direction.tolist() if direction is not None else None,
-            speed=speed,
-            backed_off=backed.distance if backed is not None else 0.0,
-            backoff_detail=backed.detail if backed is not None else "",
-            delay=self.delay if self.start_time is not None else None,
-            moved_speed=self.speed,
-        )
-
-
 __all__ = [
-    "CONTACT",
     "DEFAULT_DEBOUNCE",
     "DEFAULT_SENSOR_LATENCY",
-    "STIFFNESS_BUDGET",
-    "bounded_speed",
+    "GuardedMoveConfig",
     "GuardedMoveResult",
-    "MAX_TRAVEL",
     "MoveEnd",
+    "STIFFNESS_BUDGET",
     "SlowDown",
     "StopCondition",
-    "TIMEOUT",
-    "TRAVEL_END",
     "TracePoint",
+    "bounded_speed",
     "braking_distance",
     "guarded_move",
 ]

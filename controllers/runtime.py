@@ -1,8 +1,7 @@
 """What every controller and skill runs on: the abort, the base-frame wrench source, the tare's
 time-out and the wait for an estimate, written once.
 
-- :class:`ControlAbort`: raised inside a running controller or skill to end it with a reason
-  (``skills.common.SkillAbort`` is this class).
+- :class:`ControlAbort`: raised inside a running controller or skill to end it with a reason.
 - :func:`base_frame_source`: a wrench source in the robot's base frame from any source.
 - :func:`tare_timeout`: how long a tare may wait for its estimates; :func:`run_tare`: a tare
   whose estimates do not come ends the run with ``stale_estimate`` or ``no_estimate``.

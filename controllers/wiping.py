@@ -30,7 +30,7 @@ from robot_io.util.reasons import Reason
 from .cartesian import CARTESIAN_JOINTS, cartesian_to_joints
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh
 from .delay import delay_gain_scale
-from .guarded import DEFAULT_SENSOR_LATENCY, guarded_move
+from .guarded import DEFAULT_SENSOR_LATENCY, GuardedMoveConfig, guarded_move
 from .guarded_result import MoveEnd
 from .low_pass import LowPass
 from .reversal import ReversalPolicy
@@ -362,9 +362,10 @@ class _Wiper:
             if left <= 1e-4 or time_left <= 0:
                 raise ControlAbort(NO_CONTACT, f"no contact above {cfg.approach_force_n} N within "
                                                f"{travelled:.3f} m of descent")
-            res = guarded_move(robot, self.source, direction=(0.0, 0.0, -1.0), speed=cfg.approach_speed,
-                               stop=self.approach_stop, max_travel=left, timeout=time_left, monitor=self.monitor,
-                               period=cfg.period, backoff=None, force_filter=self.filter, reset_monitor=False,
+            descent = GuardedMoveConfig(speed=cfg.approach_speed, stop=self.approach_stop, period=cfg.period,
+                                        backoff=None)
+            res = guarded_move(robot, self.source, descent, direction=(0.0, 0.0, -1.0), max_travel=left,
+                               timeout=time_left, monitor=self.monitor, force_filter=self.filter, reset_monitor=False,
                                on_cycle=lambda status, est: self.record(APPROACH, est, status,
                                                                        self.grasp_position(status)))
             self.next_tick = robot.now()

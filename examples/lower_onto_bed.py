@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from controllers import StopCondition, guarded_move
+from controllers import GuardedMoveConfig, StopCondition, guarded_move
 from robot_io.sim import MockStretch, SimSensorConfig
 from robot_io.util.cli import OneLineParser, noise_scale, nonneg_int, run_script
 
@@ -39,8 +39,8 @@ def lower_onto_bed(seed: int = 0, noise_scale: float = 1.0, threshold: float = 3
         kin = robot.kinematics
         lift0 = robot.get_status().position("lift")
         stop = StopCondition(force_axis="z", force_sign=1, force_threshold=threshold, debounce=debounce)
-        move = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-speed, stop=stop,
-                            max_travel=max_travel, timeout=max_travel / speed + 5.0, tare=True)
+        move = guarded_move(robot, robot.wrench_sensor, GuardedMoveConfig(speed=-speed, stop=stop, tare=True),
+                            joint="lift", max_travel=max_travel, timeout=max_travel / speed + 5.0)
         status = robot.get_status()
         r = kin.sensor_to_base(status)
         est_base = np.asarray(move.trip_wrench if move.trip_wrench is not None else np.zeros(6), float)

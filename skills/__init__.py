@@ -1,10 +1,10 @@
 """The paper's behaviours over any :class:`robot_io.StretchDriver`, and their results.
 
 - :func:`grasp_blanket`: descend onto a blanket's edge until the vertical force exceeds a
-  threshold (paper: 3 N), grasp and lift.
+  threshold (paper: 3 N), grasp and lift; its settings are a :class:`GraspConfig`.
 - :func:`cover_manikin`: with the blanket's corner in the gripper, drive toward the head of the
   bed until the pull exceeds a threshold over the blanket's sliding drag (paper: 2.5 N),
-  lower and release.
+  lower and release; its settings are a :class:`CoverConfig`.
 - :func:`clean_limb`: lower a cloth onto a limb until the force exceeds the contact force
   (paper: 5 N) and wipe along it with the paper's law, line by line, as a
   :class:`WipePlan` lays them out (measured by hand: :meth:`WipePlan.across`,
@@ -24,14 +24,16 @@ in simulation :mod:`robot_io.sim.judges` says what really happened.
 """
 
 from .blanket import cover_manikin, grasp_blanket
-from skills.wipe_plan import WipeLine, WipePlan
-
+from .blanket_config import CoverConfig, GraspConfig
 from .limb import clean_limb, plan_from_pose
 from .marker import MarkerColour, cleaned_fraction, marker_mask
 from .reasons import SkillReason
 from .result import SkillResult, TracePoint
+from .wipe_plan import WipeLine, WipePlan
 
 __all__ = [
+    "CoverConfig",
+    "GraspConfig",
     "MarkerColour",
     "SkillReason",
     "SkillResult",

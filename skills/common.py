@@ -22,14 +22,7 @@ from controllers.frames import TARE_SAMPLES
 from controllers.retreat import DEFAULT_BACKOFF_M, back_off, halt
 from controllers.hold_still import HeldStill, hold_still
 from controllers.runtime import ControlAbort, base_frame_source, run_tare, tare_timeout, wait_for_estimate, wait_until_still
-from controllers.safety import (
-    BACKOFF_REASONS,
-    INVALID_ESTIMATE,
-    INVALID_IMAGE,
-    NO_ESTIMATE,
-    STALE_ESTIMATE,
-    exception_reason,
-)
+from controllers.safety import BACKOFF_REASONS, StopReason, exception_reason
 from robot_io import StretchDriver, WrenchEstimate, WrenchSource
 from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.validation import check_number
@@ -115,8 +108,6 @@ def holds_something(aperture_m: float, empty_closed_aperture_m: float = 0.0) -> 
 PERIOD = 1 / CAMERA_RATE_HZ
 
 
-#: Stop reason of a skill that refuses a sensor too noisy for it (:meth:`SkillContext.tare`).
-ESTIMATE_TOO_NOISY = SkillReason.ESTIMATE_TOO_NOISY
 #: Standard deviations of the force noise at rest that must fit between a skill's working
 #: force and the force limit, else it refuses before moving (docs/tuning.md).
 NOISE_SIGMAS = 3.0
@@ -127,11 +118,6 @@ NOISE_SIGMAS = 3.0
 REFERENCE_NOISE_N = 3.0
 #: The longest tare, as a multiple of its samples at the paper's error (4: 8 s instead of 2 s).
 LONGEST_TARE_FACTOR = 4.0
-
-
-#: Raised inside a running skill to end it with a reason (the robot has been stopped): the
-#: controllers' one abort, :class:`controllers.runtime.ControlAbort`.
-SkillAbort = ControlAbort
 
 
 @dataclass
@@ -175,7 +161,7 @@ class SkillContext:
     def wait_for_estimate(self, timeout: float = 1.0) -> None:
         """Wait, at rest, for the first fresh estimate: nothing moves before one arrived.
 
-        Raises :class:`SkillAbort` with ``no_estimate`` (none ever arrived) or
+        Raises :class:`~controllers.runtime.ControlAbort` with ``no_estimate`` (none ever arrived) or
         ``stale_estimate`` (only old ones) after ``timeout`` s of driver time."""
         self.phase = "wait for estimate"
         stale_timeout = self.monitor.config.stale_timeout
@@ -190,10 +176,11 @@ class SkillContext:
             return
         self.robot.stop()
         if not got.seen:
-            raise SkillAbort(NO_ESTIMATE, f"no estimate arrived within {timeout} s; the robot did not move")
+            raise ControlAbort(StopReason.NO_ESTIMATE, f"no estimate arrived within {timeout} s; the robot did not move")
         flag = None if got.last is None else got.last.invalid
-        reason = STALE_ESTIMATE if flag is None else INVALID_IMAGE if flag.startswith("image") else INVALID_ESTIMATE
-        raise SkillAbort(reason, f"no fresh, valid estimate within {timeout} s (last: {flag or 'old'}); "
+        reason = (StopReason.STALE_ESTIMATE if flag is None
+                  else StopReason.INVALID_IMAGE if flag.startswith("image") else StopReason.INVALID_ESTIMATE)
+        raise ControlAbort(reason, f"no fresh, valid estimate within {timeout} s (last: {flag or 'old'}); "
                                  "the robot did not move")
 
     def tare(self, n: int = TARE_SAMPLES, working_force: float | None = None) -> None:
@@ -206,7 +193,8 @@ class SkillContext:
         every later reading.
 
         With ``working_force`` (N, the force the skill will press or pull with), refuse a
-        sensor too noisy for the skill: :class:`SkillAbort` with ``estimate_too_noisy`` when
+        sensor too noisy for the skill: :class:`~controllers.runtime.ControlAbort` with
+        ``estimate_too_noisy`` when
         :data:`NOISE_SIGMAS` standard deviations of the force magnitude's noise at rest (the
         tare's spread) would reach the safety monitor's force limit from that force, since the
         monitor would then stop the skill on noise alone. Nothing has moved at that point."""
@@ -221,7 +209,7 @@ class SkillContext:
             room = self.monitor.config.force_limit - working_force
             if NOISE_SIGMAS * sigma > room:
                 self.robot.stop()
-                raise SkillAbort(ESTIMATE_TOO_NOISY,
+                raise ControlAbort(SkillReason.ESTIMATE_TOO_NOISY,
                                  f"the force estimate's noise at rest is {sigma:.1f} N (spread of {n} estimates); "
                                  f"{NOISE_SIGMAS:g} times that exceeds the {room:.1f} N between the working force "
                                  f"({working_force:g} N) and the force limit ({self.monitor.config.force_limit:g} N): "
@@ -248,7 +236,8 @@ class SkillContext:
         return float(min(longest, max(base, base * (self.noise / REFERENCE_NOISE_N) ** 2)))
 
     def sample(self) -> np.ndarray | None:
-        """Read the source, check safety (raising :class:`SkillAbort` on a trip), and record a trace point."""
+        """Read the source, check safety (raising :class:`~controllers.runtime.ControlAbort` on a
+        trip), and record a trace point."""
         est = self._sample()
         return None if est is None else est.wrench
 
@@ -257,7 +246,7 @@ class SkillContext:
         status = self.robot.get_status()
         trip = self.monitor.check(est, status)
         if trip is not None:
-            raise SkillAbort(trip.reason, trip.detail)
+            raise ControlAbort(trip.reason, trip.detail)
         pos = self.robot.kinematics.fk(status, "grasp_center").translation
         wrench = est.wrench if est is not None else np.full(6, np.nan)
         self.trace.append(TracePoint(self.robot.now(), tuple(wrench.tolist()), tuple(pos.tolist()), self.phase))
@@ -284,14 +273,15 @@ class SkillContext:
                           minimum=minimum, measure=measure)
         if held.count == 0:
             self.robot.stop()
-            raise ControlAbort(STALE_ESTIMATE, f"{self.phase}: no new estimate within {duration} s at rest")
+            raise ControlAbort(StopReason.STALE_ESTIMATE, f"{self.phase}: no new estimate within {duration} s at rest")
         return held
 
     def wait_until_stopped(self, timeout: float) -> None:
-        """Sleep in control periods, under the monitor, until no joint moves (SkillAbort on timeout)."""
+        """Sleep in control periods, under the monitor, until no joint moves
+        (:class:`~controllers.runtime.ControlAbort` with ``timeout`` after ``timeout`` s)."""
         if not wait_until_still(self.robot, timeout, PERIOD, each=self.sample):
             self.robot.stop()
-            raise SkillAbort("timeout", f"{self.phase}: still moving after {timeout} s")
+            raise ControlAbort("timeout", f"{self.phase}: still moving after {timeout} s")
 
     def add_guarded(self, result: GuardedMoveResult, phase: str, start: np.ndarray, motion: np.ndarray) -> None:
         """Append a guarded move's trace; the grasp-centre position is ``start`` plus its travel
@@ -348,14 +338,15 @@ class SkillContext:
         return SkillResult(skill, ok, str(reason), self.elapsed(), metrics, tuple(self.trace), self.final_position())
 
     def run(self, skill: str, metrics: dict[str, object], body: Callable[[], SkillResult]) -> SkillResult:
-        """Run a skill's ``body`` under the monitor's guard. A :class:`SkillAbort` or an exception
+        """Run a skill's ``body`` under the monitor's guard. A
+        :class:`~controllers.runtime.ControlAbort` or an exception
         ends it with ``success=False`` and its reason, after relieving a possible contact
         (:meth:`relieve`); a ``KeyboardInterrupt`` stops the robot and propagates."""
         try:
             with self.monitor.guard():
                 self.wait_for_estimate()
                 return body()
-        except SkillAbort as abort:
+        except ControlAbort as abort:
             self.relieve(abort.reason)
             return self.result(skill, False, abort.reason, metrics, abort.detail)
         except Exception as exc:  # noqa: BLE001 - the monitor stopped the robot; report, do not crash a trial run

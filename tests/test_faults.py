@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import skills
-from controllers import SafetyConfig, SafetyMonitor, StopCondition, guarded_move
+from controllers import GuardedMoveConfig, SafetyConfig, SafetyMonitor, StopCondition, guarded_move
 from controllers.plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector
 from controllers.retreat import back_off
 from controllers.safety import BACKOFF_REASONS, SENSOR_FAULTS, StopReason
@@ -261,14 +261,16 @@ def test_stream_lost_is_immediate_and_runstop_commands_are_runstop() -> None:
     robot = MockStretch(seed=0)
     robot.runstop()
     lift = robot.get_status().position("lift")
-    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.03,
-                       stop=StopCondition(force_axis="z", force_threshold=3.0), max_travel=0.1, timeout=5.0)
+    res = guarded_move(robot, robot.wrench_sensor,
+                       GuardedMoveConfig(speed=-0.03, stop=StopCondition(force_axis="z", force_threshold=3.0)),
+                       joint="lift", max_travel=0.1, timeout=5.0)
     assert res.stop_reason == "runstop" and res.start_time is None and res.backed_off == 0.0
     assert robot.get_status().position("lift") == lift
     # run-stopped in the middle of a move: the move reports that it could not back off
     robot = inject_driver_fault(MockStretch(seed=0), "runstop", at=1.5)
-    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.03,
-                       stop=StopCondition(force_axis="z", force_threshold=3.0), max_travel=0.1, timeout=5.0, tare=True)
+    res = guarded_move(robot, robot.wrench_sensor,
+                       GuardedMoveConfig(speed=-0.03, stop=StopCondition(force_axis="z", force_threshold=3.0),
+                                         tare=True), joint="lift", max_travel=0.1, timeout=5.0)
     assert res.stop_reason == "runstop" and res.backed_off == 0.0 and "run-stop" in res.backoff_detail
 
 

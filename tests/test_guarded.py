@@ -9,8 +9,11 @@ import numpy as np
 import pytest
 
 from controllers.frames import GravityCompensation
+from dataclasses import fields
+
 from controllers.guarded import (
     DEFAULT_DEBOUNCE,
+    GuardedMoveConfig,
     GuardedMoveResult,
     SlowDown,
     StopCondition,
@@ -92,6 +95,15 @@ def world_crossing_travel(lift0: float, threshold: float = 3.0, **start: float) 
     return lift0 - robot.get_status().position("lift")
 
 
+CONFIG_FIELDS = {f.name for f in fields(GuardedMoveConfig)}
+
+
+def move(robot: MockStretch, source, **kw):  # type: ignore[no-untyped-def]
+    """:func:`guarded_move` with ``kw`` split into the config's fields and the call's arguments."""
+    config = GuardedMoveConfig(**{k: v for k, v in kw.items() if k in CONFIG_FIELDS})
+    return guarded_move(robot, source, config, **{k: v for k, v in kw.items() if k not in CONFIG_FIELDS})
+
+
 def descend(seed: int = 0, sensor: SimSensorConfig | None = NOISELESS, stop: StopCondition = VERTICAL_3N,
             lift: float | None = None, record: bool = False, **kw):
     start = {} if lift is None else {"lift": lift}
@@ -99,7 +111,7 @@ def descend(seed: int = 0, sensor: SimSensorConfig | None = NOISELESS, stop: Sto
     src = Recorder(robot.wrench_sensor, robot) if record else robot.wrench_sensor
     args = dict(joint="lift", speed=-SPEED, stop=stop, max_travel=0.2, timeout=20.0, tare=True)
     args.update(kw)
-    res = guarded_move(robot, src, **args)
+    res = move(robot, src, **args)
     return robot, res, src
 
 
@@ -160,8 +172,8 @@ def test_horizontal_cartesian_moves_run_to_max_travel_in_free_air(direction, joi
     kin = robot.kinematics
     p0 = kin.fk(robot.get_status(), "grasp_center", "odom").translation
     q0 = robot.get_status().positions()
-    res = guarded_move(robot, robot.wrench_sensor, direction=direction, speed=0.03, stop=VERTICAL_3N,
-                       max_travel=0.04, timeout=10.0, tare=True)
+    res = guarded_move(robot, robot.wrench_sensor, GuardedMoveConfig(speed=0.03, stop=VERTICAL_3N, tare=True),
+                       direction=direction, max_travel=0.04, timeout=10.0)
     assert not res.contact and res.stop_reason == "max_travel" and res.condition is None
     assert 0.035 < res.travel <= 0.04 + 1e-4
     d = np.asarray(direction, float) / np.linalg.norm(direction)
@@ -183,8 +195,8 @@ def test_without_tare_the_weight_change_reads_as_force() -> None:
     assert not tared.contact and tared.stop_reason == "max_travel"
     # gravity compensation from the level bias instead of a tare also removes it
     robot = MockStretch(seed=0, sensor=NOISELESS)
-    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-SPEED, stop=stop, max_travel=0.03,
-                       timeout=5.0, gravity=GravityCompensation(robot.kinematics))
+    res = guarded_move(robot, robot.wrench_sensor, GuardedMoveConfig(speed=-SPEED, stop=stop), joint="lift",
+                       max_travel=0.03, timeout=5.0, gravity=GravityCompensation(robot.kinematics))
     assert res.stop_reason == "max_travel"
     assert max(np.linalg.norm(p.wrench[:3]) for p in res.trace) < 0.05
 
@@ -228,7 +240,7 @@ def test_timeout_stops_in_free_air_at_rest() -> None:
 
 def test_a_joint_limit_ahead_stops_before_it() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS, lift=1.08)
-    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=SPEED, stop=VERTICAL_3N,
+    res = guarded_move(robot, robot.wrench_sensor, GuardedMoveConfig(speed=SPEED, stop=VERTICAL_3N), joint="lift",
                        max_travel=0.5, timeout=5.0)
     assert not res.contact and res.stop_reason == "travel_end"
     assert robot.get_status().position("lift") <= robot.spec("lift").upper
@@ -245,8 +257,8 @@ def test_stale_sensor_mid_move_stops_the_robot() -> None:
                 robot.wrench_sensor.fail()
             return robot.wrench_sensor.read()
 
-    res = guarded_move(robot, FailsMidMove(), joint="lift", speed=-SPEED, stop=VERTICAL_3N, max_travel=0.1,
-                       timeout=10.0, tare=True)
+    res = guarded_move(robot, FailsMidMove(), GuardedMoveConfig(speed=-SPEED, stop=VERTICAL_3N, tare=True),
+                       joint="lift", max_travel=0.1, timeout=10.0)
     assert res.stop_reason == "stale_estimate" and not res.contact
     assert 1.2 < res.trip_time < 1.35  # 0.2 s after the last capture
     assert 0 < res.travel < 0.03
@@ -257,9 +269,9 @@ def test_force_above_the_monitor_limit_stops_the_robot_and_backs_off() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS, lift=CLOSE_LIFT)
     monitor = SafetyMonitor(robot, SafetyConfig(force_limit=5.0))
     # the condition watches base x; pressing down on the bed exceeds the 5 N limit first
-    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-SPEED,
-                       stop=StopCondition(force_axis="x", force_threshold=4.0), max_travel=0.1, timeout=10.0,
-                       tare=True, monitor=monitor)
+    res = guarded_move(robot, robot.wrench_sensor,
+                       GuardedMoveConfig(speed=-SPEED, stop=StopCondition(force_axis="x", force_threshold=4.0),
+                                         tare=True), joint="lift", max_travel=0.1, timeout=10.0, monitor=monitor)
     assert res.stop_reason == "force_limit" and not res.contact
     assert monitor.trip is not None and monitor.trip.reason == "force_limit"
     assert np.linalg.norm(res.trip_wrench[:3]) > 5.0
@@ -275,8 +287,8 @@ def test_a_threshold_at_or_above_the_force_limit_is_refused_before_moving() -> N
     monitor = SafetyMonitor(robot, SafetyConfig(force_limit=5.0))
     for stop in (StopCondition(force_axis="z", force_threshold=5.0), StopCondition(magnitude_threshold=10.0)):
         with pytest.raises(ValueError, match="force limit"):
-            guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-SPEED, stop=stop, max_travel=0.1,
-                         timeout=10.0, monitor=monitor)
+            guarded_move(robot, robot.wrench_sensor, GuardedMoveConfig(speed=-SPEED, stop=stop), joint="lift",
+                         max_travel=0.1, timeout=10.0, monitor=monitor)
     assert robot.get_status().position("lift") == CLOSE_LIFT and not robot.get_status().is_moving()
 
 
@@ -290,7 +302,8 @@ def test_exception_in_read_stops_the_robot() -> None:
                 raise RuntimeError("camera unplugged")
             return inner.read()
 
-    res = guarded_move(robot, Breaks(), joint="lift", speed=-SPEED, stop=VERTICAL_3N, max_travel=0.1, timeout=10.0)
+    res = guarded_move(robot, Breaks(), GuardedMoveConfig(speed=-SPEED, stop=VERTICAL_3N), joint="lift",
+                       max_travel=0.1, timeout=10.0)
     assert res.stop_reason == "exception" and not res.contact
     assert res.error == "RuntimeError: camera unplugged"
     assert res.travel > 0.005  # it was moving when it broke
@@ -309,7 +322,8 @@ def test_keyboard_interrupt_stops_the_robot_and_propagates() -> None:
             return inner.read()
 
     with pytest.raises(KeyboardInterrupt):
-        guarded_move(robot, Interrupted(), joint="lift", speed=-SPEED, stop=VERTICAL_3N, max_travel=0.1, timeout=10.0)
+        guarded_move(robot, Interrupted(), GuardedMoveConfig(speed=-SPEED, stop=VERTICAL_3N), joint="lift",
+                     max_travel=0.1, timeout=10.0)
     robot.wait_until_stopped()
     assert_at_rest(robot)
 
@@ -319,8 +333,8 @@ def test_a_tripped_monitor_is_not_reset() -> None:
     monitor = SafetyMonitor(robot)
     monitor.fail("force_limit", "from an earlier move")
     lift0 = robot.get_status().position("lift")
-    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-SPEED, stop=VERTICAL_3N, max_travel=0.1,
-                       timeout=10.0, monitor=monitor)
+    res = guarded_move(robot, robot.wrench_sensor, GuardedMoveConfig(speed=-SPEED, stop=VERTICAL_3N), joint="lift",
+                       max_travel=0.1, timeout=10.0, monitor=monitor)
     assert res.stop_reason == "force_limit" and res.start_time is None and res.trace == []
     assert robot.get_status().position("lift") == lift0
 
@@ -369,19 +383,23 @@ def test_a_single_spike_does_not_trip_with_debounce_3() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS)
     stop = StopCondition(force_axis="z", force_threshold=3.0, debounce=3)
     spike = Scripted(robot, lambda seq: 10.0 if seq == 10 else 0.0)
-    res = guarded_move(robot, spike, joint="lift", speed=-SPEED, stop=stop, max_travel=0.03, timeout=10.0)
+    res = guarded_move(robot, spike, GuardedMoveConfig(speed=-SPEED, stop=stop), joint="lift", max_travel=0.03,
+                       timeout=10.0)
     assert not res.contact and res.stop_reason == "max_travel"
     assert sum(p.condition_met for p in res.trace) == 1  # it was seen, once
     # two new estimates in a row are not enough either; three are
     two = Scripted(robot, lambda seq: 10.0 if seq in (10, 11) else 0.0)
-    assert guarded_move(robot, two, joint="lift", speed=SPEED, stop=stop, max_travel=0.03, timeout=10.0).stop_reason == "max_travel"
+    assert guarded_move(robot, two, GuardedMoveConfig(speed=SPEED, stop=stop), joint="lift", max_travel=0.03,
+                        timeout=10.0).stop_reason == "max_travel"
     three = Scripted(robot, lambda seq: 10.0 if 10 <= seq <= 12 else 0.0)
-    res3 = guarded_move(robot, three, joint="lift", speed=-SPEED, stop=stop, max_travel=0.03, timeout=10.0)
+    res3 = guarded_move(robot, three, GuardedMoveConfig(speed=-SPEED, stop=stop), joint="lift", max_travel=0.03,
+                        timeout=10.0)
     assert res3.contact and res3.condition == "force_z" and res3.trip_wrench[2] == 10.0
     # with debounce 1 the single spike trips
     spike1 = Scripted(robot, lambda seq: 10.0 if seq == 10 else 0.0)
     one = StopCondition(force_axis="z", force_threshold=3.0, debounce=1)
-    assert guarded_move(robot, spike1, joint="lift", speed=SPEED, stop=one, max_travel=0.03, timeout=10.0).contact
+    assert guarded_move(robot, spike1, GuardedMoveConfig(speed=SPEED, stop=one), joint="lift", max_travel=0.03,
+                        timeout=10.0).contact
 
 
 def test_debounce_counts_new_estimates_not_reads() -> None:
@@ -389,7 +407,8 @@ def test_debounce_counts_new_estimates_not_reads() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS)
     stop = StopCondition(force_axis="z", force_threshold=3.0, debounce=3)
     slow = Scripted(robot, lambda seq: 10.0 if seq in (5, 6) else 0.0, every=3)
-    res = guarded_move(robot, slow, joint="lift", speed=-SPEED, stop=stop, max_travel=0.03, timeout=10.0)
+    res = guarded_move(robot, slow, GuardedMoveConfig(speed=-SPEED, stop=stop), joint="lift", max_travel=0.03,
+                       timeout=10.0)
     assert not res.contact and res.stop_reason == "max_travel"
     assert sum(p.condition_met for p in res.trace) == 6
 
@@ -399,11 +418,11 @@ def test_force_sign_and_axis() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS)
     down = lambda seq: -5.0 if seq >= 10 else 0.0  # noqa: E731
     up_only = StopCondition(force_axis="z", force_threshold=3.0, force_sign=1)
-    assert not guarded_move(robot, Scripted(robot, down), joint="lift", speed=-SPEED, stop=up_only, max_travel=0.02,
-                            timeout=10.0).contact
+    assert not guarded_move(robot, Scripted(robot, down), GuardedMoveConfig(speed=-SPEED, stop=up_only), joint="lift",
+                            max_travel=0.02, timeout=10.0).contact
     down_only = StopCondition(force_axis="z", force_threshold=3.0, force_sign=-1)
-    res = guarded_move(robot, Scripted(robot, down), joint="lift", speed=SPEED, stop=down_only, max_travel=0.02,
-                       timeout=10.0)
+    res = guarded_move(robot, Scripted(robot, down), GuardedMoveConfig(speed=SPEED, stop=down_only), joint="lift",
+                       max_travel=0.02, timeout=10.0)
     assert res.contact and res.condition == "force_z"
     assert StopCondition(force_axis="x", force_threshold=1.0).force_condition(np.array([2.0, 0, 0, 0, 0, 0])) == "force_x"
     assert StopCondition(magnitude_threshold=2.0).force_condition(np.array([1.5, 1.5, 0, 0, 0, 0])) == "magnitude"
@@ -462,7 +481,7 @@ def test_guarded_move_argument_errors_before_moving(kwargs, match) -> None:
     args = dict(joint="lift", speed=-SPEED, stop=VERTICAL_3N, max_travel=0.1, timeout=5.0)
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
-        guarded_move(robot, robot.wrench_sensor, **args)
+        move(robot, robot.wrench_sensor, **args)
     assert robot.now() == 0.0  # nothing ran
     assert not robot.get_status().is_moving()
 
@@ -486,8 +505,9 @@ def _peak_descent(stiffness: float, slow_down=None, seed: int = 0):
                         scene=SceneConfig(mattress_stiffness=stiffness))
     peak = [0.0]
     robot.add_observer(lambda r: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(r.contact_wrench()[:3])))))
-    res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-SPEED, stop=VERTICAL_3N, max_travel=0.08,
-                       timeout=20.0, tare=True, slow_down=slow_down)
+    res = guarded_move(robot, robot.wrench_sensor,
+                       GuardedMoveConfig(speed=-SPEED, stop=VERTICAL_3N, slow_down=slow_down, tare=True),
+                       joint="lift", max_travel=0.08, timeout=20.0)
     return res, peak[0]
 
 
@@ -514,14 +534,14 @@ def test_a_slow_down_is_checked_against_the_move() -> None:
     robot = MockStretch(seed=0, sensor=NOISELESS)
     args = dict(joint="lift", speed=-SPEED, stop=VERTICAL_3N, max_travel=0.05, timeout=5.0)
     with pytest.raises(ValueError, match=r"SlowDown.threshold \(3 N\) must be below the stop's \(3 N\)"):
-        guarded_move(robot, robot.wrench_sensor, slow_down=SlowDown(threshold=3.0, speed=0.01), **args)
+        move(robot, robot.wrench_sensor, slow_down=SlowDown(threshold=3.0, speed=0.01), **args)
     with pytest.raises(ValueError, match="must be below the move's speed"):
-        guarded_move(robot, robot.wrench_sensor, slow_down=SlowDown(threshold=1.0, speed=0.05), **args)
+        move(robot, robot.wrench_sensor, slow_down=SlowDown(threshold=1.0, speed=0.05), **args)
     with pytest.raises(ValueError, match="force condition"):
-        guarded_move(robot, robot.wrench_sensor, slow_down=SlowDown(threshold=1.0, speed=0.01),
-                     **{**args, "stop": StopCondition(effort=("lift_effort", 5.0))})
-    with pytest.raises(TypeError, match="slow_down must be a SlowDown"):
-        guarded_move(robot, robot.wrench_sensor, slow_down=(1.0, 0.01), **args)  # type: ignore[arg-type]
+        move(robot, robot.wrench_sensor, slow_down=SlowDown(threshold=1.0, speed=0.01),
+             **{**args, "stop": StopCondition(effort=("lift_effort", 5.0))})
+    with pytest.raises(TypeError, match="GuardedMoveConfig.slow_down: expected a SlowDown"):
+        move(robot, robot.wrench_sensor, slow_down=(1.0, 0.01), **args)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="SlowDown.speed"):
         SlowDown(threshold=1.0, speed=0.0)
     with pytest.raises(ValueError, match="SlowDown.debounce"):
@@ -567,9 +587,10 @@ def test_the_force_filter_stage_is_what_the_stop_judges() -> None:
     def lower(force_filter):
         robot = MockStretch(seed=4, sensor=NOISELESS)
         seen: list[float] = []
-        res = guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.03,
-                           stop=StopCondition(force_axis="z", force_threshold=3.0), max_travel=0.4, timeout=30.0,
-                           tare=True, force_filter=force_filter, on_cycle=lambda status, est: seen.append(status.time))
+        res = guarded_move(robot, robot.wrench_sensor,
+                           GuardedMoveConfig(speed=-0.03, stop=StopCondition(force_axis="z", force_threshold=3.0),
+                                             tare=True), joint="lift", max_travel=0.4, timeout=30.0,
+                           force_filter=force_filter, on_cycle=lambda status, est: seen.append(status.time))
         return res, seen
 
     raw, seen = lower(None)
@@ -583,5 +604,6 @@ def test_the_force_filter_stage_is_what_the_stop_judges() -> None:
     assert lp.state is not None and lp.state[2] >= slow.trip_force[2] - 1e-9  # braking stepped it on
     with pytest.raises(ValueError, match="force condition"):
         robot = MockStretch(seed=4)
-        guarded_move(robot, robot.wrench_sensor, joint="lift", speed=-0.03, stop=StopCondition(effort=("lift_effort", 5.0)),
+        guarded_move(robot, robot.wrench_sensor,
+                     GuardedMoveConfig(speed=-0.03, stop=StopCondition(effort=("lift_effort", 5.0))), joint="lift",
                      max_travel=0.1, timeout=5.0, force_filter=LowPass(0.1))

@@ -224,7 +224,7 @@ def test_a_skill_runs_on_the_visual_sensor_with_the_simulated_frames() -> None:
     bound."""
     robot = MockStretch(seed=0)
     sensor = VisualWrenchSensor(robot, TorchBackend(_net()), clock=robot.now, config=LiveConfig(delivery_delay=1 / 30))
-    res = skills.grasp_blanket(robot, sensor=sensor, max_travel=0.02)
+    res = skills.grasp_blanket(robot, sensor=sensor, config=skills.GraspConfig(max_travel=0.02))
     assert res.reason in ("no_contact", "force_limit")  # random weights: either is a safe stop
     assert not res.success
     assert sensor.frames_processed >= 10  # tare plus descent, one inference per new frame
@@ -295,7 +295,7 @@ def test_the_visual_sensor_on_a_frozen_camera_stops_the_skill() -> None:
     with fresh timestamps; the monitor sees the frozen raw output (the filter's keeps moving)."""
     robot = MockStretch(seed=0)
     sensor = VisualWrenchSensor(_FrozenCamera(robot, at=1.0), TorchBackend(_net()), clock=robot.now)
-    res = skills.grasp_blanket(robot, sensor=sensor, max_travel=0.05)
+    res = skills.grasp_blanket(robot, sensor=sensor, config=skills.GraspConfig(max_travel=0.05))
     assert res.reason == "frozen_estimate" and not res.success, res.metrics
     robot.sleep(0.3)
     assert not robot.get_status().is_moving()

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from fake_netft import FakeNetFT
 
-from controllers.guarded import StopCondition, guarded_move
+from controllers.guarded import GuardedMoveConfig, StopCondition, guarded_move
 from controllers.safety import SafetyMonitor
 from robot_io import ForwardingDriver, WrenchSource
 from robot_io.sim import MockStretch, SimSensorConfig
@@ -387,10 +387,11 @@ def descend(source_kind: str):
     """A 3 N guarded descent onto the bed from 3.4 cm above it; the wrench from the robot's
     noiseless simulated sensor (``"sim"``) or from the Net F/T client (``"netft"``)."""
     robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless(), lift=0.715)
-    args = dict(joint="lift", speed=-0.03, stop=StopCondition(force_axis="z", force_threshold=3.0),
-                max_travel=0.2, timeout=20.0, tare=True, sensor_latency=0.0)
+    config = GuardedMoveConfig(speed=-0.03, stop=StopCondition(force_axis="z", force_threshold=3.0), tare=True,
+                               sensor_latency=0.0)
+    args = dict(joint="lift", max_travel=0.2, timeout=20.0)
     if source_kind == "sim":
-        return robot, guarded_move(robot, robot.wrench_sensor, **args), None
+        return robot, guarded_move(robot, robot.wrench_sensor, config, **args), None
     # the box reads what the ATI would (the contact plus the weight change since a level-pose
     # bias) with a little seeded noise, as a real sensor has (a noiseless stream reads as frozen)
     with FakeNetFT(wrench=lambda: robot.true_wrench("sensor"), rate_hz=None, noise_std=(0.02, 0.001), seed=0) as srv:
@@ -398,7 +399,7 @@ def descend(source_kind: str):
         with ft:
             driver = Lockstep(robot, srv, ft)
             driver.publish()
-            res = guarded_move(driver, ft, **args)
+            res = guarded_move(driver, ft, config, **args)
             stats = ft.stats
     return robot, res, stats
 
@@ -432,9 +433,10 @@ def test_a_status_error_mid_move_stops_the_robot(server) -> None:
                 server.inject("status")
 
         monitor = SafetyMonitor(driver)
-        res = guarded_move(driver, ft, joint="lift", speed=-0.03, stop=StopCondition(force_axis="z", force_threshold=3.0),
-                           max_travel=0.2, timeout=20.0, tare=True, sensor_latency=0.0, on_cycle=on_cycle,
-                           monitor=monitor)
+        res = guarded_move(driver, ft,
+                           GuardedMoveConfig(speed=-0.03, stop=StopCondition(force_axis="z", force_threshold=3.0),
+                                             tare=True, sensor_latency=0.0), joint="lift", max_travel=0.2,
+                           timeout=20.0, on_cycle=on_cycle, monitor=monitor)
     assert res.stop_reason == "invalid_estimate" and not res.contact
     assert "netft_status 0x80000001 (bits 0, 31)" in monitor.trip.detail
     assert ft.stats.status_errors == 1

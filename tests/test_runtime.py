@@ -56,7 +56,7 @@ def test_the_abort_carries_reason_and_detail_and_is_the_skills_abort() -> None:
     assert abort.reason == "stale_estimate" and abort.detail == "no new estimate within 1 s"
     assert str(abort) == "stale_estimate: no new estimate within 1 s"
     assert str(ControlAbort("timeout")) == "timeout" and ControlAbort("timeout").detail == ""
-    assert skills.common.SkillAbort is ControlAbort
+    assert skills.common.ControlAbort is ControlAbort  # the skills end on the controllers' one abort
 
 
 # ------------------------------------------------------------------------------- base-frame source
@@ -181,12 +181,15 @@ def test_the_pseudo_inverse_maps_base_x_lift_arm_at_base_theta_zero() -> None:
 
 def test_the_split_modules_keep_the_old_import_paths() -> None:
     import controllers
-    from controllers import guarded, guarded_result, motion_profile, stop_condition, wiping, wiping_config, wiping_law
+    from controllers import (guarded, guarded_config, guarded_result, guarded_speed, motion_profile, stop_condition,
+                             wiping, wiping_config, wiping_law)
 
     assert wiping.WipingConfig is wiping_config.WipingConfig is controllers.WipingConfig
     assert wiping.LIMB_SETTINGS is wiping_config.LIMB_SETTINGS
     assert wiping.wiping_step is wiping_law.wiping_step and wiping.WipingStep is wiping_law.WipingStep
     assert wiping.cartesian_to_joints is cartesian_to_joints is controllers.cartesian_to_joints
     assert guarded.StopCondition is stop_condition.StopCondition and guarded.SlowDown is stop_condition.SlowDown
-    assert guarded.GuardedMoveResult is guarded_result.GuardedMoveResult and guarded.CONTACT is guarded_result.CONTACT
+    assert guarded.GuardedMoveResult is guarded_result.GuardedMoveResult and guarded.MoveEnd is guarded_result.MoveEnd
+    assert guarded.GuardedMoveConfig is guarded_config.GuardedMoveConfig is controllers.GuardedMoveConfig
+    assert guarded.bounded_speed is guarded_speed.bounded_speed
     assert guarded.braking_distance is motion_profile.braking_distance is controllers.braking_distance

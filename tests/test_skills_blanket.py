@@ -2,15 +2,27 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
 
 import skills
-from controllers import SafetyConfig
+from controllers import SafetyConfig, SlowDown
 from robot_io import ForwardingDriver
 from robot_io.sim import MockStretch, SceneConfig, SimSensorConfig
 from robot_io.sim import ForceWatch, judge_cover, judge_grasp
+
+
+def _split(config: type, kwargs: dict[str, object]) -> dict[str, object]:
+    """A skill's keyword arguments from ``kwargs``: those naming a field of ``config`` go into
+    ``config=config(...)``, the rest (threshold, sensor, safety) stay as they are."""
+    names = {f.name for f in dataclasses.fields(config)}
+    out = {k: v for k, v in kwargs.items() if k not in names}
+    settings = {k: v for k, v in kwargs.items() if k in names}
+    if settings:
+        out["config"] = config(**settings)
+    return out
 
 
 def _at_rest(robot: MockStretch) -> bool:
@@ -74,7 +86,7 @@ def test_the_blanket_skills_on_another_driver_class() -> None:
 
 def test_grasp_fails_safe_without_contact() -> None:
     robot = MockStretch(seed=0)
-    res = skills.grasp_blanket(robot, max_travel=0.05)  # the blanket is ~12 cm below
+    res = skills.grasp_blanket(robot, config=skills.GraspConfig(max_travel=0.05))  # the blanket is ~12 cm below
     assert not res.success and res.reason == "no_contact"
     assert not robot.world.blanket_state().grasped
     assert _at_rest(robot)
@@ -121,7 +133,7 @@ def test_cover_fails_without_a_blanket_or_when_never_taut() -> None:
     res = skills.cover_manikin(robot)
     assert not res.success and res.reason == "not_holding_blanket"
     robot.hand_blanket()
-    short = skills.cover_manikin(robot, max_travel=0.2)  # the blanket goes taut only ~0.65 m ahead
+    short = skills.cover_manikin(robot, config=skills.CoverConfig(max_travel=0.2))  # the blanket goes taut only ~0.65 m ahead
     assert not short.success and short.reason == "no_contact"
     assert robot.world.blanket_state().grasped  # still held: it failed safe, did not let go
     assert _at_rest(robot)
@@ -148,17 +160,20 @@ def test_the_blanket_skills_refuse_unsafe_arguments_before_moving() -> None:
         (dict(max_travel=0.0), "max_travel"),
         (dict(debounce=0), "debounce"),
         (dict(relieve=float("inf")), "relieve"),
+        (dict(threshold=2.0), "slow_down"),              # the descent would slow at its own stop
     ]:
         with pytest.raises(ValueError, match=match):
-            skills.grasp_blanket(robot, **kwargs)
+            skills.grasp_blanket(robot, **_split(skills.GraspConfig, kwargs))
     with pytest.raises(TypeError, match="read"):
         skills.grasp_blanket(robot, sensor=42)
     assert robot.get_status().positions() == before
     robot.hand_blanket()
     before = robot.get_status().positions()
-    for kwargs in (dict(threshold=30.0), dict(speed=-0.05), dict(lower_by=float("nan")), dict(timeout=-1.0)):
+    for kwargs in (dict(threshold=30.0), dict(speed=-0.05), dict(lower_by=float("nan")), dict(timeout=-1.0),
+                   dict(probe_pull=25.0), dict(lower_speed=0.0), dict(threshold=0.5),
+                   dict(lower_slow_down=SlowDown(threshold=4.0, speed=0.004))):
         with pytest.raises(ValueError):
-            skills.cover_manikin(robot, **kwargs)
+            skills.cover_manikin(robot, **_split(skills.CoverConfig, kwargs))
     assert robot.get_status().positions() == before
 
 
@@ -203,7 +218,7 @@ def test_grasp_gives_up_when_the_stops_are_never_confirmed() -> None:
     force kept appearing) and closes on nothing."""
     robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
     bursts = _Bursts(robot, start=robot.now() + 3.0, length=0.25, newtons=6.0, every=0.9)
-    res = skills.grasp_blanket(robot, sensor=bursts, max_travel=0.08)
+    res = skills.grasp_blanket(robot, sensor=bursts, config=skills.GraspConfig(max_travel=0.08))
     assert not res.success and res.reason == "unconfirmed_contact", (res.reason, res.metrics)
     assert res.metrics["false_trips"] > 1
     assert not judge_grasp(robot).success
@@ -216,7 +231,7 @@ def test_grasp_confirms_the_contact_at_rest_and_goes_on_after_a_run_of_noise() -
     def run(confirm_s: float):  # type: ignore[no-untyped-def]
         robot = MockStretch(seed=0, sensor=SimSensorConfig.noiseless())
         burst = _Burst(robot, start=robot.now() + 3.0, length=0.3, newtons=6.0)  # after the 2 s tare
-        return robot, skills.grasp_blanket(robot, sensor=burst, confirm_s=confirm_s)
+        return robot, skills.grasp_blanket(robot, sensor=burst, config=skills.GraspConfig(confirm_s=confirm_s))
 
     robot, res = run(0.5)
     assert res.success and res.reason == "done", (res.reason, res.metrics)
@@ -259,7 +274,7 @@ def _cover_peak(scene: SceneConfig, noise: float = 0.0, **kw):  # type: ignore[n
     robot = MockStretch(seed=3, scene=scene, sensor=SimSensorConfig().scaled(noise))
     watch = ForceWatch().attach(robot)  # the largest true contact force (N)
     robot.hand_blanket()
-    return robot, skills.cover_manikin(robot, **kw), watch.peak_n
+    return robot, skills.cover_manikin(robot, **_split(skills.CoverConfig, kw)), watch.peak_n
 
 
 def test_cover_stops_on_the_pull_over_the_blankets_sliding_drag() -> None:

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
-from controllers.guarded import SlowDown, StopCondition
+from controllers.guarded import GuardedMoveConfig, SlowDown, StopCondition
 from controllers.plausibility import EffortCheckConfig, FrozenConfig
 from controllers.safety import SafetyConfig
 from controllers.wiping import LIMB_SETTINGS, WipingConfig
@@ -30,6 +30,7 @@ from robot_io.sim.camera import SimCameraConfig
 from robot_io.sim.sensor import SimSensorConfig
 from robot_io.util.config import ConfigBase, ConfigError, check_fields, from_dict, load_yaml, to_dict
 from robot_io.sim.scene import LimbConfig, SceneConfig
+from skills import CoverConfig, GraspConfig
 from skills.harness.trials import TrialSettings
 
 #: One instance of every config class (the defaults where every field has one).
@@ -44,6 +45,11 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
     "EffortCheckConfig": EffortCheckConfig,
     "StopCondition": lambda: StopCondition(force_axis="z", force_threshold=3.0, effort=("lift_effort", 5.0)),
     "SlowDown": lambda: SlowDown(threshold=1.0, speed=0.005),
+    "GuardedMoveConfig": lambda: GuardedMoveConfig(speed=-0.03, stop=StopCondition(force_axis="z", force_threshold=3.0),
+                                                   slow_down=SlowDown(threshold=1.0, speed=0.005), tare=True,
+                                                   retract=0.01, max_jerk=3.0),
+    "GraspConfig": lambda: GraspConfig(confirm_s=0.5),
+    "CoverConfig": CoverConfig,
     "WipingConfig": lambda: WipingConfig(**LIMB_SETTINGS, normal_prior=(0.0, 0.0, 1.0),  # type: ignore[arg-type]
                                          wrist={"wrist_pitch": -0.5}),
     "JitterConfig": JitterConfig,
