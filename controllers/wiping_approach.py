@@ -11,6 +11,7 @@ import numpy as np
 from robot_io import WrenchEstimate
 
 from .guarded import guarded_move
+from .guarded_config import GuardedMoveConfig
 from .guarded_result import MoveEnd
 from .runtime import ControlAbort, collect_at_rest
 from .safety import SafetyTrip
@@ -72,9 +73,10 @@ class Approach:
             if left <= 1e-4 or time_left <= 0:
                 raise ControlAbort(NO_CONTACT, f"no contact above {cfg.approach_force_n} N within "
                                                f"{travelled:.3f} m of descent")
-            res = guarded_move(robot, cycle.source, direction=(0.0, 0.0, -1.0), speed=cfg.approach_speed,
-                               stop=self.stop, max_travel=left, timeout=time_left, monitor=cycle.monitor,
-                               period=cfg.period, backoff=None, force_filter=self.force.filter, reset_monitor=False,
+            descent = GuardedMoveConfig(speed=cfg.approach_speed, stop=self.stop, period=cfg.period, backoff=None)
+            res = guarded_move(robot, cycle.source, descent, direction=(0.0, 0.0, -1.0), max_travel=left,
+                               timeout=time_left, monitor=cycle.monitor, force_filter=self.force.filter,
+                               reset_monitor=False,
                                on_cycle=lambda status, est: cycle.record(APPROACH, est, cycle.grasp_position(status)))
             cycle.restart_ticks()
             if not res.contact:
