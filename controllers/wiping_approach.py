@@ -13,7 +13,8 @@ from robot_io import WrenchEstimate
 from .guarded import guarded_move
 from .guarded_config import GuardedMoveConfig
 from .guarded_result import MoveEnd
-from .runtime import ControlAbort, collect_at_rest
+from .hold_still import hold_still
+from .runtime import ControlAbort
 from .safety import SafetyTrip
 from .stop_condition import StopCondition
 from .wiping_config import WipingConfig
@@ -101,9 +102,10 @@ class Approach:
         raise ControlAbort(reason, detail)
 
     def _confirmed(self) -> bool:
-        """At rest for ``approach_confirm`` s: does the mean pressing force (the stop
-        condition's measure, :meth:`StopCondition.force_measure`) of the new raw estimates
-        reach ``min_force``? Frames of the first :data:`APPROACH_SETTLE` s are skipped."""
+        """At rest for ``approach_confirm`` s (:func:`~controllers.hold_still.hold_still`): does
+        the mean pressing force (the stop condition's measure,
+        :meth:`StopCondition.force_measure`) of the new raw estimates reach ``min_force``?
+        Frames of the first :data:`APPROACH_SETTLE` s are skipped; none at all: not confirmed."""
         cfg, cycle = self.cfg, self.cycle
 
         def one_cycle() -> tuple[WrenchEstimate | None, bool]:
@@ -114,9 +116,9 @@ class Approach:
                 self.force.filter(est)  # the filter sees every new estimate, the settle's too
             return est, is_new
 
-        values = collect_at_rest(cycle.robot, APPROACH_SETTLE, cfg.approach_confirm, one_cycle,
-                                 lambda est: self.stop.force_measure(est.force))
-        return bool(values) and float(np.mean(values)) >= cfg.min_force_n
+        held = hold_still(cycle.robot, one_cycle, lambda est: self.stop.force_measure(est.force),
+                          settle=APPROACH_SETTLE, duration=cfg.approach_confirm, minimum=cfg.min_force_n)
+        return held.confirmed
 
 
 __all__ = ["APPROACH_SETTLE", "Approach", "approach_condition"]

@@ -13,6 +13,7 @@ from robot_io.wrench import NewEstimates
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh
 from .runtime import ControlAbort, base_frame_source, run_tare, tare_timeout, wait_for_estimate, wait_until_still
 from .safety import EXCEPTION, NO_ESTIMATE, SafetyMonitor
+from .tick import ControlTick, Overrun
 from .trace import NO_WRENCH, TracePoint
 from .wiping_config import WipingConfig
 
@@ -50,7 +51,9 @@ class WipeCycle:
         self.cfg = cfg
         self.monitor = monitor
         self.t0 = robot.now()
-        self.next_tick = self.t0
+        # a late cycle drops the missed ticks: each cycle commands one period's motion, and a
+        # burst of cycles without sleep would send several in no time
+        self.ticks = ControlTick(robot, cfg.period, overrun=Overrun.SKIP, start=self.t0)
         self.source: WrenchSource | None = None
         self._sensor: WrenchSource | None = None
         self.estimates = NewEstimates()
@@ -113,20 +116,14 @@ class WipeCycle:
 
     # -------------------------------------------------------------- the cycle
     def tick(self) -> None:
-        """Sleep until the next control cycle (driver time); after a cycle that ran late, the
-        missed ticks are dropped: each cycle commands one period's motion, and a burst of
-        cycles without sleep would send several in no time."""
-        self.next_tick += self.cfg.period
-        wait = self.next_tick - self.robot.now()
-        if wait > 0:
-            self.robot.sleep(wait)
-        else:
-            self.next_tick = self.robot.now()
+        """Sleep until the next control cycle (driver time; :meth:`ControlTick.wait
+        <controllers.tick.ControlTick.wait>`, the missed ticks dropped after a late cycle)."""
+        self.ticks.wait()
 
     def restart_ticks(self) -> None:
         """Make the present driver time the last tick (after a pause the loop did not tick
         through: the tare, the approach's guarded move)."""
-        self.next_tick = self.robot.now()
+        self.ticks.restart()
 
     def read(self) -> tuple[WrenchEstimate | None, RobotStatus, bool]:
         """Read the source and the status, run the monitor; return (estimate, status, is_new)."""

@@ -10,7 +10,7 @@ from robot_io import WrenchEstimate
 from robot_io.util import numeric
 
 from .delay import delay_gain_scale
-from .guarded import DEFAULT_SENSOR_LATENCY
+from .guarded_speed import DEFAULT_SENSOR_LATENCY
 from .low_pass import LowPass
 from .safety import SafetyMonitor
 from .vectors import unit
