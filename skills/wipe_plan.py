@@ -27,8 +27,10 @@ import numpy as np
 from robot_io.util.config import ConfigBase, ConfigError, from_dict, read_yaml, unknown_keys_message
 from robot_io.util.validation import check_number, check_vector
 
-#: How far the wiping cloth reaches below the grasp centre (m): the simulated cloth is a sphere
-#: of this radius there; a folded cloth in the Stretch's fingertips reaches about as far.
+#: How far a wiping cloth folded in the Stretch's fingertips reaches below the grasp centre (m):
+#: a plan's lines lie on the limb's surface, the cloth's lowest point this far below the grasp
+#: centre. Measure the cloth at hand (``CleaningConfig.cloth_reach``); the simulated cloth is a
+#: sphere of this radius about the grasp centre.
 CLOTH_RADIUS_M = 0.025
 
 
@@ -52,7 +54,8 @@ class WipeLine(ConfigBase):
             the cloth crosses above it and is lowered onto it from there.
         direction: the wiping direction along the limb (odometry frame; made unit).
         length: the length to cover (m), or None when unknown (the wiper reverses on the
-            limb's end by itself); a pass that reverses before 80 % of it is resumed.
+            limb's end by itself); a pass that reverses before ``CleaningConfig.min_wiped`` (80 %)
+            of it is resumed.
         normal: the limb's surface normal under the line (odometry frame; made unit):
             straight up for a limb lying on a bed when nothing better is known.
     """
