@@ -45,8 +45,8 @@ __all__ = [
     "DEVICES",
 ]
 
-#: Folder of the shipped YAML configs.
-CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+#: Folder of the shipped YAML configs (``estimator/configs/``, the package data of ``estimator``).
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 #: The authors' ``LOSS_RATIO`` per gripper (std(|F|) / std(|T|) of their training sets).
 AUTHORS_LOSS_WEIGHT_C: dict[str, float] = {"tendon": 5.600968717041305, "pneumatic": 9.293692060212717}
 MODELS: tuple[str, ...] = ("vfts", "effort_mlp")
