@@ -70,7 +70,8 @@ from robot_io.util.cli import OneLineParser, positive_int, run_script  # noqa: E
 from _common import cpu_model  # noqa: E402
 
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, load_checkpoint, save_checkpoint  # noqa: E402
-from estimator.deployment.backends import OnnxBackend, TorchBackend, export_onnx  # noqa: E402
+from estimator.deployment.backends import OnnxBackend, TorchBackend  # noqa: E402
+from estimator.deployment.export import export_onnx  # noqa: E402
 from estimator.model.checkpoint import library_version  # noqa: E402
 from estimator.deployment.filtering import WrenchKalmanFilter  # noqa: E402
 from estimator.deployment.int8_cpu import Int8Emulator, cpu_features  # noqa: E402

@@ -7,7 +7,7 @@ for each job.
 - :mod:`estimator.evaluation`: a checkpoint's error on a split, in the paper's figures.
 - :mod:`estimator.deployment`: the live sensor, its image check and filters, ONNX and int8.
 - :mod:`estimator.synthetic`: synthetic datasets from the simulated Stretch (harness side).
-- :mod:`estimator.cli`: ``vfts-train``, ``vfts-synth``, ``vfts-record``.
+- :mod:`estimator.cli`: ``vfts-train``, ``vfts-eval``, ``vfts-export``, ``vfts-synth``, ``vfts-record``.
 
 The model is the authors' (a ResNet-18 with a 6-output head, their parameter names, so their
 released state_dicts load unchanged); the preprocessing is the released model's exact

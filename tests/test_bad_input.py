@@ -84,7 +84,7 @@ def test_a_partial_tail_is_cut_only_in_a_file_of_trial_records(tmp_path) -> None
 
 
 def test_vfts_export_refuses_to_write_over_its_checkpoint_or_a_file_it_did_not_write(tmp_path, capsys) -> None:
-    from estimator.deployment.backends import main as export_main
+    from estimator.cli.export import main as export_main
 
     ckpt = tmp_path / "model.pt"
     ckpt.write_bytes(b"PK\x03\x04 a torch checkpoint")
@@ -98,7 +98,7 @@ def test_vfts_export_refuses_to_write_over_its_checkpoint_or_a_file_it_did_not_w
 
 
 def test_looks_like_onnx_tells_a_model_from_other_files(tmp_path) -> None:
-    from estimator.deployment.backends import looks_like_onnx
+    from estimator.deployment.export import looks_like_onnx
 
     (tmp_path / "m.onnx").write_bytes(b"\x08\x08\x12\x07pytorch")  # ir_version 8, then producer_name
     (tmp_path / "t.pt").write_bytes(b"PK\x03\x04")
@@ -225,7 +225,7 @@ def test_an_identical_repeat_loses_nothing_and_is_accepted() -> None:
 
 
 def test_a_dataset_root_given_twice_is_refused(tmp_path, capsys) -> None:
-    from estimator.evaluation.evaluate import main as eval_main
+    from estimator.cli.evaluate import main as eval_main
     from estimator.data.index import scan_dataset
 
     _dataset(tmp_path / "d")

@@ -18,8 +18,8 @@ ROOT = Path(__file__).resolve().parents[1]
     "module, argv, prog, says",
     [
         ("estimator.cli.train", [], "vfts-train", "the following arguments are required: --config"),
-        ("estimator.evaluation.evaluate", ["--checkpoint"], "vfts-eval", "argument --checkpoint: expected one argument"),
-        ("estimator.deployment.backends", ["ck.pt"], "vfts-export", "the following arguments are required: out"),
+        ("estimator.cli.evaluate", ["--checkpoint"], "vfts-eval", "argument --checkpoint: expected one argument"),
+        ("estimator.cli.export", ["ck.pt"], "vfts-export", "the following arguments are required: out"),
         ("estimator.cli.synth", ["--out", "x", "--bogus"], "vfts-synth", "unrecognized arguments: --bogus"),
     ],
 )

@@ -22,12 +22,14 @@ import pytest
 import torch
 
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, preprocess, save_checkpoint
-from estimator.deployment.backends import OnnxBackend, export_onnx, main as export_main
+from estimator.cli.export import main as export_main
+from estimator.deployment.backends import OnnxBackend
+from estimator.deployment.export import export_onnx
 from estimator.model.checkpoint import library_version
 from estimator.data.layout import write_sample
 from estimator.data.index import scan_dataset, wrench_array
-from estimator.deployment.int8_check import cpu_mismatch, read_check_metadata, write_check_metadata
-from estimator.deployment.int8_cpu import MIN_SATURATING_PAIR, Int8Emulator, cpu_features
+from estimator.deployment.int8_check import read_check_metadata, write_check_metadata
+from estimator.deployment.int8_cpu import MIN_SATURATING_PAIR, Int8Emulator, cpu_features, cpu_mismatch
 from estimator.deployment.live import LiveConfig, VisualWrenchSensor
 from estimator.evaluation.metrics import rmse_force, rmse_torque
 from estimator.model.preprocess import preprocess_array
@@ -330,18 +332,18 @@ def test_export_refuses_a_graph_onnx_runtime_cannot_load_and_keeps_the_old_file(
     """vfts-export --opset 5 used to say it wrote a model that ONNX Runtime then refused. Now an
     opset the exporter does not write is refused first, and every written graph is loaded with
     ONNX Runtime before it replaces anything: one line, status 2, the old file left as it was."""
-    import estimator.deployment.backends as backends
+    import estimator.deployment.export as export
 
     out = tmp_path / "model.onnx"
     assert export_main([str(checkpoint), str(out)]) == 0
     before = out.read_bytes()
     capsys.readouterr()
     assert export_main([str(checkpoint), str(out), "--opset", "5"]) == 2
-    ops = backends.supported_opsets()
+    ops = export.supported_opsets()
     assert capsys.readouterr().err == (f"vfts-export: opset 5 is not one the ONNX exporter writes: give {ops.start} "
                                        f"to {ops.stop - 1} (default 17)\n")
     # opset 6: the exporter writes it, ONNX Runtime has no BatchNormalization of that version
-    monkeypatch.setattr(backends, "supported_opsets", lambda: range(6, 24))
+    monkeypatch.setattr(export, "supported_opsets", lambda: range(6, 24))
     for argv in ([], ["--int8", "--calibration", str(dataset), "--calibration-frames", "8"]):
         assert export_main([str(checkpoint), str(out), "--opset", "6"] + argv) == 2
         err = capsys.readouterr().err

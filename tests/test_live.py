@@ -10,7 +10,8 @@ import torch
 
 import skills
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, preprocess, save_checkpoint
-from estimator.deployment.backends import OnnxBackend, TorchBackend, export_onnx, make_backend
+from estimator.deployment.backends import OnnxBackend, TorchBackend, make_backend
+from estimator.deployment.export import export_onnx
 from estimator.model.checkpoint import library_version
 from estimator.deployment.live import LiveConfig, VisualWrenchSensor
 from robot_io import CameraFrame

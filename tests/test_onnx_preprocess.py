@@ -7,7 +7,8 @@ import pytest
 import torch
 
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, preprocess, save_checkpoint
-from estimator.deployment.backends import OnnxBackend, TorchBackend, export_onnx
+from estimator.deployment.backends import OnnxBackend, TorchBackend
+from estimator.deployment.export import export_onnx
 from estimator.model.checkpoint import library_version
 from estimator.deployment.onnx_preprocess import crop_first_window, prepend_preprocessing
 

@@ -299,7 +299,7 @@ def test_the_validation_report_says_what_was_held_out_and_a_greedy_split_is_refu
 
 
 def test_eval_cli_answers_bad_inputs_in_one_line(dataset, tmp_path, capsys):
-    from estimator.evaluation.evaluate import main as eval_main
+    from estimator.cli.evaluate import main as eval_main
 
     (tmp_path / "a_file").write_text("x")
     assert eval_main(["--checkpoint", str(tmp_path / "none.pt"), "--data", str(dataset)]) == 2
@@ -329,7 +329,7 @@ def test_eval_cli_answers_bad_inputs_in_one_line(dataset, tmp_path, capsys):
 def test_eval_cli_names_a_split_with_no_readable_image_in_one_line(trained, dataset, tmp_path, capsys):
     import shutil
 
-    from estimator.evaluation.evaluate import main as eval_main
+    from estimator.cli.evaluate import main as eval_main
 
     result, _ = trained
     shutil.copytree(dataset / "test", tmp_path / "data" / "test")

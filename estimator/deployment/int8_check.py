@@ -10,24 +10,25 @@ The export is refused when either RMSE_F increase exceeds the limit (2 % by defa
 
 The result goes into the graph's ONNX metadata (:func:`write_check_metadata`): the weights'
 precision, the CPU features of the machine that checked it, and both RMSE_F figures.
-:func:`cpu_mismatch` (called by :class:`~estimator.deployment.backends.OnnxBackend`) warns when a graph
-runs on a CPU whose VNNI differs from the checking machine's.
+:func:`~estimator.deployment.int8_cpu.cpu_mismatch` (called by
+:class:`~estimator.deployment.backends.OnnxBackend`) reads it to warn when a graph runs on a CPU
+whose VNNI differs from the checking machine's.
 """
 
 from __future__ import annotations
 
 import os
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from estimator.deployment.backends import OnnxBackend
 from estimator.deployment.int8_cpu import CpuFeatures, Int8Emulator, cpu_features
 from estimator.evaluation.metrics import rmse_force
 
 __all__ = ["DEFAULT_CHECK_FRAMES", "DEFAULT_MAX_RMSE_F_INCREASE", "Int8Check", "Int8CheckError", "check_int8",
-           "cpu_mismatch", "read_check_metadata", "write_check_metadata"]
+           "read_check_metadata", "write_check_metadata"]
 
 #: Held-out frames ``vfts-export --int8`` checks on unless told otherwise.
 DEFAULT_CHECK_FRAMES = 50
@@ -85,8 +86,6 @@ class Int8Check:
 
 
 def _network_outputs(path: Path, x: np.ndarray) -> np.ndarray:
-    from estimator.deployment.backends import OnnxBackend
-
     backend = OnnxBackend(path, torch_threads=None, warn_cpu=False)
     return np.concatenate([backend(x[i:i + 1]) for i in range(len(x))])
 
@@ -96,7 +95,7 @@ def check_int8(fp32_path: str | os.PathLike[str], int8_path: str | os.PathLike[s
     """Compare the plain fp32 and int8 network graphs (input ``image``) on held-out frames.
 
     Args:
-        fp32_path, int8_path: the graphs (:func:`~estimator.deployment.backends.export_onnx`, :func:`~estimator.deployment.quantize.quantize_onnx`).
+        fp32_path, int8_path: the graphs (:func:`~estimator.deployment.export.export_onnx`, :func:`~estimator.deployment.quantize.quantize_onnx`).
         inputs: (N, 3, crop, crop) float32, the frames preprocessed as the checkpoint says.
         wrenches: (N, 6) the frames' true wrenches (N, N·m).
         weights: the weights' precision of the int8 graph (recorded, see :data:`~estimator.deployment.quantize.WEIGHT_MODES`).
@@ -151,26 +150,3 @@ def read_check_metadata(path: str | os.PathLike[str]) -> dict[str, str]:
 
     model = onnx.load(str(path), load_external_data=False)
     return {p.key: p.value for p in model.metadata_props if p.key.startswith(("vfts_int8_", "int8_"))}
-
-
-def cpu_mismatch(meta: dict[str, str], path: str | os.PathLike[str], cpu: CpuFeatures | None = None,
-                 warn: bool = True) -> str | None:
-    """A one-line warning when the int8 graph at ``path`` (its metadata ``meta``) runs on a CPU
-    whose VNNI differs from the CPU it was checked on; None otherwise (an fp32 graph, an int8
-    graph exported without a check, or a CPU whose flags are unknown). With ``warn`` it is also
-    issued with :func:`warnings.warn`."""
-    if "int8_checked_vnni" not in meta:
-        return None
-    cpu = cpu or cpu_features()
-    if cpu.known and (meta["int8_checked_vnni"] == "1") != cpu.vnni:
-        checked = meta.get("int8_checked_cpu", "?")
-        figure = meta.get("int8_rmse_f_increase_other_emulated")
-        emulated = f" (its RMSE_F increase there was only emulated: {100 * float(figure):+.2f} %)" if figure else ""
-        message = (f"int8 graph {path} was checked on a CPU {'with' if meta['int8_checked_vnni'] == '1' else 'without'} "
-                   f"VNNI ({checked}) and runs on one {'with' if cpu.vnni else 'without'} ({cpu.model}){emulated}; "
-                   "export it again here with vfts-export --int8 to measure it on this CPU")
-    else:
-        return None
-    if warn:
-        warnings.warn(message, RuntimeWarning, stacklevel=3)
-    return message

@@ -37,12 +37,14 @@ from __future__ import annotations
 
 import os
 import platform
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["CpuFeatures", "EmulationResult", "Int8Emulator", "SaturationBound", "cpu_features", "saturation_bound"]
+__all__ = ["CpuFeatures", "EmulationResult", "Int8Emulator", "SaturationBound", "cpu_features", "cpu_mismatch",
+           "saturation_bound"]
 
 INT16_MAX = 32767
 INT16_MIN = -32768
@@ -123,6 +125,29 @@ def cpu_features(cpuinfo: str | os.PathLike[str] = "/proc/cpuinfo", machine: str
     return CpuFeatures(model=_cpu_model(lines), machine=machine, known=bool(flags), avx2="avx2" in flags,
                        avx512f="avx512f" in flags, avx512bw="avx512bw" in flags,
                        avx512_vnni="avx512_vnni" in flags, avx_vnni="avx_vnni" in flags, amx_int8="amx_int8" in flags)
+
+
+def cpu_mismatch(meta: dict[str, str], path: str | os.PathLike[str], cpu: CpuFeatures | None = None,
+                 warn: bool = True) -> str | None:
+    """A one-line warning when the int8 graph at ``path`` (its metadata ``meta``) runs on a CPU
+    whose VNNI differs from the CPU it was checked on; None otherwise (an fp32 graph, an int8
+    graph exported without a check, or a CPU whose flags are unknown). With ``warn`` it is also
+    issued with :func:`warnings.warn`."""
+    if "int8_checked_vnni" not in meta:
+        return None
+    cpu = cpu or cpu_features()
+    if cpu.known and (meta["int8_checked_vnni"] == "1") != cpu.vnni:
+        checked = meta.get("int8_checked_cpu", "?")
+        figure = meta.get("int8_rmse_f_increase_other_emulated")
+        emulated = f" (its RMSE_F increase there was only emulated: {100 * float(figure):+.2f} %)" if figure else ""
+        message = (f"int8 graph {path} was checked on a CPU {'with' if meta['int8_checked_vnni'] == '1' else 'without'} "
+                   f"VNNI ({checked}) and runs on one {'with' if cpu.vnni else 'without'} ({cpu.model}){emulated}; "
+                   "export it again here with vfts-export --int8 to measure it on this CPU")
+    else:
+        return None
+    if warn:
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+    return message
 
 
 # ----------------------------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 """Static int8 quantization of VFTS-Net for ONNX Runtime (``vfts-export --int8``).
 
-:func:`export_onnx_int8` writes what :func:`~estimator.deployment.backends.export_onnx` writes (the plain
+:func:`export_onnx_int8` writes what :func:`~estimator.deployment.export.export_onnx` writes (the plain
 graph, or with ``frame_size`` the graph that takes BGR uint8 camera frames), with the network
 quantized by ONNX Runtime's static quantization (:func:`quantize_onnx`):
 
@@ -258,7 +258,7 @@ def quantize_onnx(
     """Quantize an fp32 network graph (input: the preprocessed float tensor) to int8, QDQ format.
 
     Args:
-        fp32_path: the graph :func:`~estimator.deployment.backends.export_onnx` wrote without ``frame_size``.
+        fp32_path: the graph :func:`~estimator.deployment.export.export_onnx` wrote without ``frame_size``.
         out: where the int8 graph goes (its folder is created).
         inputs: calibration batches for the graph's input, (B, 3, crop, crop) float32 each (see
             :func:`calibration_inputs`); at least :data:`MIN_CALIBRATION_FRAMES` frames in all.
@@ -383,7 +383,7 @@ def export_onnx_int8(
 ) -> Path:
     """Export a checkpoint's VFTS-Net to an int8 ONNX graph, output ``wrench`` (B, 6) in N and N·m.
 
-    The same inputs as :func:`~estimator.deployment.backends.export_onnx`: ``image`` (1, 3, crop, crop) float32,
+    The same inputs as :func:`~estimator.deployment.export.export_onnx`: ``image`` (1, 3, crop, crop) float32,
     preprocessed, or with ``frame_size=(H, W)`` (px) ``frame`` (1, H, W, 3) BGR uint8 with the
     preprocessing inside (kept in float). :class:`~estimator.deployment.backends.OnnxBackend` and the live
     sensor run the file as they run the fp32 one.
@@ -395,7 +395,7 @@ def export_onnx_int8(
         calibration_frames: BGR uint8 camera frames (H, W, 3) from the training split (e.g.
             :func:`load_calibration_frames`), at least :data:`MIN_CALIBRATION_FRAMES`; they are
             preprocessed with the checkpoint's preprocessing (:func:`calibration_inputs`).
-        opset, dynamic_batch, frame_size: as :func:`~estimator.deployment.backends.export_onnx`.
+        opset, dynamic_batch, frame_size: as :func:`~estimator.deployment.export.export_onnx`.
         method, weights: as :func:`quantize_onnx`; with ``check``, ``"auto"`` moves from
             ``"7bit-first"`` to ``"7bit"`` when the first misses the limit.
         check: held-out BGR uint8 frames (never calibrated on) and their true wrenches (N, 6):
@@ -408,7 +408,7 @@ def export_onnx_int8(
         checking CPU's features and both RMSE_F increases (:func:`~estimator.deployment.int8_check.read_check_metadata`).
 
     Raises:
-        As :func:`~estimator.deployment.backends.export_onnx` (a missing or bad checkpoint, an output that
+        As :func:`~estimator.deployment.export.export_onnx` (a missing or bad checkpoint, an output that
         is a folder or cannot be made, an opset whose graph ONNX Runtime refuses: nothing is
         left at ``out`` then) and :func:`calibration_inputs`;
         :class:`~estimator.deployment.int8_check.Int8CheckError` (a ValueError, one line, nothing left at
@@ -416,7 +416,7 @@ def export_onnx_int8(
     """
     from robot_io.util.validation import check_output_file
 
-    from estimator.deployment.backends import check_onnx_model, check_opset, export_onnx, graph_refused
+    from estimator.deployment.export import check_onnx_model, check_opset, export_onnx, graph_refused
     from estimator.deployment.int8_check import Int8CheckError, check_int8, write_check_metadata
 
     opset = check_opset(opset)

@@ -1,10 +1,6 @@
 """Evaluate a checkpoint on a split, with the paper's baselines, table and figures.
 
-Run::
-
-    python -m estimator.evaluation.evaluate --checkpoint runs/vfts_tendon/best.pt \\
-        --data data/final_dataset_held_out_tasks [--split test] [--out eval/] \\
-        [--effort-checkpoint runs/effort_baseline/best.pt]
+``vfts-eval`` (:mod:`estimator.cli.evaluate`) runs it from the command line.
 
 What it computes (paper Table I, as the authors' evaluation code computes it):
 
@@ -37,8 +33,6 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
-from robot_io.util.cli import OneLineParser, usage_error
-from robot_io.util.validation import check_output_dir
 from robot_io.wrench import WRENCH_AXES
 
 from estimator.evaluation.metrics import constant_predictions, evaluate_arrays, mean_guesser, zero_guesser
@@ -51,7 +45,6 @@ __all__ = [
     "plot_hist2d",
     "plot_ft_vs_time",
     "draw_force_arrows",
-    "main",
     "HIST_BINS",
     "HIST_RANGE_F",
     "HIST_RANGE_T",
@@ -426,41 +419,3 @@ def _jsonable(x: Any) -> Any:
     if isinstance(x, (np.floating, np.integer)):
         return _jsonable(x.item())
     return x
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point ``vfts-eval``: prints the report (with the samples left out as
-    unreadable); a mistake is one line on stderr and status 2."""
-    ap = OneLineParser(prog="vfts-eval", description="Evaluate a VFTS-Net checkpoint (Table I, figures).")
-    ap.add_argument("--checkpoint", required=True, help="best.pt of a training run, or an authors' .pth")
-    ap.add_argument("--data", required=True, action="append", help="dataset root (repeatable)")
-    ap.add_argument("--split", default="test", help="split folder to evaluate on (default: test)")
-    ap.add_argument("--train-split", default="train", help="training split, for the Mean-Guesser of authors' files")
-    ap.add_argument("--out", default=None, help="output folder (default: <checkpoint folder>/eval_<split>)")
-    ap.add_argument("--effort-checkpoint", default=None, help="an Effort Baseline checkpoint to compare with")
-    ap.add_argument("--batch-size", type=int, default=16)
-    ap.add_argument("--workers", type=int, default=0)
-    ap.add_argument("--device", default="cpu", choices=["cpu", "cuda", "auto"])
-    ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    args = ap.parse_args(argv)
-    out = args.out if args.out is not None else str(Path(args.checkpoint).parent / f"eval_{args.split}")
-    try:
-        if Path(args.checkpoint).is_dir():
-            raise ValueError(f"checkpoint {args.checkpoint} is a folder, not a file (give its best.pt)")
-        if not Path(args.checkpoint).is_file():
-            raise FileNotFoundError(f"checkpoint not found: {args.checkpoint}")
-        check_output_dir(out, "--out")
-        evaluate_checkpoint(args.checkpoint, args.data, args.split, out, effort_checkpoint=args.effort_checkpoint,
-                            train_split=args.train_split, batch_size=args.batch_size, workers=args.workers,
-                            device=args.device, figures=not args.no_figures)
-    # a missing or bad file or folder (PermissionError included), NaN weights, no readable
-    # sample in the split, --device cuda without CUDA: one line, no traceback
-    except (OSError, ValueError, RuntimeError) as exc:
-        return usage_error("vfts-eval", exc)
-    print(Path(out, "report.md").read_text(encoding="utf-8"))
-    print(f"written to {out}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
