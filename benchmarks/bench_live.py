@@ -74,7 +74,8 @@ from estimator.deployment.backends import OnnxBackend, TorchBackend  # noqa: E40
 from estimator.deployment.export import export_onnx  # noqa: E402
 from estimator.model.checkpoint import library_version  # noqa: E402
 from estimator.deployment.filtering import WrenchKalmanFilter  # noqa: E402
-from estimator.deployment.int8_cpu import Int8Emulator, cpu_features  # noqa: E402
+from estimator.deployment.int8_cpu import cpu_features  # noqa: E402
+from estimator.deployment.int8_emulator import Int8Emulator  # noqa: E402
 from estimator.deployment.live import LiveConfig, VisualWrenchSensor  # noqa: E402
 from estimator.model.preprocess import preprocess, preprocess_array  # noqa: E402
 from robot_io import CameraFrame, WrenchEstimate  # noqa: E402
@@ -102,7 +103,7 @@ def cpu_flags(names: tuple[str, ...] = INT8_FLAGS) -> dict[str, bool]:
 def int8_agreement(fp32: OnnxBackend, int8_path: Path, inputs: list[np.ndarray]) -> dict[str, float]:
     """The int8 plain graph against fp32 on preprocessed frames: the largest RMS of int8 - fp32
     over the six components as a fraction of that component's fp32 standard deviation, with
-    ONNX Runtime here and emulated on the other kind of x86 CPU (:mod:`estimator.deployment.int8_cpu`)."""
+    ONNX Runtime here and emulated on the other kind of x86 CPU (:mod:`estimator.deployment.int8_emulator`)."""
     x = np.concatenate(inputs)
     a = np.concatenate([fp32(v) for v in inputs])
     here = np.concatenate([OnnxBackend(int8_path, threads=1, torch_threads=None)(v) for v in inputs])
@@ -273,7 +274,7 @@ def _model(args: argparse.Namespace, tmp: Path) -> tuple[VFTSNet, CheckpointMeta
 def _calibration(args: argparse.Namespace) -> tuple[list[np.ndarray], str]:
     """Calibration frames and where they came from: the data root's train split, else rendered frames."""
     if args.data is not None:
-        from estimator.deployment.quantize import load_calibration_frames
+        from estimator.deployment.calibration import load_calibration_frames
 
         frames = load_calibration_frames(args.data, "train", args.calibration_frames, seed=0)
         return frames, f"{len(frames)} frames of {args.data / 'train'}"

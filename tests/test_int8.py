@@ -29,12 +29,13 @@ from estimator.model.checkpoint import library_version
 from estimator.data.layout import write_sample
 from estimator.data.index import scan_dataset, wrench_array
 from estimator.deployment.int8_check import read_check_metadata, write_check_metadata
-from estimator.deployment.int8_cpu import MIN_SATURATING_PAIR, Int8Emulator, cpu_features, cpu_mismatch
+from estimator.deployment.int8_cpu import cpu_features, cpu_mismatch
+from estimator.deployment.int8_emulator import MIN_SATURATING_PAIR, Int8Emulator
 from estimator.deployment.live import LiveConfig, VisualWrenchSensor
 from estimator.evaluation.metrics import rmse_force, rmse_torque
 from estimator.model.preprocess import preprocess_array
-from estimator.deployment.quantize import (MIN_CALIBRATION_FRAMES, export_onnx_int8, load_calibration_frames, quantize_onnx,
-                                select_calibration_samples)
+from estimator.deployment.calibration import MIN_CALIBRATION_FRAMES, load_calibration_frames, select_calibration_samples
+from estimator.deployment.quantize import export_onnx_int8, quantize_onnx
 from robot_io import CameraFrame
 
 ort = pytest.importorskip("onnxruntime", reason="onnxruntime is the optional extra 'onnx'")

@@ -18,11 +18,12 @@ from pathlib import Path
 from robot_io.util.cli import OneLineParser, usage_error
 from robot_io.util.validation import check_not_an_input, check_output_file, check_seed
 
+from estimator.deployment.calibration import (DEFAULT_CALIBRATION_FRAMES, load_samples, select_calibration_samples,
+                                              select_check_samples)
 from estimator.deployment.export import DEFAULT_OPSET, check_opset, export_onnx, looks_like_onnx
 from estimator.deployment.int8_check import DEFAULT_CHECK_FRAMES, DEFAULT_MAX_RMSE_F_INCREASE, read_check_metadata
 from estimator.deployment.int8_cpu import cpu_features
-from estimator.deployment.quantize import (CALIBRATION_METHODS, DEFAULT_CALIBRATION_FRAMES, WEIGHT_MODES, export_onnx_int8,
-                                           load_samples, select_calibration_samples, select_check_samples)
+from estimator.deployment.quantize import CALIBRATION_METHODS, WEIGHT_MODES, export_onnx_int8
 from estimator.model.checkpoint import load_checkpoint
 
 

@@ -2,7 +2,7 @@
 
 :func:`check_int8` runs the fp32 and the int8 network graphs on held-out frames (never
 calibrated on) and compares their RMSE_F against the true wrenches: once with ONNX Runtime on
-this machine, and once emulated (:class:`~estimator.deployment.int8_cpu.Int8Emulator`) for the other kind of
+this machine, and once emulated (:class:`~estimator.deployment.int8_emulator.Int8Emulator`) for the other kind of
 x86 CPU, so that an export made on a workstation with VNNI is also checked for a robot
 computer without it (the Stretch RE1's i5-8259U has AVX2 and no VNNI) and the other way round.
 The export is refused when either RMSE_F increase exceeds the limit (2 % by default, the goal of
@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from estimator.deployment.backends import OnnxBackend
-from estimator.deployment.int8_cpu import CpuFeatures, Int8Emulator, cpu_features
+from estimator.deployment.int8_cpu import CpuFeatures, cpu_features
+from estimator.deployment.int8_emulator import Int8Emulator
 from estimator.evaluation.metrics import rmse_force
 
 __all__ = ["DEFAULT_CHECK_FRAMES", "DEFAULT_MAX_RMSE_F_INCREASE", "Int8Check", "Int8CheckError", "check_int8",

@@ -27,14 +27,13 @@ quantized by ONNX Runtime's static quantization (:func:`quantize_onnx`):
   scale) stay in float: the network is quantized alone and the preprocessing is put in front
   of it afterwards, so it computes exactly what the fp32 frames graph computes.
 
-Calibration frames are BGR uint8 camera frames (the training split of a dataset in the
-authors' layout, :func:`load_calibration_frames`, chosen with a seed across all sessions); they
-are preprocessed with the checkpoint's own preprocessing (:func:`calibration_inputs`), which
-is what the network part of either graph receives.
+Calibration frames are BGR uint8 camera frames from the training split of a dataset in the
+authors' layout, preprocessed with the checkpoint's own preprocessing, which is what the network
+part of either graph receives (:mod:`estimator.deployment.calibration` draws and prepares them).
 
 Weights: 8 or 7 bits (``weights``, :data:`WEIGHT_MODES`). On x86 CPUs without VNNI (AVX2, and
 AVX-512 without VNNI) ONNX Runtime's U8S8 kernels add pairs of byte products in 16-bit integers
-with saturation (:mod:`estimator.deployment.int8_cpu` says where in ONNX Runtime, and emulates it); with
+with saturation (:mod:`estimator.deployment.int8_emulator` says where in ONNX Runtime, and emulates it); with
 VNNI or AMX they do not. 7-bit weights (``reduce_range``, |w| <= 64) can never saturate
 (255 * 64 * 2 < 32767) and cost one bit of weight resolution. Where it matters is the first
 convolution: its inputs are camera pixels, which reach 255 together in bright areas, while the
@@ -61,35 +60,20 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-import cv2
 import numpy as np
 import torch
 
+from robot_io.util.validation import check_output_file
+
+from estimator.deployment.calibration import MIN_CALIBRATION_FRAMES, calibration_inputs
+from estimator.deployment.export import check_onnx_model, check_opset, export_onnx, graph_refused
+from estimator.deployment.int8_check import DEFAULT_MAX_RMSE_F_INCREASE, Int8CheckError, check_int8, write_check_metadata
+from estimator.deployment.onnx_preprocess import crop_first_window, prepend_preprocessing
 from estimator.model.checkpoint import load_checkpoint
-from estimator.deployment.int8_check import DEFAULT_MAX_RMSE_F_INCREASE
-from estimator.data.index import scan_dataset
-from estimator.data.pairing import Sample
 from estimator.model.preprocess import PreprocessConfig, preprocess_array, preprocess_tensor
 
-__all__ = [
-    "CALIBRATION_METHODS",
-    "DEFAULT_CALIBRATION_FRAMES",
-    "FLOAT_OPS",
-    "WEIGHT_MODES",
-    "MIN_CALIBRATION_FRAMES",
-    "calibration_inputs",
-    "export_onnx_int8",
-    "load_calibration_frames",
-    "quantize_onnx",
-    "load_samples",
-    "select_calibration_samples",
-    "select_check_samples",
-]
+__all__ = ["CALIBRATION_METHODS", "FLOAT_OPS", "WEIGHT_MODES", "check_weights", "export_onnx_int8", "quantize_onnx"]
 
-#: Frames ``vfts-export --int8`` calibrates on unless told otherwise.
-DEFAULT_CALIBRATION_FRAMES = 200
-#: Fewer frames than this give activation ranges that depend on which frames were drawn.
-MIN_CALIBRATION_FRAMES = 8
 #: Calibration methods by their CLI names. MinMax is the default: it keeps only each activation's
 #: running min and max (little memory, fast), and on a small trained VFTS-Net neither
 #: Percentile nor Entropy was closer to fp32. Those two keep every calibration frame's
@@ -97,115 +81,6 @@ MIN_CALIBRATION_FRAMES = 8
 CALIBRATION_METHODS: tuple[str, ...] = ("minmax", "percentile", "entropy")
 #: Weight precisions by their CLI names (see the module docstring).
 WEIGHT_MODES: tuple[str, ...] = ("auto", "7bit-first", "7bit", "8bit")
-
-
-# ----------------------------------------------------------------------------------------------
-# Calibration data
-
-
-def select_calibration_samples(
-    root: str | os.PathLike[str], split: str = "train", n: int = DEFAULT_CALIBRATION_FRAMES, seed: int = 0
-) -> list[Sample]:
-    """``n`` samples of ``<root>/<split>/`` drawn without replacement with
-    ``numpy.random.default_rng(seed)`` from all its sessions, in dataset order.
-
-    The draw depends only on the paired samples the reader finds (:func:`~estimator.data.index.scan_dataset`)
-    and on ``seed``, so the same folder gives the same frames on every machine.
-
-    Raises:
-        FileNotFoundError: the calibration folder or its split folder does not exist.
-        ValueError: ``n`` below :data:`MIN_CALIBRATION_FRAMES`, no frames in the split, or fewer
-            frames than ``n`` (each message names the folder and the numbers).
-    """
-    n = int(n)
-    if n < MIN_CALIBRATION_FRAMES:
-        raise ValueError(f"too few calibration frames asked for: {n} (at least {MIN_CALIBRATION_FRAMES})")
-    root = Path(root)
-    if not root.is_dir():
-        raise FileNotFoundError(f"calibration folder {root} does not exist")
-    split_dir = root / split
-    if not split_dir.is_dir():
-        raise FileNotFoundError(f"calibration folder {root} has no {split!r} split folder ({split_dir} does not exist)")
-    try:
-        samples = scan_dataset(root, split).samples
-    except ValueError as exc:  # the reader found no paired sample
-        raise ValueError(f"calibration folder {root} has no frames in its {split!r} split: {exc}") from exc
-    if len(samples) < n:
-        raise ValueError(f"too few calibration frames: {split_dir} has {len(samples)} frames, fewer than the {n} "
-                         "asked for (lower --calibration-frames or record more)")
-    pick = np.sort(np.random.default_rng(int(seed)).choice(len(samples), size=n, replace=False))
-    return [samples[int(i)] for i in pick]
-
-
-def load_calibration_frames(
-    root: str | os.PathLike[str], split: str = "train", n: int = DEFAULT_CALIBRATION_FRAMES, seed: int = 0
-) -> list[np.ndarray]:
-    """The BGR uint8 (H, W, 3) camera frames of :func:`select_calibration_samples`.
-
-    Raises as :func:`select_calibration_samples`, and ValueError naming an unreadable image.
-    """
-    frames = []
-    for s in select_calibration_samples(root, split, n, seed):
-        image = cv2.imread(str(s.image_path), cv2.IMREAD_COLOR)
-        if image is None:
-            raise ValueError(f"calibration image {s.image_path} is unreadable")
-        frames.append(image)
-    return frames
-
-
-def select_check_samples(
-    root: str | os.PathLike[str], split: str, n: int, seed: int = 0, exclude: Sequence[Sample] = ()
-) -> list[Sample]:
-    """Up to ``n`` samples of ``<root>/<split>/`` that are not in ``exclude`` (the calibration
-    frames), drawn without replacement with ``numpy.random.default_rng(seed)``, in dataset order:
-    the held-out frames the int8 export is checked on (:func:`export_onnx_int8`).
-
-    Raises:
-        FileNotFoundError, ValueError: as :func:`select_calibration_samples`; ValueError when
-            fewer than :data:`MIN_CALIBRATION_FRAMES` frames are left outside ``exclude``.
-    """
-    root = Path(root)
-    if not (root / split).is_dir():
-        raise FileNotFoundError(f"check folder {root} has no {split!r} split folder ({root / split} does not exist)")
-    used = {(s.session, s.t_image) for s in exclude}
-    left = [s for s in scan_dataset(root, split).samples if (s.session, s.t_image) not in used]
-    if len(left) < MIN_CALIBRATION_FRAMES:
-        raise ValueError(f"too few check frames: {root / split} has {len(left)} frames that were not calibrated on "
-                         f"(at least {MIN_CALIBRATION_FRAMES}; lower --calibration-frames or give --check-split)")
-    n = min(int(n), len(left))
-    pick = np.sort(np.random.default_rng(int(seed)).choice(len(left), size=n, replace=False))
-    return [left[int(i)] for i in pick]
-
-
-def load_samples(samples: Sequence[Sample]) -> tuple[list[np.ndarray], np.ndarray]:
-    """The BGR uint8 frames of ``samples`` and their wrenches (N, 6), N and N·m.
-
-    Raises:
-        ValueError: an unreadable image (named).
-    """
-    from estimator.data.index import wrench_array
-
-    frames = []
-    for s in samples:
-        image = cv2.imread(str(s.image_path), cv2.IMREAD_COLOR)
-        if image is None:
-            raise ValueError(f"image {s.image_path} is unreadable")
-        frames.append(image)
-    return frames, wrench_array(list(samples))
-
-
-def calibration_inputs(frames: Sequence[np.ndarray] | np.ndarray, cfg: PreprocessConfig) -> list[np.ndarray]:
-    """Camera frames (BGR uint8, (H, W, 3) each) -> the network inputs the int8 graph is
-    calibrated on: one (1, 3, crop, crop) float32 array per frame, preprocessed with ``cfg``
-    (:func:`~estimator.model.preprocess.preprocess_array`, what the live sensor feeds the plain graph;
-    the frames graph's preprocessing nodes compute the same to 1e-4 of the [0, 1] range).
-
-    Raises:
-        ValueError: fewer than :data:`MIN_CALIBRATION_FRAMES` frames, or a frame that is not a BGR uint8 image.
-    """
-    if len(frames) < MIN_CALIBRATION_FRAMES:
-        raise ValueError(f"too few calibration frames: {len(frames)} (at least {MIN_CALIBRATION_FRAMES})")
-    return [preprocess_array(np.asarray(f), cfg) for f in frames]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -261,7 +136,8 @@ def quantize_onnx(
         fp32_path: the graph :func:`~estimator.deployment.export.export_onnx` wrote without ``frame_size``.
         out: where the int8 graph goes (its folder is created).
         inputs: calibration batches for the graph's input, (B, 3, crop, crop) float32 each (see
-            :func:`calibration_inputs`); at least :data:`MIN_CALIBRATION_FRAMES` frames in all.
+            :func:`~estimator.deployment.calibration.calibration_inputs`); at least
+            :data:`~estimator.deployment.calibration.MIN_CALIBRATION_FRAMES` frames in all.
         method: ``"minmax"`` (each activation's range over the frames), ``"percentile"``
             (99.999th percentile of the absolute values) or ``"entropy"``; see :data:`CALIBRATION_METHODS`.
         weights: ``"7bit-first"`` (``"auto"`` here: the first convolution's weights in 7 bits, the
@@ -354,8 +230,6 @@ def _with_preprocessing(int8_path: Path, cfg: PreprocessConfig, h: int, w: int, 
     import onnx
     from onnx import compose
 
-    from estimator.deployment.onnx_preprocess import crop_first_window, prepend_preprocessing
-
     net = onnx.load(str(int8_path))
     if crop_first_window(h, w, cfg) is not None:
         model = prepend_preprocessing(net, cfg, h, w)
@@ -393,8 +267,9 @@ def export_onnx_int8(
         out: the int8 ``.onnx`` file to write (its folder is created); it is loaded with ONNX
             Runtime before it replaces anything there.
         calibration_frames: BGR uint8 camera frames (H, W, 3) from the training split (e.g.
-            :func:`load_calibration_frames`), at least :data:`MIN_CALIBRATION_FRAMES`; they are
-            preprocessed with the checkpoint's preprocessing (:func:`calibration_inputs`).
+            :func:`~estimator.deployment.calibration.load_calibration_frames`), at least
+            :data:`~estimator.deployment.calibration.MIN_CALIBRATION_FRAMES`; they are preprocessed with the
+            checkpoint's preprocessing (:func:`~estimator.deployment.calibration.calibration_inputs`).
         opset, dynamic_batch, frame_size: as :func:`~estimator.deployment.export.export_onnx`.
         method, weights: as :func:`quantize_onnx`; with ``check``, ``"auto"`` moves from
             ``"7bit-first"`` to ``"7bit"`` when the first misses the limit.
@@ -410,15 +285,10 @@ def export_onnx_int8(
     Raises:
         As :func:`~estimator.deployment.export.export_onnx` (a missing or bad checkpoint, an output that
         is a folder or cannot be made, an opset whose graph ONNX Runtime refuses: nothing is
-        left at ``out`` then) and :func:`calibration_inputs`;
+        left at ``out`` then) and :func:`~estimator.deployment.calibration.calibration_inputs`;
         :class:`~estimator.deployment.int8_check.Int8CheckError` (a ValueError, one line, nothing left at
         ``out``) when the check misses the limit.
     """
-    from robot_io.util.validation import check_output_file
-
-    from estimator.deployment.export import check_onnx_model, check_opset, export_onnx, graph_refused
-    from estimator.deployment.int8_check import Int8CheckError, check_int8, write_check_metadata
-
     opset = check_opset(opset)
     check_weights(weights)
     if frame_size is not None and (len(frame_size) != 2 or min(int(v) for v in frame_size) < 1):
