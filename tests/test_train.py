@@ -19,7 +19,8 @@ import torch
 from estimator.model.checkpoint import load_checkpoint, load_optimizer_state
 from estimator.training.config import TrainConfig, config_from_dict
 from estimator.data.layout import write_sample
-from estimator.evaluation.evaluate import draw_force_arrows, evaluate_checkpoint
+from estimator.evaluation.evaluate import evaluate_checkpoint
+from estimator.evaluation.figures import draw_force_arrows
 from estimator.cli.train import main as train_main
 from estimator.training.log import METRICS_COLUMNS
 from estimator.training.trainer import train

@@ -1,2 +1,2 @@
 """Evaluating a checkpoint on a split (:mod:`.evaluate`) with the paper's error figures
-(:mod:`.metrics`)."""
+(:mod:`.metrics`), its written report (:mod:`.report`) and its figures (:mod:`.figures`)."""

@@ -11,18 +11,15 @@ What it computes (paper Table I, as the authors' evaluation code computes it):
   when ``--effort-checkpoint`` is given (it needs robot states in the split);
 - ``report.md`` (a table like Table I), ``report.csv`` (method, gripper, RMSE_F, RMSE_T and the
   six per-axis RMSEs), ``metrics.json`` (everything), ``predictions.npz`` (pred, true, times);
-- figures (PNG, matplotlib with the Agg backend, imported only here): per-axis 2-D histograms of
-  ground truth against estimate with a logarithmic colour scale (75 bins, ±10 N and ±2.5 N·m as
-  the authors), F/T against time for one session, and estimate/ground-truth force arrows drawn
-  on a few frames (image-right = -Fy, image-down = +Fx, the authors' convention).
-
-The figures show the sensor-frame values as they are; the authors' paper figures negated Fx,
-Fy, Tx and Ty for display (a 180° rotation about z), which is not done here.
+  the report is :mod:`estimator.evaluation.report`'s;
+- figures (PNG, :mod:`estimator.evaluation.figures`): per-axis 2-D histograms of ground truth
+  against estimate with a logarithmic colour scale (75 bins, ±10 N and ±2.5 N·m as the
+  authors), F/T against time for one session, and estimate/ground-truth force arrows drawn on a
+  few frames (image-right = -Fy, image-down = +Fx, the authors' convention).
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
@@ -33,28 +30,11 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
-from robot_io.wrench import WRENCH_AXES
-
+from estimator.evaluation.figures import draw_force_arrows, plot_ft_vs_time, plot_hist2d
 from estimator.evaluation.metrics import constant_predictions, evaluate_arrays, mean_guesser, zero_guesser
+from estimator.evaluation.report import GRIPPER_LABEL, far_from_camera, report_row, write_report
 
-__all__ = [
-    "EvalResult",
-    "evaluate_checkpoint",
-    "predict_samples",
-    "write_report",
-    "plot_hist2d",
-    "plot_ft_vs_time",
-    "draw_force_arrows",
-    "HIST_BINS",
-    "HIST_RANGE_F",
-    "HIST_RANGE_T",
-]
-
-#: The authors' 2-D histogram settings: 75 bins over ±10 N (forces) and ±2.5 N·m (torques).
-HIST_BINS = 75
-HIST_RANGE_F = 10.0
-HIST_RANGE_T = 2.5
-GRIPPER_LABEL = {"tendon": "Tendon-Act.", "pneumatic": "Pneumatic"}
+__all__ = ["EvalResult", "evaluate_checkpoint", "predict_samples"]
 
 
 @dataclass
@@ -72,7 +52,7 @@ class EvalResult:
         left_out_reasons: for each of ``left_out``, the file that could not be used (the image,
             or its F/T or robot-state file) and why (e.g. an F/T file of the wrong shape or with NaN).
         odd_frames: ``"path: HxW"`` of each evaluated image far from the camera's frame size
-            (:data:`CAMERA_FRAME_HW`: a side under half or over twice it); the report counts and
+            (:data:`~estimator.evaluation.report.CAMERA_FRAME_HW`: a side under half or over twice it); the report counts and
             lists them.
     """
 
@@ -85,20 +65,6 @@ class EvalResult:
     left_out: list[str] = field(default_factory=list)
     left_out_reasons: dict[str, str] = field(default_factory=dict)
     odd_frames: list[str] = field(default_factory=list)
-
-
-#: The gripper camera's frame size (H, W; px): the frames the network is trained and run on.
-CAMERA_FRAME_HW = (480, 640)
-#: A frame whose height or width is more than this factor from :data:`CAMERA_FRAME_HW`
-#: is far from the camera's size (the report notes it: a thumbnail, a stitched or a foreign image).
-FRAME_SIZE_FACTOR = 2.0
-
-
-def far_from_camera(height: int, width: int) -> bool:
-    """Whether a ``height`` x ``width`` (px) frame is far from the camera's
-    (:data:`CAMERA_FRAME_HW`, by more than :data:`FRAME_SIZE_FACTOR` on a side)."""
-    return any(not (ref / FRAME_SIZE_FACTOR <= v <= ref * FRAME_SIZE_FACTOR)
-               for v, ref in zip((height, width), CAMERA_FRAME_HW))
 
 
 def _device(name: str) -> torch.device:
@@ -158,141 +124,6 @@ def _why_left_out(sample: Any, skipped: Sequence[str]) -> str:
     return "unreadable"
 
 
-#: The report's error columns: the paper's form (RMS over axes), then the Euclidean form.
-RMSE_KEYS = ("rmse_f_axes", "rmse_t_axes", "rmse_f", "rmse_t")
-
-
-def _row(method: str, gripper: str, m: dict[str, Any]) -> dict[str, Any]:
-    row: dict[str, Any] = {"method": method, "gripper": GRIPPER_LABEL.get(gripper, gripper),
-                           "rmse_f_axes": m["rmse_f_axes"], "rmse_t_axes": m["rmse_t_axes"],
-                           "rmse_f": m["rmse_f"], "rmse_t": m["rmse_t"]}
-    for ax in WRENCH_AXES:
-        row[f"rmse_{ax}"] = m["rmse_axis"][ax]
-    row["n"] = m["n"]
-    return row
-
-
-def write_report(rows: Sequence[dict[str, Any]], out_dir: str | os.PathLike[str], title: str = "",
-                 left_out: Sequence[str] = (), odd_frames: Sequence[str] = ()) -> list[Path]:
-    """``report.md`` (Table I style: method, gripper, RMSE_F and RMSE_T as the paper's table
-    computed them (RMS over samples and axes), the same in the Euclidean form, then per axis)
-    and ``report.csv`` (the same columns: ``rmse_f_axes``, ``rmse_t_axes``, ``rmse_f``,
-    ``rmse_t`` (Euclidean), ``rmse_<axis>``, ``n``). ``left_out`` (samples left out, with
-    their reasons) and ``odd_frames`` (evaluated frames far from the camera's size) are listed."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    cols = ["method", "gripper"] + list(RMSE_KEYS) + [f"rmse_{a}" for a in WRENCH_AXES] + ["n"]
-    with open(out / "report.csv", "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in cols})
-    head = ["Method", "Gripper", "RMSE_F (N)", "RMSE_T (N·m)", "RMSE_F Euclidean (N)", "RMSE_T Euclidean (N·m)"] + [
-        f"{a} RMSE ({'N' if a.startswith('F') else 'N·m'})" for a in WRENCH_AXES] + ["N"]
-    lines = [f"# {title}" if title else "# Force and torque error", "",
-             "| " + " | ".join(head) + " |", "|" + "|".join(["---"] * 2 + ["---:"] * (len(head) - 2)) + "|"]
-    for r in rows:
-        vals = [str(r["method"]), str(r["gripper"])] + [f"{r[k]:.3f}" for k in RMSE_KEYS]
-        vals += [f"{r[f'rmse_{a}']:.3f}" for a in WRENCH_AXES] + [str(r["n"])]
-        lines.append("| " + " | ".join(vals) + " |")
-    lines += ["", "RMSE_F = sqrt(mean of (F_hat - F)^2 over the samples and Fx, Fy, Fz), as the paper's Table I computed "
-              "it; RMSE_T likewise. The Euclidean form, sqrt(mean ||F_hat - F||^2), is sqrt(3) times larger.",
-              "Mean-Guesser: the mean of the training targets; Zero-Guesser: always 0.", ""]
-    if left_out:
-        lines += [f"Left out as unreadable ({len(left_out)} sample(s); not replaced by a neighbour):", ""]
-        lines += [f"- {p}" for p in left_out[:50]] + ([f"- and {len(left_out) - 50} more"] if len(left_out) > 50 else [])
-        lines.append("")
-    if odd_frames:
-        hw = "x".join(map(str, CAMERA_FRAME_HW))
-        lines += [f"Evaluated, but far from the camera's {hw} (H x W) frame size ({len(odd_frames)} sample(s)):", ""]
-        lines += [f"- {p}" for p in odd_frames[:50]] + ([f"- and {len(odd_frames) - 50} more"] if len(odd_frames) > 50 else [])
-        lines.append("")
-    (out / "report.md").write_text("\n".join(lines), encoding="utf-8")
-    return [out / "report.md", out / "report.csv"]
-
-
-def _mpl():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import LogNorm
-
-    return plt, LogNorm
-
-
-def _save_figure(plt, fig, path: str | os.PathLike[str], title: str, dpi: int) -> Path:
-    """Title ``fig``, write it to ``path`` as PNG (making the folder), close it; return the path."""
-    if title:
-        fig.suptitle(title)
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, dpi=dpi)
-    plt.close(fig)
-    return p
-
-
-def plot_hist2d(pred: np.ndarray, true: np.ndarray, path: str | os.PathLike[str], title: str = "",
-                bins: int = HIST_BINS, range_f: float = HIST_RANGE_F, range_t: float = HIST_RANGE_T) -> Path:
-    """Per-axis 2-D histograms of ground truth (x) against estimate (y), log colour scale, to a PNG."""
-    plt, LogNorm = _mpl()
-    fig, axes = plt.subplots(2, 3, figsize=(12, 7.5), constrained_layout=True)
-    for i, ax in enumerate(axes.flat):
-        r = range_f if i < 3 else range_t
-        unit = "N" if i < 3 else "N·m"
-        h, _, _ = np.histogram2d(true[:, i], pred[:, i], bins=bins, range=[[-r, r], [-r, r]])
-        vmax = max(h.max(), 2.0)
-        # cmin=1 (empty bins blank); the authors used cmin=2 on their 65k-sample test set.
-        img = ax.hist2d(true[:, i], pred[:, i], bins=bins, range=[[-r, r], [-r, r]],
-                        norm=LogNorm(vmin=1, vmax=vmax), cmin=1, cmap="viridis")
-        ax.plot([-r, r], [-r, r], color="0.5", lw=0.8, ls="--")
-        ax.set_xlim(-r, r)
-        ax.set_ylim(-r, r)
-        ax.set_aspect("equal")
-        ax.set_xlabel(f"ground truth {WRENCH_AXES[i]} ({unit})")
-        ax.set_ylabel(f"estimate {WRENCH_AXES[i]} ({unit})")
-        fig.colorbar(img[3], ax=ax, shrink=0.8, label="samples")
-    return _save_figure(plt, fig, path, title, dpi=100)
-
-
-def plot_ft_vs_time(t: np.ndarray, pred: np.ndarray, true: np.ndarray, path: str | os.PathLike[str],
-                    title: str = "") -> Path:
-    """The six components of ground truth and estimate against time (s from the first frame), to a PNG."""
-    plt, _ = _mpl()
-    t = np.asarray(t, dtype=np.float64)
-    t = t - t[0]
-    fig, axes = plt.subplots(6, 1, figsize=(10, 11), sharex=True, constrained_layout=True)
-    for i, ax in enumerate(axes):
-        ax.plot(t, true[:, i], color="k", lw=1.2, label="F/T sensor")
-        ax.plot(t, pred[:, i], color="tab:red", lw=1.0, label="estimate")
-        ax.set_ylabel(f"{WRENCH_AXES[i]} ({'N' if i < 3 else 'N·m'})")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("time (s)")
-    return _save_figure(plt, fig, path, title, dpi=90)
-
-
-def draw_force_arrows(image_bgr: np.ndarray, pred: np.ndarray, true: np.ndarray, scale: float = 20.0,
-                      origin: tuple[int, int] | None = None) -> np.ndarray:
-    """A copy of ``image_bgr`` with the in-image force arrows of the estimate (red) and the ground truth (green).
-
-    The authors' convention: image-right = -Fy, image-down = +Fx, so the arrow of ``F`` goes from
-    ``origin`` (default: the image centre) by ``(-Fy, +Fx) * scale`` pixels. Fz (along the
-    camera axis) is written as text.
-    """
-    import cv2
-
-    img = np.ascontiguousarray(image_bgr).copy()
-    h, w = img.shape[:2]
-    ox, oy = origin if origin is not None else (w // 2, h // 2)
-    for f, color, label, row in ((true, (0, 200, 0), "GT", 0), (pred, (0, 0, 255), "est", 1)):
-        tip = (int(round(ox - scale * float(f[1]))), int(round(oy + scale * float(f[0]))))
-        cv2.arrowedLine(img, (ox, oy), tip, color, 3, cv2.LINE_AA, tipLength=0.2)
-        text = f"{label}: Fx {f[0]:+.1f} Fy {f[1]:+.1f} Fz {f[2]:+.1f} N"
-        cv2.putText(img, text, (10, 25 + 25 * row), cv2.FONT_HERSHEY_SIMPLEX, 0.6, color, 2, cv2.LINE_AA)
-    return img
-
-
 def evaluate_checkpoint(
     checkpoint: str | os.PathLike[str],
     data: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
@@ -348,7 +179,7 @@ def evaluate_checkpoint(
     for name, g in (("Zero-Guesser", zero_guesser()), ("Mean-Guesser", guess)):
         m = evaluate_arrays(constant_predictions(g, len(true)), true)
         metrics[name] = m
-        rows.append(_row(name, gripper, m))
+        rows.append(report_row(name, gripper, m))
     if effort_checkpoint is not None:
         from estimator.model.effort_baseline import load_effort_checkpoint
 
@@ -360,10 +191,10 @@ def evaluate_checkpoint(
                                     workers=workers, device=device)
         m = evaluate_arrays(ep, et)
         metrics["Effort Baseline"] = m
-        rows.append(_row("Effort Baseline", gripper, m))
+        rows.append(report_row("Effort Baseline", gripper, m))
     m = evaluate_arrays(pred, true)
     metrics["VFTS-Net"] = m
-    rows.append(_row("VFTS-Net", gripper, m))
+    rows.append(report_row("VFTS-Net", gripper, m))
     kept = {s.image_path for s in used}
     left_out = [str(s.image_path) for s in samples if s.image_path not in kept]
     reasons = {str(s.image_path): _why_left_out(s, notes["skipped"]) for s in samples if s.image_path not in kept}
