@@ -13,13 +13,13 @@ import torch
 
 from estimator.model.checkpoint import CheckpointMeta, library_version, load_checkpoint, save_checkpoint
 from estimator.deployment.filtering import KalmanConfig, WrenchKalmanFilter
+from estimator.model.image_check_config import ImageCheckConfig
 from estimator.model.image_check import (
     IMAGE_COVERED,
     IMAGE_DARK,
     IMAGE_OVEREXPOSED,
     IMAGE_UNFAMILIAR,
     REASONS,
-    ImageCheckConfig,
     ImageChecker,
     ImageStats,
     default_check,

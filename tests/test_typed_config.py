@@ -19,7 +19,7 @@ from controllers.safety import SafetyConfig
 from controllers.wiping import LIMB_SETTINGS, WipingConfig
 from estimator.training.config import JitterConfig, TrainConfig
 from estimator.deployment.filtering import KalmanConfig
-from estimator.model.image_check import ImageCheckConfig
+from estimator.model.image_check_config import ImageCheckConfig
 from estimator.deployment.live import LiveConfig
 from estimator.model.preprocess import PreprocessConfig
 from estimator.synthetic.generate import SynthConfig
