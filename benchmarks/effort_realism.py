@@ -32,7 +32,8 @@ from benchmarks._common import cpu_model  # noqa: E402
 from estimator.data.index import effort_array, scan_dataset, wrench_array  # noqa: E402
 from estimator.model.effort_baseline import EffortMLP  # noqa: E402
 from estimator.evaluation.metrics import rmse_force, rmse_torque  # noqa: E402
-from estimator.synthetic.generate import SynthConfig, generate_dataset  # noqa: E402
+from estimator.synthetic.config import SynthConfig  # noqa: E402
+from estimator.synthetic.generate import generate_dataset  # noqa: E402
 from robot_io.sim.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY  # noqa: E402
 
 #: The paper's Table I, tendon gripper: Effort Baseline over Mean-Guesser (1.936/2.405, 0.246/0.389).

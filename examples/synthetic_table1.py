@@ -31,7 +31,9 @@ import torch
 from estimator.training.config import load_config
 from estimator.evaluation.evaluate import evaluate_checkpoint
 from estimator.evaluation.metrics import rmse_force, rmse_force_axes, rmse_torque, rmse_torque_axes
-from estimator.synthetic.generate import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
+from estimator.synthetic.config import SynthConfig
+from estimator.synthetic.generate import generate_dataset, record_session, session_jobs
+from estimator.synthetic.report import SplitReport
 from estimator.training.trainer import train
 from robot_io.sim.camera import ALL_ENVIRONMENTS
 from robot_io.util.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script

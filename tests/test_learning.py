@@ -28,7 +28,8 @@ import torch
 from estimator.training.config import config_from_dict
 from estimator.data.index import scan_dataset, wrench_array
 from estimator.evaluation.evaluate import evaluate_checkpoint
-from estimator.synthetic.generate import SynthConfig, generate_dataset
+from estimator.synthetic.config import SynthConfig
+from estimator.synthetic.generate import generate_dataset
 from estimator.training.trainer import train
 
 #: The paper's crop region at 64 px (the 224 px crop of a 275 px short side, scaled).

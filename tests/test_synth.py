@@ -11,7 +11,8 @@ import pytest
 from estimator.data.layout import read_robot_state
 from estimator.data.index import scan_dataset
 from estimator.data.splits import split_by_folder
-from estimator.synthetic.generate import SynthConfig, generate_dataset
+from estimator.synthetic.config import SynthConfig
+from estimator.synthetic.generate import generate_dataset
 from estimator.cli.synth import main
 from robot_io.sim.camera import ENVIRONMENTS
 
@@ -137,13 +138,14 @@ def test_the_cli_answers_a_mistake_in_one_line_before_writing_anything(tmp_path,
 
 
 def test_a_press_past_the_guard_backs_off_and_abandons_the_episode(tmp_path) -> None:
-    from estimator.synthetic.generate import SplitReport, _Session, _TooHard
+    from estimator.synthetic.report import SplitReport
+    from estimator.synthetic.session import Session, TooHard
     from robot_io.sim import MockStretch
 
     robot = MockStretch(seed=0)
-    session = _Session(tmp_path / "s", robot, 1.7e9, 30.0, 25.0, 95, SplitReport("train"), None)
+    session = Session(tmp_path / "s", robot, 1.7e9, 30.0, 25.0, 95, SplitReport("train"), None)
     robot.set_velocity("lift", -0.03)  # straight into the bed, as a careless episode would
-    with pytest.raises(_TooHard):
+    with pytest.raises(TooHard):
         for _ in range(600):
             session.step()
     f = [float(np.linalg.norm(w[:3])) for w in session.report.wrenches]
@@ -173,7 +175,8 @@ def test_the_wipe_episode_presses_a_held_cloth_on_a_limb_and_slides_along_it(tmp
 def test_rooms_per_session_shows_its_own_rooms_in_equal_spans(tmp_path) -> None:
     """Each of a session's rooms fills its share of the session; the rooms are the session's own
     (no other session draws them) and the same settings give the same frames."""
-    from estimator.synthetic.generate import SplitReport, record_session
+    from estimator.synthetic.generate import record_session
+    from estimator.synthetic.report import SplitReport
 
     def corners(folder: Path) -> np.ndarray:  # the top-left background patch of every frame
         import cv2
@@ -207,7 +210,8 @@ def test_rooms_per_session_shows_its_own_rooms_in_equal_spans(tmp_path) -> None:
 def test_the_cover_pull_episode_pulls_taut_presses_and_lets_go_as_the_cover_skill_does(tmp_path) -> None:
     """The cover skill's contacts are in the data: a held blanket pulled taut (several N), then
     lowered onto the mattress and let go there, where the opening fingertips twist the wrist."""
-    from estimator.synthetic.generate import SplitReport, record_session
+    from estimator.synthetic.generate import record_session
+    from estimator.synthetic.report import SplitReport
 
     config = SynthConfig(gripper="tendon", episode_weights={"cover_pull": 1.0}, session_seconds=18.0)
     twists, pulls = [], []
@@ -229,7 +233,8 @@ def test_the_robot_states_lift_effort_has_stretch_bodys_sign(tmp_path) -> None:
     """A synthetic robot state holds the lift's motor force in N as a real Stretch's recording
     does (docs/conventions.md): negative while the gripper presses down on the bed, minus the
     bed's upward push (the feed-forward carries the arm; effort noise 0.5 %: 1.65 N)."""
-    from estimator.synthetic.generate import SplitReport, _Session
+    from estimator.synthetic.report import SplitReport
+    from estimator.synthetic.session import Session
     from robot_io.sim import MockStretch
     from robot_io.sim.mock import FINGERTIP_RADIUS_M
 
@@ -239,7 +244,7 @@ def test_the_robot_states_lift_effort_has_stretch_bodys_sign(tmp_path) -> None:
     tip = min(robot.kinematics.fk(q, f, "odom").translation[2] for f in ("fingertip_left", "fingertip_right"))
     robot.move_to("lift", 0.9 - (tip - robot.scene.bed_height - FINGERTIP_RADIUS_M) + 0.01)
     assert robot.wait_until_stopped(timeout=20)
-    session = _Session(tmp_path / "s", robot, robot.now(), 30.0, 25.0, 95, SplitReport("train"), None)
+    session = Session(tmp_path / "s", robot, robot.now(), 30.0, 25.0, 95, SplitReport("train"), None)
     robot.set_velocity("lift", -0.02)  # down onto the bed
     up: list[float] = []  # the bed's vertical push on the gripper at each written sample (N)
     while not up or up[-1] < 8.0:

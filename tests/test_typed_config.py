@@ -22,7 +22,7 @@ from estimator.deployment.filtering import KalmanConfig
 from estimator.model.image_check_config import ImageCheckConfig
 from estimator.deployment.live import LiveConfig
 from estimator.model.preprocess import PreprocessConfig
-from estimator.synthetic.generate import SynthConfig
+from estimator.synthetic.config import SynthConfig
 from robot_io.util import config as typed_config
 from robot_io.netft import NetFTConfig
 from robot_io.sim.mock import MockConfig

@@ -18,7 +18,8 @@ from pathlib import Path
 from robot_io.util.cli import OneLineParser, usage_error
 from robot_io.util.config import read_yaml
 
-from estimator.synthetic.generate import SynthConfig, generate_dataset
+from estimator.synthetic.config import SynthConfig
+from estimator.synthetic.generate import generate_dataset
 
 
 def _progress(done: int, total: int, label: str, started: float) -> None:
