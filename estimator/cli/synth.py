@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.cli import OneLineParser, usage_error
 from robot_io.util.config import read_yaml
 
@@ -23,7 +24,7 @@ from estimator.synthetic.generate import generate_dataset
 
 
 def _progress(done: int, total: int, label: str, started: float) -> None:
-    if done % 30 and done != total:
+    if done % round(CAMERA_RATE_HZ) and done != total:  # once per simulated second
         return
     width = 30
     frac = min(done / max(total, 1), 1.0)
@@ -47,7 +48,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
     ap.add_argument("--config", type=Path, default=None, help="YAML of SynthConfig fields (flags below override it)")
     ap.add_argument("--gripper", default=None, help="tendon or pneumatic")
     ap.add_argument("--sessions", type=int, default=None, help="sessions per environment")
-    ap.add_argument("--seconds", type=float, default=None, help="simulated seconds per session (30 samples/s)")
+    ap.add_argument("--seconds", type=float, default=None, help=f"simulated seconds per session ({CAMERA_RATE_HZ:g} samples/s)")
     ap.add_argument("--test-environments", default=None, help="comma-separated environments held out for test/")
     ap.add_argument("--train-environments", default=None, help="comma-separated environments of train/ (default: the rest)")
     ap.add_argument("--rooms-per-session", type=int, default=None,

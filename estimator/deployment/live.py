@@ -24,13 +24,13 @@ import time
 import warnings
 from collections import deque
 from dataclasses import dataclass, replace
-from typing import Callable, Mapping, Protocol
+from typing import Callable, Protocol
 
 import numpy as np
 
 from robot_io import CameraFrame, DelayStats, Tare, WrenchEstimate, default_error_std
 from robot_io.polling import collect_estimates
-
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.config import ConfigBase, check_fields
 from robot_io.util.validation import check_number
 
@@ -112,8 +112,9 @@ class LiveConfig(ConfigBase):
         check_number("LiveConfig.delivery_delay", self.delivery_delay, nonneg=True)
 
 
-#: How many of the newest estimates' delays the live sensor keeps for its report (3 s at 30 Hz).
-DELAY_WINDOW = 90
+#: How many of the newest estimates' delays the live sensor keeps for its report: 3 s of
+#: estimates at the camera rate (90).
+DELAY_WINDOW = round(3 * CAMERA_RATE_HZ)
 
 
 #: The error as a diagonal covariance (N², N·m²), when a checkpoint has none: the simulated
@@ -509,9 +510,9 @@ def inference_seconds(sensor: VisualWrenchSensor, image: np.ndarray, runs: int =
     return float(np.median(times))
 
 
-def simulated_delay(seconds: float, camera_hz: float = 30.0) -> int:
-    """Frames of latency for an inference time (s): rounded up to whole camera frames, at least
-    one (a frame's estimate cannot be used before the next frame arrives)."""
+def simulated_delay(seconds: float, camera_hz: float = CAMERA_RATE_HZ) -> int:
+    """Frames of latency for an inference time (s): rounded up to whole camera frames (at
+    ``camera_hz``, Hz), at least one (a frame's estimate cannot be used before the next frame arrives)."""
     check_number("seconds", seconds, nonneg=True)
     check_number("camera_hz", camera_hz, positive=True)
     return max(1, math.ceil(seconds * camera_hz - 1e-9))
