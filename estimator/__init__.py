@@ -7,7 +7,7 @@ for each job.
 - :mod:`estimator.evaluation`: a checkpoint's error on a split, in the paper's figures.
 - :mod:`estimator.deployment`: the live sensor, its image check and filters, ONNX and int8.
 - :mod:`estimator.synthetic`: synthetic datasets from the simulated Stretch (harness side).
-- :mod:`estimator.cli`: ``vfts-train``, ``vfts-synth``, ``vfts-record``.
+- :mod:`estimator.cli`: ``vfts-train``, ``vfts-eval``, ``vfts-export``, ``vfts-synth``, ``vfts-record``.
 
 The model is the authors' (a ResNet-18 with a 6-output head, their parameter names, so their
 released state_dicts load unchanged); the preprocessing is the released model's exact
@@ -33,7 +33,8 @@ _HOMES: dict[str, str] = {
     "evaluate_checkpoint": "estimator.evaluation.evaluate",
     **dict.fromkeys(["ButterworthFilter", "ExponentialSmoother", "FilteredSource", "KalmanConfig",
                      "WrenchKalmanFilter"], "estimator.deployment.filtering"),
-    **dict.fromkeys(["ImageCheckConfig", "ImageChecker", "ImageStats"], "estimator.model.image_check"),
+    "ImageCheckConfig": "estimator.model.image_check_config",
+    **dict.fromkeys(["ImageChecker", "ImageStats"], "estimator.model.image_check"),
     **dict.fromkeys(["LiveConfig", "VisualWrenchSensor"], "estimator.deployment.live"),
     **dict.fromkeys(["evaluate_arrays", "rmse_force", "rmse_torque"], "estimator.evaluation.metrics"),
     **dict.fromkeys(["VFTSNet", "load_state_dict_compat"], "estimator.model.net"),

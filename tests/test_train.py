@@ -19,7 +19,8 @@ import torch
 from estimator.model.checkpoint import load_checkpoint, load_optimizer_state
 from estimator.training.config import TrainConfig, config_from_dict
 from estimator.data.layout import write_sample
-from estimator.evaluation.evaluate import draw_force_arrows, evaluate_checkpoint
+from estimator.evaluation.evaluate import evaluate_checkpoint
+from estimator.evaluation.figures import draw_force_arrows
 from estimator.cli.train import main as train_main
 from estimator.training.log import METRICS_COLUMNS
 from estimator.training.trainer import train
@@ -299,7 +300,7 @@ def test_the_validation_report_says_what_was_held_out_and_a_greedy_split_is_refu
 
 
 def test_eval_cli_answers_bad_inputs_in_one_line(dataset, tmp_path, capsys):
-    from estimator.evaluation.evaluate import main as eval_main
+    from estimator.cli.evaluate import main as eval_main
 
     (tmp_path / "a_file").write_text("x")
     assert eval_main(["--checkpoint", str(tmp_path / "none.pt"), "--data", str(dataset)]) == 2
@@ -329,7 +330,7 @@ def test_eval_cli_answers_bad_inputs_in_one_line(dataset, tmp_path, capsys):
 def test_eval_cli_names_a_split_with_no_readable_image_in_one_line(trained, dataset, tmp_path, capsys):
     import shutil
 
-    from estimator.evaluation.evaluate import main as eval_main
+    from estimator.cli.evaluate import main as eval_main
 
     result, _ = trained
     shutil.copytree(dataset / "test", tmp_path / "data" / "test")

@@ -19,10 +19,10 @@ from controllers.safety import SafetyConfig
 from controllers.wiping import LimbWipingConfig, WipingConfig
 from estimator.training.config import JitterConfig, TrainConfig
 from estimator.deployment.filtering import KalmanConfig
-from estimator.model.image_check import ImageCheckConfig
+from estimator.model.image_check_config import ImageCheckConfig
 from estimator.deployment.live import LiveConfig
 from estimator.model.preprocess import PreprocessConfig
-from estimator.synthetic.generate import SynthConfig
+from estimator.synthetic.config import SynthConfig
 from robot_io.util import config as typed_config
 from robot_io.util import field_checks
 from robot_io.netft import NetFTConfig
