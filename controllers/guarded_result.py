@@ -23,9 +23,6 @@ class MoveEnd(Reason):
     TRAVEL_END = "travel_end"
 
 
-CONTACT, MAX_TRAVEL, TIMEOUT, TRAVEL_END = MoveEnd.CONTACT, MoveEnd.MAX_TRAVEL, MoveEnd.TIMEOUT, MoveEnd.TRAVEL_END
-
-
 @dataclass(frozen=True)
 class TracePoint:
     """One control cycle of a guarded move.
@@ -130,5 +127,4 @@ class GuardedMoveResult:
         return d
 
 
-
-__all__ = ["CONTACT", "MAX_TRAVEL", "TIMEOUT", "TRAVEL_END", "GuardedMoveResult", "MoveEnd", "TracePoint"]
+__all__ = ["GuardedMoveResult", "MoveEnd", "TracePoint"]

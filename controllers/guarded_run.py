@@ -108,7 +108,7 @@ class GuardedRun:
         if self.do_tare:
             tare = getattr(self.source, "tare", None)
             if not callable(tare):
-                raise ValueError("tare=True needs a sensor-frame source or a base-frame source with tare()")
+                raise ValueError("GuardedMoveConfig.tare needs a sensor-frame source or a base-frame source with tare()")
             tare()
         effort_ref = self._effort_reference()
         if self.stop_reason is not None:
@@ -119,8 +119,9 @@ class GuardedRun:
             self._retract()
 
     def _bound_speed(self, first: WrenchEstimate) -> None:
-        """Bound the speed by the delay (:func:`~controllers.guarded_speed.bounded_speed`): the monitor's measured one (95th
-        percentile), else the first estimate's, when longer than the given ``sensor_latency``."""
+        """Bound the speed by the delay (:func:`~controllers.guarded_speed.bounded_speed`): the
+        monitor's measured one (95th percentile), else the first estimate's, when longer than
+        the config's ``sensor_latency``."""
         measured = self.monitor.delay
         if measured is not None:
             self.delay = max(self.delay, measured.p95)

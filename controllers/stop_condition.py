@@ -13,10 +13,11 @@ from robot_io.util.validation import check_number, check_vector
 from .vectors import unit
 
 #: Default number of consecutive NEW estimates that must satisfy a stop condition. Why 5:
-#: neighbouring estimates err alike (the error is correlated over 0.2 s), and 5 kept a false
-#: stop in free air below 1 % for a 5-second approach at 0.58 of the paper's error, each frame
-#: costing a period of stopping distance (figures: ``docs/controllers.md``,
-#: ``benchmarks/bench_guarded_move.py --study``).
+#: neighbouring estimates err alike (the error is correlated over 0.2 s), so each more frame
+#: only about halves the false stops while it costs a period of stopping distance; 5 keeps a
+#: false stop in free air below 1 % (0.65 %) over a 5-second approach at 0.58 of the paper's
+#: error, and at the paper's error the grasp confirms each stop at rest (figures:
+#: ``docs/controllers.md``, ``benchmarks/bench_guarded_move.py --study``).
 DEFAULT_DEBOUNCE = 5
 
 _AXES = {"x": 0, "y": 1, "z": 2}

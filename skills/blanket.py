@@ -17,17 +17,20 @@ pulls the gripper back, -Fx.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TypeVar
 
 import numpy as np
 
-from controllers import GravityCompensation, GuardedMoveConfig, GuardedMoveResult, MoveEnd, SafetyConfig, SlowDown, guarded_move
-from controllers import StopCondition
+from controllers import (GravityCompensation, GuardedMoveConfig, GuardedMoveResult, MoveEnd, SafetyConfig, SlowDown,
+                         StopCondition, guarded_move)
 from robot_io import StretchDriver, WrenchSource
 
 from .blanket_config import CoverConfig, GraspConfig
 from .common import SkillContext, check_common, check_force, check_lift_room, check_speed, holds_something
 from .reasons import SkillReason
 from .result import SkillResult
+
+C = TypeVar("C", GraspConfig, CoverConfig)
 
 _DOWN = np.array([0.0, 0.0, -1.0])
 _FORWARD = np.array([1.0, 0.0, 0.0])
@@ -84,7 +87,7 @@ def grasp_blanket(
     force that tripped), ``descent_m``, ``overshoot_m``, ``aperture_after_close_m``,
     ``lifted_m``, ``confirm_s``, ``confirm_force_n``, ``false_trips``.
     """
-    cfg: GraspConfig = _config("config", config, GraspConfig)  # type: ignore[assignment]
+    cfg = _config("config", config, GraspConfig)
     _, threshold, stop = _guarded_args(robot, "z", 1, threshold, cfg.debounce, sensor, safety, gravity)
     check_speed("GraspConfig.speed", cfg.speed, robot, "lift")
     check_lift_room("GraspConfig.lift_height", robot, cfg.lift_height)
@@ -198,7 +201,7 @@ def cover_manikin(
     simulation :func:`robot_io.sim.judge_cover`). Metrics: ``pull_force_n``, ``drive_m``,
     ``drag_n``, ``aperture_at_start_m``, ``lowered_m``, ``lower_contact``.
     """
-    cfg: CoverConfig = _config("config", config, CoverConfig)  # type: ignore[assignment]
+    cfg = _config("config", config, CoverConfig)
     safety_cfg, threshold, stop = _guarded_args(robot, "x", -1, threshold, cfg.debounce, sensor, safety, gravity)
     check_speed("CoverConfig.speed", cfg.speed, robot, "base_x")
     check_speed("CoverConfig.lower_speed", cfg.lower_speed, robot, "lift")
@@ -295,7 +298,7 @@ def _sliding_pull(probe: GuardedMoveResult, travel: float) -> float:
     return min(means) if means else 0.0
 
 
-def _config(name: str, value: object, kind: type) -> object:
+def _config(name: str, value: C | None, kind: type[C]) -> C:
     """``value``, or ``kind()`` for None; TypeError naming ``name`` for anything but a ``kind``."""
     if value is None:
         return kind()

@@ -64,8 +64,9 @@ class GraspConfig(ConfigBase):
             :attr:`confirm_max_s`; :meth:`~skills.common.SkillContext.averaging_time`, about
             3.5 s at twice the error; ``metrics["confirm_s"]``).
         confirm_base_s: the confirmation's time at the paper's error (s): 1 s, scaled by the
-            noise, confirms 9 of 10 grasps at twice that error where 0.5 s scaled confirmed air
-            in 3 of 10.
+            noise to 3.5 s at twice that error, grasps 10 of 10 there, where 0.5 s scaled
+            (1.7-1.9 s) reads 3.0-4.3 N in the air and closes on nothing in 3 of 10
+            (``examples/robustness.py``, seed 0).
         confirm_max_s: the longest confirmation for a noisy estimate (s).
         confirm_settle_s: time skipped before the confirmation's average (s): the error that
             tripped the stop is correlated over 0.2 s.

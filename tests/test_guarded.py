@@ -204,7 +204,7 @@ def test_without_tare_the_weight_change_reads_as_force() -> None:
 # ------------------------------------------------------------------------------- 2. noise
 def test_no_false_trip_at_0_58_of_the_papers_error_over_50_seeds() -> None:
     """50 seeded descents (seeds 0..49) with the sensor at 0.58 (1/sqrt(3)) of the paper's error
-    (the default when DEFAULT_DEBOUNCE was chosen; 2 frames of latency, 2 % dropped frames)
+    (the noise of the free-air study behind DEFAULT_DEBOUNCE; 2 frames of latency, 2 % dropped frames)
     and the default debounce, each from about 3.4 cm above the bed: none may trip while the
     true contact force is zero (bound: 0 false trips of 50). At the paper's full error a bare
     guarded move does stop on noise now and then; grasp_blanket confirms each stop at rest

@@ -255,9 +255,8 @@ def test_grasp_confirms_the_contact_at_rest_and_goes_on_after_a_run_of_noise() -
 def test_grasp_slows_down_on_the_touch_so_a_firm_mattress_stays_under_the_limit(stiffness, bound) -> None:
     """The descent runs at 2 cm/s and slows to 0.75 cm/s once the force starts to rise: the force
     at rest is the stiffness times the travel past the touch, which the speed at the touch sets.
-    Noiseless, at the earlier 3 cm/s slowed to 1 cm/s a firm surface (4,000 N/m per contact
-    sphere) was met with 32.5 N, over the 25 N limit; now 3.4 / 6.7 / 10.1 / 18.7 N
-    (200 / 800 / 2,000 / 4,000 N/m). With the paper's error the slow-down mostly trips in the
+    Noiseless, the peak is 3.4 / 6.7 / 10.1 / 18.7 N (200 / 800 / 2,000 / 4,000 N/m per contact
+    sphere); 3 cm/s slowed to 1 cm/s meets the firm surface with 32.5 N, over the 25 N limit. With the paper's error the slow-down mostly trips in the
     air and the touch comes slower still (``benchmarks/bench_guarded_move.py --stiffness``)."""
     import numpy as np
 
@@ -338,11 +337,10 @@ def test_a_sensor_too_noisy_for_the_skill_is_refused_before_anything_moves() -> 
 
 def test_grasp_on_a_soft_mattress_met_slowly_confirms_after_going_on_down() -> None:
     """A soft mattress (238 N/m per contact sphere) met at 0.75 cm/s: the descent comes to rest
-    just past 3 N and the mean at rest can read below it; with a 0.5 s look and resumed
-    descents at 2 cm/s the grasp once gave up after four unconfirmed stops (``no_contact``;
-    bench_scenes.py seed 1, scene 8), which pressing 3 mm deeper for a second look mended. Now
-    the descent goes on at the slow speed after an unconfirmed stop and looks for 1 s: it
-    confirms the contact without pressing."""
+    just past 3 N and the mean at rest can read below it (bench_scenes.py seed 1, scene 8; a
+    0.5 s look and resumed descents at 2 cm/s give up there after four unconfirmed stops). The
+    descent goes on at the slow speed after an unconfirmed stop and looks for 1 s: it confirms
+    the contact without pressing deeper for a second look."""
     import runpy
     from pathlib import Path
 
@@ -360,10 +358,10 @@ def test_grasp_on_a_soft_mattress_met_slowly_confirms_after_going_on_down() -> N
 
 
 def test_a_noisy_estimate_grasps_at_twice_the_papers_error() -> None:
-    """At twice the paper's error trial 2 of seed 0 (vfts-tasks --noise-scale 2)
-    once confirmed 3.3 N in the air after pressing for a second look and closed on nothing. With
-    one look per stop, 3.5 s long at that noise, and the slow descent after each false stop,
-    it grasps."""
+    """At twice the paper's error, trial 2 of seed 0 (vfts-tasks --noise-scale 2) stops on noise
+    in the air; pressing for a second look there confirms 3.3 N of air and closes on nothing.
+    With one look per stop, 3.5 s long at that noise, and the slow descent after each false
+    stop, it grasps."""
     from skills.harness.trials import TrialSettings, run_trial
 
     res = run_trial("grasp", 2, TrialSettings(noise_scale=2.0))["result"]

@@ -339,7 +339,8 @@ def test_the_examples_in_the_docs_load() -> None:
     from skills.harness.trials import TrialsConfig
 
     classes = {"SceneConfig": SceneConfig, "SimSensorConfig": SimSensorConfig, "SafetyConfig": SafetyConfig,
-               "WipingConfig": WipingConfig, "TrialsConfig": TrialsConfig}
+               "WipingConfig": WipingConfig, "TrialsConfig": TrialsConfig, "GuardedMoveConfig": GuardedMoveConfig,
+               "GraspConfig": GraspConfig}
     text = (Path(__file__).resolve().parents[1] / "docs" / "configuration.md").read_text(encoding="utf-8")
     blocks = re.findall(r"```yaml\n# (\w+)\n(.*?)```", text, flags=re.S)
     assert sorted(name for name, _ in blocks) == sorted(classes)
@@ -350,3 +351,5 @@ def test_the_examples_in_the_docs_load() -> None:
     assert loaded["SafetyConfig"].frozen.spread == 0.05 and loaded["SafetyConfig"].effort_check is None
     assert loaded["WipingConfig"].gain == 2e-4 and loaded["WipingConfig"].wrist == {"wrist_pitch": -0.8}
     assert loaded["TrialsConfig"].noise_scale == 2.0 and loaded["TrialsConfig"].gripper is None
+    assert loaded["GuardedMoveConfig"].stop.force_threshold == 3.0 and loaded["GuardedMoveConfig"].slow_down.speed == 0.01
+    assert loaded["GraspConfig"].confirm_s == 2.0 and loaded["GraspConfig"].slow_down.speed == 0.005
