@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import runpy
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,8 +24,6 @@ from skills.result import SkillResult
 from skills.harness.robot_trials import run_robot_trial
 from skills.harness.trials import VERDICT_SKILL, TrialSettings, format_summary, make_robot, run_trial, summarize
 
-ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "examples" / "vfts-tasks"
 
 
 def _record_line(rec: dict) -> dict:
@@ -148,7 +145,7 @@ def test_simulated_records_say_the_world_judged_them() -> None:
 def _cli(argv: list[str], monkeypatch) -> int:
     monkeypatch.setattr(sys, "argv", ["vfts-tasks", *argv])
     with pytest.raises(SystemExit) as done:
-        runpy.run_path(str(SCRIPT), run_name="__main__")
+        runpy.run_module("skills.cli.tasks", run_name="__main__", alter_sys=True)
     return int(done.value.code)
 
 

@@ -14,11 +14,13 @@ import pytest
 
 import skills
 from robot_io import DriverError, RobotConnectionError
+from robot_io.util.config import ConfigError
 from robot_io.sim import MockConfig, MockStretch
 from conformance import CHECKS, run_conformance
 from robot_io.sim import judge_cover, judge_grasp
 from robot_io.stretch import (
     LegacyForceModel,
+    StretchBodyConfig,
     StretchBodyDriver,
     StretchBodyError,
     authors_efforts,
@@ -264,6 +266,31 @@ def test_a_stale_status_stops_the_robot_and_raises(fake) -> None:
     sim = robot._fake.sim
     sim.sleep(1.0)
     assert not sim.get_status().is_moving()
+
+
+def test_stale_after_s_comes_from_a_yaml_config(fake, tmp_path) -> None:
+    path = tmp_path / "stretch.yaml"
+    path.write_text("stale_after_s: 0.3\n", encoding="utf-8")
+    config = StretchBodyConfig.from_yaml(path)
+    assert config == StretchBodyConfig(stale_after_s=0.3)
+    robot = started_robot(fake)
+    driver = driver_around(robot, config=config)
+    robot._fake.stall_status()
+    t0 = driver.now()
+    with pytest.raises(RobotConnectionError, match=r"lift status has not changed for 0.4.*limit 0.3 s"):
+        while driver.now() - t0 < 2.0:
+            driver.get_status()
+            driver.sleep(0.1)
+
+
+@pytest.mark.parametrize("name", ["stale_after_s", "runstop_confirm_s", "settle_s", "target_tolerance", "still_speed"])
+def test_a_bad_stretch_body_setting_is_refused_naming_it(name) -> None:
+    with pytest.raises(ValueError, match=rf"StretchBodyConfig\.{name} must be > 0, got 0"):
+        StretchBodyConfig(**{name: 0.0})
+    with pytest.raises(ConfigError, match=rf"StretchBodyConfig\.{name}: expected a finite float.*got nan"):
+        StretchBodyConfig(**{name: float("nan")})
+    with pytest.raises(ConfigError, match=rf"StretchBodyConfig\.{name}: expected a finite float.*got 'fast'"):
+        StretchBodyConfig.from_dict({name: "fast"})
 
 
 def test_the_run_stop_is_read_from_the_pimu(fake) -> None:

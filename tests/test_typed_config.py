@@ -25,6 +25,7 @@ from estimator.model.preprocess import PreprocessConfig
 from estimator.synthetic.generate import SynthConfig
 from robot_io.util import config as typed_config
 from robot_io.netft import NetFTConfig
+from robot_io.stretch import StretchBodyConfig
 from robot_io.sim.mock import MockConfig
 from robot_io.sim.camera import SimCameraConfig
 from robot_io.sim.sensor import SimSensorConfig
@@ -55,6 +56,7 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
     "SynthConfig": SynthConfig,
     "TrialSettings": TrialSettings,
     "NetFTConfig": NetFTConfig,
+    "StretchBodyConfig": StretchBodyConfig,
 }
 
 

@@ -37,12 +37,13 @@ import copy
 import importlib
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from typing import Callable, Mapping, Protocol
 
 from ..driver import CameraFrame, StretchDriver
 from ..specs import ARM_FORCE_N_PER_A, LIFT_FORCE_N_PER_A, gripper_aperture_m
 from ..types import JOINTS, DriverError, JointState, RobotConnectionError, RobotStatus, check_finite
+from ..util.config import ConfigBase, check_fields
 from ..wrench import WrenchSource
 from .efforts import LegacyForceModel, authors_efforts, legacy_forces, status_efforts
 from .fleet import fleet_directory
@@ -91,8 +92,8 @@ class MonotonicClock:
 
 
 @dataclass(frozen=True)
-class StretchBodyConfig:
-    """Settings of :class:`StretchBodyDriver`.
+class StretchBodyConfig(ConfigBase):
+    """Settings of :class:`StretchBodyDriver` (YAML-loadable: :meth:`from_yaml`).
 
     Attributes:
         stale_after_s: a device's status (``timestamp_pc`` of lift, arm, base, each wrist and
@@ -106,19 +107,24 @@ class StretchBodyConfig:
         target_tolerance: distance (m, rad or pct) within which a joint is at its target.
         still_speed: a servo (no moving flag in its status) moving slower than this (rad/s, pct/s)
             is still.
+
+    Raises:
+        ConfigError: a field that is not a finite number (named).
+        ValueError: a field that is not > 0 (named).
     """
 
-    stale_after_s: float = 0.5
-    runstop_confirm_s: float = 1.0
-    settle_s: float = 0.3
+    stale_after_s: float = field(default=0.5, metadata={"unit": "s"})
+    runstop_confirm_s: float = field(default=1.0, metadata={"unit": "s"})
+    settle_s: float = field(default=0.3, metadata={"unit": "s"})
     target_tolerance: float = 0.01
     still_speed: float = 0.005
 
     def __post_init__(self) -> None:
-        for name in ("stale_after_s", "runstop_confirm_s", "settle_s", "target_tolerance", "still_speed"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        check_fields(self)
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not value > 0:
+                raise ValueError(f"StretchBodyConfig.{f.name} must be > 0, got {value!r}")
 
 
 def _stepper_name(joint: str) -> str:
