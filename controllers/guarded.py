@@ -46,7 +46,7 @@ from .motion_profile import VelocityProfile, braking_distance
 from .retreat import DEFAULT_BACKOFF_M, BackOffResult, back_off
 from .runtime import base_frame_source, wait_for_estimate, wait_until_still
 from .delay import delay_limited_speed
-from .safety import BACKOFF_REASONS, EXCEPTION, SafetyConfig, SafetyMonitor, SafetyTrip, exception_reason
+from .safety import BACKOFF_REASONS, SafetyConfig, SafetyMonitor, SafetyTrip, StopReason, exception_reason
 from .stop_condition import DEFAULT_DEBOUNCE, SlowDown, StopCondition
 
 #: The delay (s) between a capture and the moment its estimate is readable that the skills'
@@ -587,7 +587,7 @@ class _Run:
         duration = (self.end_time - self.start_time) if (self.end_time is not None and self.start_time is not None) else None
         return GuardedMoveResult(
             contact=self.contact,
-            stop_reason=self.stop_reason or EXCEPTION,
+            stop_reason=self.stop_reason or StopReason.EXCEPTION,
             condition=self.condition,
             start_time=self.start_time,
             trip_time=self.trip_time,

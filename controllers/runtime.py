@@ -21,7 +21,7 @@ from robot_io import StretchDriver, Tare, WrenchEstimate, WrenchSource
 from robot_io.polling import EstimateWait, poll_estimate
 
 from .frames import CompensatedWrench, GravityCompensation
-from .safety import ESTIMATE_TOO_LATE, NO_ESTIMATE, STALE_ESTIMATE, SafetyMonitor
+from .safety import SafetyMonitor, StopReason
 
 T = TypeVar("T")
 
@@ -113,13 +113,13 @@ def run_tare(robot: StretchDriver, monitor: SafetyMonitor, tare: Callable[[], T]
     except TimeoutError as exc:
         robot.stop()
         seen = monitor.received or raw is not None and raw.read() is not None
-        raise ControlAbort(STALE_ESTIMATE if seen else NO_ESTIMATE, f"{prefix}{exc}") from exc
+        raise ControlAbort(StopReason.STALE_ESTIMATE if seen else StopReason.NO_ESTIMATE, f"{prefix}{exc}") from exc
     if isinstance(result, Tare):
         try:
             monitor.set_delay(result.delay)  # None when its source does not say
         except ValueError as exc:
             robot.stop()
-            raise ControlAbort(ESTIMATE_TOO_LATE, f"{prefix}{exc}; the robot did not move") from exc
+            raise ControlAbort(StopReason.ESTIMATE_TOO_LATE, f"{prefix}{exc}; the robot did not move") from exc
     return result
 
 

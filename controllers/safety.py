@@ -79,39 +79,25 @@ class StopReason(Reason):
     ESTIMATE_TOO_LATE = "estimate_too_late"
 
 
-#: The reasons as module constants (the same enum members).
-FORCE_LIMIT = StopReason.FORCE_LIMIT
-NO_ESTIMATE = StopReason.NO_ESTIMATE
-STREAM_LOST = StopReason.STREAM_LOST
-STALE_ESTIMATE = StopReason.STALE_ESTIMATE
-LATE_ESTIMATE = StopReason.LATE_ESTIMATE
-INVALID_ESTIMATE = StopReason.INVALID_ESTIMATE
-INVALID_IMAGE = StopReason.INVALID_IMAGE
-FROZEN_ESTIMATE = StopReason.FROZEN_ESTIMATE
-EFFORT_MISMATCH = StopReason.EFFORT_MISMATCH
-JOINT_LIMIT = StopReason.JOINT_LIMIT
-RUNSTOP = StopReason.RUNSTOP
-DRIVER_ERROR = StopReason.DRIVER_ERROR
-EXCEPTION = StopReason.EXCEPTION
-ESTIMATE_TOO_LATE = StopReason.ESTIMATE_TOO_LATE
-
 #: Reasons that say the estimate cannot be trusted (a skill then backs off blind).
-SENSOR_FAULTS = frozenset({NO_ESTIMATE, STREAM_LOST, STALE_ESTIMATE, LATE_ESTIMATE, INVALID_ESTIMATE, INVALID_IMAGE,
-                           FROZEN_ESTIMATE, EFFORT_MISMATCH})
+SENSOR_FAULTS = frozenset({StopReason.NO_ESTIMATE, StopReason.STREAM_LOST, StopReason.STALE_ESTIMATE,
+                           StopReason.LATE_ESTIMATE, StopReason.INVALID_ESTIMATE, StopReason.INVALID_IMAGE,
+                           StopReason.FROZEN_ESTIMATE, StopReason.EFFORT_MISMATCH})
 
 
 #: Endings after which a controller backs off (it may be pressing, and cannot trust the
 #: estimate to say it is not): the sensor faults, the force limit, the run-stop (reported: a
 #: run-stopped robot cannot move), exceptions and driver errors.
-BACKOFF_REASONS = frozenset(SENSOR_FAULTS | {FORCE_LIMIT, RUNSTOP, EXCEPTION, DRIVER_ERROR})
+BACKOFF_REASONS = frozenset(SENSOR_FAULTS | {StopReason.FORCE_LIMIT, StopReason.RUNSTOP, StopReason.EXCEPTION,
+                                             StopReason.DRIVER_ERROR})
 
 
 def exception_reason(exc: BaseException) -> StopReason:
     """``runstop`` for a command refused while run-stopped, ``driver_error`` for any other
     :class:`~robot_io.DriverError`, else ``exception``."""
     if isinstance(exc, RunstopError):
-        return RUNSTOP
-    return DRIVER_ERROR if isinstance(exc, DriverError) else EXCEPTION
+        return StopReason.RUNSTOP
+    return StopReason.DRIVER_ERROR if isinstance(exc, DriverError) else StopReason.EXCEPTION
 
 
 @dataclass(frozen=True)
@@ -292,28 +278,30 @@ class SafetyMonitor:
             status = self.robot.get_status()
         self._history.add(status)
         if status.runstop:
-            return self._stop(RUNSTOP, "the run-stop is engaged", now)
+            return self._stop(StopReason.RUNSTOP, "the run-stop is engaged", now)
         if estimate is None:
             if self.received:
-                return self._stop(STREAM_LOST, "the wrench source returned no estimate after delivering some", now)
+                return self._stop(StopReason.STREAM_LOST,
+                                  "the wrench source returned no estimate after delivering some", now)
             if now - self._started > cfg.first_estimate_timeout:
-                return self._stop(NO_ESTIMATE, f"no estimate has ever arrived (waited {now - self._started:.3f} s, "
-                                               f"limit {cfg.first_estimate_timeout:g} s)", now)
+                return self._stop(StopReason.NO_ESTIMATE,
+                                  f"no estimate has ever arrived (waited {now - self._started:.3f} s, "
+                                  f"limit {cfg.first_estimate_timeout:g} s)", now)
         else:
             self.received = True
             w = np.asarray(getattr(estimate, "wrench", None), dtype=float)
             if w.shape != (6,) or not np.isfinite(w).all():
-                return self._stop(INVALID_ESTIMATE, f"estimate is not a finite 6-vector: {w.tolist()}", now)
+                return self._stop(StopReason.INVALID_ESTIMATE, f"estimate is not a finite 6-vector: {w.tolist()}", now)
             flag = getattr(estimate, "invalid", None)
             if flag is not None:
-                reason = INVALID_IMAGE if str(flag).startswith("image") else INVALID_ESTIMATE
+                reason = StopReason.INVALID_IMAGE if str(flag).startswith("image") else StopReason.INVALID_ESTIMATE
                 return self._stop(reason, f"the source marked the estimate invalid: {flag}", now)
             late = self._freshness(estimate, now)
             if late is not None:
                 return self._stop(*late, now)
             detail = self._force_check(estimate.t, w[:3])
             if detail is not None:
-                return self._stop(FORCE_LIMIT, detail, now)
+                return self._stop(StopReason.FORCE_LIMIT, detail, now)
             if self._frozen is not None or self._efforts is not None:
                 # back into the sensor frame with the state it was captured in, as
                 # CompensatedWrench expressed it
@@ -325,18 +313,18 @@ class SafetyMonitor:
                         std_s = np.sqrt(np.maximum(np.diag(cov_s), 0.0))  # what np.clip(., 0.0, None) calls
                         detail = self._frozen.update(estimate.t, estimate.seq, v_s, std_s)
                         if detail is not None:
-                            return self._stop(FROZEN_ESTIMATE, detail, now)
+                            return self._stop(StopReason.FROZEN_ESTIMATE, detail, now)
                     if self._efforts is not None:
                         # the measurement (raw), as the efforts are: a filter's lag on a fast
                         # change is not blindness, and a blind source's raw is blind as well
                         detail = self._efforts.update(status, v_s, estimate.t, estimate.seq, cov_s)
                         if detail is not None:
-                            return self._stop(EFFORT_MISMATCH, detail, now)
+                            return self._stop(StopReason.EFFORT_MISMATCH, detail, now)
         joints = status.joints
         for joint, lo, hi, lo_tol, hi_tol in self._joint_bounds():
             p = joints[joint].position
             if not lo_tol <= p <= hi_tol:
-                return self._stop(JOINT_LIMIT, f"{joint} at {p:.4f} is outside [{lo:.4f}, {hi:.4f}]", now)
+                return self._stop(StopReason.JOINT_LIMIT, f"{joint} at {p:.4f} is outside [{lo:.4f}, {hi:.4f}]", now)
         return None
 
     def _freshness(self, estimate: WrenchEstimate, now: float) -> tuple[StopReason, str] | None:
@@ -356,14 +344,14 @@ class SafetyMonitor:
         if estimate.stale or gap > cfg.stale_timeout:
             why = "the source marks it stale" if estimate.stale and gap <= cfg.stale_timeout else \
                 f"limit {cfg.stale_timeout:g} s"
-            return STALE_ESTIMATE, (f"no new estimate for {gap:.3f} s ({why}; the newest was captured "
-                                    f"{now - t:.3f} s ago)")
+            return StopReason.STALE_ESTIMATE, (f"no new estimate for {gap:.3f} s ({why}; the newest was captured "
+                                               f"{now - t:.3f} s ago)")
         limit = self.delay_limit()
         if delay > limit + 1e-9:
             measured = f"measured {1000 * self.delay.median:.0f} ms at the tare" if self.delay is not None \
                 else "no tare measured it"
-            return LATE_ESTIMATE, (f"the newest estimate arrived {1000 * delay:.0f} ms after its capture, over the "
-                                   f"{1000 * limit:.0f} ms allowed ({measured})")
+            return StopReason.LATE_ESTIMATE, (f"the newest estimate arrived {1000 * delay:.0f} ms after its capture, "
+                                              f"over the {1000 * limit:.0f} ms allowed ({measured})")
         return None
 
     def _joint_bounds(self) -> list[tuple[str, float, float, float, float]]:

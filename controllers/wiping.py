@@ -36,7 +36,7 @@ from .low_pass import LowPass
 from .reversal import ReversalPolicy
 from .retreat import back_off, halt
 from .runtime import ControlAbort, base_frame_source, collect_at_rest, run_tare, tare_timeout, wait_for_estimate, wait_until_still
-from .safety import BACKOFF_REASONS, EXCEPTION, NO_ESTIMATE, SafetyMonitor, SafetyTrip, exception_reason
+from .safety import BACKOFF_REASONS, SafetyMonitor, SafetyTrip, StopReason, exception_reason
 from .stop_condition import StopCondition
 from .vectors import check_vector, unit
 from .wiping_config import LIMB_SETTINGS, WipingConfig
@@ -323,7 +323,7 @@ class _Wiper:
                 raise ControlAbort(trip.reason, trip.detail)
 
         if not wait_until_still(self.robot, timeout, self.cfg.period, each=check):
-            raise ControlAbort(EXCEPTION, f"the robot did not come to rest within {timeout} s")
+            raise ControlAbort(StopReason.EXCEPTION, f"the robot did not come to rest within {timeout} s")
 
     def wait_first(self, sensor: WrenchSource) -> WrenchEstimate:
         """The source's first estimate, waited for at rest up to the monitor's
@@ -331,7 +331,7 @@ class _Wiper:
         got = wait_for_estimate(self.robot, sensor.read, poll=self.cfg.period / 4,
                                 timeout=self.monitor.first_estimate_wait)
         if got.estimate is None:
-            raise ControlAbort(NO_ESTIMATE, "no estimate arrived before the start")
+            raise ControlAbort(StopReason.NO_ESTIMATE, "no estimate arrived before the start")
         return got.estimate
 
     def tare(self, fn: Callable[[int], object]) -> None:

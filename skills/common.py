@@ -22,14 +22,7 @@ from controllers.frames import TARE_SAMPLES
 from controllers.retreat import DEFAULT_BACKOFF_M, back_off, halt
 from controllers.runtime import (ControlAbort, base_frame_source, collect_at_rest, run_tare, tare_timeout,
                                  wait_for_estimate, wait_until_still)
-from controllers.safety import (
-    BACKOFF_REASONS,
-    INVALID_ESTIMATE,
-    INVALID_IMAGE,
-    NO_ESTIMATE,
-    STALE_ESTIMATE,
-    exception_reason,
-)
+from controllers.safety import BACKOFF_REASONS, StopReason, exception_reason
 from robot_io import StretchDriver, WrenchEstimate, WrenchSource
 from robot_io.util.validation import check_number
 
@@ -188,9 +181,10 @@ class SkillContext:
             return
         self.robot.stop()
         if not got.seen:
-            raise SkillAbort(NO_ESTIMATE, f"no estimate arrived within {timeout} s; the robot did not move")
+            raise SkillAbort(StopReason.NO_ESTIMATE, f"no estimate arrived within {timeout} s; the robot did not move")
         flag = None if got.last is None else got.last.invalid
-        reason = STALE_ESTIMATE if flag is None else INVALID_IMAGE if flag.startswith("image") else INVALID_ESTIMATE
+        reason = (StopReason.STALE_ESTIMATE if flag is None
+                  else StopReason.INVALID_IMAGE if flag.startswith("image") else StopReason.INVALID_ESTIMATE)
         raise SkillAbort(reason, f"no fresh, valid estimate within {timeout} s (last: {flag or 'old'}); "
                                  "the robot did not move")
 
@@ -285,7 +279,7 @@ class SkillContext:
         wrenches = collect_at_rest(self.robot, settle, duration, cycle, lambda est: est.wrench)
         if not wrenches:
             self.robot.stop()
-            raise SkillAbort(STALE_ESTIMATE, f"{self.phase}: no new estimate within {duration} s at rest")
+            raise SkillAbort(StopReason.STALE_ESTIMATE, f"{self.phase}: no new estimate within {duration} s at rest")
         total = np.zeros(6)
         for w in wrenches:  # summed in arrival order, as they come
             total += w

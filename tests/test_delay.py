@@ -14,7 +14,7 @@ import pytest
 from controllers import SafetyConfig, SafetyMonitor, StopCondition
 from controllers.delay import delay_limited_speed, stopping_travel
 from controllers.guarded import DEFAULT_SENSOR_LATENCY, bounded_speed
-from controllers.safety import LATE_ESTIMATE, STALE_ESTIMATE
+from controllers.safety import StopReason
 from controllers.status_history import StatusHistory
 from robot_io import DelayStats, WrenchEstimate
 from robot_io.sim import MockStretch, SimSensorConfig
@@ -70,7 +70,7 @@ def test_a_stream_that_stops_is_stale_as_fast_as_at_the_default_delay() -> None:
         # the frames already captured still arrive for one delay, then nothing new
         last_capture = robot.now()
         trip = _watch(robot, monitor, robot.wrench_sensor, 2.0)
-        assert trip is not None and trip.reason == STALE_ESTIMATE, trip
+        assert trip is not None and trip.reason == StopReason.STALE_ESTIMATE, trip
         last_arrival = last_capture + frames / RATE
         limit = monitor.config.stale_timeout
         assert last_arrival + limit - 1 / RATE < trip.t <= last_arrival + limit + 2 / RATE, (frames, trip)
@@ -121,7 +121,7 @@ def test_a_delay_that_doubles_mid_run_is_caught(frames: int, ramp: float) -> Non
     assert monitor.delay.median == pytest.approx(frames / RATE)
     _moving(robot)
     trip = _watch(robot, monitor, source, 3.0)
-    assert trip is not None and trip.reason == LATE_ESTIMATE, trip
+    assert trip is not None and trip.reason == StopReason.LATE_ESTIMATE, trip
     assert f"measured {1000 * frames / RATE:.0f} ms" in trip.detail
     margin, extra = monitor.config.delay_margin, frames / RATE
     # the first capture whose delay passes the limit, seen at its arrival (within a period)
@@ -135,7 +135,7 @@ def test_before_a_tare_an_estimate_later_than_max_delay_stops() -> None:
     robot.sleep(1.0)
     monitor = SafetyMonitor(robot)
     trip = monitor.check(robot.wrench_sensor.read())
-    assert trip is not None and trip.reason == LATE_ESTIMATE and "no tare measured it" in trip.detail
+    assert trip is not None and trip.reason == StopReason.LATE_ESTIMATE and "no tare measured it" in trip.detail
 
 
 def test_a_delay_beyond_max_delay_is_refused_at_set_delay() -> None:
@@ -152,7 +152,7 @@ def test_a_source_that_does_not_say_when_it_arrived_is_judged_by_its_age() -> No
     monitor = SafetyMonitor(robot)
     old = WrenchEstimate(t=robot.now() - 0.25, wrench=np.zeros(6), covariance=np.eye(6), frame="base")
     trip = monitor.check(old)
-    assert trip is not None and trip.reason == STALE_ESTIMATE
+    assert trip is not None and trip.reason == StopReason.STALE_ESTIMATE
 
 
 # ----------------------------------------------------------------------- the skills' tare

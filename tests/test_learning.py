@@ -101,11 +101,11 @@ def test_a_grasp_on_the_learned_model_runs_in_closed_loop_and_ends_safely(learne
     one: the skill succeeds, or ends on one of the safety monitor's sensor faults or its force
     limit (never an exception or a timeout), the true force stays under the 25 N safety limit,
     and the robot is at rest afterwards. (A trained model's success is the slow test below.)"""
-    from controllers.safety import FORCE_LIMIT, SENSOR_FAULTS, SafetyConfig
+    from controllers.safety import SENSOR_FAULTS, SafetyConfig, StopReason
 
     robot, sensor, result, peak = learned_grasp
     assert sensor.frames_processed > 30 and sensor.error is None  # it read the camera throughout
-    assert result.success or result.reason in SENSOR_FAULTS | {FORCE_LIMIT}, (result.reason, result.metrics)
+    assert result.success or result.reason in SENSOR_FAULTS | {StopReason.FORCE_LIMIT}, (result.reason, result.metrics)
     # under the 25 N safety limit (measured on the first compliance model: 18.2 N before the safety
     # monitor stopped the grasp)
     assert peak < SafetyConfig().force_limit, peak

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from controllers import SafetyConfig, SafetyMonitor
-from controllers.safety import EXCEPTION, FORCE_LIMIT, INVALID_ESTIMATE, JOINT_LIMIT, NO_ESTIMATE, RUNSTOP, STALE_ESTIMATE
+from controllers.safety import StopReason
 from robot_io import WrenchEstimate
 from robot_io.sim import MockStretch
 
@@ -38,9 +38,9 @@ def test_fresh_small_estimate_passes() -> None:
 @pytest.mark.parametrize(
     "make, reason",
     [
-        (lambda r: _est(r, (20.0, 0.0, 20.0)), FORCE_LIMIT),  # |F| = 28 N > 25 N
-        (lambda r: _est(r, age=0.3), STALE_ESTIMATE),
-        (lambda r: None, NO_ESTIMATE),  # nothing ever arrived (checked after the timeout)
+        (lambda r: _est(r, (20.0, 0.0, 20.0)), StopReason.FORCE_LIMIT),  # |F| = 28 N > 25 N
+        (lambda r: _est(r, age=0.3), StopReason.STALE_ESTIMATE),
+        (lambda r: None, StopReason.NO_ESTIMATE),  # nothing ever arrived (checked after the timeout)
     ],
 )
 def test_each_trigger_stops_the_robot(make, reason) -> None:
@@ -58,7 +58,7 @@ def test_non_finite_estimate_trips() -> None:
     est = _est(robot)
     object.__setattr__(est, "wrench", np.array([np.nan, 0, 0, 0, 0, 0]))  # a source that bypassed validation
     trip = SafetyMonitor(robot).check(est)
-    assert trip.reason == INVALID_ESTIMATE
+    assert trip.reason == StopReason.INVALID_ESTIMATE
     _assert_stopped(robot)
 
 
@@ -67,11 +67,11 @@ def test_task_joint_limits_and_runstop() -> None:
     lift = robot.get_status().position("lift")
     monitor = SafetyMonitor(robot, SafetyConfig(joint_limits={"lift": (lift + 0.05, 1.1)}))
     trip = monitor.check(_est(robot))
-    assert trip.reason == JOINT_LIMIT and "lift" in trip.detail
+    assert trip.reason == StopReason.JOINT_LIMIT and "lift" in trip.detail
     _assert_stopped(robot)
     robot2 = _moving_robot()
     robot2.runstop()
-    assert SafetyMonitor(robot2).check(_est(robot2)).reason == RUNSTOP
+    assert SafetyMonitor(robot2).check(_est(robot2)).reason == StopReason.RUNSTOP
 
 
 def test_exception_in_a_guarded_block_stops_and_is_recorded() -> None:
@@ -80,7 +80,7 @@ def test_exception_in_a_guarded_block_stops_and_is_recorded() -> None:
     with pytest.raises(ZeroDivisionError):
         with monitor.guard():
             1 / 0
-    assert monitor.trip.reason == EXCEPTION and "ZeroDivisionError" in monitor.trip.detail
+    assert monitor.trip.reason == StopReason.EXCEPTION and "ZeroDivisionError" in monitor.trip.detail
     _assert_stopped(robot)
 
 
@@ -118,19 +118,19 @@ def test_the_force_limit_judges_the_mean_of_the_newest_three_estimates() -> None
     # 20.3 N; 28, 28, 28 is 28 N)
     monitor = SafetyMonitor(robot)
     trips = [monitor.check(_at(robot, t + 0.01 * k, (0.0, 0.0, f))) for k, f in enumerate([5.0, 28.0, 28.0, 28.0])]
-    assert trips[:3] == [None, None, None] and trips[3] is not None and trips[3].reason == FORCE_LIMIT
+    assert trips[:3] == [None, None, None] and trips[3] is not None and trips[3].reason == StopReason.FORCE_LIMIT
     assert "mean of the newest 3" in trips[3].detail
     _assert_stopped(robot)
     robot = _moving_robot()
     monitor = SafetyMonitor(robot)
     assert monitor.check(_at(robot, robot.now(), (0.0, 0.0, 5.0))) is None
     trip = monitor.check(_at(robot, robot.now() + 1e-3, (0.0, 0.0, 38.0)))
-    assert trip is not None and trip.reason == FORCE_LIMIT and "one estimate" in trip.detail
+    assert trip is not None and trip.reason == StopReason.FORCE_LIMIT and "one estimate" in trip.detail
     _assert_stopped(robot)
     # force_window 1 judges each estimate alone, as before
     robot = _moving_robot()
     monitor = SafetyMonitor(robot, SafetyConfig(force_window=1))
-    assert monitor.check(_at(robot, robot.now(), (0.0, 0.0, 26.0))).reason == FORCE_LIMIT
+    assert monitor.check(_at(robot, robot.now(), (0.0, 0.0, 26.0))).reason == StopReason.FORCE_LIMIT
 
 
 @pytest.mark.parametrize("kwargs", [{"force_window": 0}, {"force_window": 2.5}, {"spike_factor": 0.5},
