@@ -109,8 +109,10 @@ class SafetyConfig(ConfigBase):
             estimates.
         force_window: how many of the newest estimates (distinct captures) the limit averages;
             1 judges each estimate alone. Why 3 (0.1 s at 30 Hz): a third less noise, one
-            frame later; single estimates over the limit on noise ended cleaning trials at twice
-            the paper's error (``docs/controllers.md``, ``vfts-tasks --noise-scale 2``).
+            frame later. Judged one at a time, estimates at twice the paper's error (Fz 5 N per
+            frame) go over 25 N on noise alone while wiping at 5 N: that stopped 4 of 20
+            cleaning trials whose true force stayed under 12 N (``vfts-tasks --noise-scale 2``,
+            seed 0; ``docs/controllers.md``).
         spike_factor: one estimate over ``spike_factor`` times ``force_limit`` (37.5 N) stops
             at once, without waiting for the window.
         stale_timeout: longest allowed gap (s) since the newest estimate arrived (its

@@ -45,8 +45,8 @@ approaches the limit as ``tanh`` (:func:`_saturate`), so a huge load never leave
   fingers (Stretch URDF), loads the sensor with F and its moment r x F together: Fx with
   Ty = L Fx, Fy with Tx = -L Fy. Each moment swings the tips the way its force moves them, so
   the pair moves them further than either alone (``benchmarks/render_sensitivity.py`` prints
-  the ratio: 1.3-1.7 at the defaults). An earlier version swung the tips up for +Ty, so a
-  contact's Fx and Ty half cancelled in the image and networks trained on it missed contacts.
+  the ratio: 1.3-1.7 at the defaults). Were +Ty to swing the tips up, a contact's Fx and Ty
+  would half cancel in the image, and a network trained on such frames would miss contacts.
 - **Tz** (``TWIST_GAIN_RAD_PER_NM`` = 1.0 rad/(N·m), limit ``MAX_TWIST_RAD`` = 1.0 rad): the
   pair of fingertips turns about its midpoint, positive counter-clockwise as seen in the
   image; the pad ellipses turn with it.

@@ -69,8 +69,8 @@ class SimSensorConfig(ConfigBase):
     Ty 0.289, Tz 0.040 N·m: :data:`PAPER_AXIS_RMSE`, times :data:`DEFAULT_ERROR_FRACTION` = 1),
     whose RMS over the axes is the paper's Table I RMSE_F = 1.688 N and RMSE_T = 0.185 N·m
     (the Euclidean RMSE is sqrt(3) larger); :meth:`for_gripper` gives the pneumatic
-    gripper's. ``noise_scale`` 0.577 is the level the defaults had before (1/sqrt(3): a
-    Euclidean RMSE of 1.688 N). Consecutive frames of a video
+    gripper's. ``noise_scale`` 0.577 (1/sqrt(3)) gives a Euclidean RMSE of 1.688 N, for a
+    reader who takes Table I's RMSE_F as the norm of the force error. Consecutive frames of a video
     look alike, so the network's errors are correlated in time: half of the error variance is an
     AR(1) process with a 0.2 s time constant. The network ran at 25 fps on the robot's CPU, so
     an estimate arrives about one inference after its frame: two frames at 30 Hz ≈ 67 ms.

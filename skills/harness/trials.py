@@ -43,8 +43,8 @@ class TrialSettings(ConfigBase):
     Attributes:
         noise_scale: scale of the simulated sensor's default error for ``gripper``
             (:func:`robot_io.default_error_std`: 1 is the paper's per-axis error, RMSE_F
-            1.688 N as its Table I computes it; 0.577 the level of the defaults before, whose
-            Euclidean RMSE is 1.688 N).
+            1.688 N as its Table I computes it; 0.577 (1/sqrt(3)) gives a Euclidean RMSE of
+            1.688 N, for a reader who takes RMSE_F as the norm of the force error).
         latency_frames: frames of estimate latency (default: the simulated sensor's, 2).
         seed: base seed; trial ``i`` of a task uses a seed derived from (seed, task, i).
         gripper: the gripper the simulated camera shows (``"tendon"`` or ``"pneumatic"``), and
