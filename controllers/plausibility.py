@@ -178,17 +178,22 @@ class EffortCheckConfig(ConfigBase):
 
     Attributes:
         thresholds: per joint, the smallest unexplained load that counts (N for lift and arm,
-            N·m for the wrist). Why: the simulated efforts carry 0.5 % noise (1.7 N on the
-            lift, 1.2 N on the arm) and the estimate the paper-level error (about 1.3 N on a
-            base-frame force axis); the ``sigmas`` test below adds the margin for both. The wrist
-            servos see a fingertip force through a lever of about 0.1-0.2 m. 6 N on the
-            steppers is about 4 mm of press into the mattress (1.6 kN/m under two fingertips).
+            N·m for the wrist). Why: the estimate carries the paper-level error (about 1.3 N on
+            a base-frame force axis) and the efforts their own noise, which is a simulator
+            figure here (the simulated Stretch's 0.5 %: 1.7 N on the lift, 1.2 N on the arm;
+            a real Stretch adds friction and acceleration: record its efforts during your
+            skills and raise these until normal runs never trip, ``docs/safety.md``); the
+            ``sigmas`` test below adds the margin for both. The wrist servos see a fingertip
+            force through a lever of about 0.1-0.2 m. 6 N on the steppers is about 4 mm of
+            press into the simulated mattress (800 N/m per fingertip, 1.6 kN/m under two).
         explained: fraction of the effort's load the estimate must account for (0.5: an
             estimate that reads half the load or more is merely inaccurate, not blind).
         sigmas: how many standard deviations of (effort load - estimate load) the shortfall
             must also exceed (3: with the paper-level error, about 6 N on the lift; the learned
             offset below removes the reference's own error, so this is the noise of now).
-        effort_std: per joint, the noise std of the effort's load reading (N, N·m).
+        effort_std: per joint, the noise std of the effort's load reading (N, N·m). The
+            defaults are a simulator figure (the simulated Stretch's 0.5 % effort noise in load
+            units); measure a real robot's at rest.
         samples: moving-average length over new estimates (3: 0.1 s at 30 Hz).
         persist: consecutive new estimates the condition must hold.
         reference_samples: control cycles averaged into the reference after a reset (5:

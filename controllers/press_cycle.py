@@ -23,9 +23,10 @@ class PressConfig(ConfigBase):
     Attributes:
         press_force: lift off once the reference force exceeds this (N, > 0).
         down_speed: lowering speed (m/s, > 0); up at twice it.
-        drop: the height the presses start from, below the lift's start (m, >= 0): on the
-            simulated Stretch's default start the fingertips hang about 12 cm over the blanket,
-            so the default 0.10 m starts each press about 2 cm above it.
+        drop: the height the presses start from, below the lift's start (m, >= 0). The
+            default 0.10 m is a simulator figure: on the simulated Stretch's default start the
+            fingertips hang about 12 cm over the blanket, so each press starts about 2 cm above
+            it; on a real robot set it from the start's height over the surface.
         hold: time the press is held before lifting off (s, >= 0).
         max_press: the deepest a press goes below the presses' height (m, > 0): a surface farther
             down, or a sensor that reads nothing, ends the press there.

@@ -20,8 +20,10 @@ from robot_io.util.validation import check_number
 
 from .runtime import wait_until_still
 
-#: Default back-off distance (m): more than the mattress or skin compresses under the 25 N
-#: force limit (1.6 kN/m under two fingertips: 16 mm), so the contact is relieved.
+#: Default back-off distance (m): more than the surface compresses under the 25 N force limit,
+#: so the contact is relieved. Sized on the simulator's softest default surface, the mattress
+#: (800 N/m per fingertip, 1.6 kN/m under two: 16 mm at 25 N); a softer real surface needs at
+#: least the force limit over its stiffness.
 DEFAULT_BACKOFF_M = 0.03
 #: Default back-off speed (m/s, or rad/s for a rotary joint), along the motion.
 DEFAULT_BACKOFF_SPEED = 0.05

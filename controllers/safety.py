@@ -117,11 +117,12 @@ class SafetyConfig(ConfigBase):
             at once, without waiting for the window.
         stale_timeout: longest allowed gap (s) since the newest estimate arrived (its
             ``arrived`` time; a source that does not give it is judged by the age of its
-            newest capture). Why 0.19 s: two dropped frames in a row at 30 Hz
-            (about once a minute at 2 % dropped) leave a gap of 0.1 s, with room for a real
-            camera's and network's jitter; six in a row (0.2 s) are a fault, and a stream that
-            stops still has the robot at rest within the fault table's 0.3 s
-            (``benchmarks/bench_faults.py``). It does not depend on the delay.
+            newest capture). Why 0.19 s: two dropped frames in a row at 30 Hz leave a gap of
+            0.1 s, with room for a real camera's and network's jitter (at 2 % dropped frames,
+            the simulated camera's rate, two in a row happen about once a minute); six in a row
+            (0.2 s) are a fault, and in the simulator a stream that stops still has the robot at
+            rest within the fault table's 0.3 s (``benchmarks/bench_faults.py``). It does not
+            depend on the delay.
         first_estimate_timeout: how long (s) after the start (or a :meth:`SafetyMonitor.reset`)
             a motion may run before any estimate has ever arrived. Why 0.19 s: a motion must not
             run blind for long; a wait at rest for the first estimate of a stream that has just
@@ -130,8 +131,9 @@ class SafetyConfig(ConfigBase):
         max_delay: the longest delay (s, capture to arrival) the controllers are built for:
             a tare that measures more refuses to move (``estimate_too_late``), and before a
             tare an estimate later than this stops the robot (``late_estimate``). Why 0.3 s:
-            the skills meet their goals up to 8 frames (0.267 s) at 30 Hz
-            (``examples/robustness.py``, ``docs/controllers.md``).
+            a simulator figure: the skills meet their goals on the simulated Stretch up to 8
+            frames (0.267 s) at 30 Hz (``examples/robustness.py``, ``docs/controllers.md``);
+            the paper's VFTS-Net, at 25 fps on the robot's CPU, delivers in about 2 frames.
         delay_margin: how much (s) the delay may grow over the one measured at the tare
             (:meth:`SafetyMonitor.set_delay`) before it stops the robot (``late_estimate``);
             the margin is at least four times the measured spread. Why 0.067 s: two frames,

@@ -39,8 +39,9 @@ import pinocchio as pin
 from .types import JOINTS, RobotStatus, check_joint
 
 _JOINT_SET = frozenset(JOINTS)
-#: How many joint configurations :class:`StretchKinematics` keeps the frames of (the simulator's
-#: own and a controller's view of the same instant differ, so more than one is in use at a time).
+#: How many joint configurations :class:`StretchKinematics` keeps the frames of: more than one
+#: is in use at a time (a controller's status of now and the one at an estimate's capture time,
+#: which the safety monitor and the frame change read; in the simulator also the physics' own).
 FK_CACHE_SIZE = 4
 
 #: Rotation taking sensor-frame vectors to base-frame vectors at zero wrist yaw, pitch, roll

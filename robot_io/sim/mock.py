@@ -50,7 +50,8 @@ class MockConfig(ConfigBase):
     Attributes:
         model: Stretch model whose URDF gives the kinematics (SE3, RE2, RE1).
         physics_dt: physics step (s).
-        effort_noise_pct: standard deviation of the noise on each reported effort (%).
+        effort_noise_pct: standard deviation of the noise on each reported effort (%); the
+            default 0.5 is a simulator figure, not a measurement of a Stretch.
         holding_cloth: whether the gripper starts holding a wiping cloth.
         start: joint positions at construction (m, rad, pct); missing joints use
             :data:`DEFAULT_START`, with ``base_x`` placed so the grasp centre is over the
