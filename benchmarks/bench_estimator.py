@@ -30,6 +30,7 @@ from estimator.model.net import VFTSNet
 from estimator.model.preprocess import PreprocessConfig, preprocess
 from estimator.data.torch_dataset import FTDataset
 from robot_io.util.cli import OneLineParser, positive_int, run_script
+from robot_io.specs import CAMERA_RATE_HZ
 
 
 def _camera_like(rng: np.random.Generator) -> np.ndarray:
@@ -46,7 +47,7 @@ def bench_loading(root: Path, n: int) -> tuple[float, float]:
     rng = np.random.default_rng(0)
     sess = root / "train" / "bench_0"
     for k in range(n):
-        t = 1663012345.0 + k / 30
+        t = 1663012345.0 + k / CAMERA_RATE_HZ
         write_sample(sess, t, _camera_like(rng), t + 0.008, rng.normal(size=6))
     samples = scan_dataset(root, "train").samples
     cfg = PreprocessConfig("tendon")

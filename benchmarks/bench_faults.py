@@ -31,6 +31,7 @@ from robot_io.util.cli import MAX_SWEEP_FRAMES, OneLineParser, noise_scale, nonn
 from _common import cpu_model  # noqa: E402
 from estimator.model.image_check import ImageChecker, ImageStats  # noqa: E402
 from robot_io.sim import MockStretch, SimSensorConfig  # noqa: E402
+from robot_io.specs import CAMERA_RATE_HZ  # noqa: E402
 from skills.harness.fault_trials import FAULTS, PHASES, SKILLS, FaultRow, phase_windows, run_fault_trial  # noqa: E402
 from skills.harness.trials import TrialSettings, prepare, run_skill  # noqa: E402
 
@@ -76,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--faults", default=",".join(FAULTS))
     ap.add_argument("--noise-scale", type=noise_scale, default=1.0, help="simulated sensor error, times the default")
     ap.add_argument("--latency-frames", type=int, default=None,
-                    help="estimate latency in camera frames at 30 Hz (0-12; default the simulated sensor's 2)")
+                    help=f"estimate latency in camera frames at {CAMERA_RATE_HZ:g} Hz (0-12; default the simulated sensor's 2)")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
     args = ap.parse_args(argv)
     skills = [s for s in args.skills.split(",") if s]
@@ -90,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     settings = replace(TrialSettings(seed=args.seed, latency_frames=args.latency_frames), noise_scale=args.noise_scale)
     print(f"CPU: {cpu_model()} (figures are simulated time; the host does not change them)")
     latency = settings.sensor().latency_frames
-    print(f"seed {args.seed}, sensor noise scale {args.noise_scale:g}, latency {latency} frames ({1000 * latency / 30:.0f} ms)\n")
+    print(f"seed {args.seed}, sensor noise scale {args.noise_scale:g}, latency {latency} frames ({1000 * latency / CAMERA_RATE_HZ:.0f} ms)\n")
     header = (f"{'skill':<6} {'fault':<14} {'phase':<8} {'detected':<8} {'reason':<16} {'stop s':>6} "
               f"{'motion mm':>9} {'peak N':>6} {'left N':>6} {'back mm':>7}")
     print(header)

@@ -52,10 +52,11 @@ import scipy.signal
 
 from estimator.deployment.filtering import ButterworthFilter, ExponentialSmoother, KalmanConfig, WrenchKalmanFilter
 from robot_io.sim import MockStretch
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.wrench import WrenchEstimate
 from robot_io.util.cli import OneLineParser, nonneg_int, positive_int, run_script
 
-FRAME_S = 1.0 / 30.0
+FRAME_S = 1.0 / CAMERA_RATE_HZ
 #: (speed m/s, depth past the touch m, hold s): the presses of one run, in order.
 #: Speeds stay within 1.5 to 6 cm/s (the guarded moves of this library descend at 3 cm/s); the
 #: mattress is stiff (about 12 N per cm), so a 6 cm/s press ramps the force at about 70 N/s.
@@ -255,8 +256,9 @@ def main() -> None:
     kal_gd = group_delay(lambda: WrenchKalmanFilter(replace_gate(default)))
     tau, (ema_f, ema_t, ema_lag, ema_lr) = match_lag(lambda x: ExponentialSmoother(time_constant=x), 1e-4, 0.3, kal_lag, runs, increasing=True)
     ema_gd = group_delay(lambda: ExponentialSmoother(time_constant=tau))
-    fc, (bw_f, bw_t, bw_lag, bw_lr) = match_lag(lambda x: ButterworthFilter(order=2, cutoff_hz=x, fs=30.0), 0.5, 14.9, kal_lag, runs, increasing=False)
-    bw_gd = group_delay(lambda: ButterworthFilter(order=2, cutoff_hz=fc, fs=30.0))
+    fc, (bw_f, bw_t, bw_lag, bw_lr) = match_lag(lambda x: ButterworthFilter(order=2, cutoff_hz=x, fs=CAMERA_RATE_HZ), 0.5, 14.9,
+                                                kal_lag, runs, increasing=False)
+    bw_gd = group_delay(lambda: ButterworthFilter(order=2, cutoff_hz=fc, fs=CAMERA_RATE_HZ))
 
     print(f"\nAt the default KalmanConfig (model={default.model}, bandwidth {default.bandwidth_hz} Hz, hold "
           f"{default.hold_bandwidth_hz} Hz, {default.switch_rate_hz:g} switches/s); "
@@ -278,7 +280,7 @@ def main() -> None:
         (f"exponential (tau {tau * 1e3:.1f} ms)", ema_f, ema_t, ema_lag, ema_lr, ema_gd,
          timing(lambda: ExponentialSmoother(time_constant=tau))),
         (f"Butterworth order 2 ({fc:.2f} Hz)", bw_f, bw_t, bw_lag, bw_lr, bw_gd,
-         timing(lambda: ButterworthFilter(order=2, cutoff_hz=fc, fs=30.0))),
+         timing(lambda: ButterworthFilter(order=2, cutoff_hz=fc, fs=CAMERA_RATE_HZ))),
     ]
     for name, f, tq, lag, lr, gd, (rl, touch, false) in rows:
         print(f"  {name:44s} {f:7.3f} {f / raw_f - 1:+7.1%} {tq:7.4f} {tq / raw_t - 1:+7.1%} {lag * 1e3:8.1f} {lr * 1e3:7.1f} "
@@ -291,8 +293,8 @@ def main() -> None:
         gd = group_delay(lambda: ExponentialSmoother(time_constant=tau_s))
         print(f"  exponential tau {tau_s * 1e3:4.0f} ms   {f:6.3f} {tq:7.4f}  {lag * 1e3:5.1f} {lr * 1e3:5.1f} {gd * 1e3:5.1f}")
     for fc_s in (4.0, 6.0, 8.0, 10.0, 12.0):
-        f, tq, lag, lr = evaluate(lambda: ButterworthFilter(order=2, cutoff_hz=fc_s, fs=30.0), runs)
-        gd = group_delay(lambda: ButterworthFilter(order=2, cutoff_hz=fc_s, fs=30.0))
+        f, tq, lag, lr = evaluate(lambda: ButterworthFilter(order=2, cutoff_hz=fc_s, fs=CAMERA_RATE_HZ), runs)
+        gd = group_delay(lambda: ButterworthFilter(order=2, cutoff_hz=fc_s, fs=CAMERA_RATE_HZ))
         print(f"  Butterworth {fc_s:4.1f} Hz      {f:6.3f} {tq:7.4f}  {lag * 1e3:5.1f} {lr * 1e3:5.1f} {gd * 1e3:5.1f}")
 
     cut = kal_f <= 0.8 * raw_f and kal_t <= 0.8 * raw_t

@@ -51,6 +51,7 @@ from controllers.frames import CompensatedWrench
 from controllers.guarded import DEFAULT_DEBOUNCE, StopCondition, guarded_move
 from robot_io.sim import MockStretch, SimSensorConfig
 from robot_io.sim import ForceWatch
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.cli import OneLineParser, latency_list, positive_int, run_script
 
 SPEED = 0.03  # m/s
@@ -150,7 +151,7 @@ def free_air_runs(seeds: int = 2000, seconds: float = 5.0, noise_scale: float = 
         last, run, best = None, 0, 0
         end = robot.now() + seconds
         while robot.now() < end:
-            robot.sleep(1 / 30)
+            robot.sleep(1 / CAMERA_RATE_HZ)
             est = src.read()
             if est is None or est.seq == last:
                 continue
@@ -219,7 +220,8 @@ def main() -> None:
                         help="also print grasp_blanket's peak true force per mattress stiffness")
     parser.add_argument("--study-seeds", type=positive_int, default=2000)
     parser.add_argument("--latencies", type=latency_list, default=[2],
-                        help="with --stiffness or --stiffest: comma-separated latencies in frames at 30 Hz (e.g. 2,4,6,8)")
+                        help=f"with --stiffness or --stiffest: comma-separated latencies in frames at {CAMERA_RATE_HZ:g} Hz "
+                             "(e.g. 2,4,6,8)")
     parser.add_argument("--stiffest", action="store_true",
                         help="also descend onto the stiffest mattress the scene allows, with and without "
                              "SafetyConfig.contact_stiffness, at each of --latencies")

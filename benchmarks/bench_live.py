@@ -78,6 +78,7 @@ from estimator.deployment.live import LiveConfig, VisualWrenchSensor  # noqa: E4
 from estimator.model.preprocess import preprocess, preprocess_array  # noqa: E402
 from robot_io import CameraFrame, WrenchEstimate  # noqa: E402
 from robot_io.sim.camera import render_gripper_image  # noqa: E402
+from robot_io.specs import CAMERA_RATE_HZ  # noqa: E402
 
 FP32, INT8 = "onnxruntime fp32 inference alone", "onnxruntime int8 inference alone"
 SENSOR_FP32, SENSOR_INT8 = "sensor, onnxruntime fp32", "sensor, onnxruntime int8"
@@ -126,7 +127,7 @@ class _Frames:
 
     def get_frame(self) -> CameraFrame:
         self.i += 1
-        return CameraFrame(self.images[self.i % len(self.images)], self.i / 30.0, self.i)
+        return CameraFrame(self.images[self.i % len(self.images)], self.i / CAMERA_RATE_HZ, self.i)
 
 
 def synthetic_frames(n: int, seed: int = 1) -> list[np.ndarray]:
@@ -142,7 +143,7 @@ class PipelinedSensor:
 
     def __init__(self, backend, meta: CheckpointMeta) -> None:
         camera = _Frames()
-        self.sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / 30.0,
+        self.sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / CAMERA_RATE_HZ,
                                          filter=WrenchKalmanFilter(), config=LiveConfig(pipelined=True))
         self._published = threading.Semaphore(0)
         finish = self.sensor._finish
@@ -207,7 +208,7 @@ def _time(fns: dict[str, Callable[[], object]], frames: int, rounds: int) -> dic
 def sensor_step(backend, meta: CheckpointMeta) -> Callable[[], object]:
     """The live sensor's whole per-frame path on ``backend`` (image check, preprocessing, network, Kalman filter, tare)."""
     camera = _Frames()
-    sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / 30.0, filter=WrenchKalmanFilter())
+    sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / CAMERA_RATE_HZ, filter=WrenchKalmanFilter())
     return sensor.step
 
 
@@ -237,7 +238,7 @@ def filter_step() -> Callable[[], object]:
 
     def run() -> WrenchEstimate:
         i[0] += 1
-        return kf.update(WrenchEstimate(t=i[0] / 30.0, wrench=wrenches[i[0] % 64], covariance=cov, frame="sensor",
+        return kf.update(WrenchEstimate(t=i[0] / CAMERA_RATE_HZ, wrench=wrenches[i[0] % 64], covariance=cov, frame="sensor",
                                         seq=i[0]))
 
     return run

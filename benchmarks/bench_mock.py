@@ -15,6 +15,7 @@ import argparse
 import time
 
 from robot_io.sim import MockConfig, MockStretch
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.cli import OneLineParser, positive_float, run_script
 
 
@@ -24,7 +25,7 @@ def _back_and_forth(robot: MockStretch, joint: str, a: float, b: float, sim_seco
     while robot.now() < end:
         robot.move_to(joint, target, speed=speed)
         while robot.get_status().is_moving(joint) and robot.now() < end:
-            robot.sleep(1 / 30)  # a controller reading the sensor at camera rate
+            robot.sleep(1 / CAMERA_RATE_HZ)  # a controller reading the sensor at camera rate
             robot.wrench_sensor.read()
         target = a if target == b else b
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 from robot_io import JOINTS, StretchDriver
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.validation import check_number
 
 from .runtime import wait_until_still
@@ -59,7 +60,7 @@ def back_off(
     distance: float = DEFAULT_BACKOFF_M,
     *,
     speed: float = DEFAULT_BACKOFF_SPEED,
-    period: float = 1 / 30,
+    period: float = 1 / CAMERA_RATE_HZ,
     timeout: float = 5.0,
 ) -> BackOffResult:
     """Stop, then move back by ``distance`` opposite ``motion``, and stop again.

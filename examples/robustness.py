@@ -30,6 +30,7 @@ from pathlib import Path
 
 from estimator.deployment.filtering import FilteredSource, KalmanConfig, WrenchKalmanFilter
 from robot_io.sim import MockStretch
+from robot_io.specs import CAMERA_RATE_HZ
 from skills.harness.trials import TASKS, SensorFactory, TrialSettings, run_trial, summarize
 from robot_io.util.cli import OneLineParser, latency_list, nonneg_int, positive_int, run_script
 
@@ -121,7 +122,7 @@ def main() -> None:
     parser.add_argument("--svg", type=Path, default=None, help="also write the error sweep as an SVG plot here")
     parser.add_argument("--kalman", action="store_true", help="also run the error sweep with the Kalman filter in front")
     parser.add_argument("--latencies", type=latency_list, default=list(range(9)),
-                        help="comma-separated latencies (camera frames at 30 Hz, 0-12) of the latency sweep")
+                        help=f"comma-separated latencies (camera frames at {CAMERA_RATE_HZ:g} Hz, 0-12) of the latency sweep")
     parser.add_argument("--gripper", choices=("tendon", "pneumatic"), default="tendon",
                         help="the simulated gripper (its camera look and its error figures)")
     parser.add_argument("--no-noise-sweep", action="store_true", help="run the latency sweep only")
@@ -154,7 +155,7 @@ def main() -> None:
     print(f"{'latency':<22}| " + " | ".join(f"{t:>18}" for t in tasks))
     for frames, per_task in figures:
         cells = [f"{peak:5.1f} / {fs} / {dur:5.1f}" for peak, fs, dur in per_task]
-        print(f"{frames} frames ({1000 * frames / 30:3.0f} ms)".ljust(22) + "| " + " | ".join(f"{c:>18}" for c in cells))
+        print(f"{frames} frames ({1000 * frames / CAMERA_RATE_HZ:3.0f} ms)".ljust(22) + "| " + " | ".join(f"{c:>18}" for c in cells))
     if args.kalman:
         # not at 0: a filter fed exact values outputs a constant at rest, and the frozen-estimate
         # check stops every skill on it, as it should on a real source that never changes

@@ -22,6 +22,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from robot_io.util.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
+from robot_io.specs import CAMERA_RATE_HZ
 
 from estimator.model.checkpoint import load_checkpoint  # noqa: E402
 from estimator.deployment.live import LiveConfig, VisualWrenchSensor  # noqa: E402
@@ -45,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     _, meta = load_checkpoint(args.checkpoint)
     robot = make_robot(args.task, args.trial, TrialSettings(seed=args.seed, gripper=meta.gripper))
     config = LiveConfig(backend="onnx" if args.onnx else "torch", onnx_path=str(args.onnx) if args.onnx else None,
-                        delivery_delay=1 / 30)
+                        delivery_delay=1 / CAMERA_RATE_HZ)
     sensor = VisualWrenchSensor.from_checkpoint(robot, args.checkpoint, config, clock=robot.now)
     trace: list[tuple[float, np.ndarray, np.ndarray]] = []
 

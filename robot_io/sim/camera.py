@@ -100,6 +100,7 @@ import numpy as np
 
 from robot_io.util.config import ConfigBase, check_fields
 from robot_io.util.validation import check_number, check_seed
+from ..specs import CAMERA_RATE_HZ
 from ..wrench import as_wrench
 
 __all__ = [
@@ -183,7 +184,6 @@ MAX_BLUR_PX = 15.0
 _NOISE_PAD = 64  # the noise bank is this much larger than the image; frames use shifted windows
 _NOISE_MAX = 12  # noise amplitude (grey levels, added)
 _MIN_SIZE = 32
-_CAMERA_HZ = 30.0
 
 
 @dataclass(frozen=True)
@@ -472,7 +472,7 @@ class _Nuisance:
 
 def _nuisance(seed: int, frame_index: int) -> _Nuisance:
     level, cast, angle, side, periods, phases = _session_params(seed)
-    t = frame_index / _CAMERA_HZ
+    t = frame_index / CAMERA_RATE_HZ
     s = np.sin(2 * math.pi * t / periods + phases)
     lvl = float(level[0] * (1.0 + 0.06 * s[0]))
     c = tuple(float(cast[i] * (1.0 + 0.02 * math.sin(2 * math.pi * t / periods[1] + phases[1] + 2.1 * i)))

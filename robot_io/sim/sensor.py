@@ -33,6 +33,7 @@ import numpy as np
 from robot_io.wrench.error_figures import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
 from robot_io.util.config import ConfigBase, check_fields
 from robot_io.util.validation import check_seed
+from ..specs import CAMERA_RATE_HZ
 from ..wrench import WrenchEstimate, as_wrench, estimate_unchecked
 
 __all__ = [
@@ -90,7 +91,7 @@ class SimSensorConfig(ConfigBase):
             this long (s since its arrival; a steady latency is not staleness), > 0.
     """
 
-    rate_hz: float = 30.0
+    rate_hz: float = CAMERA_RATE_HZ
     noise_scale: float = 1.0
     force_std: tuple[float, float, float] = default_error_std("tendon")[:3]  # type: ignore[assignment]
     torque_std: tuple[float, float, float] = default_error_std("tendon")[3:]  # type: ignore[assignment]
@@ -151,7 +152,7 @@ class SimSensorConfig(ConfigBase):
         return cls(**{"force_std": tuple(std[:3]), "torque_std": tuple(std[3:]), **changes})  # type: ignore[arg-type]
 
     @classmethod
-    def noiseless(cls, rate_hz: float = 30.0, stale_after: float = 0.2) -> SimSensorConfig:
+    def noiseless(cls, rate_hz: float = CAMERA_RATE_HZ, stale_after: float = 0.2) -> SimSensorConfig:
         """A config that reports the exact truth at each capture time.
 
         Every error term is zero (stds, drift, ``noise_scale``), latency is 0 frames and no

@@ -20,6 +20,7 @@ from robot_io import StretchDriver, WrenchSource
 from robot_io.sim import MockConfig, MockStretch, SceneConfig, SimCameraConfig, SimSensorConfig
 from robot_io.sim import ForceWatch, Verdict, judge, plan_wipe
 from robot_io.wrench.error_figures import MAX_NOISE_SCALE
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.config import ConfigBase, check_fields
 
 from skills.blanket import cover_manikin, grasp_blanket
@@ -82,8 +83,8 @@ def check_trial_ranges(owner: str, noise_scale: float | None, latency_frames: in
         raise ValueError(f"{owner}.noise_scale must be in [0, {MAX_NOISE_SCALE:g}] (times the paper's error), "
                          f"got {noise_scale:g}")
     if latency_frames is not None and not 0 <= latency_frames <= MAX_LATENCY_FRAMES:
-        raise ValueError(f"{owner}.latency_frames must be in [0, {MAX_LATENCY_FRAMES}] (camera frames at 30 Hz), "
-                         f"got {latency_frames}")
+        raise ValueError(f"{owner}.latency_frames must be in [0, {MAX_LATENCY_FRAMES}] (camera frames at "
+                         f"{CAMERA_RATE_HZ:g} Hz), got {latency_frames}")
 
 
 @dataclass(frozen=True)
