@@ -84,8 +84,9 @@ def bench_training(iterations: int, batch: int = 4) -> list[float]:
 
 def main() -> None:
     ap = OneLineParser(prog="bench_estimator", description=__doc__.splitlines()[0])
-    ap.add_argument("--images", type=positive_int, default=200)
-    ap.add_argument("--iterations", type=positive_int, default=20)
+    ap.add_argument("--images", type=positive_int, default=200,
+                    help="synthetic JPEGs the loading benchmark writes and reads")
+    ap.add_argument("--iterations", type=positive_int, default=20, help="timed training iterations")
     ap.add_argument("--threads", type=positive_int, default=None, help="torch threads (default: torch's choice)")
     args = ap.parse_args()
     if args.threads:

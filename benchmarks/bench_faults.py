@@ -72,9 +72,10 @@ def _fmt(v: float | None, spec: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = OneLineParser(prog="bench_faults", description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=nonneg_int, default=0)
-    ap.add_argument("--skills", default=",".join(SKILLS))
-    ap.add_argument("--faults", default=",".join(FAULTS))
+    ap.add_argument("--seed", type=nonneg_int, default=0, help="seed of the scenes, the sensor and the injection times")
+    ap.add_argument("--skills", default=",".join(SKILLS),
+                    help=f"comma-separated skills to inject into (default {','.join(SKILLS)})")
+    ap.add_argument("--faults", default=",".join(FAULTS), help="comma-separated faults to inject (default: all of them)")
     ap.add_argument("--noise-scale", type=noise_scale, default=1.0, help="simulated sensor error, times the default")
     ap.add_argument("--latency-frames", type=int, default=None,
                     help=f"estimate latency in camera frames at {CAMERA_RATE_HZ:g} Hz (0-12; default the simulated sensor's 2)")

@@ -216,7 +216,7 @@ def match_lag(make_with, lo: float, hi: float, target: float, runs, increasing: 
 
 def main() -> None:
     ap = OneLineParser(prog="bench_filter", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seeds", type=positive_int, default=5)
+    ap.add_argument("--seeds", type=positive_int, default=5, help="seeded runs, from --first-seed on")
     ap.add_argument("--first-seed", type=nonneg_int, default=0,
                     help="seed of the first run; the defaults were chosen on seeds 0-4, so e.g. 100 gives held-out runs")
     args = ap.parse_args()

@@ -218,7 +218,7 @@ def main() -> None:
     parser.add_argument("--study", action="store_true", help="also run the free-air debounce study")
     parser.add_argument("--stiffness", action="store_true",
                         help="also print grasp_blanket's peak true force per mattress stiffness")
-    parser.add_argument("--study-seeds", type=positive_int, default=2000)
+    parser.add_argument("--study-seeds", type=positive_int, default=2000, help="with --study: seeded free-air runs")
     parser.add_argument("--latencies", type=latency_list, default=[2],
                         help=f"with --stiffness or --stiffest: comma-separated latencies in frames at {CAMERA_RATE_HZ:g} Hz "
                              "(e.g. 2,4,6,8)")

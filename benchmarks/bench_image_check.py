@@ -37,7 +37,7 @@ def _time_batch(fn: Callable[[], object], calls: int) -> float:
 def main() -> None:
     parser = OneLineParser(prog="bench_image_check", description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=positive_int, default=5000, help="calls per row and round")
-    parser.add_argument("--rounds", type=positive_int, default=5)
+    parser.add_argument("--rounds", type=positive_int, default=5, help="rounds of alternating rows")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     train = [render_gripper_image(np.concatenate([rng.uniform(-8, 8, 3), rng.uniform(-0.5, 0.5, 3)]),

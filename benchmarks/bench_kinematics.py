@@ -29,8 +29,8 @@ def _time_per_call(fn, calls: int, batches: int = 20) -> tuple[float, float]:
 
 def main() -> None:
     parser = OneLineParser(prog="bench_kinematics", description=__doc__.splitlines()[0])
-    parser.add_argument("--model", default="SE3")
-    parser.add_argument("--calls", type=positive_int, default=20000)
+    parser.add_argument("--model", default="SE3", help="Stretch model whose URDF is timed (SE3, RE2, RE1)")
+    parser.add_argument("--calls", type=positive_int, default=20000, help="timed calls per row")
     args = parser.parse_args()
     kin = StretchKinematics(args.model)
     joints = {"base_x": 0.1, "base_theta": 0.05, "lift": 0.7, "arm": 0.3, "wrist_yaw": 0.1,

@@ -373,16 +373,18 @@ def _print_goals(results: dict[str, dict[str, object]], flags: dict[str, bool], 
 def _parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="bench_live", description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=positive_int, default=200, help="frames per row and round")
-    parser.add_argument("--rounds", type=positive_int, default=3)
-    parser.add_argument("--threads", type=positive_int, default=2)
-    parser.add_argument("--calibration-frames", type=positive_int, default=64, help="frames the int8 graph is calibrated on")
+    parser.add_argument("--rounds", type=positive_int, default=3, help="rounds of alternating rows")
+    parser.add_argument("--threads", type=positive_int, default=2, help="inference threads of each backend")
+    parser.add_argument("--calibration-frames", type=positive_int, default=64,
+                        help="frames the int8 graph is calibrated on")
     parser.add_argument("--quick", action="store_true",
                         help="a smoke run: 20 frames x 2 rounds, 16 calibration frames, at most 64 evaluation frames")
     parser.add_argument("--checkpoint", type=Path, default=None, help="a trained checkpoint (default: random weights)")
     parser.add_argument("--data", type=Path, default=None,
                         help="dataset root (authors' layout): calibrate on its train split, report RMSE on --split")
     parser.add_argument("--split", default="test", help="split of --data to evaluate on (default test)")
-    parser.add_argument("--eval-frames", type=positive_int, default=None, help="evaluate on this many frames of --split (seeded)")
+    parser.add_argument("--eval-frames", type=positive_int, default=None,
+                        help="evaluate on this many frames of --split (seeded)")
     parser.add_argument("--agreement-frames", type=positive_int, default=32,
                         help="calibration frames int8 is compared with fp32 on, here and emulated (default 32)")
     return parser

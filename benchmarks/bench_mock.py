@@ -64,7 +64,7 @@ def run(name: str, sim_seconds: float, physics_dt: float = MockConfig().physics_
 
 def main() -> None:
     parser = OneLineParser(prog="bench_mock", description=__doc__.splitlines()[0])
-    parser.add_argument("--sim-seconds", type=positive_float, default=60.0)
+    parser.add_argument("--sim-seconds", type=positive_float, default=60.0, help="simulated seconds per run (s)")
     parser.add_argument("--physics-dt", type=positive_float, default=MockConfig().physics_dt, help="physics step (s)")
     args = parser.parse_args()
     for name in ("free", "press", "wipe"):

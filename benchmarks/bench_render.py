@@ -78,8 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--frames", type=positive_int, default=300, help="rendered frames per setting")
     ap.add_argument("--inferences", type=positive_int, default=20, help="timed forward passes")
     ap.add_argument("--threads", type=positive_int, default=2, help="torch threads")
-    ap.add_argument("--gripper", default="tendon", choices=CAMERA_GRIPPERS)
-    ap.add_argument("--environment", default="bed_sheets", choices=ENVIRONMENTS)
+    ap.add_argument("--gripper", default="tendon", choices=CAMERA_GRIPPERS, help="the gripper the frames show")
+    ap.add_argument("--environment", default="bed_sheets", choices=ENVIRONMENTS, help="the background of the frames")
     args = ap.parse_args(argv)
     if args.frames < 1 or args.inferences < 1 or args.threads < 1:
         ap.error("--frames, --inferences and --threads must be >= 1")

@@ -149,8 +149,8 @@ def _by_range(records: list[dict[str, object]], tasks: list[str]) -> str:
 def main(argv: list[str] | None = None) -> None:
     parser = OneLineParser(prog="bench_scenes", description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=positive_int, default=12, help="trials (scenes) per task")
-    parser.add_argument("--tasks", default=",".join(TASKS))
-    parser.add_argument("--seed", type=nonneg_int, default=0)
+    parser.add_argument("--tasks", default=",".join(TASKS), help=f"comma-separated tasks (default {','.join(TASKS)})")
+    parser.add_argument("--seed", type=nonneg_int, default=0, help="seed the scenes are drawn from")
     parser.add_argument("--noise-scale", type=noise_scale, default=1.0,
                         help="the simulated sensor's error, times its default (1: the paper's per-axis error)")
     parser.add_argument("--log", type=Path, default=None, help="write one JSON line per trial here")

@@ -83,11 +83,13 @@ def measure(scale: float, seconds: float, steps: int, seed: int, gripper: str) -
 
 def main(argv: list[str] | None = None) -> int:
     ap = OneLineParser(prog="effort_realism", description=__doc__.splitlines()[0])
-    ap.add_argument("--scales", type=float, nargs="+", default=[1.0, 2.0, 3.0])
+    ap.add_argument("--scales", type=float, nargs="+", default=[1.0, 2.0, 3.0],
+                    help="factors on the realistic friction bands and drifts, one dataset each")
     ap.add_argument("--seconds", type=positive_float, default=40.0, help="simulated seconds per session")
-    ap.add_argument("--steps", type=positive_int, default=3000)
-    ap.add_argument("--gripper", default="tendon")
-    ap.add_argument("--seed", type=nonneg_int, default=0)
+    ap.add_argument("--steps", type=positive_int, default=3000, help="Adam steps of the Effort Baseline's fit")
+    ap.add_argument("--gripper", default="tendon",
+                    help="the gripper whose error figures the datasets take (tendon, pneumatic)")
+    ap.add_argument("--seed", type=nonneg_int, default=0, help="seed of the datasets and the fit")
     args = ap.parse_args(argv)
     print(f"CPU: {cpu_model()}")
     print(f"paper (real Stretch): Effort Baseline / Mean-Guesser = {PAPER_RATIO_F:.2f} (F), {PAPER_RATIO_T:.2f} (T)")

@@ -59,9 +59,11 @@ def crop_change(reference: np.ndarray, delta: np.ndarray, config: SimCameraConfi
 
 def main(argv: list[str] | None = None) -> int:
     ap = OneLineParser(prog="render_sensitivity", description=__doc__.splitlines()[0])
-    ap.add_argument("--gripper", choices=CAMERA_GRIPPERS, default="tendon")
-    ap.add_argument("--holding", choices=(*HOLDING_KINDS, "none"), default="cloth")
-    ap.add_argument("--crop", type=positive_int, default=128, help="network input (px): 128 (vfts_synthetic.yaml) or 224")
+    ap.add_argument("--gripper", choices=CAMERA_GRIPPERS, default="tendon", help="the gripper the frames show")
+    ap.add_argument("--holding", choices=(*HOLDING_KINDS, "none"), default="cloth",
+                    help="what the gripper holds in the frames")
+    ap.add_argument("--crop", type=positive_int, default=128,
+                    help="network input (px): 128 (vfts_synthetic.yaml) or 224")
     ap.add_argument("--force", type=float, default=4.0, help="contact force of the contact rows (N)")
     ap.add_argument("--reference", type=float, nargs=6, default=[-4.0, 0.0, -4.0, 0.0, -0.3, 0.0],
                     help="reference wrench (N, N·m): the default is about the cloth pressed on a limb")

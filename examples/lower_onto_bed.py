@@ -61,8 +61,9 @@ def lower_onto_bed(seed: int = 0, noise_scale: float = 1.0, threshold: float = 3
 
 def main() -> None:
     parser = OneLineParser(prog="lower_onto_bed", description="Lower the simulated gripper onto the bed and print the wrench.")
-    parser.add_argument("--seed", type=nonneg_int, default=0)
-    parser.add_argument("--noise-scale", type=noise_scale, default=1.0, help="scale of the paper's test-set error (0 = exact)")
+    parser.add_argument("--seed", type=nonneg_int, default=0, help="seed of the simulated sensor's error")
+    parser.add_argument("--noise-scale", type=noise_scale, default=1.0,
+                        help="scale of the paper's test-set error (0 = exact)")
     parser.add_argument("--threshold", type=float, default=3.0, help="vertical force that stops the descent (N)")
     args = parser.parse_args()
     t0 = time.perf_counter()

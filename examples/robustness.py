@@ -116,9 +116,9 @@ def svg_plot(points: list[tuple[float, dict]], tasks: list[str], trials: int) ->
 
 def main() -> None:
     parser = OneLineParser(prog="robustness", description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=positive_int, default=5)
-    parser.add_argument("--tasks", default=",".join(TASKS))
-    parser.add_argument("--seed", type=nonneg_int, default=0)
+    parser.add_argument("--trials", type=positive_int, default=5, help="trials per task and setting")
+    parser.add_argument("--tasks", default=",".join(TASKS), help=f"comma-separated tasks (default {','.join(TASKS)})")
+    parser.add_argument("--seed", type=nonneg_int, default=0, help="base seed of the trials")
     parser.add_argument("--svg", type=Path, default=None, help="also write the error sweep as an SVG plot here")
     parser.add_argument("--kalman", action="store_true", help="also run the error sweep with the Kalman filter in front")
     parser.add_argument("--latencies", type=latency_list, default=list(range(9)),

@@ -135,7 +135,8 @@ def added_environments(text: str) -> tuple[str, ...]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = OneLineParser(prog="synthetic_table1", description=__doc__.splitlines()[0])
-    ap.add_argument("--gripper", choices=["tendon", "pneumatic"], default="tendon")
+    ap.add_argument("--gripper", choices=["tendon", "pneumatic"], default="tendon",
+                    help="the gripper the frames show and whose Table I rows are reproduced")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/synth_<gripper>)")
     ap.add_argument("--sessions", type=positive_int, default=10, help="sessions (rooms) per training environment")
     ap.add_argument("--test-sessions", type=positive_int, default=10, help="sessions of the held-out environment")
@@ -147,11 +148,11 @@ def main(argv: list[str] | None = None) -> int:
                          "the randomized backgrounds; 'none' for the rooms alone)")
     ap.add_argument("--iterations", type=positive_int, default=None, help="VFTS-Net iterations (default: the config's)")
     ap.add_argument("--batch", type=positive_int, default=None, help="VFTS-Net batch size (default: the config's)")
-    ap.add_argument("--effort-iterations", type=positive_int, default=4000)
+    ap.add_argument("--effort-iterations", type=positive_int, default=4000, help="Effort Baseline training iterations")
     ap.add_argument("--device", default="cpu", help="cpu, or cuda with a GPU")
     ap.add_argument("--schedule", choices=sorted(SCHEDULES), default="cpu",
                     help="cpu: the synthetic config's 2,500 steps at 128 px; paper: 300k steps at 224 px, batch 4")
-    ap.add_argument("--seed", type=nonneg_int, default=0)
+    ap.add_argument("--seed", type=nonneg_int, default=0, help="seed of the datasets and the training runs")
     args = ap.parse_args(argv)
     out = args.out or Path("runs") / f"synth_{args.gripper}"
     data = out / "data"

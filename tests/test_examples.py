@@ -1,7 +1,9 @@
-"""The README's quickstart and the main-job example run as a user would run them."""
+"""The README's quickstart and the main-job example run as a user would run them; every option of
+the scripts in examples/ and benchmarks/ says what it does."""
 
 from __future__ import annotations
 
+import ast
 import re
 import runpy
 import sys
@@ -99,3 +101,13 @@ def test_robustness_latency_figures_are_the_peak_force_false_successes_and_mean_
                rec("grasp", False, False, 3.0, 10.0), rec("cover", True, True, 30.0, 99.0)]
     peak, false_ok, duration = latency_figures(records, "grasp")
     assert peak == 9.5 and false_ok == 1 and duration == pytest.approx(20.0)
+
+
+def test_every_option_of_the_examples_and_benchmarks_has_a_help_text() -> None:
+    missing = []
+    for path in sorted([*(ROOT / "examples").glob("*.py"), *(ROOT / "benchmarks").glob("*.py")]):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "add_argument"
+                    and not any(k.arg == "help" for k in node.keywords)):
+                missing.append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    assert not missing, missing
