@@ -32,7 +32,8 @@ from _common import cpu_model  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from robot_io.sim.camera import CAMERA_GRIPPERS, ENVIRONMENTS, SimCameraConfig, render_gripper_image  # noqa: E402
+from robot_io.sim.backgrounds import ENVIRONMENTS  # noqa: E402
+from robot_io.sim.camera import CAMERA_GRIPPERS, SimCameraConfig, render_gripper_image  # noqa: E402
 
 GOAL_RATIO = 1.0 / 6.0
 

@@ -33,7 +33,7 @@ from estimator.evaluation.evaluate import evaluate_checkpoint
 from estimator.evaluation.metrics import rmse_force, rmse_force_axes, rmse_torque, rmse_torque_axes
 from estimator.synthetic.generate import SplitReport, SynthConfig, generate_dataset, record_session, session_jobs
 from estimator.training.trainer import train
-from robot_io.sim.camera import ALL_ENVIRONMENTS
+from robot_io.sim.backgrounds import ALL_ENVIRONMENTS
 from robot_io.util.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script
 
 ROOT = Path(__file__).resolve().parents[1]

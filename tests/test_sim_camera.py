@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from robot_io.sim import MockConfig, MockStretch, SimCameraConfig
+from robot_io.sim.backgrounds import ENVIRONMENTS
 from robot_io.sim.camera import (
     CAMERA_GRIPPERS,
-    ENVIRONMENTS,
     FORCE_GAIN_PX_PER_N,
     PNEUMATIC_SOFTNESS,
     render_gripper_image,
@@ -437,7 +437,7 @@ def test_bad_variant_raises(variant: object) -> None:
 def test_the_randomized_background_is_named_only_and_differs_per_variant() -> None:
     """``"patterned"`` (domain randomization) renders a new bold pattern per variant; it is not
     one of the rooms a default dataset uses."""
-    from robot_io.sim.camera import ALL_ENVIRONMENTS, RANDOMIZED_ENVIRONMENTS
+    from robot_io.sim.backgrounds import ALL_ENVIRONMENTS, RANDOMIZED_ENVIRONMENTS
 
     assert "patterned" in RANDOMIZED_ENVIRONMENTS and "patterned" not in ENVIRONMENTS
     assert set(ALL_ENVIRONMENTS) == set(ENVIRONMENTS) | set(RANDOMIZED_ENVIRONMENTS)

@@ -13,7 +13,7 @@ from estimator.data.index import scan_dataset
 from estimator.data.splits import split_by_folder
 from estimator.synthetic.generate import SynthConfig, generate_dataset
 from estimator.cli.synth import main
-from robot_io.sim.camera import ENVIRONMENTS
+from robot_io.sim.backgrounds import ENVIRONMENTS
 
 TRAIN, TEST = ENVIRONMENTS[0], ENVIRONMENTS[-1]
 

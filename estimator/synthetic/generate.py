@@ -71,6 +71,12 @@ def _camera_module():  # noqa: ANN202 - the simulated camera's config types, imp
     return sim_camera
 
 
+def _backgrounds_module():  # noqa: ANN202 - the simulated camera's background names, imported when used
+    from robot_io.sim import backgrounds
+
+    return backgrounds
+
+
 @dataclass(frozen=True)
 class SynthConfig(ConfigBase):
     """What :func:`generate_dataset` writes.
@@ -78,7 +84,7 @@ class SynthConfig(ConfigBase):
     Attributes:
         gripper: the simulated gripper, ``"tendon"`` or ``"pneumatic"``.
         train_environments: camera environments of the train split (None: the rooms of
-            :data:`~robot_io.sim.camera.ENVIRONMENTS` but the test ones; a randomized
+            :data:`~robot_io.sim.backgrounds.ENVIRONMENTS` but the test ones; a randomized
             background such as ``"patterned"`` only when named).
         test_environments: environments held out for the test split.
         sessions_per_environment: sessions recorded in each training environment.
@@ -125,12 +131,12 @@ class SynthConfig(ConfigBase):
 
     def __post_init__(self) -> None:
         check_fields(self)
-        cam = _camera_module()
+        cam, bgs = _camera_module(), _backgrounds_module()
         grippers = getattr(cam, "CAMERA_GRIPPERS", ("tendon", "pneumatic"))
         if self.gripper not in grippers:
             raise ValueError(f"SynthConfig.gripper must be one of {', '.join(grippers)}, got {self.gripper!r}")
-        rooms = tuple(getattr(cam, "ENVIRONMENTS", ()))
-        envs = tuple(getattr(cam, "ALL_ENVIRONMENTS", rooms))
+        rooms = tuple(getattr(bgs, "ENVIRONMENTS", ()))
+        envs = tuple(getattr(bgs, "ALL_ENVIRONMENTS", rooms))
         test = tuple(self.test_environments)
         train = tuple(self.train_environments) if self.train_environments is not None else tuple(e for e in rooms if e not in test)
         for name, group in (("test_environments", test), ("train_environments", train)):

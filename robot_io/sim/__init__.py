@@ -9,7 +9,9 @@ imports it; the trial harness (:mod:`skills.harness`), the synthetic data
 - :mod:`.contact`: contact spheres in, contacts and their wrench out.
 - :mod:`.limbs`: a limb's geometry and its marker cells.
 - :mod:`.world`: the world's physics step, the blanket and the markers' state.
-- :mod:`.camera`: the synthetic eye-in-hand image.
+- :mod:`.camera`: the synthetic eye-in-hand image (the gripper under a wrench).
+- :mod:`.backgrounds`: the camera's procedural rooms.
+- :mod:`.nuisance`: the camera's light, colour cast, occlusion and sensor noise.
 - :mod:`.sensor`: the simulated VFTS-like wrench sensor (error, latency, dropped frames).
 - :mod:`.plans`: a wipe plan built from the scene (a user measures one by hand).
 - :mod:`.judges`: ground truth after a skill (blanket held and lifted, blanket over the manikin,
