@@ -17,7 +17,6 @@ Run: python benchmarks/bench_controllers.py [--runs 20] [--seeds 5]
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 

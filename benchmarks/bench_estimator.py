@@ -12,7 +12,6 @@ Run: python benchmarks/bench_estimator.py [--images 200] [--iterations 20] [--th
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import tempfile
 import time

@@ -17,7 +17,6 @@ Simulated time only: the figures do not depend on the host (its CPU is printed a
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time

@@ -43,8 +43,6 @@ Run: python benchmarks/bench_guarded_move.py [--runs 20] [--stiffness] [--stiffe
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from controllers.frames import CompensatedWrench

@@ -11,7 +11,6 @@ shared machine falls on all of them alike. The frames are the simulated camera's
 
 from __future__ import annotations
 
-import argparse
 import os
 import time
 from typing import Callable

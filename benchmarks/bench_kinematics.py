@@ -7,7 +7,6 @@ passes) and for a prepared configuration vector.
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np

@@ -67,7 +67,6 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from robot_io.util.cli import OneLineParser, positive_int, run_script  # noqa: E402
-from _common import cpu_model  # noqa: E402
 
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, load_checkpoint, save_checkpoint  # noqa: E402
 from estimator.deployment.backends import OnnxBackend, TorchBackend, export_onnx  # noqa: E402

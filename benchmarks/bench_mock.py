@@ -11,7 +11,6 @@ Run: python benchmarks/bench_mock.py [--sim-seconds 60] [--physics-dt 0.01]
 
 from __future__ import annotations
 
-import argparse
 import time
 
 from robot_io.sim import MockConfig, MockStretch

@@ -17,7 +17,6 @@ Every frame has a different wrench, aperture and frame index, so no frame is ser
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import sys
 import time

@@ -26,7 +26,6 @@ Run: python benchmarks/bench_scenes.py [--trials 12] [--tasks grasp,cover,forear
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys

@@ -19,7 +19,6 @@ Run: python benchmarks/bench_trial_speed.py [--trials 2] [--tasks grasp,cover,fo
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time

@@ -31,7 +31,6 @@ Run: python benchmarks/bench_wiping.py [--seeds 5]
 
 from __future__ import annotations
 
-import argparse
 from typing import Iterable
 
 import numpy as np

@@ -4,8 +4,8 @@ On a real Stretch the paper's Effort Baseline (an MLP on the six motor efforts) 
 the Mean-Guesser's RMSE_F and 0.63 of its RMSE_T on its test set (Table I, tendon gripper): the
 lift's belt and carriage, the arm's telescoping sections and the wrist servos' gear trains hide
 much of the load in friction. This script records small synthetic datasets with the joints'
-friction bands and drifts (:data:`robot_io.sim.mock.REALISTIC_EFFORT_PLAY`,
-:data:`~robot_io.sim.mock.REALISTIC_EFFORT_DRIFT`) scaled by each ``--scales`` factor,
+friction bands and drifts (:data:`robot_io.sim.efforts.REALISTIC_EFFORT_PLAY`,
+:data:`~robot_io.sim.efforts.REALISTIC_EFFORT_DRIFT`) scaled by each ``--scales`` factor,
 fits the Effort Baseline on the train split (the same :class:`~estimator.model.effort_baseline.EffortMLP`,
 inputs standardized, Adam) and prints its held-out RMSE as a fraction of the Mean-Guesser's, so
 the simulated friction can be sized to the paper's real-robot figure.
@@ -15,7 +15,6 @@ the simulated friction can be sized to the paper's real-robot figure.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
@@ -33,7 +32,7 @@ from estimator.data.index import effort_array, scan_dataset, wrench_array  # noq
 from estimator.model.effort_baseline import EffortMLP  # noqa: E402
 from estimator.evaluation.metrics import rmse_force, rmse_torque  # noqa: E402
 from estimator.synthetic.generate import SynthConfig, generate_dataset  # noqa: E402
-from robot_io.sim.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY  # noqa: E402
+from robot_io.sim.efforts import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY  # noqa: E402
 
 #: The paper's Table I, tendon gripper: Effort Baseline over Mean-Guesser (1.936/2.405, 0.246/0.389).
 PAPER_RATIO_F = 1.936 / 2.405

@@ -20,7 +20,6 @@ Run: python benchmarks/render_sensitivity.py [--gripper tendon] [--holding cloth
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 

@@ -12,7 +12,6 @@ and how far the lift went.
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np

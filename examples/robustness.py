@@ -21,7 +21,6 @@ cleaned area of the limbs, against the noise scale), a plain SVG file, no plotti
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
 from typing import Iterator

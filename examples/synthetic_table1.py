@@ -18,9 +18,7 @@ already done (a dataset, a checkpoint) are reused, so a run can be continued. Wr
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path

@@ -13,7 +13,6 @@ where a learned estimate and the truth part.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 

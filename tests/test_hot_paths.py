@@ -185,7 +185,7 @@ def test_mock_effort_memo_gives_the_same_readings_as_none() -> None:
         robot.move_by("lift", -0.02, speed=0.05)
     for _ in range(40):
         for _ in range(2):  # the second reading at one instant comes from the memo
-            fresh._effort_memo = None
+            fresh._effort_model._memo = None
             assert memo.get_status().efforts == fresh.get_status().efforts
         for robot in (memo, fresh):
             robot.sleep(0.02)

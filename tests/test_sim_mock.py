@@ -170,7 +170,7 @@ def test_the_default_start_is_a_height_over_the_bed() -> None:
 
 
 def test_the_scenes_bed_bound_is_the_default_starts_reach() -> None:
-    from robot_io.sim.mock import DEFAULT_START, DEFAULT_START_BED_HEIGHT
+    from robot_io.sim.mock_config import DEFAULT_START, DEFAULT_START_BED_HEIGHT
     from robot_io.sim.scene import _RANGES, LIFT_MAX_M, START_LIFT_OVER_BED_M
 
     assert START_LIFT_OVER_BED_M == pytest.approx(DEFAULT_START["lift"] - DEFAULT_START_BED_HEIGHT)
@@ -251,7 +251,7 @@ def test_every_joint_in_status_and_base_odometry() -> None:
 
 
 def test_effort_play_lags_the_load_by_the_friction_band() -> None:
-    from robot_io.sim.mock import REALISTIC_EFFORT_PLAY, _play
+    from robot_io.sim.efforts import REALISTIC_EFFORT_PLAY, _play
     from robot_io.specs import effort_to_joint_force
 
     # the operator itself: inside the band nothing changes; beyond it the output trails by half the band

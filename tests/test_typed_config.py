@@ -26,7 +26,7 @@ from estimator.synthetic.generate import SynthConfig
 from robot_io.util import config as typed_config
 from robot_io.netft import NetFTConfig
 from robot_io.stretch import StretchBodyConfig
-from robot_io.sim.mock import MockConfig
+from robot_io.sim.mock_config import MockConfig
 from robot_io.sim.camera import SimCameraConfig
 from robot_io.sim.sensor import SimSensorConfig
 from robot_io.util.config import ConfigBase, ConfigError, check_fields, from_dict, load_yaml, to_dict

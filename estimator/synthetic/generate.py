@@ -52,7 +52,7 @@ import numpy as np
 
 from robot_io import JOINTS
 from robot_io.sim import MockConfig, MockStretch, SceneConfig
-from robot_io.sim.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY
+from robot_io.sim.efforts import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY
 from robot_io.util.config import ConfigBase, check_fields
 from robot_io.util.validation import check_known_keys, check_number, check_output_dir
 
@@ -109,7 +109,7 @@ class SynthConfig(ConfigBase):
             (:attr:`~robot_io.sim.MockConfig.effort_play`; default a real Stretch's size), so that the
             Effort Baseline meets friction as on a real robot.
         effort_drift: the efforts' slow offsets (:attr:`~robot_io.sim.MockConfig.effort_drift`;
-            default :data:`~robot_io.sim.mock.REALISTIC_EFFORT_DRIFT`).
+            default :data:`~robot_io.sim.efforts.REALISTIC_EFFORT_DRIFT`).
     """
 
     gripper: str = "tendon"

@@ -4,7 +4,9 @@ imports it; the trial harness (:mod:`skills.harness`), the synthetic data
 (:mod:`estimator.synthetic`), the command-line tools, the benchmarks and the tests do.
 
 - :mod:`.mock`: :class:`~robot_io.sim.mock.MockStretch`, the driver over the simulated robot.
+- :mod:`.mock_config`: its settings (:class:`~robot_io.sim.mock_config.MockConfig`) and start pose.
 - :mod:`.joint_motion`: speed- and acceleration-limited joint motion.
+- :mod:`.efforts`: the motor efforts (the loads on the joints, friction play, drift, noise).
 - :mod:`.scene`: the scene's configuration (bed, blanket, limbs, physical parameters).
 - :mod:`.contact`: contact spheres in, contacts and their wrench out.
 - :mod:`.limbs`: a limb's geometry and its marker cells.
@@ -22,7 +24,8 @@ The model and its parameters: ``docs/simulation.md``.
 
 from .camera import SimCameraConfig
 from .judges import ForceWatch, Verdict, judge, judge_clean, judge_cover, judge_grasp
-from .mock import DEFAULT_START, MockConfig, MockStretch
+from .mock import MockStretch
+from .mock_config import DEFAULT_START, MockConfig
 from .plans import plan_wipe
 from .scene import SceneConfig
 from .sensor import SimSensorConfig, SimulatedWrenchSensor

@@ -14,131 +14,32 @@ change of the gripper's weight away from that pose (wrist pitch and roll at zero
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Callable, Mapping
 
 import numpy as np
 import pinocchio as pin
 
 from ..driver import CameraFrame, StretchDriver
-from ..kinematics import GripperLoad, StretchKinematics, gravity_wrench_from_rotation
-from ..specs import (CAMERA_RATE_HZ, EffortConstants, gripper_aperture_m, gripper_pct_for_aperture, joint_force_to_effort,
-                     model_effort_constants, stretch_joint_specs)
-from robot_io.util.config import ConfigBase, check_fields
-from ..types import EFFORT_NAMES, JOINTS, InvalidCommandError, JointState, RobotStatus, check_joint
+from ..kinematics import StretchKinematics, gravity_wrench_from_rotation
+from ..specs import (CAMERA_RATE_HZ, EffortConstants, gripper_aperture_m, gripper_pct_for_aperture, model_effort_constants,
+                     stretch_joint_specs)
+from ..types import JOINTS, InvalidCommandError, JointState, RobotStatus
 from robot_io.util.validation import check_seed
 from skills.wipe_plan import CLOTH_RADIUS_M
-from .camera import SimCameraConfig, render_gripper_image
+from .camera import render_gripper_image
 from .contact import ContactSphere, GripperState, wrench_about
+from .efforts import SimEfforts
 from .joint_motion import JointMotion
+from .mock_config import DEFAULT_START, DEFAULT_START_BED_HEIGHT, MockConfig
 from .scene import PINCHED_LAYERS, SceneConfig
 from .sensor import SimSensorConfig, SimulatedWrenchSensor
 from .world import World
-
-_LIFT, _ARM, _YAW, _PITCH, _ROLL = (JOINTS.index(n) for n in ("lift", "arm", "wrist_yaw", "wrist_pitch", "wrist_roll"))
 
 FINGERTIP_RADIUS_M = 0.012
 # PINCHED_LAYERS (from .scene): layers of blanket the fingertips pinch when they grasp its edge:
 # a closing gripper stops at this many blanket thicknesses (1 cm for the default 5 mm blanket),
 # as fingers do on cloth, so the aperture after closing tells a held blanket from an empty grasp.
-
-
-@dataclass(frozen=True)
-class MockConfig(ConfigBase):
-    """Settings of the simulated robot (not of the scene).
-
-    Attributes:
-        model: Stretch model whose URDF gives the kinematics (SE3, RE2, RE1).
-        physics_dt: physics step (s).
-        effort_noise_pct: standard deviation of the noise on each reported effort (%); the
-            default 0.5 is a simulator figure, not a measurement of a Stretch.
-        holding_cloth: whether the gripper starts holding a wiping cloth.
-        start: joint positions at construction (m, rad, pct); missing joints use
-            :data:`DEFAULT_START`, with ``base_x`` placed so the grasp centre is over the
-            blanket's edge and ``lift`` moved with the bed (:data:`DEFAULT_START` is for the
-            default 0.60 m bed: a bed 10 cm higher starts the lift 10 cm higher, so the
-            fingertips hang about 12 cm over the blanket on any bed) when not given.
-        gripper_load: mass and COM beyond the sensor; None takes the URDF's.
-        camera: the look of the simulated eye-in-hand camera (gripper, environment, nuisance,
-            JPEG, motion blur); see :class:`~robot_io.sim.camera.SimCameraConfig`.
-        effort_play: joint friction as the efforts see it, per joint of :data:`EFFORT_PLAY_JOINTS`
-            (N for lift and arm, N·m for the wrist joints; missing joints 0): a joint held by its
-            controller does not move, so its motor current does not change, until the load has
-            changed by more than the friction band; the reported load lags the true one by up
-            to that width (a backlash or "play" operator, rate-independent). 0 everywhere (the
-            default): the efforts follow the load exactly, up to the noise.
-            :data:`REALISTIC_EFFORT_PLAY` approximates a real Stretch's friction.
-        effort_drift: slow offsets of the efforts, per joint of :data:`EFFORT_PLAY_JOINTS` (the
-            standard deviation, N or N·m; missing joints 0): each reported load is off by a
-            constant of the session plus a slow wander (three sinusoids of periods 10-60 s),
-            drawn from the seed, as a real Stretch's motor currents drift with temperature,
-            cable drag and the pose of the arm. :data:`REALISTIC_EFFORT_DRIFT` is sized with
-            the friction bands to the paper's Effort Baseline.
-    """
-
-    model: str = "SE3"
-    physics_dt: float = 0.01
-    effort_noise_pct: float = 0.5
-    holding_cloth: bool = False
-    start: Mapping[str, float] = field(default_factory=dict)
-    gripper_load: GripperLoad | None = None
-    camera: SimCameraConfig = field(default_factory=SimCameraConfig)
-    effort_play: Mapping[str, float] = field(default_factory=dict)
-    effort_drift: Mapping[str, float] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-        for field_name, what in (("effort_play", "friction band"), ("effort_drift", "drift")):
-            for name, width in getattr(self, field_name).items():
-                if name not in EFFORT_PLAY_JOINTS:
-                    raise ValueError(f"{field_name}: unknown joint {name!r}; expected some of "
-                                     f"{', '.join(EFFORT_PLAY_JOINTS)}")
-                if width < 0:
-                    raise ValueError(f"{field_name}[{name!r}] must be a finite {what} >= 0, got {width!r}")
-        if not 1e-4 <= self.physics_dt <= 0.02:
-            raise ValueError(f"physics_dt must be within [0.0001, 0.02] s, got {self.physics_dt!r}")
-        if not self.effort_noise_pct >= 0:
-            raise ValueError(f"effort_noise_pct must be >= 0, got {self.effort_noise_pct!r}")
-        for name in self.start:
-            check_joint(name)
-
-
-#: Joints whose reported effort can lag the load by a friction band (:attr:`MockConfig.effort_play`).
-EFFORT_PLAY_JOINTS: tuple[str, ...] = ("lift", "arm", "wrist_roll", "wrist_pitch", "wrist_yaw")
-#: Friction bands of about a real Stretch's size: the lift's belt and carriage and the arm's
-#: telescoping sections (N), the wrist servos' gear trains (N·m). Sized with
-#: ``benchmarks/effort_realism.py`` so that an MLP on the six efforts reads the wrench about as
-#: poorly as the paper's Effort Baseline did on a real robot (0.80 of the Mean-Guesser's RMSE_F,
-#: 0.63 of its RMSE_T, tendon gripper).
-REALISTIC_EFFORT_PLAY: dict[str, float] = {"lift": 12.0, "arm": 9.0, "wrist_roll": 0.225, "wrist_pitch": 0.3,
-                                           "wrist_yaw": 0.225}
-#: Slow drifts of the efforts (standard deviations, N and N·m; :attr:`MockConfig.effort_drift`),
-#: sized with the bands above.
-REALISTIC_EFFORT_DRIFT: dict[str, float] = {"lift": 6.0, "arm": 4.5, "wrist_roll": 0.15, "wrist_pitch": 0.225,
-                                            "wrist_yaw": 0.15}
-
-
-#: The paper's blanket-grasp start (the authors' make_bed HOME: lift 0.95 m, arm 0.4 m, pitch
-#: -45°, gripper open), with the lift lowered so the fingertips hang about 12 cm over the blanket.
-DEFAULT_START: dict[str, float] = {
-    "base_x": 0.0,
-    "base_theta": 0.0,
-    "lift": 0.80,
-    "arm": 0.30,
-    "wrist_yaw": 0.0,
-    "wrist_pitch": -math.pi / 4,
-    "wrist_roll": 0.0,
-    "gripper": 50.0,
-}
-#: The bed height (m) :data:`DEFAULT_START`'s lift is for; the default start moves with the bed.
-DEFAULT_START_BED_HEIGHT = 0.60
-
-
-def _play(output: float, load: float, width: float) -> float:
-    """The backlash ("play") operator: ``output`` follows ``load`` only once they differ by more
-    than ``width / 2``, then trails it by that much."""
-    half = 0.5 * width
-    return min(max(output, load - half), load + half)
 
 
 class MockStretch(StretchDriver):
@@ -173,13 +74,7 @@ class MockStretch(StretchDriver):
         #: driver's ``effort_constants``: the efforts are computed with them
         self.effort_constants: EffortConstants = model_effort_constants(self.config.model)
         self._load = self.config.gripper_load or self.kinematics.gripper_load
-        self._rng = np.random.default_rng([self.seed, 1])
-        self._play: dict[str, float] = {}  # the efforts' lagging loads (effort_play)
-        drift_rng = np.random.default_rng([self.seed, 7])
-        # per joint: a constant and three (amplitude, frequency (Hz), phase) for effort_drift
-        self._drift = {name: (drift_rng.normal() / math.sqrt(2.0), drift_rng.normal(size=3) / math.sqrt(3.0),
-                              drift_rng.uniform(1 / 60, 1 / 10, size=3), drift_rng.uniform(0, 2 * math.pi, size=3))
-                       for name in EFFORT_PLAY_JOINTS}
+        self._effort_model = SimEfforts(self._kinematics, self.effort_constants, self.seed)
         self._step_count = 0
         self._wake_at = 0.0
         self._dt = float(self.config.physics_dt)
@@ -222,7 +117,6 @@ class MockStretch(StretchDriver):
         self._sensor = SimulatedWrenchSensor(self.now, sensor or SimSensorConfig(), seed=self.seed)
         self._frame_seq = -1
         self._states: dict[str, JointState] = {}  # the last status's joint states (_get_status)
-        self._effort_memo: tuple | None = None  # (physics state, noiseless efforts) (_efforts)
         self._physics_step(self._dt)  # contacts and a first sensor capture at t = 0
 
     # ------------------------------------------------------------------ setup helpers
@@ -284,7 +178,8 @@ class MockStretch(StretchDriver):
         return self._sensor
 
     def get_frame(self) -> CameraFrame:
-        """A synthetic 640x480 eye-in-hand image of the gripper at the last 30 Hz camera tick.
+        """A synthetic 640x480 eye-in-hand image of the gripper at the last camera tick
+        (:data:`~robot_io.specs.CAMERA_RATE_HZ`).
 
         Drawn with ``config.camera`` and the camera's speed (for motion blur), taken as the speed
         of the grasp centre from the lift, arm and base travel velocities (the wrist joints'
@@ -417,48 +312,11 @@ class MockStretch(StretchDriver):
 
     def _efforts(self) -> dict[str, float]:
         """The six efforts in stretch_body's units and signs (docs/conventions.md), from the contact
-        wrench and gravity, with noise."""
-        # what the contact wrench, and the contact plus the gripper's weight, exert on each joint
-        # (N, N·m); each motor supplies the opposite to hold still. The lift's feed-forward current
-        # carries the arm's weight, so the steppers see the contact alone; the wrist servos also
-        # hold the gripper's weight.
+        wrench and gravity, with noise (:class:`~robot_io.sim.efforts.SimEfforts`)."""
         holding = (self._joints["gripper"].position < 0 or self.world.blanket_grasped) and self._holding_name() is not None
-        state = (self._q, self._contact_wrench, self._true_wrench, holding)
-        memo = self._effort_memo
-        plain = not self.config.effort_play and not self.config.effort_drift
-        if plain and memo is not None and all(a is b for a, b in zip(memo[0], state)):
-            # the physics state is the very same (a second status at one instant, or at rest):
-            # the same noiseless efforts
-            return self._noisy_efforts(memo[1])
-        jt = self.kinematics.sensor_jacobian(self._q).T
-        tau_c = jt @ self._contact_wrench
-        tau = jt @ (self._true_wrench + self._tare_gravity)
-        load = {"lift": tau_c[_LIFT], "arm": tau_c[_ARM], "wrist_roll": tau[_ROLL], "wrist_pitch": tau[_PITCH],
-                "wrist_yaw": tau[_YAW]}
-        for name, width in self.config.effort_play.items():
-            true_load = float(load[name])
-            load[name] = self._play[name] = _play(self._play.get(name, true_load), true_load, float(width))
-        t = self.now()
-        for name, sd in self.config.effort_drift.items():
-            const, amp, freq, phase = self._drift[name]
-            load[name] += float(sd) * (const + float(np.sum(amp * np.sin(2 * math.pi * freq * t + phase))) / math.sqrt(2.0))
-        c = self.effort_constants
-        e = np.array([
-            joint_force_to_effort("lift", load["lift"], c),
-            joint_force_to_effort("arm", load["arm"], c),
-            joint_force_to_effort("wrist_roll", load["wrist_roll"]),
-            joint_force_to_effort("wrist_pitch", load["wrist_pitch"]),
-            joint_force_to_effort("wrist_yaw", load["wrist_yaw"]),
-            -40.0 if holding else 0.0,  # a squeezing gripper reads about -40 % while it holds something
-        ])
-        if plain:
-            self._effort_memo = (state, e)
-        return self._noisy_efforts(e)
-
-    def _noisy_efforts(self, e: np.ndarray) -> dict[str, float]:
-        """The noiseless efforts ``e`` with this reading's noise, clipped to ±100 % (np.clip's values)."""
-        e = e + self._rng.normal(0.0, self.config.effort_noise_pct, size=6)
-        return {name: min(max(x, -100.0), 100.0) for name, x in zip(EFFORT_NAMES, e.tolist())}
+        c = self.config
+        return self._effort_model.read(c.effort_noise_pct, c.effort_play, c.effort_drift, self._q, self._contact_wrench,
+                                       self._true_wrench, self._tare_gravity, holding, self.now())
 
     # ------------------------------------------------------------------ simulation-only accessors
     def add_observer(self, observer: Callable[["MockStretch"], None]) -> None:

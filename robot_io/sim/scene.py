@@ -96,13 +96,13 @@ _SIGNED = frozenset({"bed_x_min", "bed_x_max", "bed_y_min", "bed_y_max", "blanke
 #: The lift's highest position (m), :func:`robot_io.specs.stretch_joint_specs` (stretch_body's 1.1 m).
 LIFT_MAX_M = stretch_joint_specs()["lift"].upper
 #: How far above the bed height the simulated Stretch's default start holds the lift (m):
-#: :data:`robot_io.sim.mock.DEFAULT_START`'s 0.80 m lift for its 0.60 m bed, moved with the bed.
+#: :data:`robot_io.sim.mock_config.DEFAULT_START`'s 0.80 m lift for its 0.60 m bed, moved with the bed.
 START_LIFT_OVER_BED_M = 0.20
 #: Layers of blanket the fingertips pinch when they grasp its edge (the gripper closes on
 #: this many thicknesses, :class:`~robot_io.sim.mock.MockStretch`).
 PINCHED_LAYERS = 2
 #: What the bounds on contact stiffness and damping are sized with: the physics step (s,
-#: :class:`~robot_io.sim.mock.MockConfig`'s default), the fastest approach to a surface that the
+#: :class:`~robot_io.sim.mock_config.MockConfig`'s default), the fastest approach to a surface that the
 #: skills then press (m/s: the wiper's 1.5 cm/s; the grasp's descent slows to 0.75 cm/s) and
 #: their contact threshold (N: the grasp's 3 N).
 BOUNDS_STEP_S = 0.01
