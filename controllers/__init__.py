@@ -8,9 +8,11 @@ from .frames import CompensatedWrench, GravityCompensation, authors_sensor_to_ro
 from .guarded import guarded_move
 from .guarded_result import GuardedMoveResult, MoveEnd
 from .motion_profile import braking_distance
-from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector
+from .effort_check import EffortCheckConfig, EffortCrossCheck
+from .plausibility import FrozenConfig, FrozenDetector
 from .retreat import BackOffResult, back_off
-from .safety import SafetyConfig, SafetyMonitor, SafetyTrip, StopReason
+from .safety import SafetyMonitor, SafetyTrip, StopReason
+from .safety_config import SafetyConfig
 from .runtime import ControlAbort, base_frame_source, tare_timeout, wait_for_estimate
 from .stop_condition import SlowDown, StopCondition
 from .wiping import WipeEnd, WipingResult, wipe

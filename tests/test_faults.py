@@ -11,7 +11,8 @@ import pytest
 
 import skills
 from controllers import SafetyConfig, SafetyMonitor, StopCondition, guarded_move
-from controllers.plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector
+from controllers.effort_check import EffortCheckConfig, EffortCrossCheck
+from controllers.plausibility import FrozenConfig, FrozenDetector
 from controllers.retreat import back_off
 from controllers.safety import BACKOFF_REASONS, SENSOR_FAULTS, StopReason
 from robot_io import DriverError, RunstopError

@@ -14,8 +14,9 @@ import pytest
 import yaml
 
 from controllers.guarded import SlowDown, StopCondition
-from controllers.plausibility import EffortCheckConfig, FrozenConfig
-from controllers.safety import SafetyConfig
+from controllers.effort_check import EffortCheckConfig
+from controllers.plausibility import FrozenConfig
+from controllers.safety_config import SafetyConfig
 from controllers.wiping import LIMB_SETTINGS, WipingConfig
 from estimator.training.config import JitterConfig, TrainConfig
 from estimator.deployment.filtering import KalmanConfig
