@@ -70,9 +70,10 @@ class TrialSettings(ConfigBase):
         return cfg
 
 
-#: The most camera frames (30 Hz) of estimate latency a trial runs: 30 frames is 1 s, past
-#: which a skill only waits for estimates that arrive after its own time limits.
-MAX_LATENCY_FRAMES = 30
+#: The most camera frames of estimate latency a trial runs: a second's worth (30 at
+#: :data:`~robot_io.specs.CAMERA_RATE_HZ`), past which a skill only waits for estimates that
+#: arrive after its own time limits.
+MAX_LATENCY_FRAMES = round(CAMERA_RATE_HZ)
 
 
 def check_trial_ranges(owner: str, noise_scale: float | None, latency_frames: int | None) -> None:
