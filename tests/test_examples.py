@@ -29,9 +29,12 @@ def test_readme_commands_name_existing_files() -> None:
     scripts = re.findall(r"\.venv/bin/python (examples/\S+\.py|benchmarks/\S+\.py)", text) + re.findall(
         r"`python (benchmarks/\S+\.py)", text
     )
-    assert "vfts-tasks" in scripts and len(scripts) >= 5, scripts  # the main job and the benchmarks
+    assert len(scripts) >= 5, scripts  # the benchmarks
     for script in scripts:
         assert (ROOT / script).is_file(), script
+    # the main job is the console script the package declares
+    assert ".venv/bin/vfts-tasks" in text
+    assert 'vfts-tasks = "skills.cli.tasks:main"' in (ROOT / "pyproject.toml").read_text()
 
 
 def test_lower_onto_bed_stops_on_contact() -> None:
