@@ -12,7 +12,6 @@ Run: python benchmarks/bench_estimator.py [--images 200] [--iterations 20] [--th
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import tempfile
 import time
@@ -30,6 +29,7 @@ from estimator.model.net import VFTSNet
 from estimator.model.preprocess import PreprocessConfig, preprocess
 from estimator.data.torch_dataset import FTDataset
 from robot_io.util.cli import OneLineParser, positive_int, run_script
+from robot_io.specs import CAMERA_RATE_HZ
 
 
 def _camera_like(rng: np.random.Generator) -> np.ndarray:
@@ -46,7 +46,7 @@ def bench_loading(root: Path, n: int) -> tuple[float, float]:
     rng = np.random.default_rng(0)
     sess = root / "train" / "bench_0"
     for k in range(n):
-        t = 1663012345.0 + k / 30
+        t = 1663012345.0 + k / CAMERA_RATE_HZ
         write_sample(sess, t, _camera_like(rng), t + 0.008, rng.normal(size=6))
     samples = scan_dataset(root, "train").samples
     cfg = PreprocessConfig("tendon")
@@ -83,8 +83,9 @@ def bench_training(iterations: int, batch: int = 4) -> list[float]:
 
 def main() -> None:
     ap = OneLineParser(prog="bench_estimator", description=__doc__.splitlines()[0])
-    ap.add_argument("--images", type=positive_int, default=200)
-    ap.add_argument("--iterations", type=positive_int, default=20)
+    ap.add_argument("--images", type=positive_int, default=200,
+                    help="synthetic JPEGs the loading benchmark writes and reads")
+    ap.add_argument("--iterations", type=positive_int, default=20, help="timed training iterations")
     ap.add_argument("--threads", type=positive_int, default=None, help="torch threads (default: torch's choice)")
     args = ap.parse_args()
     if args.threads:

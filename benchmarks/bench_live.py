@@ -67,7 +67,6 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from robot_io.util.cli import OneLineParser, positive_int, run_script  # noqa: E402
-from _common import cpu_model  # noqa: E402
 
 from estimator import CheckpointMeta, PreprocessConfig, VFTSNet, load_checkpoint, save_checkpoint  # noqa: E402
 from estimator.deployment.backends import OnnxBackend, TorchBackend  # noqa: E402
@@ -80,6 +79,7 @@ from estimator.deployment.live import LiveConfig, VisualWrenchSensor  # noqa: E4
 from estimator.model.preprocess import preprocess, preprocess_array  # noqa: E402
 from robot_io import CameraFrame, WrenchEstimate  # noqa: E402
 from robot_io.sim.camera import render_gripper_image  # noqa: E402
+from robot_io.specs import CAMERA_RATE_HZ  # noqa: E402
 
 FP32, INT8 = "onnxruntime fp32 inference alone", "onnxruntime int8 inference alone"
 SENSOR_FP32, SENSOR_INT8 = "sensor, onnxruntime fp32", "sensor, onnxruntime int8"
@@ -128,7 +128,7 @@ class _Frames:
 
     def get_frame(self) -> CameraFrame:
         self.i += 1
-        return CameraFrame(self.images[self.i % len(self.images)], self.i / 30.0, self.i)
+        return CameraFrame(self.images[self.i % len(self.images)], self.i / CAMERA_RATE_HZ, self.i)
 
 
 def synthetic_frames(n: int, seed: int = 1) -> list[np.ndarray]:
@@ -144,7 +144,7 @@ class PipelinedSensor:
 
     def __init__(self, backend, meta: CheckpointMeta) -> None:
         camera = _Frames()
-        self.sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / 30.0,
+        self.sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / CAMERA_RATE_HZ,
                                          filter=WrenchKalmanFilter(), config=LiveConfig(pipelined=True))
         self._published = threading.Semaphore(0)
         finish = self.sensor._finish
@@ -209,7 +209,7 @@ def _time(fns: dict[str, Callable[[], object]], frames: int, rounds: int) -> dic
 def sensor_step(backend, meta: CheckpointMeta) -> Callable[[], object]:
     """The live sensor's whole per-frame path on ``backend`` (image check, preprocessing, network, Kalman filter, tare)."""
     camera = _Frames()
-    sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / 30.0, filter=WrenchKalmanFilter())
+    sensor = VisualWrenchSensor(camera, backend, meta, clock=lambda: camera.i / CAMERA_RATE_HZ, filter=WrenchKalmanFilter())
     return sensor.step
 
 
@@ -239,7 +239,7 @@ def filter_step() -> Callable[[], object]:
 
     def run() -> WrenchEstimate:
         i[0] += 1
-        return kf.update(WrenchEstimate(t=i[0] / 30.0, wrench=wrenches[i[0] % 64], covariance=cov, frame="sensor",
+        return kf.update(WrenchEstimate(t=i[0] / CAMERA_RATE_HZ, wrench=wrenches[i[0] % 64], covariance=cov, frame="sensor",
                                         seq=i[0]))
 
     return run
@@ -374,16 +374,18 @@ def _print_goals(results: dict[str, dict[str, object]], flags: dict[str, bool], 
 def _parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="bench_live", description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=positive_int, default=200, help="frames per row and round")
-    parser.add_argument("--rounds", type=positive_int, default=3)
-    parser.add_argument("--threads", type=positive_int, default=2)
-    parser.add_argument("--calibration-frames", type=positive_int, default=64, help="frames the int8 graph is calibrated on")
+    parser.add_argument("--rounds", type=positive_int, default=3, help="rounds of alternating rows")
+    parser.add_argument("--threads", type=positive_int, default=2, help="inference threads of each backend")
+    parser.add_argument("--calibration-frames", type=positive_int, default=64,
+                        help="frames the int8 graph is calibrated on")
     parser.add_argument("--quick", action="store_true",
                         help="a smoke run: 20 frames x 2 rounds, 16 calibration frames, at most 64 evaluation frames")
     parser.add_argument("--checkpoint", type=Path, default=None, help="a trained checkpoint (default: random weights)")
     parser.add_argument("--data", type=Path, default=None,
                         help="dataset root (authors' layout): calibrate on its train split, report RMSE on --split")
     parser.add_argument("--split", default="test", help="split of --data to evaluate on (default test)")
-    parser.add_argument("--eval-frames", type=positive_int, default=None, help="evaluate on this many frames of --split (seeded)")
+    parser.add_argument("--eval-frames", type=positive_int, default=None,
+                        help="evaluate on this many frames of --split (seeded)")
     parser.add_argument("--agreement-frames", type=positive_int, default=32,
                         help="calibration frames int8 is compared with fp32 on, here and emulated (default 32)")
     return parser

@@ -11,10 +11,10 @@ Run: python benchmarks/bench_mock.py [--sim-seconds 60] [--physics-dt 0.01]
 
 from __future__ import annotations
 
-import argparse
 import time
 
 from robot_io.sim import MockConfig, MockStretch
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.cli import OneLineParser, positive_float, run_script
 
 
@@ -24,7 +24,7 @@ def _back_and_forth(robot: MockStretch, joint: str, a: float, b: float, sim_seco
     while robot.now() < end:
         robot.move_to(joint, target, speed=speed)
         while robot.get_status().is_moving(joint) and robot.now() < end:
-            robot.sleep(1 / 30)  # a controller reading the sensor at camera rate
+            robot.sleep(1 / CAMERA_RATE_HZ)  # a controller reading the sensor at camera rate
             robot.wrench_sensor.read()
         target = a if target == b else b
 
@@ -63,7 +63,7 @@ def run(name: str, sim_seconds: float, physics_dt: float = MockConfig().physics_
 
 def main() -> None:
     parser = OneLineParser(prog="bench_mock", description=__doc__.splitlines()[0])
-    parser.add_argument("--sim-seconds", type=positive_float, default=60.0)
+    parser.add_argument("--sim-seconds", type=positive_float, default=60.0, help="simulated seconds per run (s)")
     parser.add_argument("--physics-dt", type=positive_float, default=MockConfig().physics_dt, help="physics step (s)")
     args = parser.parse_args()
     for name in ("free", "press", "wipe"):

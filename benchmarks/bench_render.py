@@ -17,7 +17,6 @@ Every frame has a different wrench, aperture and frame index, so no frame is ser
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import sys
 import time
@@ -32,7 +31,8 @@ from _common import cpu_model  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from robot_io.sim.camera import CAMERA_GRIPPERS, ENVIRONMENTS, SimCameraConfig, render_gripper_image  # noqa: E402
+from robot_io.sim.backgrounds import ENVIRONMENTS  # noqa: E402
+from robot_io.sim.camera import CAMERA_GRIPPERS, SimCameraConfig, render_gripper_image  # noqa: E402
 
 GOAL_RATIO = 1.0 / 6.0
 
@@ -78,8 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--frames", type=positive_int, default=300, help="rendered frames per setting")
     ap.add_argument("--inferences", type=positive_int, default=20, help="timed forward passes")
     ap.add_argument("--threads", type=positive_int, default=2, help="torch threads")
-    ap.add_argument("--gripper", default="tendon", choices=CAMERA_GRIPPERS)
-    ap.add_argument("--environment", default="bed_sheets", choices=ENVIRONMENTS)
+    ap.add_argument("--gripper", default="tendon", choices=CAMERA_GRIPPERS, help="the gripper the frames show")
+    ap.add_argument("--environment", default="bed_sheets", choices=ENVIRONMENTS, help="the background of the frames")
     args = ap.parse_args(argv)
     if args.frames < 1 or args.inferences < 1 or args.threads < 1:
         ap.error("--frames, --inferences and --threads must be >= 1")

@@ -4,8 +4,8 @@ On a real Stretch the paper's Effort Baseline (an MLP on the six motor efforts) 
 the Mean-Guesser's RMSE_F and 0.63 of its RMSE_T on its test set (Table I, tendon gripper): the
 lift's belt and carriage, the arm's telescoping sections and the wrist servos' gear trains hide
 much of the load in friction. This script records small synthetic datasets with the joints'
-friction bands and drifts (:data:`robot_io.sim.mock.REALISTIC_EFFORT_PLAY`,
-:data:`~robot_io.sim.mock.REALISTIC_EFFORT_DRIFT`) scaled by each ``--scales`` factor,
+friction bands and drifts (:data:`robot_io.sim.efforts.REALISTIC_EFFORT_PLAY`,
+:data:`~robot_io.sim.efforts.REALISTIC_EFFORT_DRIFT`) scaled by each ``--scales`` factor,
 fits the Effort Baseline on the train split (the same :class:`~estimator.model.effort_baseline.EffortMLP`,
 inputs standardized, Adam) and prints its held-out RMSE as a fraction of the Mean-Guesser's, so
 the simulated friction can be sized to the paper's real-robot figure.
@@ -15,7 +15,6 @@ the simulated friction can be sized to the paper's real-robot figure.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
@@ -34,7 +33,7 @@ from estimator.model.effort_baseline import EffortMLP  # noqa: E402
 from estimator.evaluation.metrics import rmse_force, rmse_torque  # noqa: E402
 from estimator.synthetic.config import SynthConfig  # noqa: E402
 from estimator.synthetic.generate import generate_dataset  # noqa: E402
-from robot_io.sim.mock import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY  # noqa: E402
+from robot_io.sim.efforts import REALISTIC_EFFORT_DRIFT, REALISTIC_EFFORT_PLAY  # noqa: E402
 
 #: The paper's Table I, tendon gripper: Effort Baseline over Mean-Guesser (1.936/2.405, 0.246/0.389).
 PAPER_RATIO_F = 1.936 / 2.405
@@ -84,11 +83,13 @@ def measure(scale: float, seconds: float, steps: int, seed: int, gripper: str) -
 
 def main(argv: list[str] | None = None) -> int:
     ap = OneLineParser(prog="effort_realism", description=__doc__.splitlines()[0])
-    ap.add_argument("--scales", type=float, nargs="+", default=[1.0, 2.0, 3.0])
+    ap.add_argument("--scales", type=float, nargs="+", default=[1.0, 2.0, 3.0],
+                    help="factors on the realistic friction bands and drifts, one dataset each")
     ap.add_argument("--seconds", type=positive_float, default=40.0, help="simulated seconds per session")
-    ap.add_argument("--steps", type=positive_int, default=3000)
-    ap.add_argument("--gripper", default="tendon")
-    ap.add_argument("--seed", type=nonneg_int, default=0)
+    ap.add_argument("--steps", type=positive_int, default=3000, help="Adam steps of the Effort Baseline's fit")
+    ap.add_argument("--gripper", default="tendon",
+                    help="the gripper whose error figures the datasets take (tendon, pneumatic)")
+    ap.add_argument("--seed", type=nonneg_int, default=0, help="seed of the datasets and the fit")
     args = ap.parse_args(argv)
     print(f"CPU: {cpu_model()}")
     print(f"paper (real Stretch): Effort Baseline / Mean-Guesser = {PAPER_RATIO_F:.2f} (F), {PAPER_RATIO_T:.2f} (T)")

@@ -16,12 +16,15 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 from robot_io import JOINTS, StretchDriver
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.validation import check_number
 
 from .runtime import wait_until_still
 
-#: Default back-off distance (m): more than the mattress or skin compresses under the 25 N
-#: force limit (1.6 kN/m under two fingertips: 16 mm), so the contact is relieved.
+#: Default back-off distance (m): more than the surface compresses under the 25 N force limit,
+#: so the contact is relieved. Sized on the simulator's softest default surface, the mattress
+#: (800 N/m per fingertip, 1.6 kN/m under two: 16 mm at 25 N); a softer real surface needs at
+#: least the force limit over its stiffness.
 DEFAULT_BACKOFF_M = 0.03
 #: Default back-off speed (m/s, or rad/s for a rotary joint), along the motion.
 DEFAULT_BACKOFF_SPEED = 0.05
@@ -57,7 +60,7 @@ def back_off(
     distance: float = DEFAULT_BACKOFF_M,
     *,
     speed: float = DEFAULT_BACKOFF_SPEED,
-    period: float = 1 / 30,
+    period: float = 1 / CAMERA_RATE_HZ,
     timeout: float = 5.0,
 ) -> BackOffResult:
     """Stop, then move back by ``distance`` opposite ``motion``, and stop again.

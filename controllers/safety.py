@@ -18,7 +18,7 @@ It stops the robot and says why (a :class:`StopReason`, a string enum a log can 
   on the mean of the newest three estimates (0.1 s), or on one estimate by half as much again;
 - new estimates stop moving (``frozen_estimate``, :class:`~controllers.plausibility.FrozenDetector`);
 - the motor efforts report a load the estimate does not explain (``effort_mismatch``,
-  :class:`~controllers.plausibility.EffortCrossCheck`);
+  :class:`~controllers.effort_check.EffortCrossCheck`);
 - a joint leaves its soft limits, or tighter task limits (``joint_limit``);
 - the driver raises (``driver_error``, any :class:`~robot_io.DriverError`) or anything else
   does inside the controller (``exception``).
@@ -42,19 +42,20 @@ from __future__ import annotations
 import contextlib
 import math
 from collections import deque
-from dataclasses import dataclass, field
-from typing import Iterator, Mapping
+from dataclasses import dataclass
+from typing import Iterator
 
 import numpy as np
 
 from robot_io import JOINTS, DriverError, RobotStatus, RunstopError, StretchDriver, WrenchEstimate
 from robot_io.util import numeric
 from robot_io.util.reasons import Reason
-from robot_io.util.config import ConfigBase, check_fields
 
 from .delay import DelayStats
 from .status_history import StatusHistory
-from .plausibility import EffortCheckConfig, EffortCrossCheck, FrozenConfig, FrozenDetector, sensor_frame_vectors
+from .effort_check import EffortCrossCheck
+from .plausibility import FrozenDetector, sensor_frame_vectors
+from .safety_config import SafetyConfig
 
 
 class StopReason(Reason):
@@ -79,131 +80,25 @@ class StopReason(Reason):
     ESTIMATE_TOO_LATE = "estimate_too_late"
 
 
-#: The reasons as module constants (the same enum members).
-FORCE_LIMIT = StopReason.FORCE_LIMIT
-NO_ESTIMATE = StopReason.NO_ESTIMATE
-STREAM_LOST = StopReason.STREAM_LOST
-STALE_ESTIMATE = StopReason.STALE_ESTIMATE
-LATE_ESTIMATE = StopReason.LATE_ESTIMATE
-INVALID_ESTIMATE = StopReason.INVALID_ESTIMATE
-INVALID_IMAGE = StopReason.INVALID_IMAGE
-FROZEN_ESTIMATE = StopReason.FROZEN_ESTIMATE
-EFFORT_MISMATCH = StopReason.EFFORT_MISMATCH
-JOINT_LIMIT = StopReason.JOINT_LIMIT
-RUNSTOP = StopReason.RUNSTOP
-DRIVER_ERROR = StopReason.DRIVER_ERROR
-EXCEPTION = StopReason.EXCEPTION
-ESTIMATE_TOO_LATE = StopReason.ESTIMATE_TOO_LATE
-
 #: Reasons that say the estimate cannot be trusted (a skill then backs off blind).
-SENSOR_FAULTS = frozenset({NO_ESTIMATE, STREAM_LOST, STALE_ESTIMATE, LATE_ESTIMATE, INVALID_ESTIMATE, INVALID_IMAGE,
-                           FROZEN_ESTIMATE, EFFORT_MISMATCH})
+SENSOR_FAULTS = frozenset({StopReason.NO_ESTIMATE, StopReason.STREAM_LOST, StopReason.STALE_ESTIMATE,
+                           StopReason.LATE_ESTIMATE, StopReason.INVALID_ESTIMATE, StopReason.INVALID_IMAGE,
+                           StopReason.FROZEN_ESTIMATE, StopReason.EFFORT_MISMATCH})
 
 
 #: Endings after which a controller backs off (it may be pressing, and cannot trust the
 #: estimate to say it is not): the sensor faults, the force limit, the run-stop (reported: a
 #: run-stopped robot cannot move), exceptions and driver errors.
-BACKOFF_REASONS = frozenset(SENSOR_FAULTS | {FORCE_LIMIT, RUNSTOP, EXCEPTION, DRIVER_ERROR})
+BACKOFF_REASONS = frozenset(SENSOR_FAULTS | {StopReason.FORCE_LIMIT, StopReason.RUNSTOP, StopReason.EXCEPTION,
+                                             StopReason.DRIVER_ERROR})
 
 
 def exception_reason(exc: BaseException) -> StopReason:
     """``runstop`` for a command refused while run-stopped, ``driver_error`` for any other
     :class:`~robot_io.DriverError`, else ``exception``."""
     if isinstance(exc, RunstopError):
-        return RUNSTOP
-    return DRIVER_ERROR if isinstance(exc, DriverError) else EXCEPTION
-
-
-@dataclass(frozen=True)
-class SafetyConfig(ConfigBase):
-    """Limits of the safety monitor.
-
-    Attributes:
-        force_limit: largest allowed ‖F‖ (N) of the mean force of the newest ``force_window``
-            estimates.
-        force_window: how many of the newest estimates (distinct captures) the limit averages;
-            1 judges each estimate alone. Why 3 (0.1 s at 30 Hz): a third less noise, one
-            frame later; single estimates over the limit on noise ended cleaning trials at twice
-            the paper's error (``docs/controllers.md``, ``vfts-tasks --noise-scale 2``).
-        spike_factor: one estimate over ``spike_factor`` times ``force_limit`` (37.5 N) stops
-            at once, without waiting for the window.
-        stale_timeout: longest allowed gap (s) since the newest estimate arrived (its
-            ``arrived`` time; a source that does not give it is judged by the age of its
-            newest capture). Why 0.19 s: two dropped frames in a row at 30 Hz
-            (about once a minute at 2 % dropped) leave a gap of 0.1 s, with room for a real
-            camera's and network's jitter; six in a row (0.2 s) are a fault, and a stream that
-            stops still has the robot at rest within the fault table's 0.3 s
-            (``benchmarks/bench_faults.py``). It does not depend on the delay.
-        first_estimate_timeout: how long (s) after the start (or a :meth:`SafetyMonitor.reset`)
-            a motion may run before any estimate has ever arrived. Why 0.19 s: a motion must not
-            run blind for long; a wait at rest for the first estimate of a stream that has just
-            started waits longer (:attr:`SafetyMonitor.first_estimate_wait`), since its first
-            estimate comes one delay after the first capture.
-        max_delay: the longest delay (s, capture to arrival) the controllers are built for:
-            a tare that measures more refuses to move (``estimate_too_late``), and before a
-            tare an estimate later than this stops the robot (``late_estimate``). Why 0.3 s:
-            the skills meet their goals up to 8 frames (0.267 s) at 30 Hz
-            (``examples/robustness.py``, ``docs/controllers.md``).
-        delay_margin: how much (s) the delay may grow over the one measured at the tare
-            (:meth:`SafetyMonitor.set_delay`) before it stops the robot (``late_estimate``);
-            the margin is at least four times the measured spread. Why 0.067 s: two frames,
-            above a real camera's frame-to-frame jitter, and half of the smallest delay a
-            doubling would add at 4 frames.
-        contact_stiffness: the stiffest contact (N/m: the surface in series with the soft
-            gripper) a guarded move under this monitor is to stop on without the force after
-            the touch passing the force limit, whatever the delay: its speed is bounded so that
-            the travel from the touch to rest adds at most 80 % of the room between its
-            threshold and the limit (:func:`controllers.delay.delay_limited_speed`). None
-            (default): the speed is only scaled so that the travel during the reaction stays
-            what it is at the delay the skills were tuned at (2 frames).
-        joint_limits: tighter (lower, upper) limits per joint for the task (joint units); the
-            driver's soft limits always apply too.
-        limit_tolerance: slack on the soft limits (joint units) for sensor rounding.
-        frozen: when new estimates count as frozen; None turns the check off.
-        effort_check: when the efforts contradict the estimate; None turns the check off.
-    """
-
-    force_limit: float = field(default=25.0, metadata={"unit": "N"})
-    force_window: int = 3
-    spike_factor: float = 1.5
-    stale_timeout: float = field(default=0.19, metadata={"unit": "s"})
-    first_estimate_timeout: float = field(default=0.19, metadata={"unit": "s"})
-    max_delay: float = field(default=0.3, metadata={"unit": "s"})
-    delay_margin: float = field(default=0.067, metadata={"unit": "s"})
-    contact_stiffness: float | None = field(default=None, metadata={"unit": "N/m"})
-    joint_limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
-    limit_tolerance: float = 1e-4
-    frozen: FrozenConfig | None = field(default_factory=FrozenConfig)
-    effort_check: EffortCheckConfig | None = field(default_factory=EffortCheckConfig)
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-        if self.force_window < 1:
-            raise ValueError(f"SafetyConfig.force_window must be a positive integer, got {self.force_window!r}")
-        if self.spike_factor < 1:
-            raise ValueError(f"SafetyConfig.spike_factor must be a number >= 1, got {self.spike_factor!r}")
-        for name in ("force_limit", "stale_timeout", "first_estimate_timeout", "max_delay", "delay_margin"):
-            v = getattr(self, name)
-            if v <= 0:
-                raise ValueError(f"SafetyConfig.{name} must be a positive number, got {v!r}")
-        if self.contact_stiffness is not None and not self.contact_stiffness > 0:
-            raise ValueError(f"SafetyConfig.contact_stiffness must be a positive number (N/m) or None, "
-                             f"got {self.contact_stiffness!r}")
-        for joint, lim in self.joint_limits.items():
-            if joint not in JOINTS:
-                raise ValueError(f"SafetyConfig.joint_limits: unknown joint {joint!r}")
-            if not lim[0] < lim[1]:
-                raise ValueError(f"SafetyConfig.joint_limits[{joint!r}] must be (lower, upper) with lower < upper, got {lim!r}")
-
-    def check_force_setting(self, name: str, value: float) -> float:
-        """Raise ValueError unless ``value`` (N) is a finite positive force below :attr:`force_limit`."""
-        from robot_io.util.validation import check_number
-
-        v = check_number(name, value, positive=True)
-        if v >= self.force_limit:
-            raise ValueError(f"{name} = {v:g} N is at or above the safety monitor's force limit "
-                             f"({self.force_limit:g} N): the monitor would stop the robot before it could be reached")
-        return v
+        return StopReason.RUNSTOP
+    return StopReason.DRIVER_ERROR if isinstance(exc, DriverError) else StopReason.EXCEPTION
 
 
 @dataclass(frozen=True)
@@ -292,28 +187,30 @@ class SafetyMonitor:
             status = self.robot.get_status()
         self._history.add(status)
         if status.runstop:
-            return self._stop(RUNSTOP, "the run-stop is engaged", now)
+            return self._stop(StopReason.RUNSTOP, "the run-stop is engaged", now)
         if estimate is None:
             if self.received:
-                return self._stop(STREAM_LOST, "the wrench source returned no estimate after delivering some", now)
+                return self._stop(StopReason.STREAM_LOST,
+                                  "the wrench source returned no estimate after delivering some", now)
             if now - self._started > cfg.first_estimate_timeout:
-                return self._stop(NO_ESTIMATE, f"no estimate has ever arrived (waited {now - self._started:.3f} s, "
-                                               f"limit {cfg.first_estimate_timeout:g} s)", now)
+                return self._stop(StopReason.NO_ESTIMATE,
+                                  f"no estimate has ever arrived (waited {now - self._started:.3f} s, "
+                                  f"limit {cfg.first_estimate_timeout:g} s)", now)
         else:
             self.received = True
             w = np.asarray(getattr(estimate, "wrench", None), dtype=float)
             if w.shape != (6,) or not np.isfinite(w).all():
-                return self._stop(INVALID_ESTIMATE, f"estimate is not a finite 6-vector: {w.tolist()}", now)
+                return self._stop(StopReason.INVALID_ESTIMATE, f"estimate is not a finite 6-vector: {w.tolist()}", now)
             flag = getattr(estimate, "invalid", None)
             if flag is not None:
-                reason = INVALID_IMAGE if str(flag).startswith("image") else INVALID_ESTIMATE
+                reason = StopReason.INVALID_IMAGE if str(flag).startswith("image") else StopReason.INVALID_ESTIMATE
                 return self._stop(reason, f"the source marked the estimate invalid: {flag}", now)
             late = self._freshness(estimate, now)
             if late is not None:
                 return self._stop(*late, now)
             detail = self._force_check(estimate.t, w[:3])
             if detail is not None:
-                return self._stop(FORCE_LIMIT, detail, now)
+                return self._stop(StopReason.FORCE_LIMIT, detail, now)
             if self._frozen is not None or self._efforts is not None:
                 # back into the sensor frame with the state it was captured in, as
                 # CompensatedWrench expressed it
@@ -325,18 +222,18 @@ class SafetyMonitor:
                         std_s = np.sqrt(np.maximum(np.diag(cov_s), 0.0))  # what np.clip(., 0.0, None) calls
                         detail = self._frozen.update(estimate.t, estimate.seq, v_s, std_s)
                         if detail is not None:
-                            return self._stop(FROZEN_ESTIMATE, detail, now)
+                            return self._stop(StopReason.FROZEN_ESTIMATE, detail, now)
                     if self._efforts is not None:
                         # the measurement (raw), as the efforts are: a filter's lag on a fast
                         # change is not blindness, and a blind source's raw is blind as well
                         detail = self._efforts.update(status, v_s, estimate.t, estimate.seq, cov_s)
                         if detail is not None:
-                            return self._stop(EFFORT_MISMATCH, detail, now)
+                            return self._stop(StopReason.EFFORT_MISMATCH, detail, now)
         joints = status.joints
         for joint, lo, hi, lo_tol, hi_tol in self._joint_bounds():
             p = joints[joint].position
             if not lo_tol <= p <= hi_tol:
-                return self._stop(JOINT_LIMIT, f"{joint} at {p:.4f} is outside [{lo:.4f}, {hi:.4f}]", now)
+                return self._stop(StopReason.JOINT_LIMIT, f"{joint} at {p:.4f} is outside [{lo:.4f}, {hi:.4f}]", now)
         return None
 
     def _freshness(self, estimate: WrenchEstimate, now: float) -> tuple[StopReason, str] | None:
@@ -356,14 +253,14 @@ class SafetyMonitor:
         if estimate.stale or gap > cfg.stale_timeout:
             why = "the source marks it stale" if estimate.stale and gap <= cfg.stale_timeout else \
                 f"limit {cfg.stale_timeout:g} s"
-            return STALE_ESTIMATE, (f"no new estimate for {gap:.3f} s ({why}; the newest was captured "
-                                    f"{now - t:.3f} s ago)")
+            return StopReason.STALE_ESTIMATE, (f"no new estimate for {gap:.3f} s ({why}; the newest was captured "
+                                               f"{now - t:.3f} s ago)")
         limit = self.delay_limit()
         if delay > limit + 1e-9:
             measured = f"measured {1000 * self.delay.median:.0f} ms at the tare" if self.delay is not None \
                 else "no tare measured it"
-            return LATE_ESTIMATE, (f"the newest estimate arrived {1000 * delay:.0f} ms after its capture, over the "
-                                   f"{1000 * limit:.0f} ms allowed ({measured})")
+            return StopReason.LATE_ESTIMATE, (f"the newest estimate arrived {1000 * delay:.0f} ms after its capture, "
+                                              f"over the {1000 * limit:.0f} ms allowed ({measured})")
         return None
 
     def _joint_bounds(self) -> list[tuple[str, float, float, float, float]]:

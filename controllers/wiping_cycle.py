@@ -12,7 +12,7 @@ from robot_io.wrench import NewEstimates
 
 from .frames import CompensatedWrench, GravityCompensation, collect_fresh
 from .runtime import ControlAbort, base_frame_source, run_tare, tare_timeout, wait_for_estimate, wait_until_still
-from .safety import EXCEPTION, NO_ESTIMATE, SafetyMonitor
+from .safety import SafetyMonitor, StopReason
 from .tick import ControlTick, Overrun
 from .trace import NO_WRENCH, TracePoint
 from .wiping_config import WipingConfig
@@ -95,7 +95,7 @@ class WipeCycle:
                 raise ControlAbort(trip.reason, trip.detail)
 
         if not wait_until_still(self.robot, timeout, self.cfg.period, each=check):
-            raise ControlAbort(EXCEPTION, f"the robot did not come to rest within {timeout} s")
+            raise ControlAbort(StopReason.EXCEPTION, f"the robot did not come to rest within {timeout} s")
 
     def _wait_first(self, sensor: WrenchSource) -> WrenchEstimate:
         """The source's first estimate, waited for at rest up to the monitor's
@@ -103,7 +103,7 @@ class WipeCycle:
         got = wait_for_estimate(self.robot, sensor.read, poll=self.cfg.period / 4,
                                 timeout=self.monitor.first_estimate_wait)
         if got.estimate is None:
-            raise ControlAbort(NO_ESTIMATE, "no estimate arrived before the start")
+            raise ControlAbort(StopReason.NO_ESTIMATE, "no estimate arrived before the start")
         return got.estimate
 
     def _tare(self, fn: Callable[[int], object]) -> None:

@@ -13,7 +13,6 @@ where a learned estimate and the truth part.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -22,6 +21,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from robot_io.util.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script  # noqa: E402
+from robot_io.specs import CAMERA_RATE_HZ
 
 from estimator.model.checkpoint import load_checkpoint  # noqa: E402
 from estimator.deployment.live import LiveConfig, VisualWrenchSensor  # noqa: E402
@@ -32,11 +32,11 @@ AXES = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
 
 def main(argv: list[str] | None = None) -> int:
     ap = OneLineParser(prog="trace_trial", description=__doc__.splitlines()[0])
-    ap.add_argument("--checkpoint", type=Path, required=True)
+    ap.add_argument("--checkpoint", type=Path, required=True, help="the VFTS-Net checkpoint whose estimates are traced")
     ap.add_argument("--onnx", type=Path, default=None, help="ONNX model from vfts-export (else torch)")
-    ap.add_argument("--task", choices=TASKS, default="forearm")
-    ap.add_argument("--trial", type=nonneg_int, default=0)
-    ap.add_argument("--seed", type=nonneg_int, default=0)
+    ap.add_argument("--task", choices=TASKS, default="forearm", help="the task to run")
+    ap.add_argument("--trial", type=nonneg_int, default=0, help="the trial number (its scene)")
+    ap.add_argument("--seed", type=nonneg_int, default=0, help="base seed of the trial")
     ap.add_argument("--seconds", type=positive_float, default=1.5, help="how much of the trace's end to print (s)")
     ap.add_argument("--every", type=positive_int, default=3, help="print every n-th physics step")
     args = ap.parse_args(argv)
@@ -45,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     _, meta = load_checkpoint(args.checkpoint)
     robot = make_robot(args.task, args.trial, TrialSettings(seed=args.seed, gripper=meta.gripper))
     config = LiveConfig(backend="onnx" if args.onnx else "torch", onnx_path=str(args.onnx) if args.onnx else None,
-                        delivery_delay=1 / 30)
+                        delivery_delay=1 / CAMERA_RATE_HZ)
     sensor = VisualWrenchSensor.from_checkpoint(robot, args.checkpoint, config, clock=robot.now)
     trace: list[tuple[float, np.ndarray, np.ndarray]] = []
 

@@ -14,8 +14,9 @@ import pytest
 import yaml
 
 from controllers.guarded import GuardedMoveConfig, SlowDown, StopCondition
-from controllers.plausibility import EffortCheckConfig, FrozenConfig
-from controllers.safety import SafetyConfig
+from controllers.effort_check import EffortCheckConfig
+from controllers.plausibility import FrozenConfig
+from controllers.safety_config import SafetyConfig
 from controllers.wiping import LimbWipingConfig, WipingConfig
 from estimator.training.config import JitterConfig, TrainConfig
 from estimator.deployment.filtering import KalmanConfig
@@ -26,7 +27,8 @@ from estimator.synthetic.config import SynthConfig
 from robot_io.util import config as typed_config
 from robot_io.util import field_checks
 from robot_io.netft import NetFTConfig
-from robot_io.sim.mock import MockConfig
+from robot_io.stretch import StretchBodyConfig
+from robot_io.sim.mock_config import MockConfig
 from robot_io.sim.camera import SimCameraConfig
 from robot_io.sim.sensor import SimSensorConfig
 from robot_io.util.config import ConfigBase, ConfigError, check_fields, from_dict, load_yaml, to_dict
@@ -64,6 +66,7 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
     "SynthConfig": SynthConfig,
     "TrialSettings": TrialSettings,
     "NetFTConfig": NetFTConfig,
+    "StretchBodyConfig": StretchBodyConfig,
 }
 
 

@@ -33,6 +33,7 @@ import numpy as np
 from robot_io.wrench.error_figures import DEFAULT_ERROR_FRACTION, PAPER_AXIS_RMSE, default_error_std, paper_error_std
 from robot_io.util.config import ConfigBase, check_fields
 from robot_io.util.validation import check_seed
+from ..specs import CAMERA_RATE_HZ
 from ..wrench import WrenchEstimate, as_wrench, estimate_unchecked
 
 __all__ = [
@@ -69,8 +70,8 @@ class SimSensorConfig(ConfigBase):
     Ty 0.289, Tz 0.040 N·m: :data:`PAPER_AXIS_RMSE`, times :data:`DEFAULT_ERROR_FRACTION` = 1),
     whose RMS over the axes is the paper's Table I RMSE_F = 1.688 N and RMSE_T = 0.185 N·m
     (the Euclidean RMSE is sqrt(3) larger); :meth:`for_gripper` gives the pneumatic
-    gripper's. ``noise_scale`` 0.577 is the level the defaults had before (1/sqrt(3): a
-    Euclidean RMSE of 1.688 N). Consecutive frames of a video
+    gripper's. ``noise_scale`` 0.577 (1/sqrt(3)) gives a Euclidean RMSE of 1.688 N, for a
+    reader who takes Table I's RMSE_F as the norm of the force error. Consecutive frames of a video
     look alike, so the network's errors are correlated in time: half of the error variance is an
     AR(1) process with a 0.2 s time constant. The network ran at 25 fps on the robot's CPU, so
     an estimate arrives about one inference after its frame: two frames at 30 Hz ≈ 67 ms.
@@ -90,7 +91,7 @@ class SimSensorConfig(ConfigBase):
             this long (s since its arrival; a steady latency is not staleness), > 0.
     """
 
-    rate_hz: float = 30.0
+    rate_hz: float = CAMERA_RATE_HZ
     noise_scale: float = 1.0
     force_std: tuple[float, float, float] = default_error_std("tendon")[:3]  # type: ignore[assignment]
     torque_std: tuple[float, float, float] = default_error_std("tendon")[3:]  # type: ignore[assignment]
@@ -151,7 +152,7 @@ class SimSensorConfig(ConfigBase):
         return cls(**{"force_std": tuple(std[:3]), "torque_std": tuple(std[3:]), **changes})  # type: ignore[arg-type]
 
     @classmethod
-    def noiseless(cls, rate_hz: float = 30.0, stale_after: float = 0.2) -> SimSensorConfig:
+    def noiseless(cls, rate_hz: float = CAMERA_RATE_HZ, stale_after: float = 0.2) -> SimSensorConfig:
         """A config that reports the exact truth at each capture time.
 
         Every error term is zero (stds, drift, ``noise_scale``), latency is 0 frames and no

@@ -20,6 +20,7 @@ from robot_io import StretchDriver, WrenchSource
 from robot_io.sim import MockConfig, MockStretch, SceneConfig, SimCameraConfig, SimSensorConfig
 from robot_io.sim import ForceWatch, TruthLog, Verdict, judge, plan_wipe
 from robot_io.wrench.error_figures import MAX_NOISE_SCALE
+from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.config import ConfigBase, check_fields
 
 from skills.blanket import cover_manikin, grasp_blanket
@@ -43,8 +44,8 @@ class TrialSettings(ConfigBase):
     Attributes:
         noise_scale: scale of the simulated sensor's default error for ``gripper``
             (:func:`robot_io.default_error_std`: 1 is the paper's per-axis error, RMSE_F
-            1.688 N as its Table I computes it; 0.577 the level of the defaults before, whose
-            Euclidean RMSE is 1.688 N).
+            1.688 N as its Table I computes it; 0.577 (1/sqrt(3)) gives a Euclidean RMSE of
+            1.688 N, for a reader who takes RMSE_F as the norm of the force error).
         latency_frames: frames of estimate latency (default: the simulated sensor's, 2).
         seed: base seed; trial ``i`` of a task uses a seed derived from (seed, task, i).
         gripper: the gripper the simulated camera shows (``"tendon"`` or ``"pneumatic"``), and
@@ -69,9 +70,10 @@ class TrialSettings(ConfigBase):
         return cfg
 
 
-#: The most camera frames (30 Hz) of estimate latency a trial runs: 30 frames is 1 s, past
-#: which a skill only waits for estimates that arrive after its own time limits.
-MAX_LATENCY_FRAMES = 30
+#: The most camera frames of estimate latency a trial runs: a second's worth (30 at
+#: :data:`~robot_io.specs.CAMERA_RATE_HZ`), past which a skill only waits for estimates that
+#: arrive after its own time limits.
+MAX_LATENCY_FRAMES = round(CAMERA_RATE_HZ)
 
 
 def check_trial_ranges(owner: str, noise_scale: float | None, latency_frames: int | None) -> None:
@@ -82,8 +84,8 @@ def check_trial_ranges(owner: str, noise_scale: float | None, latency_frames: in
         raise ValueError(f"{owner}.noise_scale must be in [0, {MAX_NOISE_SCALE:g}] (times the paper's error), "
                          f"got {noise_scale:g}")
     if latency_frames is not None and not 0 <= latency_frames <= MAX_LATENCY_FRAMES:
-        raise ValueError(f"{owner}.latency_frames must be in [0, {MAX_LATENCY_FRAMES}] (camera frames at 30 Hz), "
-                         f"got {latency_frames}")
+        raise ValueError(f"{owner}.latency_frames must be in [0, {MAX_LATENCY_FRAMES}] (camera frames at "
+                         f"{CAMERA_RATE_HZ:g} Hz), got {latency_frames}")
 
 
 @dataclass(frozen=True)
