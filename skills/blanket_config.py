@@ -1,7 +1,7 @@
 """The fabric skills' settings: :class:`GraspConfig` for :func:`skills.grasp_blanket`,
 :class:`CoverConfig` for :func:`skills.cover_manikin`.
 
-Each setting's why in short; the measurements behind them are in ``docs/tuning.md``. The
+Each setting's why in short; the measurements behind them are in ``docs/controllers.md``. The
 force thresholds (the paper's 3 N and 2.5 N) are the skills' own arguments, not settings here.
 """
 

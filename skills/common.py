@@ -109,7 +109,7 @@ PERIOD = 1 / CAMERA_RATE_HZ
 
 
 #: Standard deviations of the force noise at rest that must fit between a skill's working
-#: force and the force limit, else it refuses before moving (docs/tuning.md).
+#: force and the force limit, else it refuses before moving (docs/controllers.md).
 NOISE_SIGMAS = 3.0
 
 #: The force noise at rest (N, the norm of the tare's per-axis spread) the skills' averaging

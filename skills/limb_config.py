@@ -16,7 +16,7 @@ from .wipe_plan import CLOTH_RADIUS_M
 class CleaningConfig(ConfigBase):
     """Settings of :func:`skills.clean_limb` (SI units: m, s), loadable from YAML
     (:meth:`from_yaml`; ``wiping`` as a mapping takes :class:`LimbWipingConfig`'s defaults for
-    what it leaves out). The measurements behind the tuned ones are in ``docs/tuning.md``.
+    what it leaves out). The measurements behind the tuned ones are in ``docs/controllers.md``.
 
     Attributes:
         wiping: the wiper's settings for each line (default :class:`LimbWipingConfig`: one pass

@@ -139,7 +139,7 @@ class KalmanConfig(ConfigBase):
       alone at 6 Hz reaches 2.545 N and both baselines at the same lag more than 2.4 N.
     - ``bandwidth_hz`` 10 Hz: the move mode follows a touch (ramp lag 19.5 ms, within a frame).
       The benchmark's sweep reads slightly better at 6 Hz (1.944 N, ramp lag 9.5 ms, touch delay
-      96 against 106 ms); 10 Hz is the setting the README's filtered figures are measured at.
+      96 against 106 ms); 10 Hz is the setting docs/benchmarks.md's filtered figures are measured at.
     - ``hold_bandwidth_hz`` 0.3 Hz: lower smooths a hold a little more (1.968 N at 0.1 Hz) but
       follows a noise-sized change more slowly (time constant 1.6 s at 0.1 Hz, 0.53 s here).
     - ``switch_rate_hz`` 1 per s: the sweep's best (1.994 N at 0.3 per s, 1.997 N at 3 per s).
