@@ -37,24 +37,30 @@ class ForwardingDriver(StretchDriver):
         self.inner.stop()
 
     def now(self) -> float:
+        """The inner driver's clock (s)."""
         return self.inner.now()
 
     def _sleep(self, seconds: float) -> None:
         self.inner.sleep(seconds)
 
     def get_frame(self) -> CameraFrame:
+        """The inner driver's newest eye-in-hand image."""
         return self.inner.get_frame()
 
     @property
     def runstopped(self) -> bool:
+        """Whether the inner driver's run-stop is engaged."""
         return self.inner.runstopped
 
     def runstop(self) -> None:
+        """Engage the inner driver's run-stop."""
         self.inner.runstop()
 
     def reset_runstop(self) -> None:
+        """Release the inner driver's run-stop."""
         self.inner.reset_runstop()
 
     @property
     def wrench_sensor(self) -> WrenchSource | None:
+        """The inner driver's wrench source (None when it has none)."""
         return self.inner.wrench_sensor

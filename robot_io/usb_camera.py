@@ -59,15 +59,20 @@ class CameraError(RuntimeError):
 class CaptureDevice(Protocol):
     """What :class:`UsbCamera` uses of ``cv2.VideoCapture`` (a fake in tests implements the same)."""
 
-    def isOpened(self) -> bool: ...
+    def isOpened(self) -> bool:
+        """Whether the device opened."""
 
-    def read(self) -> tuple[bool, np.ndarray | None]: ...
+    def read(self) -> tuple[bool, np.ndarray | None]:
+        """Grab the next frame: ``(ok, image)``, the image BGR uint8 (H, W, 3), None when ``ok`` is False."""
 
-    def set(self, prop: int, value: float) -> bool: ...
+    def set(self, prop: int, value: float) -> bool:
+        """Set a capture property (a ``cv2.CAP_PROP_*`` id) to ``value``; whether the device took it."""
 
-    def get(self, prop: int) -> float: ...
+    def get(self, prop: int) -> float:
+        """The value of a capture property (a ``cv2.CAP_PROP_*`` id; 0 when the device has none)."""
 
-    def release(self) -> None: ...
+    def release(self) -> None:
+        """Close the device."""
 
 
 @dataclass(frozen=True)

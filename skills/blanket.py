@@ -190,7 +190,9 @@ def cover_manikin(
             limit (else ``"blanket_too_heavy"``, after the probe).
         config: the skill's settings (:class:`~skills.blanket_config.CoverConfig`; default
             ``CoverConfig()``).
-        sensor, safety, gravity: as in :func:`grasp_blanket`.
+        sensor: as in :func:`grasp_blanket`.
+        safety: as in :func:`grasp_blanket`.
+        gravity: as in :func:`grasp_blanket`.
 
     Raises and fails safe as :func:`grasp_blanket`; a failure during the pull backs the base
     off (slackening the blanket), one while lowering raises the lift.

@@ -56,7 +56,8 @@ def clean_limb(
             settings per line, the hover, the retries, the fraction to wipe, ...); default
             ``CleaningConfig()``.
         sensor: wrench source (sensor frame); default the robot's own.
-        safety, gravity: as for the other skills.
+        safety: limits of the safety monitor, as for the other skills.
+        gravity: gravity compensation, as for the other skills.
 
     Raises:
         ValueError, TypeError: a bad argument (named), before the robot moves: e.g. a

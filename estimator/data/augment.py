@@ -66,7 +66,9 @@ class ColorJitter:
     the channels as given, 0.2989 * channel 0 + 0.587 * channel 1 + 0.114 * channel 2.
 
     Args:
-        brightness, contrast, saturation: jitter amounts >= 0 (0.5 each in the released training).
+        brightness: brightness jitter amount >= 0 (0.5 in the released training).
+        contrast: contrast jitter amount >= 0 (0.5 in the released training).
+        saturation: saturation jitter amount >= 0 (0.5 in the released training).
         hue: must be 0 (hue jitter is not implemented; the released model used hue 0).
     """
 

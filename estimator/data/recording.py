@@ -49,15 +49,19 @@ class RecordingError(RuntimeError):
 class Camera(Protocol):
     """Anything with ``get_frame() -> CameraFrame`` (a driver, the USB camera)."""
 
-    def get_frame(self) -> CameraFrame: ...
+    def get_frame(self) -> CameraFrame:
+        """The newest camera image with its capture time."""
 
 
 class LabelSource(Protocol):
     """The reference F/T sensor: a wrench source (``read()``) that can be biased (``bias()``)."""
 
-    def read(self) -> WrenchEstimate | None: ...
+    def read(self) -> WrenchEstimate | None:
+        """The newest reference wrench (the ``read()`` contract of :class:`robot_io.WrenchSource`), or
+        None before the first."""
 
-    def bias(self) -> None: ...
+    def bias(self) -> None:
+        """Zero the sensor on its present load (the Net F/T's bias); do it at rest, out of contact."""
 
 
 @dataclass(frozen=True)

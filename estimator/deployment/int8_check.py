@@ -74,6 +74,7 @@ class Int8Check:
 
     @property
     def worst(self) -> float:
+        """The larger of :attr:`increase` and :attr:`increase_other`, the one held to the limit."""
         return max(self.increase, self.increase_other)
 
     def summary(self) -> str:
@@ -96,7 +97,8 @@ def check_int8(fp32_path: str | os.PathLike[str], int8_path: str | os.PathLike[s
     """Compare the plain fp32 and int8 network graphs (input ``image``) on held-out frames.
 
     Args:
-        fp32_path, int8_path: the graphs (:func:`~estimator.deployment.export.export_onnx`, :func:`~estimator.deployment.quantize.quantize_onnx`).
+        fp32_path: the fp32 graph (:func:`~estimator.deployment.export.export_onnx`).
+        int8_path: the int8 graph (:func:`~estimator.deployment.quantize.quantize_onnx`).
         inputs: (N, 3, crop, crop) float32, the frames preprocessed as the checkpoint says.
         wrenches: (N, 6) the frames' true wrenches (N, N·m).
         weights: the weights' precision of the int8 graph (recorded, see :data:`~estimator.deployment.quantize.WEIGHT_MODES`).

@@ -90,6 +90,8 @@ class SaturationBound:
 
     @property
     def can_saturate(self) -> bool:
+        """Whether some adjacent weight pair reaches :data:`MIN_SATURATING_PAIR`, so some input could
+        saturate a pair sum."""
         return self.worst_pair >= MIN_SATURATING_PAIR
 
 
@@ -107,6 +109,7 @@ class EmulationResult:
 
     @property
     def total_saturated(self) -> int:
+        """The saturated pair sums of all convs together."""
         return int(sum(self.saturated.values()))
 
 

@@ -45,7 +45,8 @@ from estimator.model.preprocess import PreprocessConfig, preprocess_array
 class FrameSource(Protocol):
     """Anything with ``get_frame() -> CameraFrame`` (a driver, a USB camera)."""
 
-    def get_frame(self) -> CameraFrame: ...
+    def get_frame(self) -> CameraFrame:
+        """The newest camera image with its capture time."""
 
 
 @dataclass(frozen=True)

@@ -148,8 +148,9 @@ def quantize_onnx(
         the pooling and the linear head in float.
 
     Raises:
-        ImportError: onnx or onnxruntime is missing. ValueError: an unknown method or weights, too
-        few frames, or inputs that do not fit the graph's input.
+        ImportError: onnx or onnxruntime is missing.
+        ValueError: an unknown method or weights, too few frames, or inputs that do not fit the
+            graph's input.
     """
     try:
         import onnx
@@ -270,8 +271,11 @@ def export_onnx_int8(
             :func:`~estimator.deployment.calibration.load_calibration_frames`), at least
             :data:`~estimator.deployment.calibration.MIN_CALIBRATION_FRAMES`; they are preprocessed with the
             checkpoint's preprocessing (:func:`~estimator.deployment.calibration.calibration_inputs`).
-        opset, dynamic_batch, frame_size: as :func:`~estimator.deployment.export.export_onnx`.
-        method, weights: as :func:`quantize_onnx`; with ``check``, ``"auto"`` moves from
+        opset: as :func:`~estimator.deployment.export.export_onnx`.
+        dynamic_batch: as :func:`~estimator.deployment.export.export_onnx`.
+        frame_size: as :func:`~estimator.deployment.export.export_onnx`.
+        method: as :func:`quantize_onnx`.
+        weights: as :func:`quantize_onnx`; with ``check``, ``"auto"`` moves from
             ``"7bit-first"`` to ``"7bit"`` when the first misses the limit.
         check: held-out BGR uint8 frames (never calibrated on) and their true wrenches (N, 6):
             the int8 network is compared with fp32 on them (:func:`~estimator.deployment.int8_check.check_int8`,
@@ -283,11 +287,13 @@ def export_onnx_int8(
         checking CPU's features and both RMSE_F increases (:func:`~estimator.deployment.int8_check.read_check_metadata`).
 
     Raises:
-        As :func:`~estimator.deployment.export.export_onnx` (a missing or bad checkpoint, an output that
-        is a folder or cannot be made, an opset whose graph ONNX Runtime refuses: nothing is
-        left at ``out`` then) and :func:`~estimator.deployment.calibration.calibration_inputs`;
-        :class:`~estimator.deployment.int8_check.Int8CheckError` (a ValueError, one line, nothing left at
-        ``out``) when the check misses the limit.
+        FileNotFoundError, ValueError: as :func:`~estimator.deployment.export.export_onnx` (a
+            missing or bad checkpoint, an output that is a folder or cannot be made, an opset
+            whose graph ONNX Runtime refuses: nothing is left at ``out`` then) and
+            :func:`~estimator.deployment.calibration.calibration_inputs`.
+        Int8CheckError: the check misses the limit
+            (:class:`~estimator.deployment.int8_check.Int8CheckError`, a ValueError, one line;
+            nothing is left at ``out``).
     """
     opset = check_opset(opset)
     check_weights(weights)

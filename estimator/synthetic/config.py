@@ -26,7 +26,7 @@ class SynthConfig(ConfigBase):
     Attributes:
         gripper: the simulated gripper, ``"tendon"`` or ``"pneumatic"``.
         train_environments: camera environments of the train split (None: the rooms of
-            :data:`~robot_io.sim.camera.ENVIRONMENTS` but the test ones; a randomized
+            :data:`~robot_io.sim.backgrounds.ENVIRONMENTS` but the test ones; a randomized
             background such as ``"patterned"`` only when named).
         test_environments: environments held out for the test split.
         sessions_per_environment: sessions recorded in each training environment.

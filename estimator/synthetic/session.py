@@ -52,6 +52,7 @@ class Session:
 
     @property
     def over(self) -> bool:
+        """Whether the session's time is up (the robot's clock at or past its end)."""
         return self.robot.now() >= self.end
 
     def force(self) -> float:
@@ -112,6 +113,7 @@ class Session:
             self._relieving = False
 
     def wait(self, seconds: float) -> None:
+        """Record ``seconds`` (s, robot time) with no new command, or until the session is over."""
         end = self.robot.now() + seconds
         while self.robot.now() < end - 1e-9 and not self.over:
             self.step()
@@ -176,6 +178,8 @@ class Session:
         self.until_still(1.0)
 
     def lift_to(self, height: float) -> None:
+        """Move the lift to ``height`` (m, clipped to its limits) at 0.1 m/s and record until no joint
+        moves."""
         spec = self.robot.spec("lift")
         self.robot.move_to("lift", min(max(height, spec.lower), spec.upper), speed=0.1)
         self.until_still(8.0)

@@ -163,13 +163,17 @@ class MockStretch(StretchDriver):
 
     @property
     def runstopped(self) -> bool:
+        """Whether the simulated run-stop is engaged."""
         return self._runstop
 
     def runstop(self) -> None:
+        """Engage the simulated run-stop: every joint stops and motion commands are refused until
+        :meth:`reset_runstop`."""
         self._runstop = True
         self._stop()
 
     def reset_runstop(self) -> None:
+        """Release the simulated run-stop."""
         self._runstop = False
 
     @property

@@ -76,18 +76,22 @@ def wrap_to_pi(angle: float) -> float:
 class Clock(Protocol):
     """The driver's time source: ``now()`` in s and ``sleep(seconds)``."""
 
-    def now(self) -> float: ...
+    def now(self) -> float:
+        """The time (s, monotonic)."""
 
-    def sleep(self, seconds: float) -> None: ...
+    def sleep(self, seconds: float) -> None:
+        """Wait ``seconds`` (s) of this clock's time."""
 
 
 class MonotonicClock:
     """Wall time: :func:`time.monotonic` and :func:`time.sleep` (the real robot's clock)."""
 
     def now(self) -> float:
+        """:func:`time.monotonic` (s)."""
         return time.monotonic()
 
     def sleep(self, seconds: float) -> None:
+        """:func:`time.sleep`: ``seconds`` (s) of wall time."""
         time.sleep(seconds)
 
 

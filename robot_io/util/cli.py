@@ -84,10 +84,12 @@ class OneLineParser(argparse.ArgumentParser):
         return super()._add_action(action)
 
     def parse_known_args(self, args=None, namespace=None):  # type: ignore[no-untyped-def, override]
+        """argparse's ``parse_known_args``, with :attr:`given` emptied first so it holds this parse's options."""
         self.given = {}
         return super().parse_known_args(args, namespace)
 
     def error(self, message: str) -> NoReturn:
+        """Exit with ``prog: message`` on one line of stderr (:func:`fail`) instead of argparse's usage block."""
         fail(self.prog, message)
 
 

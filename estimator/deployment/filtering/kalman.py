@@ -268,10 +268,12 @@ _LOG_2PI_6 = 6.0 * math.log(2.0 * math.pi)
 class WrenchKalmanFilter:
     """Kalman filter of a 6-axis wrench stream (see the module docstring for the models).
 
+    The attributes below are read-only and count since construction or :meth:`reset`.
+
     Args:
         config: model, bandwidth, measurement covariance, gate.
 
-    Attributes (read-only counters since construction or :meth:`reset`):
+    Attributes:
         gated_count: measurements rejected by the gate.
         consecutive_gated: current run of gated measurements.
         reinit_count: re-initializations after a sustained out-of-gate run or a long gap.
