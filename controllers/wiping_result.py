@@ -95,7 +95,7 @@ class WipingResult:
             ``"joint_margin"``: :class:`~controllers.reversal.Reversal`) and the unit direction
             (base frame) of the pass it ended.
         trace: one :class:`~controllers.trace.TracePoint` per control cycle from the approach
-            on (driver time; the phases: :data:`APPROACH` ... :data:`RETRACT`).
+            on (driver time; the phases: ``APPROACH`` ... ``RETRACT``).
         backed_off: how far the cloth was lifted off after a failure (m; see
             ``WipingConfig.backoff``), 0 when none was needed.
         final_position: the grasp centre at the end (base frame, m), where the run left it.

@@ -5,8 +5,8 @@ Every driver (the simulated :class:`robot_io.sim.MockStretch`, the stretch_body 
 arguments here, once, so every driver rejects the same bad commands with the same errors.
 
 Method names follow stretch_body where a Stretch user knows them (``move_to``, ``move_by``,
-``set_velocity``, ``get_status``, ``stop``). All waiting goes through :meth:`sleep` and all
-time through :meth:`now`, so a simulated driver can run faster than real time.
+``set_velocity``, ``get_status``, ``stop``). All waiting goes through :meth:`~StretchDriver.sleep` and all
+time through :meth:`~StretchDriver.now`, so a simulated driver can run faster than real time.
 """
 
 from __future__ import annotations

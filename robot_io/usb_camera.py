@@ -22,10 +22,10 @@ across reconnects); the same frame returned twice keeps its ``seq``, so a caller
 frame from an old one.
 
 Failures: a read that returns no frame, raises, or gives a frame of another size or type is a
-failed read. While fewer than ``max_failures`` reads in a row have failed, :meth:`get_frame`
+failed read. While fewer than ``max_failures`` reads in a row have failed, :meth:`~UsbCamera.get_frame`
 returns the last good frame (same ``seq``: nothing new, and its age grows, so the live sensor's
 estimate goes stale). After ``max_failures`` in a row the device is released and reopened every
-``reconnect_delay`` s, and :meth:`get_frame` raises :class:`CameraError` (naming the device, how
+``reconnect_delay`` s, and :meth:`~UsbCamera.get_frame` raises :class:`CameraError` (naming the device, how
 many reads failed and why) until a new frame arrives from the reopened device.
 """
 

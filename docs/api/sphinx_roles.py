@@ -14,7 +14,9 @@ mkdocs.yml loads it (``extensions`` of the Python handler); it is no part of the
 
 from __future__ import annotations
 
+import builtins
 import html
+import importlib.util
 import re
 from typing import Any
 
@@ -77,11 +79,14 @@ def resolve_target(obj: griffe.Object, target: str, collection: griffe.ModulesCo
         scope = scope.parent
     if head in collection.members:
         return target
-    # As Sphinx does for a name no scope holds: the one object of that name in the package (a
-    # class or module when the target goes on past it, so `time.monotonic` is not a field `time`).
-    found = _paths_by_name(obj.package).get(head, [])
-    if len(found) == 1 and (not rest or lookup(collection, found[0]).kind in {griffe.Kind.CLASS, griffe.Kind.MODULE}):
-        return found[0] + tail
+    # As Sphinx does for a name no scope holds: the one object of that name in the loaded
+    # packages (a class or module when the target goes on past it, so `time.monotonic` is not a
+    # field `time`).
+    found = [path for package in collection.members.values() if isinstance(package, griffe.Module)
+             for path in _paths_by_name(package).get(head, [])]
+    if len(found) == 1:
+        if not rest or isinstance(lookup(collection, found[0]), (griffe.Class, griffe.Module)):
+            return found[0] + tail
     return target
 
 
@@ -146,8 +151,10 @@ def _documented_attribute(collection: griffe.ModulesCollection, path: str) -> bo
 
 def broken_references(collection: griffe.ModulesCollection, packages: list[str],
                       known: set[str] = frozenset()) -> list[str]:
-    """Each role in the docstrings of ``packages`` whose target lies in one of them but names
-    nothing there (a renamed or moved object), as ``owner: role -> resolved target``.
+    """Each role in the docstrings of ``packages`` that names nothing, as ``owner: role ->
+    resolved target``: a target in one of ``packages`` that is not there (a renamed or moved
+    object), or one that resolves nowhere and starts with neither a builtin nor an importable
+    module (a bare ``:meth:`sleep``` in a module docstring, a typo).
 
     ``known`` holds targets that exist though griffe cannot see them (names a package makes
     on first use, in its ``__getattr__``).
@@ -159,10 +166,24 @@ def broken_references(collection: griffe.ModulesCollection, packages: list[str],
                 continue
             for match in ROLE.finditer(obj.docstring.value):
                 path = resolve_target(obj, role_target(match)[0], collection)
-                if (path.split(".")[0] in packages and path not in known and lookup(collection, path) is None
-                        and not _documented_attribute(collection, path)):
+                if path in known:
+                    continue
+                head = path.split(".")[0]
+                if head in packages:
+                    ok = lookup(collection, path) is not None or _documented_attribute(collection, path)
+                else:
+                    ok = hasattr(builtins, head) or _importable(head)
+                if not ok:
                     broken.append(f"{obj.path}: {' '.join(match.group(0).split())} -> {path}")
     return broken
+
+
+def _importable(name: str) -> bool:
+    """Whether ``name`` is a module Python can find (found, not imported)."""
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):
+        return False
 
 
 class SphinxRoles(griffe.Extension):

@@ -1,9 +1,10 @@
 """The live visual wrench sensor: camera -> preprocessing -> VFTS-Net -> filter -> tare.
 
 :class:`VisualWrenchSensor` has the same ``read()`` contract as the simulated sensor, so skills
-and controllers take either. It runs synchronously (:meth:`step` once per frame, from the
-caller's loop) or on a background thread at camera rate (:meth:`start` / :meth:`stop`). Each
-estimate carries the frame's capture time; :meth:`read` says how old it is and whether it is
+and controllers take either. It runs synchronously (:meth:`~VisualWrenchSensor.step` once per
+frame, from the caller's loop) or on a background thread at camera rate
+(:meth:`~VisualWrenchSensor.start` / :meth:`~VisualWrenchSensor.stop`). Each estimate carries the
+frame's capture time; :meth:`~VisualWrenchSensor.read` says how old it is and whether it is
 stale, so a camera that stops delivering shows up as a stale estimate, never as an old value
 passed off as new.
 

@@ -1,7 +1,7 @@
 """A simulated Stretch in a bed-and-manikin world, running in simulated time.
 
 ``MockStretch`` implements :class:`~robot_io.StretchDriver` without hardware. Its joints follow
-speed- and acceleration-limited profiles; :meth:`sleep` advances the world in fixed physics
+speed- and acceleration-limited profiles; :meth:`~MockStretch.sleep` advances the world in fixed physics
 steps (10 ms by default); contacts between the gripper and the bed, blanket and manikin come from
 :mod:`robot_io.sim.world`; the true wrench at the F/T sensor frame feeds a simulated wrench sensor
 with VFTS-like error (:mod:`robot_io.sim.sensor`) that has the same ``read()`` contract as the
