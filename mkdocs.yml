@@ -1,8 +1,9 @@
 # The documentation site: the pages under docs/ and an API reference rendered from the
 # docstrings (docs/api/, mkdocstrings' Python handler). Build it with warnings as errors:
 #   python -m mkdocs build --strict
-# tests/test_docs_build.py runs that build, so a broken link, a docstring that does not parse
-# or an Args entry naming no parameter fails the test suite.
+# tests/test_docs_build.py runs that build, so a broken link or anchor, a docstring section that
+# does not parse or an Args entry naming no parameter fails the test suite; the same test fails
+# on a public object without a docstring and on a docstring reference that names nothing.
 #
 # No `nav`: mkdocs lists every page under docs/ by itself, so a page added or renamed there
 # needs no edit here.
@@ -15,6 +16,7 @@ theme:
 # The griffe extension beside the API pages is read by mkdocstrings, not published.
 exclude_docs: |
   /api/*.py
+  __pycache__/
 
 validation:
   # A nav entry, a link or an anchor that points at nothing fails the strict build.
