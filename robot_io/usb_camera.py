@@ -22,10 +22,10 @@ across reconnects); the same frame returned twice keeps its ``seq``, so a caller
 frame from an old one.
 
 Failures: a read that returns no frame, raises, or gives a frame of another size or type is a
-failed read. While fewer than ``max_failures`` reads in a row have failed, :meth:`get_frame`
+failed read. While fewer than ``max_failures`` reads in a row have failed, :meth:`~UsbCamera.get_frame`
 returns the last good frame (same ``seq``: nothing new, and its age grows, so the live sensor's
 estimate goes stale). After ``max_failures`` in a row the device is released and reopened every
-``reconnect_delay`` s, and :meth:`get_frame` raises :class:`CameraError` (naming the device, how
+``reconnect_delay`` s, and :meth:`~UsbCamera.get_frame` raises :class:`CameraError` (naming the device, how
 many reads failed and why) until a new frame arrives from the reopened device.
 """
 
@@ -59,15 +59,20 @@ class CameraError(RuntimeError):
 class CaptureDevice(Protocol):
     """What :class:`UsbCamera` uses of ``cv2.VideoCapture`` (a fake in tests implements the same)."""
 
-    def isOpened(self) -> bool: ...
+    def isOpened(self) -> bool:
+        """Whether the device opened."""
 
-    def read(self) -> tuple[bool, np.ndarray | None]: ...
+    def read(self) -> tuple[bool, np.ndarray | None]:
+        """Grab the next frame: ``(ok, image)``, the image BGR uint8 (H, W, 3), None when ``ok`` is False."""
 
-    def set(self, prop: int, value: float) -> bool: ...
+    def set(self, prop: int, value: float) -> bool:
+        """Set a capture property (a ``cv2.CAP_PROP_*`` id) to ``value``; whether the device took it."""
 
-    def get(self, prop: int) -> float: ...
+    def get(self, prop: int) -> float:
+        """The value of a capture property (a ``cv2.CAP_PROP_*`` id; 0 when the device has none)."""
 
-    def release(self) -> None: ...
+    def release(self) -> None:
+        """Close the device."""
 
 
 @dataclass(frozen=True)
