@@ -18,7 +18,7 @@ from .stop_condition import StopCondition
 #: speeds were chosen and measured at: two frames of the 30 Hz gripper camera
 #: (:data:`robot_io.specs.CAMERA_RATE_HZ`; 2/30 s to the millisecond), one of capture and one
 #: of inference, as the paper's network ran at 25 frames/s on the robot's CPU. The delay on a
-#: given robot is measured by ``examples/camera_check.py --checkpoint`` (docs/hardware.md) and
+#: given robot is measured by ``vfts-camera-check --checkpoint`` (docs/hardware.md) and
 #: at every tare; a longer one slows a guarded move so that it travels no farther before it
 #: can react (:func:`bounded_speed`).
 DEFAULT_SENSOR_LATENCY = 0.067

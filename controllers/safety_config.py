@@ -48,7 +48,7 @@ class SafetyConfig(ConfigBase):
             a tare that measures more refuses to move (``estimate_too_late``), and before a
             tare an estimate later than this stops the robot (``late_estimate``). Why 0.3 s:
             a simulator figure: the skills meet their goals on the simulated Stretch up to 8
-            frames (0.267 s) at 30 Hz (``examples/robustness.py``, ``docs/controllers.md``);
+            frames (0.267 s) at 30 Hz (``vfts-robustness``, ``docs/controllers.md``);
             the paper's VFTS-Net, at 25 fps on the robot's CPU, delivers in about 2 frames.
         delay_margin: how much (s) the delay may grow over the one measured at the tare
             (:meth:`SafetyMonitor.set_delay`) before it stops the robot (``late_estimate``);

@@ -35,6 +35,7 @@ import threading
 import time
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import TracebackType
 from typing import Any, Callable, Literal, Protocol
 
@@ -45,7 +46,8 @@ from .specs import CAMERA_RATE_HZ
 from robot_io.util.config import ConfigBase, check_fields
 from robot_io.util.validation import check_number
 
-__all__ = ["CameraError", "CaptureDevice", "UsbCamera", "UsbCameraConfig", "open_capture", "parse_device"]
+__all__ = ["BY_ID_DIR", "CameraError", "CaptureDevice", "UsbCamera", "UsbCameraConfig", "missing_camera_message",
+           "open_capture", "parse_device", "stable_camera_names"]
 
 #: OpenCV's capture-API names that :attr:`UsbCameraConfig.api` accepts (``cv2.CAP_<NAME>``).
 CaptureApi = Literal["any", "v4l2", "gstreamer", "ffmpeg", "dshow", "msmf", "avfoundation"]
@@ -84,7 +86,7 @@ class UsbCameraConfig(ConfigBase):
         height: frame height asked for and required (px).
         fps: frame rate asked for (frames/s; default :data:`robot_io.specs.CAMERA_RATE_HZ`, the
             rate VFTS-Net's frames came at). Devices round it to a mode they have; the rate
-            actually delivered is what ``examples/camera_check.py`` measures. Also paces retries:
+            actually delivered is what ``vfts-camera-check`` measures. Also paces retries:
             after a failed read the grab thread waits ``1 / fps`` s before the next one.
         fourcc: the pixel format asked for, four characters (``"MJPG"``: compressed, so
             640x480 at 30 frames/s fits any USB 2 port); None leaves the device's default.
@@ -133,6 +135,33 @@ def parse_device(text: str) -> int | str:
     """A camera device as the tools' options take it: an index when ``text`` is a whole number
     (``"3"``: ``/dev/video3``), else a path (``/dev/v4l/by-id/...``), as given."""
     return int(text) if text.isdecimal() else text
+
+
+#: Where udev names each video device after its USB identity (``usb-<maker>_<model>_<serial>-
+#: video-index0``): names that stay the same when the devices come up in another order, which
+#: indexes do not (on a Stretch index 0 is the head camera; the authors' gripper camera was 3).
+BY_ID_DIR = Path("/dev/v4l/by-id")
+
+
+def stable_camera_names(folder: Path | None = None) -> list[str]:
+    """The names of the video devices under ``folder`` (default :data:`BY_ID_DIR`), sorted;
+    empty when the folder does not exist or cannot be read (no camera plugged in)."""
+    try:
+        return sorted(p.name for p in (BY_ID_DIR if folder is None else folder).iterdir())
+    except OSError:
+        return []
+
+
+def missing_camera_message(option: str = "--camera", folder: Path | None = None) -> str:
+    """One line for a tool on a real Stretch given no camera: a default index would open the
+    head camera, so ``option`` must name the gripper's, and the line lists the stable names
+    found under ``folder`` (default :data:`BY_ID_DIR`) to choose from, or says there are none."""
+    where = BY_ID_DIR if folder is None else folder
+    names = stable_camera_names(folder)
+    found = (f"found under {where}: {', '.join(names)}" if names
+             else f"none found under {where}: is the gripper camera plugged in?")
+    return (f"no {option} given, and device 0 is a Stretch's head camera, not the gripper's; give {option} "
+            f"{where}/...-video-index0, the gripper camera's stable name; {found}")
 
 
 def open_capture(config: UsbCameraConfig) -> CaptureDevice:

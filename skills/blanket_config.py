@@ -66,7 +66,7 @@ class GraspConfig(ConfigBase):
         confirm_base_s: the confirmation's time at the paper's error (s): 1 s, scaled by the
             noise to 3.5 s at twice that error, grasps 10 of 10 there, where 0.5 s scaled
             (1.7-1.9 s) reads 3.0-4.3 N in the air and closes on nothing in 3 of 10
-            (``examples/robustness.py``, seed 0).
+            (``vfts-robustness``, seed 0).
         confirm_max_s: the longest confirmation for a noisy estimate (s).
         confirm_settle_s: time skipped before the confirmation's average (s): the error that
             tripped the stop is correlated over 0.2 s.

@@ -295,7 +295,7 @@ def test_every_script_answers_an_unknown_option_in_one_line_with_status_2(script
 @pytest.mark.parametrize("argv, message", [
     (["examples/lower_onto_bed.py", "--threshold", "1e6"], "lower_onto_bed: StopCondition.force_threshold = 1e+06 N"),
     (["examples/lower_onto_bed.py", "--noise-scale", "1e308"], "lower_onto_bed: argument --noise-scale: must be in"),
-    (["examples/robustness.py", "--trials", "0"], "robustness: argument --trials: must be at least 1, got 0"),
+    (["-m", "skills.cli.robustness", "--trials", "0"], "vfts-robustness: argument --trials: must be at least 1, got 0"),
     (["examples/trace_trial.py", "--checkpoint", "pyproject.toml"], "trace_trial: checkpoint 'pyproject.toml' is not"),
 ])
 def test_the_examples_that_gave_tracebacks_answer_in_one_line(argv, message) -> None:

@@ -31,8 +31,8 @@ def test_readme_commands_name_existing_files() -> None:
     scripts = re.findall(r"\.venv/bin/python (examples/\S+\.py|benchmarks/\S+\.py)", text) + re.findall(
         r"`python (benchmarks/\S+\.py)", text
     )
-    commands = set(re.findall(r"\.venv/bin/(vfts-[a-z]+)", text))
-    installed = re.findall(r"^(vfts-[a-z]+) = ", (ROOT / "pyproject.toml").read_text(), flags=re.M)
+    commands = set(re.findall(r"\.venv/bin/(vfts-[a-z0-9-]*[a-z0-9])", text))
+    installed = re.findall(r"^(vfts-[a-z0-9-]*[a-z0-9]) = ", (ROOT / "pyproject.toml").read_text(), flags=re.M)
     assert "vfts-tasks" in commands and len(scripts) >= 4, (commands, scripts)  # the main job and the benchmarks
     for script in scripts:
         assert (ROOT / script).is_file(), script
@@ -73,14 +73,10 @@ def test_readme_skills_example_runs(capsys) -> None:
 
 
 def test_robustness_plot_is_an_svg_with_one_line_per_task() -> None:
-    """``examples/robustness.py --svg`` draws each task's figure against the noise scale."""
+    """``vfts-robustness --svg`` draws each task's figure against the noise scale."""
     import xml.etree.ElementTree as ET
 
-    sys.path.insert(0, str(ROOT / "examples"))
-    try:
-        from robustness import svg_plot, task_percent
-    finally:
-        sys.path.pop(0)
+    from skills.cli.robustness import svg_plot, task_percent
     blanket = {"trials": 4, "successes": 3, "mean_cleaned": float("nan")}
     limb = {"trials": 4, "successes": 4, "mean_cleaned": 0.9}
     points = [(k, {"grasp": blanket, "thigh": limb}) for k in (0.0, 1.0, 2.0)]
@@ -93,11 +89,7 @@ def test_robustness_plot_is_an_svg_with_one_line_per_task() -> None:
 
 
 def test_robustness_latency_figures_are_the_peak_force_false_successes_and_mean_duration() -> None:
-    sys.path.insert(0, str(ROOT / "examples"))
-    try:
-        from robustness import latency_figures
-    finally:
-        sys.path.pop(0)
+    from skills.cli.robustness import latency_figures
 
     def rec(task: str, own: bool, judged: bool, peak: float, duration: float) -> dict:
         return {"task": task, "result": {"success": own, "duration": duration},

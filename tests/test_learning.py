@@ -6,7 +6,7 @@ Held-out frames: every fifth one-second block (30 frames) of each generated sess
 out of the training data before training, into a ``seen`` split that is only evaluated. The
 blocks sit between trained ones, so this tests that the network reads the wrench from the
 image, not that it generalizes to new sessions or rooms: that takes the longer run of
-``examples/synthetic_table1.py`` (Table I on a held-out environment).
+``vfts-table1`` (Table I on a held-out environment).
 
 The bound: any predictor that ignores the image outputs, at best, one constant wrench; on the
 held-out frames the best constant is their own mean, whose RMSE is the norm of their per-axis
@@ -113,13 +113,13 @@ def test_a_grasp_on_the_learned_model_runs_in_closed_loop_and_ends_safely(learne
     assert not robot.get_status().is_moving()
 
 
-#: The Table I model (``python examples/synthetic_table1.py --gripper tendon``), not shipped.
+#: The Table I model (``vfts-table1 --gripper tendon``), not shipped.
 TABLE1_CHECKPOINT = Path(__file__).resolve().parents[1] / "runs" / "synth_tendon" / "vfts" / "best.pt"
 
 
 @pytest.mark.slow
 @pytest.mark.skipif(not TABLE1_CHECKPOINT.is_file(),
-                    reason=f"needs the Table I model at {TABLE1_CHECKPOINT} (python examples/synthetic_table1.py)")
+                    reason=f"needs the Table I model at {TABLE1_CHECKPOINT} (vfts-table1 --gripper tendon)")
 @pytest.mark.parametrize("task", ["grasp", "cover"])
 def test_the_table1_model_drives_the_blanket_skills_in_closed_loop(task) -> None:
     """On a trained model (the 300-step one above is too coarse: its estimate lags and

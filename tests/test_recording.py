@@ -223,6 +223,26 @@ def test_recording_from_a_real_robot_without_its_camera_is_one_line(tmp_path, ca
     assert exit_.value.code == 2 and err.startswith("vfts-record: camera /dev/no-such-camera") and err.count("\n") == 1
 
 
+def test_recording_from_a_real_robot_without_a_camera_names_the_stable_devices(tmp_path, capsys,
+                                                                                monkeypatch) -> None:
+    """Index 0 is a Stretch's head camera: without --camera, one line listing /dev/v4l/by-id
+    (here a folder of the test's), before anything opens."""
+    import robot_io.usb_camera
+
+    by_id = tmp_path / "by-id"
+    by_id.mkdir()
+    (by_id / "usb-Arducam_USB_Camera-video-index0").write_text("")
+    monkeypatch.setattr(robot_io.usb_camera, "BY_ID_DIR", by_id)
+    with pytest.raises(SystemExit) as exit_:
+        record_main(["--root", str(tmp_path / "data"), "--robot", "stretch"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err == (
+        "vfts-record: --robot stretch: no --camera given, and device 0 is a Stretch's head camera, not the "
+        f"gripper's; give --camera {by_id}/...-video-index0, the gripper camera's stable name; found under "
+        f"{by_id}: usb-Arducam_USB_Camera-video-index0\n")
+    assert not (tmp_path / "data").exists()
+
+
 def test_the_robot_state_takes_the_drivers_authors_efforts_when_it_gives_them() -> None:
     """A real Stretch's driver gives the six efforts as the authors recorded them (lift and arm in
     N the stretch_body <= 0.3.4 way); the recorder writes those, not its own model's."""
@@ -271,7 +291,7 @@ def test_vfts_record_on_the_fake_stretch_with_the_netft_and_the_usb_camera(fake,
         lock = Lockstep(sim, srv)
         lock.patch(monkeypatch)
         code = record_main(["--root", str(root), "--robot", "stretch", "--sessions", "1", "--samples", "20",
-                            "--operator", "press"])
+                            "--operator", "press", "--camera", "0"])  # an index given is taken
         bias = srv._bias / 1e6  # what the box subtracts since the recorder's bias (N, N·m)
     out = capsys.readouterr().out
     assert code == 0

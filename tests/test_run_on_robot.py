@@ -254,7 +254,7 @@ def test_run_tasks_on_the_fake_stretch_with_the_live_visual_sensor(fake, monkeyp
     lock = Lockstep(sim)
     lock.patch(monkeypatch)
     argv = ["--robot", "stretch", "--estimator", "vfts", "--checkpoint", str(ckpt), "--tasks", "grasp",
-            "--trials", "1", "--yes", "--log", str(log)]
+            "--trials", "1", "--yes", "--camera", "0", "--log", str(log)]  # an index given is taken
     assert _cli(argv, monkeypatch) == 0
     assert lock.sensor is not None and lock.sensor.error is None and lock.sensor.frames_processed > 10
     assert lock.camera is not None and not lock.camera.running  # closed at the end
@@ -267,3 +267,55 @@ def test_run_tasks_on_the_fake_stretch_with_the_live_visual_sensor(fake, monkeyp
     assert "robot: the SE3 over stretch_body with vfts torch on camera 0" in out
     verdict = "success" if rec["result"]["success"] else "failure"
     assert f"grasp trial 0: {verdict} ({rec['result']['reason']}), the skill's own verdict" in out
+
+
+# ------------------------------------------------------------------------------ the gripper camera
+@pytest.mark.parametrize("names", [["usb-Arducam_USB_Camera-video-index0", "usb-Arducam_USB_Camera-video-index1",
+                                    "usb-Intel_R__RealSense_TM__Depth_Camera_D435i-video-index0"], None])
+def test_vfts_on_the_real_robot_without_a_camera_names_the_stable_devices(fake, monkeypatch, capsys, tmp_path,
+                                                                          names) -> None:
+    """Index 0 is a Stretch's head camera: without --camera the run is refused, listing what is
+    under /dev/v4l/by-id (here a folder of the test's), or saying there is nothing."""
+    import robot_io.usb_camera
+
+    by_id = tmp_path / "by-id"
+    if names is not None:
+        by_id.mkdir()
+        for name in names:
+            (by_id / name).write_text("")
+    monkeypatch.setattr(robot_io.usb_camera, "BY_ID_DIR", by_id)
+    argv = ["--robot", "stretch", "--estimator", "vfts", "--checkpoint", str(tmp_path / "net.pt"), "--tasks", "grasp",
+            "--yes", "--log", str(tmp_path / "l.jsonl")]
+    (tmp_path / "net.pt").write_bytes(b"")  # never read: the refusal comes first
+    err = _refused(argv, monkeypatch, capsys)
+    head = ("vfts-tasks: --robot stretch --estimator vfts: no --camera given, and device 0 is a Stretch's head camera, "
+            f"not the gripper's; give --camera {by_id}/...-video-index0, the gripper camera's stable name; ")
+    found = (f"found under {by_id}: {', '.join(names)}\n" if names is not None
+             else f"none found under {by_id}: is the gripper camera plugged in?\n")
+    assert err == head + found
+    assert not (tmp_path / "l.jsonl").exists()
+
+
+def test_the_force_limit_reaches_the_skill_on_the_real_robot_and_is_logged(fake, monkeypatch, tmp_path) -> None:
+    import functools
+
+    import skills.harness.robot_trials as robot_trials
+
+    given: list[object] = []
+    real = robot_trials.grasp_blanket
+
+    @functools.wraps(real)
+    def spy(driver, *args, **kwargs):  # type: ignore[no-untyped-def]
+        given.append(kwargs.get("safety"))
+        return real(driver, *args, **kwargs)
+
+    monkeypatch.setattr(robot_trials, "grasp_blanket", spy)
+    sim = make_robot("grasp", 0, TrialSettings())
+    fake.configure(mock=sim)
+    log = tmp_path / "tasks.jsonl"
+    with FakeNetFT(wrench=lambda: sim.true_wrench("sensor"), rate_hz=None, noise_std=(0.02, 0.001), seed=0) as srv:
+        Lockstep(sim, srv).patch(monkeypatch)
+        assert _cli([*STRETCH, "--force-limit", "18", "--log", str(log)], monkeypatch) == 0
+    [rec] = [json.loads(line) for line in log.read_text().splitlines()]
+    assert [s.force_limit for s in given] == [18.0]
+    assert rec["force_limit"] == rec["config"]["force_limit"] == 18.0 and rec["result"]["success"] is True

@@ -9,11 +9,13 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 import yaml
 
+from controllers import SafetyConfig
 from skills.harness.trials import TASKS, TrialSettings, format_summary, run_trial, summarize
 from skills.cli.tasks_log import run_fields
 from skills.cli.tasks_options import logged_config, parse_args
@@ -519,3 +521,79 @@ def test_a_bad_trials_config_is_one_clear_error(tmp_path, monkeypatch, capsys, t
     err = _one_line_error(capsys)
     assert all(w in err for w in words) and str(cfg) in err and err.count(str(cfg)) == 1, err
     assert not (tmp_path / "x.jsonl").exists()
+
+
+# ----------------------------------------------------------------------------- --force-limit
+@pytest.mark.parametrize("argv, message", [
+    (["--force-limit", "30"], "vfts-tasks: --force-limit must be > 0 and at most the library's default, 25 N (a run "
+                              "may lower the limit, not raise it), got 30\n"),
+    (["--force-limit", "0"], "vfts-tasks: argument --force-limit: must be a finite number > 0, got 0\n"),
+    (["--force-limit", "nan"], "vfts-tasks: argument --force-limit: must be a finite number > 0, got nan\n"),
+    (["--force-limit", "4"], "vfts-tasks: --force-limit 4 N is at or below the CoverConfig.probe_pull (8 N) the cover "
+                             "task's skill works at: the monitor would stop the robot before the skill could reach it\n"),
+    (["--force-limit", "5", "--tasks", "forearm"], "vfts-tasks: --force-limit 5 N is at or below the contact_force (5 N) "
+                                                   "the forearm task's skill works at"),
+])
+def test_a_force_limit_above_the_librarys_or_below_a_skills_forces_is_one_line(argv, message, capsys) -> None:
+    assert _refused(argv, capsys).startswith(message)
+
+
+def test_a_run_at_a_lower_force_limit_gives_it_to_every_skill_and_logs_it(tmp_path, monkeypatch) -> None:
+    import functools
+
+    import skills.harness.trials as trials
+
+    given: list[object] = []
+    real = trials.grasp_blanket
+
+    @functools.wraps(real)  # its signature too: the skill's default threshold is read from it
+    def spy(robot, *args, **kwargs):  # type: ignore[no-untyped-def]
+        given.append(kwargs.get("safety"))
+        return real(robot, *args, **kwargs)
+
+    monkeypatch.setattr(trials, "grasp_blanket", spy)
+    log = tmp_path / "low.jsonl"
+    _run(["--tasks", "grasp", "--trials", "2", "--force-limit", "20", "--log", str(log)], monkeypatch)
+    assert [s.force_limit for s in given] == [20.0, 20.0]  # the rest of SafetyConfig is the library's
+    assert all(s == replace(SafetyConfig(), force_limit=20.0) for s in given)
+    recs = _log_lines(log)
+    assert [(r["force_limit"], r["config"]["force_limit"]) for r in recs] == [(20.0, 20.0)] * 2
+    # without the option the skills get the library's limit, and the records say 25 N
+    _run(["--tasks", "grasp", "--trials", "1", "--log", str(tmp_path / "default.jsonl")], monkeypatch)
+    assert given[-1] == SafetyConfig()
+    (rec,) = _log_lines(tmp_path / "default.jsonl")
+    assert rec["force_limit"] == rec["config"]["force_limit"] == 25.0
+
+
+def test_the_monitor_stops_a_grasp_at_a_force_limit_just_above_its_threshold(tmp_path, monkeypatch) -> None:
+    """Exact estimates (noise 0): the 3 N grasp at the library's 25 N succeeds; at a 3.5 N limit the
+    press through the blanket onto the bed passes it, and the safety monitor stops the skill."""
+    common = ["--tasks", "grasp", "--trials", "1", "--noise-scale", "0"]
+    _run([*common, "--log", str(tmp_path / "a.jsonl")], monkeypatch)
+    _run([*common, "--force-limit", "3.5", "--log", str(tmp_path / "b.jsonl")], monkeypatch)
+    (free,), (low,) = _log_lines(tmp_path / "a.jsonl"), _log_lines(tmp_path / "b.jsonl")
+    assert free["result"]["success"] and free["result"]["reason"] == "done"
+    assert not low["result"]["success"] and low["result"]["reason"] == "force_limit", low["result"]
+    assert low["force_limit"] == 3.5
+
+
+def test_resume_counts_only_the_records_of_the_same_force_limit(tmp_path, monkeypatch, capsys) -> None:
+    log = tmp_path / "tasks.jsonl"
+    _run(["--tasks", "grasp", "--trials", "1", "--force-limit", "20", "--log", str(log)], monkeypatch)
+    capsys.readouterr()
+    _run(["--tasks", "grasp", "--trials", "1", "--resume", "--log", str(log)], monkeypatch)
+    assert "1 logged record(s) of the requested trials have other settings; not counted" in capsys.readouterr().err
+    assert [r["force_limit"] for r in _log_lines(log)] == [20.0, 25.0]
+    _run(["--tasks", "grasp", "--trials", "1", "--resume", "--force-limit", "20", "--log", str(log)], monkeypatch)
+    assert len(_log_lines(log)) == 2  # that trial is logged at 20 N already
+
+
+def test_a_run_captured_to_files_holds_no_progress_frames(tmp_path) -> None:
+    """Into a file the progress bar is not drawn (tqdm sees no terminal): no ``\\r``, only the tool's lines."""
+    out, err = tmp_path / "out.txt", tmp_path / "err.txt"
+    with out.open("w") as o, err.open("w") as e:
+        done = subprocess.run([sys.executable, *SCRIPT, "--tasks", "grasp", "--trials", "2", "--log",
+                               str(tmp_path / "t.jsonl")], cwd=ROOT, stdout=o, stderr=e, timeout=120)
+    assert done.returncode == 0, err.read_text()[-2000:]
+    assert "\r" not in out.read_text() and "\r" not in err.read_text()
+    assert err.read_text() == "" and "|      2/2       |" in out.read_text()

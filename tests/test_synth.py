@@ -108,7 +108,10 @@ def test_the_cli_writes_a_report(tmp_path, capsys) -> None:
     assert code == 0
     report = json.loads((out / "report.json").read_text())
     assert report["splits"]["train"]["samples"] > 50 and report["config"]["gripper"] == "pneumatic"
-    assert "samples/min" in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert "samples/min" in captured.out
+    # stderr is no terminal here: the progress bar is not drawn, no \r frames of it are left
+    assert "\r" not in captured.out + captured.err and captured.err == ""
     assert main(["--out", str(out), "--seconds", "2"]) == 2  # exists: refused, nothing overwritten
 
 

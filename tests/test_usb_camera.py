@@ -1,11 +1,11 @@
 """The USB camera on a fake capture device: newest frame only, BGR kept, capture times on the
 given clock, a clear error after repeated failed reads, reconnect, the frame size required,
-nothing left running after close; the live sensor on it; examples/camera_check.py."""
+nothing left running after close; the live sensor on it; vfts-camera-check; the stable names
+under /dev/v4l/by-id that the robot tools ask for."""
 
 from __future__ import annotations
 
 import itertools
-import runpy
 import threading
 import time
 from collections import deque
@@ -20,9 +20,9 @@ import torch
 
 from robot_io import CameraFrame
 from robot_io.util.config import ConfigError
-from robot_io.usb_camera import CameraError, UsbCamera, UsbCameraConfig, parse_device
+from robot_io.usb_camera import (CameraError, UsbCamera, UsbCameraConfig, missing_camera_message, parse_device,
+                                 stable_camera_names)
 
-ROOT = Path(__file__).resolve().parents[1]
 H, W = 480, 640
 
 
@@ -395,9 +395,11 @@ def test_the_live_sensor_runs_on_the_usb_camera() -> None:
         assert "3 reads in a row failed" in str(sensor.error)
 
 
-# ---------------------------------------------------------------------------------- camera_check
+# ---------------------------------------------------------------------------------- vfts-camera-check
 def _camera_check():
-    return runpy.run_path(str(ROOT / "examples" / "camera_check.py"))["main"]
+    from estimator.cli.camera_check import main
+
+    return main
 
 
 def test_camera_check_reports_size_rate_latency_and_saves_a_jpeg(tmp_path, capsys) -> None:
@@ -416,12 +418,12 @@ def test_camera_check_reports_size_rate_latency_and_saves_a_jpeg(tmp_path, capsy
 
 
 @pytest.mark.parametrize("argv, factory, says", [
-    (["--device", "9"], lambda: Factory(FakeCapture(opened=False)), "camera_check: camera 9: could not be opened"),
+    (["--device", "9"], lambda: Factory(FakeCapture(opened=False)), "vfts-camera-check: camera 9: could not be opened"),
     ([], lambda: Factory(FakeCapture(size=(320, 240))),
-     "camera_check: camera 0: gives 320x240 frames, not the 640x480"),
-    (["--frames", "1"], lambda: Factory(), "camera_check: --frames must be at least 2, got 1"),
-    (["--fourcc", "MJPEG"], lambda: Factory(), "camera_check: UsbCameraConfig.fourcc must be four characters"),
-    (["--fps", "x"], lambda: Factory(), "camera_check: argument --fps: invalid float value: 'x'"),
+     "vfts-camera-check: camera 0: gives 320x240 frames, not the 640x480"),
+    (["--frames", "1"], lambda: Factory(), "vfts-camera-check: --frames must be at least 2, got 1"),
+    (["--fourcc", "MJPEG"], lambda: Factory(), "vfts-camera-check: UsbCameraConfig.fourcc must be four characters"),
+    (["--fps", "x"], lambda: Factory(), "vfts-camera-check: argument --fps: invalid float value: 'x'"),
 ])
 def test_camera_check_answers_a_mistake_in_one_line(argv, factory, says, capsys) -> None:
     main = _camera_check()
@@ -443,7 +445,7 @@ def test_camera_check_without_a_device_is_one_line_from_opencv_itself(tmp_path, 
     with pytest.raises(SystemExit) as exit_:
         _camera_check()(["--device", missing, "--api", "v4l2"])
     err = capfd.readouterr().err
-    assert exit_.value.code == 2 and err == f"camera_check: camera {missing}: could not be opened " \
+    assert exit_.value.code == 2 and err == f"vfts-camera-check: camera {missing}: could not be opened " \
         "(no such device, in use by another program, or no permission)\n"
 
 
@@ -477,3 +479,17 @@ def test_a_device_option_is_an_index_when_a_whole_number_else_a_path() -> None:
     assert parse_device("3") == 3 and parse_device("0") == 0
     assert parse_device("/dev/v4l/by-id/usb-cam-video-index0") == "/dev/v4l/by-id/usb-cam-video-index0"
     assert parse_device("-1") == "-1" and parse_device("²") == "²"  # no index: a path, named if it does not open
+
+
+def test_the_stable_camera_names_are_those_under_the_by_id_folder(tmp_path) -> None:
+    assert stable_camera_names(tmp_path / "missing") == []  # no camera plugged in: no folder
+    for name in ("usb-B_cam-video-index0", "usb-A_cam-video-index1", "usb-A_cam-video-index0"):
+        (tmp_path / name).symlink_to("../../video3")  # as udev makes them: links to the /dev/videoN nodes
+    assert stable_camera_names(tmp_path) == ["usb-A_cam-video-index0", "usb-A_cam-video-index1",
+                                             "usb-B_cam-video-index0"]
+    msg = missing_camera_message("--camera", tmp_path)
+    assert msg.endswith(f"found under {tmp_path}: usb-A_cam-video-index0, usb-A_cam-video-index1, "
+                        "usb-B_cam-video-index0") and "\n" not in msg
+    assert f"give --camera {tmp_path}/...-video-index0" in msg and "device 0 is a Stretch's head camera" in msg
+    assert missing_camera_message("--device", tmp_path / "missing").endswith(
+        f"none found under {tmp_path / 'missing'}: is the gripper camera plugged in?")

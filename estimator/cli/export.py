@@ -12,7 +12,6 @@ option does.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from robot_io.util.cli import OneLineParser, usage_error
@@ -27,10 +26,14 @@ from estimator.deployment.quantize import CALIBRATION_METHODS, WEIGHT_MODES, exp
 from estimator.model.checkpoint import load_checkpoint
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = OneLineParser(prog="vfts-export", description="Export a VFTS-Net checkpoint to ONNX (fp32, or int8 with --int8).")
-    parser.add_argument("checkpoint", type=Path)
-    parser.add_argument("out", type=Path)
+PROG = "vfts-export"
+
+
+def build_parser() -> OneLineParser:
+    """The options of ``vfts-export``, each with its help (its mistakes are one line, exit 2)."""
+    parser = OneLineParser(prog=PROG, description="Export a VFTS-Net checkpoint to ONNX (fp32, or int8 with --int8).")
+    parser.add_argument("checkpoint", type=Path, help="the checkpoint to export (a training run's best.pt)")
+    parser.add_argument("out", type=Path, help="the ONNX file to write (.onnx)")
     parser.add_argument("--overwrite", action="store_true",
                         help="replace an existing OUT that is not an ONNX model (an ONNX model is replaced without it)")
     parser.add_argument("--opset", type=int, default=DEFAULT_OPSET,
@@ -64,7 +67,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _fail(message: str) -> int:
     """One line ``vfts-export: message`` on stderr; status 2."""
-    return usage_error("vfts-export", message)
+    return usage_error(PROG, message)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -74,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     A mistake (a missing or corrupt checkpoint, an output that is a folder or cannot be made, an
     opset whose graph ONNX Runtime refuses, unusable calibration data) is one line on stderr and
     status 2."""
-    args = _parser().parse_args(argv)
+    args = build_parser().parse_args(argv)
     int8_only = [flag for flag, given in (("--calibration", args.calibration is not None),
                                           ("--weights", args.weights is not None),
                                           ("--reduce-range", args.reduce_range),

@@ -6,7 +6,9 @@
 
 ``--robot mock`` (default) records from the simulated Stretch: its camera's frames, its
 reference F/T sensor as the labels. ``--robot stretch`` records from a real Stretch through
-stretch_body, the gripper's USB camera (``--camera``, an index or a /dev path) and the ATI Net F/T
+stretch_body, the gripper's USB camera (``--camera``, required there: its stable name
+``/dev/v4l/by-id/...-video-index0``, or an index or a /dev path; without it the tool refuses in
+one line listing the names found, since index 0 is a Stretch's head camera) and the ATI Net F/T
 (``--netft-host``; its counts per unit and units are read from the box's ``netftapi2.xml`` when it
 starts, and ``session.json`` keeps them as ``label_scaling``). ``--operator press`` (the default with ``mock``) presses the gripper onto
 the surface below it and lifts it off (:class:`controllers.press_cycle.PressCycle`, watching the
@@ -25,7 +27,7 @@ from pathlib import Path
 from typing import Sequence
 
 from robot_io.netft_config import NETFT_HOST
-from robot_io.usb_camera import parse_device
+from robot_io.usb_camera import missing_camera_message, parse_device
 from robot_io.util.cli import EXIT_INTERRUPTED, OneLineParser, fail, say
 from robot_io.util.validation import check_output_dir, check_seed
 
@@ -34,7 +36,8 @@ from estimator.data.recording import SPLITS, RecorderConfig, RecordingError, Ses
 PROG = "vfts-record"
 
 
-def _parser() -> OneLineParser:
+def build_parser() -> OneLineParser:
+    """The options of ``vfts-record``, each with its help (its mistakes are one line, exit 2)."""
     ap = OneLineParser(prog=PROG, description="Record camera frames, F/T readings and robot states in the "
                                               "authors' dataset layout.")
     ap.add_argument("--root", type=Path, required=True, help="data root; sessions go to ROOT/SPLIT/PREFIX_k")
@@ -43,8 +46,9 @@ def _parser() -> OneLineParser:
     ap.add_argument("--operator", choices=["press", "none"], default=None,
                     help="press: scripted presses onto the surface below; none: a person drives (defaults: "
                          "press with mock, none with stretch)")
-    ap.add_argument("--camera", type=parse_device, default=0,
-                    help="the gripper camera with --robot stretch: an index or a device path")
+    ap.add_argument("--camera", type=parse_device, default=None,
+                    help="the gripper camera with --robot stretch (required there: index 0 is a Stretch's head "
+                         "camera): /dev/v4l/by-id/...-video-index0, or an index or a device path")
     ap.add_argument("--netft-host", default=NETFT_HOST, help="the ATI Net F/T's address with --robot stretch")
     ap.add_argument("--sessions", type=int, default=1, help="sessions to record (default 1)")
     ap.add_argument("--samples", type=int, default=None, help="samples per session (default 300)")
@@ -84,8 +88,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    args = _parser().parse_args(argv)
+    args = build_parser().parse_args(argv)
     try:
+        if args.robot == "stretch" and args.camera is None:
+            raise ValueError(f"--robot stretch: {missing_camera_message()}")
         if args.sessions < 1:
             raise ValueError(f"--sessions must be at least 1, got {args.sessions}")
         check_seed("--seed", args.seed)

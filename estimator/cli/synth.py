@@ -4,46 +4,57 @@
                [--test-environments living_room] [--train-environments ...] [--seed 0]
                [--config synth.yaml]
 
-Prints a progress bar on stderr, then the wrench distribution of each split, and writes it to
-``<out>/report.json``.
+Shows a progress bar on stderr when it is a terminal (:func:`robot_io.util.cli.progress_bar`),
+then prints the wrench distribution of each split, and writes it to ``<out>/report.json``.
 """
 
 from __future__ import annotations
 
 import json
-import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from robot_io.specs import CAMERA_RATE_HZ
-from robot_io.util.cli import OneLineParser, usage_error
+from robot_io.util.cli import OneLineParser, progress_bar, usage_error
 from robot_io.util.config import read_yaml
 
 from estimator.synthetic.config import SynthConfig
 from estimator.synthetic.generate import generate_dataset
 
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
-def _progress(done: int, total: int, label: str, started: float) -> None:
-    if done % round(CAMERA_RATE_HZ) and done != total:  # once per simulated second
-        return
-    width = 30
-    frac = min(done / max(total, 1), 1.0)
-    rate = done / max(time.perf_counter() - started, 1e-9)
-    eta = max(total - done, 0) / rate if rate > 0 else 0.0
-    sys.stderr.write(f"\r[{'#' * int(width * frac)}{'.' * (width - int(width * frac))}] {done}/{total} "
-                     f"{label:<28} {rate * 60:6.0f} samples/min eta {eta:4.0f} s")
-    sys.stderr.flush()
+PROG = "vfts-synth"
+
+
+class _Progress:
+    """:func:`~estimator.synthetic.generate.generate_dataset`'s progress callback as a bar of
+    samples, the session being recorded as its label (the bar is made at the first call, which
+    gives the total)."""
+
+    def __init__(self) -> None:
+        self.bar: tqdm | None = None
+
+    def __call__(self, done: int, total: int, label: str) -> None:
+        if self.bar is None:
+            self.bar = progress_bar(total, "sample")
+        self.bar.set_description(label, refresh=False)
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _fail(message: str) -> SystemExit:
     """One line ``vfts-synth: message`` on stderr, then status 2 (raise the result)."""
-    return SystemExit(usage_error("vfts-synth", message))
+    return SystemExit(usage_error(PROG, message))
 
 
-def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
-    """The dataset root and the :class:`SynthConfig` of the command line; a bad value or config
-    file is one line on stderr and ``SystemExit(2)``."""
-    ap = OneLineParser(prog="vfts-synth", description="Write a synthetic VFTS dataset in the authors' layout.")
+def build_parser() -> OneLineParser:
+    """The options of ``vfts-synth``, each with its help (its mistakes are one line, exit 2)."""
+    ap = OneLineParser(prog=PROG, description="Write a synthetic VFTS dataset in the authors' layout.")
     ap.add_argument("--out", type=Path, required=True, help="dataset root (must not hold train/ or test/ yet)")
     ap.add_argument("--config", type=Path, default=None, help="YAML of SynthConfig fields (flags below override it)")
     ap.add_argument("--gripper", default=None, help="tendon or pneumatic")
@@ -53,8 +64,14 @@ def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
     ap.add_argument("--train-environments", default=None, help="comma-separated environments of train/ (default: the rest)")
     ap.add_argument("--rooms-per-session", type=int, default=None,
                     help="instances of its environment a session shows, each for an equal span of it")
-    ap.add_argument("--seed", type=int, default=None)
-    args = ap.parse_args(argv)
+    ap.add_argument("--seed", type=int, default=None, help="seed of every session: its scene, episodes and camera nuisance (default 0)")
+    return ap
+
+
+def parse_args(argv: list[str] | None = None) -> tuple[Path, SynthConfig]:
+    """The dataset root and the :class:`SynthConfig` of the command line; a bad value or config
+    file is one line on stderr and ``SystemExit(2)``."""
+    args = build_parser().parse_args(argv)
     data: dict[str, object] = {}
     try:
         if args.config is not None:
@@ -79,12 +96,14 @@ def main(argv: list[str] | None = None) -> int:
     (a bad value, a root that already holds a dataset, is a file or cannot be written)."""
     out, config = parse_args(argv)
     started = time.perf_counter()
+    progress = _Progress()
     try:
-        reports = generate_dataset(out, config, lambda d, t, label: _progress(d, t, label, started))
+        reports = generate_dataset(out, config, progress)
     except (OSError, ValueError) as exc:  # FileExistsError: a dataset is there already
-        return usage_error("vfts-synth", exc)
+        return usage_error(PROG, exc)
+    finally:
+        progress.close()
     wall = time.perf_counter() - started
-    sys.stderr.write("\n")
     total = sum(r.samples for r in reports.values())
     for r in reports.values():
         print(r.format(), end="\n\n")

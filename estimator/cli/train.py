@@ -11,7 +11,6 @@ From Python, use :func:`estimator.training.trainer.train` (also :func:`estimator
 
 from __future__ import annotations
 
-import argparse
 from typing import Sequence
 
 from robot_io.util.cli import OneLineParser, usage_error
@@ -20,11 +19,15 @@ from estimator.training.config import load_config, parse_override, resolve_confi
 from estimator.training.trainer import check_inputs, dist_env, train
 
 
-def _parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+PROG = "vfts-train"
+
+
+def build_parser() -> OneLineParser:
+    """The options of ``vfts-train``, each with its help (its mistakes are one line, exit 2)."""
     from estimator.training.config import shipped_config_names
 
     ap = OneLineParser(
-        prog="vfts-train",
+        prog=PROG,
         description="Train VFTS-Net or the Effort Baseline (model selection on a validation split).",
         epilog=f"Shipped configs, usable by name from any folder: {', '.join(shipped_config_names())}. "
                "A short run to try the pipeline (a few minutes on a CPU): vfts-synth --out data/synth_try "
@@ -42,12 +45,12 @@ def _parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                     help="override a config key; VALUE is parsed as YAML (repeatable; dotted keys for jitter.*)")
     ap.add_argument("--overwrite", action="store_true",
                     help="replace an earlier run's files in output_dir (refused without it, unless resume is set)")
-    return ap.parse_args(argv)
+    return ap
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point ``vfts-train``."""
-    args = _parse_args(argv)
+    args = build_parser().parse_args(argv)
     try:
         overrides = dict(parse_override(s) for s in args.overrides)
         cfg = load_config(resolve_config(args.config), overrides)
@@ -56,7 +59,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     # a mistake in the config, the data or a file (PermissionError, a corrupt pretrained file,
     # no readable sample, device: cuda without CUDA, a diverging loss): one line, no traceback
     except (OSError, ValueError, RuntimeError, FloatingPointError) as exc:
-        return usage_error("vfts-train", exc)
+        return usage_error(PROG, exc)
     if dist_env()[1] == 0:
         print(f"best validation loss {result.best_val_loss:.6g} at iteration {result.best_step}; "
               f"checkpoints in {result.output_dir}")

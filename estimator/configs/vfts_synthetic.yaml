@@ -3,7 +3,7 @@
 # (resize the short side to 157 px); ResNet-18 from scratch (no ImageNet weights are
 # downloaded), Adam at 1e-3, batch 32. The paper's schedule (300k iterations, batch 4, 224 px,
 # ImageNet init) is estimator/configs/vfts_tendon.yaml.
-# Run all of it (generate, train, evaluate): python examples/synthetic_table1.py --gripper tendon
+# Run all of it (generate, train, evaluate): vfts-table1 --gripper tendon
 model: vfts
 gripper: tendon
 data_roots: [data/synth_tendon]

@@ -1,12 +1,17 @@
-"""What every command-line tool of the library does with a mistake: one line on stderr,
-``prog: message``, and exit status 2 (:data:`EXIT_USAGE`), argparse's own mistakes included."""
+"""What every command-line tool of the library shares: a mistake is one line on stderr,
+``prog: message``, and exit status 2 (:data:`EXIT_USAGE`), argparse's own mistakes included;
+the progress bar (:func:`progress_bar`, drawn only on a terminal); and the reference page of a
+parser's options (:func:`parser_markdown`, which ``docs/cli.md`` is written from)."""
 
 from __future__ import annotations
 
 import argparse
 import math
 import sys
-from typing import Callable, NoReturn
+from typing import TYPE_CHECKING, Callable, NoReturn, TextIO
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 #: Exit status of a command-line tool for a mistake in its arguments or inputs (as argparse's).
 EXIT_USAGE = 2
@@ -175,12 +180,104 @@ def latency_list(text: str) -> list[int]:
     return values
 
 
+def progress_bar(total: int, unit: str, file: TextIO | None = None) -> "tqdm":
+    """A progress bar over ``total`` steps of ``unit`` (trials, samples) on ``file`` (default
+    stderr), with the rate and the time left: tqdm's, which draws only when ``file`` is a
+    terminal (``disable=None``). Into a log file or a pipe it writes nothing, so a captured
+    run holds no ``\\r`` frames of a redrawn bar; the tool's own lines say what ran."""
+    from tqdm import tqdm  # a dependency of the tools alone: the library does not import it
+
+    return tqdm(total=total, unit=f" {unit}", file=file if file is not None else sys.stderr, disable=None,
+                dynamic_ncols=True, leave=True)
+
+
+def _cell(text: object) -> str:
+    """``text`` as one cell of a Markdown table (a ``|`` escaped, lines joined)."""
+    return " ".join(str(text).split()).replace("|", "\\|")
+
+
+def _help_text(parser: argparse.ArgumentParser, action: argparse.Action) -> str:
+    """The action's help with argparse's ``%(name)s`` fields filled in, as ``--help`` shows it."""
+    params = {k: v for k, v in vars(action).items() if v is not argparse.SUPPRESS}
+    params["prog"] = parser.prog
+    if action.choices is not None:
+        params["choices"] = ", ".join(map(str, action.choices))
+    return (action.help or "") % params
+
+
+def _metavar(action: argparse.Action) -> str:
+    """What follows the option on a command line (``N``, ``{torch,onnx}``, ``H W``; '' for a flag)."""
+    if action.nargs == 0:
+        return ""
+    if action.metavar is not None:
+        names = action.metavar if isinstance(action.metavar, tuple) else (action.metavar,)
+    elif action.choices is not None:
+        names = ("{" + ",".join(map(str, action.choices)) + "}",)
+    else:
+        names = (action.dest.upper() if action.option_strings else action.dest,)
+    if isinstance(action.nargs, int):
+        names = names * action.nargs if len(names) == 1 else names
+    elif action.nargs == "+":
+        names = (names[0], "...")
+    elif action.nargs in ("*", "?"):
+        names = (f"[{names[0]}]",)
+    return " ".join(names)
+
+
+def _default(action: argparse.Action) -> str:
+    """The option's default as a cell ('' when there is none to show: a flag, None)."""
+    value = action.default
+    if action.nargs == 0 or value is None or value is argparse.SUPPRESS:
+        return ""
+    if isinstance(value, (list, tuple)):
+        return ",".join(map(str, value))
+    return str(value)
+
+
+def parser_markdown(parser: argparse.ArgumentParser, level: int = 2) -> str:
+    """A Markdown section for ``parser``'s tool: its name as a heading of ``level``, its
+    description, its usage and a table of its arguments and options (value, default, help),
+    one table per argument group, then its epilog.
+
+    Built from the parser's actions, not from ``format_help()``, so the text is the same on every
+    Python version and terminal width (``docs/cli.md`` is compared with it in CI)."""
+    head = "#" * level
+    parts = [f"{head} {parser.prog}", ""]
+    if parser.description:
+        parts += [" ".join(parser.description.split()), ""]
+    usage = [parser.prog]
+    for action in parser._actions:
+        if action.help is argparse.SUPPRESS or isinstance(action, argparse._HelpAction):
+            continue
+        word = " ".join(filter(None, [action.option_strings[-1] if action.option_strings else "",
+                                      _metavar(action)]))
+        usage.append(word if action.required or not action.option_strings else f"[{word}]")
+    parts += ["```", " ".join(usage), "```", ""]
+    for group in parser._action_groups:
+        actions = [a for a in group._group_actions if a.help is not argparse.SUPPRESS]
+        if not actions:
+            continue
+        title = group.title or ""
+        title = {"positional arguments": "Arguments", "options": "Options",
+                 "optional arguments": "Options"}.get(title, title[:1].upper() + title[1:])
+        parts += [f"{head}# {title}", "", "| argument | value | default | what it does |", "|---|---|---|---|"]
+        for a in actions:
+            name = ", ".join(a.option_strings) if a.option_strings else a.dest
+            value = _metavar(a) if a.option_strings else ""  # an argument is its own value
+            required = " (required)" if a.required and a.option_strings else ""
+            parts.append(f"| `{name}`{required} | {f'`{value}`' if value else ''} | "
+                         f"{f'`{_cell(_default(a))}`' if _default(a) else ''} | {_cell(_help_text(parser, a))} |")
+        parts.append("")
+    if parser.epilog:
+        parts += [" ".join(parser.epilog.split()), ""]
+    return "\n".join(parts)
+
+
 # argparse names the type in "invalid <name> value: 'abc'"
 positive_int.__name__ = nonneg_int.__name__ = "int"
 positive_float.__name__ = nonneg_float.__name__ = noise_scale.__name__ = "float"
 latency_list.__name__ = "latency list"
 
 __all__ = ["EXIT_INTERRUPTED", "EXIT_USAGE", "INPUT_ERRORS", "MAX_SWEEP_FRAMES", "OneLineParser", "fail", "latency_list",
-           "noise_scale",
-           "nonneg_float", "nonneg_int", "one_line", "positive_float", "positive_int", "run_script", "say",
-           "usage_error"]
+           "noise_scale", "nonneg_float", "nonneg_int", "one_line", "parser_markdown", "positive_float", "positive_int",
+           "progress_bar", "run_script", "say", "usage_error"]

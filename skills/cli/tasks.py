@@ -7,10 +7,19 @@ forearm and the thigh.
 
     vfts-tasks [--config trials.yaml] [--trials 10] [--tasks grasp,cover,forearm,thigh]
                                  [--seed 0] [--noise-scale 1.0] [--latency-frames 2]
-                                 [--log logs/tasks.jsonl] [--resume]
+                                 [--log logs/tasks.jsonl] [--resume] [--force-limit 25]
                                  [--estimator sim] [--robot mock]
     vfts-tasks --robot stretch --estimator netft|vfts [--checkpoint PATH] [--camera DEVICE]
                                  [--netft-host 192.168.1.1] [--tasks grasp] [--plan plan.yaml] [--yes]
+
+Each trial is one line in the log; while they run, a progress bar (tqdm) is drawn on stderr
+when stderr is a terminal, and nothing in its place when it is a file or a pipe.
+
+``--force-limit N`` lowers the safety monitor's force limit every task's skill runs under
+(:meth:`skills.harness.trials.TrialsConfig.safety`; N > 0, at most the library's 25 N, and above
+the forces the requested skills work at, :func:`skills.harness.trials.skill_forces`); each
+record logs it as ``force_limit``, given or 25, and ``--resume`` counts only records of the same
+limit.
 
 ``--estimator sim`` (default) reads the simulated VFTS-like sensor; ``--estimator vfts
 --checkpoint PATH`` runs VFTS-Net on the simulated camera's frames (``--backend torch|onnx``,
@@ -25,7 +34,9 @@ simulated sensor (or takes them from the log) and prints both tables side by sid
 (:class:`robot_io.stretch.StretchBodyDriver`; ``HELLO_FLEET_PATH``/``HELLO_FLEET_ID`` and the
 fleet directory are checked first, then stretch_body is imported) with the wrench source of
 ``--estimator vfts --checkpoint PATH`` (VFTS-Net on the gripper's USB camera, ``--camera
-DEVICE``, default 0) or ``--estimator netft`` (the ATI Net F/T at ``--netft-host``, default
+DEVICE``, required: on a Stretch index 0 is the head camera, so without it the tool refuses in
+one line listing the stable names under /dev/v4l/by-id, :func:`robot_io.usb_camera.missing_camera_message`;
+an index given explicitly is taken) or ``--estimator netft`` (the ATI Net F/T at ``--netft-host``, default
 192.168.1.1, its counts per unit and units read from the box's netftapi2.xml and printed);
 ``--estimator sim`` is refused there. A cleaning task needs ``--plan FILE`` (a
 YAML wipe plan, :meth:`skills.wipe_plan.WipePlan.from_yaml`; one limb per run). Before each
@@ -141,5 +152,11 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def run() -> int:
+    """The console script ``vfts-tasks``: :func:`main` on the command line, an input error one
+    line and exit status 2, Ctrl-C exit status 130 (:func:`robot_io.util.cli.run_script`)."""
+    return run_script(PROG, main)
+
+
 if __name__ == "__main__":
-    raise SystemExit(run_script(PROG, main))
+    raise SystemExit(run())

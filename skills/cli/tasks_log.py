@@ -26,7 +26,7 @@ from skills.harness.trial_log import (
     settings_match,
 )
 
-from skills.cli.tasks_options import about, camera_of, fail, netft_host, path_field, settings_of, warn
+from skills.cli.tasks_options import about, fail, netft_host, path_field, safety_of, settings_of, warn
 
 __all__ = ["Job", "already_logged", "keep", "log_for_append", "open_log", "requested_jobs", "run_fields"]
 
@@ -38,19 +38,22 @@ def run_fields(args: argparse.Namespace) -> dict[str, object]:
     """The run's settings, as logged in each record and matched by ``--resume``.
 
     ``latency_frames`` is the resolved value (the default is the simulated sensor's), so a run
-    with ``--latency-frames 2`` matches one without the option. Paths are absolute.
+    with ``--latency-frames 2`` matches one without the option; so is ``force_limit`` (N, the
+    safety monitor's limit the skills ran under). Paths are absolute.
     """
     vfts = args.estimator == "vfts"
+    force_limit = safety_of(args).force_limit
     if args.robot == "stretch":
         return {
             "estimator": args.estimator,
             "checkpoint": path_field(args.checkpoint) if vfts else None,
             "backend": args.backend if vfts else None,
             "onnx": path_field(args.onnx) if vfts and args.backend == "onnx" else None,
-            "camera": camera_of(args) if vfts else None,
+            "camera": args.camera if vfts else None,
             "netft_host": netft_host(args) if args.estimator == "netft" else None,
             "plan_file": path_field(args.plan),
             "noise_scale": None,
+            "force_limit": force_limit,
             "robot": args.robot,
         }
     return {
@@ -64,6 +67,7 @@ def run_fields(args: argparse.Namespace) -> dict[str, object]:
         "checkpoint": path_field(args.checkpoint) if vfts else None,
         "backend": args.backend if vfts else None,
         "onnx": path_field(args.onnx) if vfts and args.backend == "onnx" else None,
+        "force_limit": force_limit,
         "robot": args.robot,
     }
 

@@ -16,16 +16,17 @@ from dataclasses import replace
 from pathlib import Path
 from typing import NoReturn
 
-from skills.harness.trials import TASKS, TrialsConfig, TrialSettings
+from controllers import SafetyConfig
+from skills.harness.trials import DEFAULT_FORCE_LIMIT, TASKS, TrialsConfig, TrialSettings
 
 from robot_io.netft_config import NETFT_HOST
-from robot_io.usb_camera import parse_device
+from robot_io.usb_camera import missing_camera_message, parse_device
 from robot_io.util import cli
-from robot_io.util.cli import OneLineParser, say
+from robot_io.util.cli import OneLineParser, positive_float, say
 from robot_io.util.validation import check_output_file
 
-__all__ = ["PROG", "about", "build_parser", "camera_of", "config_of", "fail", "logged_config", "netft_host", "parse_args",
-           "path_field", "settings_of", "warn"]
+__all__ = ["PROG", "about", "build_parser", "config_of", "fail", "logged_config", "netft_host", "parse_args",
+           "path_field", "safety_of", "settings_of", "warn"]
 
 #: The tool's name, heading every message.
 PROG = "vfts-tasks"
@@ -87,11 +88,15 @@ def build_parser() -> OneLineParser:
                         help="with --robot stretch and a cleaning task: the wipe plan (YAML: limb, and lines or across; "
                              "odometry frame, m)")
     parser.add_argument("--camera", type=parse_device, default=None,
-                        help="with --robot stretch --estimator vfts: the gripper camera (index or /dev path; default 0)")
+                        help="with --robot stretch --estimator vfts (required there: index 0 is a Stretch's head "
+                             "camera): the gripper camera, /dev/v4l/by-id/...-video-index0 (or an index or /dev path)")
     parser.add_argument("--netft-host", default=None,
                         help=f"with --estimator netft: the Net F/T's address (default {NETFT_HOST})")
     parser.add_argument("--yes", action="store_true",
                         help="with --robot stretch: do not wait for Enter before each trial (the scene is set up already)")
+    parser.add_argument("--force-limit", type=positive_float, default=None, metavar="N",
+                        help=f"the safety monitor's force limit for every task's skill, N (default and most "
+                             f"{DEFAULT_FORCE_LIMIT:g}: it may only be lowered; above the forces the skills work at)")
     parser.add_argument("--gripper", choices=["tendon", "pneumatic"], default=None,
                         help="the simulated gripper: its camera look and its error figures on the simulated sensor "
                              "(default tendon; with --estimator vfts, the checkpoint's)")
@@ -152,6 +157,8 @@ def _check_real_robot(args: argparse.Namespace) -> None:
 
     if args.beside_sim:
         fail("--beside-sim runs the simulated sensor beside VFTS-Net on the simulated robot; not with --robot stretch")
+    if args.estimator == "vfts" and args.camera is None:
+        fail(f"--robot stretch --estimator vfts: {missing_camera_message()}")
     args.wipe_plan = None
     if args.plan is not None:
         try:
@@ -190,7 +197,7 @@ def config_of(args: argparse.Namespace) -> TrialsConfig:
         latency_frames=args.latency_frames, gripper=getattr(args, "requested_gripper", None),
         estimator=args.estimator, checkpoint=path_field(args.checkpoint), backend=args.backend,
         onnx=path_field(args.onnx), log=str(args.log), robot=args.robot, plan=path_field(args.plan),
-        camera=args.camera, netft_host=args.netft_host,
+        camera=args.camera, netft_host=args.netft_host, force_limit=args.force_limit,
     )
 
 
@@ -198,8 +205,10 @@ def logged_config(args: argparse.Namespace) -> dict[str, object]:
     """The run's resolved config as each record logs it under ``config`` (what ``--config``
     reads back to repeat it): all but the log's path, and with ``--estimator vfts`` the noise
     scale null, as the record's own ``noise_scale`` (the simulated sensor's error does not apply;
-    the latency is the one VFTS-Net's estimates were delivered with, measured or given)."""
+    the latency is the one VFTS-Net's estimates were delivered with, measured or given), and the
+    force limit the skills ran under (N), given or the library's."""
     cfg = config_of(args)
+    cfg = replace(cfg, force_limit=cfg.safety().force_limit)
     if args.estimator != "sim":
         cfg = replace(cfg, noise_scale=None)
     return {k: v for k, v in cfg.to_dict().items() if k != "log"}
@@ -211,14 +220,14 @@ def settings_of(args: argparse.Namespace) -> TrialSettings:
                          gripper=getattr(args, "gripper", "tendon"))
 
 
+def safety_of(args: argparse.Namespace) -> SafetyConfig:
+    """The safety monitor's limits every skill of the run gets (``--force-limit``, else the library's)."""
+    return config_of(args).safety()
+
+
 def path_field(path: Path | None) -> str | None:
     """``path`` made absolute, as the log and the config write it (None stays None)."""
     return str(path.resolve()) if path is not None else None
-
-
-def camera_of(args: argparse.Namespace) -> int | str:
-    """The gripper camera ``--camera`` names (default 0)."""
-    return 0 if args.camera is None else args.camera
 
 
 def netft_host(args: argparse.Namespace) -> str:

@@ -18,7 +18,7 @@ from skills.harness.robot_trials import CLEANING_TASKS, default_prompt, run_robo
 from robot_io.rig import Rig
 from robot_io.wrench import WrenchSource
 from skills.cli.tasks_log import Job, keep, log_for_append, run_fields
-from skills.cli.tasks_options import about, camera_of, fail, logged_config, netft_host
+from skills.cli.tasks_options import about, fail, logged_config, netft_host, safety_of
 
 __all__ = ["run_robot_jobs"]
 
@@ -39,9 +39,9 @@ def _open_wrench_source(args: argparse.Namespace, rig: Rig) -> tuple[WrenchSourc
     from robot_io.usb_camera import CameraError
 
     try:
-        camera = rig.open_camera(camera_of(args))
+        camera = rig.open_camera(args.camera)
     except (CameraError, ImportError, ValueError) as exc:
-        fail(f"--camera {camera_of(args)}: {exc}")
+        fail(f"--camera {args.camera}: {exc}")
     config = LiveConfig(backend=args.backend, onnx_path=str(args.onnx) if args.onnx else None)
     try:
         sensor = VisualWrenchSensor.from_checkpoint(camera, args.checkpoint, config, clock=camera.clock)
@@ -58,6 +58,7 @@ def run_robot_jobs(args: argparse.Namespace, todo: list[Job], records: dict[Job,
     from robot_io.types import DriverError, RobotConnectionError
 
     fields = {**run_fields(args), "config": logged_config(args)}
+    safety = safety_of(args)
     prompt = None if args.yes else default_prompt
     fd = log_for_append(args.log)
     try:
@@ -71,8 +72,8 @@ def run_robot_jobs(args: argparse.Namespace, todo: list[Job], records: dict[Job,
             print(f"robot: {args.robot_label}", flush=True)
             for task, i in todo:
                 plan = args.wipe_plan if task in CLEANING_TASKS else None
-                rec = {**run_robot_trial(task, i, driver, sensor, plan=plan, prompt=prompt, wrench_source=label),
-                       **fields}
+                rec = {**run_robot_trial(task, i, driver, sensor, plan=plan, prompt=prompt, wrench_source=label,
+                                         safety=safety), **fields}
                 keep(fd, records, (task, i), rec)
                 result = rec["result"]
                 print(f"{task} trial {i}: {'success' if result['success'] else 'failure'} ({result['reason']}), "

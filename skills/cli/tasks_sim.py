@@ -10,15 +10,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
-import time
 from typing import TYPE_CHECKING, Callable
 
 from skills.harness.trials import run_trial
 
 from robot_io.specs import CAMERA_RATE_HZ
+from robot_io.util.cli import progress_bar
 from skills.cli.tasks_log import Job, keep, log_for_append, run_fields
-from skills.cli.tasks_options import about, fail, logged_config, settings_of
+from skills.cli.tasks_options import about, fail, logged_config, safety_of, settings_of
 
 if TYPE_CHECKING:
     from estimator.deployment.live import VisualWrenchSensor
@@ -76,29 +75,20 @@ def prepare_vfts(args: argparse.Namespace) -> None:
         args.latency_frames = simulated_delay(seconds, CAMERA_RATE_HZ)
 
 
-def _progress(done: int, total: int, started: float, label: str) -> None:
-    """The progress bar on stderr: trials done of ``total``, the task, the time left (s) at the rate so far."""
-    width = 30
-    filled = int(width * done / total) if total else width
-    rate = done / max(time.perf_counter() - started, 1e-9)
-    eta = (total - done) / rate if rate > 0 else 0.0
-    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label:<12} eta {eta:4.0f} s")
-    sys.stderr.flush()
-
-
 def run_jobs(args: argparse.Namespace, todo: list[Job], records: dict[Job, dict[str, object]]) -> None:
-    """Run ``todo``, appending each record to the log (durably) and to ``records``."""
+    """Run ``todo``, appending each record to the log (durably) and to ``records``; the
+    progress bar on stderr is drawn only on a terminal (:func:`robot_io.util.cli.progress_bar`)."""
     sensor = sensor_factory(args)
     settings = settings_of(args)
+    safety = safety_of(args)
     fields = {**run_fields(args), "config": logged_config(args)}
-    started = time.perf_counter()
     fd = log_for_append(args.log)
     try:
-        for n, (task, i) in enumerate(todo):
-            _progress(n, len(todo), started, task)
-            rec = {**run_trial(task, i, settings, sensor), **fields}
-            keep(fd, records, (task, i), rec)
-        _progress(len(todo), len(todo), started, "done")
+        with progress_bar(len(todo), "trial") as bar:
+            for task, i in todo:
+                bar.set_description(task)
+                rec = {**run_trial(task, i, settings, sensor, safety=safety), **fields}
+                keep(fd, records, (task, i), rec)
+                bar.update()
     finally:
         os.close(fd)
-        sys.stderr.write("\n")

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from typing import Callable
 
+from controllers import SafetyConfig
 from robot_io import StretchDriver, WrenchSource
 from skills.wipe_plan import WipePlan
 
@@ -50,17 +51,18 @@ def default_prompt(message: str) -> None:
 
 
 def run_robot_skill(task: str, driver: StretchDriver, sensor: WrenchSource | None = None,
-                    plan: WipePlan | None = None) -> SkillResult:
+                    plan: WipePlan | None = None, *, safety: SafetyConfig | None = None) -> SkillResult:
     """Run the skill of ``task`` with its defaults on ``driver``, reading ``sensor`` (None: the
-    driver's own ``wrench_sensor``); a cleaning task wipes ``plan`` (required there, refused
+    driver's own ``wrench_sensor``), under the safety monitor's limits ``safety`` (None: the
+    library's, a 25 N force limit); a cleaning task wipes ``plan`` (required there, refused
     for the blanket tasks). Raises ValueError for an unknown task or a missing/extra plan."""
     check_plan(task, plan)
     if task == "grasp":
-        return grasp_blanket(driver, sensor=sensor)
+        return grasp_blanket(driver, sensor=sensor, safety=safety)
     if task == "cover":
-        return cover_manikin(driver, sensor=sensor)
+        return cover_manikin(driver, sensor=sensor, safety=safety)
     assert plan is not None
-    return clean_limb(driver, plan, sensor=sensor)
+    return clean_limb(driver, plan, sensor=sensor, safety=safety)
 
 
 def check_plan(task: str, plan: WipePlan | None) -> None:
@@ -85,12 +87,13 @@ def run_robot_trial(
     prompt: Prompt | None = default_prompt,
     robot: str = "stretch",
     wrench_source: str | None = None,
+    safety: SafetyConfig | None = None,
 ) -> dict[str, object]:
     """Run trial ``index`` of ``task`` on a real robot and return its log record
     (JSON-serializable).
 
     ``prompt`` (None: none) is asked first with what to set up (:data:`SCENE_SETUP`); then the
-    skill runs (:func:`run_robot_skill`). The record: ``task``, ``trial``, ``robot``, ``model``
+    skill runs (:func:`run_robot_skill`, under ``safety``; None: the library's limits). The record: ``task``, ``trial``, ``robot``, ``model``
     (the driver's ``model_name``, e.g. ``"SE3"``; None if it has none), ``wrench_source`` (a
     label; default the sensor's class name), ``plan`` (the wipe plan's data, cleaning only),
     ``result`` (the skill's, without its trace), ``judged`` None and ``verdict`` ``"skill"``.
@@ -102,7 +105,7 @@ def run_robot_trial(
     try:
         if prompt is not None:
             prompt(f"{task} trial {index}: set up {SCENE_SETUP[task]}")
-        result = run_robot_skill(task, driver, sensor, plan)
+        result = run_robot_skill(task, driver, sensor, plan, safety=safety)
     except BaseException:
         _stop(driver)
         raise

@@ -36,6 +36,8 @@ LEGACY_DEFAULTS: Mapping[str, object] = {
     # records of the simulated sensor from before it took the paper's per-axis error had this
     # one (sqrt(3) smaller); VFTS-Net records (estimator "vfts") have none
     "sensor_error": [0.705, 0.543, 1.434, 0.0772, 0.1665, 0.023],
+    # records without a force limit ran under the library's (SafetyConfig's default, N)
+    "force_limit": 25.0,
 }
 
 

@@ -10,6 +10,7 @@ often the skill's own verdict was wrong.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass, replace
 from typing import Callable, Iterable, Literal, Mapping
@@ -23,8 +24,11 @@ from robot_io.wrench.error_figures import MAX_NOISE_SCALE
 from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.config import ConfigBase, check_fields
 
+from controllers import SafetyConfig
 from skills.blanket import cover_manikin, grasp_blanket
+from skills.blanket_config import CoverConfig
 from skills.limb import clean_limb
+from skills.limb_config import CleaningConfig
 from skills.result import SkillResult
 
 #: Task names, in the order the summary prints them.
@@ -35,6 +39,10 @@ TASKS: tuple[str, ...] = ("grasp", "cover", "forearm", "thigh")
 #: no judge, and its records log ``judged`` null).
 VERDICT_WORLD = "world"
 VERDICT_SKILL = "skill"
+
+#: The safety monitor's force limit the skills run under by default (N): the most a run may
+#: set (``TrialsConfig.force_limit`` only lowers it).
+DEFAULT_FORCE_LIMIT: float = SafetyConfig().force_limit
 
 
 @dataclass(frozen=True)
@@ -113,8 +121,12 @@ class TrialsConfig(ConfigBase):
         plan: a wipe plan file (YAML, :meth:`skills.wipe_plan.WipePlan.from_yaml`) for a
             cleaning task on the real robot (one limb per run).
         camera: the gripper camera's device (an index or a path; ``estimator: vfts`` on the
-            real robot; default 0).
+            real robot, where ``vfts-tasks`` requires it: index 0 is a Stretch's head camera).
         netft_host: the Net F/T's address (``estimator: netft``; default 192.168.1.1).
+        force_limit: the safety monitor's force limit every task's skill runs under (N, > 0 and
+            at most :data:`DEFAULT_FORCE_LIMIT`, 25 N: a run may lower it, never raise it; None:
+            25 N). It must stay above the forces the requested tasks' skills work at
+            (:func:`skill_forces`).
     """
 
     trials: int = 10
@@ -132,9 +144,13 @@ class TrialsConfig(ConfigBase):
     plan: str | None = None
     camera: int | str | None = None
     netft_host: str | None = None
+    force_limit: float | None = None
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.force_limit is not None and not 0 < self.force_limit <= DEFAULT_FORCE_LIMIT:  # NaN fails too
+            raise ValueError(f"TrialsConfig.force_limit must be > 0 and at most the library's default, "
+                             f"{DEFAULT_FORCE_LIMIT:g} N (a run may lower the limit, not raise it), got {self.force_limit:g}")
         if self.trials < 1:
             raise ValueError(f"TrialsConfig.trials must be at least 1, got {self.trials}")
         if not self.tasks:
@@ -176,6 +192,13 @@ class TrialsConfig(ConfigBase):
                              "TrialsConfig.estimator vfts (or drop TrialsConfig.checkpoint)")
         if self.netft_host is not None and self.estimator != "netft":
             raise ValueError("TrialsConfig.netft_host is read only by TrialsConfig.estimator netft")
+        safety = self.safety()
+        for task in self.tasks:
+            for name, force in skill_forces(task).items():
+                if force >= safety.force_limit:
+                    raise ValueError(f"TrialsConfig.force_limit {safety.force_limit:g} N is at or below the {name} "
+                                     f"({force:g} N) the {task} task's skill works at: the monitor would stop the "
+                                     "robot before the skill could reach it")
         if self.robot == "stretch":
             self._check_real_robot()
         else:
@@ -214,6 +237,35 @@ class TrialsConfig(ConfigBase):
         if self.plan is not None and not cleaning:
             raise ValueError("TrialsConfig.plan is read only by the cleaning tasks (forearm, thigh)")
 
+    def safety(self) -> SafetyConfig:
+        """The safety monitor's limits every skill of the run gets: the library's, with
+        :attr:`force_limit` (N) when given."""
+        return SafetyConfig() if self.force_limit is None else SafetyConfig(force_limit=self.force_limit)
+
+
+def _default(function: Callable[..., object], name: str) -> float:
+    return float(inspect.signature(function).parameters[name].default)
+
+
+def skill_forces(task: str) -> dict[str, float]:
+    """The forces (N) the skill of ``task`` works at with the defaults :func:`run_skill` runs
+    it with, by the name the skill checks each under: a force limit must be above every one
+    (the skill refuses to start otherwise, :meth:`controllers.SafetyConfig.check_force_setting`)."""
+    if task == "grasp":
+        return {"threshold": _default(grasp_blanket, "threshold")}
+    if task == "cover":
+        cover = CoverConfig()
+        forces = {"threshold": _default(cover_manikin, "threshold"), "CoverConfig.probe_pull": cover.probe_pull}
+        for name in ("force_threshold", "magnitude_threshold"):
+            if getattr(cover.lower_stop, name) is not None:
+                forces[f"CoverConfig.lower_stop.{name}"] = float(getattr(cover.lower_stop, name))
+        return forces
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; expected one of {', '.join(TASKS)}")
+    contact = _default(clean_limb, "contact_force")
+    wiping = replace(CleaningConfig().wiping, contact_force=contact)
+    return {"contact_force": contact, "config.wiping.approach_force": float(wiping.approach_force_n)}
+
 
 def trial_seed(base: int, task: str, index: int) -> int:
     """A seed for trial ``index`` of ``task`` that does not collide with other tasks' seeds."""
@@ -246,26 +298,28 @@ def prepare(task: str, robot: MockStretch) -> None:
 
 
 def run_skill(task: str, robot: MockStretch, sensor: WrenchSource | None = None,
-              driver: StretchDriver | None = None) -> SkillResult:
+              driver: StretchDriver | None = None, *, safety: SafetyConfig | None = None) -> SkillResult:
     """Run the skill of ``task`` with its defaults on a prepared robot; a cleaning task wipes the
     plan the scene gives (:func:`robot_io.sim.plan_wipe`). ``sensor``: the wrench source (None:
     the robot's own); ``driver``: what the skill commands (None: ``robot`` itself; e.g. a
-    :class:`skills.harness.faults.FaultyDriver` around it)."""
+    :class:`skills.harness.faults.FaultyDriver` around it); ``safety``: the safety monitor's
+    limits (None: the library's, a 25 N force limit)."""
     on = robot if driver is None else driver
     if task == "grasp":
-        return grasp_blanket(on, sensor=sensor)
+        return grasp_blanket(on, sensor=sensor, safety=safety)
     if task == "cover":
-        return cover_manikin(on, sensor=sensor)
-    return clean_limb(on, plan_wipe(robot, task), sensor=sensor)
+        return cover_manikin(on, sensor=sensor, safety=safety)
+    return clean_limb(on, plan_wipe(robot, task), sensor=sensor, safety=safety)
 
 
-def run_task(task: str, robot: MockStretch, sensor: WrenchSource | None = None) -> tuple[SkillResult, Verdict]:
+def run_task(task: str, robot: MockStretch, sensor: WrenchSource | None = None, *,
+             safety: SafetyConfig | None = None) -> tuple[SkillResult, Verdict]:
     """:func:`run_skill`, then the judge's ground truth (:func:`robot_io.sim.judge`, with the
     peak true contact force over the run and, for a cleaning task, the wipe's true force error
     from a :class:`~robot_io.sim.TruthLog` read at the cycles of the skill's trace)."""
     watch = ForceWatch().attach(robot)
     truth = TruthLog().attach(robot) if task not in ("grasp", "cover") else None
-    result = run_skill(task, robot, sensor)
+    result = run_skill(task, robot, sensor, safety=safety)
     return result, judge(task, robot, watch, result=result, truth=truth)
 
 
@@ -274,17 +328,20 @@ SensorFactory = Callable[[MockStretch], WrenchSource]
 
 
 def run_trial(
-    task: str, index: int, settings: TrialSettings = TrialSettings(), sensor: SensorFactory | None = None
+    task: str, index: int, settings: TrialSettings = TrialSettings(), sensor: SensorFactory | None = None, *,
+    safety: SafetyConfig | None = None,
 ) -> dict[str, object]:
     """Run trial ``index`` of ``task`` and return its log record (JSON-serializable): the
     skill's own ``result`` and the judge's ground truth ``judged``.
 
     ``sensor`` builds the wrench source from the trial's robot, e.g. a
     :class:`~estimator.deployment.live.VisualWrenchSensor` on the simulated camera; by default the skill
-    reads the simulated VFTS-like sensor the robot carries.
+    reads the simulated VFTS-like sensor the robot carries. ``safety``: the safety monitor's
+    limits the skill runs under (None: the library's; ``vfts-tasks --force-limit`` lowers the
+    force limit, :meth:`TrialsConfig.safety`).
     """
     robot = make_robot(task, index, settings)
-    result, verdict = run_task(task, robot, sensor(robot) if sensor is not None else None)
+    result, verdict = run_task(task, robot, sensor(robot) if sensor is not None else None, safety=safety)
     scene = robot.scene
     return {
         "task": task,

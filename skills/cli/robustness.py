@@ -1,4 +1,4 @@
-"""How good must the estimator be for each task? Sweep the simulated sensor's error and latency.
+"""``vfts-robustness``: how good must the estimator be for each task? Sweep the simulated sensor's error and latency.
 
 For each noise scale (0, 1, 2, 3 times the paper's VFTS-Net test-set error) at the default
 latency, and for each latency (default 0-8 frames at 30 Hz: 0-267 ms from capture to estimate)
@@ -7,9 +7,11 @@ task) and prints the success rate of each task and the mean cleaned area of each
 latency sweep also prints, per latency and task, the largest true contact force of any trial
 (N; the safety limit is 25 N), the false successes and the mean duration (s of simulated time).
 
-    python examples/robustness.py [--trials 5] [--tasks grasp,cover,forearm,thigh] [--seed 0]
-                                  [--latencies 0,1,2,3,4,5,6,7,8] [--gripper tendon]
-                                  [--no-noise-sweep] [--svg docs/robustness.svg] [--kalman]
+    vfts-robustness [--trials 5] [--tasks grasp,cover,forearm,thigh] [--seed 0]
+                    [--latencies 0,1,2,3,4,5,6,7,8] [--gripper tendon]
+                    [--no-noise-sweep] [--svg docs/robustness.svg] [--kalman]
+
+(``python -m skills.cli.robustness`` does the same.)
 
 ``--kalman`` also runs the error sweep (1-3x) with the Kalman filter in front of the simulated sensor
 (``estimator.deployment.filtering.FilteredSource`` over ``WrenchKalmanFilter(KalmanConfig())``, the live
@@ -23,15 +25,14 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Iterator
-
 from pathlib import Path
+from typing import Iterator
 
 from estimator.deployment.filtering import FilteredSource, KalmanConfig, WrenchKalmanFilter
 from robot_io.sim import MockStretch
 from robot_io.specs import CAMERA_RATE_HZ
-from skills.harness.trials import TASKS, SensorFactory, TrialSettings, run_trial, summarize
 from robot_io.util.cli import OneLineParser, latency_list, nonneg_int, positive_int, run_script
+from skills.harness.trials import TASKS, SensorFactory, TrialSettings, run_trial, summarize
 
 _COLOURS = {"grasp": "#1f77b4", "cover": "#ff7f0e", "forearm": "#2ca02c", "thigh": "#d62728"}
 _LABELS = {"grasp": "grasp: success", "cover": "cover: success", "forearm": "forearm: cleaned area",
@@ -113,8 +114,13 @@ def svg_plot(points: list[tuple[float, dict]], tasks: list[str], trials: int) ->
     return "\n".join(out) + "\n"
 
 
-def main() -> None:
-    parser = OneLineParser(prog="robustness", description=__doc__.splitlines()[0])
+PROG = "vfts-robustness"
+
+
+def build_parser() -> OneLineParser:
+    """The options of ``vfts-robustness``, each with its help (its mistakes are one line, exit 2)."""
+    parser = OneLineParser(prog=PROG, description="How good must the estimator be for each task? Sweep the "
+                                                  "simulated sensor's error and latency.")
     parser.add_argument("--trials", type=positive_int, default=5, help="trials per task and setting")
     parser.add_argument("--tasks", default=",".join(TASKS), help=f"comma-separated tasks (default {','.join(TASKS)})")
     parser.add_argument("--seed", type=nonneg_int, default=0, help="base seed of the trials")
@@ -125,7 +131,14 @@ def main() -> None:
     parser.add_argument("--gripper", choices=("tendon", "pneumatic"), default="tendon",
                         help="the simulated gripper (its camera look and its error figures)")
     parser.add_argument("--no-noise-sweep", action="store_true", help="run the latency sweep only")
-    args = parser.parse_args()
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the sweeps on ``argv`` (default ``sys.argv[1:]``) and print their tables (and the
+    SVG plot with ``--svg``); 0, or one line on stderr and exit status 2 for a mistake."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
     tasks = [t for t in args.tasks.split(",") if t]
     for t in tasks:
         if t not in TASKS:
@@ -161,7 +174,14 @@ def main() -> None:
         for s, summary in sweep([s for s in noise if s.noise_scale > 0], tasks, args.trials, kalman_in_front):
             print(_row(f"noise x{s.noise_scale:g}, Kalman", summary, tasks), flush=True)
     print(f"\n{time.perf_counter() - t0:.0f} s wall")
+    return 0
+
+
+def run() -> int:
+    """The console script ``vfts-robustness``: :func:`main` on the command line, an input error
+    one line and exit status 2, Ctrl-C exit status 130 (:func:`robot_io.util.cli.run_script`)."""
+    return run_script(PROG, main)
 
 
 if __name__ == "__main__":
-    raise SystemExit(run_script("robustness", main))
+    raise SystemExit(run())

@@ -1,11 +1,12 @@
-"""Table I on synthetic data: generate a dataset with vfts-synth, train VFTS-Net and the Effort
+"""``vfts-table1``: Table I on synthetic data: generate a dataset with vfts-synth, train VFTS-Net and the Effort
 Baseline, and evaluate them beside the zero and mean guessers, on the held-out environment and on
 unseen sessions of the training environments.
 
-    python examples/synthetic_table1.py --gripper tendon [--out runs/synth_tendon]
+    vfts-table1 --gripper tendon [--out runs/synth_tendon]
         [--sessions 10] [--test-sessions 10] [--seconds 18] [--add-environments patterned]
         [--iterations N] [--effort-iterations 4000] [--seed 0]
 
+(``python -m estimator.cli.table1`` does the same.)
 The training rooms are SynthConfig's defaults plus, by default, the randomized ``patterned``
 backgrounds (domain randomization; ``--add-environments none`` trains on the rooms alone).
 Defaults fit a 2-core CPU in about 50 minutes per gripper (``estimator/configs/vfts_synthetic.yaml``:
@@ -26,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from estimator.training.config import load_config
+from estimator.training.config import CONFIG_DIR, load_config
 from estimator.evaluation.evaluate import evaluate_checkpoint
 from estimator.evaluation.metrics import rmse_force, rmse_force_axes, rmse_torque, rmse_torque_axes
 from estimator.synthetic.config import SynthConfig
@@ -36,9 +37,7 @@ from estimator.training.trainer import train
 from robot_io.sim.backgrounds import ALL_ENVIRONMENTS
 from robot_io.util.cli import OneLineParser, nonneg_int, positive_float, positive_int, run_script
 
-ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "estimator" / "configs"
-
+PROG = "vfts-table1"
 
 #: Overrides of vfts_synthetic.yaml per --schedule: "paper" is the paper's Sec. IV schedule.
 SCHEDULES: dict[str, dict[str, object]] = {
@@ -133,8 +132,10 @@ def added_environments(text: str) -> tuple[str, ...]:
     return names
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = OneLineParser(prog="synthetic_table1", description=__doc__.splitlines()[0])
+def build_parser() -> OneLineParser:
+    """The options of ``vfts-table1``, each with its help (its mistakes are one line, exit 2)."""
+    ap = OneLineParser(prog=PROG, description="Table I on synthetic data: generate a dataset, train VFTS-Net and the "
+                                              "Effort Baseline, and evaluate them beside the zero and mean guessers.")
     ap.add_argument("--gripper", choices=["tendon", "pneumatic"], default="tendon",
                     help="the gripper the frames show and whose Table I rows are reproduced")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/synth_<gripper>)")
@@ -153,6 +154,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--schedule", choices=sorted(SCHEDULES), default="cpu",
                     help="cpu: the synthetic config's 2,500 steps at 128 px; paper: 300k steps at 224 px, batch 4")
     ap.add_argument("--seed", type=nonneg_int, default=0, help="seed of the datasets and the training runs")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Generate, train and evaluate as the module docstring says, on ``argv`` (default
+    ``sys.argv[1:]``); writes ``<out>/table1.md`` and ``<out>/table1.json`` and returns 0. A
+    mistake in the options is one line on stderr and exit status 2."""
+    ap = build_parser()
     args = ap.parse_args(argv)
     out = args.out or Path("runs") / f"synth_{args.gripper}"
     data = out / "data"
@@ -171,8 +180,8 @@ def main(argv: list[str] | None = None) -> int:
         vfts["iterations"] = args.iterations
     if args.batch is not None:
         vfts["batch_size"] = args.batch
-    best = _train(CONFIGS / "vfts_synthetic.yaml", vfts, out / "vfts")
-    effort = _train(CONFIGS / "effort_baseline.yaml",
+    best = _train(CONFIG_DIR / "vfts_synthetic.yaml", vfts, out / "vfts")
+    effort = _train(CONFIG_DIR / "effort_baseline.yaml",
                     {**common, "iterations": args.effort_iterations, "val_every": 1000, "workers": 0,
                      "loss_weight_c": None, "learning_rate": 1e-3}, out / "effort")
     tables: dict[str, object] = {}
@@ -193,5 +202,11 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def run() -> int:
+    """The console script ``vfts-table1``: :func:`main` on the command line, an input error one
+    line and exit status 2, Ctrl-C exit status 130 (:func:`robot_io.util.cli.run_script`)."""
+    return run_script(PROG, main)
+
+
 if __name__ == "__main__":
-    raise SystemExit(run_script("synthetic_table1", main))
+    raise SystemExit(run())

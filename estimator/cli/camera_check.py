@@ -1,9 +1,10 @@
-"""Check the eye-in-hand USB camera before running the live sensor on it.
+"""``vfts-camera-check``: check the eye-in-hand USB camera before running the live sensor on it.
 
-    python examples/camera_check.py [--device 3] [--frames 90] [--out camera_check.jpg]
-                                    [--width 640] [--height 480] [--fps 30] [--fourcc MJPG]
-                                    [--api v4l2] [--checkpoint best.pt [--onnx model.onnx]]
+    vfts-camera-check [--device 3] [--frames 90] [--out camera_check.jpg]
+                      [--width 640] [--height 480] [--fps 30] [--fourcc MJPG]
+                      [--api v4l2] [--checkpoint best.pt [--onnx model.onnx]]
 
+(``python -m estimator.cli.camera_check`` does the same.)
 Opens the camera with :class:`robot_io.usb_camera.UsbCamera` (the settings the live sensor
 uses), prints the frame size, the frame rate measured over ``--frames`` new frames (from their
 capture times) and the capture-to-read latency (from the grab thread's capture time to this
@@ -18,7 +19,7 @@ is beyond the 300 ms the skills control (``SafetyConfig.max_delay``; what to do 
 docs/hardware.md).
 
 Any error (no such device, another frame size, failing reads, a JPEG that cannot be written)
-is one line on stderr, ``camera_check: ...``, and exit status 2.
+is one line on stderr, ``vfts-camera-check: ...``, and exit status 2.
 """
 
 from __future__ import annotations
@@ -32,10 +33,11 @@ from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.cli import OneLineParser, fail, positive_float, positive_int, run_script
 from robot_io.usb_camera import CameraError, CaptureDevice, UsbCamera, UsbCameraConfig, open_capture, parse_device
 
-PROG = "camera_check"
+PROG = "vfts-camera-check"
 
 
-def _parser() -> OneLineParser:
+def build_parser() -> OneLineParser:
+    """The options of ``vfts-camera-check``, each with its help (its mistakes are one line, exit 2)."""
     p = OneLineParser(prog=PROG, description="Check the eye-in-hand USB camera: size, frame rate, latency, one JPEG.")
     p.add_argument("--device", type=parse_device, default=0, help="index (3 = /dev/video3) or device path (default 0)")
     p.add_argument("--width", type=positive_int, default=640, help="frame width asked for and required, px (default 640)")
@@ -55,8 +57,9 @@ def _parser() -> OneLineParser:
 
 def main(argv: Sequence[str] | None = None,
          capture_factory: Callable[[UsbCameraConfig], CaptureDevice] = open_capture) -> int:
-    """Run the check (``capture_factory``: what opens the device; tests pass a fake)."""
-    args = _parser().parse_args(argv)
+    """Run the check on ``argv`` (default ``sys.argv[1:]``; ``capture_factory``: what opens the
+    device, tests pass a fake): 0, or one line on stderr and exit status 2 for any error."""
+    args = build_parser().parse_args(argv)
     if args.frames < 2:
         fail(PROG, f"--frames must be at least 2, got {args.frames}")
     if args.onnx is not None and args.checkpoint is None:
@@ -150,5 +153,11 @@ def _estimate_delay(args: argparse.Namespace, camera: UsbCamera) -> None:
               "(estimate_too_late); see docs/hardware.md, 'The estimate's delay'")
 
 
+def run() -> int:
+    """The console script ``vfts-camera-check``: :func:`main` on the command line, an input error
+    one line and exit status 2, Ctrl-C exit status 130 (:func:`robot_io.util.cli.run_script`)."""
+    return run_script(PROG, main)
+
+
 if __name__ == "__main__":
-    raise SystemExit(run_script("camera_check", main))
+    raise SystemExit(run())
