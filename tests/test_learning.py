@@ -13,7 +13,10 @@ held-out frames the best constant is their own mean, whose RMSE is the norm of t
 standard deviations. The Mean-Guesser (the training mean) can only do worse. VFTS-Net must
 reach 0.7 of that oracle constant's RMSE_F, so no constant output, lucky or not, can pass; nor
 can a network that learned nothing from the image, since without the image it is a constant.
-(Measured on the development machine: 1.41 N against the oracle constant's 3.81 N, 0.37.)
+(Measured on the development machine: 0.52 N against the oracle constant's 1.61 N, 0.32.)
+
+Batch 8: at batch 16 the same 300 steps reach the same 0.32 in 1.7 times the training time
+(93 s of CPU against 53 s, one thread).
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import torch
 from estimator.training.config import config_from_dict
 from estimator.data.index import scan_dataset, wrench_array
 from estimator.evaluation.evaluate import evaluate_checkpoint
-from estimator.synthetic.generate import SynthConfig, generate_dataset
+from estimator.synthetic.generate import SplitReport, SynthConfig, record_session, session_jobs
 from estimator.training.trainer import train
 
 #: The paper's crop region at 64 px (the 224 px crop of a 275 px short side, scaled).
@@ -53,13 +56,16 @@ def _hold_out_blocks(root: Path, every: int = 5, block: int = 30) -> None:
 @pytest.fixture(scope="module")
 def learned(tmp_path_factory) -> tuple[Path, Path]:
     root = tmp_path_factory.mktemp("learn")
-    generate_dataset(root / "data", SynthConfig(train_environments=("bed_sheets",), test_environments=("kitchen",),
-                                                sessions_per_environment=4, test_sessions=1, session_seconds=20.0,
-                                                seed=5, vary_rooms=False))
+    synth = SynthConfig(train_environments=("bed_sheets",), test_environments=("kitchen",), sessions_per_environment=4,
+                        test_sessions=1, session_seconds=20.0, seed=5, vary_rooms=False)
+    report = SplitReport("train")
+    for split, env, k, index in session_jobs(synth):  # generate_dataset's train/, as it writes it
+        if split == "train":  # the test environment's session is never read here: not rendered
+            record_session(root / "data" / split / f"{env}_{synth.gripper}_{k}", env, synth, index, synth.seed, report)
     _hold_out_blocks(root / "data")
     torch.set_num_threads(2)
     cfg = config_from_dict(dict(
-        data_roots=[str(root / "data")], val_split=None, val_fraction=0.25, iterations=STEPS, batch_size=16,
+        data_roots=[str(root / "data")], val_split=None, val_fraction=0.25, iterations=STEPS, batch_size=8,
         learning_rate=1e-3, lr_schedule="cosine", preprocess=SMALL, val_every=STEPS, log_every=100,
         val_batch_size=64, output_dir=str(root / "run"), device="cpu", progress=False, seed=0,
         jitter={"brightness": 0.3, "contrast": 0.3, "saturation": 0.3, "hue": 0.0}))
@@ -69,7 +75,7 @@ def learned(tmp_path_factory) -> tuple[Path, Path]:
 
 def test_a_few_hundred_steps_beat_every_image_blind_predictor_on_held_out_frames(learned, tmp_path) -> None:
     data, best = learned
-    res = evaluate_checkpoint(best, data, split="seen", out_dir=tmp_path / "eval")
+    res = evaluate_checkpoint(best, data, split="seen", out_dir=tmp_path / "eval", figures=False)
     rows = {r["method"]: r for r in res.rows}
     truth = wrench_array(scan_dataset(data, "seen"))
     oracle_f = float(np.sqrt(np.sum(truth[:, :3].var(axis=0))))  # the best constant's RMSE_F on this split
