@@ -376,7 +376,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--threads", type=positive_int, default=2)
     parser.add_argument("--calibration-frames", type=positive_int, default=64, help="frames the int8 graph is calibrated on")
     parser.add_argument("--quick", action="store_true",
-                        help="a smoke run: 20 frames x 2 rounds, 16 calibration frames, at most 64 evaluation frames")
+                        help="a smoke run: at most 20 frames x 2 rounds (fewer if --frames or --rounds say so), "
+                             "16 calibration frames, at most 64 evaluation frames")
     parser.add_argument("--checkpoint", type=Path, default=None, help="a trained checkpoint (default: random weights)")
     parser.add_argument("--data", type=Path, default=None,
                         help="dataset root (authors' layout): calibrate on its train split, report RMSE on --split")
@@ -393,7 +394,7 @@ def main(argv: list[str] | None = None) -> None:
     if (args.checkpoint is None) != (args.data is None):
         parser.error("--checkpoint and --data go together (the accuracy needs both)")
     if args.quick:
-        args.frames, args.rounds, args.calibration_frames = 20, 2, 16
+        args.frames, args.rounds, args.calibration_frames = min(args.frames, 20), min(args.rounds, 2), 16
         args.agreement_frames = min(args.agreement_frames, 4)
         args.eval_frames = min(args.eval_frames or 64, 64)
     try:

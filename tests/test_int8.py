@@ -299,11 +299,13 @@ def test_library_errors_name_the_problem(checkpoint, calibration, tmp_path) -> N
 
 def test_bench_live_quick_prints_the_goals_and_where_the_sensor_time_goes(capsys) -> None:
     """benchmarks/bench_live.py --quick (random weights): every row is timed, each goal gets a
-    verdict, and the sensor's per-frame time is split into its measured parts."""
+    verdict, and the sensor's per-frame time is split into its measured parts. Timed over 3
+    frames in one round (--quick's 20 x 2 more than double the test's time, 31 s against 14 s
+    here): what is checked is that every row and verdict is there, not the timings."""
     import runpy
 
     ns = runpy.run_path(str(Path(__file__).resolve().parents[1] / "benchmarks" / "bench_live.py"))
-    ns["main"](["--quick"])
+    ns["main"](["--quick", "--frames", "3", "--rounds", "1"])
     out = capsys.readouterr().out
     assert out.startswith(f"CPU: {cpu_features().summary()}\n")  # the int8 flags, and whether pairs saturate
     agreement = next(ln for ln in out.splitlines() if ln.startswith("int8 against fp32 on 4 calibration frames"))
