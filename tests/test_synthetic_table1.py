@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_generate_train_and_evaluate_write_table_one(tmp_path, monkeypatch) -> None:
     out = tmp_path / "run"
-    monkeypatch.setattr(sys, "argv", ["synthetic_table1.py", "--out", str(out), "--sessions", "1", "--test-sessions", "1", "--seconds", "2",
+    monkeypatch.setattr(sys, "argv", ["synthetic_table1.py", "--out", str(out), "--sessions", "1", "--test-sessions", "1", "--seconds", "1", "--batch", "8",
                                       "--iterations", "2", "--effort-iterations", "10", "--add-environments", "patterned"])
     with pytest.raises(SystemExit) as done:
         runpy.run_path(str(ROOT / "examples" / "synthetic_table1.py"), run_name="__main__")
