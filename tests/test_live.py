@@ -22,6 +22,14 @@ def _net(seed: int = 0) -> VFTSNet:
     return VFTSNet().eval()
 
 
+#: The skills on the sensor read random weights at a 64 px crop (the paper's region, scaled):
+#: what they check is the loop, which is the same at any input size, and a grasp's few hundred
+#: frames cost a tenth of the 224 px network's time (the simulated clock stands still meanwhile).
+SMALL_META = CheckpointMeta(gripper="tendon", preprocess=PreprocessConfig(resize_short=79, crop_size=64, crop_top=15),
+                            dropout=0.0, loss_weight_c=None, target_mean=None, residual_cov=None,
+                            library_version=library_version())
+
+
 class _Camera:
     """Frames from a list of images at 30 Hz on a given clock; fails after ``fail_after`` frames."""
 
@@ -223,7 +231,8 @@ def test_a_skill_runs_on_the_visual_sensor_with_the_simulated_frames() -> None:
     capture (the simulated clock stands still during inference), and a safe stop at the travel
     bound."""
     robot = MockStretch(seed=0)
-    sensor = VisualWrenchSensor(robot, TorchBackend(_net()), clock=robot.now, config=LiveConfig(delivery_delay=1 / 30))
+    sensor = VisualWrenchSensor(robot, TorchBackend(_net()), SMALL_META, clock=robot.now,
+                                config=LiveConfig(delivery_delay=1 / 30))
     res = skills.grasp_blanket(robot, sensor=sensor, max_travel=0.02)
     assert res.reason in ("no_contact", "force_limit")  # random weights: either is a safe stop
     assert not res.success
@@ -294,7 +303,7 @@ def test_the_visual_sensor_on_a_frozen_camera_stops_the_skill() -> None:
     """The issue's case on the real live sensor: identical frames give identical network outputs
     with fresh timestamps; the monitor sees the frozen raw output (the filter's keeps moving)."""
     robot = MockStretch(seed=0)
-    sensor = VisualWrenchSensor(_FrozenCamera(robot, at=1.0), TorchBackend(_net()), clock=robot.now)
+    sensor = VisualWrenchSensor(_FrozenCamera(robot, at=1.0), TorchBackend(_net()), SMALL_META, clock=robot.now)
     res = skills.grasp_blanket(robot, sensor=sensor, max_travel=0.05)
     assert res.reason == "frozen_estimate" and not res.success, res.metrics
     robot.sleep(0.3)
