@@ -12,7 +12,7 @@ import estimator.cli.table1 as table1
 
 def test_generate_train_and_evaluate_write_table_one(tmp_path, monkeypatch) -> None:
     out = tmp_path / "run"
-    monkeypatch.setattr(sys, "argv", ["vfts-table1", "--out", str(out), "--sessions", "1", "--test-sessions", "1", "--seconds", "2",
+    monkeypatch.setattr(sys, "argv", ["vfts-table1", "--out", str(out), "--sessions", "1", "--test-sessions", "1", "--seconds", "1", "--batch", "8",
                                       "--iterations", "2", "--effort-iterations", "10", "--add-environments", "patterned"])
     assert table1.run() == 0  # the console script's entry point
     table = (out / "table1.md").read_text()
