@@ -32,7 +32,7 @@ from estimator.training.config import config_from_dict
 from estimator.data.index import scan_dataset, wrench_array
 from estimator.evaluation.evaluate import evaluate_checkpoint
 from estimator.synthetic.config import SynthConfig
-from estimator.synthetic.generate import generate_dataset, record_session, session_jobs
+from estimator.synthetic.generate import record_session, session_jobs
 from estimator.synthetic.report import SplitReport
 from estimator.training.trainer import train
 
