@@ -419,10 +419,11 @@ def test_camera_check_reports_size_rate_latency_and_saves_a_jpeg(tmp_path, capsy
 
 @pytest.mark.parametrize("argv, factory, says", [
     (["--device", "9"], lambda: Factory(FakeCapture(opened=False)), "vfts-camera-check: camera 9: could not be opened"),
-    ([], lambda: Factory(FakeCapture(size=(320, 240))),
+    (["--device", "0"], lambda: Factory(FakeCapture(size=(320, 240))),
      "vfts-camera-check: camera 0: gives 320x240 frames, not the 640x480"),
-    (["--frames", "1"], lambda: Factory(), "vfts-camera-check: --frames must be at least 2, got 1"),
-    (["--fourcc", "MJPEG"], lambda: Factory(), "vfts-camera-check: UsbCameraConfig.fourcc must be four characters"),
+    ([], lambda: Factory(), "vfts-camera-check: no --device given, and device 0 is a Stretch's head camera"),
+    (["--device", "0", "--frames", "1"], lambda: Factory(), "vfts-camera-check: --frames must be at least 2, got 1"),
+    (["--device", "0", "--fourcc", "MJPEG"], lambda: Factory(), "vfts-camera-check: UsbCameraConfig.fourcc must be four characters"),
     (["--fps", "x"], lambda: Factory(), "vfts-camera-check: argument --fps: invalid float value: 'x'"),
 ])
 def test_camera_check_answers_a_mistake_in_one_line(argv, factory, says, capsys) -> None:
@@ -462,7 +463,7 @@ def test_camera_check_with_a_checkpoint_prints_the_capture_to_estimate_delay(tmp
     fake = FakeCapture()
     fake.run_free()
     main = _camera_check()
-    assert main(["--frames", "4", "--out", str(tmp_path / "f.jpg"), "--checkpoint", str(ckpt)],
+    assert main(["--device", "0", "--frames", "4", "--out", str(tmp_path / "f.jpg"), "--checkpoint", str(ckpt)],
                 capture_factory=Factory(fake)) == 0
     lines = capsys.readouterr().out.splitlines()
     delay = [ln for ln in lines if ln.startswith("capture-to-estimate delay (torch): median ")]
@@ -471,7 +472,7 @@ def test_camera_check_with_a_checkpoint_prints_the_capture_to_estimate_delay(tmp
 
 def test_camera_check_onnx_needs_a_checkpoint(capsys) -> None:
     with pytest.raises(SystemExit) as exit_:
-        _camera_check()(["--onnx", "m.onnx"], capture_factory=Factory())
+        _camera_check()(["--device", "0", "--onnx", "m.onnx"], capture_factory=Factory())
     assert exit_.value.code == 2 and "--onnx needs --checkpoint" in capsys.readouterr().err
 
 

@@ -31,7 +31,8 @@ from typing import Callable, Sequence
 
 from robot_io.specs import CAMERA_RATE_HZ
 from robot_io.util.cli import OneLineParser, fail, positive_float, positive_int, run_script
-from robot_io.usb_camera import CameraError, CaptureDevice, UsbCamera, UsbCameraConfig, open_capture, parse_device
+from robot_io.usb_camera import (CameraError, CaptureDevice, UsbCamera, UsbCameraConfig, missing_camera_message,
+                                 open_capture, parse_device)
 
 PROG = "vfts-camera-check"
 
@@ -39,7 +40,9 @@ PROG = "vfts-camera-check"
 def build_parser() -> OneLineParser:
     """The options of ``vfts-camera-check``, each with its help (its mistakes are one line, exit 2)."""
     p = OneLineParser(prog=PROG, description="Check the eye-in-hand USB camera: size, frame rate, latency, one JPEG.")
-    p.add_argument("--device", type=parse_device, default=0, help="index (3 = /dev/video3) or device path (default 0)")
+    p.add_argument("--device", type=parse_device, default=None,
+                   help="the gripper camera: its stable path /dev/v4l/by-id/...-video-index0, or an index (3 = /dev/video3); "
+                        "required, since index 0 is a Stretch's head camera")
     p.add_argument("--width", type=positive_int, default=640, help="frame width asked for and required, px (default 640)")
     p.add_argument("--height", type=positive_int, default=480, help="frame height asked for and required, px (default 480)")
     p.add_argument("--fps", type=positive_float, default=CAMERA_RATE_HZ,
@@ -60,6 +63,8 @@ def main(argv: Sequence[str] | None = None,
     """Run the check on ``argv`` (default ``sys.argv[1:]``; ``capture_factory``: what opens the
     device, tests pass a fake): 0, or one line on stderr and exit status 2 for any error."""
     args = build_parser().parse_args(argv)
+    if args.device is None:
+        fail(PROG, missing_camera_message("--device"))
     if args.frames < 2:
         fail(PROG, f"--frames must be at least 2, got {args.frames}")
     if args.onnx is not None and args.checkpoint is None:
