@@ -17,22 +17,8 @@ from controllers.runtime import (
     wait_until_still,
 )
 from robot_io import WrenchEstimate
+from bare_clock import Clock
 from robot_io.sim import MockStretch
-
-
-class Clock:
-    """A driver clock only: now() and sleep()."""
-
-    def __init__(self) -> None:
-        self.t = 0.0
-        self.sleeps: list[float] = []
-
-    def now(self) -> float:
-        return self.t
-
-    def sleep(self, seconds: float) -> None:
-        self.sleeps.append(seconds)
-        self.t += seconds
 
 
 class Scripted:

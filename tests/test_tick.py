@@ -4,22 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from bare_clock import Clock
 from controllers.tick import ControlTick, Overrun
-
-
-class Clock:
-    """A driver clock only: now() and sleep(); ``work`` s pass in each cycle before the wait."""
-
-    def __init__(self) -> None:
-        self.t = 0.0
-        self.sleeps: list[float] = []
-
-    def now(self) -> float:
-        return self.t
-
-    def sleep(self, seconds: float) -> None:
-        self.sleeps.append(seconds)
-        self.t += seconds
 
 
 def test_on_time_cycles_sleep_to_each_tick() -> None:
